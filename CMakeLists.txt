@@ -1,0 +1,87 @@
+cmake_minimum_required(VERSION 3.20)
+project(tessera VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "build type" FORCE)
+endif()
+
+option(TESSERA_OPENCL   "build the OpenCL device path (the C reference path is always built)" ON)
+option(TESSERA_TESTS    "build the tests" ON)
+option(TESSERA_BENCH    "build the benchmark drivers" ON)
+option(TESSERA_FUZZ     "build the libFuzzer harnesses (needs clang)" OFF)
+set(TESSERA_SANITIZE "" CACHE STRING "sanitizers to build with, e.g. address,undefined")
+set(TESSERA_NATIVE ON CACHE BOOL "tune the host code for this CPU (-march=native)")
+
+find_package(PkgConfig REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED)
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
+pkg_check_modules(FLANN REQUIRED IMPORTED_TARGET flann)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+if(TESSERA_OPENCL)
+  find_package(OpenCL REQUIRED)
+endif()
+
+add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter -D_GNU_SOURCE)
+if(TESSERA_NATIVE AND NOT TESSERA_FUZZ)
+  add_compile_options(-march=native)
+endif()
+if(TESSERA_SANITIZE)
+  add_compile_options(-fsanitize=${TESSERA_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${TESSERA_SANITIZE})
+endif()
+if(TESSERA_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---- kernels: real .cl files embedded at build time -------------------------------------
+file(GLOB TESSERA_KERNEL_FILES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*.cl ${CMAKE_CURRENT_SOURCE_DIR}/kernels/*.h)
+set(embedded_sources)
+foreach(kfile ${TESSERA_KERNEL_FILES})
+  get_filename_component(kname ${kfile} NAME)
+  string(MAKE_C_IDENTIFIER "tsr_src_${kname}" ksym)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/embedded/${ksym}.c)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/embedded
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${CMAKE_CURRENT_SOURCE_DIR}/${kfile} -DOUTPUT=${out}
+            -DSYMBOL=${ksym} -DNAME=${kfile} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernel.cmake
+    DEPENDS ${kfile} cmake/embed_kernel.cmake
+    COMMENT "embedding ${kfile}")
+  list(APPEND embedded_sources ${out})
+endforeach()
+
+# ---- the library ------------------------------------------------------------------------
+file(GLOB TESSERA_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.c)
+add_library(tessera_core STATIC ${TESSERA_HOST_SOURCES} ${embedded_sources})
+target_include_directories(tessera_core PUBLIC include PRIVATE host kernels)
+target_link_libraries(tessera_core PUBLIC PkgConfig::ASSIMP PkgConfig::FLANN PkgConfig::CJSON
+  OpenMP::OpenMP_C Threads::Threads m)
+if(TESSERA_OPENCL)
+  target_compile_definitions(tessera_core PUBLIC TESSERA_HAVE_OPENCL=1 CL_TARGET_OPENCL_VERSION=120)
+  target_link_libraries(tessera_core PUBLIC OpenCL::OpenCL)
+endif()
+
+file(GLOB TESSERA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.c)
+add_executable(tessera ${TESSERA_CLI_SOURCES})
+target_include_directories(tessera PRIVATE host)
+target_link_libraries(tessera PRIVATE tessera_core)
+
+# ---- tests, benchmarks, fuzzing ---------------------------------------------------------
+if((TESSERA_TESTS OR TESSERA_BENCH) AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/gen/CMakeLists.txt)
+  add_subdirectory(bench/gen)  # shape and scene generator, shared by tests and benchmarks
+endif()
+if(TESSERA_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TESSERA_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+if(TESSERA_FUZZ AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -1,0 +1,149 @@
+/* Tile statistics (thesis ch. 2, Table 2.2 reports tiles; the area and centroid are the
+ * order-0/1 surface moments every later stage is centred on). The OpenCL kernel is
+ * kernels/tile_sums.cl; this file holds its C reference, the dispatch and tsr_tiles_measure. */
+#include <math.h>
+#include <string.h>
+
+#include "cl_runtime.h"
+#include "tessera/tiles.h"
+#include "tile_sums.h"
+#include "util.h"
+
+void tsr_tile_sums_reference(const tsr_mesh_view *mesh, const tsr_chunk_plan *plan, const double *origin,
+                             int threads, double *out) {
+  #pragma omp parallel for num_threads(tsr_threads(threads)) schedule(static)
+  for (size_t c = 0; c < plan->n_chunks; ++c) {
+    const double *o = origin + 3 * (size_t)plan->chunk_shape[c];
+    double area = 0, s[3] = {0, 0, 0};
+    for (uint32_t i = 0; i < plan->chunk_count[c]; ++i) {
+      uint32_t t = plan->items[plan->chunk_first[c] + i];
+      const uint32_t *tv = mesh->triangles + 3 * (size_t)t;
+      double p[3][3];
+      for (int k = 0; k < 3; ++k)
+        for (int d = 0; d < 3; ++d) p[k][d] = mesh->positions[3 * (size_t)tv[k] + d] - o[d];
+      double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+      double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+      double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+      double a = 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      area += a;
+      for (int d = 0; d < 3; ++d) s[d] += a * (p[0][d] + p[1][d] + p[2][d]) / 3.0;
+    }
+    out[4 * c] = area;
+    out[4 * c + 1] = s[0], out[4 * c + 2] = s[1], out[4 * c + 3] = s[2];
+  }
+}
+
+#ifdef TESSERA_HAVE_OPENCL
+static tsr_status tile_sums_opencl(tsr_cl *cl, const tsr_mesh_view *mesh, const tsr_chunk_plan *plan,
+                                   const double *origin, double *out, tsr_error *err) {
+  cl_kernel k = NULL;
+  cl_mem b[8] = {0};
+  tsr_status st = tsr_cl_kernel(cl, "tile_sums", "", "tile_sums", &k, err);
+  if (!st) st = tsr_cl_buffer_in(cl, mesh->positions, 3 * mesh->n_vertices * sizeof(double), &b[0], err);
+  if (!st) st = tsr_cl_buffer_in(cl, mesh->triangles, 3 * mesh->n_triangles * sizeof(uint32_t), &b[1], err);
+  if (!st) st = tsr_cl_buffer_in(cl, plan->items, plan->n_items * sizeof(uint32_t), &b[2], err);
+  if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_first, plan->n_chunks * sizeof(uint32_t), &b[3], err);
+  if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_count, plan->n_chunks * sizeof(uint32_t), &b[4], err);
+  if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_shape, plan->n_chunks * sizeof(uint32_t), &b[5], err);
+  if (!st) st = tsr_cl_buffer_in(cl, origin, 3 * plan->n_shapes * sizeof(double), &b[6], err);
+  if (!st) st = tsr_cl_buffer_out(cl, 4 * plan->n_chunks * sizeof(double), &b[7], err);
+  cl_uint n = (cl_uint)plan->n_chunks;
+  if (!st)
+    st = tsr_cl_set_args(k, err, sizeof(cl_mem), &b[0], sizeof(cl_mem), &b[1], sizeof(cl_mem), &b[2], sizeof(cl_mem),
+                         &b[3], sizeof(cl_mem), &b[4], sizeof(cl_mem), &b[5], sizeof(cl_mem), &b[6], sizeof(cl_uint), &n,
+                         sizeof(cl_mem), &b[7], (size_t)0);
+  if (!st && n) {
+    size_t local = 64, global = ((size_t)n + local - 1) / local * local;
+    cl_int rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
+    if (rc == CL_SUCCESS) rc = clEnqueueReadBuffer(cl->queue, b[7], CL_TRUE, 0, 4 * plan->n_chunks * sizeof(double), out, 0, NULL, NULL);
+    if (rc != CL_SUCCESS)
+      st = tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueNDRangeKernel/ReadBuffer(tile_sums) failed: %s (%d)",
+                         tsr_cl_error_name(rc), (int)rc);
+  }
+  for (int i = 0; i < 8; ++i)
+    if (b[i]) clReleaseMemObject(b[i]);
+  if (k) clReleaseKernel(k);
+  return st;
+}
+#endif
+
+tsr_status tsr_tile_sums(tsr_device *device, const tsr_mesh_view *mesh, const tsr_chunk_plan *plan,
+                         const double *origin, double *out, tsr_error *err) {
+#ifdef TESSERA_HAVE_OPENCL
+  if (tsr_device_is_opencl(device)) return tile_sums_opencl(&device->cl, mesh, plan, origin, out, err);
+#endif
+  tsr_tile_sums_reference(mesh, plan, origin, tsr_device_threads(device), out);
+  return TSR_OK;
+}
+
+tsr_status tsr_tiles_measure(const tsr_soup *soup, tsr_tiles *tiles, tsr_device *device, tsr_error *err) {
+  double t0 = tsr_now();
+  free(tiles->info);
+  tiles->info = tsr_calloc_array(tiles->n_tiles, sizeof *tiles->info);
+  double *origin = tsr_alloc_array(3 * tiles->n_tiles, sizeof(double));
+  if (!tiles->info || !origin) {
+    free(origin);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for tile statistics");
+  }
+  int threads = tsr_device_threads(device);
+  /* Host part: counts, bounds, and a reference point inside each tile so that the sums are
+   * taken relative to it (keeps precision for tiles far from the scene origin). */
+  #pragma omp parallel for num_threads(threads) schedule(dynamic, 256)
+  for (size_t k = 0; k < tiles->n_tiles; ++k) {
+    tsr_tile_info *ti = &tiles->info[k];
+    size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+    ti->n_triangles = (uint32_t)(e - b);
+    for (int d = 0; d < 3; ++d) ti->bbox_min[d] = INFINITY, ti->bbox_max[d] = -INFINITY;
+    double mean[3] = {0, 0, 0};
+    for (size_t i = b; i < e; ++i) {
+      uint32_t t = tiles->tile_triangles[i];
+      ti->n_degenerate += tiles->degenerate[t] != 0;
+      for (int c = 0; c < 3; ++c) {
+        const double *p = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)t + c];
+        for (int d = 0; d < 3; ++d) {
+          if (p[d] < ti->bbox_min[d]) ti->bbox_min[d] = p[d];
+          if (p[d] > ti->bbox_max[d]) ti->bbox_max[d] = p[d];
+          mean[d] += p[d];
+        }
+      }
+    }
+    const double *first = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)tiles->tile_triangles[b]];
+    for (int d = 0; d < 3; ++d) {
+      origin[3 * k + d] = first[d];
+      ti->centroid[d] = mean[d] / (3.0 * (double)(e - b)); /* replaced below unless the area is 0 */
+    }
+  }
+  tsr_chunk_plan plan;
+  tsr_status st = tsr_chunk_plan_build(tiles->n_tiles, tiles->tile_offsets, tiles->tile_triangles, tiles->degenerate, 64,
+                                       &plan, err);
+  if (st) {
+    free(origin);
+    return st;
+  }
+  double *partial = tsr_alloc_array(4 * plan.n_chunks, sizeof(double));
+  if (!partial) {
+    tsr_chunk_plan_free(&plan);
+    free(origin);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for tile statistics");
+  }
+  tsr_mesh_view mesh = {soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles};
+  st = tsr_tile_sums(device, &mesh, &plan, origin, partial, err);
+  if (!st) {
+    #pragma omp parallel for num_threads(threads) schedule(static)
+    for (size_t k = 0; k < tiles->n_tiles; ++k) {
+      double a = 0, s[3] = {0, 0, 0};
+      for (size_t c = plan.shape_chunks[k]; c < plan.shape_chunks[k + 1]; ++c) {
+        a += partial[4 * c];
+        for (int d = 0; d < 3; ++d) s[d] += partial[4 * c + 1 + d];
+      }
+      tiles->info[k].area = a;
+      if (a > 0)
+        for (int d = 0; d < 3; ++d) tiles->info[k].centroid[d] = origin[3 * k + d] + s[d] / a;
+    }
+  }
+  free(partial);
+  tsr_chunk_plan_free(&plan);
+  free(origin);
+  tiles->time_measure_s = tsr_now() - t0;
+  return st;
+}

@@ -1,0 +1,287 @@
+/* Tiles: maximal sets of edge-connected triangles (thesis ch. 2, Definition 1 and §2.1).
+ *
+ * The thesis inserts the vertices into a k-d tree to find coincident vertices and then
+ * propagates connectivity between polygons that share an edge. Here: weld.c merges vertices
+ * (exact spatial hash), a vertex -> triangle incidence list finds, for every edge of every
+ * triangle, the other triangles holding both its welded endpoints, and a lock-free union-find
+ * (links always point from the larger index to the smaller, so the partition and the
+ * numbering do not depend on thread scheduling) joins them. Degenerate triangles are handled
+ * as documented in include/tessera/tiles.h. */
+#include <math.h>
+#include <omp.h>
+#include <string.h>
+
+#include "tessera/tiles.h"
+#include "util.h"
+#include "weld.h"
+
+/* ---- concurrent union-find on uint32 parents (roots change only by CAS from self) ---- */
+static inline uint32_t cuf_find(uint32_t *parent, uint32_t x) {
+  for (;;) {
+    uint32_t p = __atomic_load_n(&parent[x], __ATOMIC_RELAXED);
+    if (p == x) return x;
+    uint32_t gp = __atomic_load_n(&parent[p], __ATOMIC_RELAXED);
+    if (gp != p) __atomic_compare_exchange_n(&parent[x], &p, gp, 0, __ATOMIC_RELAXED, __ATOMIC_RELAXED);
+    x = gp;
+  }
+}
+static inline void cuf_union(uint32_t *parent, uint32_t a, uint32_t b) {
+  for (;;) {
+    a = cuf_find(parent, a);
+    b = cuf_find(parent, b);
+    if (a == b) return;
+    if (a < b) {
+      uint32_t t = a;
+      a = b;
+      b = t;
+    }
+    uint32_t expected = a; /* link the larger root under the smaller one */
+    if (__atomic_compare_exchange_n(&parent[a], &expected, b, 0, __ATOMIC_ACQ_REL, __ATOMIC_RELAXED)) return;
+  }
+}
+
+static int is_zero_area(const double *p0, const double *p1, const double *p2) {
+  double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+  double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+  double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+  double c2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+  double l2 = (e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]) * (e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+  return c2 <= 1e-24 * l2; /* |e1 x e2| <= 1e-12 |e1||e2|: sine of the angle below 1e-12 */
+}
+
+/* Triangles incident to each welded vertex, in ascending triangle order (CSR). Only
+ * triangles with include[t] == want are listed. */
+typedef struct {
+  size_t *offsets; /* n_welded+1 */
+  uint32_t *items;
+} incidence;
+
+static int build_incidence(const uint32_t *corners, const uint8_t *flags, int want_degenerate, size_t n_tri,
+                           size_t n_welded, incidence *inc) {
+  inc->offsets = tsr_calloc_array(n_welded + 1, sizeof(size_t));
+  if (!inc->offsets) return -1;
+  size_t total = 0;
+  for (size_t t = 0; t < n_tri; ++t) {
+    if ((flags[t] != 0) != want_degenerate) continue;
+    for (int k = 0; k < 3; ++k) inc->offsets[corners[3 * t + k] + 1]++;
+    total += 3;
+  }
+  for (size_t v = 0; v < n_welded; ++v) inc->offsets[v + 1] += inc->offsets[v];
+  inc->items = tsr_alloc_array(total, sizeof(uint32_t));
+  size_t *fill = tsr_alloc_array(n_welded, sizeof(size_t));
+  if (!inc->items || !fill) {
+    free(fill);
+    return -1;
+  }
+  memcpy(fill, inc->offsets, n_welded * sizeof(size_t));
+  for (size_t t = 0; t < n_tri; ++t) {
+    if ((flags[t] != 0) != want_degenerate) continue;
+    for (int k = 0; k < 3; ++k) {
+      uint32_t v = corners[3 * t + k];
+      /* a repeated corner lists the triangle twice; harmless for the edge search */
+      inc->items[fill[v]++] = (uint32_t)t;
+    }
+  }
+  free(fill);
+  return 0;
+}
+
+static void free_incidence(incidence *inc) {
+  free(inc->offsets);
+  free(inc->items);
+  memset(inc, 0, sizeof *inc);
+}
+
+static inline int has_corner(const uint32_t *corners, uint32_t t, uint32_t v) {
+  const uint32_t *c = corners + 3 * (size_t)t;
+  return c[0] == v || c[1] == v || c[2] == v;
+}
+
+tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options, tsr_tiles *tiles,
+                           tsr_error *err) {
+  tsr_weld_options opt = {0};
+  if (options) opt = *options;
+  memset(tiles, 0, sizeof *tiles);
+  const char *name = soup->n_files ? soup->files[0] : "input";
+  size_t nt = soup->n_triangles;
+  if (nt == 0) return tsr_error_set(err, TSR_ERR_EMPTY, "%s: no triangles", name);
+  if (nt >= UINT32_MAX) return tsr_error_set(err, TSR_ERR_RANGE, "%s: too many triangles (%zu)", name, nt);
+  if (!isfinite(opt.tolerance) || opt.tolerance < 0)
+    return tsr_error_set(err, TSR_ERR_NONFINITE, "weld tolerance must be a finite non-negative number");
+  int threads = tsr_threads(opt.threads);
+  double t0 = tsr_now();
+
+  double mn[3], mx[3];
+  tsr_soup_bounds(soup, mn, mx);
+  double diag = sqrt(tsr_sq(mx[0] - mn[0]) + tsr_sq(mx[1] - mn[1]) + tsr_sq(mx[2] - mn[2]));
+  double tol = 0.0;
+  if (!opt.exact) {
+    double given = opt.tolerance > 0 ? opt.tolerance : 1e-6;
+    tol = opt.absolute ? given : given * diag;
+  }
+  tiles->weld_tolerance = tol;
+  tiles->diagonal = diag;
+  tiles->n_triangles = nt;
+
+  tiles->weld_of_vertex = tsr_alloc_array(soup->n_vertices, sizeof(uint32_t));
+  tiles->degenerate = tsr_alloc_array(nt, sizeof(uint8_t));
+  uint32_t *corners = tsr_alloc_array(3 * nt, sizeof(uint32_t));
+  if (!tiles->weld_of_vertex || !tiles->degenerate || !corners) {
+    free(corners);
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+  }
+  tsr_status st = tsr_weld_vertices(soup->positions, soup->n_vertices, tol, threads, tiles->weld_of_vertex,
+                                    &tiles->n_welded_vertices, err);
+  if (st) {
+    free(corners);
+    tsr_tiles_free(tiles);
+    return st;
+  }
+  double t1 = tsr_now();
+  tiles->time_weld_s = t1 - t0;
+
+  size_t n_rep = 0, n_zero = 0;
+  #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : n_rep, n_zero)
+  for (size_t t = 0; t < nt; ++t) {
+    const uint32_t *tri = soup->triangles + 3 * t;
+    uint32_t a = tiles->weld_of_vertex[tri[0]], b = tiles->weld_of_vertex[tri[1]], c = tiles->weld_of_vertex[tri[2]];
+    corners[3 * t] = a, corners[3 * t + 1] = b, corners[3 * t + 2] = c;
+    uint8_t f = 0;
+    if (a == b || b == c || a == c) {
+      f = TSR_DEGENERATE_REPEATED;
+      ++n_rep;
+    } else if (is_zero_area(soup->positions + 3 * (size_t)tri[0], soup->positions + 3 * (size_t)tri[1],
+                            soup->positions + 3 * (size_t)tri[2])) {
+      f = TSR_DEGENERATE_ZERO_AREA;
+      ++n_zero;
+    }
+    tiles->degenerate[t] = f;
+  }
+  tiles->n_degenerate_repeated = n_rep;
+  tiles->n_degenerate_zero_area = n_zero;
+  tiles->n_degenerate = n_rep + n_zero;
+  if (tiles->n_degenerate == nt) {
+    free(corners);
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_EMPTY,
+                         "%s: all %zu triangles are degenerate (%zu with repeated vertices, %zu with zero area)",
+                         name, nt, n_rep, n_zero);
+  }
+
+  uint32_t *parent = tsr_alloc_array(nt, sizeof(uint32_t));
+  incidence inc = {0};
+  if (!parent || build_incidence(corners, tiles->degenerate, 0, nt, tiles->n_welded_vertices, &inc)) {
+    free(parent), free(corners), free_incidence(&inc);
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+  }
+  for (size_t t = 0; t < nt; ++t) parent[t] = (uint32_t)t;
+
+  /* Non-degenerate triangles sharing an edge. For edge (a,b) of t, walk the shorter of the
+   * two incidence lists and join every later triangle that also holds the other endpoint. */
+  #pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
+  for (size_t t = 0; t < nt; ++t) {
+    if (tiles->degenerate[t]) continue;
+    for (int e = 0; e < 3; ++e) {
+      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
+      size_t na = inc.offsets[a + 1] - inc.offsets[a], nb = inc.offsets[b + 1] - inc.offsets[b];
+      uint32_t walk = na <= nb ? a : b, other = na <= nb ? b : a;
+      for (size_t i = inc.offsets[walk]; i < inc.offsets[walk + 1]; ++i) {
+        uint32_t u = inc.items[i];
+        if (u <= t) continue;
+        if (has_corner(corners, u, other)) cuf_union(parent, (uint32_t)t, u);
+      }
+    }
+  }
+
+  /* Degenerate triangles: attach to the lowest non-degenerate edge neighbour. */
+  if (tiles->n_degenerate) {
+    uint32_t *attach = tsr_alloc_array(nt, sizeof(uint32_t));
+    incidence dinc = {0};
+    if (!attach || build_incidence(corners, tiles->degenerate, 1, nt, tiles->n_welded_vertices, &dinc)) {
+      free(attach), free_incidence(&dinc), free(parent), free(corners), free_incidence(&inc);
+      tsr_tiles_free(tiles);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+    }
+    #pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
+    for (size_t t = 0; t < nt; ++t) {
+      attach[t] = UINT32_MAX;
+      if (!tiles->degenerate[t]) continue;
+      for (int e = 0; e < 3; ++e) {
+        uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
+        if (a == b) continue;
+        for (size_t i = inc.offsets[a]; i < inc.offsets[a + 1]; ++i) {
+          uint32_t u = inc.items[i];
+          if (u < attach[t] && has_corner(corners, u, b)) attach[t] = u;
+        }
+      }
+    }
+    for (size_t t = 0; t < nt; ++t) {
+      if (!tiles->degenerate[t]) continue;
+      if (attach[t] != UINT32_MAX) {
+        cuf_union(parent, (uint32_t)t, attach[t]);
+        continue;
+      }
+      for (int e = 0; e < 3; ++e) { /* unattached: join unattached degenerate edge neighbours */
+        uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
+        if (a == b) continue;
+        for (size_t i = dinc.offsets[a]; i < dinc.offsets[a + 1]; ++i) {
+          uint32_t u = dinc.items[i];
+          if (u != t && attach[u] == UINT32_MAX && has_corner(corners, u, b)) cuf_union(parent, (uint32_t)t, u);
+        }
+      }
+    }
+    free(attach);
+    free_incidence(&dinc);
+  }
+  free_incidence(&inc);
+  free(corners);
+
+  /* Number tiles by their lowest triangle: roots are the smallest member of each set. */
+  tiles->tile_of_triangle = tsr_alloc_array(nt, sizeof(uint32_t));
+  if (!tiles->tile_of_triangle) {
+    free(parent);
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+  }
+  size_t ntiles = 0;
+  for (size_t t = 0; t < nt; ++t) {
+    uint32_t r = cuf_find(parent, (uint32_t)t);
+    if (r == t)
+      tiles->tile_of_triangle[t] = (uint32_t)ntiles++;
+    else
+      tiles->tile_of_triangle[t] = tiles->tile_of_triangle[r]; /* r < t: already labelled */
+  }
+  free(parent);
+  tiles->n_tiles = ntiles;
+  tiles->tile_offsets = tsr_calloc_array(ntiles + 1, sizeof(size_t));
+  tiles->tile_triangles = tsr_alloc_array(nt, sizeof(uint32_t));
+  if (!tiles->tile_offsets || !tiles->tile_triangles) {
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+  }
+  for (size_t t = 0; t < nt; ++t) tiles->tile_offsets[tiles->tile_of_triangle[t] + 1]++;
+  for (size_t k = 0; k < ntiles; ++k) tiles->tile_offsets[k + 1] += tiles->tile_offsets[k];
+  size_t *fill = tsr_alloc_array(ntiles, sizeof(size_t));
+  if (!fill) {
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+  }
+  memcpy(fill, tiles->tile_offsets, ntiles * sizeof(size_t));
+  for (size_t t = 0; t < nt; ++t) tiles->tile_triangles[fill[tiles->tile_of_triangle[t]]++] = (uint32_t)t;
+  free(fill);
+  tiles->time_connect_s = tsr_now() - t1;
+  return TSR_OK;
+}
+
+void tsr_tiles_free(tsr_tiles *tiles) {
+  if (!tiles) return;
+  free(tiles->tile_of_triangle);
+  free(tiles->tile_offsets);
+  free(tiles->tile_triangles);
+  free(tiles->weld_of_vertex);
+  free(tiles->degenerate);
+  free(tiles->info);
+  memset(tiles, 0, sizeof *tiles);
+}

@@ -1,0 +1,259 @@
+/* Vertex welding with an exact spatial hash (thesis ch. 2 uses a k-d tree for the same job;
+ * a hash of grid cells is exact and faster for a fixed radius).
+ *
+ * 1. Bitwise-equal positions are merged with a hash table. The table is partitioned by the
+ *    hash's top bits and each thread owns one partition, so every group's representative is
+ *    its first vertex whatever the thread count.
+ * 2. With a tolerance h > 0 the remaining unique positions go into a uniform grid of cell
+ *    size c >= 8h (larger when the scene spans more than 2^20 cells per axis). The cells that
+ *    the box [p-h, p+h] touches (1 to 8 of them, about 2 on average for c = 8h) are searched
+ *    for points within h; such pairs are joined by union-find. Components are the transitive
+ *    closure of "closer than h", which does not depend on the order pairs are found in. */
+#include <math.h>
+#include <omp.h>
+#include <string.h>
+
+#include "util.h"
+#include "weld.h"
+
+static inline uint64_t mix64(uint64_t z) {
+  z ^= z >> 33;
+  z *= 0xff51afd7ed558ccdull;
+  z ^= z >> 33;
+  z *= 0xc4ceb9fe1a85ec53ull;
+  z ^= z >> 33;
+  return z;
+}
+
+static inline uint64_t bits_of(double x) {
+  if (x == 0.0) x = 0.0; /* -0.0 and +0.0 are the same point */
+  uint64_t u;
+  memcpy(&u, &x, sizeof u);
+  return u;
+}
+
+static inline uint64_t hash_position(const double *p) {
+  return mix64(bits_of(p[0]) ^ mix64(bits_of(p[1]) ^ mix64(bits_of(p[2]) + 0x9e3779b97f4a7c15ull)));
+}
+
+static inline int same_position(const double *a, const double *b) {
+  return bits_of(a[0]) == bits_of(b[0]) && bits_of(a[1]) == bits_of(b[1]) && bits_of(a[2]) == bits_of(b[2]);
+}
+
+/* exact_rep[v] = first vertex with bitwise the same position. */
+static int merge_exact(const double *pos, size_t n, int threads, uint32_t *exact_rep) {
+  int parts = 1;
+  while (parts < threads && parts < 64) parts <<= 1;
+  size_t part_cap = 16;
+  while (part_cap < 2 * (n / (size_t)parts + 1)) part_cap <<= 1;
+  uint32_t *tables = tsr_alloc_array((size_t)parts * part_cap, sizeof(uint32_t));
+  if (!tables) return -1;
+  const int shift = 64 - __builtin_ctz((unsigned)parts); /* only used when parts > 1 */
+  #pragma omp parallel for num_threads(parts) schedule(static, 1)
+  for (int part = 0; part < parts; ++part) {
+    uint32_t *table = tables + (size_t)part * part_cap;
+    memset(table, 0xff, part_cap * sizeof(uint32_t));
+    const size_t mask = part_cap - 1;
+    for (size_t v = 0; v < n; ++v) {
+      const double *p = pos + 3 * v;
+      uint64_t h = hash_position(p);
+      if (parts > 1 && (int)(h >> shift) != part) continue;
+      size_t slot = (size_t)h & mask;
+      for (;;) {
+        uint32_t e = table[slot];
+        if (e == UINT32_MAX) {
+          table[slot] = (uint32_t)v;
+          exact_rep[v] = (uint32_t)v;
+          break;
+        }
+        if (same_position(pos + 3 * (size_t)e, p)) {
+          exact_rep[v] = e;
+          break;
+        }
+        slot = (slot + 1) & mask;
+      }
+    }
+  }
+  free(tables);
+  return 0;
+}
+
+typedef struct {
+  uint64_t key;
+  uint32_t id;
+} keyed_point;
+
+/* LSD radix sort on the low `bits` bits of key, 16 bits per pass. */
+static int radix_sort(keyed_point *a, size_t n, int bits) {
+  keyed_point *tmp = tsr_alloc_array(n, sizeof *tmp);
+  size_t *count = tsr_alloc_array(65536, sizeof(size_t));
+  if (!tmp || !count) {
+    free(tmp), free(count);
+    return -1;
+  }
+  keyed_point *src = a, *dst = tmp;
+  for (int shift = 0; shift < bits; shift += 16) {
+    memset(count, 0, 65536 * sizeof(size_t));
+    for (size_t i = 0; i < n; ++i) count[(src[i].key >> shift) & 0xffff]++;
+    size_t sum = 0;
+    for (size_t d = 0; d < 65536; ++d) {
+      size_t c = count[d];
+      count[d] = sum;
+      sum += c;
+    }
+    for (size_t i = 0; i < n; ++i) dst[count[(src[i].key >> shift) & 0xffff]++] = src[i];
+    keyed_point *t = src;
+    src = dst;
+    dst = t;
+  }
+  if (src != a) memcpy(a, src, n * sizeof *a);
+  free(tmp), free(count);
+  return 0;
+}
+
+typedef struct {
+  uint32_t a, b;
+} id_pair;
+
+tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int threads, uint32_t *weld_of_vertex,
+                             size_t *n_welded, tsr_error *err) {
+  threads = tsr_threads(threads);
+  *n_welded = 0;
+  if (n == 0) return TSR_OK;
+  if (n > UINT32_MAX - 1) return tsr_error_set(err, TSR_ERR_RANGE, "too many vertices to weld (%zu)", n);
+  uint32_t *exact_rep = weld_of_vertex; /* reused as scratch, overwritten at the end */
+  if (merge_exact(pos, n, threads, exact_rep)) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+
+  /* Unique positions, numbered in vertex order. */
+  uint32_t *uid_of_vertex = tsr_alloc_array(n, sizeof(uint32_t));
+  if (!uid_of_vertex) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+  size_t nu = 0;
+  for (size_t v = 0; v < n; ++v) /* exact_rep[v] <= v, so its uid is already known */
+    uid_of_vertex[v] = exact_rep[v] == v ? (uint32_t)nu++ : uid_of_vertex[exact_rep[v]];
+  uint32_t *parent = tsr_alloc_array(nu, sizeof(uint32_t));
+  uint32_t *rep_of_uid = tsr_alloc_array(nu, sizeof(uint32_t));
+  if (!parent || !rep_of_uid) {
+    free(uid_of_vertex), free(parent), free(rep_of_uid);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+  }
+  for (size_t v = 0, u = 0; v < n; ++v)
+    if (exact_rep[v] == v) rep_of_uid[u++] = (uint32_t)v;
+  for (size_t u = 0; u < nu; ++u) parent[u] = (uint32_t)u;
+
+  if (tol > 0 && nu > 1) {
+    double mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t u = 0; u < nu; ++u)
+      for (int k = 0; k < 3; ++k) {
+        double x = pos[3 * (size_t)rep_of_uid[u] + k];
+        if (x < mn[k]) mn[k] = x;
+        if (x > mx[k]) mx[k] = x;
+      }
+    double extent = fmax(mx[0] - mn[0], fmax(mx[1] - mn[1], mx[2] - mn[2]));
+    double cell = fmax(8.0 * tol, extent / (double)(1 << 20));
+    const uint64_t max_cell = (1u << 21) - 1;
+    keyed_point *pts = tsr_alloc_array(nu, sizeof *pts);
+    if (!pts) {
+      free(uid_of_vertex), free(parent), free(rep_of_uid);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+    }
+    #pragma omp parallel for num_threads(threads) schedule(static)
+    for (size_t u = 0; u < nu; ++u) {
+      const double *p = pos + 3 * (size_t)rep_of_uid[u];
+      uint64_t c[3];
+      for (int k = 0; k < 3; ++k) {
+        double f = floor((p[k] - mn[k]) / cell);
+        c[k] = f < 0 ? 0 : (f > (double)max_cell ? max_cell : (uint64_t)f);
+      }
+      pts[u].key = (c[0] << 42) | (c[1] << 21) | c[2];
+      pts[u].id = (uint32_t)u;
+    }
+    if (radix_sort(pts, nu, 64)) {
+      free(pts), free(uid_of_vertex), free(parent), free(rep_of_uid);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+    }
+    /* cell key -> first index in pts (open addressing; keys are never ~0) */
+    size_t cap = 16;
+    while (cap < 2 * nu) cap <<= 1;
+    uint64_t *cell_keys = tsr_alloc_array(cap, sizeof(uint64_t));
+    uint32_t *cell_start = tsr_alloc_array(cap, sizeof(uint32_t));
+    if (!cell_keys || !cell_start) {
+      free(cell_keys), free(cell_start), free(pts), free(uid_of_vertex), free(parent), free(rep_of_uid);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+    }
+    memset(cell_keys, 0xff, cap * sizeof(uint64_t));
+    for (size_t i = 0; i < nu; ++i) {
+      if (i > 0 && pts[i].key == pts[i - 1].key) continue;
+      size_t s = (size_t)mix64(pts[i].key) & (cap - 1);
+      while (cell_keys[s] != UINT64_MAX) s = (s + 1) & (cap - 1);
+      cell_keys[s] = pts[i].key;
+      cell_start[s] = (uint32_t)i;
+    }
+    const double tol2 = tol * tol;
+    id_pair **pairs = calloc((size_t)threads, sizeof *pairs);
+    size_t *npairs = calloc((size_t)threads, sizeof *npairs), *cpairs = calloc((size_t)threads, sizeof *cpairs);
+    int oom = !pairs || !npairs || !cpairs;
+    if (!oom) {
+      #pragma omp parallel num_threads(threads)
+      {
+        int me = omp_get_thread_num();
+        #pragma omp for schedule(static)
+        for (size_t i = 0; i < nu; ++i) {
+          uint32_t pu = pts[i].id;
+          const double *p = pos + 3 * (size_t)rep_of_uid[pu];
+          uint64_t lo[3], hi[3];
+          for (int k = 0; k < 3; ++k) {
+            double a = floor((p[k] - tol - mn[k]) / cell), b = floor((p[k] + tol - mn[k]) / cell);
+            lo[k] = a < 0 ? 0 : (a > (double)max_cell ? max_cell : (uint64_t)a);
+            hi[k] = b < 0 ? 0 : (b > (double)max_cell ? max_cell : (uint64_t)b);
+          }
+          for (uint64_t cx = lo[0]; cx <= hi[0]; ++cx)
+            for (uint64_t cy = lo[1]; cy <= hi[1]; ++cy)
+              for (uint64_t cz = lo[2]; cz <= hi[2]; ++cz) {
+                uint64_t key = (cx << 42) | (cy << 21) | cz;
+                size_t s = (size_t)mix64(key) & (cap - 1);
+                while (cell_keys[s] != UINT64_MAX && cell_keys[s] != key) s = (s + 1) & (cap - 1);
+                if (cell_keys[s] == UINT64_MAX) continue;
+                for (size_t j = cell_start[s]; j < nu && pts[j].key == key; ++j) {
+                  uint32_t qu = pts[j].id;
+                  if (qu <= pu) continue; /* each unordered pair once */
+                  const double *q = pos + 3 * (size_t)rep_of_uid[qu];
+                  double d2 = tsr_sq(p[0] - q[0]) + tsr_sq(p[1] - q[1]) + tsr_sq(p[2] - q[2]);
+                  if (d2 <= tol2) {
+                    if (tsr_grow((void **)&pairs[me], &cpairs[me], npairs[me] + 1, sizeof(id_pair))) {
+                      #pragma omp atomic write
+                      oom = 1;
+                    } else {
+                      pairs[me][npairs[me]++] = (id_pair){pu, qu};
+                    }
+                  }
+                }
+              }
+        }
+      }
+      for (int t = 0; t < threads && !oom; ++t)
+        for (size_t i = 0; i < npairs[t]; ++i) tsr_uf_union(parent, pairs[t][i].a, pairs[t][i].b);
+    }
+    if (pairs)
+      for (int t = 0; t < threads; ++t) free(pairs[t]);
+    free(pairs), free(npairs), free(cpairs), free(cell_keys), free(cell_start), free(pts);
+    if (oom) {
+      free(uid_of_vertex), free(parent), free(rep_of_uid);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+    }
+  }
+
+  /* Final ids in order of each group's first vertex. Roots are the smallest uid of a
+   * group and uids follow vertex order, so label[root] is assigned at the group's first
+   * vertex. */
+  uint32_t *label = rep_of_uid; /* reuse: no longer needed */
+  for (size_t u = 0; u < nu; ++u) label[u] = UINT32_MAX;
+  size_t next = 0;
+  for (size_t v = 0; v < n; ++v) {
+    uint32_t r = tsr_uf_find(parent, uid_of_vertex[v]);
+    if (label[r] == UINT32_MAX) label[r] = (uint32_t)next++;
+    weld_of_vertex[v] = label[r]; /* exact_rep (same array) is no longer read */
+  }
+  *n_welded = next;
+  free(uid_of_vertex), free(parent), free(rep_of_uid);
+  return TSR_OK;
+}

@@ -1,0 +1,86 @@
+/* tessera — tiles: maximal edge-connected triangle sets (thesis ch. 2, Definition 1).
+ *
+ * Vertices closer than the weld tolerance are merged (an exact spatial hash, then the
+ * transitive closure of the "closer than tolerance" relation by union-find, so the result
+ * does not depend on vertex order or thread count). Two triangles are connected when they
+ * share an edge of welded vertices. Degenerate triangles (two welded corners equal, or zero
+ * area) connect nothing: each is attached to the tile of the lowest-numbered non-degenerate
+ * triangle it shares an edge with, or, when it shares none, forms part of a zero-area tile
+ * with the degenerate triangles edge-connected to it. They are counted, excluded from every
+ * integral, and kept in every output.
+ *
+ * Tiles are numbered by their lowest triangle index, triangles inside a tile stay in input
+ * order: the numbering is a pure function of the soup and the tolerance. */
+#ifndef TESSERA_TILES_H
+#define TESSERA_TILES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "tessera/device.h"
+#include "tessera/soup.h"
+#include "tessera/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Weld tolerance. Zero-initialised: relative, 1e-6 of the bounding-box diagonal. */
+typedef struct tsr_weld_options {
+  double tolerance; /* > 0: the tolerance; 0: default (1e-6 relative) */
+  int absolute;     /* nonzero: tolerance is a length in scene units, else relative to the diagonal */
+  int exact;        /* nonzero: weld only bitwise-identical positions (tolerance ignored) */
+  int threads;      /* 0 = all cores */
+} tsr_weld_options;
+
+/* Flags in tsr_tiles.degenerate. */
+enum {
+  TSR_DEGENERATE_REPEATED = 1, /* two corners weld to the same vertex */
+  TSR_DEGENERATE_ZERO_AREA = 2 /* distinct corners but |e1 x e2| <= 1e-12 |e1| |e2| */
+};
+
+typedef struct tsr_tile_info {
+  uint32_t n_triangles;  /* every triangle of the tile, degenerate ones included */
+  uint32_t n_degenerate;
+  double area;           /* sum of non-degenerate triangle areas */
+  double centroid[3];    /* area-weighted centroid; vertex mean for a zero-area tile */
+  double bbox_min[3];    /* bounds of the tile's vertices */
+  double bbox_max[3];
+} tsr_tile_info;
+
+typedef struct tsr_tiles {
+  size_t n_triangles;        /* == soup->n_triangles */
+  size_t n_tiles;
+  uint32_t *tile_of_triangle;/* n_triangles */
+  size_t *tile_offsets;      /* n_tiles+1: tile k owns tile_triangles[tile_offsets[k] .. [k+1]) */
+  uint32_t *tile_triangles;  /* n_triangles, grouped by tile, ascending inside a tile */
+  uint32_t *weld_of_vertex;  /* soup->n_vertices: welded vertex id (ids are 0..n_welded-1) */
+  size_t n_welded_vertices;
+  uint8_t *degenerate;       /* n_triangles, TSR_DEGENERATE_* flags (0 = regular) */
+  size_t n_degenerate;
+  size_t n_degenerate_repeated;
+  size_t n_degenerate_zero_area;
+  double weld_tolerance;     /* the absolute tolerance used (0 for exact) */
+  double diagonal;           /* bounding-box diagonal of the soup */
+  tsr_tile_info *info;       /* n_tiles, filled by tsr_tiles_measure (NULL before) */
+  double time_weld_s, time_connect_s, time_measure_s; /* wall time per step */
+} tsr_tiles;
+
+/* Welds and splits the soup into tiles. `tiles` is overwritten (free it first if reused).
+ * Errors: TSR_ERR_EMPTY (no triangle, or every triangle degenerate — the message says how
+ * many), TSR_ERR_NONFINITE (bad tolerance), TSR_ERR_MEMORY. */
+tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options, tsr_tiles *tiles,
+                           tsr_error *err);
+
+/* Fills tiles->info: triangle counts and bounds on the host, area and centroid with the
+ * tile-sums kernel on an OpenCL device or its C reference (tile_sums.c) otherwise.
+ * Results agree between the two within 1e-12 relative (documented in docs/tolerances.md). */
+tsr_status tsr_tiles_measure(const tsr_soup *soup, tsr_tiles *tiles, tsr_device *device,
+                             tsr_error *err);
+
+void tsr_tiles_free(tsr_tiles *tiles);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

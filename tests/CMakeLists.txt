@@ -1,0 +1,40 @@
+# Tests: one executable per area. Each prints its random seed on failure; set
+# TESSERA_TEST_SEED to replay. Exit code 77 means "skipped" (e.g. ../shared absent).
+get_filename_component(TESSERA_SHARED_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+set(TESSERA_SHARED_DATA "${TESSERA_SHARED_DEFAULT}" CACHE PATH "real models and scenes (optional)")
+
+add_library(tsr_check STATIC check.c)
+target_include_directories(tsr_check PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tsr_check PUBLIC m)
+
+set(TSR_TEST_ENV
+  "TESSERA_SHARED_DATA=${TESSERA_SHARED_DATA}"
+  "TESSERA_SHARED_CACHE=${CMAKE_BINARY_DIR}/shared_cache"
+  "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl_cache"
+  "TESSERA_CL_CACHE=${CMAKE_BINARY_DIR}/cl_cache"
+  "TESSERA_BIN=$<TARGET_FILE:tessera>"
+  "TESSERA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# tsr_add_test(name source... [LIBS lib...])
+function(tsr_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "LIBS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
+  target_link_libraries(${name} PRIVATE tessera_core tsr_check ${T_LIBS})
+  add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 600)
+  endif()
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${TSR_TEST_ENV}" SKIP_RETURN_CODE 77 TIMEOUT ${T_TIMEOUT})
+endfunction()
+
+# tsr_add_script_test(name script) — shell tests that drive the tessera binary
+function(tsr_add_script_test name script)
+  add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${TSR_TEST_ENV}" SKIP_RETURN_CODE 77 TIMEOUT 900)
+endfunction()
+
+file(GLOB tsr_test_lists RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${tsr_test_lists})
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${f})
+endforeach()
