@@ -18,14 +18,20 @@
 /* ---- embedded kernel sources -------------------------------------------------------- */
 extern const char tsr_src_tsr_common_h[];
 extern const char tsr_src_tile_sums_cl[];
+extern const char tsr_src_tsr_quadrature_h[];
+extern const char tsr_src_tsr_monomials_h[];
+extern const char tsr_src_moments_cl[];
+extern const char tsr_src_tsr_moments_cpu_h[];
 
 typedef struct {
   const char *name;
-  const char *sources[4];
+  const char *sources[8];
 } program_def;
 
 static const program_def kPrograms[] = {
     {"tile_sums", {tsr_src_tsr_common_h, tsr_src_tile_sums_cl, NULL}},
+    {"moments",
+     {tsr_src_tsr_common_h, tsr_src_tsr_quadrature_h, tsr_src_tsr_monomials_h, tsr_src_tsr_moments_cpu_h, tsr_src_moments_cl, NULL}},
 };
 
 const char *tsr_cl_error_name(cl_int code) {
@@ -314,7 +320,9 @@ static void store_cached(tsr_cl *cl, cl_program prog, const char *path) {
 
 tsr_status tsr_cl_program(tsr_cl *cl, const char *name, const char *extra, cl_program *out, tsr_error *err) {
   char options[512];
-  snprintf(options, sizeof options, "-cl-std=CL1.2 -DTSR_OPENCL=1 -DTSR_VW=%d %s", cl->vector_width, extra ? extra : "");
+  const char *env_opts = getenv("TESSERA_CL_OPTIONS"); /* for experiments: appended to every build */
+  snprintf(options, sizeof options, "-cl-std=CL1.2 -DTSR_OPENCL=1 -DTSR_VW=%d %s %s", cl->vector_width, extra ? extra : "",
+           env_opts ? env_opts : "");
   char key[800];
   snprintf(key, sizeof key, "%s|%s", name, options);
   for (int i = 0; i < cl->n_programs; ++i)
@@ -328,7 +336,7 @@ tsr_status tsr_cl_program(tsr_cl *cl, const char *name, const char *extra, cl_pr
     if (!strcmp(kPrograms[i].name, name)) def = &kPrograms[i];
   if (!def) return tsr_error_set(err, TSR_ERR_ARGUMENT, "no OpenCL program named '%s'", name);
   cl_uint nsrc = 0;
-  while (nsrc < 4 && def->sources[nsrc]) ++nsrc;
+  while (nsrc < 8 && def->sources[nsrc]) ++nsrc;
 
   uint64_t h = 0xcbf29ce484222325ull;
   for (cl_uint i = 0; i < nsrc; ++i) h = fnv1a(h, def->sources[i]);

@@ -1,2 +1,36 @@
-/* placeholder until the CLI lands */
-int main(void) { return 0; }
+/* The tessera command line: one sub-command per job. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+static void usage(FILE *fp) {
+  fprintf(fp,
+          "tessera %s — recovers tiles, symmetries and instances from a 3D polygon soup\n"
+          "usage: tessera COMMAND [args]   (tessera COMMAND --help for details)\n"
+          "  tiles IN --json OUT.json   split into tiles (edge-connected triangle sets)\n"
+          "  devices                    list OpenCL devices\n"
+          "  version                    print the version\n",
+          TESSERA_VERSION_STRING);
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) {
+    usage(stderr);
+    return CLI_USAGE;
+  }
+  const char *cmd = argv[1];
+  if (!strcmp(cmd, "tiles")) return cmd_tiles(argc - 2, argv + 2);
+  if (!strcmp(cmd, "devices")) return cmd_devices(argc - 2, argv + 2);
+  if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
+    printf("tessera %s\n", TESSERA_VERSION_STRING);
+    return CLI_OK;
+  }
+  if (!strcmp(cmd, "help") || !strcmp(cmd, "-h") || !strcmp(cmd, "--help")) {
+    usage(stdout);
+    return CLI_OK;
+  }
+  cli_error("unknown command '%s'", cmd);
+  usage(stderr);
+  return CLI_USAGE;
+}

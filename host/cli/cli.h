@@ -1,0 +1,40 @@
+/* Shared pieces of the tessera command line (internal). */
+#ifndef TSR_CLI_H
+#define TSR_CLI_H
+
+#include <stdio.h>
+
+#include "tessera/tessera.h"
+
+/* Options most commands accept. */
+typedef struct cli_options {
+  const char *input;
+  tsr_device_options device;
+  tsr_weld_options weld;
+  tsr_load_options load;
+  int quiet, verbose;
+} cli_options;
+
+/* Exit codes: 0 success, 1 failure on the input or while processing, 2 usage error. */
+enum { CLI_OK = 0, CLI_FAIL = 1, CLI_USAGE = 2 };
+
+/* Tries to consume argv[*i] (and its value) as a common option. Returns 1 when consumed,
+ * 0 when the option is not a common one, -1 after printing a usage error. */
+int cli_common_option(int argc, char **argv, int *i, cli_options *o);
+/* The help text for the common options. */
+extern const char *const cli_common_help;
+
+void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+int cli_fail(const tsr_error *e); /* prints "tessera: <message>", returns CLI_FAIL */
+
+/* Loads o->input into soup; prints progress when verbose. */
+int cli_load(const cli_options *o, tsr_soup *soup, double *seconds);
+/* Opens the device the options ask for. */
+int cli_open_device(const cli_options *o, tsr_device **dev);
+/* Prints to stderr when verbose. */
+void cli_verbose(const cli_options *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+int cmd_tiles(int argc, char **argv);
+int cmd_devices(int argc, char **argv);
+
+#endif

@@ -1,0 +1,148 @@
+/* Common options, loading and error reporting of the tessera command line. */
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "util.h"
+
+const char *const cli_common_help =
+    "  --device auto|cpu|opencl   where kernels run (default auto: OpenCL if a fp64 device exists)\n"
+    "  --cl-device SEL            OpenCL device: P:D, flat index, or name substring (env TESSERA_CL_DEVICE)\n"
+    "  --no-cl-cache              do not read or write cached OpenCL program binaries\n"
+    "  --threads N                CPU threads (default: all cores)\n"
+    "  --weld-tolerance T         weld tolerance, relative to the bounding-box diagonal (default 1e-6)\n"
+    "  --weld-absolute T          weld tolerance as a length in scene units\n"
+    "  --weld-exact               weld bitwise-identical positions only\n"
+    "  --loader auto|native|assimp  scene reader (default auto: native OBJ/PLY/STL/OFF, Assimp otherwise)\n"
+    "  --quiet, --verbose         less or more on stderr\n";
+
+void cli_error(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  fputs("tessera: ", stderr);
+  vfprintf(stderr, fmt, ap);
+  fputc('\n', stderr);
+  va_end(ap);
+}
+
+int cli_fail(const tsr_error *e) {
+  cli_error("%s", e->message);
+  return CLI_FAIL;
+}
+
+void cli_verbose(const cli_options *o, const char *fmt, ...) {
+  if (!o->verbose) return;
+  va_list ap;
+  va_start(ap, fmt);
+  fputs("tessera: ", stderr);
+  vfprintf(stderr, fmt, ap);
+  fputc('\n', stderr);
+  va_end(ap);
+}
+
+static int parse_double(const char *opt, const char *s, double *out) {
+  char *end = NULL;
+  double v = strtod(s, &end);
+  if (!s[0] || *end || !(v >= 0) || v != v || v > 1e300) {
+    cli_error("%s expects a non-negative number, got '%s'", opt, s);
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+int cli_common_option(int argc, char **argv, int *i, cli_options *o) {
+  const char *a = argv[*i];
+  const char *v = (*i + 1 < argc) ? argv[*i + 1] : NULL;
+#define NEED_VALUE()                                  \
+  do {                                                \
+    if (!v) {                                         \
+      cli_error("option %s needs a value", a);        \
+      return -1;                                      \
+    }                                                 \
+    ++*i;                                             \
+  } while (0)
+  if (!strcmp(a, "--device")) {
+    NEED_VALUE();
+    if (!strcmp(v, "auto")) o->device.kind = TSR_DEVICE_AUTO;
+    else if (!strcmp(v, "cpu")) o->device.kind = TSR_DEVICE_CPU;
+    else if (!strcmp(v, "opencl")) o->device.kind = TSR_DEVICE_OPENCL;
+    else {
+      cli_error("--device expects auto, cpu or opencl, got '%s'", v);
+      return -1;
+    }
+    return 1;
+  }
+  if (!strcmp(a, "--cl-device")) {
+    NEED_VALUE();
+    o->device.selector = v;
+    if (o->device.kind == TSR_DEVICE_AUTO) o->device.kind = TSR_DEVICE_OPENCL;
+    return 1;
+  }
+  if (!strcmp(a, "--no-cl-cache")) {
+    o->device.no_cache = 1;
+    return 1;
+  }
+  if (!strcmp(a, "--threads")) {
+    NEED_VALUE();
+    char *end;
+    long n = strtol(v, &end, 10);
+    if (*end || n < 1 || n > 4096) {
+      cli_error("--threads expects a count from 1 to 4096, got '%s'", v);
+      return -1;
+    }
+    o->device.threads = o->weld.threads = o->load.threads = (int)n;
+    return 1;
+  }
+  if (!strcmp(a, "--weld-tolerance") || !strcmp(a, "--weld-absolute")) {
+    NEED_VALUE();
+    if (parse_double(a, v, &o->weld.tolerance)) return -1;
+    o->weld.absolute = !strcmp(a, "--weld-absolute");
+    if (o->weld.tolerance == 0) o->weld.exact = 1;
+    return 1;
+  }
+  if (!strcmp(a, "--weld-exact")) {
+    o->weld.exact = 1;
+    return 1;
+  }
+  if (!strcmp(a, "--loader")) {
+    NEED_VALUE();
+    if (!strcmp(v, "auto")) o->load.loader = TSR_LOADER_AUTO;
+    else if (!strcmp(v, "native")) o->load.loader = TSR_LOADER_NATIVE;
+    else if (!strcmp(v, "assimp")) o->load.loader = TSR_LOADER_ASSIMP;
+    else {
+      cli_error("--loader expects auto, native or assimp, got '%s'", v);
+      return -1;
+    }
+    return 1;
+  }
+  if (!strcmp(a, "--quiet")) {
+    o->quiet = 1, o->verbose = 0;
+    return 1;
+  }
+  if (!strcmp(a, "--verbose")) {
+    o->verbose = 1, o->quiet = 0;
+    o->device.verbose = 1;
+    return 1;
+  }
+#undef NEED_VALUE
+  return 0;
+}
+
+int cli_load(const cli_options *o, tsr_soup *soup, double *seconds) {
+  tsr_error e;
+  double t0 = tsr_now();
+  if (tsr_soup_load(soup, o->input, &o->load, &e)) return cli_fail(&e);
+  *seconds = tsr_now() - t0;
+  cli_verbose(o, "loaded %s: %zu triangles, %zu vertices, %zu meshes in %.3f s", o->input, soup->n_triangles,
+              soup->n_vertices, soup->n_meshes, *seconds);
+  return CLI_OK;
+}
+
+int cli_open_device(const cli_options *o, tsr_device **dev) {
+  tsr_error e;
+  if (tsr_device_open(&o->device, dev, &e)) return cli_fail(&e);
+  cli_verbose(o, "device: %s", tsr_device_description(*dev));
+  return CLI_OK;
+}

@@ -1,0 +1,6 @@
+tsr_add_test(test_sh test_sh.c)
+tsr_add_test(test_quadrature test_quadrature.c)
+if(TARGET tessera_gen)
+  tsr_add_test(test_moments test_moments.c LIBS tessera_gen)
+endif()
+tsr_add_test(test_kernel_moments test_kernel_moments.c)
