@@ -107,8 +107,8 @@ int tsr_test_shared(const char *rel, char *out, size_t size) {
   snprintf(dst, sizeof dst, "%s/%.*s", cache, (int)(strlen(base) - 3), base);
   if (stat(dst, &st) != 0) {
     char tmp[4200], cmd[16384];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%d", dst, (int)getpid());
-    snprintf(cmd, sizeof cmd, "xz -dc '%s' > '%s' && mv '%s' '%s'", xz, tmp, tmp, dst);
+    snprintf(tmp, sizeof tmp, "%.4000s.tmp.%d", dst, (int)getpid());
+    snprintf(cmd, sizeof cmd, "xz -dc '%.4000s' > '%.4100s' && mv '%.4100s' '%.4000s'", xz, tmp, tmp, dst);
     if (system(cmd) != 0) {
       fprintf(stderr, "cannot decompress %s (is xz-utils installed?)\n", xz);
       return -1;

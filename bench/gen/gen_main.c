@@ -1,0 +1,268 @@
+/* tessera-gen: command-line front end of the shape and scene generator (see tsr_gen.h).
+ *
+ *   tessera-gen scene OUT.ply [--triangles N] [--shapes K] [--mirrored F] [--remeshed F]
+ *                             [--near-miss N] [--seed S] [--obj] [--stl] [--soup] [--quiet]
+ *   tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]
+ *                             [--remesh K] [--bump F] [--scale F]
+ *   tessera-gen assembly NAME OUT.ply
+ *   tessera-gen list
+ *
+ * Errors are one line on stderr and a non-zero exit status (2 for bad usage, 1 for failures). */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tsr_gen.h"
+#include "util.h"
+
+static int usage_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static int usage_error(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  fprintf(stderr, "tessera-gen: ");
+  vfprintf(stderr, fmt, ap);
+  fprintf(stderr, "\n");
+  va_end(ap);
+  return 2;
+}
+
+static void print_usage(FILE *fp) {
+  fprintf(fp,
+          "usage:\n"
+          "  tessera-gen scene OUT.ply [--triangles N] [--shapes K] [--mirrored F] [--remeshed F]\n"
+          "                            [--near-miss N] [--seed S] [--obj] [--stl] [--soup] [--quiet]\n"
+          "      defaults: 100000 triangles, 8 shapes, 0.25 mirrored, 0.1 re-meshed, 4 near misses,\n"
+          "      seed 1, indexed vertices. Also writes OUT.truth.bin and OUT.truth.json.\n"
+          "  tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]\n"
+          "                            [--remesh K] [--bump F] [--scale F]\n"
+          "  tessera-gen assembly NAME OUT.ply      (pliers, three_spheres, icosahedral)\n"
+          "  tessera-gen list\n");
+}
+
+/* Strict number parsing: the whole argument must be a finite number in [lo, hi]. */
+static int parse_double(const char *s, double lo, double hi, double *out) {
+  if (!s || !*s) return -1;
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (errno || *end || !isfinite(v) || v < lo || v > hi) return -1;
+  *out = v;
+  return 0;
+}
+
+/* An integer, also accepted in exponent form such as 1e7 or 1.27e7 when that is an integer. */
+static int parse_count(const char *s, double lo, double hi, double *out) {
+  double v;
+  if (parse_double(s, lo, hi, &v) || v != floor(v)) return -1;
+  *out = v;
+  return 0;
+}
+
+static int parse_seed(const char *s, uint64_t *out) {
+  if (!s || !*s || *s == '-') return -1;
+  char *end;
+  errno = 0;
+  unsigned long long v = strtoull(s, &end, 0);
+  if (errno || *end) return -1;
+  *out = (uint64_t)v;
+  return 0;
+}
+
+static int cmd_list(void) {
+  printf("shapes (tessera-gen shape NAME OUT.ply ...):\n");
+  for (size_t i = 0; i < tsr_gen_catalog_size(); ++i)
+    printf("  %-20s %s\n", tsr_gen_catalog_name(i), tsr_gen_catalog_help(i));
+  printf("assemblies (tessera-gen assembly NAME OUT.ply):\n");
+  printf("  %-20s head C2 + two mirror-symmetric handles; whole C2 (2)\n", "pliers");
+  printf("  %-20s three geodesic spheres at 120 degrees; whole D3h (12)\n", "three_spheres");
+  printf("  %-20s twelve C20v cones on the icosahedron's vertices; whole Ih (120)\n", "icosahedral");
+  return 0;
+}
+
+static int cmd_scene(int argc, char **argv) {
+  if (argc < 1) return usage_error("%s", "scene: missing OUT.ply");
+  const char *out = argv[0];
+  if (out[0] == '-') return usage_error("scene: expected OUT.ply, got option '%s'", out);
+  tsr_gen_scene_options o;
+  tsr_gen_scene_options_default(&o);
+  unsigned flags = 0;
+  int quiet = 0;
+  for (int i = 1; i < argc; ++i) {
+    const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+    double d;
+    if (!strcmp(a, "--obj")) flags |= TSR_GEN_WRITE_OBJ;
+    else if (!strcmp(a, "--stl")) flags |= TSR_GEN_WRITE_STL;
+    else if (!strcmp(a, "--soup")) o.soup = 1;
+    else if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--triangles")) {
+      if (parse_count(v, 1, 7e8, &d)) return usage_error("--triangles: expected an integer in [1, 7e8], got '%s'", v ? v : "");
+      o.target_triangles = (size_t)d, ++i;
+    } else if (!strcmp(a, "--shapes")) {
+      if (parse_count(v, 1, 1024, &d)) return usage_error("--shapes: expected an integer in [1, 1024], got '%s'", v ? v : "");
+      o.n_shapes = (int)d, ++i;
+    } else if (!strcmp(a, "--mirrored")) {
+      if (parse_double(v, 0, 1, &d)) return usage_error("--mirrored: expected a fraction in [0, 1], got '%s'", v ? v : "");
+      o.mirrored_fraction = d, ++i;
+    } else if (!strcmp(a, "--remeshed")) {
+      if (parse_double(v, 0, 1, &d)) return usage_error("--remeshed: expected a fraction in [0, 1], got '%s'", v ? v : "");
+      o.remeshed_fraction = d, ++i;
+    } else if (!strcmp(a, "--near-miss")) {
+      if (parse_count(v, 0, 1000000, &d)) return usage_error("--near-miss: expected an integer in [0, 1000000], got '%s'", v ? v : "");
+      o.n_near_miss = (int)d, ++i;
+    } else if (!strcmp(a, "--seed")) {
+      if (parse_seed(v, &o.seed)) return usage_error("--seed: expected an unsigned 64-bit integer, got '%s'", v ? v : "");
+      ++i;
+    } else
+      return usage_error("scene: unknown option '%s'", a);
+  }
+  double t0 = tsr_now();
+  tsr_gen_scene s;
+  int rc = tsr_gen_scene_build(&o, &s);
+  if (rc) {
+    fprintf(stderr, "tessera-gen: scene: %s\n", tsr_gen_strerror(rc));
+    return 1;
+  }
+  double t1 = tsr_now();
+  tsr_error err;
+  tsr_error_clear(&err);
+  tsr_status st = tsr_gen_scene_write(&s, out, flags, &err);
+  double t2 = tsr_now();
+  if (st) {
+    fprintf(stderr, "tessera-gen: %s\n", err.message);
+    tsr_gen_scene_free(&s);
+    return 1;
+  }
+  if (!quiet)
+    printf("%s: %zu triangles, %zu vertices, %zu copies (%zu mirrored, %zu re-meshed, %zu near misses), "
+           "%zu shapes, %zu distinct meshes; build %.2f s, write %.2f s, peak RSS %.0f MB\n",
+           out, s.n_triangles, s.n_vertices, s.n_copies, s.n_mirrored, s.n_remeshed, s.n_near_miss, s.n_shapes,
+           s.n_distinct_meshes, t1 - t0, t2 - t1, (double)tsr_peak_rss() / 1048576.0);
+  tsr_gen_scene_free(&s);
+  return 0;
+}
+
+static int cmd_shape(int argc, char **argv) {
+  if (argc < 2) return usage_error("%s", "shape: expected NAME OUT.ply");
+  const char *name = argv[0], *out = argv[1];
+  tsr_gen_shape_params p;
+  tsr_gen_shape_params_default(&p);
+  double remesh = 0, bump = 0, scale = 0, d;
+  for (int i = 2; i < argc; i += 2) { /* every shape option takes a value */
+    const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+    if (!strcmp(a, "--n")) {
+      if (parse_count(v, 2, 9999, &d)) return usage_error("--n: expected an integer in [2, 9999], got '%s'", v ? v : "");
+      p.n = (int)d;
+    } else if (!strcmp(a, "--segments")) {
+      if (parse_count(v, 3, 9999, &d)) return usage_error("--segments: expected an integer in [3, 9999], got '%s'", v ? v : "");
+      p.segments = (int)d;
+    } else if (!strcmp(a, "--rings")) {
+      if (parse_count(v, 3, 9999, &d)) return usage_error("--rings: expected an integer in [3, 9999], got '%s'", v ? v : "");
+      p.rings = (int)d;
+    } else if (!strcmp(a, "--level")) {
+      if (parse_count(v, 0, 8, &d)) return usage_error("--level: expected an integer in [0, 8], got '%s'", v ? v : "");
+      p.level = (int)d;
+    } else if (!strcmp(a, "--seed")) {
+      if (parse_seed(v, &p.seed)) return usage_error("--seed: expected an unsigned 64-bit integer, got '%s'", v ? v : "");
+    } else if (!strcmp(a, "--remesh")) {
+      if (parse_count(v, 0, 1e8, &remesh)) return usage_error("--remesh: expected a split count in [0, 1e8], got '%s'", v ? v : "");
+    } else if (!strcmp(a, "--bump")) {
+      if (parse_double(v, 1e-9, 0.1, &bump)) return usage_error("--bump: expected a height fraction in (0, 0.1], got '%s'", v ? v : "");
+    } else if (!strcmp(a, "--scale")) {
+      if (parse_double(v, 1e-6, 1e6, &scale)) return usage_error("--scale: expected a factor in [1e-6, 1e6], got '%s'", v ? v : "");
+    } else
+      return usage_error("shape: unknown option '%s'", a);
+  }
+  tsr_gen_mesh m;
+  tsr_gen_shape_info info;
+  int known = 0;
+  for (size_t i = 0; i < tsr_gen_catalog_size() && !known; ++i) known = !strcmp(tsr_gen_catalog_name(i), name);
+  if (!known) return usage_error("shape: unknown shape '%s'; 'tessera-gen list' shows the shapes", name);
+  int rc = tsr_gen_shape_by_name(name, &p, &m, &info);
+  if (rc == TSR_GEN_EARG)
+    return usage_error("shape %s: a parameter is out of range or not one this shape takes; 'tessera-gen list' shows them", name);
+  if (rc) {
+    fprintf(stderr, "tessera-gen: shape %s: %s\n", name, tsr_gen_strerror(rc));
+    return 1;
+  }
+  char variant[64] = "original";
+  if (remesh > 0 || bump > 0 || scale > 0) {
+    snprintf(variant, sizeof variant, "%s%s%s", remesh > 0 ? "+remeshed" : "", bump > 0 ? "+bump" : "", scale > 0 ? "+scaled" : "");
+    memmove(variant, variant + 1, strlen(variant)); /* drop the leading '+' */
+  }
+  if (remesh > 0) rc = tsr_gen_remesh(&m, p.seed, (size_t)remesh);
+  if (!rc && bump > 0) rc = tsr_gen_bump(&m, p.seed, bump, 0.15);
+  if (!rc && scale > 0) rc = tsr_gen_scale(&m, scale);
+  if (rc) {
+    fprintf(stderr, "tessera-gen: shape %s: %s\n", name, tsr_gen_strerror(rc));
+    tsr_gen_mesh_free(&m);
+    return 1;
+  }
+  char comment[160];
+  snprintf(comment, sizeof comment, "tessera-gen shape %s (%s) group %s order %d", info.name, variant,
+           info.symmetry.name, info.symmetry.order);
+  tsr_error err;
+  tsr_error_clear(&err);
+  tsr_status st = tsr_gen_mesh_write_ply(&m, out, comment, &err);
+  if (st) {
+    fprintf(stderr, "tessera-gen: %s\n", err.message);
+    tsr_gen_mesh_free(&m);
+    return 1;
+  }
+  /* A modified mesh no longer has the base shape's mesh symmetry: say whose group it is. */
+  printf("%s: %s (%s), %zu vertices, %zu triangles, %sgroup %s (order %d)", out, info.name, variant, m.n_vertices,
+         m.n_triangles, strcmp(variant, "original") ? "base shape's " : "", info.symmetry.name, info.symmetry.order);
+  if (info.round_group[0]) printf(", %s beyond facet error %.6g", info.round_group, info.facet_error);
+  if (info.asymmetry > 0) printf(", asymmetry %.4g", info.asymmetry);
+  printf("\n");
+  tsr_gen_mesh_free(&m);
+  return 0;
+}
+
+static int cmd_assembly(int argc, char **argv) {
+  if (argc != 2) return usage_error("%s", "assembly: expected NAME OUT.ply");
+  tsr_gen_assembly a;
+  int rc = tsr_gen_assembly_by_name(argv[0], &a);
+  if (rc == TSR_GEN_EARG) return usage_error("assembly: unknown assembly '%s'; 'tessera-gen list' shows them", argv[0]);
+  if (rc) {
+    fprintf(stderr, "tessera-gen: assembly %s: %s\n", argv[0], tsr_gen_strerror(rc));
+    return 1;
+  }
+  tsr_gen_mesh all = {0};
+  for (size_t i = 0; i < a.n_parts && !rc; ++i) rc = tsr_gen_mesh_append(&all, &a.parts[i]);
+  if (rc) {
+    fprintf(stderr, "tessera-gen: assembly %s: %s\n", argv[0], tsr_gen_strerror(rc));
+    tsr_gen_mesh_free(&all);
+    tsr_gen_assembly_free(&a);
+    return 1;
+  }
+  char comment[128];
+  snprintf(comment, sizeof comment, "tessera-gen assembly %s: %zu parts, group %s order %d", a.name, a.n_parts,
+           a.symmetry.name, a.symmetry.order);
+  tsr_error err;
+  tsr_error_clear(&err);
+  tsr_status st = tsr_gen_mesh_write_ply(&all, argv[1], comment, &err);
+  if (st) fprintf(stderr, "tessera-gen: %s\n", err.message);
+  else
+    printf("%s: %s, %zu parts, %zu triangles, group %s (order %d)\n", argv[1], a.name, a.n_parts, all.n_triangles,
+           a.symmetry.name, a.symmetry.order);
+  tsr_gen_mesh_free(&all);
+  tsr_gen_assembly_free(&a);
+  return st ? 1 : 0;
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) return usage_error("%s", "missing command: scene, shape, assembly, list or help");
+  const char *cmd = argv[1];
+  if (!strcmp(cmd, "scene")) return cmd_scene(argc - 2, argv + 2);
+  if (!strcmp(cmd, "shape")) return cmd_shape(argc - 2, argv + 2);
+  if (!strcmp(cmd, "assembly")) return cmd_assembly(argc - 2, argv + 2);
+  if (!strcmp(cmd, "list")) return argc == 2 ? cmd_list() : usage_error("%s", "list: takes no arguments");
+  if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
+    print_usage(stdout);
+    return 0;
+  }
+  return usage_error("unknown command '%s'", cmd);
+}
