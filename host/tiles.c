@@ -40,6 +40,62 @@ static inline void cuf_union(uint32_t *parent, uint32_t a, uint32_t b) {
   }
 }
 
+/* k-th smallest of a[0..n) (quickselect; reorders a). */
+static double select_kth(double *a, size_t n, size_t k) {
+  size_t lo = 0, hi = n - 1;
+  while (lo < hi) {
+    double pivot = a[lo + (hi - lo) / 2];
+    size_t i = lo, j = hi;
+    while (i <= j) {
+      while (a[i] < pivot) ++i;
+      while (a[j] > pivot) --j;
+      if (i <= j) {
+        double t = a[i];
+        a[i] = a[j], a[j] = t;
+        ++i;
+        if (j == 0) break;
+        --j;
+      }
+    }
+    if (k <= j)
+      hi = j;
+    else if (k >= i)
+      lo = i;
+    else
+      break;
+  }
+  return a[k];
+}
+
+/* The default weld tolerance: 1e-6 of the diagonal, but never more than a tenth of the
+ * shortest edge of the 1 % shortest-edged triangles. Large scenes often hold details below
+ * 1e-6 of their diagonal (the Conference room has edges of 1.5e-3 in a 3270 diagonal), and a
+ * fixed fraction would weld them away; duplicated vertices are identical or differ by
+ * rounding, far below any edge. */
+static double default_tolerance(const tsr_soup *soup, double diag, int threads) {
+  size_t nt = soup->n_triangles, n = 0;
+  double *shortest = tsr_alloc_array(nt, sizeof(double));
+  double tol = 1e-6 * diag;
+  if (!shortest) return tol;
+  for (size_t t = 0; t < nt; ++t) {
+    const uint32_t *tri = soup->triangles + 3 * t;
+    double m = INFINITY;
+    for (int e = 0; e < 3; ++e) {
+      const double *a = soup->positions + 3 * (size_t)tri[e], *b = soup->positions + 3 * (size_t)tri[(e + 1) % 3];
+      double d2 = tsr_sq(a[0] - b[0]) + tsr_sq(a[1] - b[1]) + tsr_sq(a[2] - b[2]);
+      if (d2 > 0 && d2 < m) m = d2;
+    }
+    if (isfinite(m)) shortest[n++] = m;
+  }
+  (void)threads;
+  if (n) {
+    double q = sqrt(select_kth(shortest, n, n / 100));
+    if (0.1 * q < tol) tol = 0.1 * q;
+  }
+  free(shortest);
+  return tol;
+}
+
 static int is_zero_area(const double *p0, const double *p1, const double *p2) {
   double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
   double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
@@ -116,8 +172,10 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
   double diag = sqrt(tsr_sq(mx[0] - mn[0]) + tsr_sq(mx[1] - mn[1]) + tsr_sq(mx[2] - mn[2]));
   double tol = 0.0;
   if (!opt.exact) {
-    double given = opt.tolerance > 0 ? opt.tolerance : 1e-6;
-    tol = opt.absolute ? given : given * diag;
+    if (opt.tolerance > 0)
+      tol = opt.absolute ? opt.tolerance : opt.tolerance * diag;
+    else
+      tol = default_tolerance(soup, diag, threads);
   }
   tiles->weld_tolerance = tol;
   tiles->diagonal = diag;

@@ -100,6 +100,27 @@ static void test_tolerance(void) {
       tsr_tiles_free(&t);
       tsr_soup_free(&b.soup);
     }
+  /* the default never welds beyond a tenth of the (1st-percentile) shortest edge: a scene of
+   * diagonal ~14 made of triangles with 1e-7 edges gets tolerance 1e-8, not 1.4e-5 */
+  {
+    builder b = {0};
+    add_free_triangle(&b, (double[]){10, 10, 0, 11, 10, 0, 10, 11, 0});
+    for (int i = 0; i < 200; ++i) {
+      double x = 0.01 * i, h = 1e-7;
+      add_free_triangle(&b, (double[]){x, 0, 0, x + h, 0, 0, x, h, 0});
+      /* a neighbour sharing the edge up to 0.3e-8 (welds) or 3e-8 (does not) */
+      double off = (i & 1) ? 3e-8 : 0.3e-8;
+      add_free_triangle(&b, (double[]){x + h + off, 0, 0, x + h, h, 0, x, h + off, 0});
+    }
+    tsr_tiles t;
+    tsr_error e;
+    CHECK(tsr_tiles_build(&b.soup, NULL, &t, &e) == TSR_OK, "build: %s", e.message);
+    CHECK(tsr_close(t.weld_tolerance, 1e-8, 0, 1e-6), "default tolerance %.3g, expected 1e-8 (a tenth of the shortest edges)",
+          t.weld_tolerance);
+    CHECK(t.n_tiles == 1 + 100 + 200, "expected 301 tiles (100 welded pairs), got %zu", t.n_tiles);
+    tsr_tiles_free(&t);
+    tsr_soup_free(&b.soup);
+  }
   /* exact welding: a 1e-12 offset keeps the vertices apart */
   builder b = {0};
   add_free_triangle(&b, (double[]){0, 0, 0, 1, 0, 0, 0, 1, 0});

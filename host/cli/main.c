@@ -9,6 +9,7 @@ static void usage(FILE *fp) {
           "tessera %s — recovers tiles, symmetries and instances from a 3D polygon soup\n"
           "usage: tessera COMMAND [args]   (tessera COMMAND --help for details)\n"
           "  tiles IN --json OUT.json   split into tiles (edge-connected triangle sets)\n"
+          "  moments IN --json OUT.json spherical-harmonic coefficients of the generalized moments\n"
           "  devices                    list OpenCL devices\n"
           "  version                    print the version\n",
           TESSERA_VERSION_STRING);
@@ -22,6 +23,7 @@ int main(int argc, char **argv) {
   const char *cmd = argv[1];
   if (!strcmp(cmd, "tiles")) return cmd_tiles(argc - 2, argv + 2);
   if (!strcmp(cmd, "devices")) return cmd_devices(argc - 2, argv + 2);
+  if (!strcmp(cmd, "moments")) return cmd_moments(argc - 2, argv + 2);
   if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
     printf("tessera %s\n", TESSERA_VERSION_STRING);
     return CLI_OK;

@@ -25,9 +25,11 @@
 extern "C" {
 #endif
 
-/* Weld tolerance. Zero-initialised: relative, 1e-6 of the bounding-box diagonal. */
+/* Weld tolerance. Zero-initialised: the default, 1e-6 of the bounding-box diagonal but never
+ * more than 1/10 of the 1st-percentile shortest triangle edge (details of large scenes can be
+ * smaller than 1e-6 of their diagonal; duplicated vertices differ by rounding at most). */
 typedef struct tsr_weld_options {
-  double tolerance; /* > 0: the tolerance; 0: default (1e-6 relative) */
+  double tolerance; /* > 0: the tolerance as given; 0: the default above */
   int absolute;     /* nonzero: tolerance is a length in scene units, else relative to the diagonal */
   int exact;        /* nonzero: weld only bitwise-identical positions (tolerance ignored) */
   int threads;      /* 0 = all cores */
