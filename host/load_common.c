@@ -11,6 +11,7 @@ int tsr_tri_sink_reserve(tsr_tri_sink *s, size_t more) {
   if (more > SIZE_MAX - s->n_triangles) return -1;
   size_t need = s->n_triangles + more;
   if (need <= s->capacity) return 0;
+  if (s->borrowed) return -1;
   size_t cap = s->capacity ? s->capacity : 256;
   while (cap < need) {
     if (cap > SIZE_MAX / 2) return -1;
@@ -78,8 +79,10 @@ int tsr_tri_sink_resolve(tsr_tri_sink *s, const double *positions) {
 }
 
 void tsr_tri_sink_free(tsr_tri_sink *s) {
-  free(s->triangles);
-  free(s->face_index);
+  if (!s->borrowed) {
+    free(s->triangles);
+    free(s->face_index);
+  }
   free(s->pending);
   free(s->pending_corners);
   tsr_triangulator_free(&s->triangulator);

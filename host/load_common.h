@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 #include "loaders.h"
+#include "numparse.h"
 #include "triangulate.h"
 
 /* A polygon whose triangulation waits for the vertex positions (OBJ chunks parsed in
@@ -31,9 +32,12 @@ typedef struct tsr_tri_sink {
   size_t n_polygons;           /* faces with more than 3 corners */
   size_t n_skipped_primitives; /* faces with fewer than 3 corners, points, lines */
   tsr_triangulator triangulator;
+  int borrowed; /* triangles/face_index point into a caller's array of exactly `capacity`
+                   triangles: never grown, never freed */
 } tsr_tri_sink;
 
-/* Ensures room for `more` triangles. 0, or -1 on OOM/overflow. */
+/* Ensures room for `more` triangles. 0, or -1 on OOM/overflow (or, borrowed, when they do
+ * not fit). */
 int tsr_tri_sink_reserve(tsr_tri_sink *s, size_t more);
 
 static inline int tsr_tri_sink_triangle(tsr_tri_sink *s, uint32_t a, uint32_t b, uint32_t c, uint32_t face) {
@@ -63,6 +67,10 @@ void tsr_tri_sink_move_to_soup(tsr_tri_sink *s, tsr_soup *out);
  * when reporting an error, so the hot loops never track lines. */
 size_t tsr_line_of_offset(const char *data, size_t offset);
 
+/* Where "the file ends" is reported in a text file: its last byte, so the message names the
+ * last line rather than the empty one after the final newline. */
+static inline const char *tsr_eof_position(const char *data, const char *end) { return end > data ? end - 1 : end; }
+
 /* "PATH:LINE: what" for text formats (line computed from the byte offset). */
 tsr_status tsr_text_error(tsr_error *err, tsr_status status, const char *path, const char *data, size_t offset,
                           const char *fmt, ...)
@@ -84,6 +92,13 @@ tsr_status tsr_binary_error(tsr_error *err, tsr_status status, const char *path,
 static inline int tsr_is_binary_byte(char ch) {
   unsigned char c = (unsigned char)ch;
   return (c < 0x20 && c != '\t' && c != '\n' && c != '\r' && c != '\f' && c != '\v') || c == 0x7f;
+}
+
+/* tsr_parse_double that refuses to start at white space: its strtod fallback would skip
+ * blanks and even newlines, silently taking a number from the next line. */
+static inline const char *tsr_parse_number(const char *p, const char *end, double *out) {
+  if (p >= end || tsr_is_blank(*p) || *p == '\n') return NULL;
+  return tsr_parse_double(p, end, out);
 }
 
 /* Writes a printable rendering of at most `max` bytes of a token into buf (for messages). */

@@ -13,7 +13,9 @@ set(TSR_TEST_ENV
   "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl_cache"
   "TESSERA_CL_CACHE=${CMAKE_BINARY_DIR}/cl_cache"
   "TESSERA_BIN=$<TARGET_FILE:tessera>"
-  "TESSERA_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  "TESSERA_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
+  "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 
 # tsr_add_test(name source... [LIBS lib...])
 function(tsr_add_test name)
