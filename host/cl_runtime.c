@@ -22,6 +22,7 @@ extern const char tsr_src_tsr_quadrature_h[];
 extern const char tsr_src_tsr_monomials_h[];
 extern const char tsr_src_moments_cl[];
 extern const char tsr_src_tsr_moments_cpu_h[];
+extern const char tsr_src_distance_cl[];
 
 typedef struct {
   const char *name;
@@ -32,6 +33,7 @@ static const program_def kPrograms[] = {
     {"tile_sums", {tsr_src_tsr_common_h, tsr_src_tile_sums_cl, NULL}},
     {"moments",
      {tsr_src_tsr_common_h, tsr_src_tsr_quadrature_h, tsr_src_tsr_monomials_h, tsr_src_tsr_moments_cpu_h, tsr_src_moments_cl, NULL}},
+    {"distance", {tsr_src_tsr_common_h, tsr_src_distance_cl, NULL}},
 };
 
 const char *tsr_cl_error_name(cl_int code) {
