@@ -37,5 +37,6 @@ void cli_verbose(const cli_options *o, const char *fmt, ...) __attribute__((form
 int cmd_tiles(int argc, char **argv);
 int cmd_devices(int argc, char **argv);
 int cmd_moments(int argc, char **argv);
+int cmd_symmetry(int argc, char **argv);
 
 #endif

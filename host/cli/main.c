@@ -10,6 +10,7 @@ static void usage(FILE *fp) {
           "usage: tessera COMMAND [args]   (tessera COMMAND --help for details)\n"
           "  tiles IN --json OUT.json   split into tiles (edge-connected triangle sets)\n"
           "  moments IN --json OUT.json spherical-harmonic coefficients of the generalized moments\n"
+          "  symmetry IN --json OUT.json the complete symmetry group of the input (and of each tile)\n"
           "  devices                    list OpenCL devices\n"
           "  version                    print the version\n",
           TESSERA_VERSION_STRING);
@@ -24,6 +25,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "tiles")) return cmd_tiles(argc - 2, argv + 2);
   if (!strcmp(cmd, "devices")) return cmd_devices(argc - 2, argv + 2);
   if (!strcmp(cmd, "moments")) return cmd_moments(argc - 2, argv + 2);
+  if (!strcmp(cmd, "symmetry")) return cmd_symmetry(argc - 2, argv + 2);
   if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
     printf("tessera %s\n", TESSERA_VERSION_STRING);
     return CLI_OK;

@@ -1,0 +1,191 @@
+/* The complete symmetry group of generated shapes (issue: "The complete symmetry group of a
+ * shape"): each shape in random orientations and positions, some re-meshed so that the mesh no
+ * longer follows the symmetry (thesis Fig. 4.1, 7b), must give exactly the group of the
+ * generator's ground truth: the same Schoenflies name and order, and every element within
+ * 1e-8 of a true element (matrix entries, i.e. axes within ~1e-8 rad) with d_A within the
+ * tolerance. Round shapes give their discrete group below their facet error and the
+ * continuous one (D∞h, Kh) above it. Real models (../shared, skipped when absent): Spot, the
+ * teapot and Suzanne have one mirror plane, the Stanford bunny none. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "mesh_soup.h"
+#include "tessera/symmetry.h"
+#include "tessera/tiles.h"
+
+static tsr_device *g_cpu, *g_cl;
+
+static void matmul(const double *a, const double *b, double *c) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) c[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+}
+
+/* Detects the group of `m` turned by a random isometry and compares with `truth` (elements
+ * in the mesh's own frame). */
+static void check_shape(const char *name, const tsr_gen_mesh *mesh, const tsr_gen_symmetry *truth, const char *expect_group,
+                        double tolerance, int remesh, tsr_rng *rng, tsr_device *dev) {
+  tsr_gen_mesh m;
+  tsr_gen_mesh_copy(mesh, &m);
+  if (remesh) CHECK(tsr_gen_remesh(&m, tsr_rng_next(rng), (size_t)remesh) == TSR_GEN_OK, "%s: remesh", name);
+  double R[9], t[3] = {tsr_rng_range(rng, -20, 20), tsr_rng_range(rng, -20, 20), tsr_rng_range(rng, -20, 20)};
+  tsr_rng_rotation(rng, R);
+  tsr_gen_mesh_transform(&m, R, t);
+  tsr_soup s;
+  tsr_test_soup_from_mesh(&m, &s);
+  tsr_symmetry sym;
+  tsr_error e;
+  tsr_symmetry_options o = {.tolerance = tolerance};
+  if (tsr_symmetry_detect(&s, NULL, 0, NULL, NULL, 0, &o, dev, &sym, &e) != TSR_OK) {
+    CHECK(0, "%s: %s", name, e.message);
+    tsr_soup_free(&s), tsr_gen_mesh_free(&m);
+    return;
+  }
+  const char *want = expect_group ? expect_group : truth->name;
+  CHECK(!strcmp(sym.group, want), "%s%s: group %s, expected %s", name, remesh ? " (re-meshed)" : "", sym.group, want);
+  CHECK(sym.closed, "%s: the group did not close", name);
+  if (!expect_group) { /* discrete: compare the elements one by one */
+    static double truth_el[1024][9];
+    int n = tsr_gen_group_elements(truth, truth_el, 1024);
+    CHECK(n == truth->order && (int)sym.n_elements == n && sym.order == n, "%s: %zu elements (order %d), truth %d", name,
+          sym.n_elements, sym.order, n);
+    double worst = 0;
+    int unmatched = 0;
+    for (size_t i = 0; i < sym.n_elements; ++i) {
+      double best = INFINITY;
+      for (int k = 0; k < n; ++k) { /* truth in world axes: R G R^T */
+        double RG[9], W[9], Rt[9];
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) Rt[3 * a + b] = R[3 * b + a];
+        matmul(R, truth_el[k], RG);
+        matmul(RG, Rt, W);
+        double d = 0;
+        for (int q = 0; q < 9; ++q) d = fmax(d, fabs(W[q] - sym.elements[i].matrix[q]));
+        best = fmin(best, d);
+      }
+      worst = fmax(worst, best);
+      unmatched += best > 1e-8;
+      CHECK(sym.elements[i].distance <= sym.tolerance, "%s: element %zu has d_A %.3g above the tolerance %.3g", name, i,
+            sym.elements[i].distance, sym.tolerance);
+    }
+    CHECK(unmatched == 0, "%s%s: %d elements off the truth (worst entry error %.3g)", name, remesh ? " (re-meshed)" : "", unmatched,
+          worst);
+  }
+  tsr_symmetry_free(&sym);
+  tsr_soup_free(&s);
+  tsr_gen_mesh_free(&m);
+}
+
+typedef int (*builder0)(tsr_gen_mesh *, tsr_gen_symmetry *);
+typedef int (*builder1)(int, tsr_gen_mesh *, tsr_gen_symmetry *);
+
+static void polyhedra(tsr_rng *rng) {
+  struct {
+    const char *name;
+    builder0 build;
+  } shapes[] = {{"tetrahedron", tsr_gen_tetrahedron}, {"cube", tsr_gen_cube}, {"octahedron", tsr_gen_octahedron},
+                {"dodecahedron", tsr_gen_dodecahedron}, {"icosahedron", tsr_gen_icosahedron}, {"snub cube", tsr_gen_snub_cube}};
+  for (size_t i = 0; i < sizeof shapes / sizeof shapes[0]; ++i) {
+    tsr_gen_mesh m;
+    tsr_gen_symmetry sym;
+    CHECK(shapes[i].build(&m, &sym) == TSR_GEN_OK, "%s", shapes[i].name);
+    for (int trial = 0; trial < 2; ++trial) check_shape(shapes[i].name, &m, &sym, NULL, 1e-6, 0, rng, trial ? g_cl : g_cpu);
+    check_shape(shapes[i].name, &m, &sym, NULL, 1e-6, 40 + (int)m.n_triangles, rng, g_cpu);
+    tsr_gen_mesh_free(&m);
+  }
+}
+
+static void families(tsr_rng *rng) {
+  struct {
+    const char *name;
+    builder1 build;
+    int lo, hi;
+  } fam[] = {{"prism", tsr_gen_prism, 3, 8},
+             {"antiprism", tsr_gen_antiprism, 3, 8},
+             {"pyramid", tsr_gen_pyramid, 3, 8},
+             {"cyclic propeller", tsr_gen_propeller_cyclic, 2, 7},
+             {"dihedral propeller", tsr_gen_propeller_dihedral, 2, 7}};
+  for (size_t f = 0; f < sizeof fam / sizeof fam[0]; ++f)
+    for (int n = fam[f].lo; n <= fam[f].hi; ++n) {
+      tsr_gen_mesh m;
+      tsr_gen_symmetry sym;
+      char name[64];
+      snprintf(name, sizeof name, "%s %d", fam[f].name, n);
+      CHECK(fam[f].build(n, &m, &sym) == TSR_GEN_OK, "%s", name);
+      check_shape(name, &m, &sym, NULL, 1e-6, 0, rng, g_cpu);
+      check_shape(name, &m, &sym, NULL, 1e-6, (n & 1) ? 30 : 0, rng, (n & 1) ? g_cpu : g_cl);
+      tsr_gen_mesh_free(&m);
+    }
+}
+
+static void round_shapes(tsr_rng *rng) {
+  tsr_gen_mesh m;
+  tsr_gen_symmetry sym;
+  double facet;
+  CHECK(tsr_gen_uv_sphere(20, 10, &m, &sym, &facet) == TSR_GEN_OK, "uv sphere");
+  check_shape("uv sphere 20", &m, &sym, NULL, 1e-6, 0, rng, g_cpu);
+  check_shape("uv sphere 20", &m, &sym, NULL, 1e-6, 60, rng, g_cpu);
+  tsr_gen_mesh_free(&m);
+  CHECK(tsr_gen_tube(40, &m, &sym, &facet) == TSR_GEN_OK, "tube");
+  check_shape("tube 40", &m, &sym, NULL, 1e-6, 0, rng, g_cpu);
+  tsr_gen_mesh_free(&m);
+  CHECK(tsr_gen_cylinder(200, &m, &sym, &facet) == TSR_GEN_OK, "cylinder");
+  check_shape("cylinder 200 below its facet error", &m, &sym, NULL, 0.3 * facet, 0, rng, g_cl);
+  check_shape("cylinder 200 above its facet error", &m, &sym, "Dinfh", 3 * facet, 0, rng, g_cpu);
+  check_shape("cylinder 200 above its facet error", &m, &sym, "Dinfh", 3 * facet, 100, rng, g_cpu);
+  tsr_gen_mesh_free(&m);
+  CHECK(tsr_gen_geodesic_sphere(4, &m, &sym, &facet) == TSR_GEN_OK, "geodesic");
+  check_shape("geodesic sphere below its facet error", &m, &sym, NULL, 0.3 * facet, 0, rng, g_cl);
+  check_shape("geodesic sphere above its facet error", &m, &sym, "Kh", 3 * facet, 0, rng, g_cpu);
+  tsr_gen_mesh_free(&m);
+  CHECK(tsr_gen_blob(tsr_rng_next(rng), 3, &m, &sym, NULL) == TSR_GEN_OK, "blob");
+  check_shape("blob", &m, &sym, NULL, 1e-6, 0, rng, g_cpu);
+  check_shape("blob", &m, &sym, NULL, 1e-3, 0, rng, g_cpu); /* asymmetric by >= 2 % of the diagonal */
+  tsr_gen_mesh_free(&m);
+}
+
+static void real_models(void) {
+  struct {
+    const char *file, *group;
+  } models[] = {{"models/spot.obj.xz", "Cs"}, {"models/teapot.obj.xz", "Cs"}, {"models/suzanne.obj.xz", "Cs"},
+                {"models/stanford-bunny.obj.xz", "C1"}};
+  for (size_t i = 0; i < sizeof models / sizeof models[0]; ++i) {
+    char path[4096];
+    int have = tsr_test_shared(models[i].file, path, sizeof path);
+    CHECK(have >= 0, "%s: present but unusable", models[i].file);
+    if (have <= 0) {
+      printf("skipping %s (../shared/data absent)\n", models[i].file);
+      continue;
+    }
+    tsr_soup s = {0};
+    tsr_error e;
+    CHECK(tsr_soup_load(&s, path, NULL, &e) == TSR_OK, "%s", e.message);
+    tsr_tiles t;
+    CHECK(tsr_tiles_build(&s, NULL, &t, &e) == TSR_OK, "%s", e.message);
+    /* float-precision files: 1e-4 of the diagonal (the mirror of the teapot holds to 1e-4) */
+    tsr_symmetry_options o = {.tolerance = 1e-4};
+    tsr_symmetry sym;
+    CHECK(tsr_symmetry_detect(&s, NULL, 0, t.degenerate, NULL, 0, &o, g_cl, &sym, &e) == TSR_OK, "%s", e.message);
+    printf("%s: %s (%zu elements)\n", models[i].file, sym.group, sym.n_elements);
+    CHECK(!strcmp(sym.group, models[i].group), "%s: group %s, expected %s", models[i].file, sym.group, models[i].group);
+    tsr_symmetry_free(&sym);
+    tsr_tiles_free(&t);
+    tsr_soup_free(&s);
+  }
+}
+
+int main(void) {
+  tsr_rng rng;
+  tsr_rng_seed(&rng, tsr_test_seed());
+  tsr_error e;
+  tsr_device_options c = {.kind = TSR_DEVICE_CPU}, a = {.kind = TSR_DEVICE_AUTO};
+  CHECK(tsr_device_open(&c, &g_cpu, &e) == TSR_OK && tsr_device_open(&a, &g_cl, &e) == TSR_OK, "devices: %s", e.message);
+  polyhedra(&rng);
+  families(&rng);
+  round_shapes(&rng);
+  real_models();
+  tsr_device_close(g_cpu);
+  tsr_device_close(g_cl);
+  return tsr_test_finish();
+}
