@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs everything tessera needs on Debian 12 (packages from scripts/debian-packages.txt).
+# Idempotent; uses sudo only when not already root.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+SUDO=""
+if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+# shellcheck disable=SC2046
+$SUDO apt-get install -y -qq --no-install-recommends $(grep -v '^#' "$here/debian-packages.txt") >/dev/null
+# A missing package must fail here, not later: check that each is really installed.
+missing=""
+while read -r p; do
+  [ -z "$p" ] && continue
+  dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"
+done < <(grep -v '^#' "$here/debian-packages.txt")
+if [ -n "$missing" ]; then echo "setup-debian: not installed:$missing" >&2; exit 1; fi
+# The OpenCL CPU device must be visible (PoCL).
+if ! clinfo -l 2>/dev/null | grep -q "Device"; then echo "setup-debian: no OpenCL device visible (pocl-opencl-icd?)" >&2; exit 1; fi

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The test command of the README (and of .ci/run), for a fresh Debian 12 machine:
+#   installs the packages, builds (Release), runs every test, then builds again with
+#   AddressSanitizer + UndefinedBehaviorSanitizer and runs every test there, then runs the
+#   loader fuzzer for a short smoke run. Fails on the first failure.
+# Environment: TESSERA_SKIP_SETUP=1 skips the apt-get step (the packages are already there),
+#   TESSERA_FUZZ_SECONDS (default 30), TESSERA_SKIP_SANITIZERS=1, TESSERA_SKIP_FUZZ=1.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+if [ "${TESSERA_SKIP_SETUP:-0}" != 1 ]; then bash scripts/setup-debian.sh; fi
+jobs="$(nproc)"
+echo "== release build and tests"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DTESSERA_TESTS=ON -DTESSERA_BENCH=ON >/dev/null
+cmake --build build -j"$jobs"
+(cd build && ctest --output-on-failure -j"$jobs")
+if [ "${TESSERA_SKIP_SANITIZERS:-0}" != 1 ]; then
+  echo "== AddressSanitizer + UndefinedBehaviorSanitizer build and tests"
+  cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DTESSERA_SANITIZE=address,undefined \
+        -DTESSERA_TESTS=ON -DTESSERA_BENCH=OFF -DTESSERA_NATIVE=OFF >/dev/null
+  cmake --build build-sanitize -j"$jobs"
+  (cd build-sanitize && ctest --output-on-failure -j"$jobs" --timeout 1800)
+fi
+if [ "${TESSERA_SKIP_FUZZ:-0}" != 1 ]; then
+  echo "== fuzz smoke run (libFuzzer, ${TESSERA_FUZZ_SECONDS:-30} s)"
+  CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DTESSERA_FUZZ=ON -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF >/dev/null
+  cmake --build build-fuzz -j"$jobs" --target fuzz_load
+  rm -rf build-fuzz/corpus && mkdir -p build-fuzz/corpus
+  bash tests/fuzz/make_corpus.sh build-fuzz/corpus
+  (cd build-fuzz && ./tests/fuzz/fuzz_load -max_total_time="${TESSERA_FUZZ_SECONDS:-30}" -rss_limit_mb=4096 corpus)
+fi
+echo "== all tests passed"
