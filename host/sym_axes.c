@@ -178,11 +178,15 @@ double tsr_moment_gradient_residual(const double *coeffs, int p, const double d[
 }
 
 int tsr_moment_critical_points(const double *coeffs, int p, tsr_critical_dir *out, int cap) {
+  return tsr_moment_critical_points_level(coeffs, p, 4, out, cap);
+}
+
+int tsr_moment_critical_points_level(const double *coeffs, int p, int level, tsr_critical_dir *out, int cap) {
   double poly[66];
   tsr_moment_polynomial(coeffs, p, poly);
   double s = fabs(tsr_moment_mean(coeffs, p));
   if (!(s > 0)) return 0;
-  const tsr_geodesic_grid *grid = tsr_geodesic(4);
+  const tsr_geodesic_grid *grid = tsr_geodesic(level);
   double *f = malloc((size_t)grid->n * sizeof(double));
   if (!f) return 0;
   for (int i = 0; i < grid->n; ++i) {

@@ -25,6 +25,8 @@ double tsr_moment_anisotropy(const double *coeffs, int p);
  * gradient and Hessian of the degree-2p polynomial), merges duplicates. Returns the number
  * written (at most cap). */
 int tsr_moment_critical_points(const double *coeffs, int p, tsr_critical_dir *out, int cap);
+/* The same on the geodesic grid of `level` (0..5; 4 above: 2562 directions, 3: 642). */
+int tsr_moment_critical_points_level(const double *coeffs, int p, int level, tsr_critical_dir *out, int cap);
 
 /* Tangential gradient of M^{2p} at unit direction d, divided by the mean of M^{2p}. */
 double tsr_moment_gradient_residual(const double *coeffs, int p, const double d[3]);

@@ -1,0 +1,99 @@
+/* tessera — tile-level instancing: verified congruence classes, the isometry of every tile from
+ * its class representative, and the set of distinct meshes a lossless instanced scene stores
+ * (thesis §4.5.2–4.5.3, §5.1).
+ *
+ * 1. Descriptor classes (tessera/classes.h) propose congruent tiles.
+ * 2. The representative (first tile) of each class gets its symmetry group (tessera/symmetry.h).
+ * 3. Every other member gets seed isometries from labelled moment directions
+ *    (tessera/isometry.h) and, by Property 4, all maps seed·G for G in the representative's group.
+ *    A map under which the representative's triangles land one to one on the member's (within
+ *    the tolerance) makes the member an *instance* of the representative's mesh; otherwise a map
+ *    verified on the surfaces (d_A <= tolerance) makes it a congruent copy with a different mesh
+ *    (a re-meshed copy), stored as a mesh *variant* of the class (or an instance of an earlier
+ *    variant); a member no map verifies for starts a class of its own (a descriptor false
+ *    positive, thesis Table 4.10).
+ * 4. Stored meshes are kept in the frame of their representative tile, centred on its centroid.
+ *
+ * The result is deterministic: classes, variants and representatives follow tile order whatever
+ * the thread count. */
+#ifndef TESSERA_INSTANCING_H
+#define TESSERA_INSTANCING_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "tessera/classes.h"
+#include "tessera/device.h"
+#include "tessera/isometry.h"
+#include "tessera/moments.h"
+#include "tessera/soup.h"
+#include "tessera/symmetry.h"
+#include "tessera/tiles.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct tsr_instancing_options {
+  double tolerance;        /* ε, relative to each tile's bounding-box diagonal; 0 = 1e-6 */
+  double class_tolerance;  /* descriptor τ; 0 = 10 ε */
+  int threads;             /* 0 = the device's */
+} tsr_instancing_options;
+
+typedef struct tsr_tile_instance {
+  uint32_t cls;            /* verified congruence class */
+  uint32_t mesh;           /* stored mesh this tile is an instance of */
+  double M[9];             /* maps the stored mesh (centred) onto the tile: q = M p + t */
+  double t[3];             /* the tile's centroid */
+  double class_M[9];       /* maps the class representative (centred) onto the tile (centred) */
+  int proper;              /* det M > 0; 0 for a mirrored copy */
+  double deviation;        /* largest vertex deviation of the mesh match (absolute) */
+  double distance;         /* d_A of class_M on the surfaces when the meshes differ, else = deviation */
+} tsr_tile_instance;
+
+typedef struct tsr_stored_mesh {
+  uint32_t tile;           /* the tile whose geometry is stored */
+  uint32_t cls;
+  size_t n_instances;
+} tsr_stored_mesh;
+
+typedef struct tsr_instancing {
+  size_t n_tiles;
+  tsr_tile_instance *tiles;   /* n_tiles */
+  size_t n_classes;
+  uint32_t *class_rep;        /* n_classes: representative tile */
+  tsr_symmetry *class_group;  /* n_classes: group of the representative */
+  size_t n_meshes;
+  tsr_stored_mesh *meshes;
+  tsr_mesh_shape *shapes;     /* n_meshes: the stored geometry (centred on meshes[i].tile's centroid) */
+  size_t input_triangles, stored_triangles;
+  size_t n_mirrored, n_remeshed_copies, n_descriptor_splits;
+  double max_deviation;       /* over all tiles, recomputed from the soup (see tsr_instancing_deviation) */
+  double tolerance;           /* ε used */
+  tsr_classes descriptor;     /* the descriptor classes before verification */
+  double time_classes_s, time_groups_s, time_isometries_s, time_variants_s;
+} tsr_instancing;
+
+/* Instancing of the tiles of a soup (tiles->info and per-tile moments `m` must be computed).
+ * Errors: TSR_ERR_MEMORY, TSR_ERR_OPENCL, and those of the symmetry stage. */
+tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
+                                  const tsr_instancing_options *options, tsr_device *device, tsr_instancing *out,
+                                  tsr_error *err);
+void tsr_instancing_free(tsr_instancing *in);
+
+/* The largest distance between an input triangle corner and its reconstruction from the stored
+ * meshes and instance transforms, over every triangle of every tile; positions pass through
+ * `round` (may be NULL) first, which lets a writer check the numbers exactly as it prints them.
+ * Also counts the input triangles reconstructed (must equal the soup's). */
+typedef void (*tsr_round_fn)(double v[3], void *user);
+double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, tsr_round_fn round,
+                                void *user, size_t *n_reconstructed);
+
+/* The centred mesh of a tile (distinct welded vertices, every triangle including degenerate ones). */
+tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t tile, const double centroid[3],
+                               tsr_mesh_shape *out, tsr_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,3 @@
+if(TARGET tessera_gen)
+  tsr_add_test(test_instancing test_instancing.c LIBS tessera_gen)
+endif()
