@@ -111,7 +111,10 @@ double tsr_point_triangle_distance(const double p[3], const double a[3], const d
 static inline double box_d2(const double *bd, const double q[3]) {
   double s = 0;
   for (int d = 0; d < 3; ++d) {
-    double e = fmax(fmax(bd[d] - q[d], q[d] - bd[3 + d]), 0.0);
+    /* max(lo - q, q - hi, 0) without libm's fmax call (equal for finite inputs) */
+    double below = bd[d] - q[d], above = q[d] - bd[3 + d];
+    double e = below > above ? below : above;
+    e = e > 0.0 ? e : 0.0;
     s += e * e;
   }
   return s;

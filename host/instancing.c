@@ -32,6 +32,7 @@ typedef struct {
   double (*elements)[9]; /* the finite group's matrices (identity first) */
   size_t n_elements;
   double tol;           /* absolute tolerance of this class */
+  double diag;          /* the representative's bounding-box diagonal */
   int informative[8], n_informative;
   tsr_bvh bvh;          /* built on demand (surface checks) */
   int have_bvh;
@@ -309,6 +310,21 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
       mesh_try(cd, &B, Bi, K, cd->tol, r);
     }
   }
+  /* canonical choice: a proper map whenever one exists. Any other map rep -> member is M·G
+   * with G in the rep's group, so an improper M has a proper alternative only through an
+   * improper G; for a mesh match the mesh must still coincide (G may not be a mesh symmetry) */
+  if (r->kind == REL_MESH && det3(r->M) < 0) {
+    for (size_t g = 1; g < cd->n_elements; ++g) {
+      if (det3(cd->elements[g]) > 0) continue;
+      double K[9];
+      relation alt;
+      tsr_sym_mul(r->M, cd->elements[g], K);
+      if (mesh_try(cd, &B, Bi, K, cd->tol, &alt)) {
+        *r = alt;
+        break;
+      }
+    }
+  }
   /* 2. otherwise a map verified on the surfaces: a congruent copy with another mesh */
   if (r->kind != REL_MESH) {
     tsr_bvh bB;
@@ -319,6 +335,12 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
         r->kind = REL_SURFACE;
         memcpy(r->M, tries[k], sizeof r->M);
         r->value = d;
+        for (size_t g = 1; det3(r->M) < 0 && g < cd->n_elements; ++g) { /* proper when possible */
+          double K[9];
+          if (det3(cd->elements[g]) > 0) continue;
+          tsr_sym_mul(tries[k], cd->elements[g], K);
+          if (surface_try(cd, soup, tiles, member, gB, &bB, &have_bB, K, dev, &d)) memcpy(r->M, K, sizeof r->M), r->value = d;
+        }
         break;
       }
     }
@@ -340,20 +362,23 @@ static void class_data_free(class_data *cd) {
 
 /* Everything about a class representative: its mesh, index, group and surface BVH. */
 static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
-                                  uint32_t rep, double eps, tsr_device *dev, tsr_error *err) {
+                                  uint32_t rep, double eps, double floor, tsr_device *dev, tsr_error *err) {
   memset(cd, 0, sizeof *cd);
   cd->rep = rep;
   const double *g = m->centroid + 3 * (size_t)rep;
   double diag = sqrt(tsr_sq(tiles->info[rep].bbox_max[0] - tiles->info[rep].bbox_min[0]) +
                      tsr_sq(tiles->info[rep].bbox_max[1] - tiles->info[rep].bbox_min[1]) +
                      tsr_sq(tiles->info[rep].bbox_max[2] - tiles->info[rep].bbox_min[2]));
-  cd->tol = fmax(eps * diag, 1e-300);
+  cd->tol = fmax(fmax(eps * diag, floor), 1e-300);
+  cd->diag = diag;
   tsr_status st = tsr_tile_mesh_shape(soup, tiles, rep, g, &cd->mesh, err);
   if (!st) st = tsr_mesh_index_build(&cd->mesh, cd->tol, &cd->index, err);
   if (st) return st;
   if (!(m->area[rep] > 0)) return TSR_OK; /* zero-area tile: a class of its own, no group */
   size_t b = tiles->tile_offsets[rep], e = tiles->tile_offsets[rep + 1];
-  tsr_symmetry_options so = {.tolerance = eps, .max_order = 2 * m->P};
+  /* the group serves the maps of the members (Property 4) and the report; a budget keeps loose
+   * tolerances, where a small tile has many ε-symmetries, from dominating the run */
+  tsr_symmetry_options so = {.tolerance = fmin(0.5, cd->tol / fmax(diag, 1e-300)), .max_order = 2 * m->P, .max_candidates = 400};
   st = tsr_symmetry_detect(soup, tiles->tile_triangles + b, e - b, tiles->degenerate, m, rep, &so, dev, &cd->group, err);
   if (st) return st;
   if (!cd->group.continuous) {
@@ -381,6 +406,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
   int threads = o.threads > 0 ? o.threads : tsr_device_threads(device);
   size_t nt = tiles->n_tiles;
   out->tolerance = eps;
+  out->floor = o.floor;
   out->n_tiles = nt;
   out->input_triangles = soup->n_triangles;
   double t0 = tsr_now();
@@ -439,7 +465,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
       #pragma omp for schedule(dynamic, 1)
       for (size_t g = 0; g < nb; ++g) {
         if (mine) continue;
-        tsr_status s = class_data_init(&cds[g], soup, tiles, m, gmem[gofs[done_groups + g]], eps, cpu, &e);
+        tsr_status s = class_data_init(&cds[g], soup, tiles, m, gmem[gofs[done_groups + g]], eps, o.floor, cpu, &e);
         if (s) {
           #pragma omp critical
           if (!first) first = s, first_err = e;
@@ -478,7 +504,11 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
           }
           class_data *cd = &cds[g - done_groups];
           if (!(m->area[cd->rep] > 0) || !(m->area[gmem[pos]] > 0)) continue; /* zero-area: no congruence */
-          relate(cd, soup, tiles, m, gmem[pos], eps, cpu, &rel[i]);
+          /* area is an exact invariant: a cheap test before any map is sought (a vertex moved by
+           * tol changes the area by at most about tol x the perimeter, < 8 tol x diagonal) */
+          double aA = m->area[cd->rep], aB = m->area[gmem[pos]];
+          if (fabs(aA - aB) > 8 * cd->tol * cd->diag + 1e-12 * aA) continue;
+          relate(cd, soup, tiles, m, gmem[pos], cd->tol / fmax(cd->diag, 1e-300), cpu, &rel[i]);
         }
         tsr_device_close(cpu);
       }
@@ -552,7 +582,9 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
             double Mvt[9];
             transpose3(var_M[v], Mvt);
             size_t ne = cd->n_elements ? cd->n_elements : 1;
-            for (size_t e = 0; e < ne && found < 0; ++e) {
+            for (size_t pass_e = 0; pass_e < 2 * ne && found < 0; ++pass_e) { /* proper maps first */
+              size_t e = pass_e % ne;
+              if (cd->n_elements && (det3(cd->elements[e]) * det3(r->M) > 0) != (pass_e < ne)) continue;
               double K[9], T[9];
               if (cd->n_elements)
                 tsr_sym_mul(r->M, cd->elements[e], T);
@@ -597,7 +629,8 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
         memcpy(ti->M, mesh_M, sizeof ti->M);
         ti->proper = det3(mesh_M) > 0;
         ti->deviation = dev;
-        if (det3(ti->class_M) < 0) out->n_mirrored++;
+        if (!ti->proper) out->n_mirrored++;
+        if (det3(ti->class_M) < 0) out->n_mirror_copies++;
       }
       if (!st && n_gmem > split_start) { /* the split-off tiles form a group of their own */
         if (tsr_grow((void **)&gofs, &cap_groups, n_groups + 2, sizeof(size_t))) {
@@ -629,44 +662,67 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
     tsr_instancing_free(out);
     return st;
   }
-  out->max_deviation = tsr_instancing_deviation(soup, tiles, out, NULL, NULL, NULL);
+  out->max_deviation = tsr_instancing_deviation(soup, tiles, out, 0, NULL, NULL);
   return TSR_OK;
 }
 
-double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, tsr_round_fn round,
-                                void *user, size_t *n_reconstructed) {
+int tsr_instancing_in_place(const tsr_instancing *in, size_t k) {
+  const tsr_tile_instance *ti = &in->tiles[k];
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  return in->meshes[ti->mesh].n_instances == 1 && in->meshes[ti->mesh].tile == k && !memcmp(ti->M, I, sizeof I);
+}
+
+double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, int flat,
+                                const tsr_encoding *enc, size_t *n_reconstructed) {
   double worst = 0;
   size_t count = 0;
   int threads = omp_get_max_threads();
   #pragma omp parallel for num_threads(threads) schedule(dynamic, 16) reduction(max : worst) reduction(+ : count)
   for (size_t k = 0; k < in->n_tiles; ++k) {
     const tsr_tile_instance *ti = &in->tiles[k];
-    const tsr_mesh_shape *S = &in->shapes[ti->mesh];
-    tsr_mesh_shape B;
+    tsr_mesh_shape B, own;
+    const tsr_mesh_shape *S;
     tsr_mesh_index *Bi = NULL;
-    double tol = 1.0;
-    /* the match tolerance does not matter here: re-derive the correspondence with a generous one
-     * (the deviation below is what is measured) */
+    double M[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, t[3];
+    memcpy(t, ti->t, sizeof t);
     if (tsr_tile_mesh_shape(soup, tiles, k, ti->t, &B, NULL)) {
       worst = INFINITY;
       continue;
     }
-    tol = fmax(1e-9 * (1 + B.radius), 16 * ti->deviation + 1e-12 * (1 + B.radius));
+    int world = flat || tsr_instancing_in_place(in, k);
+    if (world) {
+      S = &B;
+    } else {
+      S = &in->shapes[ti->mesh];
+      memcpy(M, ti->M, sizeof M);
+    }
+    (void)own;
+    /* the correspondence is re-derived with a generous tolerance; the deviation below is the
+     * measurement */
+    double tol = fmax(1e-9 * (1 + B.radius), 16 * ti->deviation + 1e-12 * (1 + B.radius));
     uint32_t *tri_map = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
     uint8_t *corner_map = tsr_alloc_array(3 * S->n_triangles + 3, 1);
     double d = -1;
     if (tri_map && corner_map && !tsr_mesh_index_build(&B, tol, &Bi, NULL))
-      d = tsr_mesh_match(S, &B, Bi, ti->M, tol, tri_map, corner_map);
+      d = tsr_mesh_match(S, &B, Bi, M, tol, tri_map, corner_map);
     if (d < 0) {
       worst = INFINITY; /* the instance does not reproduce the tile */
     } else {
+      double Me[9], te[3];
+      memcpy(Me, M, sizeof Me), memcpy(te, t, sizeof te);
+      if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
       for (size_t i = 0; i < S->n_triangles; ++i) {
         uint32_t soup_t = B.soup_triangle[tri_map[i]];
         for (int c = 0; c < 3; ++c) {
-          const double *p = S->positions + 3 * (size_t)S->triangles[3 * i + c];
-          double q[3];
-          for (int r = 0; r < 3; ++r) q[r] = ti->M[3 * r] * p[0] + ti->M[3 * r + 1] * p[1] + ti->M[3 * r + 2] * p[2] + ti->t[r];
-          if (round) round(q, user);
+          double p[3], q[3];
+          memcpy(p, S->positions + 3 * (size_t)S->triangles[3 * i + c], sizeof p);
+          if (world) { /* the flat file (and a tile in place) stores world positions */
+            for (int r = 0; r < 3; ++r) q[r] = p[r] + t[r];
+            if (enc && enc->position) enc->position(q, enc->user);
+          } else {
+            if (enc && enc->position) enc->position(p, enc->user);
+            for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+          }
           const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + corner_map[3 * i + c]];
           double e = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
           if (e > worst) worst = e;

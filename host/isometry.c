@@ -240,7 +240,7 @@ struct tsr_mesh_index {
   uint32_t *cell_first;  /* first vertex of the cell's chain */
   uint32_t *next;        /* per vertex: next vertex in the same cell, UINT32_MAX ends */
   size_t cap_t;
-  uint64_t *tri_keys;    /* sorted corner triple packed (21 bits each), or UINT64_MAX */
+  uint64_t *tri_keys;    /* oriented corner triple packed (21 bits each, see tri_key), or UINT64_MAX */
   uint32_t *tri_first;   /* first triangle with this key */
   uint32_t *tri_next;    /* per triangle: next with the same key */
   const tsr_mesh_shape *mesh;
@@ -258,12 +258,14 @@ static int64_t cell_key(int64_t x, int64_t y, int64_t z) {
   return ((x & 0x1fffff) << 42) | ((y & 0x1fffff) << 21) | (z & 0x1fffff);
 }
 
+/* An oriented triangle's key: its corners rotated (not permuted) so that the packed triple is
+ * smallest, so (a,b,c), (b,c,a), (c,a,b) share a key and (a,c,b) has another: face orientation
+ * is part of the geometry a lossless instance must reproduce. */
 static uint64_t tri_key(uint32_t a, uint32_t b, uint32_t c) {
-  uint32_t t;
-  if (a > b) t = a, a = b, b = t;
-  if (b > c) t = b, b = c, c = t;
-  if (a > b) t = a, a = b, b = t;
-  return ((uint64_t)a << 42) | ((uint64_t)b << 21) | (uint64_t)c;
+  uint64_t k0 = ((uint64_t)a << 42) | ((uint64_t)b << 21) | c, k1 = ((uint64_t)b << 42) | ((uint64_t)c << 21) | a,
+           k2 = ((uint64_t)c << 42) | ((uint64_t)a << 21) | b;
+  uint64_t k = k0 < k1 ? k0 : k1;
+  return k < k2 ? k : k2;
 }
 
 void tsr_mesh_index_free(tsr_mesh_index *v) {
@@ -363,9 +365,13 @@ double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const ts
     vmap[i] = j;
     if (d > worst) worst = d;
   }
+  /* an improper M reverses the geometric orientation of every image triangle; the renderers'
+   * rule (glTF: a negative determinant flips the winding) restores it, so the corners must land
+   * in reversed cyclic order */
+  int improper = M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]) < 0;
   for (size_t t = 0; t < a->n_triangles && ok; ++t) {
     const uint32_t *c = a->triangles + 3 * t;
-    uint32_t m0 = vmap[c[0]], m1 = vmap[c[1]], m2 = vmap[c[2]];
+    uint32_t m0 = vmap[c[0]], m1 = improper ? vmap[c[2]] : vmap[c[1]], m2 = improper ? vmap[c[1]] : vmap[c[2]];
     uint64_t key = tri_key(m0, m1, m2);
     size_t s = mix(key) & (bi->cap_t - 1);
     while (bi->tri_keys[s] != UINT64_MAX && bi->tri_keys[s] != key) s = (s + 1) & (bi->cap_t - 1);
@@ -384,7 +390,7 @@ double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const ts
     if (tri_map) tri_map[t] = found;
     if (corner_map) {
       const uint32_t *bc = b->triangles + 3 * (size_t)found;
-      uint32_t mm[3] = {m0, m1, m2};
+      uint32_t mm[3] = {vmap[c[0]], vmap[c[1]], vmap[c[2]]};
       uint8_t taken = 0;
       for (int k = 0; k < 3; ++k)
         for (int q = 0; q < 3; ++q)

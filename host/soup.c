@@ -224,3 +224,45 @@ void tsr_unmap_file(tsr_mapped_file *file) {
   memset(file, 0, sizeof *file);
   file->fd = -1;
 }
+
+double tsr_soup_quantum(const tsr_soup *soup) {
+  size_t n = 3 * soup->n_vertices;
+  if (n == 0) return 0;
+  size_t samples = n < 30000 ? n : 30000, stride = n / samples;
+  double maxabs = 0;
+  for (size_t i = 0; i < n; ++i) maxabs = fmax(maxabs, fabs(soup->positions[i]));
+  /* decimal step: the smallest k for which every sample is a multiple of 10^-k */
+  int k_found = -1;
+  for (int k = 0; k <= 12 && k_found < 0; ++k) {
+    double scale = pow(10.0, k), worst = 0;
+    for (size_t s = 0; s < samples; ++s) {
+      double x = soup->positions[s * stride] * scale;
+      if (fabs(x) > 1e15) {
+        worst = 1;
+        break;
+      }
+      worst = fmax(worst, fabs(x - nearbyint(x)));
+    }
+    if (worst < 1e-6) k_found = k;
+  }
+  double decimal = k_found >= 0 ? pow(10.0, -k_found) : 0;
+  /* a step that is coarse next to the coordinates is a lattice the data lies on (a grid-aligned
+   * model written at full precision), not a rounding of the file */
+  if (decimal > 1e-3 * maxabs) decimal = 0;
+  /* float32: every sample within half a decimal step (or exactly) of a float32 value */
+  int is_float = 1;
+  for (size_t s = 0; s < samples && is_float; ++s) {
+    double x = soup->positions[s * stride];
+    volatile float f = (float)x;
+    double d = fabs((double)f - x);
+    is_float = decimal > 0 ? d <= 0.51 * decimal : d == 0; /* 0.51: the decimal rounding itself */
+  }
+  double fspacing = 0;
+  if (is_float && maxabs > 0) {
+    int e;
+    frexp(maxabs, &e); /* maxabs = m 2^e, 0.5 <= m < 1: float spacing there is 2^(e-24) */
+    fspacing = ldexp(1.0, e - 24);
+  }
+  double q = fmax(decimal, fspacing);
+  return q > 0 ? q : 1e-16 * maxabs;
+}

@@ -16,6 +16,7 @@
 #include "util.h"
 
 /* ---- geodesic grids ------------------------------------------------------------------ */
+static double dot3(const double *a, const double *b);
 static tsr_geodesic_grid g_grids[6];
 static pthread_once_t g_grid_once = PTHREAD_ONCE_INIT;
 
@@ -97,6 +98,40 @@ const tsr_geodesic_grid *tsr_geodesic(int level) {
   if (level < 0) level = 0;
   if (level > 5) level = 5;
   return &g_grids[level];
+}
+
+/* ---- monomial gradients on the grids, for sampling |∇G| fast ----------------------------- */
+/* table[level][degree/2]: for each grid direction, the gradients (x, y, z rows) of every
+ * monomial of that degree: ∇G at the direction is then three dot products. Levels 3 and 4. */
+static double *g_gradients[6][6];
+static pthread_once_t g_gradients_once = PTHREAD_ONCE_INIT;
+
+static void build_gradient_tables(void) {
+  for (int level = 3; level <= 4; ++level) {
+    const tsr_geodesic_grid *grid = tsr_geodesic(level);
+    for (int d = 2; d <= 10; d += 2) {
+      int nm = tsr_mono_count(d);
+      double *t = malloc((size_t)grid->n * 3 * nm * sizeof(double));
+      if (!t) continue;
+      double *mono = calloc((size_t)nm, sizeof(double));
+      for (int i = 0; i < grid->n; ++i)
+        for (int k = 0; k < nm; ++k) {
+          memset(mono, 0, (size_t)nm * sizeof(double));
+          mono[k] = 1;
+          double gr[3];
+          tsr_poly_eval_derivs(mono, d, grid->dirs + 3 * i, gr, NULL);
+          for (int c = 0; c < 3; ++c) t[(size_t)i * 3 * nm + (size_t)c * nm + k] = gr[c];
+        }
+      free(mono);
+      g_gradients[level][d / 2] = t;
+    }
+  }
+}
+
+static const double *gradient_table(int level, int degree) {
+  if (level < 3 || level > 4 || degree < 2 || degree > 10) return NULL;
+  pthread_once(&g_gradients_once, build_gradient_tables);
+  return g_gradients[level][degree / 2];
 }
 
 /* ---- moment functions on the sphere --------------------------------------------------- */
@@ -189,10 +224,20 @@ int tsr_moment_critical_points_level(const double *coeffs, int p, int level, tsr
   const tsr_geodesic_grid *grid = tsr_geodesic(level);
   double *f = malloc((size_t)grid->n * sizeof(double));
   if (!f) return 0;
+  const double *table = gradient_table(level, 2 * p);
+  int nm = tsr_mono_count(2 * p);
   for (int i = 0; i < grid->n; ++i) {
-    double t1[3], t2[3], g[2], H[4];
-    riemann(poly, 2 * p, grid->dirs + 3 * i, s, t1, t2, g, H);
-    f[i] = g[0] * g[0] + g[1] * g[1];
+    const double *d = grid->dirs + 3 * i;
+    double gr[3] = {0, 0, 0};
+    if (table) { /* ∇G from the precomputed monomial gradients at this direction */
+      const double *row = table + (size_t)i * 3 * nm;
+      for (int k = 0; k < nm; ++k) gr[0] += poly[k] * row[k], gr[1] += poly[k] * row[nm + k], gr[2] += poly[k] * row[2 * nm + k];
+    } else {
+      tsr_poly_eval_derivs(poly, 2 * p, d, gr, NULL);
+    }
+    double radial = dot3(gr, d);
+    double t[3] = {gr[0] - radial * d[0], gr[1] - radial * d[1], gr[2] - radial * d[2]};
+    f[i] = dot3(t, t) / (s * s);
   }
   int n = 0;
   for (int i = 0; i < grid->n; ++i) {

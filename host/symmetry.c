@@ -502,7 +502,7 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
     if (!st) memcpy(out->centroid, own.centroid, sizeof out->centroid);
   }
   out->time_moments_s = tsr_now() - t0;
-  sym_ctx c = {.dev = device, .err = err, .max_candidates = 20000};
+  sym_ctx c = {.dev = device, .err = err, .max_candidates = o.max_candidates > 0 ? (size_t)o.max_candidates : 20000};
   if (!st)
     st = tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, triangles, n, out->centroid,
                        NULL, &c.bvh, err);

@@ -9,6 +9,7 @@ if [ "${TESSERA_SKIP_SETUP:-0}" != 1 ]; then bash scripts/setup-debian.sh; fi
 bash scripts/build.sh -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF
 mkdir -p out/example
 ./build/tessera devices
+./build/tessera analyze data/example/scene.obj -o out/example
 ./build/tessera tiles data/example/scene.obj --json out/example/tiles.json --export-tiles out/example/tiles.ply
 ./build/tessera moments data/example/scene.obj --json out/example/moments.json --per-tile --order 8
 ./build/tessera symmetry data/example/scene.obj --json out/example/symmetry.json --per-tile

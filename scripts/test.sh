@@ -5,10 +5,19 @@
 #   loader fuzzer for a short smoke run. Fails on the first failure.
 # Environment: TESSERA_SKIP_SETUP=1 skips the apt-get step (the packages are already there),
 #   TESSERA_FUZZ_SECONDS (default 30), TESSERA_SKIP_SANITIZERS=1, TESSERA_SKIP_FUZZ=1.
+# The glTF validator (npm gltf-validator) is installed into build-node/ and required.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 if [ "${TESSERA_SKIP_SETUP:-0}" != 1 ]; then bash scripts/setup-debian.sh; fi
 jobs="$(nproc)"
+# The Khronos glTF validator for test_analyze, from the npm registry (pinned); its absence is a
+# failure here, not a skip.
+if [ ! -f build-node/node_modules/gltf-validator/package.json ]; then
+  echo "== npm install gltf-validator"
+  mkdir -p build-node
+  npm install --prefix build-node --no-audit --no-fund --silent gltf-validator@2.0.0-dev.3.10
+fi
+export TESSERA_REQUIRE_GLTF_VALIDATOR=1
 echo "== release build and tests"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DTESSERA_TESTS=ON -DTESSERA_BENCH=ON >/dev/null
 cmake --build build -j"$jobs"

@@ -7,6 +7,10 @@ add_library(tsr_check STATIC check.c)
 target_include_directories(tsr_check PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tsr_check PUBLIC m)
 
+# The Khronos glTF validator (npm gltf-validator), installed by scripts/test.sh into
+# build-node/; tests that need it skip without it unless TESSERA_REQUIRE_GLTF_VALIDATOR=1.
+set(TESSERA_NODE_MODULES "${PROJECT_SOURCE_DIR}/build-node/node_modules" CACHE PATH "node_modules holding gltf-validator")
+
 set(TSR_TEST_ENV
   "TESSERA_SHARED_DATA=${TESSERA_SHARED_DATA}"
   "TESSERA_SHARED_CACHE=${CMAKE_BINARY_DIR}/shared_cache"
@@ -14,6 +18,8 @@ set(TSR_TEST_ENV
   "TESSERA_CL_CACHE=${CMAKE_BINARY_DIR}/cl_cache"
   "TESSERA_BIN=$<TARGET_FILE:tessera>"
   "TESSERA_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  "TESSERA_GEN_BIN=$<TARGET_FILE:tessera-gen>"
+  "TESSERA_NODE_MODULES=${TESSERA_NODE_MODULES}"
   "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 

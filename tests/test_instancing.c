@@ -83,7 +83,7 @@ static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, doub
   CHECK(in.n_meshes == sc.n_distinct_meshes, "%zu stored meshes, the optimum is %zu", in.n_meshes, sc.n_distinct_meshes);
   /* lossless: every input triangle reproduced within the tolerance */
   size_t rebuilt = 0;
-  double dev_max = tsr_instancing_deviation(&s, &tiles, &in, NULL, NULL, &rebuilt);
+  double dev_max = tsr_instancing_deviation(&s, &tiles, &in, 0, NULL, &rebuilt);
   double tol_abs = 1e-6 * tiles.diagonal;
   CHECK(rebuilt == s.n_triangles, "%zu of %zu triangles reconstructed", rebuilt, s.n_triangles);
   CHECK(dev_max <= tol_abs, "largest reconstruction error %.3g above the tolerance %.3g", dev_max, tol_abs);
@@ -94,7 +94,12 @@ static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, doub
     if (c->variant != TSR_GEN_ORIGINAL && c->variant != TSR_GEN_REMESHED) continue;
     uint32_t rep = in.class_rep[in.tiles[k].cls];
     const tsr_gen_scene_copy *cr = &sc.copies[copy_of[rep]];
-    if (!chiral(in.class_group[in.tiles[k].cls].group)) continue;
+    if (!chiral(in.class_group[in.tiles[k].cls].group)) {
+      /* an achiral shape is mapped by a proper map whenever one exists: the canonical choice */
+      CHECK(det3(in.tiles[k].class_M) > 0, "tile %zu (%s, achiral %s): improper class map although a proper one exists", k,
+            sc.shapes[c->shape].info.name, in.class_group[in.tiles[k].cls].group);
+      continue;
+    }
     int truth_improper = (c->mirrored != 0) != (cr->mirrored != 0);
     CHECK((det3(in.tiles[k].class_M) < 0) == truth_improper, "tile %zu (%s, mirrored %d, rep mirrored %d): class map det %.3f", k,
           sc.shapes[c->shape].info.name, c->mirrored, cr->mirrored, det3(in.tiles[k].class_M));

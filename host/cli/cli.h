@@ -4,6 +4,7 @@
 
 #include <stdio.h>
 
+#include "json_out.h"
 #include "tessera/tessera.h"
 
 /* Options most commands accept. */
@@ -34,9 +35,15 @@ int cli_open_device(const cli_options *o, tsr_device **dev);
 /* Prints to stderr when verbose. */
 void cli_verbose(const cli_options *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* Opens the top-level JSON object of an output file: format, format_version 1, tessera_version. */
+void cli_json_begin(tsr_json *j, FILE *fp, int pretty_depth, const char *format);
+/* Writes "files", "triangles", "vertices", "meshes" of the loaded input into the open object. */
+void cli_json_input_summary(tsr_json *j, const tsr_soup *soup);
+
 int cmd_tiles(int argc, char **argv);
 int cmd_devices(int argc, char **argv);
 int cmd_moments(int argc, char **argv);
 int cmd_symmetry(int argc, char **argv);
+int cmd_analyze(int argc, char **argv);
 
 #endif

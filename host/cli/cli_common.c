@@ -146,3 +146,21 @@ int cli_open_device(const cli_options *o, tsr_device **dev) {
   cli_verbose(o, "device: %s", tsr_device_description(*dev));
   return CLI_OK;
 }
+
+void cli_json_begin(tsr_json *j, FILE *fp, int pretty_depth, const char *format) {
+  tsr_json_init(j, fp, pretty_depth);
+  tsr_json_object(j);
+  tsr_json_kstring(j, "format", format);
+  tsr_json_kint(j, "format_version", 1);
+  tsr_json_kstring(j, "tessera_version", TESSERA_VERSION_STRING);
+}
+
+void cli_json_input_summary(tsr_json *j, const tsr_soup *soup) {
+  tsr_json_key(j, "files");
+  tsr_json_array(j);
+  for (size_t i = 0; i < soup->n_files; ++i) tsr_json_string(j, soup->files[i]);
+  tsr_json_array_end(j);
+  tsr_json_kint(j, "triangles", (int64_t)soup->n_triangles);
+  tsr_json_kint(j, "vertices", (int64_t)soup->n_vertices);
+  tsr_json_kint(j, "meshes", (int64_t)soup->n_meshes);
+}

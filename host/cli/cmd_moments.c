@@ -114,11 +114,7 @@ int cmd_moments(int argc, char **argv) {
       rc = cli_fail(&e);
     } else {
       tsr_json j;
-      tsr_json_init(&j, f.fp, 2);
-      tsr_json_object(&j);
-      tsr_json_kstring(&j, "format", "tessera.moments");
-      tsr_json_kint(&j, "format_version", 1);
-      tsr_json_kstring(&j, "tessera_version", TESSERA_VERSION_STRING);
+      cli_json_begin(&j, f.fp, 2, "tessera.moments");
       tsr_json_kstring(&j, "input", o.input);
       tsr_json_kint(&j, "triangles", (int64_t)soup.n_triangles);
       tsr_json_kint(&j, "degenerate_triangles", (int64_t)tiles.n_degenerate);

@@ -168,11 +168,7 @@ int cmd_symmetry(int argc, char **argv) {
       rc = cli_fail(&e);
     } else {
       tsr_json j;
-      tsr_json_init(&j, f.fp, 3);
-      tsr_json_object(&j);
-      tsr_json_kstring(&j, "format", "tessera.symmetry");
-      tsr_json_kint(&j, "format_version", 1);
-      tsr_json_kstring(&j, "tessera_version", TESSERA_VERSION_STRING);
+      cli_json_begin(&j, f.fp, 3, "tessera.symmetry");
       tsr_json_kstring(&j, "input", o.input);
       tsr_json_kint(&j, "triangles", (int64_t)soup.n_triangles);
       tsr_json_knumber(&j, "tolerance", so.tolerance > 0 ? so.tolerance : 1e-6);

@@ -8,6 +8,7 @@ static void usage(FILE *fp) {
   fprintf(fp,
           "tessera %s — recovers tiles, symmetries and instances from a 3D polygon soup\n"
           "usage: tessera COMMAND [args]   (tessera COMMAND --help for details)\n"
+          "  analyze IN -o OUTDIR       the main job: classes, groups, instanced X3D/glTF output, report.json\n"
           "  tiles IN --json OUT.json   split into tiles (edge-connected triangle sets)\n"
           "  moments IN --json OUT.json spherical-harmonic coefficients of the generalized moments\n"
           "  symmetry IN --json OUT.json the complete symmetry group of the input (and of each tile)\n"
@@ -22,6 +23,7 @@ int main(int argc, char **argv) {
     return CLI_USAGE;
   }
   const char *cmd = argv[1];
+  if (!strcmp(cmd, "analyze")) return cmd_analyze(argc - 2, argv + 2);
   if (!strcmp(cmd, "tiles")) return cmd_tiles(argc - 2, argv + 2);
   if (!strcmp(cmd, "devices")) return cmd_devices(argc - 2, argv + 2);
   if (!strcmp(cmd, "moments")) return cmd_moments(argc - 2, argv + 2);

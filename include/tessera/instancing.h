@@ -37,6 +37,8 @@ extern "C" {
 typedef struct tsr_instancing_options {
   double tolerance;        /* ε, relative to each tile's bounding-box diagonal; 0 = 1e-6 */
   double class_tolerance;  /* descriptor τ; 0 = 10 ε */
+  double floor;            /* absolute tolerance floor (the input's precision, e.g. 4 x tsr_soup_quantum);
+                              each tile's tolerance is max(ε x its diagonal, floor) */
   int threads;             /* 0 = the device's */
 } tsr_instancing_options;
 
@@ -67,9 +69,13 @@ typedef struct tsr_instancing {
   tsr_stored_mesh *meshes;
   tsr_mesh_shape *shapes;     /* n_meshes: the stored geometry (centred on meshes[i].tile's centroid) */
   size_t input_triangles, stored_triangles;
-  size_t n_mirrored, n_remeshed_copies, n_descriptor_splits;
+  size_t n_mirrored;          /* tiles placed by an improper map (det M < 0) in the output */
+  size_t n_mirror_copies;     /* tiles that are mirror images of their class representative: no
+                                 proper map exists (proper maps are preferred whenever one does) */
+  size_t n_remeshed_copies, n_descriptor_splits;
   double max_deviation;       /* over all tiles, recomputed from the soup (see tsr_instancing_deviation) */
   double tolerance;           /* ε used */
+  double floor;               /* absolute tolerance floor used */
   tsr_classes descriptor;     /* the descriptor classes before verification */
   double time_classes_s, time_groups_s, time_isometries_s, time_variants_s;
 } tsr_instancing;
@@ -81,13 +87,27 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
                                   tsr_error *err);
 void tsr_instancing_free(tsr_instancing *in);
 
+/* How a file encodes geometry, for measuring what a writer really stores: `position` rounds a
+ * stored-mesh position (centred), `transform` rounds an instance transform (M, t) in place,
+ * both as the file writes them. NULL members (or a NULL encoding) mean exact. */
+typedef struct tsr_encoding {
+  void (*position)(double p[3], void *user);
+  void (*transform)(double M[9], double t[3], void *user);
+  void *user;
+} tsr_encoding;
+
+/* Whether tile k is the only user of its stored mesh, placed by the identity: the writers then
+ * store it in world coordinates exactly as the flat file does (a transform would only add bytes
+ * and a rounding step), and tsr_instancing_deviation measures it that way. */
+int tsr_instancing_in_place(const tsr_instancing *in, size_t k);
+
 /* The largest distance between an input triangle corner and its reconstruction from the stored
- * meshes and instance transforms, over every triangle of every tile; positions pass through
- * `round` (may be NULL) first, which lets a writer check the numbers exactly as it prints them.
- * Also counts the input triangles reconstructed (must equal the soup's). */
-typedef void (*tsr_round_fn)(double v[3], void *user);
-double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, tsr_round_fn round,
-                                void *user, size_t *n_reconstructed);
+ * meshes and instance transforms as `enc` encodes them, over every triangle of every tile
+ * (INFINITY when an instance does not reproduce its tile). *n_reconstructed (may be NULL)
+ * counts the triangles reconstructed: the soup's triangle count when none is missing or extra.
+ * With flat != 0 every tile is its own mesh with the identity transform (the flat export). */
+double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, int flat,
+                                const tsr_encoding *enc, size_t *n_reconstructed);
 
 /* The centred mesh of a tile (distinct welded vertices, every triangle including degenerate ones). */
 tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t tile, const double centroid[3],

@@ -52,13 +52,15 @@ typedef struct tsr_mesh_shape {
 void tsr_mesh_shape_free(tsr_mesh_shape *m);
 
 /* Lookup structures of a mesh shape: a spatial hash of its vertices (cell size 4·tol) and a
- * hash of its triangles by corner set. */
+ * hash of its oriented triangles (corner cycles). */
 typedef struct tsr_mesh_index tsr_mesh_index;
 tsr_status tsr_mesh_index_build(const tsr_mesh_shape *m, double tol, tsr_mesh_index **out, tsr_error *err);
 void tsr_mesh_index_free(tsr_mesh_index *v);
 
 /* Whether M maps every vertex of A within tol of a distinct vertex of B and every triangle of A
- * onto a triangle of B (as an unordered corner set), one to one, with equal counts. Returns the
+ * onto a triangle of B with the same orientation (its corners in the same cyclic order when
+ * det M > 0, in reversed order when det M < 0: the winding rule of glTF, under which a mirrored
+ * instance keeps its faces' fronts), one to one, with equal counts. Returns the
  * largest vertex deviation, or -1 when it does not. When it does and tri_map is not NULL,
  * tri_map[i] = the triangle of B that triangle i of A lands on; corner_map (may be NULL) gets
  * for each corner k of triangle i the corner of tri_map[i] it lands on (3*n_triangles). */

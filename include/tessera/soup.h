@@ -74,6 +74,14 @@ void tsr_soup_free(tsr_soup *soup);
 /* Axis-aligned bounds of the vertices used by triangles (min[3], max[3]); zeros if none. */
 void tsr_soup_bounds(const tsr_soup *soup, double min[3], double max[3]);
 
+/* The precision of the input coordinates, as an absolute length, estimated from a sample of
+ * them: the decimal step when they were written with a fixed number of decimals (10^-k), or the
+ * float32 spacing at the largest coordinate when they are float32 values (directly, or printed
+ * in decimal from float32 — then the float spacing is the real precision), whichever is larger;
+ * ~1e-16 of the largest coordinate for full double precision. Copies of one object in such a
+ * file differ by up to a few quanta, whatever the object's size. */
+double tsr_soup_quantum(const tsr_soup *soup);
+
 /* Index of the mesh triangle t came from (binary search in soup->meshes). */
 size_t tsr_soup_mesh_of_triangle(const tsr_soup *soup, size_t t);
 

@@ -58,6 +58,8 @@ typedef struct tsr_symmetry_options {
   int max_order;     /* highest moment order used, 2..10; 0 = 10 */
   int max_fold;      /* largest fold searched beyond the moments' reach; 0 = min(number of vertices, 4096) */
   int max_elements;  /* cap on the listed group; 0 = 4096 */
+  int max_candidates;/* budget of candidate isometries verified on the shape; 0 = 20000. When it runs
+                        out the elements found so far are returned with closed = 0 */
 } tsr_symmetry_options;
 
 typedef struct tsr_symmetry {

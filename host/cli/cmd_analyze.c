@@ -1,0 +1,363 @@
+/* `tessera analyze IN -o OUTDIR`: the main job. Load, tiles, moments, congruence classes,
+ * symmetry groups of the class representatives, isometries, lossless instanced output:
+ *   OUTDIR/report.json   docs/schema/report.schema.json
+ *   OUTDIR/scene.x3d     instanced (DEF/USE), OUTDIR/flat.x3d   the flat reference
+ *   OUTDIR/scene.glb     instanced (shared meshes), OUTDIR/flat.glb
+ * Every file is written to a temporary name and renamed only when all of them are complete. */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "atomic_file.h"
+#include "cli.h"
+#include "json_out.h"
+#include "tessera/export.h"
+#include "tessera/instancing.h"
+#include "util.h"
+
+static void usage(FILE *fp) {
+  fprintf(fp,
+          "usage: tessera analyze IN -o OUTDIR [--tolerance T] [--class-tolerance T] [--order 2P] [--digits D] [options]\n"
+          "  The whole pipeline: tiles, moments, congruence classes, symmetry groups, isometries, and the scene\n"
+          "  written back instanced (X3D DEF/USE, glTF 2.0 binary) with flat references, plus report.json.\n"
+          "  --tolerance T        geometric tolerance, relative to each tile's bounding-box diagonal (default 1e-6)\n"
+          "  --class-tolerance T  descriptor tolerance (default 10 x tolerance)\n"
+          "  --order 2P           moment order for descriptors, axes and labels, even, 2..10 (default 8)\n"
+          "  --digits D           significant digits of the X3D numbers (default 9)\n"
+          "%s",
+          cli_common_help);
+}
+
+typedef struct {
+  const cli_options *o;
+  int tty;
+  double t0;
+} progress;
+
+static void stage(progress *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void stage(progress *p, const char *fmt, ...) {
+  if (p->o->quiet || !(p->tty || p->o->verbose)) return;
+  va_list ap;
+  va_start(ap, fmt);
+  fprintf(stderr, "tessera: [%7.2f s] ", tsr_now() - p->t0);
+  vfprintf(stderr, fmt, ap);
+  fputc('\n', stderr);
+  va_end(ap);
+}
+
+static int make_dir(const char *dir) {
+  if (mkdir(dir, 0755) == 0 || errno == EEXIST) {
+    struct stat st;
+    if (stat(dir, &st) == 0 && S_ISDIR(st.st_mode)) return 0;
+  }
+  return -1;
+}
+
+static void kvec9(tsr_json *j, const char *key, const double M[9]) {
+  tsr_json_key(j, key);
+  tsr_json_array(j);
+  for (int r = 0; r < 3; ++r) tsr_json_vec3(j, M + 3 * r);
+  tsr_json_array_end(j);
+}
+
+typedef struct {
+  double load, tiles, moments, export_s, check, total;
+  size_t x3d[2], glb[2]; /* instanced, flat */
+  double dev_x3d[2], dev_glb[2], dev_exact;
+  size_t rebuilt_x3d, rebuilt_glb;
+} figures;
+
+static tsr_status write_report(const char *path, const cli_options *o, const tsr_soup *soup, const tsr_tiles *tiles,
+                               const tsr_moments *m, const tsr_instancing *in, const tsr_device *dev, const figures *f,
+                               int digits, tsr_error *err) {
+  tsr_atomic_file af;
+  tsr_status st = tsr_atomic_open(&af, path, err);
+  if (st) return st;
+  tsr_json j;
+  cli_json_begin(&j, af.fp, 2, "tessera.report");
+  tsr_json_key(&j, "input");
+  tsr_json_object(&j);
+  cli_json_input_summary(&j, soup);
+  tsr_json_kint(&j, "degenerate_triangles", (int64_t)tiles->n_degenerate);
+  tsr_json_knumber(&j, "diagonal", tiles->diagonal);
+  tsr_json_object_end(&j);
+  tsr_json_key(&j, "options");
+  tsr_json_object(&j);
+  tsr_json_knumber(&j, "tolerance", in->tolerance);
+  tsr_json_knumber(&j, "tolerance_floor", in->floor);
+  tsr_json_knumber(&j, "class_tolerance", in->descriptor.tolerance);
+  tsr_json_knumber(&j, "weld_tolerance", tiles->weld_tolerance);
+  tsr_json_kint(&j, "order", 2 * m->P);
+  tsr_json_kint(&j, "x3d_digits", digits);
+  tsr_json_kstring(&j, "device", tsr_device_description(dev));
+  tsr_json_object_end(&j);
+  /* the figures */
+  size_t stored = in->stored_triangles;
+  tsr_json_key(&j, "figures");
+  tsr_json_object(&j);
+  tsr_json_kint(&j, "tiles", (int64_t)in->n_tiles);
+  tsr_json_kint(&j, "descriptor_classes", (int64_t)in->descriptor.n_classes);
+  tsr_json_kint(&j, "classes", (int64_t)in->n_classes);
+  tsr_json_kint(&j, "stored_meshes", (int64_t)in->n_meshes);
+  tsr_json_kint(&j, "instances", (int64_t)(in->n_tiles - in->n_meshes));
+  tsr_json_kint(&j, "mirrored_instances", (int64_t)in->n_mirrored);
+  tsr_json_kint(&j, "mirror_image_copies", (int64_t)in->n_mirror_copies);
+  tsr_json_kint(&j, "remeshed_copies", (int64_t)in->n_remeshed_copies);
+  tsr_json_kint(&j, "descriptor_false_positives", (int64_t)in->n_descriptor_splits);
+  tsr_json_kint(&j, "input_triangles", (int64_t)in->input_triangles);
+  tsr_json_kint(&j, "stored_triangles", (int64_t)stored);
+  tsr_json_knumber(&j, "triangle_compression", stored ? (double)in->input_triangles / (double)stored : 0);
+  tsr_json_key(&j, "x3d");
+  tsr_json_object(&j);
+  tsr_json_kint(&j, "flat_bytes", (int64_t)f->x3d[1]);
+  tsr_json_kint(&j, "instanced_bytes", (int64_t)f->x3d[0]);
+  tsr_json_knumber(&j, "ratio", f->x3d[0] ? (double)f->x3d[1] / (double)f->x3d[0] : 0);
+  tsr_json_object_end(&j);
+  tsr_json_key(&j, "glb");
+  tsr_json_object(&j);
+  tsr_json_kint(&j, "flat_bytes", (int64_t)f->glb[1]);
+  tsr_json_kint(&j, "instanced_bytes", (int64_t)f->glb[0]);
+  tsr_json_knumber(&j, "ratio", f->glb[0] ? (double)f->glb[1] / (double)f->glb[0] : 0);
+  tsr_json_object_end(&j);
+  tsr_json_object_end(&j);
+  /* lossless */
+  double tol = in->tolerance * tiles->diagonal;
+  double worst = fmax(fmax(f->dev_x3d[0], f->dev_glb[0]), f->dev_exact);
+  tsr_json_key(&j, "lossless");
+  tsr_json_object(&j);
+  tsr_json_knumber(&j, "tolerance", tol);
+  tsr_json_knumber(&j, "max_deviation_exact", f->dev_exact);
+  tsr_json_knumber(&j, "max_deviation_x3d", f->dev_x3d[0]);
+  tsr_json_knumber(&j, "max_deviation_glb", f->dev_glb[0]);
+  tsr_json_knumber(&j, "max_deviation_flat_x3d", f->dev_x3d[1]);
+  tsr_json_knumber(&j, "max_deviation_flat_glb", f->dev_glb[1]);
+  tsr_json_kint(&j, "triangles_reconstructed_x3d", (int64_t)f->rebuilt_x3d);
+  tsr_json_kint(&j, "triangles_reconstructed_glb", (int64_t)f->rebuilt_glb);
+  tsr_json_kbool(&j, "ok", worst <= tol && f->rebuilt_x3d == soup->n_triangles && f->rebuilt_glb == soup->n_triangles);
+  tsr_json_object_end(&j);
+  tsr_json_key(&j, "timing_s");
+  tsr_json_object(&j);
+  tsr_json_knumber(&j, "load", f->load);
+  tsr_json_knumber(&j, "tiles", f->tiles);
+  tsr_json_knumber(&j, "moments", f->moments);
+  tsr_json_knumber(&j, "classes", in->time_classes_s);
+  tsr_json_knumber(&j, "symmetry_groups", in->time_groups_s);
+  tsr_json_knumber(&j, "isometries", in->time_isometries_s);
+  tsr_json_knumber(&j, "variants", in->time_variants_s);
+  tsr_json_knumber(&j, "export", f->export_s);
+  tsr_json_knumber(&j, "lossless_check", f->check);
+  tsr_json_knumber(&j, "total", tsr_now() - f->total);
+  tsr_json_object_end(&j);
+  tsr_json_kint(&j, "peak_memory_bytes", (int64_t)tsr_peak_rss());
+  /* classes and meshes */
+  tsr_json_key(&j, "classes");
+  tsr_json_array(&j);
+  size_t *members = tsr_calloc_array(in->n_classes + 1, sizeof(size_t));
+  for (size_t k = 0; members && k < in->n_tiles; ++k) members[in->tiles[k].cls]++;
+  for (size_t c = 0; c < in->n_classes; ++c) {
+    const tsr_symmetry *g = &in->class_group[c];
+    tsr_json_object(&j);
+    tsr_json_kint(&j, "id", (int64_t)c);
+    tsr_json_kint(&j, "representative", in->class_rep[c]);
+    tsr_json_kint(&j, "members", members ? (int64_t)members[c] : 0);
+    tsr_json_kstring(&j, "group", g->group[0] ? g->group : "C1");
+    tsr_json_kint(&j, "group_order", g->order);
+    tsr_json_kvec3(&j, "principal_axis", g->principal_axis);
+    tsr_json_object_end(&j);
+  }
+  free(members);
+  tsr_json_array_end(&j);
+  tsr_json_key(&j, "meshes");
+  tsr_json_array(&j);
+  for (size_t i = 0; i < in->n_meshes; ++i) {
+    tsr_json_object(&j);
+    tsr_json_kint(&j, "id", (int64_t)i);
+    tsr_json_kint(&j, "tile", in->meshes[i].tile);
+    tsr_json_kint(&j, "class", in->meshes[i].cls);
+    tsr_json_kint(&j, "triangles", (int64_t)in->shapes[i].n_triangles);
+    tsr_json_kint(&j, "vertices", (int64_t)in->shapes[i].n_vertices);
+    tsr_json_kint(&j, "instances", (int64_t)in->meshes[i].n_instances);
+    tsr_json_object_end(&j);
+  }
+  tsr_json_array_end(&j);
+  tsr_json_key(&j, "tiles");
+  tsr_json_array(&j);
+  for (size_t k = 0; k < in->n_tiles; ++k) {
+    const tsr_tile_instance *ti = &in->tiles[k];
+    tsr_json_object(&j);
+    tsr_json_kint(&j, "id", (int64_t)k);
+    tsr_json_kint(&j, "class", ti->cls);
+    tsr_json_kint(&j, "mesh", ti->mesh);
+    tsr_json_kint(&j, "triangles", tiles->info[k].n_triangles);
+    tsr_json_knumber(&j, "area", tiles->info[k].area);
+    tsr_json_kvec3(&j, "centroid", ti->t);
+    tsr_json_kbool(&j, "mirrored", !ti->proper);
+    kvec9(&j, "mesh_transform", ti->M);
+    kvec9(&j, "class_transform", ti->class_M);
+    tsr_json_knumber(&j, "deviation", ti->deviation);
+    tsr_json_knumber(&j, "d_A", ti->distance);
+    tsr_json_kstring(&j, "group", in->class_group[ti->cls].group[0] ? in->class_group[ti->cls].group : "C1");
+    tsr_json_object_end(&j);
+  }
+  tsr_json_array_end(&j);
+  tsr_json_object_end(&j);
+  return tsr_atomic_commit(&af, err);
+}
+
+int cmd_analyze(int argc, char **argv) {
+  cli_options o = {0};
+  const char *outdir = NULL;
+  tsr_instancing_options io = {0};
+  int order = 8, digits = 9;
+  for (int i = 0; i < argc; ++i) {
+    const char *a = argv[i];
+    int r = cli_common_option(argc, argv, &i, &o);
+    if (r < 0) return CLI_USAGE;
+    if (r) continue;
+    char *end = NULL;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      usage(stdout);
+      return CLI_OK;
+    } else if ((!strcmp(a, "-o") || !strcmp(a, "--output")) && i + 1 < argc) {
+      outdir = argv[++i];
+    } else if (!strcmp(a, "--tolerance") && i + 1 < argc) {
+      io.tolerance = strtod(argv[++i], &end);
+      if (*end || !(io.tolerance > 0 && io.tolerance < 1)) return cli_error("--tolerance expects a number in (0, 1)"), CLI_USAGE;
+    } else if (!strcmp(a, "--class-tolerance") && i + 1 < argc) {
+      io.class_tolerance = strtod(argv[++i], &end);
+      if (*end || !(io.class_tolerance > 0 && io.class_tolerance < 1))
+        return cli_error("--class-tolerance expects a number in (0, 1)"), CLI_USAGE;
+    } else if (!strcmp(a, "--order") && i + 1 < argc) {
+      long v = strtol(argv[++i], &end, 10);
+      if (*end || v < 2 || v > 10 || (v & 1)) return cli_error("--order expects an even number from 2 to 10"), CLI_USAGE;
+      order = (int)v;
+    } else if (!strcmp(a, "--digits") && i + 1 < argc) {
+      long v = strtol(argv[++i], &end, 10);
+      if (*end || v < 3 || v > 17) return cli_error("--digits expects 3..17"), CLI_USAGE;
+      digits = (int)v;
+    } else if (a[0] == '-' && a[1]) {
+      cli_error("analyze: unknown option or missing value: %s", a);
+      usage(stderr);
+      return CLI_USAGE;
+    } else if (!o.input) {
+      o.input = a;
+    } else {
+      cli_error("analyze: more than one input given ('%s' and '%s')", o.input, a);
+      return CLI_USAGE;
+    }
+  }
+  if (!o.input || !outdir) {
+    cli_error(!o.input ? "analyze: no input file" : "analyze: -o OUTDIR is required");
+    usage(stderr);
+    return CLI_USAGE;
+  }
+  progress pg = {.o = &o, .tty = isatty(2), .t0 = tsr_now()};
+  figures f = {.total = tsr_now()};
+  tsr_soup soup = {0};
+  tsr_tiles tiles = {0};
+  tsr_moments m = {0};
+  tsr_instancing in = {0};
+  tsr_device *dev = NULL;
+  tsr_error e;
+  int rc = cli_open_device(&o, &dev);
+  if (!rc) {
+    stage(&pg, "loading %s", o.input);
+    rc = cli_load(&o, &soup, &f.load);
+  }
+  /* everything is written into a private directory inside OUTDIR and moved into place only
+   * when all files are complete: a failed run leaves no partial output */
+  char tmpdir[4096];
+  snprintf(tmpdir, sizeof tmpdir, "%s/.tessera-tmp-%d", outdir, (int)getpid());
+  if (!rc && (make_dir(outdir) || make_dir(tmpdir))) {
+    cli_error("%s: cannot create the output directory: %s", outdir, strerror(errno));
+    rc = CLI_FAIL;
+  }
+  if (!rc) {
+    stage(&pg, "%zu triangles loaded; tiles", soup.n_triangles);
+    double t = tsr_now();
+    if (tsr_tiles_build(&soup, &o.weld, &tiles, &e) || tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
+    f.tiles = tsr_now() - t;
+  }
+  if (!rc) {
+    stage(&pg, "%zu tiles; moments up to order %d", tiles.n_tiles, order);
+    double t = tsr_now();
+    tsr_moments_options mo = {.max_order = order};
+    if (tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
+    f.moments = tsr_now() - t;
+  }
+  if (!rc) {
+    /* copies in a file written at limited precision differ by a few quanta whatever their size */
+    io.floor = 4 * tsr_soup_quantum(&soup);
+    stage(&pg, "classes, symmetry groups and isometries (tolerance floor %.3g from the input's precision)", io.floor);
+    if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
+  }
+  if (!rc) {
+    stage(&pg, "%zu classes, %zu stored meshes; writing", in.n_classes, in.n_meshes);
+    double t = tsr_now();
+    char path[4][8300];
+    const char *names[4] = {"scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
+    for (int i = 0; i < 4; ++i) snprintf(path[i], sizeof path[i], "%s/%s", tmpdir, names[i]);
+    tsr_export_options xo = {.digits = digits}, xf = {.digits = digits, .flat = 1};
+    if (tsr_write_x3d(path[0], &soup, &tiles, &in, &xo, &f.x3d[0], &e) || tsr_write_x3d(path[1], &soup, &tiles, &in, &xf, &f.x3d[1], &e) ||
+        tsr_write_glb(path[2], &soup, &tiles, &in, &xo, &f.glb[0], &e) || tsr_write_glb(path[3], &soup, &tiles, &in, &xf, &f.glb[1], &e))
+      rc = cli_fail(&e);
+    f.export_s = tsr_now() - t;
+  }
+  if (!rc) {
+    stage(&pg, "lossless check");
+    double t = tsr_now();
+    tsr_encoding x3d, glb;
+    tsr_x3d_encoding(&digits, &x3d);
+    tsr_glb_encoding(&glb);
+    f.dev_exact = in.max_deviation;
+    f.dev_x3d[0] = tsr_instancing_deviation(&soup, &tiles, &in, 0, &x3d, &f.rebuilt_x3d);
+    f.dev_glb[0] = tsr_instancing_deviation(&soup, &tiles, &in, 0, &glb, &f.rebuilt_glb);
+    f.dev_x3d[1] = tsr_instancing_deviation(&soup, &tiles, &in, 1, &x3d, NULL);
+    f.dev_glb[1] = tsr_instancing_deviation(&soup, &tiles, &in, 1, &glb, NULL);
+    f.check = tsr_now() - t;
+    char rpath[8300];
+    snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);
+    if (write_report(rpath, &o, &soup, &tiles, &m, &in, dev, &f, digits, &e)) rc = cli_fail(&e);
+    /* the output is lossless by construction; a failed check is a bug, and then nothing is
+     * written rather than a scene that silently differs from the input */
+    double tol = in.tolerance * tiles.diagonal, worst = fmax(fmax(f.dev_x3d[0], f.dev_glb[0]), f.dev_exact);
+    if (!rc && !(worst <= tol && f.rebuilt_x3d == soup.n_triangles && f.rebuilt_glb == soup.n_triangles)) {
+      cli_error("%s: lossless check failed (max deviation %.3g > tolerance %.3g, or %zu/%zu of %zu triangles rebuilt); "
+                "no output written",
+                o.input, worst, tol, f.rebuilt_x3d, f.rebuilt_glb, soup.n_triangles);
+      rc = CLI_FAIL;
+    }
+  }
+  {
+    static const char *const all[5] = {"report.json", "scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
+    for (int i = 0; i < 5; ++i) {
+      char from[8300], to[8300];
+      snprintf(from, sizeof from, "%s/%s", tmpdir, all[i]);
+      snprintf(to, sizeof to, "%s/%s", outdir, all[i]);
+      if (!rc && rename(from, to) != 0) {
+        cli_error("%s: cannot move into place: %s", to, strerror(errno));
+        rc = CLI_FAIL;
+      }
+      unlink(from); /* on failure: discard what was written */
+    }
+    rmdir(tmpdir);
+  }
+  if (!rc && !o.quiet) {
+    double tc = in.stored_triangles ? (double)in.input_triangles / (double)in.stored_triangles : 0;
+    printf("%s: %zu triangles, %zu tiles, %zu classes, %zu stored meshes (%zu instances, %zu mirrored), "
+           "triangles %.2f:1, X3D %.2f:1, GLB %.2f:1, max deviation %.3g, %.2f s -> %s/\n",
+           o.input, soup.n_triangles, tiles.n_tiles, in.n_classes, in.n_meshes, in.n_tiles - in.n_meshes, in.n_mirrored, tc,
+           f.x3d[0] ? (double)f.x3d[1] / (double)f.x3d[0] : 0, f.glb[0] ? (double)f.glb[1] / (double)f.glb[0] : 0,
+           fmax(f.dev_x3d[0], f.dev_glb[0]), tsr_now() - f.total, outdir);
+  }
+  tsr_instancing_free(&in);
+  tsr_moments_free(&m);
+  tsr_tiles_free(&tiles);
+  tsr_soup_free(&soup);
+  tsr_device_close(dev);
+  return rc;
+}
