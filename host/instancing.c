@@ -378,7 +378,7 @@ static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const ts
   size_t b = tiles->tile_offsets[rep], e = tiles->tile_offsets[rep + 1];
   /* the group serves the maps of the members (Property 4) and the report; a budget keeps loose
    * tolerances, where a small tile has many ε-symmetries, from dominating the run */
-  tsr_symmetry_options so = {.tolerance = fmin(0.5, cd->tol / fmax(diag, 1e-300)), .max_order = 2 * m->P, .max_candidates = 400};
+  tsr_symmetry_options so = {.tolerance = fmin(0.5, cd->tol / fmax(diag, 1e-300)), .max_order = 2 * m->P, .max_candidates = 3000};
   st = tsr_symmetry_detect(soup, tiles->tile_triangles + b, e - b, tiles->degenerate, m, rep, &so, dev, &cd->group, err);
   if (st) return st;
   if (!cd->group.continuous) {

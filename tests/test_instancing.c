@@ -101,8 +101,8 @@ static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, doub
       continue;
     }
     int truth_improper = (c->mirrored != 0) != (cr->mirrored != 0);
-    CHECK((det3(in.tiles[k].class_M) < 0) == truth_improper, "tile %zu (%s, mirrored %d, rep mirrored %d): class map det %.3f", k,
-          sc.shapes[c->shape].info.name, c->mirrored, cr->mirrored, det3(in.tiles[k].class_M));
+    CHECK((det3(in.tiles[k].class_M) < 0) == truth_improper, "tile %zu (%s, mirrored %d, rep mirrored %d, rep group %s): class map det %.3f",
+          k, sc.shapes[c->shape].info.name, c->mirrored, cr->mirrored, in.class_group[in.tiles[k].cls].group, det3(in.tiles[k].class_M));
     /* and the map equals the truth: T_k T_rep^-1 (the shape is chiral, so the map is unique up to
      * its rotation group; compare the images of the rep's vertices instead: the deviation) */
     ++checked;
