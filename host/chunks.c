@@ -2,6 +2,7 @@
 #include <string.h>
 
 #include "chunks.h"
+#include "tessera/tiles.h"
 #include "util.h"
 
 tsr_status tsr_chunk_plan_build(size_t n_shapes, const size_t *offsets, const uint32_t *tri, const uint8_t *degenerate,
@@ -13,7 +14,7 @@ tsr_status tsr_chunk_plan_build(size_t n_shapes, const size_t *offsets, const ui
   size_t n_items = 0, n_chunks = 0;
   for (size_t s = 0; s < n_shapes; ++s) {
     size_t k = 0;
-    for (size_t i = offsets[s]; i < offsets[s + 1]; ++i) k += !(degenerate && degenerate[tri[i]]);
+    for (size_t i = offsets[s]; i < offsets[s + 1]; ++i) k += !(degenerate && tsr_degenerate_excluded(degenerate[tri[i]]));
     n_items += k;
     n_chunks += (k + chunk_size - 1) / chunk_size;
   }
@@ -32,7 +33,7 @@ tsr_status tsr_chunk_plan_build(size_t n_shapes, const size_t *offsets, const ui
     plan->shape_chunks[s] = chunk;
     size_t start = item;
     for (size_t i = offsets[s]; i < offsets[s + 1]; ++i)
-      if (!(degenerate && degenerate[tri[i]])) plan->items[item++] = tri[i];
+      if (!(degenerate && tsr_degenerate_excluded(degenerate[tri[i]]))) plan->items[item++] = tri[i];
     for (size_t c = start; c < item; c += chunk_size) {
       plan->chunk_first[chunk] = (uint32_t)c;
       plan->chunk_count[chunk] = (uint32_t)(item - c < chunk_size ? item - c : chunk_size);

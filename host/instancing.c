@@ -42,6 +42,10 @@ static double det3(const double M[9]) {
   return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
 }
 
+static void apply3(const double M[9], const double v[3], double w[3]) {
+  for (int r = 0; r < 3; ++r) w[r] = M[3 * r] * v[0] + M[3 * r + 1] * v[1] + M[3 * r + 2] * v[2];
+}
+
 static void transpose3(const double *A, double *T) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) T[3 * i + j] = A[3 * j + i];
@@ -663,6 +667,38 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
     return st;
   }
   out->max_deviation = tsr_instancing_deviation(soup, tiles, out, 0, NULL, NULL);
+  return TSR_OK;
+}
+
+tsr_status tsr_instancing_tile_group(const tsr_instancing *in, size_t k, tsr_symmetry *out, tsr_error *err) {
+  const tsr_tile_instance *ti = &in->tiles[k];
+  const tsr_symmetry *G = &in->class_group[ti->cls];
+  *out = *G;
+  out->elements = NULL;
+  if (G->n_elements) {
+    out->elements = tsr_alloc_array(G->n_elements, sizeof *out->elements);
+    if (!out->elements) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+  }
+  double Mt[9];
+  transpose3(ti->class_M, Mt);
+  for (size_t i = 0; i < G->n_elements; ++i) {
+    tsr_sym_element *e = &out->elements[i];
+    *e = G->elements[i];
+    if (e->kind <= TSR_SYM_ROTOREFLECTION) {
+      double T[9];
+      tsr_sym_mul(ti->class_M, G->elements[i].matrix, T);
+      tsr_sym_mul(T, Mt, e->matrix);
+      tsr_sym_classify(e->matrix, e); /* axis sign canonical in the new frame */
+      e->distance = G->elements[i].distance;
+    } else {
+      apply3(ti->class_M, G->elements[i].axis, e->axis);
+    }
+  }
+  apply3(ti->class_M, G->principal_axis, out->principal_axis);
+  double F[9];
+  tsr_sym_mul(G->frame, Mt, F); /* rows e_i -> M e_i */
+  memcpy(out->frame, F, sizeof F);
+  memcpy(out->centroid, ti->t, sizeof out->centroid);
   return TSR_OK;
 }
 

@@ -208,6 +208,10 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
     uint8_t f = 0;
     if (a == b || b == c || a == c) {
       f = TSR_DEGENERATE_REPEATED;
+      if (tri[0] != tri[1] && tri[1] != tri[2] && tri[0] != tri[2] &&
+          !is_zero_area(soup->positions + 3 * (size_t)tri[0], soup->positions + 3 * (size_t)tri[1],
+                        soup->positions + 3 * (size_t)tri[2]))
+        f |= TSR_DEGENERATE_SLIVER;
       ++n_rep;
     } else if (is_zero_area(soup->positions + 3 * (size_t)tri[0], soup->positions + 3 * (size_t)tri[1],
                             soup->positions + 3 * (size_t)tri[2])) {
@@ -274,7 +278,36 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
           if (u < attach[t] && has_corner(corners, u, b)) attach[t] = u;
         }
       }
+      /* collapsed to one welded vertex: no edge at all; the lowest triangle at that vertex */
+      uint32_t a = corners[3 * t];
+      if (attach[t] == UINT32_MAX && a == corners[3 * t + 1] && a == corners[3 * t + 2] && inc.offsets[a] < inc.offsets[a + 1])
+        attach[t] = inc.items[inc.offsets[a]];
     }
+    /* Degenerate triangles with only degenerate edge neighbours follow the nearest attached
+     * one (breadth-first from the attached ones, in index order: sequential, so the result does
+     * not depend on the thread count): a sliver chain stays part of its tile, and each
+     * degenerate triangle joins one tile only, so no chain ever merges two tiles. */
+    uint32_t *queue = tsr_alloc_array(tiles->n_degenerate + 1, sizeof(uint32_t));
+    if (!queue) {
+      free(attach), free_incidence(&dinc), free(parent), free(corners), free_incidence(&inc);
+      tsr_tiles_free(tiles);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+    }
+    size_t qh = 0, qt = 0;
+    for (size_t t = 0; t < nt; ++t)
+      if (tiles->degenerate[t] && attach[t] != UINT32_MAX) queue[qt++] = (uint32_t)t;
+    while (qh < qt) {
+      uint32_t t = queue[qh++];
+      for (int e = 0; e < 3; ++e) {
+        uint32_t a = corners[3 * (size_t)t + e], b = corners[3 * (size_t)t + (e + 1) % 3];
+        if (a == b) continue;
+        for (size_t i = dinc.offsets[a]; i < dinc.offsets[a + 1]; ++i) {
+          uint32_t u = dinc.items[i];
+          if (u != t && attach[u] == UINT32_MAX && has_corner(corners, u, b)) attach[u] = attach[t], queue[qt++] = u;
+        }
+      }
+    }
+    free(queue);
     for (size_t t = 0; t < nt; ++t) {
       if (!tiles->degenerate[t]) continue;
       if (attach[t] != UINT32_MAX) {

@@ -82,6 +82,23 @@ if "$TESSERA_BIN" analyze "$w/b.obj" -o "$w/plainfile" --quiet 2>"$w/bad.stderr"
 grep -qF "$w/plainfile" "$w/bad.stderr" || fail "-o onto a file: message does not name it"
 [ ! -s "$w/plainfile" ] || fail "-o onto a file: the file was written"
 
+# ---- the constructive symmetry CLI on the assemblies (tessera symmetry --constructive)
+for spec in pliers:C2:2 three_spheres:D3h:12 icosahedral:Ih:120; do
+  IFS=: read -r name group order <<<"$spec"
+  "$TESSERA_GEN_BIN" assembly "$name" "$w/$name.ply" >/dev/null
+  for method in --constructive ""; do
+    "$TESSERA_BIN" symmetry "$w/$name.ply" --json "$w/$name.json" --per-tile $method --quiet
+    python3 -c '
+import json, sys
+r = json.load(open(sys.argv[1]))
+g = r["whole"]
+want = "constructive" if sys.argv[4] else "single-shape"
+ok = g["group"] == sys.argv[2] and g["order"] == int(sys.argv[3]) and len(g["elements"]) == int(sys.argv[3]) and r["method"] == want
+ok = ok and len(r["tiles"]) >= 3
+if not ok: sys.exit("symmetry %s: %s (%d) by %s, expected %s (%s)" % (sys.argv[1], g["group"], g["order"], r["method"], sys.argv[2], sys.argv[3]))'       "$w/$name.json" "$group" "$order" "$method" || fail "symmetry $method on $name"
+  done
+done
+
 # ---- 6. the shared scenes
 if [ -d "${TESSERA_SHARED_DATA:-/nonexistent}/scenes" ]; then
   cache="${TESSERA_SHARED_CACHE:-$w}"

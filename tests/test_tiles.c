@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "mesh_soup.h"
 #include "tessera/tiles.h"
 #include "util.h"
 #include "weld.h"
@@ -322,6 +323,68 @@ static void test_cubes(tsr_rng *rng) {
   tsr_soup_free(&b.soup);
 }
 
+/* A closed mesh refined until welding collapses slivers and whole triangles (every corner
+ * within the weld tolerance): still one tile, and its area is the exact area of the surface
+ * (slivers keep their area in the integrals; only zero-area triangles are left out). */
+static void test_refined_slivers(tsr_rng *rng) {
+  tsr_gen_mesh m;
+  tsr_gen_symmetry sym;
+  CHECK(tsr_gen_cube(&m, &sym) == TSR_GEN_OK, "cube");
+  CHECK(tsr_gen_remesh(&m, tsr_rng_next(rng), 20000) == TSR_GEN_OK, "remesh");
+  /* a second cube far away makes the (scene-relative) weld tolerance collapse more */
+  tsr_gen_mesh far;
+  CHECK(tsr_gen_cube(&far, &sym) == TSR_GEN_OK, "cube");
+  double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, away[3] = {40, 0, 0};
+  tsr_gen_mesh_transform(&far, I, away);
+  tsr_gen_mesh_append(&m, &far);
+  tsr_gen_mesh_free(&far);
+  tsr_soup s;
+  tsr_test_soup_from_mesh(&m, &s);
+  tsr_tiles t;
+  tsr_error e;
+  tsr_device_options dopt = {.kind = TSR_DEVICE_CPU};
+  tsr_device *dev = NULL;
+  CHECK(tsr_device_open(&dopt, &dev, &e) == TSR_OK, "device");
+  if (tsr_tiles_build(&s, NULL, &t, &e) == TSR_OK) {
+    CHECK(t.n_tiles == 2, "refined cube and a cube: %zu tiles (%zu degenerate triangles after welding at %.3g)", t.n_tiles, t.n_degenerate,
+          t.weld_tolerance);
+    CHECK(tsr_tiles_measure(&s, &t, dev, &e) == TSR_OK, "measure: %s", e.message);
+    /* circumradius 1: side 2/sqrt(3), area 6 side^2 = 8 */
+    double area = t.info[0].area;
+    CHECK(fabs(area - 8.0) <= 1e-12 * 8, "refined cube: area %.17g, exact 8 (%zu degenerate)", area, t.n_degenerate);
+    printf("refined cube: %zu triangles, %zu degenerate after welding, %zu tile(s), area error %.3g\n", s.n_triangles,
+           t.n_degenerate, t.n_tiles, fabs(area - 8.0));
+    tsr_tiles_free(&t);
+  } else {
+    CHECK(0, "tiles: %s", e.message);
+  }
+  tsr_soup_free(&s);
+  tsr_gen_mesh_free(&m);
+  /* 12 cones, each refined with its own seed: welding collapses whole triangles to one vertex
+   * (they have no edge left) and they must stay with their cone */
+  tsr_gen_assembly a;
+  CHECK(tsr_gen_assembly_icosahedral(&a) == TSR_GEN_OK, "assembly");
+  memset(&m, 0, sizeof m);
+  uint64_t seed = tsr_rng_next(rng);
+  for (size_t i = 0; i < a.n_parts; ++i) {
+    CHECK(tsr_gen_remesh(&a.parts[i], seed + i, 5000) == TSR_GEN_OK, "remesh");
+    tsr_gen_mesh_append(&m, &a.parts[i]);
+  }
+  tsr_gen_assembly_free(&a);
+  tsr_test_soup_from_mesh(&m, &s);
+  if (tsr_tiles_build(&s, NULL, &t, &e) == TSR_OK) {
+    CHECK(t.n_tiles == 12, "12 refined cones: %zu tiles (%zu degenerate after welding at %.3g)", t.n_tiles, t.n_degenerate,
+          t.weld_tolerance);
+    printf("12 refined cones: %zu triangles, %zu degenerate after welding, %zu tiles\n", s.n_triangles, t.n_degenerate, t.n_tiles);
+    tsr_tiles_free(&t);
+  } else {
+    CHECK(0, "tiles: %s", e.message);
+  }
+  tsr_device_close(dev);
+  tsr_soup_free(&s);
+  tsr_gen_mesh_free(&m);
+}
+
 int main(void) {
   tsr_rng rng;
   tsr_rng_seed(&rng, tsr_test_seed());
@@ -330,5 +393,6 @@ int main(void) {
   test_weld_against_brute_force(&rng);
   test_degenerate();
   test_cubes(&rng);
+  test_refined_slivers(&rng);
   return tsr_test_finish();
 }

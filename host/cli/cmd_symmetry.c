@@ -8,6 +8,8 @@
 #include "atomic_file.h"
 #include "cli.h"
 #include "json_out.h"
+#include "tessera/constructive.h"
+#include "tessera/instancing.h"
 #include "tessera/moments.h"
 #include "tessera/symmetry.h"
 #include "util.h"
@@ -19,7 +21,9 @@ static void usage(FILE *fp) {
           "  spherical) of the whole input about its centroid, and with --per-tile of every tile.\n"
           "  --tolerance T  accept an isometry when d_A <= T x bounding-box diagonal (default 1e-6, exact CAD;\n"
           "                 scans want ~1e-2)\n"
-          "  --order 2P     highest moment order for the axes, even, 2..10 (default 10)\n"
+          "  --order 2P     highest moment order for the axes, even, 2..10 (default 10; 8 with --constructive)\n"
+          "  --constructive the group of the whole from the groups, classes and positions of its tiles\n"
+          "                 (thesis 4.5.3) instead of the single-shape algorithm on the whole\n"
           "%s",
           cli_common_help);
 }
@@ -99,7 +103,7 @@ void cli_write_symmetry(tsr_json *j, const tsr_symmetry *s) {
 int cmd_symmetry(int argc, char **argv) {
   cli_options o = {0};
   const char *json = NULL;
-  int per_tile = 0;
+  int per_tile = 0, constructive = 0;
   tsr_symmetry_options so = {0};
   for (int i = 0; i < argc; ++i) {
     const char *a = argv[i];
@@ -113,6 +117,8 @@ int cmd_symmetry(int argc, char **argv) {
       json = argv[++i];
     } else if (!strcmp(a, "--per-tile")) {
       per_tile = 1;
+    } else if (!strcmp(a, "--constructive")) {
+      constructive = 1;
     } else if (!strcmp(a, "--tolerance") && i + 1 < argc) {
       char *end;
       so.tolerance = strtod(argv[++i], &end);
@@ -154,8 +160,32 @@ int cmd_symmetry(int argc, char **argv) {
   int rc = cli_open_device(&o, &dev);
   if (!rc) rc = cli_load(&o, &soup, &load_s);
   if (!rc && tsr_tiles_build(&soup, &o.weld, &tiles, &e)) rc = cli_fail(&e);
-  if (!rc && tsr_symmetry_detect(&soup, NULL, 0, tiles.degenerate, NULL, 0, &so, dev, &whole, &e)) rc = cli_fail(&e);
-  if (!rc && per_tile) {
+  tsr_instancing in = {0};
+  tsr_constructive_stats cs = {0};
+  double t_tiles = 0, t_moments = 0;
+  if (!rc && constructive) {
+    /* tiles, their moments, classes, groups and maps (thesis 4.5.1-4.5.2), then the mappings */
+    double t = tsr_now();
+    if (tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
+    t_tiles = tsr_now() - t;
+    tsr_moments_options mo = {.max_order = so.max_order ? so.max_order : 8};
+    t = tsr_now();
+    if (!rc && tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
+    t_moments = tsr_now() - t;
+    tsr_instancing_options io = {.tolerance = so.tolerance, .floor = 4 * tsr_soup_quantum(&soup)};
+    if (!rc && tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
+    tsr_constructive_options co = {.tolerance = so.tolerance};
+    if (!rc && tsr_constructive_symmetry(&tiles, &in, NULL, 0, &co, &whole, &cs, &e)) rc = cli_fail(&e);
+    if (!rc && per_tile) {
+      per = calloc(tiles.n_tiles + 1, sizeof *per);
+      if (!per) rc = CLI_FAIL, cli_error("out of memory");
+      for (size_t k = 0; !rc && k < tiles.n_tiles; ++k)
+        if (tsr_instancing_tile_group(&in, k, &per[k], &e)) rc = cli_fail(&e);
+    }
+  } else if (!rc && tsr_symmetry_detect(&soup, NULL, 0, tiles.degenerate, NULL, 0, &so, dev, &whole, &e)) {
+    rc = cli_fail(&e);
+  }
+  if (!rc && per_tile && !constructive) {
     tsr_moments_options mo = {.max_order = so.max_order ? so.max_order : 10};
     per = calloc(tiles.n_tiles + 1, sizeof *per);
     if (!per) rc = CLI_FAIL, cli_error("out of memory");
@@ -174,6 +204,25 @@ int cmd_symmetry(int argc, char **argv) {
       tsr_json_knumber(&j, "tolerance", so.tolerance > 0 ? so.tolerance : 1e-6);
       tsr_json_kstring(&j, "device", tsr_device_description(dev));
       tsr_json_knumber(&j, "load_s", load_s);
+      tsr_json_kstring(&j, "method", constructive ? "constructive" : "single-shape");
+      if (constructive) { /* thesis Table 4.14: where the time goes */
+        tsr_json_key(&j, "constructive");
+        tsr_json_object(&j);
+        tsr_json_kint(&j, "tiles", (int64_t)cs.n_tiles);
+        tsr_json_kint(&j, "classes", (int64_t)in.n_classes);
+        tsr_json_kstring(&j, "search", cs.method);
+        tsr_json_kint(&j, "candidates", (int64_t)cs.n_candidates);
+        tsr_json_kint(&j, "tile_tests", (int64_t)cs.n_tile_tests);
+        tsr_json_key(&j, "timing_s");
+        tsr_json_object(&j);
+        tsr_json_knumber(&j, "tiles", t_tiles);
+        tsr_json_knumber(&j, "moments", t_moments);
+        tsr_json_knumber(&j, "tile_groups", in.time_groups_s);
+        tsr_json_knumber(&j, "congruency", in.time_classes_s + in.time_isometries_s + in.time_variants_s);
+        tsr_json_knumber(&j, "mappings", cs.time_s);
+        tsr_json_object_end(&j);
+        tsr_json_object_end(&j);
+      }
       tsr_json_key(&j, "whole");
       cli_write_symmetry(&j, &whole);
       if (per) {
@@ -196,6 +245,7 @@ int cmd_symmetry(int argc, char **argv) {
     for (size_t k = 0; k < tiles.n_tiles; ++k) tsr_symmetry_free(&per[k]);
   free(per);
   tsr_symmetry_free(&whole);
+  tsr_instancing_free(&in);
   tsr_moments_free(&m);
   tsr_tiles_free(&tiles);
   tsr_soup_free(&soup);

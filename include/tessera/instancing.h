@@ -96,6 +96,11 @@ typedef struct tsr_encoding {
   void *user;
 } tsr_encoding;
 
+/* The symmetry group of tile k (about its own centroid, world axes): its class
+ * representative's group carried over by the class map M (elements M G M^T, axes M a).
+ * out is freed with tsr_symmetry_free. Errors: TSR_ERR_MEMORY. */
+tsr_status tsr_instancing_tile_group(const tsr_instancing *in, size_t k, tsr_symmetry *out, tsr_error *err);
+
 /* Whether tile k is the only user of its stored mesh, placed by the identity: the writers then
  * store it in world coordinates exactly as the flat file does (a transform would only add bytes
  * and a rounding step), and tsr_instancing_deviation measures it that way. */

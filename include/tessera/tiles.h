@@ -5,9 +5,11 @@
  * does not depend on vertex order or thread count). Two triangles are connected when they
  * share an edge of welded vertices. Degenerate triangles (two welded corners equal, or zero
  * area) connect nothing: each is attached to the tile of the lowest-numbered non-degenerate
- * triangle it shares an edge with, or, when it shares none, forms part of a zero-area tile
- * with the degenerate triangles edge-connected to it. They are counted, excluded from every
- * integral, and kept in every output.
+ * triangle it shares an edge with; one that shares none follows the nearest attached
+ * degenerate triangle it is edge-connected to through degenerate triangles (breadth-first);
+ * the rest form zero-area tiles with the degenerate triangles edge-connected to them. They are counted and kept in every
+ * output; those of zero area in the input are excluded from every integral (slivers that only
+ * welding made degenerate keep their area, TSR_DEGENERATE_SLIVER).
  *
  * Tiles are numbered by their lowest triangle index, triangles inside a tile stay in input
  * order: the numbering is a pure function of the soup and the tolerance. */
@@ -38,13 +40,21 @@ typedef struct tsr_weld_options {
 /* Flags in tsr_tiles.degenerate. */
 enum {
   TSR_DEGENERATE_REPEATED = 1, /* two corners weld to the same vertex */
-  TSR_DEGENERATE_ZERO_AREA = 2 /* distinct corners but |e1 x e2| <= 1e-12 |e1| |e2| */
+  TSR_DEGENERATE_ZERO_AREA = 2, /* distinct corners but |e1 x e2| <= 1e-12 |e1| |e2| */
+  TSR_DEGENERATE_SLIVER = 4    /* with REPEATED: the input corners differ and span a (tiny)
+                                  area. Connects nothing, but keeps that area in the integrals,
+                                  which are of the input surface: dropping a sliver would move
+                                  the moments of a finely meshed tile by more than its own
+                                  symmetry tolerance when the weld tolerance is scene-relative */
 };
+
+/* Whether a triangle with these flags is left out of the integrals (area, moments). */
+static inline int tsr_degenerate_excluded(uint8_t flags) { return flags && !(flags & TSR_DEGENERATE_SLIVER); }
 
 typedef struct tsr_tile_info {
   uint32_t n_triangles;  /* every triangle of the tile, degenerate ones included */
   uint32_t n_degenerate;
-  double area;           /* sum of non-degenerate triangle areas */
+  double area;           /* sum of the areas of the triangles not excluded (tsr_degenerate_excluded) */
   double centroid[3];    /* area-weighted centroid; vertex mean for a zero-area tile */
   double bbox_min[3];    /* bounds of the tile's vertices */
   double bbox_max[3];

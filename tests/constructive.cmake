@@ -1,0 +1,3 @@
+if(TARGET tessera_gen)
+  tsr_add_test(test_constructive test_constructive.c LIBS tessera_gen)
+endif()
