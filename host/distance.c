@@ -374,8 +374,8 @@ static inline double max_nan(double m, double v) { return (isnan(m) || isnan(v))
 
 /* C path of tsr_max_distance: per-thread running maxima (squared) as early-exit bounds. */
 static tsr_status max_distance_reference(const tsr_bvh *target, const double *points, size_t n_points,
-                                         const double *transforms, size_t n_transforms, int threads, double *out_max,
-                                         tsr_error *err) {
+                                         const double *transforms, size_t n_transforms, int threads, double floor,
+                                         double *out_max, tsr_error *err) {
   threads = tsr_threads(threads);
   double *lower2 = tsr_alloc_array(n_transforms, sizeof(double));
   double *local = tsr_alloc_array((size_t)threads * n_transforms, sizeof(double));
@@ -384,7 +384,7 @@ static tsr_status max_distance_reference(const tsr_bvh *target, const double *po
     return tsr_error_set(err, TSR_ERR_MEMORY, "tsr_max_distance: out of memory for %zu transforms", n_transforms);
   }
   sample_lower_bounds(target, points, n_points, transforms, n_transforms, threads, lower2);
-  for (size_t j = 0; j < n_transforms; ++j) out_max[j] = lower2[j];
+  for (size_t j = 0; j < n_transforms; ++j) lower2[j] = fmax(lower2[j], floor * floor), out_max[j] = lower2[j];
   size_t total = n_points * n_transforms;
   uint32_t *order = spatial_order(points, n_points);
   #pragma omp parallel num_threads(threads)
@@ -503,8 +503,20 @@ tsr_status tsr_point_distance(tsr_device *device, const tsr_bvh *target, const d
   return TSR_OK;
 }
 
+/* tsr_max_distance with the maxima resolved down to `floor` only (out = max(max, floor)): the
+ * floor raises the lower bounds every traversal may stop at. */
+static tsr_status max_distance_floor(tsr_device *device, const tsr_bvh *target, const double *points, size_t n_points,
+                                     const double *transforms, size_t n_transforms, double floor, double *out_max,
+                                     tsr_error *err);
+
 tsr_status tsr_max_distance(tsr_device *device, const tsr_bvh *target, const double *points, size_t n_points,
                             const double *transforms, size_t n_transforms, double *out_max, tsr_error *err) {
+  return max_distance_floor(device, target, points, n_points, transforms, n_transforms, 0.0, out_max, err);
+}
+
+static tsr_status max_distance_floor(tsr_device *device, const tsr_bvh *target, const double *points, size_t n_points,
+                                     const double *transforms, size_t n_transforms, double floor, double *out_max,
+                                     tsr_error *err) {
   tsr_status st = check_inputs("tsr_max_distance", target, points, n_points, transforms, n_transforms, out_max, err);
   if (st) return st;
   if (n_transforms && !out_max) return tsr_error_set(err, TSR_ERR_ARGUMENT, "tsr_max_distance: NULL output");
@@ -517,19 +529,32 @@ tsr_status tsr_max_distance(tsr_device *device, const tsr_bvh *target, const dou
     double *lower2 = tsr_alloc_array(n_transforms, sizeof(double));
     if (!lower2) return tsr_error_set(err, TSR_ERR_MEMORY, "tsr_max_distance: out of memory for %zu transforms", n_transforms);
     sample_lower_bounds(target, points, n_points, transforms, n_transforms, tsr_device_threads(device), lower2);
-    for (size_t j = 0; j < n_transforms; ++j) out_max[j] = sqrt(lower2[j]);
+    for (size_t j = 0; j < n_transforms; ++j) lower2[j] = fmax(lower2[j], floor * floor), out_max[j] = sqrt(lower2[j]);
     st = distance_opencl(&device->cl, target, points, n_points, transforms, n_transforms, lower2, NULL, out_max, err);
     free(lower2);
     return st;
   }
 #endif
-  return max_distance_reference(target, points, n_points, transforms, n_transforms, tsr_device_threads(device), out_max,
-                                err);
+  return max_distance_reference(target, points, n_points, transforms, n_transforms, tsr_device_threads(device), floor,
+                                out_max, err);
 }
 
 /* ---- d_A ------------------------------------------------------------------------------------- */
+static tsr_status symmetry_distances(tsr_device *device, const tsr_bvh *shape, const double *points, size_t n_points,
+                                     const double *A, size_t n_candidates, double floor, double *d_out, tsr_error *err);
+
 tsr_status tsr_symmetry_distances(tsr_device *device, const tsr_bvh *shape, const double *points, size_t n_points,
                                   const double *A, size_t n_candidates, double *d_out, tsr_error *err) {
+  return symmetry_distances(device, shape, points, n_points, A, n_candidates, 0.0, d_out, err);
+}
+
+tsr_status tsr_symmetry_distance_resolved(tsr_device *device, const tsr_bvh *shape, const double *points, size_t n_points,
+                                          const double A[12], double resolution, double *d_A, tsr_error *err) {
+  return symmetry_distances(device, shape, points, n_points, A, 1, resolution > 0 ? resolution : 0.0, d_A, err);
+}
+
+static tsr_status symmetry_distances(tsr_device *device, const tsr_bvh *shape, const double *points, size_t n_points,
+                                     const double *A, size_t n_candidates, double floor, double *d_out, tsr_error *err) {
   if (n_candidates && (!A || !d_out)) return tsr_error_set(err, TSR_ERR_ARGUMENT, "tsr_symmetry_distances: NULL candidates or output");
   if (n_candidates > SIZE_MAX / 24 / sizeof(double))
     return tsr_error_set(err, TSR_ERR_MEMORY, "tsr_symmetry_distances: %zu candidates overflow", n_candidates);
@@ -542,7 +567,7 @@ tsr_status tsr_symmetry_distances(tsr_device *device, const tsr_bvh *shape, cons
     if (tsr_isometry_inverse(A + 12 * k, T + 24 * k + 12))
       st = tsr_error_set(err, TSR_ERR_ARGUMENT, "tsr_symmetry_distances: candidate %zu is not an isometry (|M^T M - I| > 1e-6 or not finite)", k);
   }
-  if (!st) st = tsr_max_distance(device, shape, points, n_points, T, 2 * n_candidates, m, err);
+  if (!st) st = max_distance_floor(device, shape, points, n_points, T, 2 * n_candidates, floor, m, err);
   if (!st)
     for (size_t k = 0; k < n_candidates; ++k) d_out[k] = max_nan(m[2 * k], m[2 * k + 1]);
   free(T), free(m);

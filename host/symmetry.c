@@ -59,7 +59,8 @@ static int verify(const double M[9], double *dist, void *user) {
   if (tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, c->tol, 64) &&
       tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, c->tol, 1024)) {
     double d = INFINITY;
-    c->st = tsr_symmetry_distance(c->dev, &c->bvh, c->bvh.points, c->bvh.n_points, A, &d, c->err);
+    /* digits far below the tolerance decide nothing: resolved to a thousandth of it */
+    c->st = tsr_symmetry_distance_resolved(c->dev, &c->bvh, c->bvh.points, c->bvh.n_points, A, 1e-3 * c->tol, &d, c->err);
     if (!c->st && d <= c->tol) {
       ok = 1;
       *dist = d;

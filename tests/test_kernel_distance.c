@@ -201,6 +201,20 @@ int main(void) {
     for (size_t j = 0; j < nt; ++j)
       CHECK(tsr_close(mdev[j], mref[j], tol_abs, 1e-12), "trial %d candidate %zu: d_A kernel %.17g, C %.17g", trial, j, mdev[j],
             mref[j]);
+    /* resolved d_A: exactly max(d_A, resolution) on both paths, for a resolution below, near
+     * and above the true value */
+    for (size_t j = 0; j < nt && j < 3; ++j) {
+      double res[3] = {0.5 * mref[j], mref[j], 2 * mref[j] + 1e-300}, dr_dev, dr_ref;
+      for (int q = 0; q < 3; ++q) {
+        CHECK(tsr_symmetry_distance_resolved(cl, &b, b.points, nv, T + 12 * j, res[q], &dr_dev, &e) == TSR_OK &&
+                  tsr_symmetry_distance_resolved(cpu, &b, b.points, nv, T + 12 * j, res[q], &dr_ref, &e) == TSR_OK,
+              "resolved d_A: %s", e.message);
+        double want = fmax(mref[j], res[q]);
+        CHECK(tsr_close(dr_ref, want, tol_abs, 1e-12) && tsr_close(dr_dev, want, tol_abs, 1e-12),
+              "trial %d candidate %zu: resolved d_A (resolution %.17g) kernel %.17g, C %.17g, expected %.17g", trial, j, res[q],
+              dr_dev, dr_ref, want);
+      }
+    }
     free(mref), free(mdev);
     free(ref), free(dev), free(pts), free(T);
     tsr_bvh_free(&b);

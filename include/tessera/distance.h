@@ -198,6 +198,11 @@ tsr_status tsr_symmetry_distance(tsr_device *device, const tsr_bvh *shape, const
                                  const double A[12], double *d_A, tsr_error *err);
 tsr_status tsr_symmetry_distances(tsr_device *device, const tsr_bvh *shape, const double *points, size_t n_points,
                                   const double *A, size_t n_candidates, double *d_out, tsr_error *err);
+/* d_A resolved down to `resolution` only: d_out = max(d_A, resolution) exactly (a query stops
+ * at the first surface point within the resolution, which cannot raise the maximum), for the
+ * verification of candidates where distances far below the tolerance need no digits. */
+tsr_status tsr_symmetry_distance_resolved(tsr_device *device, const tsr_bvh *shape, const double *points, size_t n_points,
+                                          const double A[12], double resolution, double *d_A, tsr_error *err);
 
 /* For isometries J_k (12 doubles each) from the local coordinates of shape X to those of shape
  * Y: d_out[k] = max(max over x_points of dist(J_k x, Y), max over y_points of dist(J_k^-1 y, X)),
