@@ -710,66 +710,95 @@ int tsr_instancing_in_place(const tsr_instancing *in, size_t k) {
 
 double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, int flat,
                                 const tsr_encoding *enc, size_t *n_reconstructed) {
-  double worst = 0;
+  double dev[2];
+  const tsr_encoding *encs[1] = {enc};
+  tsr_instancing_deviations(soup, tiles, in, encs, 1, dev, n_reconstructed);
+  return dev[flat ? 1 : 0];
+}
+
+/* The largest corner error of one tile reproduced from S (corner c of S's triangle i is soup
+ * corner corner_map[3i+c] of soup triangle B->soup_triangle[tri_map[i]]; NULL maps: S is B
+ * itself) under q = M p + t with the numbers as `enc` stores them; `world`: S holds positions
+ * relative to t and the file stores p + t. */
+static double tile_error(const tsr_soup *soup, const tsr_mesh_shape *S, const tsr_mesh_shape *B, const uint32_t *tri_map,
+                         const uint8_t *corner_map, const double M[9], const double t[3], int world, const tsr_encoding *enc) {
+  double Me[9], te[3], worst = 0;
+  memcpy(Me, M, sizeof Me), memcpy(te, t, sizeof te);
+  if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
+  for (size_t i = 0; i < S->n_triangles; ++i) {
+    uint32_t soup_t = B->soup_triangle[tri_map ? tri_map[i] : i];
+    for (int c = 0; c < 3; ++c) {
+      double p[3], q[3];
+      memcpy(p, S->positions + 3 * (size_t)S->triangles[3 * i + c], sizeof p);
+      if (world) { /* the flat file (and a tile in place) stores world positions */
+        for (int r = 0; r < 3; ++r) q[r] = p[r] + t[r];
+        if (enc && enc->position) enc->position(q, enc->user);
+      } else {
+        if (enc && enc->position) enc->position(p, enc->user);
+        for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+      }
+      const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + (corner_map ? corner_map[3 * i + c] : c)];
+      double e = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
+      if (e > worst) worst = e;
+    }
+  }
+  return worst;
+}
+
+void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                               const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed) {
+  enum { MAX_ENC = 8 };
+  double worst[2 * MAX_ENC] = {0};
+  if (n_enc > MAX_ENC) n_enc = MAX_ENC;
   size_t count = 0;
   int threads = omp_get_max_threads();
-  #pragma omp parallel for num_threads(threads) schedule(dynamic, 16) reduction(max : worst) reduction(+ : count)
-  for (size_t k = 0; k < in->n_tiles; ++k) {
-    const tsr_tile_instance *ti = &in->tiles[k];
-    tsr_mesh_shape B, own;
-    const tsr_mesh_shape *S;
-    tsr_mesh_index *Bi = NULL;
-    double M[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, t[3];
-    memcpy(t, ti->t, sizeof t);
-    if (tsr_tile_mesh_shape(soup, tiles, k, ti->t, &B, NULL)) {
-      worst = INFINITY;
-      continue;
-    }
-    int world = flat || tsr_instancing_in_place(in, k);
-    if (world) {
-      S = &B;
-    } else {
-      S = &in->shapes[ti->mesh];
-      memcpy(M, ti->M, sizeof M);
-    }
-    (void)own;
-    /* the correspondence is re-derived with a generous tolerance; the deviation below is the
-     * measurement */
-    double tol = fmax(1e-9 * (1 + B.radius), 16 * ti->deviation + 1e-12 * (1 + B.radius));
-    uint32_t *tri_map = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
-    uint8_t *corner_map = tsr_alloc_array(3 * S->n_triangles + 3, 1);
-    double d = -1;
-    if (tri_map && corner_map && !tsr_mesh_index_build(&B, tol, &Bi, NULL))
-      d = tsr_mesh_match(S, &B, Bi, M, tol, tri_map, corner_map);
-    if (d < 0) {
-      worst = INFINITY; /* the instance does not reproduce the tile */
-    } else {
-      double Me[9], te[3];
-      memcpy(Me, M, sizeof Me), memcpy(te, t, sizeof te);
-      if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
-      for (size_t i = 0; i < S->n_triangles; ++i) {
-        uint32_t soup_t = B.soup_triangle[tri_map[i]];
-        for (int c = 0; c < 3; ++c) {
-          double p[3], q[3];
-          memcpy(p, S->positions + 3 * (size_t)S->triangles[3 * i + c], sizeof p);
-          if (world) { /* the flat file (and a tile in place) stores world positions */
-            for (int r = 0; r < 3; ++r) q[r] = p[r] + t[r];
-            if (enc && enc->position) enc->position(q, enc->user);
-          } else {
-            if (enc && enc->position) enc->position(p, enc->user);
-            for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
-          }
-          const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + corner_map[3 * i + c]];
-          double e = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
-          if (e > worst) worst = e;
-        }
+  #pragma omp parallel num_threads(threads)
+  {
+    double local[2 * MAX_ENC] = {0};
+    size_t local_count = 0;
+    #pragma omp for schedule(dynamic, 16) nowait
+    for (size_t k = 0; k < in->n_tiles; ++k) {
+      const tsr_tile_instance *ti = &in->tiles[k];
+      tsr_mesh_shape B;
+      static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+      if (tsr_tile_mesh_shape(soup, tiles, k, ti->t, &B, NULL)) {
+        for (size_t e = 0; e < 2 * n_enc; ++e) local[e] = INFINITY;
+        continue;
       }
-      count += S->n_triangles;
+      /* the flat files store each tile's own mesh in order: no correspondence to find */
+      for (size_t e = 0; e < n_enc; ++e) local[2 * e + 1] = fmax(local[2 * e + 1], tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]));
+      if (tsr_instancing_in_place(in, k)) {
+        for (size_t e = 0; e < n_enc; ++e) local[2 * e] = fmax(local[2 * e], tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]));
+        local_count += B.n_triangles;
+      } else {
+        /* the correspondence is re-derived with a generous tolerance, once for every encoding;
+         * the errors below are the measurement */
+        const tsr_mesh_shape *S = &in->shapes[ti->mesh];
+        double tol = fmax(1e-9 * (1 + B.radius), 16 * ti->deviation + 1e-12 * (1 + B.radius));
+        uint32_t *tri_map = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
+        uint8_t *corner_map = tsr_alloc_array(3 * S->n_triangles + 3, 1);
+        tsr_mesh_index *Bi = NULL;
+        double d = -1;
+        if (tri_map && corner_map && !tsr_mesh_index_build(&B, tol, &Bi, NULL))
+          d = tsr_mesh_match(S, &B, Bi, ti->M, tol, tri_map, corner_map);
+        if (d < 0) {
+          for (size_t e = 0; e < n_enc; ++e) local[2 * e] = INFINITY; /* the instance does not reproduce the tile */
+        } else {
+          for (size_t e = 0; e < n_enc; ++e)
+            local[2 * e] = fmax(local[2 * e], tile_error(soup, S, &B, tri_map, corner_map, ti->M, ti->t, 0, encs[e]));
+          local_count += S->n_triangles;
+        }
+        free(tri_map), free(corner_map);
+        tsr_mesh_index_free(Bi);
+      }
+      tsr_mesh_shape_free(&B);
     }
-    free(tri_map), free(corner_map);
-    tsr_mesh_index_free(Bi);
-    tsr_mesh_shape_free(&B);
+    #pragma omp critical(tsr_deviation_reduce)
+    {
+      for (size_t e = 0; e < 2 * n_enc; ++e) worst[e] = fmax(worst[e], local[e]);
+      count += local_count;
+    }
   }
+  memcpy(dev, worst, 2 * n_enc * sizeof(double));
   if (n_reconstructed) *n_reconstructed = count;
-  return worst;
 }

@@ -209,13 +209,20 @@ typedef struct {
   int rotoref;    /* highest fold n of a rotoreflection S_n about it (angle 2π/n) */
 } axis_info;
 
+/* Least common multiple of two folds on one axis. Elements classified under a loose
+ * tolerance can carry folds that no finite cyclic group holds together (25 and 138695382
+ * on a finely tessellated round tile); their lcm would overflow and means nothing, so past
+ * TSR_FOLD_LCM_CAP the larger fold is kept instead. */
+#define TSR_FOLD_LCM_CAP 100000
 static int lcm(int a, int b) {
-  int x = a, y = b;
+  long long x = a, y = b;
   while (y) {
-    int t = x % y;
+    long long t = x % y;
     x = y, y = t;
   }
-  return x ? a / x * b : 0;
+  if (!x) return 0;
+  long long l = (long long)a / x * b;
+  return l > TSR_FOLD_LCM_CAP ? (a > b ? a : b) : (int)l;
 }
 
 int tsr_schoenflies_order(const char *name) {

@@ -314,10 +314,11 @@ int cmd_analyze(int argc, char **argv) {
     tsr_x3d_encoding(&digits, &x3d);
     tsr_glb_encoding(&glb);
     f.dev_exact = in.max_deviation;
-    f.dev_x3d[0] = tsr_instancing_deviation(&soup, &tiles, &in, 0, &x3d, &f.rebuilt_x3d);
-    f.dev_glb[0] = tsr_instancing_deviation(&soup, &tiles, &in, 0, &glb, &f.rebuilt_glb);
-    f.dev_x3d[1] = tsr_instancing_deviation(&soup, &tiles, &in, 1, &x3d, NULL);
-    f.dev_glb[1] = tsr_instancing_deviation(&soup, &tiles, &in, 1, &glb, NULL);
+    const tsr_encoding *encs[2] = {&x3d, &glb};
+    double devs[4];
+    tsr_instancing_deviations(&soup, &tiles, &in, encs, 2, devs, &f.rebuilt_x3d);
+    f.rebuilt_glb = f.rebuilt_x3d; /* one correspondence serves both files */
+    f.dev_x3d[0] = devs[0], f.dev_x3d[1] = devs[1], f.dev_glb[0] = devs[2], f.dev_glb[1] = devs[3];
     f.check = tsr_now() - t;
     char rpath[8300];
     snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);

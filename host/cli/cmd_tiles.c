@@ -78,6 +78,7 @@ static tsr_status write_tiles_json(const char *path, const cli_options *o, const
   tsr_json_knumber(&j, "measure", t->time_measure_s);
   tsr_json_knumber(&j, "total", total_s);
   tsr_json_object_end(&j);
+  tsr_json_kint(&j, "peak_memory_bytes", (int64_t)tsr_peak_rss());
   tsr_json_kint(&j, "tile_count", (int64_t)t->n_tiles);
   tsr_json_key(&j, "tiles");
   tsr_json_array(&j);

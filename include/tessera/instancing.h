@@ -113,6 +113,11 @@ int tsr_instancing_in_place(const tsr_instancing *in, size_t k);
  * With flat != 0 every tile is its own mesh with the identity transform (the flat export). */
 double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, int flat,
                                 const tsr_encoding *enc, size_t *n_reconstructed);
+/* The same for several encodings in one pass over the tiles (each correspondence is derived
+ * once): dev[2e] instanced and dev[2e+1] flat for encs[e] (NULL = exact), e < n_enc <= 8.
+ * *n_reconstructed (may be NULL) as above, for the instanced output. */
+void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                               const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed);
 
 /* The centred mesh of a tile (distinct welded vertices, every triangle including degenerate ones). */
 tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t tile, const double centroid[3],
