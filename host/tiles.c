@@ -2,11 +2,11 @@
  *
  * The thesis inserts the vertices into a k-d tree to find coincident vertices and then
  * propagates connectivity between polygons that share an edge. Here: weld.c merges vertices
- * (exact spatial hash), a vertex -> triangle incidence list finds, for every edge of every
- * triangle, the other triangles holding both its welded endpoints, and a lock-free union-find
- * (links always point from the larger index to the smaller, so the partition and the
- * numbering do not depend on thread scheduling) joins them. Degenerate triangles are handled
- * as documented in include/tessera/tiles.h. */
+ * (exact spatial hash), every edge is filed under its lower welded endpoint so that the
+ * triangles sharing an edge meet in one bucket, and a lock-free union-find (links always point
+ * from the larger index to the smaller, so the partition and the numbering do not depend on
+ * thread scheduling) joins them. Degenerate triangles are handled as documented in
+ * include/tessera/tiles.h (a vertex -> triangle incidence list finds their neighbours). */
 #include <math.h>
 #include <omp.h>
 #include <string.h>
@@ -153,6 +153,71 @@ static inline int has_corner(const uint32_t *corners, uint32_t t, uint32_t v) {
   return c[0] == v || c[1] == v || c[2] == v;
 }
 
+/* One undirected edge {lo, hi} of a triangle, filed under its lower welded endpoint. */
+typedef struct {
+  uint32_t hi, tri;
+} edge_entry;
+
+static int edge_entry_cmp(const void *a, const void *b) {
+  const edge_entry *x = a, *y = b;
+  if (x->hi != y->hi) return x->hi < y->hi ? -1 : 1;
+  return (x->tri > y->tri) - (x->tri < y->tri);
+}
+
+/* Joins the non-degenerate triangles that share an edge. Every edge is filed under its lower
+ * endpoint, so each bucket holds all the triangles of all the edges starting there and is read
+ * from one contiguous stretch of memory: in a shuffled soup the triangles around a vertex sit
+ * far apart, and walking their corners one by one was a cache miss per look (the walk cost
+ * 10 s on 12.7 M triangles). Buckets are filled in any order; union-find links larger roots
+ * under smaller ones, so the partition does not depend on that order or the thread count. */
+static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenerate, size_t nt, size_t n_welded,
+                                int threads, uint32_t *parent) {
+  size_t *start = tsr_calloc_array(n_welded + 1, sizeof(size_t));
+  if (!start) return -1;
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t t = 0; t < nt; ++t) {
+    if (degenerate[t]) continue;
+    for (int e = 0; e < 3; ++e) {
+      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
+      __atomic_fetch_add(&start[a < b ? a : b], 1, __ATOMIC_RELAXED);
+    }
+  }
+  for (size_t v = 1; v < n_welded; ++v) start[v] += start[v - 1]; /* start[v]: end of bucket v */
+  size_t total = n_welded ? start[n_welded - 1] : 0;
+  start[n_welded] = total;
+  edge_entry *entries = tsr_alloc_array(total + 1, sizeof *entries);
+  if (!entries) {
+    free(start);
+    return -1;
+  }
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t t = 0; t < nt; ++t) {
+    if (degenerate[t]) continue;
+    for (int e = 0; e < 3; ++e) {
+      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
+      size_t slot = __atomic_sub_fetch(&start[a < b ? a : b], 1, __ATOMIC_RELAXED); /* ends up at the bucket's start */
+      entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
+    }
+  }
+  #pragma omp parallel for num_threads(threads) schedule(dynamic, 8192)
+  for (size_t v = 0; v < n_welded; ++v) {
+    edge_entry *L = entries + start[v];
+    size_t k = start[v + 1] - start[v];
+    if (k < 2) continue;
+    if (k <= 24) { /* the usual vertex: compare all pairs in cache */
+      for (size_t i = 0; i < k; ++i)
+        for (size_t j = i + 1; j < k; ++j)
+          if (L[i].hi == L[j].hi) cuf_union(parent, L[i].tri, L[j].tri);
+    } else { /* a fan apex or a vertex shared by many tiles: sort its bucket, join equal runs */
+      qsort(L, k, sizeof *L, edge_entry_cmp);
+      for (size_t i = 1; i < k; ++i)
+        if (L[i].hi == L[i - 1].hi) cuf_union(parent, L[i - 1].tri, L[i].tri);
+    }
+  }
+  free(entries), free(start);
+  return 0;
+}
+
 tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options, tsr_tiles *tiles,
                            tsr_error *err) {
   tsr_weld_options opt = {0};
@@ -232,29 +297,22 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
   }
 
   uint32_t *parent = tsr_alloc_array(nt, sizeof(uint32_t));
-  incidence inc = {0};
-  if (!parent || build_incidence(corners, tiles->degenerate, 0, nt, tiles->n_welded_vertices, &inc)) {
-    free(parent), free(corners), free_incidence(&inc);
+  if (!parent) {
+    free(corners);
     tsr_tiles_free(tiles);
     return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
   }
   for (size_t t = 0; t < nt; ++t) parent[t] = (uint32_t)t;
-
-  /* Non-degenerate triangles sharing an edge. For edge (a,b) of t, walk the shorter of the
-   * two incidence lists and join every later triangle that also holds the other endpoint. */
-  #pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
-  for (size_t t = 0; t < nt; ++t) {
-    if (tiles->degenerate[t]) continue;
-    for (int e = 0; e < 3; ++e) {
-      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
-      size_t na = inc.offsets[a + 1] - inc.offsets[a], nb = inc.offsets[b + 1] - inc.offsets[b];
-      uint32_t walk = na <= nb ? a : b, other = na <= nb ? b : a;
-      for (size_t i = inc.offsets[walk]; i < inc.offsets[walk + 1]; ++i) {
-        uint32_t u = inc.items[i];
-        if (u <= t) continue;
-        if (has_corner(corners, u, other)) cuf_union(parent, (uint32_t)t, u);
-      }
-    }
+  if (join_edge_neighbours(corners, tiles->degenerate, nt, tiles->n_welded_vertices, threads, parent)) {
+    free(parent), free(corners);
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+  }
+  incidence inc = {0};
+  if (tiles->n_degenerate && build_incidence(corners, tiles->degenerate, 0, nt, tiles->n_welded_vertices, &inc)) {
+    free(parent), free(corners), free_incidence(&inc);
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
   }
 
   /* Degenerate triangles: attach to the lowest non-degenerate edge neighbour. */

@@ -40,42 +40,106 @@ static inline int same_position(const double *a, const double *b) {
   return bits_of(a[0]) == bits_of(b[0]) && bits_of(a[1]) == bits_of(b[1]) && bits_of(a[2]) == bits_of(b[2]);
 }
 
-/* exact_rep[v] = first vertex with bitwise the same position. */
+/* One partition's table of distinct positions: entries hold the upper half of the hash as a
+ * tag (most probes then need no look at the positions) and the vertex id; empty = ~0. */
+typedef struct {
+  uint64_t *slots;
+  size_t mask, count;
+} exact_table;
+
+#define EXACT_EMPTY UINT64_MAX
+
+static int exact_table_grow(exact_table *tb, const double *pos) {
+  size_t cap = 2 * (tb->mask + 1);
+  uint64_t *slots = tsr_alloc_array(cap, sizeof(uint64_t));
+  if (!slots) return -1;
+  memset(slots, 0xff, cap * sizeof(uint64_t));
+  for (size_t i = 0; i <= tb->mask; ++i) {
+    uint64_t e = tb->slots[i];
+    if (e == EXACT_EMPTY) continue;
+    size_t s = (size_t)hash_position(pos + 3 * (size_t)(uint32_t)e) & (cap - 1);
+    while (slots[s] != EXACT_EMPTY) s = (s + 1) & (cap - 1);
+    slots[s] = e;
+  }
+  free(tb->slots);
+  tb->slots = slots, tb->mask = cap - 1;
+  return 0;
+}
+
+/* exact_rep[v] = first vertex with bitwise the same position.
+ *
+ * The table is partitioned by the hash's top bits and each thread owns one partition and
+ * visits its vertices in index order, so every group's representative is its first vertex
+ * whatever the thread count. In a shuffled soup every probe is a cache miss (the table and
+ * the positions are far larger than the caches), so probes are issued AHEAD vertices early as
+ * prefetches and the table starts at the size of a soup's distinct positions (about a sixth
+ * of its corners), growing when half full. */
 static int merge_exact(const double *pos, size_t n, int threads, uint32_t *exact_rep) {
+  enum { RING = 32, AHEAD = 16 };
   int parts = 1;
   while (parts < threads && parts < 64) parts <<= 1;
-  size_t part_cap = 16;
-  while (part_cap < 2 * (n / (size_t)parts + 1)) part_cap <<= 1;
-  uint32_t *tables = tsr_alloc_array((size_t)parts * part_cap, sizeof(uint32_t));
-  if (!tables) return -1;
   const int shift = 64 - __builtin_ctz((unsigned)parts); /* only used when parts > 1 */
-  #pragma omp parallel for num_threads(parts) schedule(static, 1)
+  int oom = 0;
+  #pragma omp parallel for num_threads(parts) schedule(static, 1) reduction(| : oom)
   for (int part = 0; part < parts; ++part) {
-    uint32_t *table = tables + (size_t)part * part_cap;
-    memset(table, 0xff, part_cap * sizeof(uint32_t));
-    const size_t mask = part_cap - 1;
-    for (size_t v = 0; v < n; ++v) {
-      const double *p = pos + 3 * v;
-      uint64_t h = hash_position(p);
-      if (parts > 1 && (int)(h >> shift) != part) continue;
-      size_t slot = (size_t)h & mask;
-      for (;;) {
-        uint32_t e = table[slot];
-        if (e == UINT32_MAX) {
-          table[slot] = (uint32_t)v;
-          exact_rep[v] = (uint32_t)v;
-          break;
+    exact_table tb = {0};
+    size_t cap = 16;
+    while (cap < n / (size_t)parts / 3) cap <<= 1;
+    tb.slots = tsr_alloc_array(cap, sizeof(uint64_t));
+    if (!tb.slots) {
+      oom = 1;
+      continue;
+    }
+    memset(tb.slots, 0xff, cap * sizeof(uint64_t));
+    tb.mask = cap - 1;
+    struct {
+      uint32_t v;
+      uint64_t h;
+    } ring[RING];
+    size_t head = 0, tail = 0;
+    for (size_t v = 0; v <= n && !oom; ++v) {
+      if (v < n) {
+        uint64_t h = hash_position(pos + 3 * v);
+        if (parts > 1 && (int)(h >> shift) != part) continue;
+        __builtin_prefetch(&tb.slots[(size_t)h & tb.mask]);
+        ring[tail % RING].v = (uint32_t)v, ring[tail % RING].h = h;
+        ++tail;
+        if (tail - head > AHEAD / 2) { /* half-way: the slot is cached now, fetch its position */
+          size_t m = tail - 1 - AHEAD / 2;
+          uint64_t e = tb.slots[(size_t)ring[m % RING].h & tb.mask];
+          if (e != EXACT_EMPTY && (uint32_t)(e >> 32) == (uint32_t)(ring[m % RING].h >> 32))
+            __builtin_prefetch(pos + 3 * (size_t)(uint32_t)e);
         }
-        if (same_position(pos + 3 * (size_t)e, p)) {
-          exact_rep[v] = e;
-          break;
+        if (tail - head <= AHEAD) continue;
+      }
+      /* process the oldest pending vertex; at v == n drain the ring */
+      while (head < tail && !oom) {
+        uint32_t u = ring[head % RING].v;
+        uint64_t h = ring[head % RING].h;
+        ++head;
+        const double *p = pos + 3 * (size_t)u;
+        uint32_t tag = (uint32_t)(h >> 32);
+        size_t slot = (size_t)h & tb.mask;
+        for (;;) {
+          uint64_t e = tb.slots[slot];
+          if (e == EXACT_EMPTY) {
+            tb.slots[slot] = (uint64_t)tag << 32 | u;
+            exact_rep[u] = u;
+            if (2 * ++tb.count > tb.mask + 1 && exact_table_grow(&tb, pos)) oom = 1;
+            break;
+          }
+          if ((uint32_t)(e >> 32) == tag && same_position(pos + 3 * (size_t)(uint32_t)e, p)) {
+            exact_rep[u] = (uint32_t)e;
+            break;
+          }
+          slot = (slot + 1) & tb.mask;
         }
-        slot = (slot + 1) & mask;
+        if (v < n) break;
       }
     }
+    free(tb.slots);
   }
-  free(tables);
-  return 0;
+  return oom ? -1 : 0;
 }
 
 typedef struct {
@@ -83,25 +147,27 @@ typedef struct {
   uint32_t id;
 } keyed_point;
 
-/* LSD radix sort on the low `bits` bits of key, 16 bits per pass. */
+/* LSD radix sort on the low `bits` bits of key, 11 bits per pass: 2048 output streams stay
+ * within the caches and the TLB, where 65536 did not. */
 static int radix_sort(keyed_point *a, size_t n, int bits) {
+  enum { DIGIT = 11, BUCKETS = 1 << DIGIT };
   keyed_point *tmp = tsr_alloc_array(n, sizeof *tmp);
-  size_t *count = tsr_alloc_array(65536, sizeof(size_t));
+  size_t *count = tsr_alloc_array(BUCKETS, sizeof(size_t));
   if (!tmp || !count) {
     free(tmp), free(count);
     return -1;
   }
   keyed_point *src = a, *dst = tmp;
-  for (int shift = 0; shift < bits; shift += 16) {
-    memset(count, 0, 65536 * sizeof(size_t));
-    for (size_t i = 0; i < n; ++i) count[(src[i].key >> shift) & 0xffff]++;
+  for (int shift = 0; shift < bits; shift += DIGIT) {
+    memset(count, 0, BUCKETS * sizeof(size_t));
+    for (size_t i = 0; i < n; ++i) count[(src[i].key >> shift) & (BUCKETS - 1)]++;
     size_t sum = 0;
-    for (size_t d = 0; d < 65536; ++d) {
+    for (size_t d = 0; d < BUCKETS; ++d) {
       size_t c = count[d];
       count[d] = sum;
       sum += c;
     }
-    for (size_t i = 0; i < n; ++i) dst[count[(src[i].key >> shift) & 0xffff]++] = src[i];
+    for (size_t i = 0; i < n; ++i) dst[count[(src[i].key >> shift) & (BUCKETS - 1)]++] = src[i];
     keyed_point *t = src;
     src = dst;
     dst = t;
@@ -126,18 +192,32 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
 
   /* Unique positions, numbered in vertex order. */
   uint32_t *uid_of_vertex = tsr_alloc_array(n, sizeof(uint32_t));
+  enum { UID_CHUNKS = 256 };
+  size_t chunk_base[UID_CHUNKS + 1] = {0};
+  const size_t chunk_len = (n + UID_CHUNKS - 1) / UID_CHUNKS;
   if (!uid_of_vertex) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-  size_t nu = 0;
-  for (size_t v = 0; v < n; ++v) /* exact_rep[v] <= v, so its uid is already known */
-    uid_of_vertex[v] = exact_rep[v] == v ? (uint32_t)nu++ : uid_of_vertex[exact_rep[v]];
+  /* uids (distinct positions) in vertex order, in parallel: count each chunk's first
+   * occurrences, then number them from the chunk's offset */
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t c = 0; c < UID_CHUNKS; ++c) {
+    size_t count = 0;
+    for (size_t v = c * chunk_len; v < n && v < (c + 1) * chunk_len; ++v) count += exact_rep[v] == v;
+    chunk_base[c + 1] = count;
+  }
+  for (size_t c = 0; c < UID_CHUNKS; ++c) chunk_base[c + 1] += chunk_base[c];
+  size_t nu = chunk_base[UID_CHUNKS];
   uint32_t *parent = tsr_alloc_array(nu, sizeof(uint32_t));
   uint32_t *rep_of_uid = tsr_alloc_array(nu, sizeof(uint32_t));
   if (!parent || !rep_of_uid) {
     free(uid_of_vertex), free(parent), free(rep_of_uid);
     return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
   }
-  for (size_t v = 0, u = 0; v < n; ++v)
-    if (exact_rep[v] == v) rep_of_uid[u++] = (uint32_t)v;
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t c = 0; c < UID_CHUNKS; ++c) {
+    size_t u = chunk_base[c];
+    for (size_t v = c * chunk_len; v < n && v < (c + 1) * chunk_len; ++v)
+      if (exact_rep[v] == v) rep_of_uid[u++] = (uint32_t)v;
+  }
   for (size_t u = 0; u < nu; ++u) parent[u] = (uint32_t)u;
 
   if (tol > 0 && nu > 1) {
@@ -150,7 +230,10 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
       }
     double extent = fmax(mx[0] - mn[0], fmax(mx[1] - mn[1], mx[2] - mn[2]));
     double cell = fmax(8.0 * tol, extent / (double)(1 << 20));
-    const uint64_t max_cell = (1u << 21) - 1;
+    /* cells per axis need `axis_bits` bits (at most 21: 2^20 cells across the extent) */
+    int axis_bits = 1;
+    while (axis_bits < 21 && (double)(1u << axis_bits) <= extent / cell + 1) ++axis_bits;
+    const uint64_t max_cell = (1u << axis_bits) - 1;
     keyed_point *pts = tsr_alloc_array(nu, sizeof *pts);
     if (!pts) {
       free(uid_of_vertex), free(parent), free(rep_of_uid);
@@ -164,10 +247,10 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
         double f = floor((p[k] - mn[k]) / cell);
         c[k] = f < 0 ? 0 : (f > (double)max_cell ? max_cell : (uint64_t)f);
       }
-      pts[u].key = (c[0] << 42) | (c[1] << 21) | c[2];
+      pts[u].key = (c[0] << (2 * axis_bits)) | (c[1] << axis_bits) | c[2];
       pts[u].id = (uint32_t)u;
     }
-    if (radix_sort(pts, nu, 64)) {
+    if (radix_sort(pts, nu, 3 * axis_bits)) {
       free(pts), free(uid_of_vertex), free(parent), free(rep_of_uid);
       return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
     }
@@ -181,13 +264,26 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
       return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
     }
     memset(cell_keys, 0xff, cap * sizeof(uint64_t));
+    /* each cell is inserted once, by whoever meets its first point: claim a slot by CAS */
+    #pragma omp parallel for num_threads(threads) schedule(static)
     for (size_t i = 0; i < nu; ++i) {
       if (i > 0 && pts[i].key == pts[i - 1].key) continue;
       size_t s = (size_t)mix64(pts[i].key) & (cap - 1);
-      while (cell_keys[s] != UINT64_MAX) s = (s + 1) & (cap - 1);
-      cell_keys[s] = pts[i].key;
-      cell_start[s] = (uint32_t)i;
+      for (;;) {
+        uint64_t expected = UINT64_MAX;
+        if (__atomic_compare_exchange_n(&cell_keys[s], &expected, pts[i].key, 0, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) break;
+        s = (s + 1) & (cap - 1);
+      }
+      cell_start[s] = (uint32_t)i; /* read only after the parallel region */
     }
+    /* positions in cell order: the search then reads each cell's points from one stretch */
+    double *spos = tsr_alloc_array(3 * nu, sizeof(double));
+    if (!spos) {
+      free(cell_keys), free(cell_start), free(pts), free(uid_of_vertex), free(parent), free(rep_of_uid);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+    }
+    #pragma omp parallel for num_threads(threads) schedule(static)
+    for (size_t i = 0; i < nu; ++i) memcpy(spos + 3 * i, pos + 3 * (size_t)rep_of_uid[pts[i].id], 3 * sizeof(double));
     const double tol2 = tol * tol;
     id_pair **pairs = calloc((size_t)threads, sizeof *pairs);
     size_t *npairs = calloc((size_t)threads, sizeof *npairs), *cpairs = calloc((size_t)threads, sizeof *cpairs);
@@ -199,7 +295,7 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
         #pragma omp for schedule(static)
         for (size_t i = 0; i < nu; ++i) {
           uint32_t pu = pts[i].id;
-          const double *p = pos + 3 * (size_t)rep_of_uid[pu];
+          const double *p = spos + 3 * i;
           uint64_t lo[3], hi[3];
           for (int k = 0; k < 3; ++k) {
             double a = floor((p[k] - tol - mn[k]) / cell), b = floor((p[k] + tol - mn[k]) / cell);
@@ -209,14 +305,14 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
           for (uint64_t cx = lo[0]; cx <= hi[0]; ++cx)
             for (uint64_t cy = lo[1]; cy <= hi[1]; ++cy)
               for (uint64_t cz = lo[2]; cz <= hi[2]; ++cz) {
-                uint64_t key = (cx << 42) | (cy << 21) | cz;
+                uint64_t key = (cx << (2 * axis_bits)) | (cy << axis_bits) | cz;
                 size_t s = (size_t)mix64(key) & (cap - 1);
                 while (cell_keys[s] != UINT64_MAX && cell_keys[s] != key) s = (s + 1) & (cap - 1);
                 if (cell_keys[s] == UINT64_MAX) continue;
                 for (size_t j = cell_start[s]; j < nu && pts[j].key == key; ++j) {
                   uint32_t qu = pts[j].id;
                   if (qu <= pu) continue; /* each unordered pair once */
-                  const double *q = pos + 3 * (size_t)rep_of_uid[qu];
+                  const double *q = spos + 3 * j;
                   double d2 = tsr_sq(p[0] - q[0]) + tsr_sq(p[1] - q[1]) + tsr_sq(p[2] - q[2]);
                   if (d2 <= tol2) {
                     if (tsr_grow((void **)&pairs[me], &cpairs[me], npairs[me] + 1, sizeof(id_pair))) {
@@ -235,24 +331,33 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
     }
     if (pairs)
       for (int t = 0; t < threads; ++t) free(pairs[t]);
-    free(pairs), free(npairs), free(cpairs), free(cell_keys), free(cell_start), free(pts);
+    free(pairs), free(npairs), free(cpairs), free(cell_keys), free(cell_start), free(pts), free(spos);
     if (oom) {
       free(uid_of_vertex), free(parent), free(rep_of_uid);
       return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
     }
   }
 
-  /* Final ids in order of each group's first vertex. Roots are the smallest uid of a
-   * group and uids follow vertex order, so label[root] is assigned at the group's first
-   * vertex. */
-  uint32_t *label = rep_of_uid; /* reuse: no longer needed */
-  for (size_t u = 0; u < nu; ++u) label[u] = UINT32_MAX;
-  size_t next = 0;
-  for (size_t v = 0; v < n; ++v) {
-    uint32_t r = tsr_uf_find(parent, uid_of_vertex[v]);
-    if (label[r] == UINT32_MAX) label[r] = (uint32_t)next++;
-    weld_of_vertex[v] = label[r]; /* exact_rep (same array) is no longer read */
+  /* Final ids in order of each group's first vertex. Roots are the smallest uid of a group
+   * and uids follow vertex order, so numbering the roots in uid order numbers the groups by
+   * their first vertex. Each vertex then reads its label through its exact representative:
+   * one gather over the vertices (the uid of a repeat is never stored). */
+  uint32_t *label = tsr_alloc_array(nu, sizeof(uint32_t));
+  if (!label) {
+    free(uid_of_vertex), free(parent), free(rep_of_uid);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
   }
+  size_t next = 0;
+  for (size_t u = 0; u < nu; ++u) {
+    uint32_t r = tsr_uf_find(parent, (uint32_t)u);
+    label[u] = r == u ? (uint32_t)next++ : label[r]; /* r < u: labelled already */
+  }
+  uint32_t *label_of_rep = uid_of_vertex; /* only representatives' entries are written and read */
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t u = 0; u < nu; ++u) label_of_rep[rep_of_uid[u]] = label[u];
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t v = 0; v < n; ++v) weld_of_vertex[v] = label_of_rep[exact_rep[v]]; /* same array: read, then overwritten */
+  free(label);
   *n_welded = next;
   free(uid_of_vertex), free(parent), free(rep_of_uid);
   return TSR_OK;
