@@ -3,7 +3,34 @@
 #include <stdio.h>
 #include <time.h>
 
+#include <string.h>
+#include <sys/mman.h>
+
 #include "util.h"
+
+enum { HUGE_ARRAY_BYTES = 32u << 20, HUGE_PAGE_BYTES = 2u << 20 };
+
+void *tsr_alloc_array(size_t n, size_t size) {
+  if (size && n > SIZE_MAX / size) return NULL;
+  size_t bytes = n * size;
+  if (bytes >= HUGE_ARRAY_BYTES) {
+    void *p = NULL;
+    if (posix_memalign(&p, HUGE_PAGE_BYTES, bytes)) return NULL;
+    madvise(p, bytes & ~(size_t)(HUGE_PAGE_BYTES - 1), MADV_HUGEPAGE); /* a hint: failure is harmless */
+    return p;
+  }
+  return malloc(bytes ? bytes : 1);
+}
+
+void *tsr_calloc_array(size_t n, size_t size) {
+  if (size && n > SIZE_MAX / size) return NULL;
+  if (n * size >= HUGE_ARRAY_BYTES) {
+    void *p = tsr_alloc_array(n, size);
+    if (p) memset(p, 0, n * size);
+    return p;
+  }
+  return calloc(n ? n : 1, size ? size : 1);
+}
 
 int tsr_grow(void **p, size_t *cap, size_t need, size_t size) {
   if (need <= *cap) return 0;

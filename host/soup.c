@@ -204,14 +204,15 @@ tsr_status tsr_map_file(const char *path, tsr_mapped_file *file, tsr_error *err)
     file->data = "";
     return TSR_OK;
   }
-  void *m = mmap(NULL, file->size, PROT_READ, MAP_PRIVATE, fd, 0);
+  /* populated up front: one read-ahead in the kernel instead of a fault per 4 KiB page */
+  void *m = mmap(NULL, file->size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
   if (m == MAP_FAILED) {
     int e = errno;
     close(fd);
     file->fd = -1;
     return tsr_error_set(err, TSR_ERR_IO, "%s: cannot map %zu bytes: %s", path, file->size, strerror(e));
   }
-  madvise(m, file->size, MADV_WILLNEED);
+  madvise(m, file->size, MADV_SEQUENTIAL);
   file->map_base = m;
   file->map_size = file->size;
   file->data = m;

@@ -2,6 +2,7 @@
  * order-0/1 surface moments every later stage is centred on). The OpenCL kernel is
  * kernels/tile_sums.cl; this file holds its C reference, the dispatch and tsr_tiles_measure. */
 #include <math.h>
+#include <omp.h>
 #include <string.h>
 
 #include "cl_runtime.h"
@@ -76,6 +77,79 @@ tsr_status tsr_tile_sums(tsr_device *device, const tsr_mesh_view *mesh, const ts
   return TSR_OK;
 }
 
+/* Counts, degenerate counts and bounding boxes of every tile. Min and max do not depend on the
+ * order they are taken in, so the soup is streamed in triangle order into per-thread boxes
+ * (reading a shuffled soup tile by tile is a cache miss per triangle), unless the tiles are
+ * so many that per-thread boxes would cost more memory than the soup's corner indices. */
+static void measure_bounds(const tsr_soup *soup, tsr_tiles *tiles, int threads) {
+  size_t nk = tiles->n_tiles, nt = tiles->n_triangles;
+  double *box = NULL;
+  uint32_t *ndeg = NULL;
+  if ((double)nk * (double)threads * 52.0 <= 12.0 * (double)nt + 65536.0) {
+    box = tsr_alloc_array((size_t)threads * nk, 6 * sizeof(double));
+    ndeg = tsr_calloc_array((size_t)threads * nk, sizeof(uint32_t));
+  }
+  if (box && ndeg) {
+    #pragma omp parallel num_threads(threads)
+    {
+      int me = omp_get_thread_num();
+      double *B = box + (size_t)me * nk * 6;
+      uint32_t *D = ndeg + (size_t)me * nk;
+      for (size_t k = 0; k < nk; ++k)
+        for (int d = 0; d < 3; ++d) B[6 * k + d] = INFINITY, B[6 * k + 3 + d] = -INFINITY;
+      #pragma omp for schedule(static)
+      for (size_t t = 0; t < nt; ++t) {
+        size_t k = tiles->tile_of_triangle[t];
+        D[k] += tiles->degenerate[t] != 0;
+        double *bk = B + 6 * k;
+        for (int c = 0; c < 3; ++c) {
+          const double *p = soup->positions + 3 * (size_t)soup->triangles[3 * t + c];
+          for (int d = 0; d < 3; ++d) {
+            if (p[d] < bk[d]) bk[d] = p[d];
+            if (p[d] > bk[3 + d]) bk[3 + d] = p[d];
+          }
+        }
+      }
+    }
+    #pragma omp parallel for num_threads(threads) schedule(static)
+    for (size_t k = 0; k < nk; ++k) {
+      tsr_tile_info *ti = &tiles->info[k];
+      ti->n_triangles = (uint32_t)(tiles->tile_offsets[k + 1] - tiles->tile_offsets[k]);
+      ti->n_degenerate = 0;
+      for (int d = 0; d < 3; ++d) ti->bbox_min[d] = INFINITY, ti->bbox_max[d] = -INFINITY;
+      for (int th = 0; th < threads; ++th) {
+        const double *bk = box + ((size_t)th * nk + k) * 6;
+        ti->n_degenerate += ndeg[(size_t)th * nk + k];
+        for (int d = 0; d < 3; ++d) {
+          ti->bbox_min[d] = fmin(ti->bbox_min[d], bk[d]);
+          ti->bbox_max[d] = fmax(ti->bbox_max[d], bk[3 + d]);
+        }
+      }
+    }
+  } else {
+    #pragma omp parallel for num_threads(threads) schedule(dynamic, 256)
+    for (size_t k = 0; k < nk; ++k) {
+      tsr_tile_info *ti = &tiles->info[k];
+      size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+      ti->n_triangles = (uint32_t)(e - b);
+      ti->n_degenerate = 0;
+      for (int d = 0; d < 3; ++d) ti->bbox_min[d] = INFINITY, ti->bbox_max[d] = -INFINITY;
+      for (size_t i = b; i < e; ++i) {
+        uint32_t t = tiles->tile_triangles[i];
+        ti->n_degenerate += tiles->degenerate[t] != 0;
+        for (int c = 0; c < 3; ++c) {
+          const double *p = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)t + c];
+          for (int d = 0; d < 3; ++d) {
+            ti->bbox_min[d] = fmin(ti->bbox_min[d], p[d]);
+            ti->bbox_max[d] = fmax(ti->bbox_max[d], p[d]);
+          }
+        }
+      }
+    }
+  }
+  free(box), free(ndeg);
+}
+
 tsr_status tsr_tiles_measure(const tsr_soup *soup, tsr_tiles *tiles, tsr_device *device, tsr_error *err) {
   double t0 = tsr_now();
   free(tiles->info);
@@ -86,32 +160,12 @@ tsr_status tsr_tiles_measure(const tsr_soup *soup, tsr_tiles *tiles, tsr_device 
     return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for tile statistics");
   }
   int threads = tsr_device_threads(device);
-  /* Host part: counts, bounds, and a reference point inside each tile so that the sums are
-   * taken relative to it (keeps precision for tiles far from the scene origin). */
-  #pragma omp parallel for num_threads(threads) schedule(dynamic, 256)
+  measure_bounds(soup, tiles, threads);
   for (size_t k = 0; k < tiles->n_tiles; ++k) {
-    tsr_tile_info *ti = &tiles->info[k];
-    size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
-    ti->n_triangles = (uint32_t)(e - b);
-    for (int d = 0; d < 3; ++d) ti->bbox_min[d] = INFINITY, ti->bbox_max[d] = -INFINITY;
-    double mean[3] = {0, 0, 0};
-    for (size_t i = b; i < e; ++i) {
-      uint32_t t = tiles->tile_triangles[i];
-      ti->n_degenerate += tiles->degenerate[t] != 0;
-      for (int c = 0; c < 3; ++c) {
-        const double *p = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)t + c];
-        for (int d = 0; d < 3; ++d) {
-          if (p[d] < ti->bbox_min[d]) ti->bbox_min[d] = p[d];
-          if (p[d] > ti->bbox_max[d]) ti->bbox_max[d] = p[d];
-          mean[d] += p[d];
-        }
-      }
-    }
-    const double *first = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)tiles->tile_triangles[b]];
-    for (int d = 0; d < 3; ++d) {
-      origin[3 * k + d] = first[d];
-      ti->centroid[d] = mean[d] / (3.0 * (double)(e - b)); /* replaced below unless the area is 0 */
-    }
+    /* a reference point inside each tile, so that the sums are taken relative to it (keeps
+     * precision for tiles far from the scene origin) */
+    const double *first = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)tiles->tile_triangles[tiles->tile_offsets[k]]];
+    memcpy(origin + 3 * k, first, 3 * sizeof(double));
   }
   tsr_chunk_plan plan;
   tsr_status st = tsr_chunk_plan_build(tiles->n_tiles, tiles->tile_offsets, tiles->tile_triangles, tiles->degenerate, 64,
@@ -137,8 +191,18 @@ tsr_status tsr_tiles_measure(const tsr_soup *soup, tsr_tiles *tiles, tsr_device 
         for (int d = 0; d < 3; ++d) s[d] += partial[4 * c + 1 + d];
       }
       tiles->info[k].area = a;
-      if (a > 0)
+      if (a > 0) {
         for (int d = 0; d < 3; ++d) tiles->info[k].centroid[d] = origin[3 * k + d] + s[d] / a;
+      } else { /* no area: the mean of the corners */
+        double mean[3] = {0, 0, 0};
+        size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+        for (size_t i = b; i < e; ++i)
+          for (int c = 0; c < 3; ++c) {
+            const double *p = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)tiles->tile_triangles[i] + c];
+            for (int d = 0; d < 3; ++d) mean[d] += p[d];
+          }
+        for (int d = 0; d < 3; ++d) tiles->info[k].centroid[d] = mean[d] / (3.0 * (double)(e - b));
+      }
     }
   }
   free(partial);

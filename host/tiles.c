@@ -174,8 +174,11 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
                                 int threads, uint32_t *parent) {
   size_t *start = tsr_calloc_array(n_welded + 1, sizeof(size_t));
   if (!start) return -1;
+  enum { AHEAD = 16 }; /* triangles ahead whose buckets are prefetched: each is a cache miss */
   #pragma omp parallel for num_threads(threads) schedule(static)
   for (size_t t = 0; t < nt; ++t) {
+    if (t + AHEAD < nt)
+      for (int e = 0; e < 3; ++e) __builtin_prefetch(&start[corners[3 * (t + AHEAD) + e]], 1);
     if (degenerate[t]) continue;
     for (int e = 0; e < 3; ++e) {
       uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
@@ -192,6 +195,8 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
   }
   #pragma omp parallel for num_threads(threads) schedule(static)
   for (size_t t = 0; t < nt; ++t) {
+    if (t + AHEAD < nt)
+      for (int e = 0; e < 3; ++e) __builtin_prefetch(&start[corners[3 * (t + AHEAD) + e]], 1);
     if (degenerate[t]) continue;
     for (int e = 0; e < 3; ++e) {
       uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];

@@ -9,15 +9,12 @@
 #include <string.h>
 
 /* n*size bytes, or NULL when the product overflows or malloc fails. */
-static inline void *tsr_alloc_array(size_t n, size_t size) {
-  if (size && n > SIZE_MAX / size) return NULL;
-  size_t bytes = n * size;
-  return malloc(bytes ? bytes : 1);
-}
-static inline void *tsr_calloc_array(size_t n, size_t size) {
-  if (size && n > SIZE_MAX / size) return NULL;
-  return calloc(n ? n : 1, size ? size : 1);
-}
+/* n elements of `size` bytes (NULL on overflow or exhaustion; free with free()). Arrays of
+ * 32 MiB and more are aligned to 2 MiB and marked for transparent huge pages: on the scales
+ * tessera runs at, first-touch page faults of 4 KiB pages cost more than the work done in the
+ * memory (a 12.7 M-triangle soup touches gigabytes). */
+void *tsr_alloc_array(size_t n, size_t size);
+void *tsr_calloc_array(size_t n, size_t size);
 /* Grows *p (holding *cap elements of `size` bytes) to at least `need` elements. 0 on success. */
 int tsr_grow(void **p, size_t *cap, size_t need, size_t size);
 

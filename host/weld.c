@@ -80,6 +80,13 @@ static int merge_exact(const double *pos, size_t n, int threads, uint32_t *exact
   while (parts < threads && parts < 64) parts <<= 1;
   const int shift = 64 - __builtin_ctz((unsigned)parts); /* only used when parts > 1 */
   int oom = 0;
+  /* every vertex hashed once (each partition scans all of them); without the memory for
+   * that, each partition hashes them again */
+  uint64_t *hashes = parts > 1 ? tsr_alloc_array(n, sizeof(uint64_t)) : NULL;
+  if (hashes) {
+    #pragma omp parallel for num_threads(threads) schedule(static)
+    for (size_t v = 0; v < n; ++v) hashes[v] = hash_position(pos + 3 * v);
+  }
   #pragma omp parallel for num_threads(parts) schedule(static, 1) reduction(| : oom)
   for (int part = 0; part < parts; ++part) {
     exact_table tb = {0};
@@ -99,7 +106,7 @@ static int merge_exact(const double *pos, size_t n, int threads, uint32_t *exact
     size_t head = 0, tail = 0;
     for (size_t v = 0; v <= n && !oom; ++v) {
       if (v < n) {
-        uint64_t h = hash_position(pos + 3 * v);
+        uint64_t h = hashes ? hashes[v] : hash_position(pos + 3 * v);
         if (parts > 1 && (int)(h >> shift) != part) continue;
         __builtin_prefetch(&tb.slots[(size_t)h & tb.mask]);
         ring[tail % RING].v = (uint32_t)v, ring[tail % RING].h = h;
@@ -139,6 +146,7 @@ static int merge_exact(const double *pos, size_t n, int threads, uint32_t *exact
     }
     free(tb.slots);
   }
+  free(hashes);
   return oom ? -1 : 0;
 }
 
