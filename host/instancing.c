@@ -262,6 +262,13 @@ static int surface_try(class_data *cd, const tsr_soup *soup, const tsr_tiles *ti
   return d <= cd->tol;
 }
 
+/* Sum of |p|^2 over a mesh's (centred) vertices: invariant under the maps of tsr_mesh_match. */
+static double mesh_norm2(const tsr_mesh_shape *S) {
+  double sum = 0;
+  for (size_t i = 0; i < 3 * S->n_vertices; ++i) sum += S->positions[i] * S->positions[i];
+  return sum;
+}
+
 static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m, uint32_t member,
                    double eps, tsr_device *dev, relation *r) {
   memset(r, 0, sizeof *r);
@@ -281,8 +288,11 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
   int n_tries = 0;
   int same_counts = cd->mesh.n_vertices == B.n_vertices && cd->mesh.n_triangles == B.n_triangles;
   /* every candidate map rep -> member: seeds from the labels of each informative order (turned
-   * about a lone axis by the vertices), then from the farthest vertices */
-  for (int oi = 0; oi <= cd->n_informative && cand && tries; ++oi) {
+   * about a lone axis by the vertices), then from the farthest vertices. Each order's seeds are
+   * tried on the meshes as soon as they exist, and the later orders are not derived once a map
+   * under which the meshes coincide is found (the tries run in the same order either way). */
+  int tried = 0;
+  for (int oi = 0; oi <= cd->n_informative && cand && tries && r->kind != REL_MESH; ++oi) {
     int n_axes = 0, n;
     if (oi < cd->n_informative) {
       n = tsr_isometry_candidates(cA, cB, m->P, cd->informative[oi], label_tol, angle_tol, cand, CAP, &n_axes);
@@ -304,14 +314,15 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
       }
       if (n_tries < TRIES) memcpy(tries[n_tries++], cand[i], sizeof cand[i]);
     }
-  }
-  /* 1. a map under which the meshes coincide: a seed, or a seed times a symmetry of the rep */
-  for (int k = 0; k < n_tries && same_counts && r->kind != REL_MESH; ++k) {
-    if (mesh_try(cd, &B, Bi, tries[k], cd->tol, r)) break;
-    for (size_t g = 1; g < cd->n_elements && r->kind != REL_MESH; ++g) {
-      double K[9];
-      tsr_sym_mul(tries[k], cd->elements[g], K);
-      mesh_try(cd, &B, Bi, K, cd->tol, r);
+    /* 1. a map under which the meshes coincide: a seed, or a seed times a symmetry of the rep */
+    for (; tried < n_tries && same_counts && r->kind != REL_MESH; ++tried) {
+      int k = tried;
+      if (mesh_try(cd, &B, Bi, tries[k], cd->tol, r)) break;
+      for (size_t g = 1; g < cd->n_elements && r->kind != REL_MESH; ++g) {
+        double K[9];
+        tsr_sym_mul(tries[k], cd->elements[g], K);
+        mesh_try(cd, &B, Bi, K, cd->tol, r);
+      }
     }
   }
   /* canonical choice: a proper map whenever one exists. Any other map rep -> member is M·G
@@ -539,10 +550,18 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
       out->class_group[cls] = cd->group;
       memset(&cd->group, 0, sizeof cd->group); /* moved */
       /* variants of this class: (tile, map rep -> tile) */
-      uint32_t var_tile[256];
       double var_M[256][9];
       size_t var_mesh[256];
+      /* the variants' meshes, built once each, with the sum of |p|^2 over their vertices: an
+       * isometry keeps every |p|, so a tile whose sum differs by more than its vertices can
+       * move under the tolerance is no instance of that variant (most are rejected so) */
+      tsr_mesh_shape *var_shape = calloc(256, sizeof *var_shape);
+      double var_norm2[256];
       int n_var = 0;
+      if (!var_shape) {
+        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+        break;
+      }
       size_t split_start = n_gmem;
       for (size_t pos = gofs[g]; pos < gofs[g + 1]; ++pos) {
         uint32_t tile = gmem[pos];
@@ -580,9 +599,11 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
             tsr_mesh_shape_free(&B);
             break;
           }
+          double norm2_B = mesh_norm2(&B), slack = (double)B.n_vertices * (2 * B.radius + cd->tol) * cd->tol * (1 + 1e-9) + 1e-12 * norm2_B + 1e-300;
           for (int v = 1; v < n_var && found < 0; ++v) {
-            tsr_mesh_shape V;
-            if (tsr_tile_mesh_shape(soup, tiles, var_tile[v], m->centroid + 3 * (size_t)var_tile[v], &V, err)) continue;
+            const tsr_mesh_shape *V = &var_shape[v];
+            if (V->n_vertices != B.n_vertices || V->n_triangles != B.n_triangles || fabs(var_norm2[v] - norm2_B) > slack)
+              continue;
             double Mvt[9];
             transpose3(var_M[v], Mvt);
             size_t ne = cd->n_elements ? cd->n_elements : 1;
@@ -595,10 +616,9 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
               else
                 memcpy(T, r->M, sizeof T);
               tsr_sym_mul(T, Mvt, K);
-              double d = tsr_mesh_match(&V, &B, Bi, K, cd->tol, NULL, NULL);
+              double d = tsr_mesh_match(V, &B, Bi, K, cd->tol, NULL, NULL);
               if (d >= 0) found = v, memcpy(mesh_M, K, sizeof mesh_M), dev = d;
             }
-            tsr_mesh_shape_free(&V);
           }
           tsr_mesh_index_free(Bi);
           tsr_mesh_shape_free(&B);
@@ -620,7 +640,11 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
           }
           out->meshes[out->n_meshes] = (tsr_stored_mesh){.tile = tile, .cls = cls, .n_instances = 0};
           if (found >= 0 && n_var < 256) {
-            var_tile[n_var] = tile;
+            if (n_var > 0 && tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &var_shape[n_var], err)) {
+              st = TSR_ERR_MEMORY;
+              break;
+            }
+            var_norm2[n_var] = n_var > 0 ? mesh_norm2(&var_shape[n_var]) : 0;
             memcpy(var_M[n_var], r->M, sizeof var_M[n_var]);
             var_mesh[n_var] = out->n_meshes;
             ++n_var;
@@ -636,7 +660,10 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
         if (!ti->proper) out->n_mirrored++;
         if (det3(ti->class_M) < 0) out->n_mirror_copies++;
       }
-      if (!st && n_gmem > split_start) { /* the split-off tiles form a group of their own */
+      for (int v = 0; v < n_var; ++v) tsr_mesh_shape_free(&var_shape[v]);
+      free(var_shape);
+      if (st) break;
+      if (n_gmem > split_start) { /* the split-off tiles form a group of their own */
         if (tsr_grow((void **)&gofs, &cap_groups, n_groups + 2, sizeof(size_t))) {
           st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
           break;
@@ -725,23 +752,31 @@ static double tile_error(const tsr_soup *soup, const tsr_mesh_shape *S, const ts
   double Me[9], te[3], worst = 0;
   memcpy(Me, M, sizeof Me), memcpy(te, t, sizeof te);
   if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
+  /* every vertex as the file stores it and reads back, encoded once (formatting and parsing a
+   * number costs far more than the rest; corners share vertices about six times over) */
+  double *q_of = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
+  if (!q_of) return INFINITY;
+  for (size_t v = 0; v < S->n_vertices; ++v) {
+    double p[3], *q = q_of + 3 * v;
+    memcpy(p, S->positions + 3 * v, sizeof p);
+    if (world) { /* the flat file (and a tile in place) stores world positions */
+      for (int r = 0; r < 3; ++r) q[r] = p[r] + t[r];
+      if (enc && enc->position) enc->position(q, enc->user);
+    } else {
+      if (enc && enc->position) enc->position(p, enc->user);
+      for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+    }
+  }
   for (size_t i = 0; i < S->n_triangles; ++i) {
     uint32_t soup_t = B->soup_triangle[tri_map ? tri_map[i] : i];
     for (int c = 0; c < 3; ++c) {
-      double p[3], q[3];
-      memcpy(p, S->positions + 3 * (size_t)S->triangles[3 * i + c], sizeof p);
-      if (world) { /* the flat file (and a tile in place) stores world positions */
-        for (int r = 0; r < 3; ++r) q[r] = p[r] + t[r];
-        if (enc && enc->position) enc->position(q, enc->user);
-      } else {
-        if (enc && enc->position) enc->position(p, enc->user);
-        for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
-      }
+      const double *q = q_of + 3 * (size_t)S->triangles[3 * i + c];
       const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + (corner_map ? corner_map[3 * i + c] : c)];
       double e = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
       if (e > worst) worst = e;
     }
   }
+  free(q_of);
   return worst;
 }
 
