@@ -202,12 +202,194 @@ static void build_node(build_ctx *c, size_t node, size_t begin, size_t end, int 
 void tsr_bvh_free(tsr_bvh *b) {
   if (!b) return;
   free(b->bounds), free(b->info), free(b->corners), free(b->triangle_ids), free(b->points), free(b->point_vertex);
+  free(b->grid_slots), free(b->grid_tris);
   memset(b, 0, sizeof *b);
 }
 
 static int cmp_u32(const void *pa, const void *pb) {
   uint32_t a = *(const uint32_t *)pa, b = *(const uint32_t *)pb;
   return (a > b) - (a < b);
+}
+
+/* ---- the probe grid (see tsr_bvh in tessera/distance.h) ------------------------------------ */
+enum { GRID_MIN_TRIANGLES = 256, GRID_MAX_BOX_CELLS = 1 << 16, GRID_ENTRIES_PER_TRIANGLE = 64 };
+#define GRID_AXIS_CELLS 2097152.0 /* 2^21 */
+
+/* Cell range of triangle i's bounding box along each axis and its number of cells; 0 when the
+ * box has more than GRID_MAX_BOX_CELLS cells (such a triangle is left to the traversal). */
+static size_t grid_span(const tsr_bvh *b, size_t i, int64_t lo[3], int64_t hi[3]) {
+  const double *t = b->corners + 9 * i;
+  size_t cells = 1;
+  for (int d = 0; d < 3; ++d) {
+    double mn = fmin(t[d], fmin(t[3 + d], t[6 + d])), mx = fmax(t[d], fmax(t[3 + d], t[6 + d]));
+    double a = floor((mn - b->grid_lo[d]) / b->grid_cell), z = floor((mx - b->grid_lo[d]) / b->grid_cell);
+    if (!(a >= 0) || !(z < GRID_AXIS_CELLS) || z - a >= GRID_MAX_BOX_CELLS) return 0;
+    lo[d] = (int64_t)a, hi[d] = (int64_t)z;
+    cells *= (size_t)(hi[d] - lo[d] + 1);
+    if (cells > GRID_MAX_BOX_CELLS) return 0;
+  }
+  return cells;
+}
+
+/* Whether triangle i may meet cell (x, y, z): the cell's centre within the radius of the cell's
+ * circumscribed sphere (a slightly generous test: a listed cell that the triangle misses only
+ * costs one triangle test; a long sliver across a face is listed in the cells along it, not in
+ * every cell of its box). Every point of the triangle is in a cell that lists it. */
+static int grid_cell_meets(const tsr_bvh *b, size_t i, int64_t x, int64_t y, int64_t z) {
+  const double *t = b->corners + 9 * i;
+  double h = b->grid_cell, c[3] = {b->grid_lo[0] + ((double)x + 0.5) * h, b->grid_lo[1] + ((double)y + 0.5) * h,
+                                   b->grid_lo[2] + ((double)z + 0.5) * h};
+  return tsr_point_triangle_distance(c, t, t + 3, t + 6, NULL) <= 0.8660254037844387 * h * (1 + 1e-9);
+}
+
+/* The slot of `key` in a table of 2*cap words (key, then count << 32 | first), or the empty
+ * slot where it belongs. */
+static size_t grid_slot(const uint64_t *slots, size_t cap, uint64_t key) {
+  size_t s = (size_t)tsr_grid_hash(key) & (cap - 1);
+  while (slots[2 * s] != UINT64_MAX && slots[2 * s] != key) s = (s + 1) & (cap - 1);
+  return s;
+}
+
+/* Calls visit(i, key, user) for every cell listed for triangle i. */
+static void grid_cells_of(const tsr_bvh *b, size_t i, void (*visit)(size_t, uint64_t, void *), void *user) {
+  int64_t lo[3], hi[3];
+  if (!grid_span(b, i, lo, hi)) return;
+  for (int64_t x = lo[0]; x <= hi[0]; ++x)
+    for (int64_t y = lo[1]; y <= hi[1]; ++y)
+      for (int64_t z = lo[2]; z <= hi[2]; ++z)
+        if (grid_cell_meets(b, i, x, y, z)) visit(i, (uint64_t)x | (uint64_t)y << 21 | (uint64_t)z << 42, user);
+}
+
+typedef struct {
+  uint64_t *slots;
+  size_t cap, entries, cells;
+  uint32_t *tris;
+  int fill, failed;
+} grid_pass;
+
+static uint64_t *grid_table(size_t cap) {
+  uint64_t *slots = tsr_alloc_array(2 * cap, sizeof(uint64_t));
+  for (size_t k = 0; slots && k < cap; ++k) slots[2 * k] = UINT64_MAX, slots[2 * k + 1] = 0;
+  return slots;
+}
+
+/* Re-inserts the cells (and counts) of g into a table of `cap` slots. */
+static int grid_rehash(grid_pass *g, size_t cap) {
+  uint64_t *slots = grid_table(cap);
+  if (!slots) return -1;
+  for (size_t k = 0; k < g->cap; ++k) {
+    if (g->slots[2 * k] == UINT64_MAX) continue;
+    size_t s = grid_slot(slots, cap, g->slots[2 * k]);
+    slots[2 * s] = g->slots[2 * k], slots[2 * s + 1] = g->slots[2 * k + 1];
+  }
+  free(g->slots);
+  g->slots = slots, g->cap = cap;
+  return 0;
+}
+
+static void grid_visit(size_t i, uint64_t key, void *user) {
+  grid_pass *g = user;
+  if (g->failed) return;
+  size_t s = grid_slot(g->slots, g->cap, key);
+  if (!g->fill) {
+    if (g->slots[2 * s] == UINT64_MAX) {
+      g->slots[2 * s] = key, g->slots[2 * s + 1] = 0;
+      if (2 * ++g->cells > g->cap) { /* at most half full, so probes stay short and end */
+        if (grid_rehash(g, 2 * g->cap)) {
+          g->failed = 1;
+          return;
+        }
+        s = grid_slot(g->slots, g->cap, key);
+      }
+    }
+    g->slots[2 * s + 1] += (uint64_t)1 << 32;
+    g->entries++;
+  } else { /* the low word is the cursor, started at the cell's first entry */
+    g->tris[(uint32_t)g->slots[2 * s + 1]] = (uint32_t)i;
+    g->slots[2 * s + 1]++;
+  }
+}
+
+/* Builds the grid of a finished BVH (deterministic: triangles in leaf order). Cells are about
+ * the size of an average triangle (the square root of the mean area), so a cell lists a few
+ * triangles; the table has twice as many slots as cells, so that a probe usually reads one
+ * 16-byte slot. Without memory the BVH simply has no grid. */
+static void build_grid(tsr_bvh *b) {
+  size_t n = b->n_triangles;
+  if (n < GRID_MIN_TRIANGLES || n > UINT32_MAX / GRID_ENTRIES_PER_TRIANGLE) return;
+  double *tri_area = tsr_alloc_array(n, sizeof(double));
+  if (!tri_area) return;
+  double area = 0, extent = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double *t = b->corners + 9 * i;
+    double e1[3] = {t[3] - t[0], t[4] - t[1], t[5] - t[2]}, e2[3] = {t[6] - t[0], t[7] - t[1], t[8] - t[2]};
+    double c[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    tri_area[i] = 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    area += tri_area[i];
+  }
+  for (int d = 0; d < 3; ++d) extent = fmax(extent, b->hi[d] - b->lo[d]);
+  double cell = sqrt(area / (double)n);
+  if (!(cell > 0) || !isfinite(cell)) cell = extent / cbrt((double)n);
+  cell = fmax(cell, extent / (GRID_AXIS_CELLS / 2));
+  if (!(cell > 0) || !isfinite(cell)) {
+    free(tri_area);
+    return;
+  }
+  for (int d = 0; d < 3; ++d) b->grid_lo[d] = b->lo[d] - 0.5 * cell;
+  b->grid_cell = cell;
+  /* 1. the cells and their entry counts, in a table that grows; the triangles [0, listed)
+   * are in the grid (the entry budget bounds its memory) */
+  grid_pass g = {0};
+  size_t budget = GRID_ENTRIES_PER_TRIANGLE * n, listed = 0;
+  g.cap = 1024;
+  g.slots = grid_table(g.cap);
+  if (!g.slots) {
+    free(tri_area);
+    return;
+  }
+  for (; listed < n && !g.failed && g.entries <= budget; ++listed) grid_cells_of(b, listed, grid_visit, &g);
+  /* 2. the final table, twice as many slots as cells, holding the counts of [0, listed) */
+  size_t cap = 16;
+  while (cap < 2 * g.cells) cap <<= 1;
+  if (g.failed || !g.entries || grid_rehash(&g, cap)) {
+    free(g.slots), free(tri_area);
+    return;
+  }
+  uint64_t *slots = g.slots;
+  uint32_t *tris = tsr_alloc_array(g.entries, sizeof(uint32_t));
+  if (!tris) {
+    free(slots), free(tri_area);
+    return;
+  }
+  g.tris = tris;
+  uint64_t at = 0;
+  for (size_t k = 0; k < cap; ++k) {
+    if (slots[2 * k] == UINT64_MAX) continue;
+    uint64_t count = slots[2 * k + 1] >> 32;
+    slots[2 * k + 1] = count << 32 | at;
+    at += count;
+  }
+  /* 3. the lists */
+  g.fill = 1;
+  for (size_t i = 0; i < listed; ++i) grid_cells_of(b, i, grid_visit, &g);
+  for (size_t k = 0; k < cap; ++k) {
+    if (slots[2 * k] == UINT64_MAX) continue;
+    slots[2 * k + 1] -= slots[2 * k + 1] >> 32; /* the cursor stopped at the range's end */
+    /* larger triangles first: a point on the surface lies in one with a chance that grows with
+     * its area, and the probe stops at the first within reach (insertion sort: lists are
+     * short; ties keep leaf order) */
+    uint32_t *L = tris + (uint32_t)slots[2 * k + 1], len = (uint32_t)(slots[2 * k + 1] >> 32);
+    for (uint32_t q = 1; q < len; ++q) {
+      uint32_t v = L[q], j = q;
+      for (; j > 0 && tri_area[L[j - 1]] < tri_area[v]; --j) L[j] = L[j - 1];
+      L[j] = v;
+    }
+  }
+  free(tri_area);
+  b->grid_cap = cap;
+  b->grid_slots = slots;
+  b->grid_tris = tris;
+  b->n_grid_entries = (size_t)at;
 }
 
 tsr_status tsr_bvh_build(const double *positions, size_t n_vertices, const uint32_t *triangles, size_t n_triangles,
@@ -325,6 +507,7 @@ tsr_status tsr_bvh_build(const double *positions, size_t n_vertices, const uint3
   b.diagonal = sqrt(tsr_sq(b.hi[0] - b.lo[0]) + tsr_sq(b.hi[1] - b.lo[1]) + tsr_sq(b.hi[2] - b.lo[2]));
   b.depth = c.depth;
   b.max_leaf = o.max_leaf;
+  build_grid(&b);
   *out = b;
   memset(&b, 0, sizeof b);
 done:

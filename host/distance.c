@@ -124,11 +124,43 @@ static inline double box_d2(const double *bd, const double q[3]) {
  * `best` (the initial bound, INFINITY for an unbounded search) and stopping as soon as a
  * triangle at squared distance <= stop2 is found. Returns the smallest value found (best when
  * nothing is closer); NaN if the traversal stack would overflow (never, for a built BVH). */
+/* Lowers best with the triangles listed in q's grid cell, stopping at one within stop2 (the
+ * kernel's grid_probe performs the same operations). */
+static double grid_probe(const tsr_bvh *bvh, const double q[3], double best, double stop2) {
+  uint64_t c[3];
+  for (int d = 0; d < 3; ++d) {
+    double f = floor((q[d] - bvh->grid_lo[d]) / bvh->grid_cell);
+    if (!(f >= 0.0 && f < 2097152.0)) return best;
+    c[d] = (uint64_t)f;
+  }
+  uint64_t key = c[0] | c[1] << 21 | c[2] << 42;
+  size_t mask = bvh->grid_cap - 1, s = (size_t)tsr_grid_hash(key) & mask;
+  while (bvh->grid_slots[2 * s] != UINT64_MAX) {
+    if (bvh->grid_slots[2 * s] == key) {
+      uint64_t range = bvh->grid_slots[2 * s + 1];
+      const uint32_t *tris = bvh->grid_tris + (uint32_t)range;
+      for (uint32_t k = 0; k < (uint32_t)(range >> 32); ++k) {
+        const double *t = bvh->corners + 9 * (size_t)tris[k];
+        double d2 = triangle_d2(q, t, t + 3, t + 6, NULL);
+        if (d2 < best) best = d2;
+        if (best <= stop2) break;
+      }
+      break;
+    }
+    s = (s + 1) & mask;
+  }
+  return best;
+}
+
 static double nearest_d2(const tsr_bvh *bvh, const double q[3], double best, double stop2) {
   uint32_t stack[TSR_BVH_MAX_DEPTH];
   double stack_d2[TSR_BVH_MAX_DEPTH];
   int sp = 0;
   uint32_t node = 0;
+  if (stop2 >= 0 && bvh->grid_cap) { /* a query that may stop early: its cell first */
+    best = grid_probe(bvh, q, best, stop2);
+    if (best <= stop2) return best;
+  }
   if (!(box_d2(bvh->bounds, q) < best)) return best;
   for (;;) {
     const uint32_t *info = bvh->info + 2 * (size_t)node;
@@ -423,7 +455,7 @@ static tsr_status distance_opencl(tsr_cl *cl, const tsr_bvh *bvh, const double *
   if (cap > total) cap = total;
   if (cap * sizeof(double) > cl->max_alloc) cap = (size_t)(cl->max_alloc / sizeof(double));
   cl_kernel k = NULL;
-  cl_mem b[6] = {0}, ob = NULL;
+  cl_mem b[8] = {0}, ob = NULL;
   double *scratch = NULL, *sorted = NULL;
   uint32_t *order = spatial_order(points, n_points);
   if (order) { /* the points in processing order; results are scattered back */
@@ -445,6 +477,11 @@ static tsr_status distance_opencl(tsr_cl *cl, const tsr_bvh *bvh, const double *
   if (!st) st = tsr_cl_buffer_in(cl, transforms, 12 * n_transforms * sizeof(double), &b[4], err);
   if (!st && stop2) st = tsr_cl_buffer_in(cl, stop2, n_transforms * sizeof(double), &b[5], err);
   if (!st && !stop2) st = tsr_cl_buffer_in(cl, NULL, 0, &b[5], err); /* unused placeholder */
+  int use_grid = stop2 && bvh->grid_cap;
+  if (!st) st = tsr_cl_buffer_in(cl, use_grid ? bvh->grid_slots : NULL, use_grid ? 2 * bvh->grid_cap * sizeof(uint64_t) : 0, &b[6], err);
+  if (!st) st = tsr_cl_buffer_in(cl, use_grid ? bvh->grid_tris : NULL, use_grid ? bvh->n_grid_entries * sizeof(uint32_t) : 0, &b[7], err);
+  cl_double4 grid_params = {{bvh->grid_lo[0], bvh->grid_lo[1], bvh->grid_lo[2], bvh->grid_cell}};
+  cl_ulong grid_mask = use_grid ? (cl_ulong)(bvh->grid_cap - 1) : 0;
   if (!st && (!out || order)) {
     scratch = tsr_alloc_array(cap, sizeof(double));
     if (!scratch) st = tsr_error_set(err, TSR_ERR_MEMORY, "tsr_max_distance: out of memory for %zu results", cap);
@@ -460,7 +497,9 @@ static tsr_status distance_opencl(tsr_cl *cl, const tsr_bvh *bvh, const double *
     if (!st)
       st = tsr_cl_set_args(k, err, sizeof(cl_mem), &b[0], sizeof(cl_mem), &b[1], sizeof(cl_mem), &b[2], sizeof(cl_mem),
                            &b[3], sizeof(cl_ulong), &np, sizeof(cl_mem), &b[4], sizeof(cl_mem), &b[5], sizeof(cl_int),
-                           &use_stop, sizeof(cl_ulong), &first, sizeof(cl_uint), &cnt, sizeof(cl_mem), &ob, (size_t)0);
+                           &use_stop, sizeof(cl_ulong), &first, sizeof(cl_uint), &cnt, sizeof(cl_mem), &ob, sizeof(cl_mem),
+                           &b[6], sizeof(cl_mem), &b[7], sizeof(cl_double4), &grid_params,
+                           sizeof(cl_ulong), &grid_mask, (size_t)0);
     if (!st) {
       double *dst = scratch ? scratch : out + start;
       size_t local = 64, global = (count + local - 1) / local * local;
@@ -483,7 +522,7 @@ static tsr_status distance_opencl(tsr_cl *cl, const tsr_bvh *bvh, const double *
     if (ob) clReleaseMemObject(ob);
     ob = NULL;
   }
-  for (int i = 0; i < 6; ++i)
+  for (int i = 0; i < 8; ++i)
     if (b[i]) clReleaseMemObject(b[i]);
   if (k) clReleaseKernel(k);
   free(scratch), free(sorted), free(order);

@@ -43,8 +43,11 @@ typedef struct sym_ctx {
 static int verify(const double M[9], double *dist, void *user) {
   sym_ctx *c = user;
   if (c->st) return 0;
+  /* d_A is symmetric in A and A^-1 = A^T (the same two one-sided terms, swapped), so an
+   * element's inverse, met later in every group with rotations of order >= 3, costs nothing */
+  double Mt[9] = {M[0], M[3], M[6], M[1], M[4], M[7], M[2], M[5], M[8]};
   for (size_t i = 0; i < c->n_cache; ++i)
-    if (tsr_sym_equal(c->cache[i].M, M, 1e-9)) {
+    if (tsr_sym_equal(c->cache[i].M, M, 1e-9) || tsr_sym_equal(c->cache[i].M, Mt, 1e-9)) {
       *dist = c->cache[i].dist;
       return c->cache[i].ok;
     }

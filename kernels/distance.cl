@@ -88,10 +88,47 @@ inline double box_d2(__global const double *bd, double3 q) {
 
 inline double3 load3(__global const double *p) { return (double3)(p[0], p[1], p[2]); }
 
+inline ulong grid_hash(ulong z) { /* tsr_grid_hash */
+  z ^= z >> 33;
+  z *= 0xff51afd7ed558ccdUL;
+  z ^= z >> 33;
+  z *= 0xc4ceb9fe1a85ec53UL;
+  z ^= z >> 33;
+  return z;
+}
+
+/* grid_probe of host/distance.c: lowers best with the triangles of q's grid cell, stopping at
+ * one within stop. */
+inline double grid_probe(__global const double *corners, __global const ulong *grid_slots,
+                         __global const uint *grid_tris, double4 gp, ulong mask, double3 q, double best, double stop) {
+  double fx = floor((q.x - gp.x) / gp.w), fy = floor((q.y - gp.y) / gp.w), fz = floor((q.z - gp.z) / gp.w);
+  if (!(fx >= 0.0 && fx < 2097152.0 && fy >= 0.0 && fy < 2097152.0 && fz >= 0.0 && fz < 2097152.0)) return best;
+  ulong key = (ulong)fx | ((ulong)fy << 21) | ((ulong)fz << 42);
+  ulong s = grid_hash(key) & mask;
+  while (grid_slots[2 * s] != 0xffffffffffffffffUL) {
+    if (grid_slots[2 * s] == key) {
+      ulong range = grid_slots[2 * s + 1];
+      uint first = (uint)range, count = (uint)(range >> 32);
+      for (uint k = 0; k < count; ++k) {
+        __global const double *t = corners + 9 * (size_t)grid_tris[first + k];
+        double d2 = triangle_d2(q, load3(t), load3(t + 3), load3(t + 6));
+        if (d2 < best) best = d2;
+        if (best <= stop) break;
+      }
+      break;
+    }
+    s = (s + 1) & mask;
+  }
+  return best;
+}
+
+/* grid_slots/grid_tris/gp/grid_mask: the probe grid of the BVH (tessera/distance.h),
+ * used only with use_stop; grid_mask 0 = none. */
 __kernel void point_distance(__global const double *bounds, __global const uint *info, __global const double *corners,
                              __global const double *points, ulong n_points, __global const double *transforms,
                              __global const double *stop2, int use_stop, ulong first_pair, uint n_pairs,
-                             __global double *out) {
+                             __global double *out, __global const ulong *grid_slots, __global const uint *grid_tris,
+                             double4 gp, ulong grid_mask) {
   uint gid = (uint)get_global_id(0);
   if (gid >= n_pairs) return;
   ulong g = first_pair + (ulong)gid;
@@ -109,6 +146,13 @@ __kernel void point_distance(__global const double *bounds, __global const uint 
   uint node = 0;
   double best = INFINITY;
   int overflow = 0;
+  if (use_stop && stop >= 0.0 && grid_mask != 0UL) { /* a query that may stop early: its cell first */
+    best = grid_probe(corners, grid_slots, grid_tris, gp, grid_mask, q, best, stop);
+    if (best <= stop) {
+      out[gid] = sqrt(best);
+      return;
+    }
+  }
   for (;;) {
     uint a0 = info[2 * node], a1 = info[2 * node + 1];
     int descend = 0;

@@ -745,6 +745,114 @@ static void test_errors(void) {
   tsr_bvh_free(&b);
 }
 
+/* The probe grid of a BVH (tessera/distance.h): every listed triangle passes within a cell's
+ * circumradius of the cell's centre, every triangle is listed in the cell of each of its
+ * points (checked at random points of random triangles), lists are larger-first, and maxima
+ * through the grid's early exits equal the maxima of the full distance matrix for transforms
+ * close to symmetries (where nearly every query ends in its cell) and far from them. */
+static void test_grid(tsr_rng *rng) {
+  tsr_error e;
+  for (int trial = 0; trial < 6; ++trial) {
+    tsr_gen_mesh m;
+    tsr_gen_symmetry sym;
+    if (trial % 2 == 0) {
+      CHECK(tsr_gen_cube(&m, &sym) == TSR_GEN_OK, "cube");
+      CHECK(tsr_gen_remesh(&m, tsr_rng_next(rng), 300 + tsr_rng_next(rng) % 2000) == TSR_GEN_OK, "remesh");
+    } else {
+      CHECK(tsr_gen_blob(tsr_rng_next(rng), 3, &m, NULL, NULL) == TSR_GEN_OK, "blob");
+    }
+    soup s;
+    soup_from_mesh(&m, &s);
+    tsr_gen_mesh_free(&m);
+    tsr_bvh b;
+    double origin[3] = {tsr_rng_normal(rng), tsr_rng_normal(rng), tsr_rng_normal(rng)};
+    CHECK(tsr_bvh_build(s.pos, s.nv, s.tri, s.nt, NULL, 0, origin, NULL, &b, &e) == TSR_OK, "build: %s", e.message);
+    CHECK(b.n_triangles >= 256 && b.grid_cap > 0 && b.grid_slots && b.grid_tris, "trial %d: %zu triangles and no grid",
+          trial, b.n_triangles);
+    if (!b.grid_cap) {
+      tsr_bvh_free(&b), soup_free(&s);
+      continue;
+    }
+    double h = b.grid_cell;
+    size_t cells = 0, entries = 0, far = 0, unordered = 0;
+    for (size_t k = 0; k < b.grid_cap; ++k) {
+      uint64_t key = b.grid_slots[2 * k];
+      if (key == UINT64_MAX) continue;
+      ++cells;
+      uint64_t range = b.grid_slots[2 * k + 1];
+      uint32_t first = (uint32_t)range, count = (uint32_t)(range >> 32);
+      double c[3];
+      for (int d = 0; d < 3; ++d) c[d] = b.grid_lo[d] + ((double)((key >> (21 * d)) & 0x1fffff) + 0.5) * h;
+      double prev = INFINITY;
+      for (uint32_t i = 0; i < count; ++i) {
+        const double *t = b.corners + 9 * (size_t)b.grid_tris[first + i];
+        far += tsr_point_triangle_distance(c, t, t + 3, t + 6, NULL) > 0.8660254037844387 * h * (1 + 1e-9);
+        double e1[3], e2[3], n[3];
+        sub(t + 3, t, e1), sub(t + 6, t, e2), cross(e1, e2, n);
+        double a = dot(n, n);
+        unordered += a > prev;
+        prev = a;
+      }
+      entries += count;
+    }
+    CHECK(entries == b.n_grid_entries && cells * 2 <= b.grid_cap, "trial %d: %zu entries (%zu recorded), %zu cells in %zu slots",
+          trial, entries, b.n_grid_entries, cells, b.grid_cap);
+    CHECK(far == 0 && unordered == 0, "trial %d: %zu listed triangles far from their cell, %zu lists out of order", trial, far,
+          unordered);
+    size_t missing = 0;
+    for (int k = 0; k < 2000; ++k) { /* a random point of a random triangle: listed in its cell */
+      uint32_t i = (uint32_t)(tsr_rng_next(rng) % b.n_triangles);
+      const double *t = b.corners + 9 * (size_t)i;
+      double u = tsr_rng_uniform(rng), v = tsr_rng_uniform(rng);
+      if (u + v > 1) u = 1 - u, v = 1 - v;
+      double p[3];
+      for (int d = 0; d < 3; ++d) p[d] = t[d] + u * (t[3 + d] - t[d]) + v * (t[6 + d] - t[d]);
+      uint64_t key = 0;
+      for (int d = 0; d < 3; ++d) key |= (uint64_t)floor((p[d] - b.grid_lo[d]) / h) << (21 * d);
+      size_t slot = (size_t)tsr_grid_hash(key) & (b.grid_cap - 1);
+      while (b.grid_slots[2 * slot] != UINT64_MAX && b.grid_slots[2 * slot] != key) slot = (slot + 1) & (b.grid_cap - 1);
+      int found = 0;
+      if (b.grid_slots[2 * slot] == key) {
+        uint64_t range = b.grid_slots[2 * slot + 1];
+        for (uint32_t j = 0; j < (uint32_t)(range >> 32); ++j) found |= b.grid_tris[(uint32_t)range + j] == i;
+      }
+      missing += !found;
+    }
+    CHECK(missing == 0, "trial %d: %zu of 2000 surface points miss their triangle in their cell", trial, missing);
+    /* maxima through the early exits (grid first) against the full matrix */
+    enum { NT = 8 };
+    double T[NT * 12];
+    for (int j = 0; j < NT; ++j) {
+      double R[9], axis[3];
+      rand_unit(rng, axis);
+      double G[64][9];
+      int ng = trial % 2 == 0 ? tsr_gen_group_elements(&sym, G, 64) : 0;
+      if (j < NT / 2 && ng > 0) { /* a symmetry turned by 0 .. 1e-6 rad: distances 0 or tiny */
+        double Rs[9];
+        tsr_gen_mat_rotation(axis, j == 0 ? 0.0 : pow(10.0, tsr_rng_range(rng, -12, -6)), Rs);
+        tsr_gen_mat_mul(Rs, G[tsr_rng_next(rng) % (uint64_t)ng], R);
+      } else if (j < NT / 2) {
+        tsr_gen_mat_rotation(axis, j == 0 ? 0.0 : pow(10.0, tsr_rng_range(rng, -12, -6)), R);
+      } else {
+        tsr_rng_rotation(rng, R);
+      }
+      to12(R, NULL, T + 12 * j);
+    }
+    size_t np = b.n_points;
+    double *d = malloc(np * NT * sizeof(double)), mx[NT];
+    tsr_point_distance_reference(&b, b.points, np, T, NT, 2, d);
+    CHECK(tsr_max_distance(NULL, &b, b.points, np, T, NT, mx, &e) == TSR_OK, "max: %s", e.message);
+    for (int j = 0; j < NT; ++j) {
+      double want = 0;
+      for (size_t i = 0; i < np; ++i) want = fmax(want, d[(size_t)j * np + i]);
+      CHECK(mx[j] == want, "trial %d transform %d: max through the grid %.17g, of the matrix %.17g", trial, j, mx[j], want);
+    }
+    free(d);
+    tsr_bvh_free(&b);
+    soup_free(&s);
+  }
+}
+
 int main(void) {
   tsr_rng rng;
   tsr_rng_seed(&rng, tsr_test_seed());
@@ -753,6 +861,7 @@ int main(void) {
   test_early_exit(&rng);
   test_cube(&rng, 0);
   test_cube(&rng, 1);
+  test_grid(&rng);
   test_blob(&rng);
   test_determinism(&rng);
   test_errors();

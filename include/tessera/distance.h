@@ -102,7 +102,33 @@ typedef struct tsr_bvh {
   double diagonal;         /* |hi - lo| */
   int depth;               /* nodes on the longest root-to-leaf path, <= TSR_BVH_MAX_DEPTH */
   int max_leaf;            /* the leaf bound it was built with */
+  /* A hashed uniform grid over the same triangles, for the queries that may stop early: the
+   * cell holding q is searched first, and a triangle within the stop distance found there ends
+   * the query without a traversal. On flat or finely re-meshed surfaces many sliver boxes
+   * overlap every point, and the traversal visited about ten leaves before meeting the triangle
+   * under the point; the cell holds it directly. Cell c = floor((q - grid_lo) / grid_cell) per
+   * axis, 0 <= c < 2^21, key c0 | c1 << 21 | c2 << 42, slot = tsr_grid_hash(key) & (grid_cap-1)
+   * with linear probing; slot s is grid_slots[2s] = the cell's key (UINT64_MAX = empty) and
+   * grid_slots[2s+1] = count << 32 | first: its leaf-order triangles are grid_tris[first ..
+   * first+count), every triangle that passes near the cell (see host/bvh.c; at most 64 entries
+   * per triangle on average), larger ones first. grid_cap = 0: no grid (fewer than 256
+   * triangles). Results never depend on the grid. */
+  size_t grid_cap;
+  uint64_t *grid_slots;    /* 2*grid_cap */
+  uint32_t *grid_tris;     /* n_grid_entries */
+  size_t n_grid_entries;
+  double grid_lo[3], grid_cell;
 } tsr_bvh;
+
+/* The slot hash of a grid cell key (the kernel computes the same). */
+static inline uint64_t tsr_grid_hash(uint64_t z) {
+  z ^= z >> 33;
+  z *= 0xff51afd7ed558ccdull;
+  z ^= z >> 33;
+  z *= 0xc4ceb9fe1a85ec53ull;
+  z ^= z >> 33;
+  return z;
+}
 
 /* Builds the BVH of the triangles `ids` (n_ids soup triangle ids < n_triangles; NULL = all
  * n_triangles triangles in order) of the soup (positions: 3*n_vertices doubles, triangles:
