@@ -214,6 +214,10 @@ static int cmp_u32(const void *pa, const void *pb) {
 /* ---- the probe grid (see tsr_bvh in tessera/distance.h) ------------------------------------ */
 enum { GRID_MIN_TRIANGLES = 256, GRID_MAX_BOX_CELLS = 1 << 16, GRID_ENTRIES_PER_TRIANGLE = 64 };
 #define GRID_AXIS_CELLS 2097152.0 /* 2^21 */
+/* Cell size over the square root of the mean triangle area. Larger cells list more triangles
+ * each, smaller ones list every triangle in more cells; 3 builds the grid of a 230 000-triangle
+ * blob in about 0.1 s (1 took 0.4 s) and answers the probes of a re-meshed cube as fast. */
+#define GRID_CELL_SCALE 3.0
 
 /* Cell range of triangle i's bounding box along each axis and its number of cells; 0 when the
  * box has more than GRID_MAX_BOX_CELLS cells (such a triangle is left to the traversal). */
@@ -250,70 +254,37 @@ static size_t grid_slot(const uint64_t *slots, size_t cap, uint64_t key) {
   return s;
 }
 
-/* Calls visit(i, key, user) for every cell listed for triangle i. */
-static void grid_cells_of(const tsr_bvh *b, size_t i, void (*visit)(size_t, uint64_t, void *), void *user) {
-  int64_t lo[3], hi[3];
-  if (!grid_span(b, i, lo, hi)) return;
-  for (int64_t x = lo[0]; x <= hi[0]; ++x)
-    for (int64_t y = lo[1]; y <= hi[1]; ++y)
-      for (int64_t z = lo[2]; z <= hi[2]; ++z)
-        if (grid_cell_meets(b, i, x, y, z)) visit(i, (uint64_t)x | (uint64_t)y << 21 | (uint64_t)z << 42, user);
-}
-
 typedef struct {
-  uint64_t *slots;
-  size_t cap, entries, cells;
-  uint32_t *tris;
-  int fill, failed;
-} grid_pass;
+  uint64_t order; /* the cell in a compact row-major numbering, for sorting */
+  uint64_t key;   /* the cell's key (tessera/distance.h) */
+  uint32_t tri;
+} grid_entry;
 
-static uint64_t *grid_table(size_t cap) {
-  uint64_t *slots = tsr_alloc_array(2 * cap, sizeof(uint64_t));
-  for (size_t k = 0; slots && k < cap; ++k) slots[2 * k] = UINT64_MAX, slots[2 * k + 1] = 0;
-  return slots;
-}
-
-/* Re-inserts the cells (and counts) of g into a table of `cap` slots. */
-static int grid_rehash(grid_pass *g, size_t cap) {
-  uint64_t *slots = grid_table(cap);
-  if (!slots) return -1;
-  for (size_t k = 0; k < g->cap; ++k) {
-    if (g->slots[2 * k] == UINT64_MAX) continue;
-    size_t s = grid_slot(slots, cap, g->slots[2 * k]);
-    slots[2 * s] = g->slots[2 * k], slots[2 * s + 1] = g->slots[2 * k + 1];
+/* LSD radix sort by `order` (11 bits a pass over the low `bits` bits); stable, so a cell's
+ * triangles stay in leaf order. */
+static int grid_sort(grid_entry *e, size_t n, int bits) {
+  grid_entry *tmp = tsr_alloc_array(n, sizeof *tmp);
+  if (!tmp) return -1;
+  grid_entry *src = e, *dst = tmp;
+  for (int shift = 0; shift < bits; shift += 11) {
+    size_t count[2049] = {0};
+    for (size_t i = 0; i < n; ++i) count[((src[i].order >> shift) & 2047) + 1]++;
+    for (int d = 1; d <= 2048; ++d) count[d] += count[d - 1];
+    for (size_t i = 0; i < n; ++i) dst[count[(src[i].order >> shift) & 2047]++] = src[i];
+    grid_entry *t = src;
+    src = dst, dst = t;
   }
-  free(g->slots);
-  g->slots = slots, g->cap = cap;
+  if (src != e) memcpy(e, src, n * sizeof *e);
+  free(tmp);
   return 0;
 }
 
-static void grid_visit(size_t i, uint64_t key, void *user) {
-  grid_pass *g = user;
-  if (g->failed) return;
-  size_t s = grid_slot(g->slots, g->cap, key);
-  if (!g->fill) {
-    if (g->slots[2 * s] == UINT64_MAX) {
-      g->slots[2 * s] = key, g->slots[2 * s + 1] = 0;
-      if (2 * ++g->cells > g->cap) { /* at most half full, so probes stay short and end */
-        if (grid_rehash(g, 2 * g->cap)) {
-          g->failed = 1;
-          return;
-        }
-        s = grid_slot(g->slots, g->cap, key);
-      }
-    }
-    g->slots[2 * s + 1] += (uint64_t)1 << 32;
-    g->entries++;
-  } else { /* the low word is the cursor, started at the cell's first entry */
-    g->tris[(uint32_t)g->slots[2 * s + 1]] = (uint32_t)i;
-    g->slots[2 * s + 1]++;
-  }
-}
-
-/* Builds the grid of a finished BVH (deterministic: triangles in leaf order). Cells are about
- * the size of an average triangle (the square root of the mean area), so a cell lists a few
- * triangles; the table has twice as many slots as cells, so that a probe usually reads one
- * 16-byte slot. Without memory the BVH simply has no grid. */
+/* Builds the grid of a finished BVH (deterministic: triangles in leaf order). Cells are a few
+ * times the size of an average triangle (GRID_CELL_SCALE), so a cell lists a few tens of
+ * triangles; a triangle whose box covers at most 8 cells is listed in all of them, a larger one
+ * only in the cells it passes near. The (cell, triangle) entries are sorted by cell, so each
+ * cell's list is one run, and the table has twice as many slots as cells (a probe usually reads
+ * one 16-byte slot). Without memory the BVH simply has no grid. */
 static void build_grid(tsr_bvh *b) {
   size_t n = b->n_triangles;
   if (n < GRID_MIN_TRIANGLES || n > UINT32_MAX / GRID_ENTRIES_PER_TRIANGLE) return;
@@ -328,68 +299,81 @@ static void build_grid(tsr_bvh *b) {
     area += tri_area[i];
   }
   for (int d = 0; d < 3; ++d) extent = fmax(extent, b->hi[d] - b->lo[d]);
-  double cell = sqrt(area / (double)n);
+  double cell = GRID_CELL_SCALE * sqrt(area / (double)n);
   if (!(cell > 0) || !isfinite(cell)) cell = extent / cbrt((double)n);
   cell = fmax(cell, extent / (GRID_AXIS_CELLS / 2));
   if (!(cell > 0) || !isfinite(cell)) {
     free(tri_area);
     return;
   }
-  for (int d = 0; d < 3; ++d) b->grid_lo[d] = b->lo[d] - 0.5 * cell;
+  uint64_t dims[3];
+  int bits = 0;
+  for (int d = 0; d < 3; ++d) {
+    b->grid_lo[d] = b->lo[d] - 0.5 * cell;
+    dims[d] = (uint64_t)floor((b->hi[d] - b->grid_lo[d]) / cell) + 1;
+  }
   b->grid_cell = cell;
-  /* 1. the cells and their entry counts, in a table that grows; the triangles [0, listed)
-   * are in the grid (the entry budget bounds its memory) */
-  grid_pass g = {0};
-  size_t budget = GRID_ENTRIES_PER_TRIANGLE * n, listed = 0;
-  g.cap = 1024;
-  g.slots = grid_table(g.cap);
-  if (!g.slots) {
-    free(tri_area);
-    return;
+  for (uint64_t all = dims[0] * dims[1] * dims[2]; bits < 64 && (all >> bits); ++bits) {
   }
-  for (; listed < n && !g.failed && g.entries <= budget; ++listed) grid_cells_of(b, listed, grid_visit, &g);
-  /* 2. the final table, twice as many slots as cells, holding the counts of [0, listed) */
-  size_t cap = 16;
-  while (cap < 2 * g.cells) cap <<= 1;
-  if (g.failed || !g.entries || grid_rehash(&g, cap)) {
-    free(g.slots), free(tri_area);
-    return;
-  }
-  uint64_t *slots = g.slots;
-  uint32_t *tris = tsr_alloc_array(g.entries, sizeof(uint32_t));
-  if (!tris) {
-    free(slots), free(tri_area);
-    return;
-  }
-  g.tris = tris;
-  uint64_t at = 0;
-  for (size_t k = 0; k < cap; ++k) {
-    if (slots[2 * k] == UINT64_MAX) continue;
-    uint64_t count = slots[2 * k + 1] >> 32;
-    slots[2 * k + 1] = count << 32 | at;
-    at += count;
-  }
-  /* 3. the lists */
-  g.fill = 1;
-  for (size_t i = 0; i < listed; ++i) grid_cells_of(b, i, grid_visit, &g);
-  for (size_t k = 0; k < cap; ++k) {
-    if (slots[2 * k] == UINT64_MAX) continue;
-    slots[2 * k + 1] -= slots[2 * k + 1] >> 32; /* the cursor stopped at the range's end */
-    /* larger triangles first: a point on the surface lies in one with a chance that grows with
-     * its area, and the probe stops at the first within reach (insertion sort: lists are
-     * short; ties keep leaf order) */
-    uint32_t *L = tris + (uint32_t)slots[2 * k + 1], len = (uint32_t)(slots[2 * k + 1] >> 32);
-    for (uint32_t q = 1; q < len; ++q) {
-      uint32_t v = L[q], j = q;
-      for (; j > 0 && tri_area[L[j - 1]] < tri_area[v]; --j) L[j] = L[j - 1];
-      L[j] = v;
+  /* 1. the entries, triangle by triangle, within the budget */
+  size_t budget = GRID_ENTRIES_PER_TRIANGLE * n, ne = 0, cap_e = 0;
+  grid_entry *e = NULL;
+  int failed = 0;
+  for (size_t i = 0; i < n && !failed && ne <= budget; ++i) {
+    int64_t lo[3], hi[3];
+    size_t box = grid_span(b, i, lo, hi);
+    if (!box) continue;
+    if (tsr_grow((void **)&e, &cap_e, ne + box, sizeof *e)) {
+      failed = 1;
+      break;
     }
+    for (int64_t x = lo[0]; x <= hi[0]; ++x)
+      for (int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (int64_t z = lo[2]; z <= hi[2]; ++z) {
+          if (box > 8 && !grid_cell_meets(b, i, x, y, z)) continue;
+          e[ne].order = ((uint64_t)x * dims[1] + (uint64_t)y) * dims[2] + (uint64_t)z;
+          e[ne].key = (uint64_t)x | (uint64_t)y << 21 | (uint64_t)z << 42;
+          e[ne].tri = (uint32_t)i;
+          ++ne;
+        }
   }
-  free(tri_area);
+  if (failed || !ne || grid_sort(e, ne, bits)) {
+    free(e), free(tri_area);
+    return;
+  }
+  /* 2. the table and the lists */
+  size_t n_cells = 0;
+  for (size_t i = 0; i < ne; ++i) n_cells += i == 0 || e[i].order != e[i - 1].order;
+  size_t cap = 16;
+  while (cap < 2 * n_cells) cap <<= 1;
+  uint64_t *slots = tsr_alloc_array(2 * cap, sizeof(uint64_t));
+  uint32_t *tris = tsr_alloc_array(ne, sizeof(uint32_t));
+  if (!slots || !tris) {
+    free(slots), free(tris), free(e), free(tri_area);
+    return;
+  }
+  for (size_t k = 0; k < cap; ++k) slots[2 * k] = UINT64_MAX, slots[2 * k + 1] = 0;
+  for (size_t i = 0; i < ne;) {
+    size_t j = i;
+    while (j < ne && e[j].order == e[i].order) tris[j] = e[j].tri, ++j;
+    /* larger triangles first: a point on the surface lies in one with a chance that grows with
+     * its area, and the probe stops at the first within reach (insertion sort: runs are short;
+     * ties keep leaf order) */
+    for (size_t q = i + 1; q < j; ++q) {
+      uint32_t v = tris[q];
+      size_t k = q;
+      for (; k > i && tri_area[tris[k - 1]] < tri_area[v]; --k) tris[k] = tris[k - 1];
+      tris[k] = v;
+    }
+    size_t s = grid_slot(slots, cap, e[i].key);
+    slots[2 * s] = e[i].key, slots[2 * s + 1] = (uint64_t)(j - i) << 32 | (uint64_t)i;
+    i = j;
+  }
+  free(e), free(tri_area);
   b->grid_cap = cap;
   b->grid_slots = slots;
   b->grid_tris = tris;
-  b->n_grid_entries = (size_t)at;
+  b->n_grid_entries = ne;
 }
 
 tsr_status tsr_bvh_build(const double *positions, size_t n_vertices, const uint32_t *triangles, size_t n_triangles,

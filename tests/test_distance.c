@@ -745,8 +745,8 @@ static void test_errors(void) {
   tsr_bvh_free(&b);
 }
 
-/* The probe grid of a BVH (tessera/distance.h): every listed triangle passes within a cell's
- * circumradius of the cell's centre, every triangle is listed in the cell of each of its
+/* The probe grid of a BVH (tessera/distance.h): every listed triangle's bounding box meets its
+ * cell, every triangle is listed in the cell of each of its
  * points (checked at random points of random triangles), lists are larger-first, and maxima
  * through the grid's early exits equal the maxima of the full distance matrix for transforms
  * close to symmetries (where nearly every query ends in its cell) and far from them. */
@@ -786,7 +786,10 @@ static void test_grid(tsr_rng *rng) {
       double prev = INFINITY;
       for (uint32_t i = 0; i < count; ++i) {
         const double *t = b.corners + 9 * (size_t)b.grid_tris[first + i];
-        far += tsr_point_triangle_distance(c, t, t + 3, t + 6, NULL) > 0.8660254037844387 * h * (1 + 1e-9);
+        /* listed only where its bounding box meets the cell */
+        for (int d = 0; d < 3; ++d)
+          far += fmin(t[d], fmin(t[3 + d], t[6 + d])) > c[d] + 0.5 * h * (1 + 1e-9) ||
+                 fmax(t[d], fmax(t[3 + d], t[6 + d])) < c[d] - 0.5 * h * (1 + 1e-9);
         double e1[3], e2[3], n[3];
         sub(t + 3, t, e1), sub(t + 6, t, e2), cross(e1, e2, n);
         double a = dot(n, n);

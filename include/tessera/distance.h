@@ -110,8 +110,8 @@ typedef struct tsr_bvh {
    * axis, 0 <= c < 2^21, key c0 | c1 << 21 | c2 << 42, slot = tsr_grid_hash(key) & (grid_cap-1)
    * with linear probing; slot s is grid_slots[2s] = the cell's key (UINT64_MAX = empty) and
    * grid_slots[2s+1] = count << 32 | first: its leaf-order triangles are grid_tris[first ..
-   * first+count), every triangle that passes near the cell (see host/bvh.c; at most 64 entries
-   * per triangle on average), larger ones first. grid_cap = 0: no grid (fewer than 256
+   * first+count), every triangle whose bounding box meets the cell (those with boxes of more
+   * than 8 cells only where they pass near it; see host/bvh.c), larger ones first. grid_cap = 0: no grid (fewer than 256
    * triangles). Results never depend on the grid. */
   size_t grid_cap;
   uint64_t *grid_slots;    /* 2*grid_cap */
