@@ -58,7 +58,7 @@ int main(void) {
     const char *variant = (trial & 1) ? "lanes" : "cpu";
     setenv("TESSERA_MOMENTS_KERNEL", variant, 1);
     CHECK(tsr_moment_monomials(cl, &mesh, &plan, origin, P, dev, &e) == TSR_OK, "kernel: %s", e.message);
-    /* scale of each shape and degree: Σ area · max|v - o|^d */
+    /* scale of each shape and degree: Σ |e1||e2|/2 · max|v - o|^d */
     size_t bad = 0;
     for (size_t s = 0; s < n_shapes; ++s) {
       double sc[11] = {0};
@@ -72,8 +72,10 @@ int main(void) {
           }
           double e1[3], e2[3];
           for (int d = 0; d < 3; ++d) e1[d] = v[1][d] - v[0][d], e2[d] = v[2][d] - v[0][d];
-          double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-          double a = 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+          /* the area's rounding error is relative to |e1| |e2|, not to the area: a triangle with
+           * two equal corners has area 0 in one path and a few ulps of |e1|^2 where the kernel
+           * contracts the cross product into FMAs; so the scale is |e1| |e2| / 2, not the area */
+          double a = 0.5 * sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]) * sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
           for (int d = 2; d <= 10; d += 2) sc[d] += a * pow(r, d);
         }
       for (int k = 0, d = 2, in_degree = 0; k < nmon; ++k) {
