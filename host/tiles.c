@@ -172,7 +172,9 @@ static int edge_entry_cmp(const void *a, const void *b) {
  * under smaller ones, so the partition does not depend on that order or the thread count. */
 static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenerate, size_t nt, size_t n_welded,
                                 int threads, uint32_t *parent) {
-  size_t *start = tsr_calloc_array(n_welded + 1, sizeof(size_t));
+  /* 32-bit bucket offsets (3 nt < 2^32, checked by the caller): half the memory of the
+   * randomly updated array, which then mostly stays in the last-level cache */
+  uint32_t *start = tsr_calloc_array(n_welded + 1, sizeof(uint32_t));
   if (!start) return -1;
   enum { AHEAD = 16 }; /* triangles ahead whose buckets are prefetched: each is a cache miss */
   #pragma omp parallel for num_threads(threads) schedule(static)
@@ -187,7 +189,7 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
   }
   for (size_t v = 1; v < n_welded; ++v) start[v] += start[v - 1]; /* start[v]: end of bucket v */
   size_t total = n_welded ? start[n_welded - 1] : 0;
-  start[n_welded] = total;
+  start[n_welded] = (uint32_t)total;
   edge_entry *entries = tsr_alloc_array(total + 1, sizeof *entries);
   if (!entries) {
     free(start);
@@ -200,7 +202,7 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
     if (degenerate[t]) continue;
     for (int e = 0; e < 3; ++e) {
       uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
-      size_t slot = __atomic_sub_fetch(&start[a < b ? a : b], 1, __ATOMIC_RELAXED); /* ends up at the bucket's start */
+      uint32_t slot = __atomic_sub_fetch(&start[a < b ? a : b], 1, __ATOMIC_RELAXED); /* ends up at the bucket's start */
       entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
     }
   }
@@ -231,7 +233,8 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
   const char *name = soup->n_files ? soup->files[0] : "input";
   size_t nt = soup->n_triangles;
   if (nt == 0) return tsr_error_set(err, TSR_ERR_EMPTY, "%s: no triangles", name);
-  if (nt >= UINT32_MAX) return tsr_error_set(err, TSR_ERR_RANGE, "%s: too many triangles (%zu)", name, nt);
+  if (nt > UINT32_MAX / 3) /* three edges a triangle, counted in 32 bits */
+    return tsr_error_set(err, TSR_ERR_RANGE, "%s: too many triangles (%zu; at most %u)", name, nt, UINT32_MAX / 3);
   if (!isfinite(opt.tolerance) || opt.tolerance < 0)
     return tsr_error_set(err, TSR_ERR_NONFINITE, "weld tolerance must be a finite non-negative number");
   int threads = tsr_threads(opt.threads);

@@ -80,7 +80,8 @@ typedef struct tsr_tiles {
 
 /* Welds and splits the soup into tiles. `tiles` is overwritten (free it first if reused).
  * Errors: TSR_ERR_EMPTY (no triangle, or every triangle degenerate — the message says how
- * many), TSR_ERR_NONFINITE (bad tolerance), TSR_ERR_MEMORY. */
+ * many), TSR_ERR_NONFINITE (bad tolerance), TSR_ERR_RANGE (more than 2^32/3 - 1 triangles:
+ * edges are counted in 32 bits), TSR_ERR_MEMORY. */
 tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options, tsr_tiles *tiles,
                            tsr_error *err);
 
