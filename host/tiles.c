@@ -164,6 +164,28 @@ static int edge_entry_cmp(const void *a, const void *b) {
   return (x->tri > y->tri) - (x->tri < y->tri);
 }
 
+/* One pass over the edges of the non-degenerate triangles, each filed under its lower endpoint:
+ * entries == NULL counts them into start[lo]; otherwise each takes slot --start[lo]. */
+static void bucket_pass(const uint32_t *corners, const uint8_t *degenerate, size_t nt, int threads, uint32_t *start,
+                        edge_entry *entries) {
+  enum { AHEAD = 16 }; /* triangles ahead whose buckets are prefetched: each is a cache miss */
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t t = 0; t < nt; ++t) {
+    if (t + AHEAD < nt)
+      for (int e = 0; e < 3; ++e) __builtin_prefetch(&start[corners[3 * (t + AHEAD) + e]], 1);
+    if (degenerate[t]) continue;
+    for (int e = 0; e < 3; ++e) {
+      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3], lo = a < b ? a : b;
+      if (!entries) {
+        __atomic_fetch_add(&start[lo], 1, __ATOMIC_RELAXED);
+      } else {
+        uint32_t slot = __atomic_sub_fetch(&start[lo], 1, __ATOMIC_RELAXED);
+        entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
+      }
+    }
+  }
+}
+
 /* Joins the non-degenerate triangles that share an edge. Every edge is filed under its lower
  * endpoint, so each bucket holds all the triangles of all the edges starting there and is read
  * from one contiguous stretch of memory: in a shuffled soup the triangles around a vertex sit
@@ -176,17 +198,7 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
    * randomly updated array, which then mostly stays in the last-level cache */
   uint32_t *start = tsr_calloc_array(n_welded + 1, sizeof(uint32_t));
   if (!start) return -1;
-  enum { AHEAD = 16 }; /* triangles ahead whose buckets are prefetched: each is a cache miss */
-  #pragma omp parallel for num_threads(threads) schedule(static)
-  for (size_t t = 0; t < nt; ++t) {
-    if (t + AHEAD < nt)
-      for (int e = 0; e < 3; ++e) __builtin_prefetch(&start[corners[3 * (t + AHEAD) + e]], 1);
-    if (degenerate[t]) continue;
-    for (int e = 0; e < 3; ++e) {
-      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
-      __atomic_fetch_add(&start[a < b ? a : b], 1, __ATOMIC_RELAXED);
-    }
-  }
+  bucket_pass(corners, degenerate, nt, threads, start, NULL); /* count */
   for (size_t v = 1; v < n_welded; ++v) start[v] += start[v - 1]; /* start[v]: end of bucket v */
   size_t total = n_welded ? start[n_welded - 1] : 0;
   start[n_welded] = (uint32_t)total;
@@ -195,17 +207,7 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
     free(start);
     return -1;
   }
-  #pragma omp parallel for num_threads(threads) schedule(static)
-  for (size_t t = 0; t < nt; ++t) {
-    if (t + AHEAD < nt)
-      for (int e = 0; e < 3; ++e) __builtin_prefetch(&start[corners[3 * (t + AHEAD) + e]], 1);
-    if (degenerate[t]) continue;
-    for (int e = 0; e < 3; ++e) {
-      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
-      uint32_t slot = __atomic_sub_fetch(&start[a < b ? a : b], 1, __ATOMIC_RELAXED); /* ends up at the bucket's start */
-      entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
-    }
-  }
+  bucket_pass(corners, degenerate, nt, threads, start, entries); /* fill; start[v] ends at bucket v's start */
   #pragma omp parallel for num_threads(threads) schedule(dynamic, 8192)
   for (size_t v = 0; v < n_welded; ++v) {
     edge_entry *L = entries + start[v];
