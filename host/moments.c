@@ -160,6 +160,23 @@ static void accumulate(const tsr_chunk_plan *plan, size_t begin, size_t end, int
   }
 }
 
+/* Whether the plan's triangles lie scattered over the soup: of up to 4096 sampled pairs of
+ * consecutive items, more than an eighth have first corners more than 64 vertices apart.
+ * TESSERA_MOMENTS_GATHER=always|never overrides (tests run both paths). */
+static int scattered(const tsr_mesh_view *mesh, const tsr_chunk_plan *plan) {
+  const char *env = getenv("TESSERA_MOMENTS_GATHER");
+  if (env && !strcmp(env, "always")) return 1;
+  if (env && !strcmp(env, "never")) return 0;
+  if (plan->n_items < 2) return 0;
+  size_t samples = plan->n_items - 1 < 4096 ? plan->n_items - 1 : 4096, step = (plan->n_items - 1) / samples, far = 0;
+  for (size_t k = 0; k < samples; ++k) {
+    size_t j = k * step;
+    int64_t a = mesh->triangles[3 * (size_t)plan->items[j]], b = mesh->triangles[3 * (size_t)plan->items[j + 1]];
+    far += (a > b ? a - b : b - a) > 64;
+  }
+  return far * 8 > samples;
+}
+
 enum { BATCH_CHUNKS = 16384 };
 
 tsr_status tsr_moment_monomials(tsr_device *device, const tsr_mesh_view *mesh, const tsr_chunk_plan *plan,
@@ -184,43 +201,57 @@ tsr_status tsr_moment_monomials(tsr_device *device, const tsr_mesh_view *mesh, c
     if (which && !strcmp(which, "lanes")) cpu_variant = 0;
     if (which && !strcmp(which, "cpu")) cpu_variant = 1;
     st = tsr_cl_kernel(cl, "moments", opts, cpu_variant ? "moment_monomials_cpu" : "moment_monomials", &k, err);
-    /* Each launch gets its triangles' corners gathered in chunk order (9 doubles each, with an
-     * identity index: triangle j is corners 3j..3j+2, item j is triangle j): in a shuffled soup
-     * the kernel's own reads of tile-ordered triangles were a dependent cache miss each, five
-     * times slower than this one parallel gather; the arithmetic, and so every sum, is the
-     * same as on the soup itself. */
+    /* In a shuffled soup each launch gets its triangles' corners gathered in chunk order (9
+     * doubles each, with an identity index: triangle j is corners 3j..3j+2, item j is triangle
+     * j): there the kernel's own reads of tile-ordered triangles were a dependent cache miss
+     * each, five times slower than one parallel gather on the host. A coherent soup (a sample of
+     * consecutive items mostly within a few cache lines of each other) is read in place. Either
+     * way the arithmetic, and so every sum, is the same. */
+    int gather = scattered(mesh, plan);
     size_t max_items = 0;
-    for (size_t begin = 0; begin < plan->n_chunks; begin += batch) {
+    for (size_t begin = 0; gather && begin < plan->n_chunks; begin += batch) {
       size_t end = begin + batch < plan->n_chunks ? begin + batch : plan->n_chunks;
       size_t m = (size_t)plan->chunk_first[end - 1] + plan->chunk_count[end - 1] - plan->chunk_first[begin];
       if (m > max_items) max_items = m;
     }
-    double *corners = tsr_alloc_array(9 * max_items + 9, sizeof(double));
-    uint32_t *ident = tsr_alloc_array(3 * max_items + 3, sizeof(uint32_t)), *first = tsr_alloc_array(batch + 1, sizeof(uint32_t));
-    if (!st && (!corners || !ident || !first)) st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for moment batches");
-    for (size_t j = 0; !st && j < 3 * max_items; ++j) ident[j] = (uint32_t)j;
+    double *corners = gather ? tsr_alloc_array(9 * max_items + 9, sizeof(double)) : NULL;
+    uint32_t *ident = gather ? tsr_alloc_array(3 * max_items + 3, sizeof(uint32_t)) : NULL;
+    uint32_t *first = gather ? tsr_alloc_array(batch + 1, sizeof(uint32_t)) : NULL;
+    if (!st && gather && (!corners || !ident || !first)) st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for moment batches");
+    for (size_t j = 0; !st && gather && j < 3 * max_items; ++j) ident[j] = (uint32_t)j;
+    if (!st && !gather) {
+      st = tsr_cl_buffer_in(cl, mesh->positions, 3 * mesh->n_vertices * sizeof(double), &b[0], err);
+      if (!st) st = tsr_cl_buffer_in(cl, mesh->triangles, 3 * mesh->n_triangles * sizeof(uint32_t), &b[1], err);
+      if (!st) st = tsr_cl_buffer_in(cl, plan->items, plan->n_items * sizeof(uint32_t), &b[2], err);
+      if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_first, plan->n_chunks * sizeof(uint32_t), &b[3], err);
+      if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_count, plan->n_chunks * sizeof(uint32_t), &b[4], err);
+      if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_shape, plan->n_chunks * sizeof(uint32_t), &b[5], err);
+    }
     if (!st) st = tsr_cl_buffer_in(cl, origin, 3 * plan->n_shapes * sizeof(double), &b[6], err);
     if (!st) st = tsr_cl_buffer_out(cl, batch * (size_t)nmon * sizeof(double), &b[7], err);
     for (size_t begin = 0; !st && begin < plan->n_chunks; begin += batch) {
       size_t end = begin + batch < plan->n_chunks ? begin + batch : plan->n_chunks;
-      size_t i0 = plan->chunk_first[begin], m = (size_t)plan->chunk_first[end - 1] + plan->chunk_count[end - 1] - i0;
-      #pragma omp parallel for num_threads(tsr_device_threads(device)) schedule(static)
-      for (size_t j = 0; j < m; ++j) {
-        uint32_t t = plan->items[i0 + j];
-        for (int c = 0; c < 3; ++c)
-          memcpy(corners + 9 * j + 3 * c, mesh->positions + 3 * (size_t)mesh->triangles[3 * (size_t)t + c], 3 * sizeof(double));
+      cl_uint base = (cl_uint)begin, n = (cl_uint)(end - begin);
+      if (gather) {
+        size_t i0 = plan->chunk_first[begin], m = (size_t)plan->chunk_first[end - 1] + plan->chunk_count[end - 1] - i0;
+        #pragma omp parallel for num_threads(tsr_device_threads(device)) schedule(static)
+        for (size_t j = 0; j < m; ++j) {
+          uint32_t t = plan->items[i0 + j];
+          for (int c = 0; c < 3; ++c)
+            memcpy(corners + 9 * j + 3 * c, mesh->positions + 3 * (size_t)mesh->triangles[3 * (size_t)t + c], 3 * sizeof(double));
+        }
+        for (size_t c = begin; c < end; ++c) first[c - begin] = (uint32_t)(plan->chunk_first[c] - i0);
+        for (int i = 0; i < 6; ++i)
+          if (b[i]) clReleaseMemObject(b[i]), b[i] = NULL;
+        st = tsr_cl_buffer_in(cl, corners, 9 * m * sizeof(double), &b[0], err);
+        if (!st) st = tsr_cl_buffer_in(cl, ident, 3 * m * sizeof(uint32_t), &b[1], err);
+        if (!st) st = tsr_cl_buffer_in(cl, ident, m * sizeof(uint32_t), &b[2], err);
+        if (!st) st = tsr_cl_buffer_in(cl, first, (end - begin) * sizeof(uint32_t), &b[3], err);
+        if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_count + begin, (end - begin) * sizeof(uint32_t), &b[4], err);
+        if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_shape + begin, (end - begin) * sizeof(uint32_t), &b[5], err);
+        if (st) break;
+        base = 0;
       }
-      for (size_t c = begin; c < end; ++c) first[c - begin] = (uint32_t)(plan->chunk_first[c] - i0);
-      for (int i = 0; i < 6; ++i)
-        if (b[i]) clReleaseMemObject(b[i]), b[i] = NULL;
-      st = tsr_cl_buffer_in(cl, corners, 9 * m * sizeof(double), &b[0], err);
-      if (!st) st = tsr_cl_buffer_in(cl, ident, 3 * m * sizeof(uint32_t), &b[1], err);
-      if (!st) st = tsr_cl_buffer_in(cl, ident, m * sizeof(uint32_t), &b[2], err);
-      if (!st) st = tsr_cl_buffer_in(cl, first, (end - begin) * sizeof(uint32_t), &b[3], err);
-      if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_count + begin, (end - begin) * sizeof(uint32_t), &b[4], err);
-      if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_shape + begin, (end - begin) * sizeof(uint32_t), &b[5], err);
-      if (st) break;
-      cl_uint base = 0, n = (cl_uint)(end - begin);
       st = tsr_cl_set_args(k, err, sizeof(cl_mem), &b[0], sizeof(cl_mem), &b[1], sizeof(cl_mem), &b[2], sizeof(cl_mem),
                            &b[3], sizeof(cl_mem), &b[4], sizeof(cl_mem), &b[5], sizeof(cl_mem), &b[6], sizeof(cl_uint),
                            &base, sizeof(cl_uint), &n, sizeof(cl_mem), &b[7], (size_t)0);

@@ -3,9 +3,10 @@
  * sizes, random shape memberships and chunk sizes. Fresh seed each run (printed on failure);
  * the device output buffer is poisoned (NaN) so a partial the kernel does not write turns the
  * shape's sum into NaN and fails; every monomial of every shape is compared with an absolute
- * tolerance scaled by ∫|s|^d dA plus a relative one. Both kernel variants run: the CPU one
- * (monomials across lanes) and the GPU one (one triangle per work-item, here with TSR_VW
- * lanes of triangles). */
+ * tolerance scaled by Σ |e1||e2|/2 |s|^d plus a relative one. Both kernel variants run: the
+ * CPU one (monomials across lanes) and the GPU one (one triangle per work-item, here with
+ * TSR_VW lanes of triangles), each fed both ways (corners gathered per launch, or the soup read
+ * in place: TESSERA_MOMENTS_GATHER). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -57,6 +58,8 @@ int main(void) {
     CHECK(tsr_moment_monomials(cpu, &mesh, &plan, origin, P, ref, &e) == TSR_OK, "reference: %s", e.message);
     const char *variant = (trial & 1) ? "lanes" : "cpu";
     setenv("TESSERA_MOMENTS_KERNEL", variant, 1);
+    /* both ways of feeding the kernel: triangles gathered per launch, or read in place */
+    setenv("TESSERA_MOMENTS_GATHER", (trial & 2) ? "never" : "always", 1);
     CHECK(tsr_moment_monomials(cl, &mesh, &plan, origin, P, dev, &e) == TSR_OK, "kernel: %s", e.message);
     /* scale of each shape and degree: Σ |e1||e2|/2 · max|v - o|^d */
     size_t bad = 0;
