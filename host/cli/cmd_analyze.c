@@ -302,9 +302,23 @@ int cmd_analyze(int argc, char **argv) {
     const char *names[4] = {"scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
     for (int i = 0; i < 4; ++i) snprintf(path[i], sizeof path[i], "%s/%s", tmpdir, names[i]);
     tsr_export_options xo = {.digits = digits}, xf = {.digits = digits, .flat = 1};
-    if (tsr_write_x3d(path[0], &soup, &tiles, &in, &xo, &f.x3d[0], &e) || tsr_write_x3d(path[1], &soup, &tiles, &in, &xf, &f.x3d[1], &e) ||
-        tsr_write_glb(path[2], &soup, &tiles, &in, &xo, &f.glb[0], &e) || tsr_write_glb(path[3], &soup, &tiles, &in, &xf, &f.glb[1], &e))
-      rc = cli_fail(&e);
+    /* the four files at once (the writers share only read-only inputs); the flat X3D, the
+     * largest, first. An error is reported for the first file in the order above. */
+    static const int job_order[4] = {1, 0, 3, 2};
+    tsr_status job_st[4] = {TSR_OK, TSR_OK, TSR_OK, TSR_OK};
+    tsr_error job_err[4];
+    memset(job_err, 0, sizeof job_err);
+    #pragma omp parallel for num_threads(2) schedule(dynamic, 1)
+    for (int k = 0; k < 4; ++k) {
+      int i = job_order[k];
+      const tsr_export_options *xopt = (i == 0 || i == 2) ? &xo : &xf;
+      if (i < 2)
+        job_st[i] = tsr_write_x3d(path[i], &soup, &tiles, &in, xopt, &f.x3d[i], &job_err[i]);
+      else
+        job_st[i] = tsr_write_glb(path[i], &soup, &tiles, &in, xopt, &f.glb[i - 2], &job_err[i]);
+    }
+    for (int i = 0; i < 4 && !rc; ++i)
+      if (job_st[i]) e = job_err[i], rc = cli_fail(&e);
     f.export_s = tsr_now() - t;
   }
   if (!rc) {
