@@ -15,19 +15,9 @@
 #include "tessera/instancing.h"
 #include "tessera/symmetry.h"
 #include "tessera/tiles.h"
+#include "mesh_soup.h"
 #include "tsr_gen.h"
 #include "util.h"
-
-static void soup_from(const tsr_gen_mesh *m, tsr_soup *s) {
-  memset(s, 0, sizeof *s);
-  s->n_vertices = m->n_vertices;
-  s->positions = malloc(3 * m->n_vertices * sizeof(double));
-  memcpy(s->positions, m->positions, 3 * m->n_vertices * sizeof(double));
-  s->n_triangles = m->n_triangles;
-  s->triangles = malloc(3 * m->n_triangles * sizeof(uint32_t));
-  memcpy(s->triangles, m->triangles, 3 * m->n_triangles * sizeof(uint32_t));
-  s->face_index = calloc(m->n_triangles, sizeof(uint32_t));
-}
 
 typedef struct {
   char group[16];
@@ -98,7 +88,7 @@ out_tiles:
 
 static void row(const char *name, const tsr_gen_mesh *mesh, tsr_device *dev, int repeat) {
   tsr_soup s;
-  soup_from(mesh, &s);
+  tsr_test_soup_from_mesh(mesh, &s);
   single_result best_s = {.total = INFINITY}, r1;
   constructive_result best_c = {.total = INFINITY}, r2;
   for (int i = 0; i < repeat; ++i) { /* interleaved, so drifts of a shared machine hit both */

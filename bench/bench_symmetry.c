@@ -12,19 +12,9 @@
 
 #include "tessera/symmetry.h"
 #include "tessera/tiles.h"
+#include "mesh_soup.h"
 #include "tsr_gen.h"
 #include "util.h"
-
-static void soup_from(const tsr_gen_mesh *m, tsr_soup *s) {
-  memset(s, 0, sizeof *s);
-  s->n_vertices = m->n_vertices;
-  s->positions = malloc(3 * m->n_vertices * sizeof(double));
-  memcpy(s->positions, m->positions, 3 * m->n_vertices * sizeof(double));
-  s->n_triangles = m->n_triangles;
-  s->triangles = malloc(3 * m->n_triangles * sizeof(uint32_t));
-  memcpy(s->triangles, m->triangles, 3 * m->n_triangles * sizeof(uint32_t));
-  s->face_index = calloc(m->n_triangles, sizeof(uint32_t));
-}
 
 static void timing_row(const char *name, size_t nt, const tsr_symmetry *s, double total) {
   printf("| %-28s | %9zu | %-6s | %5d | %8.3f | %8.3f | %8.3f | %8.3f | %8.3f | %8.3f |\n", name, nt, s->group, s->order,
@@ -33,7 +23,7 @@ static void timing_row(const char *name, size_t nt, const tsr_symmetry *s, doubl
 
 static void time_shape(const char *name, tsr_gen_mesh *m, double tol, tsr_device *dev) {
   tsr_soup s;
-  soup_from(m, &s);
+  tsr_test_soup_from_mesh(m, &s);
   tsr_symmetry sym;
   tsr_error e;
   tsr_symmetry_options o = {.tolerance = tol};
@@ -125,6 +115,19 @@ static double perturbed_mirror_error(const tsr_gen_mesh *m, const double truth[3
   return best;
 }
 
+/* perturbed_mirror_error averaged over `draws` draws (seeds seed, seed+1, ...), NaN draws left
+ * out; NaN when every draw failed. */
+static double mean_mirror_error(const tsr_gen_mesh *m, const double truth[3], double noise, double del, uint64_t seed,
+                                int draws, tsr_device *dev) {
+  double sum = 0;
+  int n = 0;
+  for (int d = 0; d < draws; ++d) {
+    double a = perturbed_mirror_error(m, truth, noise, del, seed + (uint64_t)d, dev);
+    if (!isnan(a)) sum += a, ++n;
+  }
+  return n ? sum / n : NAN;
+}
+
 int main(int argc, char **argv) {
   const char *svg = NULL;
   int quick = 0;
@@ -187,14 +190,7 @@ int main(int argc, char **argv) {
     double noise = 0.01 * i / (NL - 1);
     printf("| %7.2f |", 100 * noise);
     for (int k = 0; k < n_models; ++k) {
-      /* mean over a few draws */
-      double sum = 0;
-      int n = 0, draws = quick ? 1 : 3;
-      for (int d = 0; d < draws; ++d) {
-        double a = perturbed_mirror_error(&models[k], truth, noise, 0, 100 + (uint64_t)(10 * i + d), dev);
-        if (!isnan(a)) sum += a, ++n;
-      }
-      noise_err[k][i] = n ? sum / n : NAN;
+      noise_err[k][i] = mean_mirror_error(&models[k], truth, noise, 0, 100 + (uint64_t)(10 * i), quick ? 1 : 3, dev);
       printf(" %16.3g |", noise_err[k][i]);
     }
     printf("\n");
@@ -205,13 +201,7 @@ int main(int argc, char **argv) {
     double del = 0.05 * i / (NL - 1);
     printf("| %9.2f |", 100 * del);
     for (int k = 0; k < n_models; ++k) {
-      double sum = 0;
-      int n = 0, draws = quick ? 1 : 3;
-      for (int d = 0; d < draws; ++d) {
-        double a = perturbed_mirror_error(&models[k], truth, 0, del, 500 + (uint64_t)(10 * i + d), dev);
-        if (!isnan(a)) sum += a, ++n;
-      }
-      del_err[k][i] = n ? sum / n : NAN;
+      del_err[k][i] = mean_mirror_error(&models[k], truth, 0, del, 500 + (uint64_t)(10 * i), quick ? 1 : 3, dev);
       printf(" %16.3g |", del_err[k][i]);
     }
     printf("\n");

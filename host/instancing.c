@@ -800,10 +800,15 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
         for (size_t e = 0; e < 2 * n_enc; ++e) local[e] = INFINITY;
         continue;
       }
-      /* the flat files store each tile's own mesh in order: no correspondence to find */
-      for (size_t e = 0; e < n_enc; ++e) local[2 * e + 1] = fmax(local[2 * e + 1], tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]));
-      if (tsr_instancing_in_place(in, k)) {
-        for (size_t e = 0; e < n_enc; ++e) local[2 * e] = fmax(local[2 * e], tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]));
+      /* the flat files store each tile's own mesh in order: no correspondence to find; a tile
+       * in place is stored the same way in the instanced files, so its error is the same */
+      int in_place = tsr_instancing_in_place(in, k);
+      for (size_t e = 0; e < n_enc; ++e) {
+        double flat_error = tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]);
+        local[2 * e + 1] = fmax(local[2 * e + 1], flat_error);
+        if (in_place) local[2 * e] = fmax(local[2 * e], flat_error);
+      }
+      if (in_place) {
         local_count += B.n_triangles;
       } else {
         /* the correspondence is re-derived with a generous tolerance, once for every encoding;

@@ -32,37 +32,6 @@ static void normalize3(double *v) {
   if (n > 0) v[0] /= n, v[1] /= n, v[2] /= n;
 }
 
-/* Symmetric 3x3 eigen-decomposition (Jacobi): values w[3], vectors as columns of V. */
-static void eigen3(double A[9], double w[3], double V[9]) {
-  double Q[9];
-  memcpy(Q, A, sizeof Q);
-  double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  memcpy(V, I, sizeof I);
-  for (int sweep = 0; sweep < 60; ++sweep) {
-    double off = Q[1] * Q[1] + Q[2] * Q[2] + Q[5] * Q[5], diag = Q[0] * Q[0] + Q[4] * Q[4] + Q[8] * Q[8];
-    if (off <= 1e-32 * diag) break;
-    for (int p = 0; p < 2; ++p)
-      for (int q = p + 1; q < 3; ++q) {
-        double apq = Q[3 * p + q];
-        if (fabs(apq) < 1e-300) continue;
-        double theta = 0.5 * atan2(2 * apq, Q[3 * q + q] - Q[3 * p + p]), c = cos(theta), s = sin(theta);
-        for (int k = 0; k < 3; ++k) {
-          double a = Q[3 * k + p], b = Q[3 * k + q];
-          Q[3 * k + p] = c * a - s * b, Q[3 * k + q] = s * a + c * b;
-        }
-        for (int k = 0; k < 3; ++k) {
-          double a = Q[3 * p + k], b = Q[3 * q + k];
-          Q[3 * p + k] = c * a - s * b, Q[3 * q + k] = s * a + c * b;
-        }
-        for (int k = 0; k < 3; ++k) {
-          double a = V[3 * k + p], b = V[3 * k + q];
-          V[3 * k + p] = c * a - s * b, V[3 * k + q] = s * a + c * b;
-        }
-      }
-  }
-  w[0] = Q[0], w[1] = Q[4], w[2] = Q[8];
-}
-
 /* Isolated labelled critical directions of order 2p; returns their number. */
 static int directions(const double *coeffs, int p, int grid_level, double label_tol, labelled *out, int cap) {
   double mean = fabs(tsr_moment_mean(coeffs, p));
@@ -72,7 +41,7 @@ static int directions(const double *coeffs, int p, int grid_level, double label_
     tsr_moment_polynomial(coeffs, 1, poly);
     double Q[9] = {poly[0], poly[1] / 2, poly[2] / 2, poly[1] / 2, poly[3], poly[4] / 2, poly[2] / 2, poly[4] / 2, poly[5]};
     double w[3], V[9];
-    eigen3(Q, w, V);
+    tsr_sym_eigen3(Q, w, V);
     for (int i = 0; i < 3; ++i) {
       int distinct = 1;
       for (int j = 0; j < 3; ++j)

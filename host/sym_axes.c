@@ -331,3 +331,34 @@ double tsr_refine_common_critical(const double *coeffs, const int *orders, int n
   canonical_sign(d);
   return worst;
 }
+
+/* ---- the quadratic form of M^2 ----------------------------------------------------------- */
+void tsr_sym_eigen3(const double A[9], double w[3], double V[9]) {
+  double Q[9];
+  memcpy(Q, A, sizeof Q);
+  double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  memcpy(V, I, sizeof I);
+  for (int sweep = 0; sweep < 60; ++sweep) {
+    double off = Q[1] * Q[1] + Q[2] * Q[2] + Q[5] * Q[5], diag = Q[0] * Q[0] + Q[4] * Q[4] + Q[8] * Q[8];
+    if (off <= 1e-32 * diag) break;
+    for (int p = 0; p < 2; ++p)
+      for (int q = p + 1; q < 3; ++q) {
+        double apq = Q[3 * p + q];
+        if (fabs(apq) < 1e-300) continue;
+        double theta = 0.5 * atan2(2 * apq, Q[3 * q + q] - Q[3 * p + p]), c = cos(theta), s = sin(theta);
+        for (int k = 0; k < 3; ++k) {
+          double a = Q[3 * k + p], b = Q[3 * k + q];
+          Q[3 * k + p] = c * a - s * b, Q[3 * k + q] = s * a + c * b;
+        }
+        for (int k = 0; k < 3; ++k) {
+          double a = Q[3 * p + k], b = Q[3 * q + k];
+          Q[3 * p + k] = c * a - s * b, Q[3 * q + k] = s * a + c * b;
+        }
+        for (int k = 0; k < 3; ++k) {
+          double a = V[3 * k + p], b = V[3 * k + q];
+          V[3 * k + p] = c * a - s * b, V[3 * k + q] = s * a + c * b;
+        }
+      }
+  }
+  w[0] = Q[0], w[1] = Q[4], w[2] = Q[8];
+}

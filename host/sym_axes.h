@@ -46,4 +46,8 @@ typedef struct tsr_geodesic_grid {
 } tsr_geodesic_grid;
 const tsr_geodesic_grid *tsr_geodesic(int level);
 
+/* Eigen-decomposition of the symmetric 3x3 matrix A (cyclic Jacobi, to 1e-16 of its diagonal):
+ * eigenvalues w[3] in no particular order, unit eigenvectors as the columns of V (row-major). */
+void tsr_sym_eigen3(const double A[9], double w[3], double V[9]);
+
 #endif

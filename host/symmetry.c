@@ -108,6 +108,19 @@ static int try_element(sym_ctx *c, const double M[9]) {
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+/* The squared distance of the vertex farthest from the axis through the centre along unit a
+ * (the lowest index among ties, up to 1e-12 relative), and that vertex in *best; -1 without
+ * vertices. */
+static double farthest_from_axis(const sym_ctx *c, const double a[3], size_t *best) {
+  double rbest = -1;
+  for (size_t i = 0; i < c->bvh.n_points; ++i) {
+    const double *p = c->bvh.points + 3 * i;
+    double h = dot3(p, a), r2 = dot3(p, p) - h * h;
+    if (r2 > rbest + 1e-12 * (1 + rbest)) rbest = r2, *best = i;
+  }
+  return rbest;
+}
+
 /* Candidates for the elements perpendicular to a high-fold axis, from the vertices farthest
  * from the axis: a vertical mirror maps v0 to a vertex v at the same height (normal along
  * v0 - v in the plane), a 2-fold axis perpendicular to a maps v0 to one at the opposite height
@@ -115,12 +128,7 @@ static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1]
 static void perpendicular_from_vertices(sym_ctx *c, const double a[3]) {
   const double *pt = c->bvh.points;
   size_t n = c->bvh.n_points, best = 0;
-  double rbest = -1;
-  for (size_t i = 0; i < n; ++i) {
-    const double *p = pt + 3 * i;
-    double h = dot3(p, a), r2 = dot3(p, p) - h * h;
-    if (r2 > rbest + 1e-12 * (1 + rbest)) rbest = r2, best = i;
-  }
+  double rbest = farthest_from_axis(c, a, &best);
   if (rbest <= 0) return;
   const double *v0 = pt + 3 * best;
   double h0 = dot3(v0, a), r0 = sqrt(rbest), p0[3];
@@ -170,12 +178,7 @@ static void perpendicular_from_vertices(sym_ctx *c, const double a[3]) {
 static int ring_folds(sym_ctx *c, const double a[3], int *folds, int cap) {
   const double *pt = c->bvh.points;
   size_t n = c->bvh.n_points, best = 0;
-  double rbest = -1;
-  for (size_t i = 0; i < n; ++i) {
-    const double *p = pt + 3 * i;
-    double h = dot3(p, a), r2 = dot3(p, p) - h * h;
-    if (r2 > rbest + 1e-12 * (1 + rbest)) rbest = r2, best = i;
-  }
+  double rbest = farthest_from_axis(c, a, &best);
   if (rbest <= 0) return 0;
   double R[9];
   tsr_frame_to_z(a, R);
@@ -302,34 +305,12 @@ static void canonical_frame(tsr_symmetry *s, const double *coeffs, int P, const 
     tsr_moment_polynomial(coeffs, 1, poly);
     /* G(x) = x^T Q x with Q from the monomial coefficients x^2, xy, xz, y^2, yz, z^2 */
     double Q[9] = {poly[0], poly[1] / 2, poly[2] / 2, poly[1] / 2, poly[3], poly[4] / 2, poly[2] / 2, poly[4] / 2, poly[5]};
-    /* Jacobi eigen-decomposition */
-    double V[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-    for (int sweep = 0; sweep < 50; ++sweep) {
-      double off = Q[1] * Q[1] + Q[2] * Q[2] + Q[5] * Q[5];
-      if (off < 1e-30 * (Q[0] * Q[0] + Q[4] * Q[4] + Q[8] * Q[8])) break;
-      for (int p = 0; p < 2; ++p)
-        for (int q = p + 1; q < 3; ++q) {
-          double apq = Q[3 * p + q];
-          if (fabs(apq) < 1e-300) continue;
-          double theta = 0.5 * atan2(2 * apq, Q[3 * q + q] - Q[3 * p + p]), cs = cos(theta), sn = sin(theta);
-          for (int k = 0; k < 3; ++k) { /* Q = J^T Q J */
-            double qkp = Q[3 * k + p], qkq = Q[3 * k + q];
-            Q[3 * k + p] = cs * qkp - sn * qkq, Q[3 * k + q] = sn * qkp + cs * qkq;
-          }
-          for (int k = 0; k < 3; ++k) {
-            double qpk = Q[3 * p + k], qqk = Q[3 * q + k];
-            Q[3 * p + k] = cs * qpk - sn * qqk, Q[3 * q + k] = sn * qpk + cs * qqk;
-          }
-          for (int k = 0; k < 3; ++k) {
-            double vkp = V[3 * k + p], vkq = V[3 * k + q];
-            V[3 * k + p] = cs * vkp - sn * vkq, V[3 * k + q] = sn * vkp + cs * vkq;
-          }
-        }
-    }
+    double V[9], w[3];
+    tsr_sym_eigen3(Q, w, V);
     int order[3] = {0, 1, 2};
     for (int i = 0; i < 3; ++i)
       for (int j = i + 1; j < 3; ++j)
-        if (Q[4 * order[j]] < Q[4 * order[i]]) {
+        if (w[order[j]] < w[order[i]]) {
           int t = order[i];
           order[i] = order[j], order[j] = t;
         }

@@ -26,6 +26,13 @@ int cli_common_option(int argc, char **argv, int *i, cli_options *o);
 extern const char *const cli_common_help;
 
 void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* Any argument no option of command `cmd` took: an unknown option (error and usage), the input
+ * file when none is set yet, or a second input (error). CLI_OK when it became o->input,
+ * CLI_USAGE after printing the error. */
+int cli_positional(const char *cmd, const char *a, cli_options *o, void (*usage)(FILE *));
+/* The value of --order: an even moment order 2..2*TSR_MOMENT_MAX_P into *order, or CLI_USAGE
+ * after printing the error. */
+int cli_moment_order(const char *s, int *order);
 int cli_fail(const tsr_error *e); /* prints "tessera: <message>", returns CLI_FAIL */
 
 /* Loads o->input into soup; prints progress when verbose. */

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "tessera/moments.h"
 #include "util.h"
 
 const char *const cli_common_help =
@@ -163,4 +164,29 @@ void cli_json_input_summary(tsr_json *j, const tsr_soup *soup) {
   tsr_json_kint(j, "triangles", (int64_t)soup->n_triangles);
   tsr_json_kint(j, "vertices", (int64_t)soup->n_vertices);
   tsr_json_kint(j, "meshes", (int64_t)soup->n_meshes);
+}
+
+int cli_positional(const char *cmd, const char *a, cli_options *o, void (*usage)(FILE *)) {
+  if (a[0] == '-' && a[1]) {
+    cli_error("%s: unknown option or missing value: %s", cmd, a);
+    usage(stderr);
+    return CLI_USAGE;
+  }
+  if (o->input) {
+    cli_error("%s: more than one input given ('%s' and '%s')", cmd, o->input, a);
+    return CLI_USAGE;
+  }
+  o->input = a;
+  return CLI_OK;
+}
+
+int cli_moment_order(const char *s, int *order) {
+  char *end;
+  long v = strtol(s, &end, 10);
+  if (*end || v < 2 || v > 2 * TSR_MOMENT_MAX_P || (v & 1)) {
+    cli_error("--order expects an even number from 2 to %d, got '%s'", 2 * TSR_MOMENT_MAX_P, s);
+    return CLI_USAGE;
+  }
+  *order = (int)v;
+  return CLI_OK;
 }

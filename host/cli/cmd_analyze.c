@@ -232,21 +232,12 @@ int cmd_analyze(int argc, char **argv) {
       if (*end || !(io.class_tolerance > 0 && io.class_tolerance < 1))
         return cli_error("--class-tolerance expects a number in (0, 1)"), CLI_USAGE;
     } else if (!strcmp(a, "--order") && i + 1 < argc) {
-      long v = strtol(argv[++i], &end, 10);
-      if (*end || v < 2 || v > 10 || (v & 1)) return cli_error("--order expects an even number from 2 to 10"), CLI_USAGE;
-      order = (int)v;
+      if (cli_moment_order(argv[++i], &order)) return CLI_USAGE;
     } else if (!strcmp(a, "--digits") && i + 1 < argc) {
       long v = strtol(argv[++i], &end, 10);
       if (*end || v < 3 || v > 17) return cli_error("--digits expects 3..17"), CLI_USAGE;
       digits = (int)v;
-    } else if (a[0] == '-' && a[1]) {
-      cli_error("analyze: unknown option or missing value: %s", a);
-      usage(stderr);
-      return CLI_USAGE;
-    } else if (!o.input) {
-      o.input = a;
-    } else {
-      cli_error("analyze: more than one input given ('%s' and '%s')", o.input, a);
+    } else if (cli_positional("analyze", a, &o, usage)) {
       return CLI_USAGE;
     }
   }
@@ -308,7 +299,8 @@ int cmd_analyze(int argc, char **argv) {
     tsr_status job_st[4] = {TSR_OK, TSR_OK, TSR_OK, TSR_OK};
     tsr_error job_err[4];
     memset(job_err, 0, sizeof job_err);
-    #pragma omp parallel for num_threads(2) schedule(dynamic, 1)
+    int writers = tsr_device_threads(dev) < 4 ? tsr_device_threads(dev) : 4; /* --threads 1 writes one at a time */
+    #pragma omp parallel for num_threads(writers) schedule(dynamic, 1)
     for (int k = 0; k < 4; ++k) {
       int i = job_order[k];
       const tsr_export_options *xopt = (i == 0 || i == 2) ? &xo : &xf;

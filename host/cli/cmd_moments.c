@@ -68,23 +68,10 @@ int cmd_moments(int argc, char **argv) {
     } else if (!strcmp(a, "--json") && i + 1 < argc) {
       json = argv[++i];
     } else if (!strcmp(a, "--order") && i + 1 < argc) {
-      char *end;
-      long v = strtol(argv[++i], &end, 10);
-      if (*end || v < 2 || v > 2 * TSR_MOMENT_MAX_P || (v & 1)) {
-        cli_error("--order expects an even number from 2 to %d, got '%s'", 2 * TSR_MOMENT_MAX_P, argv[i]);
-        return CLI_USAGE;
-      }
-      order = (int)v;
+      if (cli_moment_order(argv[++i], &order)) return CLI_USAGE;
     } else if (!strcmp(a, "--per-tile")) {
       per_tile = 1;
-    } else if (a[0] == '-' && a[1]) {
-      cli_error("moments: unknown option or missing value: %s", a);
-      usage(stderr);
-      return CLI_USAGE;
-    } else if (!o.input) {
-      o.input = a;
-    } else {
-      cli_error("moments: more than one input given ('%s' and '%s')", o.input, a);
+    } else if (cli_positional("moments", a, &o, usage)) {
       return CLI_USAGE;
     }
   }

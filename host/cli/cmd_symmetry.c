@@ -127,21 +127,8 @@ int cmd_symmetry(int argc, char **argv) {
         return CLI_USAGE;
       }
     } else if (!strcmp(a, "--order") && i + 1 < argc) {
-      char *end;
-      long v = strtol(argv[++i], &end, 10);
-      if (*end || v < 2 || v > 10 || (v & 1)) {
-        cli_error("--order expects an even number from 2 to 10, got '%s'", argv[i]);
-        return CLI_USAGE;
-      }
-      so.max_order = (int)v;
-    } else if (a[0] == '-' && a[1]) {
-      cli_error("symmetry: unknown option or missing value: %s", a);
-      usage(stderr);
-      return CLI_USAGE;
-    } else if (!o.input) {
-      o.input = a;
-    } else {
-      cli_error("symmetry: more than one input given ('%s' and '%s')", o.input, a);
+      if (cli_moment_order(argv[++i], &so.max_order)) return CLI_USAGE;
+    } else if (cli_positional("symmetry", a, &o, usage)) {
       return CLI_USAGE;
     }
   }

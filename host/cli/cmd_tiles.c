@@ -124,14 +124,7 @@ int cmd_tiles(int argc, char **argv) {
       export_ply = argv[++i];
     } else if (!strcmp(a, "--per-triangle")) {
       per_triangle = 1;
-    } else if (a[0] == '-' && a[1]) {
-      cli_error("tiles: unknown option or missing value: %s", a);
-      usage(stderr);
-      return CLI_USAGE;
-    } else if (!o.input) {
-      o.input = a;
-    } else {
-      cli_error("tiles: more than one input given ('%s' and '%s')", o.input, a);
+    } else if (cli_positional("tiles", a, &o, usage)) {
       return CLI_USAGE;
     }
   }

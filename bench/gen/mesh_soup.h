@@ -1,4 +1,4 @@
-/* Test helper: a generator mesh (bench/gen) as a tessera soup. */
+/* Test and benchmark helper: a generator mesh as a tessera soup (header only). */
 #ifndef TSR_TEST_MESH_SOUP_H
 #define TSR_TEST_MESH_SOUP_H
 
