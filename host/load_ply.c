@@ -24,6 +24,7 @@
  * (TSR_ERR_NONFINITE). Bytes after the last element are ignored. Errors in the header and in
  * ASCII data name the line, errors in binary data the byte offset. */
 #include <math.h>
+#include <omp.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -90,6 +91,7 @@ typedef struct ply_reader {
   tsr_tri_sink sink;
   uint32_t *corners;
   size_t corners_capacity;
+  int threads;
 } ply_reader;
 
 static int name_is(const char *s, size_t len, const char *word) {
@@ -407,17 +409,27 @@ static tsr_status read_binary_element(ply_reader *r, size_t ei, size_t *pos) {
         for (size_t j = 0; j < r->xyz[k]; ++j) off[k] += ply_type_size[e->props[j].type];
         type[k] = e->props[r->xyz[k]].type;
       }
+      /* in parallel: the first touch of the positions array (the kernel zeroes its pages) is
+       * a large part of loading a big file; the first non-finite vertex is the one reported */
       double *dst = r->out->positions;
-      for (size_t v = 0; v < e->count; ++v) {
+      const size_t count = (size_t)e->count;
+      size_t first_bad = SIZE_MAX;
+      #pragma omp parallel for num_threads(count >= 65536 ? r->threads : 1) schedule(static) reduction(min : first_bad)
+      for (size_t v = 0; v < count; ++v) {
         const unsigned char *base = d + at + v * stride;
         for (int k = 0; k < 3; ++k) {
           double x = binary_double(base + off[k], type[k], r->swap);
-          if (!isfinite(x))
-            return BIN_FAIL(TSR_ERR_NONFINITE, (size_t)(base + off[k] - d), "vertex %zu has a non-finite coordinate (%g)",
-                            v, x);
+          if (!isfinite(x) && v < first_bad) first_bad = v;
           dst[3 * v + k] = x;
         }
       }
+      if (first_bad != SIZE_MAX)
+        for (int k = 0; k < 3; ++k) {
+          const unsigned char *at_k = d + at + first_bad * stride + off[k];
+          double x = binary_double(at_k, type[k], r->swap);
+          if (!isfinite(x))
+            return BIN_FAIL(TSR_ERR_NONFINITE, (size_t)(at_k - d), "vertex %zu has a non-finite coordinate (%g)", first_bad, x);
+        }
     }
     *pos = at + (size_t)e->count * stride;
     return TSR_OK;
@@ -432,6 +444,30 @@ static tsr_status read_binary_element(ply_reader *r, size_t ei, size_t *pos) {
      * produces): triangles are copied with one 12-byte load and one range test */
     int direct = ct == PLY_UINT8 && (it == PLY_INT32 || it == PLY_UINT32) && !r->swap;
     uint32_t sign_bits = it == PLY_INT32 ? UINT32_C(0x80000000) : 0;
+    if (direct && r->sink.n_triangles == 0 && e->count >= 65536 && e->count <= (size - at) / 13 &&
+        e->count <= r->sink.capacity && e->count <= UINT32_MAX) {
+      /* Every face a triangle (the usual case) means fixed 13-byte records: filled in
+       * parallel, optimistically; anything else (a polygon, a bad index) and the loop below
+       * reads the element again from the start, one face at a time. */
+      const size_t count = (size_t)e->count;
+      int all_triangles = 1;
+      #pragma omp parallel for num_threads(r->threads) schedule(static) reduction(& : all_triangles)
+      for (size_t i = 0; i < count; ++i) {
+        const unsigned char *f = d + at + 13 * i;
+        uint32_t v[3];
+        memcpy(v, f + 1, 12);
+        int ok = f[0] == 3 && v[0] < n_vertices && v[1] < n_vertices && v[2] < n_vertices && !((v[0] | v[1] | v[2]) & sign_bits);
+        all_triangles &= ok;
+        uint32_t *t = r->sink.triangles + 3 * i;
+        t[0] = v[0], t[1] = v[1], t[2] = v[2];
+        r->sink.face_index[i] = (uint32_t)i;
+      }
+      if (all_triangles) {
+        r->sink.n_triangles = count;
+        *pos = at + 13 * count;
+        return TSR_OK;
+      }
+    }
     for (uint64_t i = 0; i < e->count; ++i) {
       if (direct && at < size && d[at] == 3 && size - at > 12 && r->sink.n_triangles < r->sink.capacity) {
         uint32_t v[3];
@@ -690,6 +726,7 @@ tsr_status tsr_load_ply(const char *path, const char *data, size_t size, int thr
   ply_reader r;
   memset(&r, 0, sizeof r);
   r.path = path, r.data = data, r.size = size, r.err = err, r.out = out;
+  r.threads = threads > 0 ? threads : 1;
   st = read_ply(&r);
   for (size_t i = 0; i < r.n_elements; ++i) free(r.elements[i].props);
   free(r.elements);

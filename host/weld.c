@@ -1,13 +1,17 @@
 /* Vertex welding with an exact spatial hash (thesis ch. 2 uses a k-d tree for the same job;
  * a hash of grid cells is exact and faster for a fixed radius).
  *
- * 1. Bitwise-equal positions are merged with a hash table. The table is partitioned by the
- *    hash's top bits and each thread owns one partition, so every group's representative is
- *    its first vertex whatever the thread count.
+ * 1. Bitwise-equal positions are merged: the vertices are partitioned by their hash into
+ *    cache-sized buckets, each merged with a small hash table (see merge_exact); every
+ *    group's representative is its first vertex whatever the thread count.
  * 2. With a tolerance h > 0 the remaining unique positions go into a uniform grid of cell
- *    size c >= 8h (larger when the scene spans more than 2^20 cells per axis). The cells that
- *    the box [p-h, p+h] touches (1 to 8 of them, about 2 on average for c = 8h) are searched
- *    for points within h; such pairs are joined by union-find. Components are the transitive
+ *    size c >= 32h (larger when the scene spans more than 2^20 cells per axis), sorted by
+ *    cell. The cells that the box [p-h, p+h] touches (1 to 8 of them) are searched for points
+ *    within h; such pairs are joined by union-find. The point's own cell is the run of
+ *    points around it in cell order; only the others are looked up in a hash table of cells,
+ *    which with c = 32h is needed for a sixth of the points (the box stays inside its own
+ *    cell with probability (1 - 2h/c)^3 = 0.82), where c = 8h needed it for about two cells
+ *    per point: each look-up is a cache miss. Components are the transitive
  *    closure of "closer than h", which does not depend on the order pairs are found in. */
 #include <math.h>
 #include <omp.h>
@@ -36,117 +40,123 @@ static inline uint64_t hash_position(const double *p) {
   return mix64(bits_of(p[0]) ^ mix64(bits_of(p[1]) ^ mix64(bits_of(p[2]) + 0x9e3779b97f4a7c15ull)));
 }
 
-static inline int same_position(const double *a, const double *b) {
-  return bits_of(a[0]) == bits_of(b[0]) && bits_of(a[1]) == bits_of(b[1]) && bits_of(a[2]) == bits_of(b[2]);
-}
-
-/* One partition's table of distinct positions: entries hold the upper half of the hash as a
- * tag (most probes then need no look at the positions) and the vertex id; empty = ~0. */
+/* One vertex as the exact merge reads it: its position's bits (so that equality is integer
+ * equality), its index and the low half of its hash (to skip most comparisons). */
 typedef struct {
-  uint64_t *slots;
-  size_t mask, count;
-} exact_table;
-
-#define EXACT_EMPTY UINT64_MAX
-
-static int exact_table_grow(exact_table *tb, const double *pos) {
-  size_t cap = 2 * (tb->mask + 1);
-  uint64_t *slots = tsr_alloc_array(cap, sizeof(uint64_t));
-  if (!slots) return -1;
-  memset(slots, 0xff, cap * sizeof(uint64_t));
-  for (size_t i = 0; i <= tb->mask; ++i) {
-    uint64_t e = tb->slots[i];
-    if (e == EXACT_EMPTY) continue;
-    size_t s = (size_t)hash_position(pos + 3 * (size_t)(uint32_t)e) & (cap - 1);
-    while (slots[s] != EXACT_EMPTY) s = (s + 1) & (cap - 1);
-    slots[s] = e;
-  }
-  free(tb->slots);
-  tb->slots = slots, tb->mask = cap - 1;
-  return 0;
-}
+  uint64_t bits[3];
+  uint32_t id, tag;
+} exact_record;
 
 /* exact_rep[v] = first vertex with bitwise the same position.
  *
- * The table is partitioned by the hash's top bits and each thread owns one partition and
- * visits its vertices in index order, so every group's representative is its first vertex
- * whatever the thread count. In a shuffled soup every probe is a cache miss (the table and
- * the positions are far larger than the caches), so probes are issued AHEAD vertices early as
- * prefetches and the table starts at the size of a soup's distinct positions (about a sixth
- * of its corners), growing when half full. */
+ * In a shuffled soup the copies of a position lie anywhere in the array, so a hash table over
+ * all vertices costs two cache (and TLB) misses per vertex. Instead the vertices are
+ * partitioned by the top bits of their hash into buckets of about 8192, copied bucket by
+ * bucket into one buffer (a sequential read and a few thousand sequential write streams),
+ * and each bucket is merged with a small table that stays in the cache. The copy is stable
+ * (slices of the vertex range are laid out in order), so each bucket lists its vertices in
+ * index order and the first one met is a group's representative whatever the thread count.
+ * To bound the buffer, the buckets are processed in rounds of at most max(8 n, 64 MiB) bytes. */
 static int merge_exact(const double *pos, size_t n, int threads, uint32_t *exact_rep) {
-  enum { RING = 32, AHEAD = 16 };
-  int parts = 1;
-  while (parts < threads && parts < 64) parts <<= 1;
-  const int shift = 64 - __builtin_ctz((unsigned)parts); /* only used when parts > 1 */
-  int oom = 0;
-  /* every vertex hashed once (each partition scans all of them); without the memory for
-   * that, each partition hashes them again */
-  uint64_t *hashes = parts > 1 ? tsr_alloc_array(n, sizeof(uint64_t)) : NULL;
-  if (hashes) {
-    #pragma omp parallel for num_threads(threads) schedule(static)
-    for (size_t v = 0; v < n; ++v) hashes[v] = hash_position(pos + 3 * v);
-  }
-  #pragma omp parallel for num_threads(parts) schedule(static, 1) reduction(| : oom)
-  for (int part = 0; part < parts; ++part) {
-    exact_table tb = {0};
-    size_t cap = 16;
-    while (cap < n / (size_t)parts / 3) cap <<= 1;
-    tb.slots = tsr_alloc_array(cap, sizeof(uint64_t));
-    if (!tb.slots) {
-      oom = 1;
-      continue;
-    }
-    memset(tb.slots, 0xff, cap * sizeof(uint64_t));
-    tb.mask = cap - 1;
-    struct {
-      uint32_t v;
-      uint64_t h;
-    } ring[RING];
-    size_t head = 0, tail = 0;
-    for (size_t v = 0; v <= n && !oom; ++v) {
-      if (v < n) {
-        uint64_t h = hashes ? hashes[v] : hash_position(pos + 3 * v);
-        if (parts > 1 && (int)(h >> shift) != part) continue;
-        __builtin_prefetch(&tb.slots[(size_t)h & tb.mask]);
-        ring[tail % RING].v = (uint32_t)v, ring[tail % RING].h = h;
-        ++tail;
-        if (tail - head > AHEAD / 2) { /* half-way: the slot is cached now, fetch its position */
-          size_t m = tail - 1 - AHEAD / 2;
-          uint64_t e = tb.slots[(size_t)ring[m % RING].h & tb.mask];
-          if (e != EXACT_EMPTY && (uint32_t)(e >> 32) == (uint32_t)(ring[m % RING].h >> 32))
-            __builtin_prefetch(pos + 3 * (size_t)(uint32_t)e);
-        }
-        if (tail - head <= AHEAD) continue;
-      }
-      /* process the oldest pending vertex; at v == n drain the ring */
-      while (head < tail && !oom) {
-        uint32_t u = ring[head % RING].v;
-        uint64_t h = ring[head % RING].h;
-        ++head;
-        const double *p = pos + 3 * (size_t)u;
-        uint32_t tag = (uint32_t)(h >> 32);
-        size_t slot = (size_t)h & tb.mask;
-        for (;;) {
-          uint64_t e = tb.slots[slot];
-          if (e == EXACT_EMPTY) {
-            tb.slots[slot] = (uint64_t)tag << 32 | u;
-            exact_rep[u] = u;
-            if (2 * ++tb.count > tb.mask + 1 && exact_table_grow(&tb, pos)) oom = 1;
-            break;
-          }
-          if ((uint32_t)(e >> 32) == tag && same_position(pos + 3 * (size_t)(uint32_t)e, p)) {
-            exact_rep[u] = (uint32_t)e;
-            break;
-          }
-          slot = (slot + 1) & tb.mask;
-        }
-        if (v < n) break;
+  int bucket_bits = 0;
+  while (bucket_bits < 16 && ((size_t)8192 << bucket_bits) < n) ++bucket_bits;
+  const size_t nb = (size_t)1 << bucket_bits;
+  const size_t budget = n * 8 > ((size_t)64 << 20) ? n * 8 : ((size_t)64 << 20);
+  size_t rounds = 1;
+  while (rounds < nb && n / rounds * sizeof(exact_record) > budget) rounds <<= 1;
+  const size_t per_round = nb / rounds;
+  const int slices = threads;
+  uint16_t *bucket = tsr_alloc_array(n, sizeof(uint16_t));
+  size_t *offset = tsr_calloc_array((size_t)slices * nb, sizeof(size_t)); /* [slice][bucket] */
+  size_t *start = tsr_alloc_array(per_round + 1, sizeof(size_t));
+  size_t max_round = 0;
+  exact_record *rec = NULL;
+  int oom = !bucket || !offset || !start;
+  if (!oom) {
+    #pragma omp parallel for num_threads(threads) schedule(static, 1)
+    for (int s = 0; s < slices; ++s) {
+      size_t *count = offset + (size_t)s * nb;
+      for (size_t v = n * (size_t)s / (size_t)slices; v < n * (size_t)(s + 1) / (size_t)slices; ++v) {
+        uint64_t h = hash_position(pos + 3 * v);
+        uint16_t b = bucket_bits ? (uint16_t)(h >> (64 - bucket_bits)) : 0;
+        bucket[v] = b;
+        count[b]++;
       }
     }
-    free(tb.slots);
+    for (size_t r = 0; r < rounds; ++r) {
+      size_t sum = 0;
+      for (size_t b = r * per_round; b < (r + 1) * per_round; ++b)
+        for (int s = 0; s < slices; ++s) sum += offset[(size_t)s * nb + b];
+      if (sum > max_round) max_round = sum;
+    }
+    rec = tsr_alloc_array(max_round ? max_round : 1, sizeof *rec);
+    oom = !rec;
   }
-  free(hashes);
+  for (size_t r = 0; r < rounds && !oom; ++r) {
+    const size_t b0 = r * per_round;
+    /* counts -> write positions: bucket by bucket, slices in order within a bucket */
+    size_t sum = 0;
+    for (size_t b = b0; b < b0 + per_round; ++b) {
+      start[b - b0] = sum;
+      for (int s = 0; s < slices; ++s) {
+        size_t c = offset[(size_t)s * nb + b];
+        offset[(size_t)s * nb + b] = sum;
+        sum += c;
+      }
+    }
+    start[per_round] = sum;
+    #pragma omp parallel for num_threads(threads) schedule(static, 1)
+    for (int s = 0; s < slices; ++s) {
+      size_t *at = offset + (size_t)s * nb;
+      for (size_t v = n * (size_t)s / (size_t)slices; v < n * (size_t)(s + 1) / (size_t)slices; ++v) {
+        size_t b = bucket[v];
+        if (b - b0 >= per_round) continue; /* another round's bucket (unsigned wrap below b0) */
+        exact_record *e = &rec[at[b]++];
+        const double *p = pos + 3 * v;
+        e->bits[0] = bits_of(p[0]), e->bits[1] = bits_of(p[1]), e->bits[2] = bits_of(p[2]);
+        e->id = (uint32_t)v;
+        e->tag = (uint32_t)hash_position(p);
+      }
+    }
+    #pragma omp parallel num_threads(threads) reduction(| : oom)
+    {
+      uint32_t *table = NULL;
+      size_t cap = 0;
+      #pragma omp for schedule(dynamic, 16)
+      for (size_t b = 0; b < per_round; ++b) {
+        size_t first = start[b], m = start[b + 1] - first;
+        if (m == 0 || oom) continue;
+        size_t slots = 16;
+        while (slots < 2 * m) slots <<= 1;
+        if (tsr_grow((void **)&table, &cap, slots, sizeof *table)) {
+          oom = 1;
+          continue;
+        }
+        memset(table, 0, slots * sizeof *table); /* entries: index in the bucket + 1; 0 = empty */
+        const exact_record *bk = rec + first;
+        for (size_t i = 0; i < m; ++i) {
+          const exact_record *e = &bk[i];
+          size_t slot = e->tag & (slots - 1);
+          for (;;) {
+            uint32_t t = table[slot];
+            if (t == 0) {
+              table[slot] = (uint32_t)i + 1;
+              exact_rep[e->id] = e->id;
+              break;
+            }
+            const exact_record *q = &bk[t - 1];
+            if (q->tag == e->tag && q->bits[0] == e->bits[0] && q->bits[1] == e->bits[1] && q->bits[2] == e->bits[2]) {
+              exact_rep[e->id] = q->id;
+              break;
+            }
+            slot = (slot + 1) & (slots - 1);
+          }
+        }
+      }
+      free(table);
+    }
+  }
+  free(bucket), free(offset), free(start), free(rec);
   return oom ? -1 : 0;
 }
 
@@ -237,7 +247,7 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
         if (x > mx[k]) mx[k] = x;
       }
     double extent = fmax(mx[0] - mn[0], fmax(mx[1] - mn[1], mx[2] - mn[2]));
-    double cell = fmax(8.0 * tol, extent / (double)(1 << 20));
+    double cell = fmax(32.0 * tol, extent / (double)(1 << 20));
     /* cells per axis need `axis_bits` bits (at most 21: 2^20 cells across the extent) */
     int axis_bits = 1;
     while (axis_bits < 21 && (double)(1u << axis_bits) <= extent / cell + 1) ++axis_bits;
@@ -300,9 +310,16 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
       #pragma omp parallel num_threads(threads)
       {
         int me = omp_get_thread_num();
+        size_t run_start = 0, run_end = 0; /* the points of pts[i]'s own cell: [run_start, run_end) */
         #pragma omp for schedule(static)
         for (size_t i = 0; i < nu; ++i) {
           uint32_t pu = pts[i].id;
+          const uint64_t own = pts[i].key;
+          if (i >= run_end || i < run_start) {
+            run_start = run_end = i;
+            while (run_start > 0 && pts[run_start - 1].key == own) --run_start;
+            while (run_end < nu && pts[run_end].key == own) ++run_end;
+          }
           const double *p = spos + 3 * i;
           uint64_t lo[3], hi[3];
           for (int k = 0; k < 3; ++k) {
@@ -314,10 +331,14 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
             for (uint64_t cy = lo[1]; cy <= hi[1]; ++cy)
               for (uint64_t cz = lo[2]; cz <= hi[2]; ++cz) {
                 uint64_t key = (cx << (2 * axis_bits)) | (cy << axis_bits) | cz;
-                size_t s = (size_t)mix64(key) & (cap - 1);
-                while (cell_keys[s] != UINT64_MAX && cell_keys[s] != key) s = (s + 1) & (cap - 1);
-                if (cell_keys[s] == UINT64_MAX) continue;
-                for (size_t j = cell_start[s]; j < nu && pts[j].key == key; ++j) {
+                size_t first = run_start;
+                if (key != own) { /* a neighbour cell: look it up */
+                  size_t s = (size_t)mix64(key) & (cap - 1);
+                  while (cell_keys[s] != UINT64_MAX && cell_keys[s] != key) s = (s + 1) & (cap - 1);
+                  if (cell_keys[s] == UINT64_MAX) continue;
+                  first = cell_start[s];
+                }
+                for (size_t j = first; j < nu && pts[j].key == key; ++j) {
                   uint32_t qu = pts[j].id;
                   if (qu <= pu) continue; /* each unordered pair once */
                   const double *q = spos + 3 * j;

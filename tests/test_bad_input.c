@@ -330,6 +330,67 @@ static void test_ply(void) {
   free(b.data);
 }
 
+/* Large binary PLYs take the parallel paths (fixed-size vertex records, all-triangle faces):
+ * the error must still name the first bad vertex or face, and a polygon among the triangles
+ * must load exactly as on one thread. */
+static void test_ply_parallel(void) {
+  enum { NV = 70000, NF = 70000 };
+  float *xyz = malloc(3 * NV * sizeof(float));
+  int32_t *idx = malloc(3 * NF * sizeof(int32_t));
+  for (size_t i = 0; i < 3 * NV; ++i) xyz[i] = (float)tsr_rng_range(&rng, -1, 1);
+  for (size_t i = 0; i < 3 * NF; ++i) idx[i] = (int32_t)(tsr_rng_next(&rng) % NV);
+  size_t bad_vertex = 1000 + tsr_rng_next(&rng) % (NV - 2000);
+  buf b = {0};
+  xyz[3 * bad_vertex + 1] = NAN, xyz[3 * (NV - 3) + 2] = INFINITY; /* the first one is reported */
+  ply_binary(&b, NV, xyz, NF, idx);
+  const char *path = path_of("parallel_nan.ply");
+  char needle[64];
+  snprintf(needle, sizeof needle, "vertex %zu ", bad_vertex);
+  write_bytes(path, b.data, b.len);
+  expect_failure_at(path, TSR_LOADER_AUTO, 2, TSR_ERR_NONFINITE, AT_OFFSET, needle);
+  xyz[3 * bad_vertex + 1] = 0, xyz[3 * (NV - 3) + 2] = 0;
+  size_t bad_face = 1000 + tsr_rng_next(&rng) % (NF - 2000);
+  idx[3 * bad_face + 2] = NV + 5;
+  b.len = 0;
+  ply_binary(&b, NV, xyz, NF, idx);
+  path = path_of("parallel_range.ply");
+  snprintf(needle, sizeof needle, "face %zu ", bad_face);
+  write_bytes(path, b.data, b.len);
+  expect_failure_at(path, TSR_LOADER_AUTO, 2, TSR_ERR_RANGE, AT_OFFSET, needle);
+  idx[3 * bad_face + 2] = 0;
+  /* a quad in the middle: the parallel triangle path must give way to the general one */
+  size_t quad = 1000 + tsr_rng_next(&rng) % (NF - 2000);
+  b.len = 0;
+  ply_binary(&b, NV, xyz, NF, idx);
+  buf q = {0}; /* face `quad` replaced by a 4-corner record */
+  size_t at = b.len - 13 * (size_t)(NF - quad);
+  buf_add(&q, b.data, at);
+  put_le(&q, 4, 1);
+  for (int k = 0; k < 4; ++k) put_le(&q, (uint32_t)(k * 7 + 1), 4);
+  buf_add(&q, b.data + at + 13, b.len - at - 13);
+  free(b.data);
+  b = q;
+  path = path_of("parallel_quad.ply");
+  write_bytes(path, b.data, b.len);
+  tsr_soup one = {0}, two = {0};
+  tsr_error e;
+  tsr_load_options o1 = {TSR_LOADER_AUTO, 1}, o2 = {TSR_LOADER_AUTO, 2};
+  CHECK(tsr_soup_load(&one, path, &o1, &e) == TSR_OK, "%s", e.message);
+  CHECK(tsr_soup_load(&two, path, &o2, &e) == TSR_OK, "%s", e.message);
+  CHECK(one.n_triangles == NF + 1 && two.n_triangles == NF + 1 && two.n_polygons == 1, "quad file: %zu and %zu triangles",
+        one.n_triangles, two.n_triangles);
+  if (one.n_triangles == two.n_triangles && one.n_vertices == two.n_vertices) {
+    CHECK(!memcmp(one.triangles, two.triangles, 3 * one.n_triangles * sizeof(uint32_t)) &&
+              !memcmp(one.face_index, two.face_index, one.n_triangles * sizeof(uint32_t)) &&
+              !memcmp(one.positions, two.positions, 3 * one.n_vertices * sizeof(double)),
+          "quad file: 1 and 2 threads load different soups");
+    CHECK(two.face_index[quad] == quad && two.face_index[quad + 1] == quad && two.face_index[NF] == NF - 1,
+          "quad file: face indices around the quad wrong");
+  }
+  tsr_soup_free(&one), tsr_soup_free(&two);
+  free(b.data), free(xyz), free(idx);
+}
+
 static void test_stl(void) {
   float tri[18] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 1, 0, 1, 1};
   buf b = {0};
@@ -480,6 +541,7 @@ int main(void) {
   test_generic();
   test_obj();
   test_ply();
+  test_ply_parallel();
   test_stl();
   test_off();
   test_many_degenerate_faces();
