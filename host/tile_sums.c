@@ -10,28 +10,78 @@
 #include "tile_sums.h"
 #include "util.h"
 
+/* One triangle's area and area * (centroid - o): the term every sum below adds up. */
+static inline void triangle_term(const tsr_mesh_view *mesh, uint32_t t, const double *o, double w[4]) {
+  const uint32_t *tv = mesh->triangles + 3 * (size_t)t;
+  double p[3][3];
+  for (int k = 0; k < 3; ++k)
+    for (int d = 0; d < 3; ++d) p[k][d] = mesh->positions[3 * (size_t)tv[k] + d] - o[d];
+  double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+  double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+  double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+  double a = 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  w[0] = a;
+  for (int d = 0; d < 3; ++d) w[1 + d] = a * (p[0][d] + p[1][d] + p[2][d]) / 3.0;
+}
+
 void tsr_tile_sums_reference(const tsr_mesh_view *mesh, const tsr_chunk_plan *plan, const double *origin,
                              int threads, double *out) {
   #pragma omp parallel for num_threads(tsr_threads(threads)) schedule(static)
   for (size_t c = 0; c < plan->n_chunks; ++c) {
     const double *o = origin + 3 * (size_t)plan->chunk_shape[c];
-    double area = 0, s[3] = {0, 0, 0};
+    double s[4] = {0, 0, 0, 0};
+    for (uint32_t i = 0; i < plan->chunk_count[c]; ++i) {
+      double w[4];
+      triangle_term(mesh, plan->items[plan->chunk_first[c] + i], o, w);
+      for (int k = 0; k < 4; ++k) s[k] += w[k];
+    }
+    for (int k = 0; k < 4; ++k) out[4 * c + k] = s[k];
+  }
+}
+
+void tsr_triangle_terms_reference(const tsr_mesh_view *mesh, const uint32_t *shape_of_triangle, const double *origin,
+                                  int threads, double *terms) {
+  #pragma omp parallel for num_threads(tsr_threads(threads)) schedule(static)
+  for (size_t t = 0; t < mesh->n_triangles; ++t) {
+    uint32_t s = shape_of_triangle[t];
+    if (s == UINT32_MAX)
+      terms[4 * t] = terms[4 * t + 1] = terms[4 * t + 2] = terms[4 * t + 3] = 0.0;
+    else
+      triangle_term(mesh, (uint32_t)t, origin + 3 * (size_t)s, terms + 4 * t);
+  }
+}
+
+void tsr_chunk_term_sums_reference(const double *terms, const tsr_chunk_plan *plan, int threads, double *out) {
+  #pragma omp parallel for num_threads(tsr_threads(threads)) schedule(static)
+  for (size_t c = 0; c < plan->n_chunks; ++c) {
+    double s[4] = {0, 0, 0, 0};
+    for (uint32_t i = 0; i < plan->chunk_count[c]; ++i) {
+      const double *w = terms + 4 * (size_t)plan->items[plan->chunk_first[c] + i];
+      for (int k = 0; k < 4; ++k) s[k] += w[k];
+    }
+    for (int k = 0; k < 4; ++k) out[4 * c + k] = s[k];
+  }
+}
+
+/* shape_of_triangle for a plan whose shapes share no triangle and cover at least half of the
+ * soup (then the two-step sums read the soup in order); NULL otherwise, or without memory. */
+static uint32_t *disjoint_shapes(const tsr_mesh_view *mesh, const tsr_chunk_plan *plan, int threads) {
+  if (plan->n_items < mesh->n_triangles / 2 || mesh->n_triangles > UINT32_MAX) return NULL;
+  uint32_t *shape_of = tsr_alloc_array(mesh->n_triangles, sizeof(uint32_t));
+  if (!shape_of) return NULL;
+  memset(shape_of, 0xff, mesh->n_triangles * sizeof(uint32_t));
+  int shared = 0;
+  #pragma omp parallel for num_threads(tsr_threads(threads)) schedule(static) reduction(| : shared)
+  for (size_t c = 0; c < plan->n_chunks; ++c)
     for (uint32_t i = 0; i < plan->chunk_count[c]; ++i) {
       uint32_t t = plan->items[plan->chunk_first[c] + i];
-      const uint32_t *tv = mesh->triangles + 3 * (size_t)t;
-      double p[3][3];
-      for (int k = 0; k < 3; ++k)
-        for (int d = 0; d < 3; ++d) p[k][d] = mesh->positions[3 * (size_t)tv[k] + d] - o[d];
-      double e1[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
-      double e2[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
-      double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-      double a = 0.5 * sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      area += a;
-      for (int d = 0; d < 3; ++d) s[d] += a * (p[0][d] + p[1][d] + p[2][d]) / 3.0;
+      shared |= __atomic_exchange_n(&shape_of[t], plan->chunk_shape[c], __ATOMIC_RELAXED) != UINT32_MAX;
     }
-    out[4 * c] = area;
-    out[4 * c + 1] = s[0], out[4 * c + 2] = s[1], out[4 * c + 3] = s[2];
+  if (shared) {
+    free(shape_of);
+    return NULL;
   }
+  return shape_of;
 }
 
 #ifdef TESSERA_HAVE_OPENCL
@@ -66,15 +116,80 @@ static tsr_status tile_sums_opencl(tsr_cl *cl, const tsr_mesh_view *mesh, const 
   if (k) clReleaseKernel(k);
   return st;
 }
+
+static tsr_status launch_1d(tsr_cl *cl, cl_kernel k, size_t n, const char *name, tsr_error *err) {
+  if (n == 0) return TSR_OK;
+  size_t local = 64, global = (n + local - 1) / local * local;
+  cl_int rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
+  if (rc != CL_SUCCESS)
+    return tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueNDRangeKernel(%s) failed: %s (%d)", name,
+                         tsr_cl_error_name(rc), (int)rc);
+  return TSR_OK;
+}
+
+static tsr_status tile_sums_two_step_opencl(tsr_cl *cl, const tsr_mesh_view *mesh, const tsr_chunk_plan *plan,
+                                            const uint32_t *shape_of, const double *origin, double *out, tsr_error *err) {
+  cl_kernel k1 = NULL, k2 = NULL;
+  cl_mem b[9] = {0};
+  tsr_status st = tsr_cl_kernel(cl, "tile_sums", "", "triangle_terms", &k1, err);
+  if (!st) st = tsr_cl_kernel(cl, "tile_sums", "", "chunk_term_sums", &k2, err);
+  if (!st) st = tsr_cl_buffer_in(cl, mesh->positions, 3 * mesh->n_vertices * sizeof(double), &b[0], err);
+  if (!st) st = tsr_cl_buffer_in(cl, mesh->triangles, 3 * mesh->n_triangles * sizeof(uint32_t), &b[1], err);
+  if (!st) st = tsr_cl_buffer_in(cl, shape_of, mesh->n_triangles * sizeof(uint32_t), &b[2], err);
+  if (!st) st = tsr_cl_buffer_in(cl, origin, 3 * plan->n_shapes * sizeof(double), &b[3], err);
+  if (!st) st = tsr_cl_buffer_out(cl, 4 * mesh->n_triangles * sizeof(double), &b[4], err);
+  if (!st) st = tsr_cl_buffer_in(cl, plan->items, plan->n_items * sizeof(uint32_t), &b[5], err);
+  if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_first, plan->n_chunks * sizeof(uint32_t), &b[6], err);
+  if (!st) st = tsr_cl_buffer_in(cl, plan->chunk_count, plan->n_chunks * sizeof(uint32_t), &b[7], err);
+  if (!st) st = tsr_cl_buffer_out(cl, 4 * plan->n_chunks * sizeof(double), &b[8], err);
+  cl_uint nt = (cl_uint)mesh->n_triangles, nc = (cl_uint)plan->n_chunks;
+  if (!st)
+    st = tsr_cl_set_args(k1, err, sizeof(cl_mem), &b[0], sizeof(cl_mem), &b[1], sizeof(cl_mem), &b[2], sizeof(cl_mem), &b[3],
+                         sizeof(cl_uint), &nt, sizeof(cl_mem), &b[4], (size_t)0);
+  if (!st)
+    st = tsr_cl_set_args(k2, err, sizeof(cl_mem), &b[4], sizeof(cl_mem), &b[5], sizeof(cl_mem), &b[6], sizeof(cl_mem), &b[7],
+                         sizeof(cl_uint), &nc, sizeof(cl_mem), &b[8], (size_t)0);
+  if (!st) st = launch_1d(cl, k1, nt, "triangle_terms", err);
+  if (!st) st = launch_1d(cl, k2, nc, "chunk_term_sums", err);
+  if (!st && nc) {
+    cl_int rc = clEnqueueReadBuffer(cl->queue, b[8], CL_TRUE, 0, 4 * plan->n_chunks * sizeof(double), out, 0, NULL, NULL);
+    if (rc != CL_SUCCESS)
+      st = tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueReadBuffer(chunk_term_sums) failed: %s (%d)",
+                         tsr_cl_error_name(rc), (int)rc);
+  }
+  for (int i = 0; i < 9; ++i)
+    if (b[i]) clReleaseMemObject(b[i]);
+  if (k1) clReleaseKernel(k1);
+  if (k2) clReleaseKernel(k2);
+  return st;
+}
 #endif
 
 tsr_status tsr_tile_sums(tsr_device *device, const tsr_mesh_view *mesh, const tsr_chunk_plan *plan,
                          const double *origin, double *out, tsr_error *err) {
+  int threads = tsr_device_threads(device);
+  uint32_t *shape_of = disjoint_shapes(mesh, plan, threads);
+  double *terms = NULL;
+  tsr_status st = TSR_OK;
 #ifdef TESSERA_HAVE_OPENCL
-  if (tsr_device_is_opencl(device)) return tile_sums_opencl(&device->cl, mesh, plan, origin, out, err);
+  if (tsr_device_is_opencl(device)) {
+    if (shape_of && 4 * mesh->n_triangles * sizeof(double) <= device->cl.max_alloc)
+      st = tile_sums_two_step_opencl(&device->cl, mesh, plan, shape_of, origin, out, err);
+    else
+      st = tile_sums_opencl(&device->cl, mesh, plan, origin, out, err);
+    free(shape_of);
+    return st;
+  }
 #endif
-  tsr_tile_sums_reference(mesh, plan, origin, tsr_device_threads(device), out);
-  return TSR_OK;
+  if (shape_of) terms = tsr_alloc_array(mesh->n_triangles, 4 * sizeof(double));
+  if (terms) {
+    tsr_triangle_terms_reference(mesh, shape_of, origin, threads, terms);
+    tsr_chunk_term_sums_reference(terms, plan, threads, out);
+  } else {
+    tsr_tile_sums_reference(mesh, plan, origin, threads, out);
+  }
+  free(terms), free(shape_of);
+  return st;
 }
 
 /* Counts, degenerate counts and bounding boxes of every tile. Min and max do not depend on the

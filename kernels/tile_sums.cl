@@ -33,3 +33,54 @@ __kernel void tile_sums(__global const double *pos, __global const uint *tri, __
   out[4 * c + 2] = tsr_hsum(sy);
   out[4 * c + 3] = tsr_hsum(sz);
 }
+
+/* The same sums in two steps, for shapes that share no triangle (tiles): the C references are
+ * tsr_triangle_terms_reference() and tsr_chunk_term_sums_reference() in host/tile_sums.c.
+ * Step 1 reads the soup in triangle order, one work-item per triangle, where the one-step
+ * kernel reads a shuffled soup's triangles tile by tile, a cache miss per corner; step 2 then
+ * reads one 32-byte term per triangle.
+ *
+ * terms[4*t + 0] = area of triangle t; terms[4*t + 1..3] = area * (centroid - origin of t's
+ * shape); zeros for a triangle of no shape (shape_of_triangle[t] = 0xffffffff). */
+__kernel void triangle_terms(__global const double *pos, __global const uint *tri, __global const uint *shape_of_triangle,
+                             __global const double *shape_origin, uint n_triangles, __global double *terms) {
+  uint t = (uint)get_global_id(0);
+  if (t >= n_triangles) return;
+  uint s = shape_of_triangle[t];
+  if (s == 0xffffffffu) {
+    terms[4 * t] = terms[4 * t + 1] = terms[4 * t + 2] = terms[4 * t + 3] = 0.0;
+    return;
+  }
+  double3 o = (double3)(shape_origin[3 * s], shape_origin[3 * s + 1], shape_origin[3 * s + 2]);
+  uint i0 = tri[3 * t], i1 = tri[3 * t + 1], i2 = tri[3 * t + 2];
+  double3 A = (double3)(pos[3 * i0], pos[3 * i0 + 1], pos[3 * i0 + 2]) - o;
+  double3 B = (double3)(pos[3 * i1], pos[3 * i1 + 1], pos[3 * i1 + 2]) - o;
+  double3 C = (double3)(pos[3 * i2], pos[3 * i2 + 1], pos[3 * i2 + 2]) - o;
+  double3 n = cross(B - A, C - A);
+  double a = 0.5 * sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
+  double3 m = a * (A + B + C) / 3.0;
+  terms[4 * t] = a;
+  terms[4 * t + 1] = m.x;
+  terms[4 * t + 2] = m.y;
+  terms[4 * t + 3] = m.z;
+}
+
+/* out[4*c + k] = sum of terms[4*t + k] over chunk c's triangles t, in the chunk's order. */
+__kernel void chunk_term_sums(__global const double *terms, __global const uint *items, __global const uint *chunk_first,
+                              __global const uint *chunk_count, uint n_chunks, __global double *out) {
+  uint c = (uint)get_global_id(0);
+  if (c >= n_chunks) return;
+  uint first = chunk_first[c], count = chunk_count[c];
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  for (uint i = 0; i < count; ++i) {
+    __global const double *w = terms + 4 * (size_t)items[first + i];
+    s0 += w[0];
+    s1 += w[1];
+    s2 += w[2];
+    s3 += w[3];
+  }
+  out[4 * c] = s0;
+  out[4 * c + 1] = s1;
+  out[4 * c + 2] = s2;
+  out[4 * c + 3] = s3;
+}

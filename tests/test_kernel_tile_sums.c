@@ -36,7 +36,11 @@ int main(void) {
     for (size_t i = 0; i < 3 * nv; ++i) pos[i] = shift + scale * tsr_rng_range(&rng, -1, 1);
     uint32_t *tri = malloc(3 * nt * sizeof(uint32_t));
     for (size_t i = 0; i < 3 * nt; ++i) tri[i] = (uint32_t)(tsr_rng_next(&rng) % nv);
-    uint32_t *members = malloc(nt * sizeof(uint32_t));
+    /* every third trial, the last shape also takes some triangles of the others: shapes that
+     * share triangles take the one-step kernel, the others the two-step one */
+    int overlap = trial % 3 == 2;
+    size_t extra = overlap ? 1 + tsr_rng_next(&rng) % 50 : 0;
+    uint32_t *members = malloc((nt + extra) * sizeof(uint32_t));
     for (size_t i = 0; i < nt; ++i) members[i] = (uint32_t)i;
     for (size_t i = nt; i > 1; --i) { /* shapes own random triangles */
       size_t j = tsr_rng_next(&rng) % i;
@@ -44,6 +48,8 @@ int main(void) {
       members[i - 1] = members[j];
       members[j] = t;
     }
+    for (size_t i = 0; i < extra; ++i) members[nt + i] = (uint32_t)(tsr_rng_next(&rng) % nt);
+    offsets[n_shapes] += extra;
     uint8_t *degenerate = calloc(nt, 1);
     for (size_t i = 0; i < nt; ++i) degenerate[i] = tsr_rng_uniform(&rng) < 0.05;
     uint32_t chunk = (uint32_t)(1 + tsr_rng_next(&rng) % 100);
@@ -56,6 +62,14 @@ int main(void) {
     tsr_mesh_view mesh = {pos, nv, tri, nt};
     tsr_tile_sums_reference(&mesh, &plan, origin, 1 + trial % 2, ref);
     CHECK(tsr_tile_sums(cl, &mesh, &plan, origin, dev, &e) == TSR_OK, "kernel: %s", e.message);
+    /* the C path (two steps when the shapes are disjoint) adds the same terms in the same
+     * order as the one-step reference: equal bit for bit */
+    double *cpu_out = malloc(4 * plan.n_chunks * sizeof(double) + 8);
+    for (size_t i = 0; i < 4 * plan.n_chunks; ++i) cpu_out[i] = NAN;
+    CHECK(tsr_tile_sums(cpu, &mesh, &plan, origin, cpu_out, &e) == TSR_OK, "cpu: %s", e.message);
+    CHECK(!memcmp(cpu_out, ref, 4 * plan.n_chunks * sizeof(double)), "trial %d (%s shapes): the C path differs from the reference",
+          trial, overlap ? "overlapping" : "disjoint");
+    free(cpu_out);
     size_t bad = 0;
     for (size_t c = 0; c < plan.n_chunks; ++c) {
       /* sums of up to `chunk` terms of size ~ scale^2 (area) and scale^3 (moment) */
