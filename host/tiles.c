@@ -164,67 +164,108 @@ static int edge_entry_cmp(const void *a, const void *b) {
   return (x->tri > y->tri) - (x->tri < y->tri);
 }
 
-/* One pass over the edges of the non-degenerate triangles, each filed under its lower endpoint:
- * entries == NULL counts them into start[lo]; otherwise each takes slot --start[lo]. */
-static void bucket_pass(const uint32_t *corners, const uint8_t *degenerate, size_t nt, int threads, uint32_t *start,
-                        edge_entry *entries) {
-  enum { AHEAD = 16 }; /* triangles ahead whose buckets are prefetched: each is a cache miss */
-  #pragma omp parallel for num_threads(threads) schedule(static)
-  for (size_t t = 0; t < nt; ++t) {
-    if (t + AHEAD < nt)
-      for (int e = 0; e < 3; ++e) __builtin_prefetch(&start[corners[3 * (t + AHEAD) + e]], 1);
-    if (degenerate[t]) continue;
-    for (int e = 0; e < 3; ++e) {
-      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3], lo = a < b ? a : b;
-      if (!entries) {
-        __atomic_fetch_add(&start[lo], 1, __ATOMIC_RELAXED);
-      } else {
-        uint32_t slot = __atomic_sub_fetch(&start[lo], 1, __ATOMIC_RELAXED);
-        entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
-      }
-    }
+/* Joins the pairs of triangles of one vertex's edge list that share the other endpoint. */
+static void join_vertex_edges(edge_entry *L, size_t k, uint32_t *parent) {
+  if (k < 2) return;
+  if (k <= 24) { /* the usual vertex: compare all pairs in cache */
+    for (size_t i = 0; i < k; ++i)
+      for (size_t j = i + 1; j < k; ++j)
+        if (L[i].hi == L[j].hi) cuf_union(parent, L[i].tri, L[j].tri);
+  } else { /* a fan apex or a vertex shared by many tiles: sort its list, join equal runs */
+    qsort(L, k, sizeof *L, edge_entry_cmp);
+    for (size_t i = 1; i < k; ++i)
+      if (L[i].hi == L[i - 1].hi) cuf_union(parent, L[i - 1].tri, L[i].tri);
   }
 }
 
 /* Joins the non-degenerate triangles that share an edge. Every edge is filed under its lower
- * endpoint, so each bucket holds all the triangles of all the edges starting there and is read
- * from one contiguous stretch of memory: in a shuffled soup the triangles around a vertex sit
- * far apart, and walking their corners one by one was a cache miss per look (the walk cost
- * 10 s on 12.7 M triangles). Buckets are filled in any order; union-find links larger roots
- * under smaller ones, so the partition does not depend on that order or the thread count. */
+ * endpoint, so that all the triangles of all the edges at a vertex can be compared in cache:
+ * in a shuffled soup the triangles around a vertex sit far apart, and walking their corners
+ * one by one was a cache miss per look (10 s on 12.7 M triangles). The edges are filed in two
+ * steps, each reading or writing memory in order: first into buckets of VERTEX_SPAN
+ * consecutive vertices (a few thousand sequential output streams), then each bucket, which
+ * fits the cache, by vertex (a counting sort). Union-find links larger roots under smaller
+ * ones, so the partition depends neither on the order of the unions nor on the thread count. */
 static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenerate, size_t nt, size_t n_welded,
                                 int threads, uint32_t *parent) {
-  /* 32-bit bucket offsets (3 nt < 2^32, checked by the caller): half the memory of the
-   * randomly updated array, which then mostly stays in the last-level cache */
-  uint32_t *start = tsr_calloc_array(n_welded + 1, sizeof(uint32_t));
-  if (!start) return -1;
-  bucket_pass(corners, degenerate, nt, threads, start, NULL); /* count */
-  for (size_t v = 1; v < n_welded; ++v) start[v] += start[v - 1]; /* start[v]: end of bucket v */
-  size_t total = n_welded ? start[n_welded - 1] : 0;
-  start[n_welded] = (uint32_t)total;
-  edge_entry *entries = tsr_alloc_array(total + 1, sizeof *entries);
-  if (!entries) {
-    free(start);
+  enum { SPAN_BITS = 11, VERTEX_SPAN = 1 << SPAN_BITS };
+  const size_t nb = (n_welded + VERTEX_SPAN - 1) / VERTEX_SPAN;
+  const int slices = threads;
+  uint32_t *offset = tsr_calloc_array((size_t)slices * nb + 1, sizeof(uint32_t)); /* [slice][bucket] */
+  uint32_t *start = tsr_alloc_array(nb + 1, sizeof(uint32_t));
+  if (!offset || !start) {
+    free(offset), free(start);
     return -1;
   }
-  bucket_pass(corners, degenerate, nt, threads, start, entries); /* fill; start[v] ends at bucket v's start */
-  #pragma omp parallel for num_threads(threads) schedule(dynamic, 8192)
-  for (size_t v = 0; v < n_welded; ++v) {
-    edge_entry *L = entries + start[v];
-    size_t k = start[v + 1] - start[v];
-    if (k < 2) continue;
-    if (k <= 24) { /* the usual vertex: compare all pairs in cache */
-      for (size_t i = 0; i < k; ++i)
-        for (size_t j = i + 1; j < k; ++j)
-          if (L[i].hi == L[j].hi) cuf_union(parent, L[i].tri, L[j].tri);
-    } else { /* a fan apex or a vertex shared by many tiles: sort its bucket, join equal runs */
-      qsort(L, k, sizeof *L, edge_entry_cmp);
-      for (size_t i = 1; i < k; ++i)
-        if (L[i].hi == L[i - 1].hi) cuf_union(parent, L[i - 1].tri, L[i].tri);
+  #pragma omp parallel for num_threads(threads) schedule(static, 1)
+  for (int s = 0; s < slices; ++s) {
+    uint32_t *count = offset + (size_t)s * nb;
+    for (size_t t = nt * (size_t)s / (size_t)slices; t < nt * (size_t)(s + 1) / (size_t)slices; ++t) {
+      if (degenerate[t]) continue;
+      const uint32_t *c = corners + 3 * t;
+      for (int e = 0; e < 3; ++e) {
+        uint32_t a = c[e], b = c[(e + 1) % 3];
+        count[(a < b ? a : b) >> SPAN_BITS]++;
+      }
     }
   }
-  free(entries), free(start);
-  return 0;
+  uint32_t total = 0; /* at most 3 nt < 2^32 (checked by the caller) */
+  for (size_t b = 0; b < nb; ++b) {
+    start[b] = total;
+    for (int s = 0; s < slices; ++s) {
+      uint32_t c = offset[(size_t)s * nb + b];
+      offset[(size_t)s * nb + b] = total;
+      total += c;
+    }
+  }
+  start[nb] = total;
+  edge_entry *entries = tsr_alloc_array((size_t)total + 1, sizeof *entries);
+  uint16_t *low = tsr_alloc_array((size_t)total + 1, sizeof *low); /* lower endpoint within its bucket */
+  int oom = !entries || !low;
+  if (!oom) {
+    #pragma omp parallel for num_threads(threads) schedule(static, 1)
+    for (int s = 0; s < slices; ++s) {
+      uint32_t *at = offset + (size_t)s * nb;
+      for (size_t t = nt * (size_t)s / (size_t)slices; t < nt * (size_t)(s + 1) / (size_t)slices; ++t) {
+        if (degenerate[t]) continue;
+        const uint32_t *c = corners + 3 * t;
+        for (int e = 0; e < 3; ++e) {
+          uint32_t a = c[e], b = c[(e + 1) % 3], lo = a < b ? a : b;
+          uint32_t slot = at[lo >> SPAN_BITS]++;
+          entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
+          low[slot] = (uint16_t)(lo & (VERTEX_SPAN - 1));
+        }
+      }
+    }
+    #pragma omp parallel num_threads(threads) reduction(| : oom)
+    {
+      edge_entry *sorted = NULL;
+      size_t cap = 0;
+      uint32_t first[VERTEX_SPAN + 1];
+      #pragma omp for schedule(dynamic, 4)
+      for (size_t b = 0; b < nb; ++b) {
+        size_t m = start[b + 1] - start[b];
+        if (m < 2 || oom) continue;
+        if (tsr_grow((void **)&sorted, &cap, m, sizeof *sorted)) {
+          oom = 1;
+          continue;
+        }
+        const edge_entry *E = entries + start[b];
+        const uint16_t *W = low + start[b];
+        memset(first, 0, sizeof first);
+        for (size_t i = 0; i < m; ++i) first[W[i] + 1]++;
+        for (size_t v = 0; v < VERTEX_SPAN; ++v) first[v + 1] += first[v];
+        for (size_t i = 0; i < m; ++i) sorted[first[W[i]]++] = E[i]; /* first[v] ends at v's end */
+        for (size_t v = 0, from = 0; v < VERTEX_SPAN; ++v) {
+          join_vertex_edges(sorted + from, first[v] - from, parent);
+          from = first[v];
+        }
+      }
+      free(sorted);
+    }
+  }
+  free(entries), free(low), free(offset), free(start);
+  return oom ? -1 : 0;
 }
 
 tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options, tsr_tiles *tiles,
@@ -257,22 +298,26 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
   tiles->n_triangles = nt;
 
   tiles->weld_of_vertex = tsr_alloc_array(soup->n_vertices, sizeof(uint32_t));
-  tiles->degenerate = tsr_alloc_array(nt, sizeof(uint8_t));
-  uint32_t *corners = tsr_alloc_array(3 * nt, sizeof(uint32_t));
-  if (!tiles->weld_of_vertex || !tiles->degenerate || !corners) {
-    free(corners);
+  if (!tiles->weld_of_vertex) {
     tsr_tiles_free(tiles);
     return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
   }
   tsr_status st = tsr_weld_vertices(soup->positions, soup->n_vertices, tol, threads, tiles->weld_of_vertex,
                                     &tiles->n_welded_vertices, err);
   if (st) {
-    free(corners);
     tsr_tiles_free(tiles);
     return st;
   }
   double t1 = tsr_now();
   tiles->time_weld_s = t1 - t0;
+  /* allocated after the weld, whose scratch is the largest of the run (peak memory) */
+  tiles->degenerate = tsr_alloc_array(nt, sizeof(uint8_t));
+  uint32_t *corners = tsr_alloc_array(3 * nt, sizeof(uint32_t));
+  if (!tiles->degenerate || !corners) {
+    free(corners);
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+  }
 
   size_t n_rep = 0, n_zero = 0;
   #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : n_rep, n_zero)

@@ -8,11 +8,13 @@
  *    size c >= 32h (larger when the scene spans more than 2^20 cells per axis), sorted by
  *    cell. The cells that the box [p-h, p+h] touches (1 to 8 of them) are searched for points
  *    within h; such pairs are joined by union-find. The point's own cell is the run of
- *    points around it in cell order; only the others are looked up in a hash table of cells,
- *    which with c = 32h is needed for a sixth of the points (the box stays inside its own
- *    cell with probability (1 - 2h/c)^3 = 0.82), where c = 8h needed it for about two cells
- *    per point: each look-up is a cache miss. Components are the transitive
- *    closure of "closer than h", which does not depend on the order pairs are found in. */
+ *    points around it in cell order; only the others are looked up (by bisection in the
+ *    sorted points), which with c = 32h is needed for a sixth of the points (the box stays
+ *    inside its own cell with probability (1 - 2h/c)^3 = 0.82), where c = 8h needed a hashed
+ *    look-up, a cache miss, for about two cells per point. Components are the transitive
+ *    closure of "closer than h", which does not depend on the order pairs are found in.
+ * 3. Ids in order of each group's first vertex, read through a rank bitmap of the
+ *    representatives (n/8 bytes, in cache) rather than an n-entry table. */
 #include <math.h>
 #include <omp.h>
 #include <string.h>
@@ -199,6 +201,128 @@ typedef struct {
   uint32_t a, b;
 } id_pair;
 
+/* Rank of the representatives: bit v of is_rep is set when v is its group's first vertex,
+ * and base[w] counts the bits set in the words before w, so a representative's number
+ * (its uid, in vertex order) is two look-ups into arrays of n/8 and n/16 bytes that stay in
+ * the cache, where an n-entry table of uids did not. */
+typedef struct {
+  uint64_t *is_rep;
+  uint32_t *base;
+} rep_rank;
+
+static inline uint32_t rank_of(const rep_rank *r, uint32_t v) {
+  uint64_t below = r->is_rep[v >> 6] & ((UINT64_C(1) << (v & 63)) - 1);
+  return r->base[v >> 6] + (uint32_t)__builtin_popcountll(below);
+}
+
+/* First index in pts (sorted by key) whose key is >= key. */
+static size_t lower_bound_key(const keyed_point *pts, size_t n, uint64_t key) {
+  size_t lo = 0, hi = n;
+  while (lo < hi) {
+    size_t mid = lo + (hi - lo) / 2;
+    if (pts[mid].key < key)
+      lo = mid + 1;
+    else
+      hi = mid;
+  }
+  return lo;
+}
+
+/* Joins (union-find over uids) the distinct positions closer than tol; see the file comment. */
+static int join_close_positions(const double *pos, const uint32_t *rep_of_uid, size_t nu, double tol, int threads,
+                                uint32_t *parent) {
+  double mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t u = 0; u < nu; ++u)
+    for (int k = 0; k < 3; ++k) {
+      double x = pos[3 * (size_t)rep_of_uid[u] + k];
+      if (x < mn[k]) mn[k] = x;
+      if (x > mx[k]) mx[k] = x;
+    }
+  double extent = fmax(mx[0] - mn[0], fmax(mx[1] - mn[1], mx[2] - mn[2]));
+  double cell = fmax(32.0 * tol, extent / (double)(1 << 20));
+  /* cells per axis need `axis_bits` bits (at most 21: 2^20 cells across the extent) */
+  int axis_bits = 1;
+  while (axis_bits < 21 && (double)(1u << axis_bits) <= extent / cell + 1) ++axis_bits;
+  const uint64_t max_cell = (1u << axis_bits) - 1;
+  keyed_point *pts = tsr_alloc_array(nu, sizeof *pts);
+  if (!pts) return -1;
+  #pragma omp parallel for num_threads(threads) schedule(static)
+  for (size_t u = 0; u < nu; ++u) {
+    const double *p = pos + 3 * (size_t)rep_of_uid[u];
+    uint64_t c[3];
+    for (int k = 0; k < 3; ++k) {
+      double f = floor((p[k] - mn[k]) / cell);
+      c[k] = f < 0 ? 0 : (f > (double)max_cell ? max_cell : (uint64_t)f);
+    }
+    pts[u].key = (c[0] << (2 * axis_bits)) | (c[1] << axis_bits) | c[2];
+    pts[u].id = (uint32_t)u;
+  }
+  if (radix_sort(pts, nu, 3 * axis_bits)) {
+    free(pts);
+    return -1;
+  }
+  /* positions in cell order: the search then reads each cell's points from one stretch */
+  double *spos = tsr_alloc_array(3 * nu, sizeof(double));
+  id_pair **pairs = calloc((size_t)threads, sizeof *pairs);
+  size_t *npairs = calloc((size_t)threads, sizeof *npairs), *cpairs = calloc((size_t)threads, sizeof *cpairs);
+  int oom = !spos || !pairs || !npairs || !cpairs;
+  if (!oom) {
+    #pragma omp parallel for num_threads(threads) schedule(static)
+    for (size_t i = 0; i < nu; ++i) memcpy(spos + 3 * i, pos + 3 * (size_t)rep_of_uid[pts[i].id], 3 * sizeof(double));
+    const double tol2 = tol * tol;
+    #pragma omp parallel num_threads(threads)
+    {
+      int me = omp_get_thread_num();
+      size_t run_start = 0, run_end = 0; /* the points of pts[i]'s own cell: [run_start, run_end) */
+      #pragma omp for schedule(static)
+      for (size_t i = 0; i < nu; ++i) {
+        uint32_t pu = pts[i].id;
+        const uint64_t own = pts[i].key;
+        if (i >= run_end || i < run_start) {
+          run_start = run_end = i;
+          while (run_start > 0 && pts[run_start - 1].key == own) --run_start;
+          while (run_end < nu && pts[run_end].key == own) ++run_end;
+        }
+        const double *p = spos + 3 * i;
+        uint64_t lo[3], hi[3];
+        for (int k = 0; k < 3; ++k) {
+          double a = floor((p[k] - tol - mn[k]) / cell), b = floor((p[k] + tol - mn[k]) / cell);
+          lo[k] = a < 0 ? 0 : (a > (double)max_cell ? max_cell : (uint64_t)a);
+          hi[k] = b < 0 ? 0 : (b > (double)max_cell ? max_cell : (uint64_t)b);
+        }
+        for (uint64_t cx = lo[0]; cx <= hi[0]; ++cx)
+          for (uint64_t cy = lo[1]; cy <= hi[1]; ++cy)
+            for (uint64_t cz = lo[2]; cz <= hi[2]; ++cz) {
+              uint64_t key = (cx << (2 * axis_bits)) | (cy << axis_bits) | cz;
+              /* a neighbour cell (a sixth of the points need one): found by bisection in
+               * the sorted points, whose upper levels stay in the cache */
+              size_t first = key == own ? run_start : lower_bound_key(pts, nu, key);
+              for (size_t j = first; j < nu && pts[j].key == key; ++j) {
+                uint32_t qu = pts[j].id;
+                if (qu <= pu) continue; /* each unordered pair once */
+                const double *q = spos + 3 * j;
+                double d2 = tsr_sq(p[0] - q[0]) + tsr_sq(p[1] - q[1]) + tsr_sq(p[2] - q[2]);
+                if (d2 <= tol2) {
+                  if (tsr_grow((void **)&pairs[me], &cpairs[me], npairs[me] + 1, sizeof(id_pair))) {
+                    #pragma omp atomic write
+                    oom = 1;
+                  } else {
+                    pairs[me][npairs[me]++] = (id_pair){pu, qu};
+                  }
+                }
+              }
+            }
+      }
+    }
+    for (int t = 0; t < threads && !oom; ++t)
+      for (size_t i = 0; i < npairs[t]; ++i) tsr_uf_union(parent, pairs[t][i].a, pairs[t][i].b);
+  }
+  if (pairs)
+    for (int t = 0; t < threads; ++t) free(pairs[t]);
+  free(pairs), free(npairs), free(cpairs), free(pts), free(spos);
+  return oom ? -1 : 0;
+}
+
 tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int threads, uint32_t *weld_of_vertex,
                              size_t *n_welded, tsr_error *err) {
   threads = tsr_threads(threads);
@@ -208,186 +332,49 @@ tsr_status tsr_weld_vertices(const double *pos, size_t n, double tol, int thread
   uint32_t *exact_rep = weld_of_vertex; /* reused as scratch, overwritten at the end */
   if (merge_exact(pos, n, threads, exact_rep)) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
 
-  /* Unique positions, numbered in vertex order. */
-  uint32_t *uid_of_vertex = tsr_alloc_array(n, sizeof(uint32_t));
-  enum { UID_CHUNKS = 256 };
-  size_t chunk_base[UID_CHUNKS + 1] = {0};
-  const size_t chunk_len = (n + UID_CHUNKS - 1) / UID_CHUNKS;
-  if (!uid_of_vertex) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-  /* uids (distinct positions) in vertex order, in parallel: count each chunk's first
-   * occurrences, then number them from the chunk's offset */
+  /* Distinct positions (uids), numbered in vertex order of their representatives. */
+  const size_t words = (n + 63) / 64;
+  rep_rank rank = {tsr_alloc_array(words, sizeof(uint64_t)), tsr_alloc_array(words + 1, sizeof(uint32_t))};
+  uint32_t *parent = NULL, *rep_of_uid = NULL, *label = NULL;
+  int oom = !rank.is_rep || !rank.base;
+  size_t nu = 0, next = 0;
+  if (oom) goto done;
   #pragma omp parallel for num_threads(threads) schedule(static)
-  for (size_t c = 0; c < UID_CHUNKS; ++c) {
-    size_t count = 0;
-    for (size_t v = c * chunk_len; v < n && v < (c + 1) * chunk_len; ++v) count += exact_rep[v] == v;
-    chunk_base[c + 1] = count;
+  for (size_t w = 0; w < words; ++w) {
+    uint64_t bits = 0;
+    for (size_t v = 64 * w; v < n && v < 64 * w + 64; ++v) bits |= (uint64_t)(exact_rep[v] == v) << (v & 63);
+    rank.is_rep[w] = bits;
   }
-  for (size_t c = 0; c < UID_CHUNKS; ++c) chunk_base[c + 1] += chunk_base[c];
-  size_t nu = chunk_base[UID_CHUNKS];
-  uint32_t *parent = tsr_alloc_array(nu, sizeof(uint32_t));
-  uint32_t *rep_of_uid = tsr_alloc_array(nu, sizeof(uint32_t));
-  if (!parent || !rep_of_uid) {
-    free(uid_of_vertex), free(parent), free(rep_of_uid);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
+  for (size_t w = 0; w < words; ++w) {
+    rank.base[w] = (uint32_t)nu;
+    nu += (size_t)__builtin_popcountll(rank.is_rep[w]);
   }
+  rank.base[words] = (uint32_t)nu;
+  parent = tsr_alloc_array(nu, sizeof(uint32_t));
+  rep_of_uid = tsr_alloc_array(nu, sizeof(uint32_t));
+  if ((oom = !parent || !rep_of_uid)) goto done;
   #pragma omp parallel for num_threads(threads) schedule(static)
-  for (size_t c = 0; c < UID_CHUNKS; ++c) {
-    size_t u = chunk_base[c];
-    for (size_t v = c * chunk_len; v < n && v < (c + 1) * chunk_len; ++v)
-      if (exact_rep[v] == v) rep_of_uid[u++] = (uint32_t)v;
+  for (size_t w = 0; w < words; ++w) {
+    uint32_t u = rank.base[w];
+    for (uint64_t bits = rank.is_rep[w]; bits; bits &= bits - 1) rep_of_uid[u++] = (uint32_t)(64 * w + (size_t)__builtin_ctzll(bits));
   }
   for (size_t u = 0; u < nu; ++u) parent[u] = (uint32_t)u;
-
-  if (tol > 0 && nu > 1) {
-    double mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (size_t u = 0; u < nu; ++u)
-      for (int k = 0; k < 3; ++k) {
-        double x = pos[3 * (size_t)rep_of_uid[u] + k];
-        if (x < mn[k]) mn[k] = x;
-        if (x > mx[k]) mx[k] = x;
-      }
-    double extent = fmax(mx[0] - mn[0], fmax(mx[1] - mn[1], mx[2] - mn[2]));
-    double cell = fmax(32.0 * tol, extent / (double)(1 << 20));
-    /* cells per axis need `axis_bits` bits (at most 21: 2^20 cells across the extent) */
-    int axis_bits = 1;
-    while (axis_bits < 21 && (double)(1u << axis_bits) <= extent / cell + 1) ++axis_bits;
-    const uint64_t max_cell = (1u << axis_bits) - 1;
-    keyed_point *pts = tsr_alloc_array(nu, sizeof *pts);
-    if (!pts) {
-      free(uid_of_vertex), free(parent), free(rep_of_uid);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-    }
-    #pragma omp parallel for num_threads(threads) schedule(static)
-    for (size_t u = 0; u < nu; ++u) {
-      const double *p = pos + 3 * (size_t)rep_of_uid[u];
-      uint64_t c[3];
-      for (int k = 0; k < 3; ++k) {
-        double f = floor((p[k] - mn[k]) / cell);
-        c[k] = f < 0 ? 0 : (f > (double)max_cell ? max_cell : (uint64_t)f);
-      }
-      pts[u].key = (c[0] << (2 * axis_bits)) | (c[1] << axis_bits) | c[2];
-      pts[u].id = (uint32_t)u;
-    }
-    if (radix_sort(pts, nu, 3 * axis_bits)) {
-      free(pts), free(uid_of_vertex), free(parent), free(rep_of_uid);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-    }
-    /* cell key -> first index in pts (open addressing; keys are never ~0) */
-    size_t cap = 16;
-    while (cap < 2 * nu) cap <<= 1;
-    uint64_t *cell_keys = tsr_alloc_array(cap, sizeof(uint64_t));
-    uint32_t *cell_start = tsr_alloc_array(cap, sizeof(uint32_t));
-    if (!cell_keys || !cell_start) {
-      free(cell_keys), free(cell_start), free(pts), free(uid_of_vertex), free(parent), free(rep_of_uid);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-    }
-    memset(cell_keys, 0xff, cap * sizeof(uint64_t));
-    /* each cell is inserted once, by whoever meets its first point: claim a slot by CAS */
-    #pragma omp parallel for num_threads(threads) schedule(static)
-    for (size_t i = 0; i < nu; ++i) {
-      if (i > 0 && pts[i].key == pts[i - 1].key) continue;
-      size_t s = (size_t)mix64(pts[i].key) & (cap - 1);
-      for (;;) {
-        uint64_t expected = UINT64_MAX;
-        if (__atomic_compare_exchange_n(&cell_keys[s], &expected, pts[i].key, 0, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) break;
-        s = (s + 1) & (cap - 1);
-      }
-      cell_start[s] = (uint32_t)i; /* read only after the parallel region */
-    }
-    /* positions in cell order: the search then reads each cell's points from one stretch */
-    double *spos = tsr_alloc_array(3 * nu, sizeof(double));
-    if (!spos) {
-      free(cell_keys), free(cell_start), free(pts), free(uid_of_vertex), free(parent), free(rep_of_uid);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-    }
-    #pragma omp parallel for num_threads(threads) schedule(static)
-    for (size_t i = 0; i < nu; ++i) memcpy(spos + 3 * i, pos + 3 * (size_t)rep_of_uid[pts[i].id], 3 * sizeof(double));
-    const double tol2 = tol * tol;
-    id_pair **pairs = calloc((size_t)threads, sizeof *pairs);
-    size_t *npairs = calloc((size_t)threads, sizeof *npairs), *cpairs = calloc((size_t)threads, sizeof *cpairs);
-    int oom = !pairs || !npairs || !cpairs;
-    if (!oom) {
-      #pragma omp parallel num_threads(threads)
-      {
-        int me = omp_get_thread_num();
-        size_t run_start = 0, run_end = 0; /* the points of pts[i]'s own cell: [run_start, run_end) */
-        #pragma omp for schedule(static)
-        for (size_t i = 0; i < nu; ++i) {
-          uint32_t pu = pts[i].id;
-          const uint64_t own = pts[i].key;
-          if (i >= run_end || i < run_start) {
-            run_start = run_end = i;
-            while (run_start > 0 && pts[run_start - 1].key == own) --run_start;
-            while (run_end < nu && pts[run_end].key == own) ++run_end;
-          }
-          const double *p = spos + 3 * i;
-          uint64_t lo[3], hi[3];
-          for (int k = 0; k < 3; ++k) {
-            double a = floor((p[k] - tol - mn[k]) / cell), b = floor((p[k] + tol - mn[k]) / cell);
-            lo[k] = a < 0 ? 0 : (a > (double)max_cell ? max_cell : (uint64_t)a);
-            hi[k] = b < 0 ? 0 : (b > (double)max_cell ? max_cell : (uint64_t)b);
-          }
-          for (uint64_t cx = lo[0]; cx <= hi[0]; ++cx)
-            for (uint64_t cy = lo[1]; cy <= hi[1]; ++cy)
-              for (uint64_t cz = lo[2]; cz <= hi[2]; ++cz) {
-                uint64_t key = (cx << (2 * axis_bits)) | (cy << axis_bits) | cz;
-                size_t first = run_start;
-                if (key != own) { /* a neighbour cell: look it up */
-                  size_t s = (size_t)mix64(key) & (cap - 1);
-                  while (cell_keys[s] != UINT64_MAX && cell_keys[s] != key) s = (s + 1) & (cap - 1);
-                  if (cell_keys[s] == UINT64_MAX) continue;
-                  first = cell_start[s];
-                }
-                for (size_t j = first; j < nu && pts[j].key == key; ++j) {
-                  uint32_t qu = pts[j].id;
-                  if (qu <= pu) continue; /* each unordered pair once */
-                  const double *q = spos + 3 * j;
-                  double d2 = tsr_sq(p[0] - q[0]) + tsr_sq(p[1] - q[1]) + tsr_sq(p[2] - q[2]);
-                  if (d2 <= tol2) {
-                    if (tsr_grow((void **)&pairs[me], &cpairs[me], npairs[me] + 1, sizeof(id_pair))) {
-                      #pragma omp atomic write
-                      oom = 1;
-                    } else {
-                      pairs[me][npairs[me]++] = (id_pair){pu, qu};
-                    }
-                  }
-                }
-              }
-        }
-      }
-      for (int t = 0; t < threads && !oom; ++t)
-        for (size_t i = 0; i < npairs[t]; ++i) tsr_uf_union(parent, pairs[t][i].a, pairs[t][i].b);
-    }
-    if (pairs)
-      for (int t = 0; t < threads; ++t) free(pairs[t]);
-    free(pairs), free(npairs), free(cpairs), free(cell_keys), free(cell_start), free(pts), free(spos);
-    if (oom) {
-      free(uid_of_vertex), free(parent), free(rep_of_uid);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-    }
-  }
+  if (tol > 0 && nu > 1 && (oom = join_close_positions(pos, rep_of_uid, nu, tol, threads, parent) != 0)) goto done;
 
   /* Final ids in order of each group's first vertex. Roots are the smallest uid of a group
    * and uids follow vertex order, so numbering the roots in uid order numbers the groups by
-   * their first vertex. Each vertex then reads its label through its exact representative:
-   * one gather over the vertices (the uid of a repeat is never stored). */
-  uint32_t *label = tsr_alloc_array(nu, sizeof(uint32_t));
-  if (!label) {
-    free(uid_of_vertex), free(parent), free(rep_of_uid);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding");
-  }
-  size_t next = 0;
+   * their first vertex. Each vertex then reads its label through its representative's rank. */
+  free(rep_of_uid), rep_of_uid = NULL;
+  label = tsr_alloc_array(nu, sizeof(uint32_t));
+  if ((oom = !label)) goto done;
   for (size_t u = 0; u < nu; ++u) {
     uint32_t r = tsr_uf_find(parent, (uint32_t)u);
     label[u] = r == u ? (uint32_t)next++ : label[r]; /* r < u: labelled already */
   }
-  uint32_t *label_of_rep = uid_of_vertex; /* only representatives' entries are written and read */
   #pragma omp parallel for num_threads(threads) schedule(static)
-  for (size_t u = 0; u < nu; ++u) label_of_rep[rep_of_uid[u]] = label[u];
-  #pragma omp parallel for num_threads(threads) schedule(static)
-  for (size_t v = 0; v < n; ++v) weld_of_vertex[v] = label_of_rep[exact_rep[v]]; /* same array: read, then overwritten */
-  free(label);
+  for (size_t v = 0; v < n; ++v) weld_of_vertex[v] = label[rank_of(&rank, exact_rep[v])]; /* same array: read, then overwritten */
   *n_welded = next;
-  free(uid_of_vertex), free(parent), free(rep_of_uid);
-  return TSR_OK;
+done:
+  free(rank.is_rep), free(rank.base), free(parent), free(rep_of_uid), free(label);
+  return oom ? tsr_error_set(err, TSR_ERR_MEMORY, "out of memory while welding") : TSR_OK;
 }

@@ -191,6 +191,45 @@ static void test_weld_against_brute_force(tsr_rng *rng) {
   }
 }
 
+/* Exact merging at a size where the vertices are partitioned into hundreds of buckets
+ * processed in two rounds (more than 2 M vertices): copies of a pool of distinct points
+ * (x = the pool index), spread at random, some with -0.0 for +0.0, must get the ids of
+ * their pool points in order of first appearance, with no tolerance and with a tolerance far
+ * below the points' spacing. */
+static void test_exact_merge_large(tsr_rng *rng) {
+  size_t n = 2200000 + tsr_rng_next(rng) % 100000, pool = n / 4;
+  double *p = malloc(3 * n * sizeof(double));
+  uint32_t *of = malloc(n * sizeof(uint32_t)), *expect = malloc(n * sizeof(uint32_t)), *id = malloc(pool * sizeof(uint32_t));
+  uint32_t *w = malloc(n * sizeof(uint32_t));
+  for (size_t i = 0; i < n; ++i) {
+    size_t k = tsr_rng_next(rng) % pool;
+    of[i] = (uint32_t)k;
+    uint64_t h = (uint64_t)k * 0x9e3779b97f4a7c15ull;
+    p[3 * i] = (double)k;
+    p[3 * i + 1] = (h >> 40) % 3 == 0 ? 0.0 : (double)(h >> 11) * 0x1p-53;
+    p[3 * i + 2] = (double)((h >> 20) % 1000) / 7.0;
+    if (p[3 * i + 1] == 0.0 && tsr_rng_uniform(rng) < 0.5) p[3 * i + 1] = -0.0;
+  }
+  memset(id, 0xff, pool * sizeof(uint32_t));
+  uint32_t next = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (id[of[i]] == UINT32_MAX) id[of[i]] = next++;
+    expect[i] = id[of[i]];
+  }
+  for (int pass = 0; pass < 3; ++pass) {
+    int threads = pass == 0 ? 1 : 2;
+    double tol = pass == 2 ? 1e-9 : 0.0;
+    size_t nw = 0;
+    tsr_error e;
+    CHECK(tsr_weld_vertices(p, n, tol, threads, w, &nw, &e) == TSR_OK, "weld: %s", e.message);
+    size_t wrong = 0;
+    for (size_t i = 0; i < n; ++i) wrong += w[i] != expect[i];
+    CHECK(nw == next && wrong == 0, "exact merge of %zu vertices (threads %d, tolerance %g): %zu ids (expected %u), %zu vertices wrong",
+          n, threads, tol, nw, next, wrong);
+  }
+  free(p), free(of), free(expect), free(id), free(w);
+}
+
 static void test_degenerate(void) {
   builder b = {0};
   uint32_t v0 = add_vertex(&b, 0, 0, 0), v1 = add_vertex(&b, 1, 0, 0), v2 = add_vertex(&b, 0, 1, 0);
@@ -385,14 +424,96 @@ static void test_refined_slivers(tsr_rng *rng) {
   tsr_gen_mesh_free(&m);
 }
 
+/* Edge connectivity against an independent reference (every edge of every triangle sorted
+ * globally, equal edges joined) on random indexed meshes with tens of thousands of vertices
+ * (so edges are filed in many vertex buckets), triangles that share only a vertex (must stay
+ * apart), and fan apexes of 30-300 triangles. */
+typedef struct {
+  uint32_t lo, hi, tri;
+} ref_edge;
+static int ref_edge_cmp(const void *a, const void *b) {
+  const ref_edge *x = a, *y = b;
+  if (x->lo != y->lo) return x->lo < y->lo ? -1 : 1;
+  if (x->hi != y->hi) return x->hi < y->hi ? -1 : 1;
+  return (x->tri > y->tri) - (x->tri < y->tri);
+}
+static uint32_t ref_find(uint32_t *p, uint32_t x) {
+  while (p[x] != x) x = p[x] = p[p[x]];
+  return x;
+}
+
+static void test_connectivity_against_reference(tsr_rng *rng) {
+  for (int trial = 0; trial < 4; ++trial) {
+    builder b = {0};
+    size_t nv = 5000 + tsr_rng_next(rng) % 40000, nt = nv / 2 + tsr_rng_next(rng) % nv;
+    for (size_t v = 0; v < nv; ++v) /* distinct positions: welding changes nothing */
+      add_vertex(&b, tsr_rng_range(rng, -1, 1), tsr_rng_range(rng, -1, 1), tsr_rng_range(rng, -1, 1));
+    for (size_t t = 0; t < nt; ++t) {
+      uint32_t a, c, d;
+      if (tsr_rng_uniform(rng) < 0.01) { /* around a fan apex */
+        a = (uint32_t)(tsr_rng_next(rng) % 8);
+      } else {
+        a = (uint32_t)(tsr_rng_next(rng) % nv);
+      }
+      do { /* near neighbours in index order, so that edges repeat often, or one of 64 hubs
+            * spread over the index range (far-apart endpoints, repeated too) */
+        c = (uint32_t)((a + 1 + tsr_rng_next(rng) % 6) % nv);
+        d = tsr_rng_uniform(rng) < 0.3 ? (uint32_t)(tsr_rng_next(rng) % 64 * (nv / 64))
+                                       : (uint32_t)((a + nv - 1 - tsr_rng_next(rng) % 6) % nv);
+      } while (c == a || d == a || c == d);
+      if (tsr_rng_uniform(rng) < 0.5) add_triangle(&b, a, c, d);
+      else add_triangle(&b, d, c, a);
+    }
+    tsr_soup *s = &b.soup;
+    ref_edge *E = malloc(3 * nt * sizeof *E);
+    uint32_t *p = malloc(nt * sizeof *p);
+    for (size_t t = 0; t < nt; ++t) {
+      p[t] = (uint32_t)t;
+      for (int e = 0; e < 3; ++e) {
+        uint32_t u = s->triangles[3 * t + e], w = s->triangles[3 * t + (e + 1) % 3];
+        E[3 * t + e] = (ref_edge){u < w ? u : w, u < w ? w : u, (uint32_t)t};
+      }
+    }
+    qsort(E, 3 * nt, sizeof *E, ref_edge_cmp);
+    for (size_t i = 1; i < 3 * nt; ++i)
+      if (E[i].lo == E[i - 1].lo && E[i].hi == E[i - 1].hi) {
+        uint32_t x = ref_find(p, E[i].tri), y = ref_find(p, E[i - 1].tri);
+        if (x != y) p[x > y ? x : y] = x < y ? x : y;
+      }
+    for (int threads = 1; threads <= 2; ++threads) {
+      tsr_weld_options o = {.exact = 1, .threads = threads};
+      tsr_tiles t;
+      tsr_error e;
+      CHECK(tsr_tiles_build(s, &o, &t, &e) == TSR_OK, "tiles: %s", e.message);
+      size_t wrong = 0;
+      for (size_t i = 0; i < nt && !wrong; ++i)
+        for (size_t j = i + 1; j < nt && j < i + 50; ++j) /* every triangle against its index neighbours and roots */
+          if ((t.tile_of_triangle[i] == t.tile_of_triangle[j]) != (ref_find(p, (uint32_t)i) == ref_find(p, (uint32_t)j))) ++wrong;
+      size_t roots = 0;
+      for (size_t i = 0; i < nt; ++i) {
+        roots += ref_find(p, (uint32_t)i) == i;
+        if (t.tile_of_triangle[i] != t.tile_of_triangle[ref_find(p, (uint32_t)i)]) ++wrong;
+      }
+      CHECK(wrong == 0 && roots == t.n_tiles, "trial %d threads %d (%zu vertices, %zu triangles): %zu tiles, reference %zu, %zu disagreements",
+            trial, threads, nv, nt, t.n_tiles, roots, wrong);
+      if (threads == 2) printf("connectivity trial %d: %zu vertices, %zu triangles, %zu tiles\n", trial, nv, nt, t.n_tiles);
+      tsr_tiles_free(&t);
+    }
+    free(E), free(p);
+    tsr_soup_free(s);
+  }
+}
+
 int main(void) {
   tsr_rng rng;
   tsr_rng_seed(&rng, tsr_test_seed());
   test_shared_edge_and_vertex();
   test_tolerance();
   test_weld_against_brute_force(&rng);
+  test_exact_merge_large(&rng);
   test_degenerate();
   test_cubes(&rng);
+  test_connectivity_against_reference(&rng);
   test_refined_slivers(&rng);
   return tsr_test_finish();
 }
