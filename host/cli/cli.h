@@ -33,6 +33,8 @@ int cli_positional(const char *cmd, const char *a, cli_options *o, void (*usage)
 /* The value of --order: an even moment order 2..2*TSR_MOMENT_MAX_P into *order, or CLI_USAGE
  * after printing the error. */
 int cli_moment_order(const char *s, int *order);
+/* Keeps freed memory in the process for reuse by later arrays (see cli_common.c). */
+void cli_memory_keep(void);
 int cli_fail(const tsr_error *e); /* prints "tessera: <message>", returns CLI_FAIL */
 
 /* Loads o->input into soup; prints progress when verbose. */

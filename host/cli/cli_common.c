@@ -1,6 +1,7 @@
 /* Common options, loading and error reporting of the tessera command line. */
 #include <stdarg.h>
 #include <stdlib.h>
+#include <malloc.h>
 #include <string.h>
 
 #include "cli.h"
@@ -189,4 +190,16 @@ int cli_moment_order(const char *s, int *order) {
   }
   *order = (int)v;
   return CLI_OK;
+}
+
+/* `tiles` and `moments` are per-triangle stages (load, weld, edges, tile sums, moments) that
+ * each allocate and free arrays of hundreds of megabytes. By default every one is a fresh
+ * mapping whose pages the kernel zeroes on first touch, which on this project's machines costs
+ * about 1 s per GB and does not scale with threads (16-27 % of the samples of `tiles` on a
+ * 12.7 M-triangle soup); kept in the heap instead, freed arrays are reused as they are. Not
+ * for `analyze`: its per-tile stages fragment a heap that never shrinks (the 10^7-triangle
+ * run peaked at 1.23 GB instead of 0.90 GB). */
+void cli_memory_keep(void) {
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, -1);
 }

@@ -54,6 +54,7 @@ static void write_shape(tsr_json *j, const tsr_moments *m, size_t s, int id, con
 }
 
 int cmd_moments(int argc, char **argv) {
+  cli_memory_keep(); /* per-triangle stages only: reuse freed arrays (cli_common.c) */
   cli_options o = {0};
   const char *json = NULL;
   int per_tile = 0, order = 10;

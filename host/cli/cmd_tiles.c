@@ -107,6 +107,7 @@ static tsr_status write_tiles_json(const char *path, const cli_options *o, const
 }
 
 int cmd_tiles(int argc, char **argv) {
+  cli_memory_keep(); /* per-triangle stages only: reuse freed arrays (cli_common.c) */
   cli_options o = {0};
   const char *json = NULL, *export_ply = NULL;
   int per_triangle = 0;

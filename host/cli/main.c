@@ -1,6 +1,5 @@
 /* The tessera command line: one sub-command per job. */
 #include <stdio.h>
-#include <malloc.h>
 #include <string.h>
 
 #include "cli.h"
@@ -19,11 +18,6 @@ static void usage(FILE *fp) {
 }
 
 int main(int argc, char **argv) {
-  /* Freed memory stays with the process for the next stage's arrays: without this, every
-   * large array is a fresh mapping whose pages the kernel zeroes on first touch (16 % of
-   * the samples of `tiles` on a 12.7 M-triangle soup). */
-  mallopt(M_MMAP_MAX, 0);
-  mallopt(M_TRIM_THRESHOLD, -1);
   if (argc < 2) {
     usage(stderr);
     return CLI_USAGE;
