@@ -256,7 +256,12 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
         for (size_t i = 0; i < m; ++i) first[W[i] + 1]++;
         for (size_t v = 0; v < VERTEX_SPAN; ++v) first[v + 1] += first[v];
         for (size_t i = 0; i < m; ++i) sorted[first[W[i]]++] = E[i]; /* first[v] ends at v's end */
+        /* the unions read parent[] at random (triangles sharing an edge lie anywhere in a
+         * shuffled soup): their entries are prefetched AHEAD edges early */
+        enum { AHEAD = 48 };
+        for (size_t i = 0; i < m && i < AHEAD; ++i) __builtin_prefetch(&parent[sorted[i].tri], 1);
         for (size_t v = 0, from = 0; v < VERTEX_SPAN; ++v) {
+          for (size_t i = from + AHEAD; i < first[v] + AHEAD && i < m; ++i) __builtin_prefetch(&parent[sorted[i].tri], 1);
           join_vertex_edges(sorted + from, first[v] - from, parent);
           from = first[v];
         }
