@@ -10,7 +10,8 @@
 #     (aiProcess_FindInstances), gltfpack (lossless -noq, and its default quantized output), and
 #     glTF-Transform dedup + instance when installed in build-bench-node/ (npm).
 # Usage: bash bench/bench_scenes.sh [BUILD_DIR] [WORK_DIR]     (defaults: build, /tmp/tessera-bench)
-#   TESSERA_BENCH_SIZES="100000 1000000" limits part 1 and 4; TESSERA_BENCH_SKIP_PEERS=1.
+#   TESSERA_BENCH_SIZES="100000 1000000" limits part 1 and 4; TESSERA_BENCH_SKIP_PEERS=1;
+#   TESSERA_BENCH_PARTS="1 3" runs only those parts.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 build="${1:-build}"
@@ -19,6 +20,8 @@ bin="$build/tessera"
 gen="$build/bench/gen/tessera-gen"
 shared="${TESSERA_SHARED_DATA:-../shared/data}"
 sizes="${TESSERA_BENCH_SIZES:-100000 1000000 10000000 12700000}"
+parts=" ${TESSERA_BENCH_PARTS:-1 2 3 4} "
+part() { [[ "$parts" == *" $1 "* ]]; }
 mkdir -p "$work"
 echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(nproc) cores, $(free -g | awk '/Mem:/{print $2}') GiB; $(date -u +%Y-%m-%d)"
 echo "tessera: $("$bin" devices 2>/dev/null | tail -1)"
@@ -45,6 +48,7 @@ timed() { # timed OUTVAR cmd...: wall seconds of the command
   printf -v "$1" '%.3f' "$(echo "$e - $s" | bc)"
 }
 
+if part 1; then # (parts are not indented: their heredocs must start in column 1)
 echo "## 1. Load + tiles, generated soups (binary PLY, unindexed)"
 echo
 echo "| input | triangles | tiles | load s (rate) | weld s (rate) | connect s (rate) | measure s (rate) | wall s (disk to tiles, whole process) | peak RSS | peak / (72 B x triangles) |"
@@ -57,6 +61,9 @@ for n in $sizes; do
 done
 echo
 
+fi
+
+if part 2; then
 echo "## 2. Native loaders vs Assimp, the same 1e6-triangle scene"
 echo
 echo "| format | file MB | native load s | Assimp load s | Assimp / native | triangles (native = Assimp) |"
@@ -78,7 +85,9 @@ EOF
 done
 echo
 
-if [ -d "$shared" ]; then
+fi
+
+if part 3 && [ -d "$shared" ]; then
   echo "## 3. Load + tiles, ../shared/data"
   echo
   echo "| input | triangles | tiles | load s (rate) | weld s (rate) | connect s (rate) | measure s (rate) | wall s | peak RSS | peak / (72 B x triangles) |"
@@ -142,6 +151,7 @@ for name, k in (("assimp export -fi", 3), ("gltfpack -noq (lossless)", 5), ("glt
 EOF
 }
 
+part 4 || exit 0
 echo "## 4. tessera analyze"
 echo
 echo "| input | triangles | tiles | classes | stored meshes | instances | mirrored | triangle compression | X3D ratio | GLB ratio | max deviation (GLB) | wall s | stages s | peak RSS |"
