@@ -178,6 +178,34 @@ static void join_vertex_edges(edge_entry *L, size_t k, uint32_t *parent) {
   }
 }
 
+enum { SPAN_BITS = 11, VERTEX_SPAN = 1 << SPAN_BITS };
+
+/* One pass over the edges of the non-degenerate triangles, in `slices` ranges of triangles:
+ * entries == NULL counts each slice's edges per bucket of VERTEX_SPAN vertices into
+ * offset[slice * nb + bucket]; otherwise each edge takes the slot offset[...]++ (the counts
+ * turned into write positions) with its lower endpoint's place in the bucket in low[]. */
+static void file_edges(const uint32_t *corners, const uint8_t *degenerate, size_t nt, int slices, size_t nb,
+                       uint32_t *offset, edge_entry *entries, uint16_t *low) {
+  #pragma omp parallel for num_threads(slices) schedule(static, 1)
+  for (int s = 0; s < slices; ++s) {
+    uint32_t *at = offset + (size_t)s * nb;
+    for (size_t t = nt * (size_t)s / (size_t)slices; t < nt * (size_t)(s + 1) / (size_t)slices; ++t) {
+      if (degenerate[t]) continue;
+      const uint32_t *c = corners + 3 * t;
+      for (int e = 0; e < 3; ++e) {
+        uint32_t a = c[e], b = c[(e + 1) % 3], lo = a < b ? a : b;
+        if (!entries) {
+          at[lo >> SPAN_BITS]++;
+        } else {
+          uint32_t slot = at[lo >> SPAN_BITS]++;
+          entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
+          low[slot] = (uint16_t)(lo & (VERTEX_SPAN - 1));
+        }
+      }
+    }
+  }
+}
+
 /* Joins the non-degenerate triangles that share an edge. Every edge is filed under its lower
  * endpoint, so that all the triangles of all the edges at a vertex can be compared in cache:
  * in a shuffled soup the triangles around a vertex sit far apart, and walking their corners
@@ -188,7 +216,6 @@ static void join_vertex_edges(edge_entry *L, size_t k, uint32_t *parent) {
  * ones, so the partition depends neither on the order of the unions nor on the thread count. */
 static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenerate, size_t nt, size_t n_welded,
                                 int threads, uint32_t *parent) {
-  enum { SPAN_BITS = 11, VERTEX_SPAN = 1 << SPAN_BITS };
   const size_t nb = (n_welded + VERTEX_SPAN - 1) / VERTEX_SPAN;
   const int slices = threads;
   uint32_t *offset = tsr_calloc_array((size_t)slices * nb + 1, sizeof(uint32_t)); /* [slice][bucket] */
@@ -197,18 +224,7 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
     free(offset), free(start);
     return -1;
   }
-  #pragma omp parallel for num_threads(threads) schedule(static, 1)
-  for (int s = 0; s < slices; ++s) {
-    uint32_t *count = offset + (size_t)s * nb;
-    for (size_t t = nt * (size_t)s / (size_t)slices; t < nt * (size_t)(s + 1) / (size_t)slices; ++t) {
-      if (degenerate[t]) continue;
-      const uint32_t *c = corners + 3 * t;
-      for (int e = 0; e < 3; ++e) {
-        uint32_t a = c[e], b = c[(e + 1) % 3];
-        count[(a < b ? a : b) >> SPAN_BITS]++;
-      }
-    }
-  }
+  file_edges(corners, degenerate, nt, threads, nb, offset, NULL, NULL); /* count */
   uint32_t total = 0; /* at most 3 nt < 2^32 (checked by the caller) */
   for (size_t b = 0; b < nb; ++b) {
     start[b] = total;
@@ -223,20 +239,7 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
   uint16_t *low = tsr_alloc_array((size_t)total + 1, sizeof *low); /* lower endpoint within its bucket */
   int oom = !entries || !low;
   if (!oom) {
-    #pragma omp parallel for num_threads(threads) schedule(static, 1)
-    for (int s = 0; s < slices; ++s) {
-      uint32_t *at = offset + (size_t)s * nb;
-      for (size_t t = nt * (size_t)s / (size_t)slices; t < nt * (size_t)(s + 1) / (size_t)slices; ++t) {
-        if (degenerate[t]) continue;
-        const uint32_t *c = corners + 3 * t;
-        for (int e = 0; e < 3; ++e) {
-          uint32_t a = c[e], b = c[(e + 1) % 3], lo = a < b ? a : b;
-          uint32_t slot = at[lo >> SPAN_BITS]++;
-          entries[slot] = (edge_entry){a < b ? b : a, (uint32_t)t};
-          low[slot] = (uint16_t)(lo & (VERTEX_SPAN - 1));
-        }
-      }
-    }
+    file_edges(corners, degenerate, nt, threads, nb, offset, entries, low); /* fill */
     #pragma omp parallel num_threads(threads) reduction(| : oom)
     {
       edge_entry *sorted = NULL;
