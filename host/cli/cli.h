@@ -35,6 +35,8 @@ int cli_positional(const char *cmd, const char *a, cli_options *o, void (*usage)
 int cli_moment_order(const char *s, int *order);
 /* Keeps freed memory in the process for reuse by later arrays (see cli_common.c). */
 void cli_memory_keep(void);
+/* Gives the kept memory back and returns to glibc's default policy. */
+void cli_memory_release(void);
 int cli_fail(const tsr_error *e); /* prints "tessera: <message>", returns CLI_FAIL */
 
 /* Loads o->input into soup; prints progress when verbose. */

@@ -192,14 +192,21 @@ int cli_moment_order(const char *s, int *order) {
   return CLI_OK;
 }
 
-/* `tiles` and `moments` are per-triangle stages (load, weld, edges, tile sums, moments) that
- * each allocate and free arrays of hundreds of megabytes. By default every one is a fresh
- * mapping whose pages the kernel zeroes on first touch, which on this project's machines costs
- * about 1 s per GB and does not scale with threads (16-27 % of the samples of `tiles` on a
- * 12.7 M-triangle soup); kept in the heap instead, freed arrays are reused as they are. Not
- * for `analyze`: its per-tile stages fragment a heap that never shrinks (the 10^7-triangle
- * run peaked at 1.23 GB instead of 0.90 GB). */
+/* The per-triangle stages (load, weld, edges, tile sums, moments) each allocate and free arrays
+ * of hundreds of megabytes. By default every one is a fresh mapping whose pages the kernel
+ * zeroes on first touch, which on this project's machines costs about 1 s per GB and does not
+ * get faster with threads (16-27 % of the samples of `tiles` on a 12.7 M-triangle soup); kept in
+ * the heap instead, freed arrays are reused as they are. `tiles` and `moments` keep memory to
+ * the end; `analyze` and `symmetry` only while building the tiles, then give it back
+ * (cli_memory_release): kept from the load through the moments, the heap fragmented and
+ * the 10^7-triangle analyze peaked at 1.23 GB instead of 0.95 GB. */
 void cli_memory_keep(void) {
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, -1);
+}
+
+void cli_memory_release(void) {
+  malloc_trim(0);
+  mallopt(M_MMAP_MAX, 65536); /* glibc's defaults */
+  mallopt(M_TRIM_THRESHOLD, 128 * 1024);
 }

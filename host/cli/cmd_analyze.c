@@ -270,7 +270,9 @@ int cmd_analyze(int argc, char **argv) {
   if (!rc) {
     stage(&pg, "%zu triangles loaded; tiles", soup.n_triangles);
     double t = tsr_now();
+    cli_memory_keep();
     if (tsr_tiles_build(&soup, &o.weld, &tiles, &e) || tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
+    cli_memory_release();
     f.tiles = tsr_now() - t;
   }
   if (!rc) {

@@ -146,7 +146,9 @@ int cmd_symmetry(int argc, char **argv) {
   tsr_error e;
   int rc = cli_open_device(&o, &dev);
   if (!rc) rc = cli_load(&o, &soup, &load_s);
+  cli_memory_keep();
   if (!rc && tsr_tiles_build(&soup, &o.weld, &tiles, &e)) rc = cli_fail(&e);
+  cli_memory_release();
   tsr_instancing in = {0};
   tsr_constructive_stats cs = {0};
   double t_tiles = 0, t_moments = 0;
