@@ -47,22 +47,23 @@ __kernel void triangle_terms(__global const double *pos, __global const uint *tr
   uint t = (uint)get_global_id(0);
   if (t >= n_triangles) return;
   uint s = shape_of_triangle[t];
+  __global double *w = terms + 4 * (size_t)t; /* 4 t passes 2^32 for more than 2^30 triangles */
   if (s == 0xffffffffu) {
-    terms[4 * t] = terms[4 * t + 1] = terms[4 * t + 2] = terms[4 * t + 3] = 0.0;
+    w[0] = w[1] = w[2] = w[3] = 0.0;
     return;
   }
-  double3 o = (double3)(shape_origin[3 * s], shape_origin[3 * s + 1], shape_origin[3 * s + 2]);
-  uint i0 = tri[3 * t], i1 = tri[3 * t + 1], i2 = tri[3 * t + 2];
-  double3 A = (double3)(pos[3 * i0], pos[3 * i0 + 1], pos[3 * i0 + 2]) - o;
-  double3 B = (double3)(pos[3 * i1], pos[3 * i1 + 1], pos[3 * i1 + 2]) - o;
-  double3 C = (double3)(pos[3 * i2], pos[3 * i2 + 1], pos[3 * i2 + 2]) - o;
+  double3 o = (double3)(shape_origin[3 * (size_t)s], shape_origin[3 * (size_t)s + 1], shape_origin[3 * (size_t)s + 2]);
+  size_t i0 = 3 * (size_t)tri[3 * (size_t)t], i1 = 3 * (size_t)tri[3 * (size_t)t + 1], i2 = 3 * (size_t)tri[3 * (size_t)t + 2];
+  double3 A = (double3)(pos[i0], pos[i0 + 1], pos[i0 + 2]) - o;
+  double3 B = (double3)(pos[i1], pos[i1 + 1], pos[i1 + 2]) - o;
+  double3 C = (double3)(pos[i2], pos[i2 + 1], pos[i2 + 2]) - o;
   double3 n = cross(B - A, C - A);
   double a = 0.5 * sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
   double3 m = a * (A + B + C) / 3.0;
-  terms[4 * t] = a;
-  terms[4 * t + 1] = m.x;
-  terms[4 * t + 2] = m.y;
-  terms[4 * t + 3] = m.z;
+  w[0] = a;
+  w[1] = m.x;
+  w[2] = m.y;
+  w[3] = m.z;
 }
 
 /* out[4*c + k] = sum of terms[4*t + k] over chunk c's triangles t, in the chunk's order. */
@@ -79,8 +80,9 @@ __kernel void chunk_term_sums(__global const double *terms, __global const uint 
     s2 += w[2];
     s3 += w[3];
   }
-  out[4 * c] = s0;
-  out[4 * c + 1] = s1;
-  out[4 * c + 2] = s2;
-  out[4 * c + 3] = s3;
+  __global double *dst = out + 4 * (size_t)c;
+  dst[0] = s0;
+  dst[1] = s1;
+  dst[2] = s2;
+  dst[3] = s3;
 }
