@@ -459,6 +459,26 @@ tsr_status tsr_cl_set_args(cl_kernel k, tsr_error *err, ...) {
   va_end(ap);
   return TSR_OK;
 }
+
+tsr_status tsr_cl_launch_1d(tsr_cl *cl, cl_kernel k, size_t n, size_t local, const char *name, tsr_error *err) {
+  if (n == 0) return TSR_OK;
+  size_t global = (n + local - 1) / local * local;
+  cl_int rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
+  if (rc != CL_SUCCESS)
+    return tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueNDRangeKernel(%s) failed: %s (%d)", name,
+                         tsr_cl_error_name(rc), (int)rc);
+  return TSR_OK;
+}
+
+tsr_status tsr_cl_read(tsr_cl *cl, cl_mem b, size_t bytes, void *dst, const char *name, tsr_error *err) {
+  if (bytes == 0) return TSR_OK;
+  cl_int rc = clEnqueueReadBuffer(cl->queue, b, CL_TRUE, 0, bytes, dst, 0, NULL, NULL);
+  if (rc != CL_SUCCESS)
+    return tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueReadBuffer(%s) failed: %s (%d)", name,
+                         tsr_cl_error_name(rc), (int)rc);
+  return TSR_OK;
+}
+
 #else
 #include <stddef.h>
 #include "tessera/device.h"

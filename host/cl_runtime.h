@@ -71,6 +71,12 @@ tsr_status tsr_cl_buffer_out(tsr_cl *cl, size_t bytes, cl_mem *out, tsr_error *e
 /* Sets kernel arguments: pairs of (size, pointer) terminated by size 0. */
 tsr_status tsr_cl_set_args(cl_kernel k, tsr_error *err, ...);
 
+/* Enqueues k over n work-items (rounded up to a multiple of `local`; the kernel checks its
+ * bounds); nothing for n == 0. Errors name `name` and the error code. */
+tsr_status tsr_cl_launch_1d(tsr_cl *cl, cl_kernel k, size_t n, size_t local, const char *name, tsr_error *err);
+/* Blocking read of the first `bytes` bytes of b into dst (nothing for bytes == 0). */
+tsr_status tsr_cl_read(tsr_cl *cl, cl_mem b, size_t bytes, void *dst, const char *name, tsr_error *err);
+
 #endif /* TESSERA_HAVE_OPENCL */
 
 /* Set by device.c: the struct behind the opaque tsr_device. */

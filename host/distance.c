@@ -373,6 +373,7 @@ static tsr_status check_inputs(const char *fn, const tsr_bvh *target, const doub
   return TSR_OK;
 }
 
+#ifdef TESSERA_HAVE_OPENCL /* used by the OpenCL path only */
 static size_t batch_pairs(void) {
   const char *env = getenv("TESSERA_DISTANCE_BATCH");
   if (env && *env) {
@@ -382,6 +383,7 @@ static size_t batch_pairs(void) {
   }
   return DEFAULT_BATCH;
 }
+#endif
 
 /* The squared distances of the first SAMPLE_POINTS points of the sampling order under each
  * transform, maximised: a lower bound of every transform's max squared distance. */
@@ -502,12 +504,8 @@ static tsr_status distance_opencl(tsr_cl *cl, const tsr_bvh *bvh, const double *
                            sizeof(cl_ulong), &grid_mask, (size_t)0);
     if (!st) {
       double *dst = scratch ? scratch : out + start;
-      size_t local = 64, global = (count + local - 1) / local * local;
-      cl_int rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
-      if (rc == CL_SUCCESS) rc = clEnqueueReadBuffer(cl->queue, ob, CL_TRUE, 0, count * sizeof(double), dst, 0, NULL, NULL);
-      if (rc != CL_SUCCESS)
-        st = tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueNDRangeKernel/ReadBuffer(point_distance) failed: %s (%d)",
-                           tsr_cl_error_name(rc), (int)rc);
+      st = tsr_cl_launch_1d(cl, k, count, 64, "point_distance", err);
+      if (!st) st = tsr_cl_read(cl, ob, count * sizeof(double), dst, "point_distance", err);
     }
     if (!st && !out)
       for (size_t g = 0; g < count; ++g) {

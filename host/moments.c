@@ -160,6 +160,7 @@ static void accumulate(const tsr_chunk_plan *plan, size_t begin, size_t end, int
   }
 }
 
+#ifdef TESSERA_HAVE_OPENCL /* used by the OpenCL path only */
 /* Whether the plan's triangles lie scattered over the soup: of up to 4096 sampled pairs of
  * consecutive items, more than an eighth have first corners more than 64 vertices apart.
  * TESSERA_MOMENTS_GATHER=always|never overrides (tests run both paths). */
@@ -176,6 +177,7 @@ static int scattered(const tsr_mesh_view *mesh, const tsr_chunk_plan *plan) {
   }
   return far * 8 > samples;
 }
+#endif
 
 enum { BATCH_CHUNKS = 16384 };
 
@@ -256,15 +258,9 @@ tsr_status tsr_moment_monomials(tsr_device *device, const tsr_mesh_view *mesh, c
                            &b[3], sizeof(cl_mem), &b[4], sizeof(cl_mem), &b[5], sizeof(cl_mem), &b[6], sizeof(cl_uint),
                            &base, sizeof(cl_uint), &n, sizeof(cl_mem), &b[7], (size_t)0);
       if (st) break;
-      size_t local = 16, global = ((size_t)n + local - 1) / local * local;
-      cl_int rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
-      if (rc == CL_SUCCESS)
-        rc = clEnqueueReadBuffer(cl->queue, b[7], CL_TRUE, 0, (size_t)n * nmon * sizeof(double), partial, 0, NULL, NULL);
-      if (rc != CL_SUCCESS) {
-        st = tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueNDRangeKernel/ReadBuffer(moment_monomials) failed: %s (%d)",
-                           tsr_cl_error_name(rc), (int)rc);
-        break;
-      }
+      st = tsr_cl_launch_1d(cl, k, n, 16, "moment_monomials", err);
+      if (!st) st = tsr_cl_read(cl, b[7], (size_t)n * nmon * sizeof(double), partial, "moment_monomials", err);
+      if (st) break;
       accumulate(plan, begin, end, nmon, partial, sums);
     }
     free(corners), free(ident), free(first);

@@ -103,28 +103,12 @@ static tsr_status tile_sums_opencl(tsr_cl *cl, const tsr_mesh_view *mesh, const 
     st = tsr_cl_set_args(k, err, sizeof(cl_mem), &b[0], sizeof(cl_mem), &b[1], sizeof(cl_mem), &b[2], sizeof(cl_mem),
                          &b[3], sizeof(cl_mem), &b[4], sizeof(cl_mem), &b[5], sizeof(cl_mem), &b[6], sizeof(cl_uint), &n,
                          sizeof(cl_mem), &b[7], (size_t)0);
-  if (!st && n) {
-    size_t local = 64, global = ((size_t)n + local - 1) / local * local;
-    cl_int rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
-    if (rc == CL_SUCCESS) rc = clEnqueueReadBuffer(cl->queue, b[7], CL_TRUE, 0, 4 * plan->n_chunks * sizeof(double), out, 0, NULL, NULL);
-    if (rc != CL_SUCCESS)
-      st = tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueNDRangeKernel/ReadBuffer(tile_sums) failed: %s (%d)",
-                         tsr_cl_error_name(rc), (int)rc);
-  }
+  if (!st) st = tsr_cl_launch_1d(cl, k, n, 64, "tile_sums", err);
+  if (!st) st = tsr_cl_read(cl, b[7], 4 * plan->n_chunks * sizeof(double), out, "tile_sums", err);
   for (int i = 0; i < 8; ++i)
     if (b[i]) clReleaseMemObject(b[i]);
   if (k) clReleaseKernel(k);
   return st;
-}
-
-static tsr_status launch_1d(tsr_cl *cl, cl_kernel k, size_t n, const char *name, tsr_error *err) {
-  if (n == 0) return TSR_OK;
-  size_t local = 64, global = (n + local - 1) / local * local;
-  cl_int rc = clEnqueueNDRangeKernel(cl->queue, k, 1, NULL, &global, &local, 0, NULL, NULL);
-  if (rc != CL_SUCCESS)
-    return tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueNDRangeKernel(%s) failed: %s (%d)", name,
-                         tsr_cl_error_name(rc), (int)rc);
-  return TSR_OK;
 }
 
 static tsr_status tile_sums_two_step_opencl(tsr_cl *cl, const tsr_mesh_view *mesh, const tsr_chunk_plan *plan,
@@ -149,14 +133,9 @@ static tsr_status tile_sums_two_step_opencl(tsr_cl *cl, const tsr_mesh_view *mes
   if (!st)
     st = tsr_cl_set_args(k2, err, sizeof(cl_mem), &b[4], sizeof(cl_mem), &b[5], sizeof(cl_mem), &b[6], sizeof(cl_mem), &b[7],
                          sizeof(cl_uint), &nc, sizeof(cl_mem), &b[8], (size_t)0);
-  if (!st) st = launch_1d(cl, k1, nt, "triangle_terms", err);
-  if (!st) st = launch_1d(cl, k2, nc, "chunk_term_sums", err);
-  if (!st && nc) {
-    cl_int rc = clEnqueueReadBuffer(cl->queue, b[8], CL_TRUE, 0, 4 * plan->n_chunks * sizeof(double), out, 0, NULL, NULL);
-    if (rc != CL_SUCCESS)
-      st = tsr_error_set(err, TSR_ERR_OPENCL, "OpenCL call clEnqueueReadBuffer(chunk_term_sums) failed: %s (%d)",
-                         tsr_cl_error_name(rc), (int)rc);
-  }
+  if (!st) st = tsr_cl_launch_1d(cl, k1, nt, 64, "triangle_terms", err);
+  if (!st) st = tsr_cl_launch_1d(cl, k2, nc, 64, "chunk_term_sums", err);
+  if (!st) st = tsr_cl_read(cl, b[8], 4 * plan->n_chunks * sizeof(double), out, "chunk_term_sums", err);
   for (int i = 0; i < 9; ++i)
     if (b[i]) clReleaseMemObject(b[i]);
   if (k1) clReleaseKernel(k1);
