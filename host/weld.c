@@ -117,7 +117,7 @@ static int merge_exact(const double *pos, size_t n, int threads, uint32_t *exact
         const double *p = pos + 3 * v;
         e->bits[0] = bits_of(p[0]), e->bits[1] = bits_of(p[1]), e->bits[2] = bits_of(p[2]);
         e->id = (uint32_t)v;
-        e->tag = (uint32_t)hash_position(p);
+        e->tag = (uint32_t)hash_position(p); /* again: keeping pass 1's hashes would cost 8 B a vertex */
       }
     }
     #pragma omp parallel num_threads(threads) reduction(| : oom)
