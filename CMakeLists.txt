@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 cmake_minimum_required(VERSION 3.20)
 project(tessera VERSION 0.1.0 LANGUAGES C)
 
@@ -56,9 +57,17 @@ foreach(kfile ${TESSERA_KERNEL_FILES})
 endforeach()
 
 # ---- the library ------------------------------------------------------------------------
-file(GLOB TESSERA_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/*.c)
+# host/ is grouped by pipeline stage, one folder each (host/cli holds the command-line program).
+set(TESSERA_HOST_STAGES common io tiles moments symmetry instancing scene cl)
+set(TESSERA_HOST_SOURCES)
+set(TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host)
+foreach(stage ${TESSERA_HOST_STAGES})
+  file(GLOB stage_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage}/*.c)
+  list(APPEND TESSERA_HOST_SOURCES ${stage_sources})
+  list(APPEND TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage})
+endforeach()
 add_library(tessera_core STATIC ${TESSERA_HOST_SOURCES} ${embedded_sources})
-target_include_directories(tessera_core PUBLIC include PRIVATE host kernels)
+target_include_directories(tessera_core PUBLIC include PRIVATE ${TESSERA_HOST_INCLUDE_DIRS} kernels)
 target_link_libraries(tessera_core PUBLIC PkgConfig::ASSIMP PkgConfig::FLANN PkgConfig::CJSON
   OpenMP::OpenMP_C Threads::Threads m)
 if(TESSERA_OPENCL)
@@ -68,7 +77,7 @@ endif()
 
 file(GLOB TESSERA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/cli/*.c)
 add_executable(tessera ${TESSERA_CLI_SOURCES})
-target_include_directories(tessera PRIVATE host)
+target_include_directories(tessera PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})
 target_link_libraries(tessera PRIVATE tessera_core)
 
 # ---- tests, benchmarks, fuzzing ---------------------------------------------------------

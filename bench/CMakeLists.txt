@@ -1,6 +1,7 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Benchmark drivers (not tests: they measure, they do not assert). See bench/RESULTS.md.
 add_library(tsr_bench_common STATIC peak.c)
-target_include_directories(tsr_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
+target_include_directories(tsr_bench_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${TESSERA_HOST_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/kernels)
 target_link_libraries(tsr_bench_common PUBLIC tessera_core)
 target_compile_options(tsr_bench_common PRIVATE -O3 -ffp-contract=fast)
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Constructive vs single-shape symmetry (thesis §4.5.5, Table 4.14), side by side in one run on
  * the same shapes: the generator's assemblies (pliers, three spheres, 12 cones in Ih), and the
  * icosahedral assembly with its cones refined (every cone the same fine mesh: symmetric as a

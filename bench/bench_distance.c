@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Verification distance (thesis §4.4.3, eq. 4.8): BVH build time, point-to-surface queries
  * per second on the OpenCL kernel (kernels/distance.cl) and on the C reference (1 thread, all
  * threads), and the early-exit rejection of wrong candidates (tsr_symmetry_fits), on

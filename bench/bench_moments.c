@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Moment integrals: OpenCL kernel vs C reference (1 thread, all threads), orders 8 and 10,
  * side by side in one run, with the flop count per triangle and the fraction of the FMA peak
  * measured in the same run.

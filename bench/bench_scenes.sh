@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Scene-level benchmarks (not tests), figures for bench/RESULTS.md, printed as Markdown tables:
 #  1. load + tiles on generated soups of 1e5, 1e6, 1e7 and 12.7e6 triangles (binary PLY,
 #     unindexed: every triangle its own three vertices, so welding does real work), triangles/s

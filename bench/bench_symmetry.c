@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Symmetry benchmark (issue "The complete symmetry group of a shape"):
  *  1. time per shape vs triangle count, per stage (thesis Tables 4.6 and 4.16);
  *  2. the 48 elements of a 40 000-triangle cube;

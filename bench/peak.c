@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* FMA peak measurement (see peak.h). */
 #include <omp.h>
 #include <stdio.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Measured double-precision peak of this machine: an FMA loop on the widest vectors the
  * compiler targets (-march=native), enough independent chains to hide the FMA latency, on
  * every thread at once. Returns flop/s (an FMA counts 2). */

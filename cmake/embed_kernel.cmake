@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # cmake -P script: embed one OpenCL source (or shared header) into a C file.
 #   -DINPUT=<file> -DOUTPUT=<file.c> -DSYMBOL=<c identifier> -DNAME=<name used in #line>
 # The text is stored as a byte array (not a string literal) so that nothing in the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Point-to-surface distances for the verification distance of thesis §4.4.3, eq. 4.8
  * (d_M(S,R) = max over the vertices p of S of the distance from p to the surface of R).
  * One work-item per (point, transform) pair: q = M_j p_i + t_j, then the exact distance from q

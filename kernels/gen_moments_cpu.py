@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Regenerates kernels/tsr_moments_cpu.h (python3 kernels/gen_moments_cpu.py).
 #
 # The CPU variant of the moments kernel keeps one triangle per work-item and puts the
@@ -124,4 +125,5 @@ emit("#define TSR_CPU_STORE(DST) \\")
 emit(" \\\n".join("  " + s for s in store))
 emit("")
 emit("#endif")
-open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "tsr_moments_cpu.h"), "w").write("\n".join(lines) + "\n")
+open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "tsr_moments_cpu.h"), "w").write(
+    "/* SPDX-License-Identifier: GPL-3.0-or-later */\n" + "\n".join(lines) + "\n")

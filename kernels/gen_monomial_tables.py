@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Regenerates kernels/tsr_monomials.h (python3 kernels/gen_monomial_tables.py).
 # Monomials of even degree d = 2..10 in the order of host/poly3.h, concatenated by degree.
 # Every monomial of degree d >= 4 is one of x^2, y^2, z^2 times a monomial of degree d-2;
@@ -56,4 +57,5 @@ lines.append("#endif")
 for P in range(1, MAXD // 2 + 1):
     n = sum((2*k+1)*(2*k+2)//2 for k in range(1, P+1))
     assert n == P * (4*P*P + 15*P + 17) // 6, (P, n)
-open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "tsr_monomials.h"), "w").write("\n".join(lines) + "\n")
+open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "tsr_monomials.h"), "w").write(
+    "/* SPDX-License-Identifier: GPL-3.0-or-later */\n" + "\n".join(lines) + "\n")

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Generalized moments (thesis §4.3): per chunk, the integrals over its triangles of every
  * monomial s^α of even degree 2..2P, s measured from the shape's centroid, by a symmetric
  * Gauss rule of degree 2P (kernels/tsr_quadrature.h). The integrand of every coefficient

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Regenerates kernels/tsr_quadrature.h: refines the Dunavant rules with mpmath (python3 kernels/refine_quadrature.py).
 # Refine Dunavant-structured symmetric triangle rules to full precision with mpmath.
 import mpmath as mp

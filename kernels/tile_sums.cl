@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Per-tile area and area-weighted centroid sums (thesis ch. 2 tile statistics; the order-0
  * and order-1 surface moments). One work-item per chunk; the C reference is
  * tsr_tile_sums_reference() in host/tile_sums.c.

@@ -1,6 +1,7 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Definitions shared by every tessera kernel; prepended to each program's source.
  *
- * Kernels process chunks of triangles (see host/chunks.h). On CPU devices one work-item
+ * Kernels process chunks of triangles (see host/tiles/chunks.h). On CPU devices one work-item
  * handles TSR_VW triangles at a time in explicit vector registers (doubleN), which makes the
  * SIMD use independent of the OpenCL compiler's auto-vectorizer; on GPUs TSR_VW is 1 and
  * each work-item is scalar. The host passes -DTSR_VW=<lanes>. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Symmetric Gauss quadrature rules on the triangle with positive weights and all points
  * inside, of polynomial degree 2, 4, 6, 8 and 10 (D. A. Dunavant, "High degree efficient
  * symmetrical Gaussian quadrature rules for the triangle", IJNME 21, 1985: 3, 6, 12, 16 and

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # The main job of the README on the bundled example (data/example/scene.obj, a generated scene
 # of 29 copies of 6 shapes under random rigid motions and mirrors, triangles shuffled):
 # installs the packages, builds, and runs tessera on it, writing into out/example/.

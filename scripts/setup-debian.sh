@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Installs everything tessera needs on Debian 12 (packages from scripts/debian-packages.txt).
 # Idempotent; uses sudo only when not already root.
 set -euo pipefail

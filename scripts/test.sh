@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # The test command of the README (and of .ci/run), for a fresh Debian 12 machine:
 #   installs the packages, builds (Release), runs every test, then builds again with
 #   AddressSanitizer + UndefinedBehaviorSanitizer and runs every test there, then runs the

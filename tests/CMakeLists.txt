@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Tests: one executable per area. Each prints its random seed on failure; set
 # TESSERA_TEST_SEED to replay. Exit code 77 means "skipped" (e.g. ../shared absent).
 get_filename_component(TESSERA_SHARED_DEFAULT "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
@@ -27,7 +28,7 @@ set(TSR_TEST_ENV
 function(tsr_add_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "LIBS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/kernels)
+  target_include_directories(${name} PRIVATE ${TESSERA_HOST_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/kernels)
   target_link_libraries(${name} PRIVATE tessera_core tsr_check ${T_LIBS})
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   if(NOT T_TIMEOUT)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # `tessera analyze` end to end: generated scenes against their ground truth (stored meshes,
 # triangle compression = optimum, lossless), X3D and GLB structure, the Khronos glTF validator,
 # bad input, and the shared scenes when present.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Implementation of the test harness (see check.h). */
 #include "check.h"
 

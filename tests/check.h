@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Minimal test harness shared by the tessera tests.
  *
  * - CHECK(cond, fmt, ...) records a failure (with file:line and the message) and goes on.

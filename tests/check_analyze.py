@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-3.0-or-later
 """Independent check of a `tessera analyze` output directory (used by tests/test_analyze.sh).
 
 It re-reads the written files rather than trusting report.json:

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 // Validates .glb/.gltf files with the Khronos glTF validator (npm package gltf-validator).
 // Usage: node tests/gltf_validate.js FILE...   exit 1 when any file has an error.
 // NODE_PATH must point at the node_modules holding gltf-validator (the test setup installs it).

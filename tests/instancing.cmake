@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 if(TARGET tessera_gen)
   tsr_add_test(test_instancing test_instancing.c LIBS tessera_gen)
 endif()

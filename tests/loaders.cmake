@@ -1,4 +1,5 @@
-# Scene-file parsers (host/load_*.c, host/triangulate.c): round trips, native vs Assimp,
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Scene-file parsers (host/io/load_*.c, host/io/triangulate.c): round trips, native vs Assimp,
 # glTF transforms, triangulation; bad input and the resource limits of the parsers.
 tsr_add_test(test_loaders test_loaders.c)
 tsr_add_test(test_bad_input test_bad_input.c)

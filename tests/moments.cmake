@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 tsr_add_test(test_sh test_sh.c)
 tsr_add_test(test_quadrature test_quadrature.c)
 if(TARGET tessera_gen)

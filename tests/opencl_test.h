@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Opening the OpenCL device for kernel cross-check tests.
  * The tests must run their kernels on a real OpenCL device (PoCL's CPU device in CI), so a
  * missing device is a failure, not a skip — unless TESSERA_ALLOW_NO_OPENCL=1 says this

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # `tessera analyze IN -o OUTDIR` end to end (run by ctest; environment from tests/CMakeLists.txt).
 #  1. generated scenes (fresh seed each run, printed; TESSERA_TEST_SEED replays): the output files
 #     re-read and expanded by tests/check_analyze.py match the input one to one within the

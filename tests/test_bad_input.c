@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Bad input through the public tsr_soup_load: every failure must come back as the right
  * status with a one-line message that starts with the path and names the line (text
  * formats) or byte offset (binary formats), and must leave the caller's soup untouched.

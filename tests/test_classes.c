@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Congruence descriptor and classes: invariance of D_{2p} under rotations and mirrors, and
  * 100 % precision and recall of the classes on generated scenes (copies under random rigid
  * motions and mirrors, some re-meshed, plus near misses: a 1 % bump or 1 % scale), measured

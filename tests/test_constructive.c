@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The constructive symmetry algorithm (thesis §4.5.3–4.5.4) on the generator's assemblies, each
  * under random rigid motions (and mirrored), against the assemblies' exact groups:
  *  - the pliers of Fig. 4.12: C2 (a C2 head and two Cs handles swapped by the half-turn);

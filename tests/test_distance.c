@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The verification distance (thesis §4.4.3, eq. 4.8) on the C path:
  * 1. the closest point on a triangle (Ericson §5.1.5 regions) against points constructed in
  *    each Voronoi region (vertex, edge, face: known closest point) and against dense sampling

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Tests of the shape and scene generator (bench/gen/tsr_gen.h).
  *
  * The checks are independent of the generator's own code where it matters: closedness,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Instancing on generated scenes whose ground truth is known: verified classes equal the true
  * congruence classes (copies and re-meshed copies together, each near miss alone), the stored
  * meshes are exactly the optimum for tile-level instancing (one per distinct mesh up to

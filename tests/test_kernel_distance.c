@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Kernel vs C reference: point-to-surface distances (kernels/distance.cl against
  * tsr_point_distance_reference, thesis §4.4.3 eq. 4.8) on random meshes of random sizes (a
  * few triangles to ~50 000): blobs and re-meshed blobs, random soups with ~10 % degenerate

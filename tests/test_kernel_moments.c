@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Kernel vs C reference: moment monomial integrals (kernels/moments.cl vs
  * tsr_moment_monomials_reference) for every order 2P = 2..10 on random meshes of random
  * sizes, random shape memberships and chunk sizes. Fresh seed each run (printed on failure);

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Kernel vs C reference: tile sums (area and area-weighted centroid) on random meshes of
  * random sizes. Fresh seed each run (printed on failure); the device output is poisoned
  * (TESSERA_CL_POISON) so an element the kernel does not write fails; every element is

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Scene-file parsers: round trips through every native format, native vs Assimp, glTF node
  * transforms and instancing, the parallel OBJ path, and the triangulator.
  *

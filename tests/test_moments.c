@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Proofs of the moment coefficients (issue: "Generalized moments on OpenCL"):
  * 1. identity: Σ C^{2p}_{2l,m} Y_{2l}^m(ω) equals a direct quadrature of ∫|s×ω|^{2p} dA;
  * 2. tessellation independence: a cube as 12 and as 40 000 triangles, a triangle split at

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The triangle rules of kernels/tsr_quadrature.h integrate every monomial u^i v^j up to
  * their degree exactly (over the reference triangle: i! j! / (i+j+2)!), have positive
  * weights summing to 1 and points inside the triangle; and they are NOT exact one degree

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Spherical harmonics: orthonormality, solid-harmonic polynomials, S_p^l (eq. 4.3 and the
  * values checked in DESIGN.md), and the Wigner rotation convention. */
 #include <math.h>

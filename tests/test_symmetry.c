@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The complete symmetry group of generated shapes (issue: "The complete symmetry group of a
  * shape"): each shape in random orientations and positions, some re-meshed so that the mesh no
  * longer follows the symmetry (thesis Fig. 4.1, 7b), must give exactly the group of the

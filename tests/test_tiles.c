@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Tiles: welding semantics, edge connectivity, degenerate triangles, statistics and
  * determinism (thread count, vertex order). */
 #include <math.h>

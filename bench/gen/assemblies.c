@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Multi-part assemblies for the constructive symmetry algorithm of Martinet's thesis (Section
  * 4.5, step-by-step example 4.5.4): the pliers of Fig. 4.12 (a C2 head and two mirror-symmetric
  * handles swapped by the head's half-turn), the three spheres of Fig. 4.11 (D3h), and an

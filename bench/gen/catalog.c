@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The catalogue of named shapes: one table entry per builder, with its parameters and defaults,
  * used by `tessera-gen shape/list` and by the scene generator's base shapes. */
 #include <stdio.h>

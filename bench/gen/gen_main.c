@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera-gen: command-line front end of the shape and scene generator (see tsr_gen.h).
  *
  *   tessera-gen scene OUT.ply [--triangles N] [--shapes K] [--mirrored F] [--remeshed F]

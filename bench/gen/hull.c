@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Convex hull of a small point set as planar polygon faces, each triangulated around its centre.
  *
  * Brute-force plane enumeration: a plane through three input points is a face plane when no

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Basic machinery of the generator: the random number generator (xoshiro256** of Blackman and
  * Vigna, seeded through splitmix64), 3x3 matrix helpers, the triangle mesh container and its
  * measures (area, signed volume, area-weighted centroid), point-to-triangle distance (Ericson,

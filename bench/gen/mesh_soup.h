@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Test and benchmark helper: a generator mesh as a tessera soup (header only). */
 #ifndef TSR_TEST_MESH_SOUP_H
 #define TSR_TEST_MESH_SOUP_H

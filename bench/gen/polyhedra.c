@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Exact polyhedra with known point groups: the five Platonic solids and the snub cube (from the
  * convex hull of their standard vertex coordinates, e.g. H. S. M. Coxeter, Regular Polytopes,
  * 1973, and, for the snub cube, the tribonacci-constant coordinates listed in its Wikipedia

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Chiral propellers: n blades on a hub, as one closed edge-connected mesh.
  *
  * Construction: a star-shaped cross-section (radius per angular sample: hub 0.35, blade tips 1)

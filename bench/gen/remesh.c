@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Mesh variants: re-meshing that keeps the surface but breaks the mesh's symmetry (the situation
  * of Martinet's thesis, Fig. 4.1 and Fig. 7b: symmetry search must not depend on the
  * tessellation), and near misses for congruence tests (a local outward bump, a uniform scale).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Round shapes and their facet errors: UV sphere, thick tube, closed cylinder, geodesic sphere
  * (icosahedron subdivided 4:1 with midpoints pushed to the sphere), and the asymmetric blob (a
  * geodesic sphere with smooth random radial bumps, checked to have no symmetry).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Large instanced scenes with ground truth: many rigidly moved (some mirrored, some re-meshed)
  * copies of a few base shapes plus near misses, laid out on a jittered grid so that every copy is
  * exactly one tile, triangles shuffled globally; written as PLY (and optionally OBJ and binary

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera-gen — exact test shapes with known symmetry groups, and large instanced scenes with
  * ground truth, for the tests and benchmarks of tessera.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Shared pieces of the tessera command line (internal). */
 #ifndef TSR_CLI_H
 #define TSR_CLI_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Common options, loading and error reporting of the tessera command line. */
 #include <stdarg.h>
 #include <stdlib.h>

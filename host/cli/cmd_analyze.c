@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* `tessera analyze IN -o OUTDIR`: the main job. Load, tiles, moments, congruence classes,
  * symmetry groups of the class representatives, isometries, lossless instanced output:
  *   OUTDIR/report.json   docs/schema/report.schema.json

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* `tessera devices`: the OpenCL platforms and devices, and which one `auto` would pick. */
 #include <string.h>
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* `tessera moments IN --json OUT.json [--order 2P] [--per-tile]`: the spherical-harmonic
  * coefficients of the generalized moments (thesis §4.3) of the whole input taken as one
  * shape, or of every tile. Layout: docs/schema/moments.schema.json. */

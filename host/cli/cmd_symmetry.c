@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* `tessera symmetry IN --json OUT.json [--per-tile] [--tolerance T] [--order 2P]`: the complete
  * symmetry group of the whole input taken as one shape, and with --per-tile of every tile
  * (thesis §4.4). Layout: docs/schema/symmetry.schema.json. */

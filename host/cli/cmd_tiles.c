@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* `tessera tiles IN --json OUT.json [--export-tiles OUT.ply] [--per-triangle]`:
  * load, weld, split into tiles, measure, and write the tile table (docs/schema/tiles.schema.json). */
 #include <math.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The tessera command line: one sub-command per job. */
 #include <stdio.h>
 #include <string.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — congruence descriptor and congruence classes of shapes (thesis §4.5.2,
  * eq. 4.9–4.10, Tables 4.9–4.10).
  *

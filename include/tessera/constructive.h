@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — the constructive symmetry algorithm (thesis §4.5.3–4.5.4).
  *
  * The symmetries of a shape made of tiles, from the groups, classes and positions of the tiles

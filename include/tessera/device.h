@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — where the heavy stages run.
  *
  * A tsr_device is either the plain C reference path ("cpu", always available, OpenMP

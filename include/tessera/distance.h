@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — the verification distance of a candidate isometry (thesis §4.4.3, eq. 4.8).
  *
  *   d_M(S, R) = max over the mesh vertices p of S of  min over q in the SURFACE of R of |p - q|
@@ -9,7 +10,7 @@
  *   max(max_x dist(J x, Y), max_y dist(J^-1 y, X))      (tsr_isometry_distances).
  *
  * The surface is a set of triangles held in a bounding-volume hierarchy (tsr_bvh, built on the
- * host by host/bvh.c: binned surface-area heuristic, leaves of at most 4 triangles by default,
+ * host by host/symmetry/bvh.c: binned surface-area heuristic, leaves of at most 4 triangles by default,
  * a guaranteed depth bound). A distance is the exact distance from a point to the nearest
  * triangle: the BVH is traversed nearest child first with an explicit stack and pruned by the
  * distance to each node's box, and every triangle reached is measured with an exact
@@ -111,7 +112,7 @@ typedef struct tsr_bvh {
    * with linear probing; slot s is grid_slots[2s] = the cell's key (UINT64_MAX = empty) and
    * grid_slots[2s+1] = count << 32 | first: its leaf-order triangles are grid_tris[first ..
    * first+count), every triangle whose bounding box meets the cell (those with boxes of more
-   * than 8 cells only where they pass near it; see host/bvh.c), larger ones first. grid_cap = 0: no grid (fewer than 256
+   * than 8 cells only where they pass near it; see host/symmetry/bvh.c), larger ones first. grid_cap = 0: no grid (fewer than 256
    * triangles). Results never depend on the grid. */
   size_t grid_cap;
   uint64_t *grid_slots;    /* 2*grid_cap */

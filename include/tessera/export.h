@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — instanced and flat scene output (thesis §5.1: compression measured as X3D size).
  *
  * Instanced: every stored mesh is written once, in the frame of its representative tile (centred

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — tile-level instancing: verified congruence classes, the isometry of every tile from
  * its class representative, and the set of distinct meshes a lossless instanced scene stores
  * (thesis §4.5.2–4.5.3, §5.1).

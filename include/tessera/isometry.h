@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — isometries between congruent shapes (thesis §4.5.3 Property 4, §8.3.3).
  *
  * A shape here is a tile (or a set of tiles) with its moments and centroid. An isometry maps

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — generalized even moments and their spherical-harmonic coefficients
  * (thesis §4.1–4.3, appendix A).
  *

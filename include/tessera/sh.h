@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — real spherical harmonics and their rotations (thesis §4.3).
  *
  * Basis (orthonormal on the unit sphere), with the associated Legendre functions taken

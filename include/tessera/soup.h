@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — a scene loaded as a polygon soup.
  *
  * Whatever the input format, tessera sees a list of triangles in world space: every node

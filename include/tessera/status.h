@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — result codes and error reports shared by every stage.
  *
  * Every fallible function returns a tsr_status (TSR_OK == 0) and, when given a non-NULL

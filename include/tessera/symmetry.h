@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — the complete symmetry group of a shape (thesis §4.4, §3.1).
  *
  * Every isometry about the shape's centroid that maps it onto itself within a tolerance:

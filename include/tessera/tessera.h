@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — recovers the structure a 3D polygon soup lost: tiles, symmetry groups, congruent
  * copies and a hierarchy of instances (after A. Martinet, "Structuring 3D Geometry based on
  * Symmetry and Instancing Information", INPG 2007).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — tiles: maximal edge-connected triangle sets (thesis ch. 2, Definition 1).
  *
  * Vertices closer than the weld tolerance are merged (an exact spatial hash, then the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # libFuzzer harnesses, built with -DTESSERA_FUZZ=ON and clang (CC=clang). The top level
 # already compiles everything with -fsanitize=fuzzer-no-link,address,undefined; only the
 # harness links the fuzzer's main.
@@ -10,6 +11,6 @@ if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
 endif()
 
 add_executable(fuzz_load fuzz_load.c)
-target_include_directories(fuzz_load PRIVATE ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(fuzz_load PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})
 target_link_libraries(fuzz_load PRIVATE tessera_core)
 target_link_options(fuzz_load PRIVATE -fsanitize=fuzzer)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
 /* libFuzzer harness for the native scene parsers (OBJ, PLY, STL, OFF; Assimp is not fuzzed
  * here). Each input is written to a temporary file under every native extension in turn and
  * loaded through the public tsr_soup_load with the native loader. Beyond the sanitizers'

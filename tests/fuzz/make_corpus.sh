@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Writes a tiny seed corpus for fuzz_load: one small valid file of each native format
 # (and a few variants), so the fuzzer starts from inputs that get past the headers.
 # Usage: tests/fuzz/make_corpus.sh DIR

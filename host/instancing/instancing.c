@@ -1,0 +1,845 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Tile-level instancing (thesis §4.5.2–4.5.3 and §5.1; see tessera/instancing.h).
+ *
+ * Work is split so the result does not depend on scheduling: the groups of the class
+ * representatives are computed in parallel (each on its own single-threaded C path), the
+ * relation of every member to its representative in parallel (pure functions of the two
+ * tiles), and the decisions that depend on earlier tiles (mesh variants, classes split off a
+ * descriptor class) one tile after the other in tile order. */
+#include <math.h>
+#include <omp.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "sym_axes.h"
+#include "sym_group.h"
+#include "tessera/distance.h"
+#include "tessera/instancing.h"
+#include "util.h"
+
+enum { REL_NONE = 0, REL_MESH = 1, REL_SURFACE = 2 };
+
+typedef struct {
+  int kind;
+  double M[9];      /* representative (centred) -> member (centred) */
+  double value;     /* mesh deviation or surface d_A */
+} relation;
+
+typedef struct {
+  uint32_t rep;
+  tsr_mesh_shape mesh;
+  tsr_mesh_index *index;
+  tsr_symmetry group;
+  double (*elements)[9]; /* the finite group's matrices (identity first) */
+  size_t n_elements;
+  double tol;           /* absolute tolerance of this class */
+  double diag;          /* the representative's bounding-box diagonal */
+  int informative[8], n_informative;
+  tsr_bvh bvh;          /* built on demand (surface checks) */
+  int have_bvh;
+} class_data;
+
+static double det3(const double M[9]) {
+  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
+}
+
+static void apply3(const double M[9], const double v[3], double w[3]) {
+  for (int r = 0; r < 3; ++r) w[r] = M[3 * r] * v[0] + M[3 * r + 1] * v[1] + M[3 * r + 2] * v[2];
+}
+
+static void transpose3(const double *A, double *T) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) T[3 * i + j] = A[3 * j + i];
+}
+
+void tsr_instancing_free(tsr_instancing *in) {
+  if (!in) return;
+  free(in->tiles);
+  free(in->class_rep);
+  if (in->class_group)
+    for (size_t k = 0; k < in->n_classes; ++k) tsr_symmetry_free(&in->class_group[k]);
+  free(in->class_group);
+  free(in->meshes);
+  if (in->shapes)
+    for (size_t i = 0; i < in->n_meshes; ++i) tsr_mesh_shape_free(&in->shapes[i]);
+  free(in->shapes);
+  tsr_classes_free(&in->descriptor);
+  memset(in, 0, sizeof *in);
+}
+
+tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t k, const double g[3], tsr_mesh_shape *out,
+                               tsr_error *err) {
+  memset(out, 0, sizeof *out);
+  size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1], nt = e - b;
+  out->triangles = tsr_alloc_array(3 * nt, sizeof(uint32_t));
+  out->soup_triangle = tsr_alloc_array(nt, sizeof(uint32_t));
+  uint32_t *wid = tsr_alloc_array(3 * nt, sizeof(uint32_t)), *first_vertex = tsr_alloc_array(3 * nt, sizeof(uint32_t));
+  out->positions = tsr_alloc_array(9 * nt, sizeof(double));
+  if (!out->triangles || !out->soup_triangle || !wid || !first_vertex || !out->positions) {
+    free(wid), free(first_vertex);
+    tsr_mesh_shape_free(out);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the mesh of tile %zu", k);
+  }
+  /* local ids of the welded vertices, in order of first use (a small open-addressing map) */
+  size_t cap = 16;
+  while (cap < 6 * nt) cap <<= 1;
+  uint32_t *keys = tsr_alloc_array(cap, sizeof(uint32_t)), *vals = tsr_alloc_array(cap, sizeof(uint32_t));
+  if (!keys || !vals) {
+    free(keys), free(vals), free(wid), free(first_vertex);
+    tsr_mesh_shape_free(out);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the mesh of tile %zu", k);
+  }
+  memset(keys, 0xff, cap * sizeof(uint32_t));
+  size_t nv = 0;
+  double radius = 0;
+  for (size_t i = 0; i < nt; ++i) {
+    uint32_t t = tiles->tile_triangles[b + i];
+    out->soup_triangle[i] = t;
+    for (int c = 0; c < 3; ++c) {
+      uint32_t sv = soup->triangles[3 * (size_t)t + c], w = tiles->weld_of_vertex[sv];
+      size_t s = (w * 2654435761u) & (cap - 1);
+      while (keys[s] != UINT32_MAX && keys[s] != w) s = (s + 1) & (cap - 1);
+      if (keys[s] == UINT32_MAX) {
+        keys[s] = w, vals[s] = (uint32_t)nv;
+        const double *p = soup->positions + 3 * (size_t)sv;
+        for (int d = 0; d < 3; ++d) out->positions[3 * nv + d] = p[d] - g[d];
+        double r = sqrt(tsr_sq(p[0] - g[0]) + tsr_sq(p[1] - g[1]) + tsr_sq(p[2] - g[2]));
+        if (r > radius) radius = r;
+        ++nv;
+      }
+      out->triangles[3 * i + c] = vals[s];
+    }
+  }
+  free(keys), free(vals), free(wid), free(first_vertex);
+  out->n_vertices = nv;
+  out->n_triangles = nt;
+  memcpy(out->centroid, g, sizeof out->centroid);
+  out->radius = radius;
+  return TSR_OK;
+}
+
+/* Rotation about unit axis a by angle. */
+static void axis_rotation(const double a[3], double angle, double R[9]) { tsr_sym_rotation(a, angle, R); }
+
+/* The vertex farthest from the line through the origin along a (lowest index among ties). */
+static size_t farthest_from_axis(const tsr_mesh_shape *m, const double a[3], double *r_out, double *h_out) {
+  size_t best = 0;
+  double rb = -1;
+  for (size_t i = 0; i < m->n_vertices; ++i) {
+    const double *p = m->positions + 3 * i;
+    double h = p[0] * a[0] + p[1] * a[1] + p[2] * a[2], r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2] - h * h;
+    if (r2 > rb + 1e-12 * (1 + rb)) rb = r2, best = i;
+  }
+  *r_out = sqrt(fmax(rb, 0));
+  *h_out = m->positions[3 * best] * a[0] + m->positions[3 * best + 1] * a[1] + m->positions[3 * best + 2] * a[2];
+  return best;
+}
+
+/* Turns about B's axis that bring A's farthest-from-axis vertex onto B's vertices of the same
+ * radius and height: candidates K = R(b, φ) M for a map M that already aligns the axes. */
+static int azimuth_candidates(const tsr_mesh_shape *A, const tsr_mesh_shape *B, const double M[9], const double b[3], double tol,
+                              double (*out)[9], int cap) {
+  double a[3]; /* A's axis: M^T b */
+  a[0] = M[0] * b[0] + M[3] * b[1] + M[6] * b[2];
+  a[1] = M[1] * b[0] + M[4] * b[1] + M[7] * b[2];
+  a[2] = M[2] * b[0] + M[5] * b[1] + M[8] * b[2];
+  double r0, h0;
+  size_t i0 = farthest_from_axis(A, a, &r0, &h0);
+  const double *p0 = A->positions + 3 * i0;
+  double q0[3] = {M[0] * p0[0] + M[1] * p0[1] + M[2] * p0[2], M[3] * p0[0] + M[4] * p0[1] + M[5] * p0[2],
+                  M[6] * p0[0] + M[7] * p0[1] + M[8] * p0[2]};
+  double h = q0[0] * b[0] + q0[1] * b[1] + q0[2] * b[2];
+  double u[3] = {q0[0] - h * b[0], q0[1] - h * b[1], q0[2] - h * b[2]};
+  int n = 0;
+  for (size_t j = 0; j < B->n_vertices && n < cap; ++j) {
+    const double *w = B->positions + 3 * j;
+    double hw = w[0] * b[0] + w[1] * b[1] + w[2] * b[2];
+    double v[3] = {w[0] - hw * b[0], w[1] - hw * b[1], w[2] - hw * b[2]};
+    double rw = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (fabs(hw - h) > 2 * tol || fabs(rw - r0) > 2 * tol || rw <= 0) continue;
+    double cr[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    double phi = atan2(cr[0] * b[0] + cr[1] * b[1] + cr[2] * b[2], u[0] * v[0] + u[1] * v[1] + u[2] * v[2]);
+    double R[9], K[9];
+    axis_rotation(b, phi, R);
+    tsr_sym_mul(R, M, K);
+    memcpy(out[n++], K, sizeof K);
+  }
+  return n;
+}
+
+/* Candidate maps from the two farthest non-collinear vertices (for shapes whose moments give
+ * no fixed direction, e.g. a sphere-like shape's mesh). */
+static int vertex_pair_candidates(const tsr_mesh_shape *A, const tsr_mesh_shape *B, double tol, double (*out)[9], int cap) {
+  size_t a1 = 0;
+  double r1 = -1;
+  for (size_t i = 0; i < A->n_vertices; ++i) {
+    const double *p = A->positions + 3 * i;
+    double r = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    if (r > r1 + 1e-12 * (1 + r1)) r1 = r, a1 = i;
+  }
+  const double *p1 = A->positions + 3 * a1;
+  size_t a2 = SIZE_MAX;
+  double r2 = -1;
+  for (size_t i = 0; i < A->n_vertices; ++i) {
+    const double *p = A->positions + 3 * i;
+    double r = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    double c = (p[0] * p1[0] + p[1] * p1[1] + p[2] * p1[2]) / (r * r1 + 1e-300);
+    if (fabs(c) < 0.9 && r > r2 + 1e-12 * (1 + r2)) r2 = r, a2 = i;
+  }
+  if (a2 == SIZE_MAX || r1 <= 0) return 0;
+  const double *p2 = A->positions + 3 * a2;
+  double d12 = sqrt(tsr_sq(p1[0] - p2[0]) + tsr_sq(p1[1] - p2[1]) + tsr_sq(p1[2] - p2[2]));
+  /* frames: columns u, w, u x w from (p1, p2) */
+  double FA[9], FAt[9];
+  {
+    double u[3] = {p1[0] / r1, p1[1] / r1, p1[2] / r1}, w[3];
+    double d = p2[0] * u[0] + p2[1] * u[1] + p2[2] * u[2];
+    for (int k = 0; k < 3; ++k) w[k] = p2[k] - d * u[k];
+    double wn = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    for (int k = 0; k < 3; ++k) w[k] /= wn;
+    double x[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    for (int r = 0; r < 3; ++r) FA[3 * r] = u[r], FA[3 * r + 1] = w[r], FA[3 * r + 2] = x[r];
+    transpose3(FA, FAt);
+  }
+  int n = 0;
+  for (size_t j1 = 0; j1 < B->n_vertices && n < cap; ++j1) {
+    const double *q1 = B->positions + 3 * j1;
+    double s1 = sqrt(q1[0] * q1[0] + q1[1] * q1[1] + q1[2] * q1[2]);
+    if (fabs(s1 - r1) > 2 * tol) continue;
+    for (size_t j2 = 0; j2 < B->n_vertices && n < cap; ++j2) {
+      const double *q2 = B->positions + 3 * j2;
+      double s2 = sqrt(q2[0] * q2[0] + q2[1] * q2[1] + q2[2] * q2[2]);
+      if (j2 == j1 || fabs(s2 - r2) > 2 * tol) continue;
+      double e12 = sqrt(tsr_sq(q1[0] - q2[0]) + tsr_sq(q1[1] - q2[1]) + tsr_sq(q1[2] - q2[2]));
+      if (fabs(e12 - d12) > 4 * tol) continue;
+      double u[3] = {q1[0] / s1, q1[1] / s1, q1[2] / s1}, w[3];
+      double d = q2[0] * u[0] + q2[1] * u[1] + q2[2] * u[2];
+      for (int k = 0; k < 3; ++k) w[k] = q2[k] - d * u[k];
+      double wn = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+      if (wn <= 0) continue;
+      for (int k = 0; k < 3; ++k) w[k] /= wn;
+      double x[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+      for (int handed = -1; handed <= 1 && n < cap; handed += 2) {
+        double FB[9];
+        for (int r = 0; r < 3; ++r) FB[3 * r] = u[r], FB[3 * r + 1] = w[r], FB[3 * r + 2] = handed * x[r];
+        tsr_sym_mul(FB, FAt, out[n++]);
+      }
+    }
+  }
+  return n;
+}
+
+/* All maps to try for representative -> member, most likely first: the seeds from the moment
+ * labels (and their turns about a lone axis), then each seed times each group element. */
+static int mesh_try(const class_data *cd, const tsr_mesh_shape *B, const tsr_mesh_index *Bi, const double M[9],
+                    double tol, relation *r) {
+  double dev = tsr_mesh_match(&cd->mesh, B, Bi, M, tol, NULL, NULL);
+  if (dev < 0) return 0;
+  r->kind = REL_MESH;
+  memcpy(r->M, M, 9 * sizeof(double));
+  r->value = dev;
+  return 1;
+}
+
+/* Surface check of M (rep -> member) with d_A, building the member's BVH on demand. */
+static int surface_try(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, uint32_t member, const double gB[3],
+                       tsr_bvh *bB, int *have_bB, const double M[9], tsr_device *dev, double *d_out) {
+  if (!*have_bB) {
+    size_t b = tiles->tile_offsets[member], e = tiles->tile_offsets[member + 1];
+    if (tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, tiles->tile_triangles + b, e - b,
+                      gB, NULL, bB, NULL))
+      return 0;
+    *have_bB = 1;
+  }
+  double J[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
+  /* cheap rejection first, both ways */
+  if (!tsr_transform_fits(bB, cd->bvh.points, cd->bvh.n_points, J, cd->tol, 64)) return 0;
+  double inv[12];
+  if (tsr_isometry_inverse(J, inv) || !tsr_transform_fits(&cd->bvh, bB->points, bB->n_points, inv, cd->tol, 64)) return 0;
+  double d;
+  if (tsr_isometry_distances(dev, &cd->bvh, cd->bvh.points, cd->bvh.n_points, bB, bB->points, bB->n_points, J, 1, &d, NULL))
+    return 0;
+  *d_out = d;
+  return d <= cd->tol;
+}
+
+/* Sum of |p|^2 over a mesh's (centred) vertices: invariant under the maps of tsr_mesh_match. */
+static double mesh_norm2(const tsr_mesh_shape *S) {
+  double sum = 0;
+  for (size_t i = 0; i < 3 * S->n_vertices; ++i) sum += S->positions[i] * S->positions[i];
+  return sum;
+}
+
+static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m, uint32_t member,
+                   double eps, tsr_device *dev, relation *r) {
+  memset(r, 0, sizeof *r);
+  const double *gB = m->centroid + 3 * (size_t)member;
+  tsr_mesh_shape B;
+  tsr_mesh_index *Bi = NULL;
+  if (tsr_tile_mesh_shape(soup, tiles, member, gB, &B, NULL)) return;
+  if (tsr_mesh_index_build(&B, cd->tol, &Bi, NULL)) {
+    tsr_mesh_shape_free(&B);
+    return;
+  }
+  const double *cA = m->coeffs + (size_t)cd->rep * m->n_coeffs, *cB = m->coeffs + (size_t)member * m->n_coeffs;
+  double label_tol = fmax(1e-9, 10 * eps), angle_tol = fmax(1e-6, 10 * eps);
+  enum { CAP = 256, TRIES = 4096 };
+  double (*cand)[9] = malloc(sizeof(double[9]) * CAP);
+  double (*tries)[9] = malloc(sizeof(double[9]) * TRIES);
+  int n_tries = 0;
+  int same_counts = cd->mesh.n_vertices == B.n_vertices && cd->mesh.n_triangles == B.n_triangles;
+  /* every candidate map rep -> member: seeds from the labels of each informative order (turned
+   * about a lone axis by the vertices), then from the farthest vertices. Each order's seeds are
+   * tried on the meshes as soon as they exist, and the later orders are not derived once a map
+   * under which the meshes coincide is found (the tries run in the same order either way). */
+  int tried = 0;
+  for (int oi = 0; oi <= cd->n_informative && cand && tries && r->kind != REL_MESH; ++oi) {
+    int n_axes = 0, n;
+    if (oi < cd->n_informative) {
+      n = tsr_isometry_candidates(cA, cB, m->P, cd->informative[oi], label_tol, angle_tol, cand, CAP, &n_axes);
+    } else {
+      n = vertex_pair_candidates(&cd->mesh, &B, cd->tol, cand, CAP);
+      n_axes = 2;
+      if (cd->group.continuous == 2 && n < CAP) { /* spherical: any rotation maps the surfaces */
+        static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        memcpy(cand[n++], I, sizeof I);
+      }
+    }
+    for (int i = 0; i < n && n_tries < TRIES; ++i) {
+      if (n_axes == 1) { /* only the axis is fixed: turns about it from the vertices, and the seed */
+        double e3[3] = {cd->group.principal_axis[0], cd->group.principal_axis[1], cd->group.principal_axis[2]}, b[3];
+        if (e3[0] * e3[0] + e3[1] * e3[1] + e3[2] * e3[2] < 0.5) memcpy(e3, cd->group.frame + 6, sizeof e3);
+        for (int k = 0; k < 3; ++k) b[k] = cand[i][3 * k] * e3[0] + cand[i][3 * k + 1] * e3[1] + cand[i][3 * k + 2] * e3[2];
+        /* the vertices farthest from the axis are corners of the surface, kept by re-meshing */
+        n_tries += azimuth_candidates(&cd->mesh, &B, cand[i], b, cd->tol, tries + n_tries, TRIES - n_tries);
+      }
+      if (n_tries < TRIES) memcpy(tries[n_tries++], cand[i], sizeof cand[i]);
+    }
+    /* 1. a map under which the meshes coincide: a seed, or a seed times a symmetry of the rep */
+    for (; tried < n_tries && same_counts && r->kind != REL_MESH; ++tried) {
+      int k = tried;
+      if (mesh_try(cd, &B, Bi, tries[k], cd->tol, r)) break;
+      for (size_t g = 1; g < cd->n_elements && r->kind != REL_MESH; ++g) {
+        double K[9];
+        tsr_sym_mul(tries[k], cd->elements[g], K);
+        mesh_try(cd, &B, Bi, K, cd->tol, r);
+      }
+    }
+  }
+  /* canonical choice: a proper map whenever one exists. Any other map rep -> member is M·G
+   * with G in the rep's group, so an improper M has a proper alternative only through an
+   * improper G; for a mesh match the mesh must still coincide (G may not be a mesh symmetry) */
+  if (r->kind == REL_MESH && det3(r->M) < 0) {
+    for (size_t g = 1; g < cd->n_elements; ++g) {
+      if (det3(cd->elements[g]) > 0) continue;
+      double K[9];
+      relation alt;
+      tsr_sym_mul(r->M, cd->elements[g], K);
+      if (mesh_try(cd, &B, Bi, K, cd->tol, &alt)) {
+        *r = alt;
+        break;
+      }
+    }
+  }
+  /* 2. otherwise a map verified on the surfaces: a congruent copy with another mesh */
+  if (r->kind != REL_MESH) {
+    tsr_bvh bB;
+    int have_bB = 0;
+    for (int k = 0; k < n_tries; ++k) {
+      double d;
+      if (surface_try(cd, soup, tiles, member, gB, &bB, &have_bB, tries[k], dev, &d)) {
+        r->kind = REL_SURFACE;
+        memcpy(r->M, tries[k], sizeof r->M);
+        r->value = d;
+        for (size_t g = 1; det3(r->M) < 0 && g < cd->n_elements; ++g) { /* proper when possible */
+          double K[9];
+          if (det3(cd->elements[g]) > 0) continue;
+          tsr_sym_mul(tries[k], cd->elements[g], K);
+          if (surface_try(cd, soup, tiles, member, gB, &bB, &have_bB, K, dev, &d)) memcpy(r->M, K, sizeof r->M), r->value = d;
+        }
+        break;
+      }
+    }
+    if (have_bB) tsr_bvh_free(&bB);
+  }
+  free(cand), free(tries);
+  tsr_mesh_index_free(Bi);
+  tsr_mesh_shape_free(&B);
+}
+
+static void class_data_free(class_data *cd) {
+  tsr_mesh_shape_free(&cd->mesh);
+  tsr_mesh_index_free(cd->index);
+  tsr_symmetry_free(&cd->group);
+  free(cd->elements);
+  if (cd->have_bvh) tsr_bvh_free(&cd->bvh);
+  memset(cd, 0, sizeof *cd);
+}
+
+/* Everything about a class representative: its mesh, index, group and surface BVH. */
+static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
+                                  uint32_t rep, double eps, double floor, tsr_device *dev, tsr_error *err) {
+  memset(cd, 0, sizeof *cd);
+  cd->rep = rep;
+  const double *g = m->centroid + 3 * (size_t)rep;
+  double diag = sqrt(tsr_sq(tiles->info[rep].bbox_max[0] - tiles->info[rep].bbox_min[0]) +
+                     tsr_sq(tiles->info[rep].bbox_max[1] - tiles->info[rep].bbox_min[1]) +
+                     tsr_sq(tiles->info[rep].bbox_max[2] - tiles->info[rep].bbox_min[2]));
+  cd->tol = fmax(fmax(eps * diag, floor), 1e-300);
+  cd->diag = diag;
+  tsr_status st = tsr_tile_mesh_shape(soup, tiles, rep, g, &cd->mesh, err);
+  if (!st) st = tsr_mesh_index_build(&cd->mesh, cd->tol, &cd->index, err);
+  if (st) return st;
+  if (!(m->area[rep] > 0)) return TSR_OK; /* zero-area tile: a class of its own, no group */
+  size_t b = tiles->tile_offsets[rep], e = tiles->tile_offsets[rep + 1];
+  /* the group serves the maps of the members (Property 4) and the report; a budget keeps loose
+   * tolerances, where a small tile has many ε-symmetries, from dominating the run */
+  tsr_symmetry_options so = {.tolerance = fmin(0.5, cd->tol / fmax(diag, 1e-300)), .max_order = 2 * m->P, .max_candidates = 3000};
+  st = tsr_symmetry_detect(soup, tiles->tile_triangles + b, e - b, tiles->degenerate, m, rep, &so, dev, &cd->group, err);
+  if (st) return st;
+  if (!cd->group.continuous) {
+    cd->elements = tsr_alloc_array(cd->group.n_elements, sizeof *cd->elements);
+    if (!cd->elements) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+    for (size_t i = 0; i < cd->group.n_elements; ++i) memcpy(cd->elements[i], cd->group.elements[i].matrix, sizeof cd->elements[i]);
+    cd->n_elements = cd->group.n_elements;
+  }
+  for (int p = 1; p <= m->P; ++p)
+    if (tsr_moment_anisotropy(m->coeffs + (size_t)rep * m->n_coeffs, p) > 1e-10) cd->informative[cd->n_informative++] = p;
+  st = tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, tiles->tile_triangles + b, e - b, g,
+                     NULL, &cd->bvh, err);
+  if (!st) cd->have_bvh = 1;
+  return st;
+}
+
+tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
+                                  const tsr_instancing_options *options, tsr_device *device, tsr_instancing *out,
+                                  tsr_error *err) {
+  tsr_instancing_options o = {0};
+  if (options) o = *options;
+  memset(out, 0, sizeof *out);
+  double eps = o.tolerance > 0 ? o.tolerance : 1e-6;
+  double tau = o.class_tolerance > 0 ? o.class_tolerance : 10 * eps;
+  int threads = o.threads > 0 ? o.threads : tsr_device_threads(device);
+  size_t nt = tiles->n_tiles;
+  out->tolerance = eps;
+  out->floor = o.floor;
+  out->n_tiles = nt;
+  out->input_triangles = soup->n_triangles;
+  double t0 = tsr_now();
+  tsr_class_options co = {.max_order = m->P < 4 ? 2 * m->P : 8, .tolerance = tau};
+  tsr_status st = tsr_classes_build(m, &co, &out->descriptor, err);
+  if (st) return st;
+  out->time_classes_s = tsr_now() - t0;
+  out->tiles = tsr_calloc_array(nt, sizeof *out->tiles);
+  /* groups of tiles still to be verified: start with the descriptor classes */
+  size_t cap_groups = out->descriptor.n_classes + 16, n_groups = 0;
+  size_t *gofs = tsr_alloc_array(cap_groups + 1, sizeof(size_t));
+  uint32_t *gmem = tsr_alloc_array(2 * nt + 1, sizeof(uint32_t)); /* members of every group, appended */
+  size_t n_gmem = 0, cap_gmem = 2 * nt + 1;
+  if (!out->tiles || !gofs || !gmem) {
+    free(gofs), free(gmem);
+    tsr_instancing_free(out);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for instancing");
+  }
+  gofs[0] = 0;
+  for (size_t k = 0; k < out->descriptor.n_classes; ++k) {
+    for (size_t i = out->descriptor.class_offsets[k]; i < out->descriptor.class_offsets[k + 1]; ++i)
+      gmem[n_gmem++] = out->descriptor.class_members[i];
+    gofs[++n_groups] = n_gmem;
+  }
+  /* final classes and stored meshes */
+  size_t cap_classes = 16, cap_meshes = 16;
+  out->class_rep = tsr_alloc_array(cap_classes, sizeof(uint32_t));
+  out->class_group = tsr_calloc_array(cap_classes, sizeof(tsr_symmetry));
+  out->meshes = tsr_alloc_array(cap_meshes, sizeof *out->meshes);
+  if (!out->class_rep || !out->class_group || !out->meshes) {
+    free(gofs), free(gmem);
+    tsr_instancing_free(out);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for instancing");
+  }
+  size_t done_groups = 0;
+  while (done_groups < n_groups && !st) {
+    size_t batch_end = n_groups; /* every group known now; splits append new ones */
+    size_t nb = batch_end - done_groups;
+    class_data *cds = tsr_calloc_array(nb, sizeof *cds);
+    relation *rel = tsr_calloc_array(gofs[batch_end] - gofs[done_groups] + 1, sizeof *rel);
+    if (!cds || !rel) {
+      free(cds), free(rel);
+      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for instancing");
+      break;
+    }
+    double ta = tsr_now();
+    /* A. representatives (parallel over classes, each on a single-threaded C path) */
+    tsr_status first = TSR_OK;
+    tsr_error first_err = {0};
+    #pragma omp parallel num_threads(threads)
+    {
+      tsr_device *cpu = NULL;
+      tsr_device_options dopt = {.kind = TSR_DEVICE_CPU, .threads = 1};
+      tsr_error e;
+      tsr_status mine = tsr_device_open(&dopt, &cpu, &e);
+      #pragma omp for schedule(dynamic, 1)
+      for (size_t g = 0; g < nb; ++g) {
+        if (mine) continue;
+        tsr_status s = class_data_init(&cds[g], soup, tiles, m, gmem[gofs[done_groups + g]], eps, o.floor, cpu, &e);
+        if (s) {
+          #pragma omp critical
+          if (!first) first = s, first_err = e;
+        }
+      }
+      if (mine) {
+        #pragma omp critical
+        if (!first) first = mine, first_err = e;
+      }
+      tsr_device_close(cpu);
+    }
+    out->time_groups_s += tsr_now() - ta;
+    if (first) {
+      st = first;
+      if (err) *err = first_err;
+    }
+    /* B. relation of every member to its representative (parallel over members) */
+    double tb = tsr_now();
+    size_t base = gofs[done_groups], n_members = gofs[batch_end] - base;
+    if (!st) {
+      #pragma omp parallel num_threads(threads)
+      {
+        tsr_device *cpu = NULL;
+        tsr_device_options dopt = {.kind = TSR_DEVICE_CPU, .threads = 1};
+        tsr_device_open(&dopt, &cpu, NULL);
+        #pragma omp for schedule(dynamic, 4)
+        for (size_t i = 0; i < n_members; ++i) {
+          size_t pos = base + i;
+          size_t g = done_groups;
+          while (gofs[g + 1] <= pos) ++g; /* groups are few per batch relative to members */
+          if (pos == gofs[g]) {           /* the representative itself */
+            rel[i].kind = REL_MESH;
+            double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+            memcpy(rel[i].M, I, sizeof I);
+            continue;
+          }
+          class_data *cd = &cds[g - done_groups];
+          if (!(m->area[cd->rep] > 0) || !(m->area[gmem[pos]] > 0)) continue; /* zero-area: no congruence */
+          /* area is an exact invariant: a cheap test before any map is sought (a vertex moved by
+           * tol changes the area by at most about tol x the perimeter, < 8 tol x diagonal) */
+          double aA = m->area[cd->rep], aB = m->area[gmem[pos]];
+          if (fabs(aA - aB) > 8 * cd->tol * cd->diag + 1e-12 * aA) continue;
+          relate(cd, soup, tiles, m, gmem[pos], cd->tol / fmax(cd->diag, 1e-300), cpu, &rel[i]);
+        }
+        tsr_device_close(cpu);
+      }
+    }
+    out->time_isometries_s += tsr_now() - tb;
+    /* C. decisions in tile order: classes, variants, splits */
+    double tc = tsr_now();
+    for (size_t g = done_groups; g < batch_end && !st; ++g) {
+      class_data *cd = &cds[g - done_groups];
+      if (tsr_grow((void **)&out->class_rep, &cap_classes, out->n_classes + 1, sizeof(uint32_t))) {
+        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+        break;
+      }
+      size_t old_cap = cap_classes;
+      (void)old_cap;
+      tsr_symmetry *ng = realloc(out->class_group, cap_classes * sizeof *ng);
+      if (!ng) {
+        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+        break;
+      }
+      out->class_group = ng;
+      uint32_t cls = (uint32_t)out->n_classes++;
+      out->class_rep[cls] = cd->rep;
+      out->class_group[cls] = cd->group;
+      memset(&cd->group, 0, sizeof cd->group); /* moved */
+      /* variants of this class: (tile, map rep -> tile) */
+      double var_M[256][9];
+      size_t var_mesh[256];
+      /* the variants' meshes, built once each, with the sum of |p|^2 over their vertices: an
+       * isometry keeps every |p|, so a tile whose sum differs by more than its vertices can
+       * move under the tolerance is no instance of that variant (most are rejected so) */
+      tsr_mesh_shape *var_shape = calloc(256, sizeof *var_shape);
+      double var_norm2[256];
+      int n_var = 0;
+      if (!var_shape) {
+        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+        break;
+      }
+      size_t split_start = n_gmem;
+      for (size_t pos = gofs[g]; pos < gofs[g + 1]; ++pos) {
+        uint32_t tile = gmem[pos];
+        relation *r = &rel[pos - base];
+        tsr_tile_instance *ti = &out->tiles[tile];
+        memcpy(ti->t, m->centroid + 3 * (size_t)tile, sizeof ti->t);
+        if (r->kind == REL_NONE) { /* not congruent after all: to a class of its own */
+          if (tsr_grow((void **)&gmem, &cap_gmem, n_gmem + 1, sizeof(uint32_t))) {
+            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+            break;
+          }
+          gmem[n_gmem++] = tile;
+          out->n_descriptor_splits++;
+          continue;
+        }
+        ti->cls = cls;
+        memcpy(ti->class_M, r->M, sizeof ti->class_M);
+        int found = -1;
+        double mesh_M[9], dev = 0;
+        if (r->kind == REL_MESH) {
+          found = 0;
+          memcpy(mesh_M, r->M, sizeof mesh_M);
+          dev = r->value;
+          ti->distance = r->value;
+        } else {
+          ti->distance = r->value;
+          out->n_remeshed_copies++;
+          /* an earlier variant whose mesh this tile is an instance of? maps rep_v -> tile are
+           * r->M · G · M_v^-1 for G in the class group */
+          tsr_mesh_shape B;
+          tsr_mesh_index *Bi = NULL;
+          if (tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &B, err) ||
+              tsr_mesh_index_build(&B, cd->tol, &Bi, err)) {
+            st = TSR_ERR_MEMORY;
+            tsr_mesh_shape_free(&B);
+            break;
+          }
+          double norm2_B = mesh_norm2(&B), slack = (double)B.n_vertices * (2 * B.radius + cd->tol) * cd->tol * (1 + 1e-9) + 1e-12 * norm2_B + 1e-300;
+          for (int v = 1; v < n_var && found < 0; ++v) {
+            const tsr_mesh_shape *V = &var_shape[v];
+            if (V->n_vertices != B.n_vertices || V->n_triangles != B.n_triangles || fabs(var_norm2[v] - norm2_B) > slack)
+              continue;
+            double Mvt[9];
+            transpose3(var_M[v], Mvt);
+            size_t ne = cd->n_elements ? cd->n_elements : 1;
+            for (size_t pass_e = 0; pass_e < 2 * ne && found < 0; ++pass_e) { /* proper maps first */
+              size_t e = pass_e % ne;
+              if (cd->n_elements && (det3(cd->elements[e]) * det3(r->M) > 0) != (pass_e < ne)) continue;
+              double K[9], T[9];
+              if (cd->n_elements)
+                tsr_sym_mul(r->M, cd->elements[e], T);
+              else
+                memcpy(T, r->M, sizeof T);
+              tsr_sym_mul(T, Mvt, K);
+              double d = tsr_mesh_match(V, &B, Bi, K, cd->tol, NULL, NULL);
+              if (d >= 0) found = v, memcpy(mesh_M, K, sizeof mesh_M), dev = d;
+            }
+          }
+          tsr_mesh_index_free(Bi);
+          tsr_mesh_shape_free(&B);
+          if (found < 0 && n_var < 256) { /* a new mesh variant, stored as it is */
+            found = n_var;
+            double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+            memcpy(mesh_M, I, sizeof I);
+            dev = 0;
+          } else if (found < 0) { /* too many variants: store the tile by itself */
+            found = -2;
+            double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+            memcpy(mesh_M, I, sizeof I);
+          }
+        }
+        if (found == n_var || found == -2 || (found == 0 && n_var == 0)) { /* new stored mesh */
+          if (tsr_grow((void **)&out->meshes, &cap_meshes, out->n_meshes + 1, sizeof *out->meshes)) {
+            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+            break;
+          }
+          out->meshes[out->n_meshes] = (tsr_stored_mesh){.tile = tile, .cls = cls, .n_instances = 0};
+          if (found >= 0 && n_var < 256) {
+            if (n_var > 0 && tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &var_shape[n_var], err)) {
+              st = TSR_ERR_MEMORY;
+              break;
+            }
+            var_norm2[n_var] = n_var > 0 ? mesh_norm2(&var_shape[n_var]) : 0;
+            memcpy(var_M[n_var], r->M, sizeof var_M[n_var]);
+            var_mesh[n_var] = out->n_meshes;
+            ++n_var;
+          }
+          ti->mesh = (uint32_t)out->n_meshes++;
+        } else {
+          ti->mesh = (uint32_t)var_mesh[found];
+        }
+        out->meshes[ti->mesh].n_instances++;
+        memcpy(ti->M, mesh_M, sizeof ti->M);
+        ti->proper = det3(mesh_M) > 0;
+        ti->deviation = dev;
+        if (!ti->proper) out->n_mirrored++;
+        if (det3(ti->class_M) < 0) out->n_mirror_copies++;
+      }
+      for (int v = 0; v < n_var; ++v) tsr_mesh_shape_free(&var_shape[v]);
+      free(var_shape);
+      if (st) break;
+      if (n_gmem > split_start) { /* the split-off tiles form a group of their own */
+        if (tsr_grow((void **)&gofs, &cap_groups, n_groups + 2, sizeof(size_t))) {
+          st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+          break;
+        }
+        gofs[++n_groups] = n_gmem;
+      }
+    }
+    out->time_variants_s += tsr_now() - tc;
+    for (size_t g = 0; g < nb; ++g) class_data_free(&cds[g]);
+    free(cds), free(rel);
+    done_groups = batch_end;
+  }
+  free(gofs), free(gmem);
+  if (st) {
+    tsr_instancing_free(out);
+    return st;
+  }
+  /* stored geometry */
+  out->shapes = tsr_calloc_array(out->n_meshes, sizeof *out->shapes);
+  if (!out->shapes) st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+  for (size_t i = 0; i < out->n_meshes && !st; ++i) {
+    uint32_t tile = out->meshes[i].tile;
+    st = tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &out->shapes[i], err);
+    out->stored_triangles += out->shapes[i].n_triangles;
+  }
+  if (st) {
+    tsr_instancing_free(out);
+    return st;
+  }
+  out->max_deviation = tsr_instancing_deviation(soup, tiles, out, 0, NULL, NULL);
+  return TSR_OK;
+}
+
+tsr_status tsr_instancing_tile_group(const tsr_instancing *in, size_t k, tsr_symmetry *out, tsr_error *err) {
+  const tsr_tile_instance *ti = &in->tiles[k];
+  const tsr_symmetry *G = &in->class_group[ti->cls];
+  *out = *G;
+  out->elements = NULL;
+  if (G->n_elements) {
+    out->elements = tsr_alloc_array(G->n_elements, sizeof *out->elements);
+    if (!out->elements) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+  }
+  double Mt[9];
+  transpose3(ti->class_M, Mt);
+  for (size_t i = 0; i < G->n_elements; ++i) {
+    tsr_sym_element *e = &out->elements[i];
+    *e = G->elements[i];
+    if (e->kind <= TSR_SYM_ROTOREFLECTION) {
+      double T[9];
+      tsr_sym_mul(ti->class_M, G->elements[i].matrix, T);
+      tsr_sym_mul(T, Mt, e->matrix);
+      tsr_sym_classify(e->matrix, e); /* axis sign canonical in the new frame */
+      e->distance = G->elements[i].distance;
+    } else {
+      apply3(ti->class_M, G->elements[i].axis, e->axis);
+    }
+  }
+  apply3(ti->class_M, G->principal_axis, out->principal_axis);
+  double F[9];
+  tsr_sym_mul(G->frame, Mt, F); /* rows e_i -> M e_i */
+  memcpy(out->frame, F, sizeof F);
+  memcpy(out->centroid, ti->t, sizeof out->centroid);
+  return TSR_OK;
+}
+
+int tsr_instancing_in_place(const tsr_instancing *in, size_t k) {
+  const tsr_tile_instance *ti = &in->tiles[k];
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  return in->meshes[ti->mesh].n_instances == 1 && in->meshes[ti->mesh].tile == k && !memcmp(ti->M, I, sizeof I);
+}
+
+double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, int flat,
+                                const tsr_encoding *enc, size_t *n_reconstructed) {
+  double dev[2];
+  const tsr_encoding *encs[1] = {enc};
+  tsr_instancing_deviations(soup, tiles, in, encs, 1, dev, n_reconstructed);
+  return dev[flat ? 1 : 0];
+}
+
+/* The largest corner error of one tile reproduced from S (corner c of S's triangle i is soup
+ * corner corner_map[3i+c] of soup triangle B->soup_triangle[tri_map[i]]; NULL maps: S is B
+ * itself) under q = M p + t with the numbers as `enc` stores them; `world`: S holds positions
+ * relative to t and the file stores p + t. */
+static double tile_error(const tsr_soup *soup, const tsr_mesh_shape *S, const tsr_mesh_shape *B, const uint32_t *tri_map,
+                         const uint8_t *corner_map, const double M[9], const double t[3], int world, const tsr_encoding *enc) {
+  double Me[9], te[3], worst = 0;
+  memcpy(Me, M, sizeof Me), memcpy(te, t, sizeof te);
+  if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
+  /* every vertex as the file stores it and reads back, encoded once (formatting and parsing a
+   * number costs far more than the rest; corners share vertices about six times over) */
+  double *q_of = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
+  if (!q_of) return INFINITY;
+  for (size_t v = 0; v < S->n_vertices; ++v) {
+    double p[3], *q = q_of + 3 * v;
+    memcpy(p, S->positions + 3 * v, sizeof p);
+    if (world) { /* the flat file (and a tile in place) stores world positions */
+      for (int r = 0; r < 3; ++r) q[r] = p[r] + t[r];
+      if (enc && enc->position) enc->position(q, enc->user);
+    } else {
+      if (enc && enc->position) enc->position(p, enc->user);
+      for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+    }
+  }
+  for (size_t i = 0; i < S->n_triangles; ++i) {
+    uint32_t soup_t = B->soup_triangle[tri_map ? tri_map[i] : i];
+    for (int c = 0; c < 3; ++c) {
+      const double *q = q_of + 3 * (size_t)S->triangles[3 * i + c];
+      const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + (corner_map ? corner_map[3 * i + c] : c)];
+      double e = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
+      if (e > worst) worst = e;
+    }
+  }
+  free(q_of);
+  return worst;
+}
+
+void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                               const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed) {
+  enum { MAX_ENC = 8 };
+  double worst[2 * MAX_ENC] = {0};
+  if (n_enc > MAX_ENC) n_enc = MAX_ENC;
+  size_t count = 0;
+  int threads = omp_get_max_threads();
+  #pragma omp parallel num_threads(threads)
+  {
+    double local[2 * MAX_ENC] = {0};
+    size_t local_count = 0;
+    #pragma omp for schedule(dynamic, 16) nowait
+    for (size_t k = 0; k < in->n_tiles; ++k) {
+      const tsr_tile_instance *ti = &in->tiles[k];
+      tsr_mesh_shape B;
+      static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+      if (tsr_tile_mesh_shape(soup, tiles, k, ti->t, &B, NULL)) {
+        for (size_t e = 0; e < 2 * n_enc; ++e) local[e] = INFINITY;
+        continue;
+      }
+      /* the flat files store each tile's own mesh in order: no correspondence to find; a tile
+       * in place is stored the same way in the instanced files, so its error is the same */
+      int in_place = tsr_instancing_in_place(in, k);
+      for (size_t e = 0; e < n_enc; ++e) {
+        double flat_error = tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]);
+        local[2 * e + 1] = fmax(local[2 * e + 1], flat_error);
+        if (in_place) local[2 * e] = fmax(local[2 * e], flat_error);
+      }
+      if (in_place) {
+        local_count += B.n_triangles;
+      } else {
+        /* the correspondence is re-derived with a generous tolerance, once for every encoding;
+         * the errors below are the measurement */
+        const tsr_mesh_shape *S = &in->shapes[ti->mesh];
+        double tol = fmax(1e-9 * (1 + B.radius), 16 * ti->deviation + 1e-12 * (1 + B.radius));
+        uint32_t *tri_map = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
+        uint8_t *corner_map = tsr_alloc_array(3 * S->n_triangles + 3, 1);
+        tsr_mesh_index *Bi = NULL;
+        double d = -1;
+        if (tri_map && corner_map && !tsr_mesh_index_build(&B, tol, &Bi, NULL))
+          d = tsr_mesh_match(S, &B, Bi, ti->M, tol, tri_map, corner_map);
+        if (d < 0) {
+          for (size_t e = 0; e < n_enc; ++e) local[2 * e] = INFINITY; /* the instance does not reproduce the tile */
+        } else {
+          for (size_t e = 0; e < n_enc; ++e)
+            local[2 * e] = fmax(local[2 * e], tile_error(soup, S, &B, tri_map, corner_map, ti->M, ti->t, 0, encs[e]));
+          local_count += S->n_triangles;
+        }
+        free(tri_map), free(corner_map);
+        tsr_mesh_index_free(Bi);
+      }
+      tsr_mesh_shape_free(&B);
+    }
+    #pragma omp critical(tsr_deviation_reduce)
+    {
+      for (size_t e = 0; e < 2 * n_enc; ++e) worst[e] = fmax(worst[e], local[e]);
+      count += local_count;
+    }
+  }
+  memcpy(dev, worst, 2 * n_enc * sizeof(double));
+  if (n_reconstructed) *n_reconstructed = count;
+}

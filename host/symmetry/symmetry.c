@@ -1,0 +1,727 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* The complete symmetry group of a shape (thesis §4.4; see tessera/symmetry.h for the method).
+ *
+ * Beyond the thesis: (1) folds above 2P, which the moment functions cannot see (they look
+ * like a revolution), are found on the shape itself: a true revolution must pass d_A at
+ * irrational angles, otherwise every fold up to max_fold is tried with the cheap early-exit
+ * test; (2) for such high-fold axes the perpendicular elements (vertical mirrors, 2-fold axes)
+ * are likewise invisible, so they are proposed from the vertices farthest from the axis, which
+ * any symmetry permutes among themselves (the points of a polyhedral surface farthest from a
+ * line are vertices); (3) spherical symmetry is tested with rotations about irrational axes
+ * when every moment function is constant within the tolerance. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "sym_axes.h"
+#include "sym_group.h"
+#include "sym_params.h"
+#include "tessera/distance.h"
+#include "tessera/symmetry.h"
+#include "tessera/tiles.h"
+#include "util.h"
+
+typedef struct sym_ctx {
+  tsr_device *dev;
+  tsr_bvh bvh;           /* origin = the shape's centroid */
+  double tol;            /* absolute */
+  size_t n_candidates;
+  double time_verify;
+  tsr_status st;         /* sticky error from the device */
+  tsr_error *err;
+  tsr_sym_element *el;
+  size_t n_el, cap_el;
+  struct verified {
+    double M[9], dist;
+    int ok;
+  } * cache;             /* every candidate verified so far: closures retry products */
+  size_t n_cache, cap_cache;
+  size_t max_candidates; /* budget of candidates verified on the shape */
+  double same;           /* entrywise matrix tolerance under which two elements are one */
+  int exhausted;
+} sym_ctx;
+
+static int verify(const double M[9], double *dist, void *user) {
+  sym_ctx *c = user;
+  if (c->st) return 0;
+  /* d_A is symmetric in A and A^-1 = A^T (the same two one-sided terms, swapped), so an
+   * element's inverse, met later in every group with rotations of order >= 3, costs nothing */
+  double Mt[9] = {M[0], M[3], M[6], M[1], M[4], M[7], M[2], M[5], M[8]};
+  for (size_t i = 0; i < c->n_cache; ++i)
+    if (tsr_sym_equal(c->cache[i].M, M, 1e-9) || tsr_sym_equal(c->cache[i].M, Mt, 1e-9)) {
+      *dist = c->cache[i].dist;
+      return c->cache[i].ok;
+    }
+  double t0 = tsr_now();
+  c->n_candidates++;
+  double A[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
+  int ok = 0;
+  if (c->n_candidates > c->max_candidates) { /* pathological input: stop, report what was found */
+    c->exhausted = 1;
+    return 0;
+  }
+  if (tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, c->tol, 64) &&
+      tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, c->tol, 1024)) {
+    double d = INFINITY;
+    /* digits far below the tolerance decide nothing: resolved to a thousandth of it */
+    c->st = tsr_symmetry_distance_resolved(c->dev, &c->bvh, c->bvh.points, c->bvh.n_points, A, 1e-3 * c->tol, &d, c->err);
+    if (!c->st && d <= c->tol) {
+      ok = 1;
+      *dist = d;
+    }
+  }
+  c->time_verify += tsr_now() - t0;
+  if (!c->st && !tsr_grow((void **)&c->cache, &c->cap_cache, c->n_cache + 1, sizeof *c->cache)) {
+    memcpy(c->cache[c->n_cache].M, M, 9 * sizeof(double));
+    c->cache[c->n_cache].dist = ok ? *dist : INFINITY;
+    c->cache[c->n_cache].ok = ok;
+    c->n_cache++;
+  }
+  return ok;
+}
+
+/* Appends a verified element unless an equal one is listed. Returns its index. */
+static long add_element(sym_ctx *c, const double M[9], double dist) {
+  for (size_t i = 0; i < c->n_el; ++i)
+    if (tsr_sym_equal(c->el[i].matrix, M, c->same)) {
+      if (i > 0 && dist < c->el[i].distance) { /* the same element, better placed: keep this one */
+        tsr_sym_classify_tol(M, fmax(1e-8, c->same / (2 * M_PI)), &c->el[i]);
+        c->el[i].distance = dist;
+      }
+      return (long)i;
+    }
+  if (tsr_grow((void **)&c->el, &c->cap_el, c->n_el + 1, sizeof *c->el)) {
+    c->st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory for symmetry elements");
+    return -1;
+  }
+  tsr_sym_classify_tol(M, fmax(1e-8, c->same / (2 * M_PI)), &c->el[c->n_el]);
+  c->el[c->n_el].distance = dist;
+  return (long)c->n_el++;
+}
+
+static int try_element(sym_ctx *c, const double M[9]) {
+  for (size_t i = 0; i < c->n_el; ++i)
+    if (tsr_sym_equal(c->el[i].matrix, M, c->same)) return 1;
+  double d;
+  if (!verify(M, &d, c)) return 0;
+  return add_element(c, M, d) >= 0;
+}
+
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* The squared distance of the vertex farthest from the axis through the centre along unit a
+ * (the lowest index among ties, up to 1e-12 relative), and that vertex in *best; -1 without
+ * vertices. */
+static double farthest_from_axis(const sym_ctx *c, const double a[3], size_t *best) {
+  double rbest = -1;
+  for (size_t i = 0; i < c->bvh.n_points; ++i) {
+    const double *p = c->bvh.points + 3 * i;
+    double h = dot3(p, a), r2 = dot3(p, p) - h * h;
+    if (r2 > rbest + 1e-12 * (1 + rbest)) rbest = r2, *best = i;
+  }
+  return rbest;
+}
+
+/* Candidates for the elements perpendicular to a high-fold axis, from the vertices farthest
+ * from the axis: a vertical mirror maps v0 to a vertex v at the same height (normal along
+ * v0 - v in the plane), a 2-fold axis perpendicular to a maps v0 to one at the opposite height
+ * (axis along the bisector of their projections). */
+static void perpendicular_from_vertices(sym_ctx *c, const double a[3]) {
+  const double *pt = c->bvh.points;
+  size_t n = c->bvh.n_points, best = 0;
+  double rbest = farthest_from_axis(c, a, &best);
+  if (rbest <= 0) return;
+  const double *v0 = pt + 3 * best;
+  double h0 = dot3(v0, a), r0 = sqrt(rbest), p0[3];
+  for (int k = 0; k < 3; ++k) p0[k] = v0[k] - h0 * a[k];
+  int have_mirror = 0, have_c2 = 0;
+  for (size_t i = 0; i < n && !(have_mirror && have_c2); ++i) {
+    const double *v = pt + 3 * i;
+    double h = dot3(v, a), pv[3];
+    for (int k = 0; k < 3; ++k) pv[k] = v[k] - h * a[k];
+    double r = sqrt(dot3(pv, pv));
+    if (fabs(r - r0) > 2 * c->tol) continue;
+    if (!have_mirror && fabs(h - h0) <= 2 * c->tol && i != best) {
+      double nrm[3] = {p0[0] - pv[0], p0[1] - pv[1], p0[2] - pv[2]};
+      if (sqrt(dot3(nrm, nrm)) > 1e-9 * r0) {
+        double M[9];
+        tsr_sym_mirror(nrm, M);
+        have_mirror = try_element(c, M);
+      }
+    }
+    if (!have_c2 && fabs(h + h0) <= 2 * c->tol) {
+      double bis[3] = {p0[0] + pv[0], p0[1] + pv[1], p0[2] + pv[2]};
+      if (sqrt(dot3(bis, bis)) <= 1e-9 * r0) { /* opposite projections: the axis is perpendicular to both */
+        bis[0] = a[1] * p0[2] - a[2] * p0[1], bis[1] = a[2] * p0[0] - a[0] * p0[2], bis[2] = a[0] * p0[1] - a[1] * p0[0];
+      }
+      double M[9];
+      tsr_sym_rotation(bis, M_PI, M);
+      have_c2 = try_element(c, M);
+    }
+  }
+  /* a vertex on the axis's own mirror image: v0 itself may lie on a vertical mirror */
+  if (!have_mirror) {
+    double nrm[3] = {a[1] * p0[2] - a[2] * p0[1], a[2] * p0[0] - a[0] * p0[2], a[0] * p0[1] - a[1] * p0[0]};
+    double M[9];
+    tsr_sym_mirror(nrm, M);
+    try_element(c, M);
+  }
+  if (!have_c2) {
+    double M[9];
+    tsr_sym_rotation(p0, M_PI, M);
+    try_element(c, M);
+  }
+}
+
+/* The vertex farthest from the axis (lowest index among ties) and its ring: the vertices at
+ * the same distance and height within 2·tol. Any rotation about the axis that is a symmetry
+ * permutes the ring, so the fold divides... and shows as the angle from v0 to a ring vertex. */
+static int ring_folds(sym_ctx *c, const double a[3], int *folds, int cap) {
+  const double *pt = c->bvh.points;
+  size_t n = c->bvh.n_points, best = 0;
+  double rbest = farthest_from_axis(c, a, &best);
+  if (rbest <= 0) return 0;
+  double R[9];
+  tsr_frame_to_z(a, R);
+  const double *v0 = pt + 3 * best;
+  double h0 = dot3(v0, a), r0 = sqrt(rbest), phi0 = atan2(dot3(R + 3, v0), dot3(R, v0));
+  double angle_tol = fmax(1e-9, 2 * c->tol / r0);
+  int nf = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double *v = pt + 3 * i;
+    double h = dot3(v, a), r = sqrt(fmax(0.0, dot3(v, v) - h * h));
+    if (i == best || fabs(r - r0) > 2 * c->tol || fabs(h - h0) > 2 * c->tol) continue;
+    double theta = fmod(atan2(dot3(R + 3, v), dot3(R, v)) - phi0 + 4 * M_PI, 2 * M_PI);
+    if (theta < angle_tol) continue;
+    long k = lround(2 * M_PI / theta);
+    if (k < 2 || k > 1000000 || fabs(2 * M_PI / (double)k - theta) > angle_tol) continue;
+    int dup = 0;
+    for (int j = 0; j < nf && !dup; ++j) dup = folds[j] == k;
+    if (!dup && nf < cap) folds[nf++] = (int)k;
+  }
+  return nf;
+}
+
+/* Elements about one candidate axis. Returns 1 when the axis is a true revolution axis. */
+static int axis_elements(sym_ctx *c, const double *coeffs, int P, const double a[3], double thr, int max_fold) {
+  double e[2 * TSR_MOMENT_MAX_P + 1];
+  tsr_moment_spectrum(coeffs, P, a, e);
+  int fold = tsr_moment_fold(e, P, thr), k_true = 1;
+  if (fold == 0) {
+    /* looks like a revolution: is it one? (angles that are no rational fraction of 2π) */
+    double R1[9], R2[9], d;
+    tsr_sym_rotation(a, 1.0, R1);
+    tsr_sym_rotation(a, M_SQRT2, R2);
+    if (verify(R1, &d, c) && verify(R2, &d, c)) return 1;
+    /* A fold the moments cannot see: the candidates come from the ring of vertices farthest
+     * from the axis, and the one with the smallest d_A wins. Near a surface of revolution every
+     * rotation about the axis stays within the facet error of the surface, so "the first k that
+     * passes" would pick a near-miss (201 for a 200-gon); the exact fold has d_A at rounding. */
+    int folds[256], nf = ring_folds(c, a, folds, 256);
+    double best_d = INFINITY;
+    for (int i = 0; i < nf; ++i) {
+      if (folds[i] > max_fold) continue;
+      double R[9], dist;
+      tsr_sym_rotation(a, 2 * M_PI / folds[i], R);
+      if (!verify(R, &dist, c)) continue;
+      double slack = 1e-3 * c->tol + 1e-14 * c->bvh.diagonal;
+      if (dist < best_d - slack || (dist <= best_d + slack && folds[i] > k_true)) best_d = fmin(best_d, dist), k_true = folds[i];
+    }
+    if (k_true > 1) {
+      double R[9];
+      tsr_sym_rotation(a, 2 * M_PI / k_true, R);
+      add_element(c, R, best_d);
+    }
+    /* moments that look like a revolution see no perpendicular element either */
+    if (k_true > 1) perpendicular_from_vertices(c, a);
+  } else {
+    for (int k = fold; k >= 2; --k) {
+      if (fold % k) continue;
+      double R[9];
+      tsr_sym_rotation(a, 2 * M_PI / k, R);
+      if (tsr_moment_residual(coeffs, P, R) <= thr && try_element(c, R)) {
+        k_true = k;
+        break;
+      }
+    }
+  }
+  if (tsr_moment_mirror_residual(e, P) <= thr) {
+    double M[9];
+    tsr_sym_mirror(a, M);
+    try_element(c, M);
+  }
+  /* rotoreflections S_2d (angle π/d) for d dividing the fold; S_2 is the inversion */
+  for (int d = k_true; d >= 2; --d) {
+    if (k_true % d) continue;
+    double M[9];
+    tsr_sym_rotoreflection(a, M_PI / d, M);
+    if (tsr_moment_residual(coeffs, P, M) <= thr && try_element(c, M)) break;
+  }
+  return 0;
+}
+
+/* Sign of the third moment ∫ (s·a)^3 dA (s from the centroid), exact on each triangle
+ * (cubic polynomial: the degree-4 rule). 0 when it vanishes within rounding. */
+static double third_moment(const tsr_bvh *b, const double a[3]) {
+  static const double w[6][3] = {{0.445948490915965, 0.445948490915965, 0.223381589678011},
+                                 {0.108103018168070, 0.445948490915965, 0.223381589678011},
+                                 {0.445948490915965, 0.108103018168070, 0.223381589678011},
+                                 {0.091576213509771, 0.091576213509771, 0.109951743655322},
+                                 {0.816847572980459, 0.091576213509771, 0.109951743655322},
+                                 {0.091576213509771, 0.816847572980459, 0.109951743655322}};
+  double s = 0, scale = 0;
+  for (size_t t = 0; t < b->n_triangles; ++t) {
+    const double *v = b->corners + 9 * t;
+    double e1[3] = {v[3] - v[0], v[4] - v[1], v[5] - v[2]}, e2[3] = {v[6] - v[0], v[7] - v[1], v[8] - v[2]};
+    double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    double area = 0.5 * sqrt(dot3(n, n));
+    for (int q = 0; q < 6; ++q) {
+      double x = dot3(v, a) + w[q][0] * dot3(e1, a) + w[q][1] * dot3(e2, a);
+      s += area * w[q][2] * x * x * x;
+      scale += area * w[q][2] * fabs(x * x * x);
+    }
+  }
+  return fabs(s) > 1e-9 * scale ? s : 0.0;
+}
+
+static void cross3(const double a[3], const double b[3], double c[3]) {
+  c[0] = a[1] * b[2] - a[2] * b[1], c[1] = a[2] * b[0] - a[0] * b[2], c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static void normalize3(double v[3]) {
+  double n = sqrt(dot3(v, v));
+  if (n > 0) v[0] /= n, v[1] /= n, v[2] /= n;
+}
+
+/* Canonical frame (rows e1, e2, e3), unique up to the shape's own group: e3 on the principal
+ * axis (or the mirror normal for Cs), oriented by the third moment when that is not zero;
+ * e1 along a symmetry element perpendicular to e3, else towards the strongest azimuthal
+ * harmonic of the moments, else (no axis) the inertia-like directions of M^2. */
+static void canonical_frame(tsr_symmetry *s, const double *coeffs, int P, const tsr_bvh *b) {
+  double e3[3] = {s->principal_axis[0], s->principal_axis[1], s->principal_axis[2]};
+  double e1[3] = {0, 0, 0};
+  if (dot3(e3, e3) < 0.5) {
+    /* no axis: eigenvectors of the quadratic form of M^2 (inertia-like, from degree 2) */
+    double poly[6];
+    tsr_moment_polynomial(coeffs, 1, poly);
+    /* G(x) = x^T Q x with Q from the monomial coefficients x^2, xy, xz, y^2, yz, z^2 */
+    double Q[9] = {poly[0], poly[1] / 2, poly[2] / 2, poly[1] / 2, poly[3], poly[4] / 2, poly[2] / 2, poly[4] / 2, poly[5]};
+    double V[9], w[3];
+    tsr_sym_eigen3(Q, w, V);
+    int order[3] = {0, 1, 2};
+    for (int i = 0; i < 3; ++i)
+      for (int j = i + 1; j < 3; ++j)
+        if (w[order[j]] < w[order[i]]) {
+          int t = order[i];
+          order[i] = order[j], order[j] = t;
+        }
+    for (int k = 0; k < 3; ++k) e3[k] = V[3 * k + order[2]], e1[k] = V[3 * k + order[0]];
+    if (s->group[0] == 'C' && s->group[1] == 's') { /* Cs: the mirror normal is e3 */
+      for (size_t i = 0; i < s->n_elements; ++i)
+        if (s->elements[i].kind == TSR_SYM_MIRROR) memcpy(e3, s->elements[i].axis, sizeof e3);
+      double d = dot3(e1, e3);
+      for (int k = 0; k < 3; ++k) e1[k] -= d * e3[k];
+      if (dot3(e1, e1) < 1e-12) {
+        double h[3] = {1, 0, 0};
+        if (fabs(e3[0]) > 0.9) h[0] = 0, h[1] = 1;
+        cross3(e3, h, e1);
+      }
+      normalize3(e1);
+    }
+  } else {
+    for (size_t i = 0; i < s->n_elements && dot3(e1, e1) < 0.5; ++i) {
+      const tsr_sym_element *el = &s->elements[i];
+      int perp = fabs(dot3(el->axis, e3)) < 1e-6;
+      if (perp && (el->kind == TSR_SYM_MIRROR || (el->kind == TSR_SYM_ROTATION && el->fold == 2)))
+        memcpy(e1, el->axis, sizeof e1);
+    }
+    if (dot3(e1, e1) < 0.5) {
+      /* strongest azimuthal harmonic m >= 1 of the moments about e3: phase gives an azimuth */
+      double R[9], rot[TSR_MOMENT_MAX_P * 40 + 8];
+      tsr_frame_to_z(e3, R);
+      tsr_moments_rotate(P, coeffs, R, rot);
+      double best = 0, phi = 0;
+      for (int p = 1; p <= P; ++p)
+        for (int l = 1; l <= p; ++l)
+          for (int m = 1; m <= 2 * l; ++m) {
+            double cm = rot[tsr_moment_index(p, l, m)], sm = rot[tsr_moment_index(p, l, -m)];
+            double c00 = coeffs[tsr_moment_index(p, 0, 0)];
+            double amp = sqrt(cm * cm + sm * sm) / (c00 > 0 ? c00 : 1);
+            if (amp > best * (1 + 1e-9)) best = amp, phi = atan2(sm, cm) / m;
+          }
+      double u[3] = {R[0], R[1], R[2]}, v[3] = {R[3], R[4], R[5]};
+      for (int k = 0; k < 3; ++k) e1[k] = cos(phi) * u[k] + sin(phi) * v[k];
+      if (best == 0) memcpy(e1, u, sizeof e1);
+    }
+  }
+  double m3 = third_moment(b, e3);
+  if (m3 < 0) e3[0] = -e3[0], e3[1] = -e3[1], e3[2] = -e3[2];
+  double m1 = third_moment(b, e1);
+  if (m1 < 0) e1[0] = -e1[0], e1[1] = -e1[1], e1[2] = -e1[2];
+  double e2[3];
+  cross3(e3, e1, e2);
+  normalize3(e2);
+  cross3(e2, e3, e1);
+  memcpy(s->frame, e1, sizeof e1);
+  memcpy(s->frame + 3, e2, sizeof e2);
+  memcpy(s->frame + 6, e3, sizeof e3);
+}
+
+/* The group generated by the verified elements. At a loose tolerance a shape can have
+ * ε-symmetries that are no symmetry of its ideal form (a cylinder turned by a random half-turn
+ * stays within its facet error), and they do not compose into a finite group. So elements are
+ * added as generators one at a time, smallest d_A first, and a generator is kept only when the
+ * group with it closes: every product verifies and the size stays within the cap. *closed is
+ * 0 when some verified element had to be dropped. */
+static tsr_status consistent_closure(sym_ctx *c, size_t max_elements, int *closed) {
+  size_t n0 = c->n_el;
+  tsr_sym_element *found = tsr_alloc_array(n0, sizeof *found);
+  size_t *order = tsr_alloc_array(n0, sizeof(size_t));
+  tsr_sym_element *trial = NULL;
+  size_t cap_trial = 0;
+  if (!found || !order) {
+    free(found), free(order);
+    return tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory closing a symmetry group");
+  }
+  memcpy(found, c->el, n0 * sizeof *found);
+  for (size_t i = 0; i < n0; ++i) order[i] = i;
+  for (size_t i = 1; i < n0; ++i) /* insertion sort by d_A; identity stays first */
+    for (size_t j = i; j > 1 && found[order[j]].distance < found[order[j - 1]].distance; --j) {
+      size_t t = order[j];
+      order[j] = order[j - 1], order[j - 1] = t;
+    }
+  c->n_el = 1; /* the identity */
+  size_t gens[64], ng = 0;
+  *closed = 1;
+  tsr_status st = TSR_OK;
+  for (size_t k = 1; k < n0 && !st && !c->st; ++k) {
+    const tsr_sym_element *g = &found[order[k]];
+    int known = 0;
+    for (size_t i = 0; i < c->n_el && !known; ++i) known = tsr_sym_equal(c->el[i].matrix, g->matrix, c->same);
+    if (known) continue;
+    if (ng == 64) {
+      *closed = 0;
+      continue;
+    }
+    if (tsr_grow((void **)&trial, &cap_trial, c->n_el + 1, sizeof *trial)) {
+      st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory closing a symmetry group");
+      break;
+    }
+    memcpy(trial, c->el, c->n_el * sizeof *trial);
+    size_t nt = c->n_el;
+    trial[nt++] = *g;
+    size_t tg[65];
+    memcpy(tg, gens, ng * sizeof(size_t));
+    tg[ng] = nt - 1;
+    int ok = 1;
+    st = tsr_sym_close(&trial, &nt, &cap_trial, max_elements, ng + 1, tg, verify, c, 1, c->same, &ok, c->err);
+    if (st) break;
+    if (!ok) {
+      *closed = 0;
+      continue;
+    }
+    if (tsr_grow((void **)&c->el, &c->cap_el, nt, sizeof *c->el)) {
+      st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory closing a symmetry group");
+      break;
+    }
+    memcpy(c->el, trial, nt * sizeof *trial);
+    c->n_el = nt;
+    memcpy(gens, tg, (ng + 1) * sizeof(size_t));
+    ++ng;
+  }
+  free(trial), free(found), free(order);
+  return st;
+}
+
+void tsr_symmetry_free(tsr_symmetry *s) {
+  if (!s) return;
+  free(s->elements);
+  memset(s, 0, sizeof *s);
+}
+
+static void add_family(sym_ctx *c, tsr_sym_kind kind, const double axis[3]) {
+  if (tsr_grow((void **)&c->el, &c->cap_el, c->n_el + 1, sizeof *c->el)) {
+    c->st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory for symmetry elements");
+    return;
+  }
+  tsr_sym_element *e = &c->el[c->n_el++];
+  memset(e, 0, sizeof *e);
+  e->kind = kind;
+  e->matrix[0] = e->matrix[4] = e->matrix[8] = 1;
+  if (axis) memcpy(e->axis, axis, 3 * sizeof(double));
+}
+
+tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, size_t n, const uint8_t *degenerate,
+                               const tsr_moments *moments, size_t moment_shape, const tsr_symmetry_options *options,
+                               tsr_device *device, tsr_symmetry *out, tsr_error *err) {
+  tsr_symmetry_options o = {0};
+  if (options) o = *options;
+  memset(out, 0, sizeof *out);
+  double eps = o.tolerance > 0 ? o.tolerance : 1e-6;
+  int order = o.max_order ? o.max_order : 10;
+  if (!isfinite(eps) || eps >= 1 || order < 2 || order > 10 || (order & 1))
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "symmetry: tolerance must be in (0,1) and the order even in 2..10");
+  double t0 = tsr_now();
+  uint32_t *all = NULL;
+  if (!triangles) {
+    all = tsr_alloc_array(soup->n_triangles, sizeof(uint32_t));
+    if (!all) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+    for (size_t t = 0; t < soup->n_triangles; ++t) all[t] = (uint32_t)t;
+    triangles = all, n = soup->n_triangles;
+  }
+  tsr_moments own = {0};
+  const double *coeffs;
+  int P;
+  tsr_status st = TSR_OK;
+  if (moments) {
+    coeffs = moments->coeffs + moment_shape * moments->n_coeffs;
+    P = moments->P < order / 2 ? moments->P : order / 2;
+    memcpy(out->centroid, moments->centroid + 3 * moment_shape, sizeof out->centroid);
+    if (!(moments->area[moment_shape] > 0)) st = tsr_error_set(err, TSR_ERR_EMPTY, "symmetry: the shape has no area");
+  } else {
+    size_t offsets[2] = {0, n};
+    tsr_moments_options mo = {.max_order = order};
+    st = tsr_moments_compute(soup, 1, offsets, triangles, degenerate, &mo, device, &own, err);
+    if (!st && !(own.area[0] > 0)) st = tsr_error_set(err, TSR_ERR_EMPTY, "symmetry: the shape has no area");
+    coeffs = own.coeffs;
+    P = own.P;
+    if (!st) memcpy(out->centroid, own.centroid, sizeof out->centroid);
+  }
+  out->time_moments_s = tsr_now() - t0;
+  sym_ctx c = {.dev = device, .err = err, .max_candidates = o.max_candidates > 0 ? (size_t)o.max_candidates : 20000};
+  if (!st)
+    st = tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, triangles, n, out->centroid,
+                       NULL, &c.bvh, err);
+  if (st) {
+    free(all);
+    tsr_moments_free(&own);
+    return st;
+  }
+  out->diagonal = c.bvh.diagonal;
+  c.tol = eps * c.bvh.diagonal;
+  /* two isometries that move no point by more than the tolerance are one element: entrywise
+   * |A-B| <= tol / (half the diagonal) */
+  c.same = fmax(1e-6, 2 * eps);
+  out->tolerance = c.tol;
+  out->n_vertices = c.bvh.n_points;
+  int max_fold = o.max_fold > 0 ? o.max_fold : (int)(c.bvh.n_points < 4096 ? c.bvh.n_points : 4096);
+  size_t max_elements = o.max_elements > 0 ? (size_t)o.max_elements : 4096;
+  /* moment residuals only pre-filter candidates, the shape decides; an ε-symmetry leaves
+   * residuals of a few ε, and past a few percent the moments say nothing useful */
+  double thr = fmax(1e-8, fmin(0.05, 20 * eps));
+  double identity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  add_element(&c, identity, 0.0);
+
+  /* 1. spherical? */
+  double t1 = tsr_now();
+  double v1 = c.time_verify;
+  int isotropic = 1;
+  for (int p = 1; p <= P; ++p) isotropic &= tsr_moment_anisotropy(coeffs, p) <= fmax(1e-9, 10 * eps);
+  int revolution = 0, spherical = 0;
+  double rev_axis[3] = {0, 0, 0};
+  if (isotropic) {
+    static const double axes[3][3] = {{0.36, 0.48, 0.8}, {-0.6, 0.0, 0.8}, {0.48, -0.8, 0.36}};
+    static const double angles[3] = {1.0, M_SQRT2, 2.718281828459045};
+    spherical = 1;
+    for (int i = 0; i < 3 && spherical; ++i) {
+      double R[9], d;
+      tsr_sym_rotation(axes[i], angles[i], R);
+      spherical = verify(R, &d, &c);
+    }
+  }
+  /* 2. candidate axes from the moment functions */
+  tsr_critical_dir *cand = NULL;
+  int n_cand = 0, informative[TSR_MOMENT_MAX_P], n_inf = 0;
+  if (!spherical && !c.st) {
+    for (int p = 1; p <= P; ++p)
+      if (tsr_moment_anisotropy(coeffs, p) > 1e-10) informative[n_inf++] = p, out->orders_used |= 1 << p;
+    cand = tsr_alloc_array(512 * (size_t)(n_inf ? n_inf : 1), sizeof *cand);
+    if (!cand) c.st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for candidate axes");
+    for (int i = 0; i < n_inf && !c.st; ++i) {
+      tsr_critical_dir found[512];
+      int k = tsr_moment_critical_points(coeffs, informative[i], found, 512);
+      for (int j = 0; j < k; ++j) {
+        /* a symmetry axis is critical for every order (Theorem 8): keep the common ones */
+        int common = 1;
+        for (int q = 0; q < n_inf && common; ++q)
+          common = tsr_moment_gradient_residual(coeffs, informative[q], found[j].dir) <= thr;
+        if (!common) continue;
+        double d[3] = {found[j].dir[0], found[j].dir[1], found[j].dir[2]};
+        double res = tsr_refine_common_critical(coeffs, informative, n_inf, d);
+        /* duplicates (within the tolerance) keep the best common critical point */
+        int dup = -1;
+        for (int q = 0; q < n_cand && dup < 0; ++q)
+          if (fabs(dot3(cand[q].dir, d)) > cos(c.same)) dup = q;
+        if (dup >= 0) {
+          if (res < cand[dup].residual) memcpy(cand[dup].dir, d, sizeof d), cand[dup].residual = res;
+          continue;
+        }
+        cand[n_cand] = found[j];
+        memcpy(cand[n_cand].dir, d, sizeof d);
+        cand[n_cand].residual = res;
+        ++n_cand;
+      }
+    }
+  }
+  out->time_axes_s = tsr_now() - t1 - (c.time_verify - v1);
+  /* 3. parameters and verification, axis by axis */
+  double t2 = tsr_now(), v2 = c.time_verify;
+  /* Axes about which the moments look like a revolution come first: the moment functions
+   * are then constant along the circle perpendicular to them, so the candidates found on that
+   * circle sit at arbitrary azimuths and are skipped (the perpendicular elements come from
+   * the vertices instead, see perpendicular_from_vertices). */
+  int *blind = cand ? tsr_alloc_array((size_t)(n_cand ? n_cand : 1), sizeof(int)) : NULL;
+  for (int i = 0; i < n_cand && blind; ++i) {
+    double e[2 * TSR_MOMENT_MAX_P + 1];
+    tsr_moment_spectrum(coeffs, P, cand[i].dir, e);
+    blind[i] = tsr_moment_fold(e, P, thr) == 0;
+  }
+  double blind_axes[64][3];
+  int n_blind = 0;
+  for (int pass = 0; pass < 2 && blind; ++pass)
+    for (int i = 0; i < n_cand && !c.st && !revolution; ++i) {
+      if (blind[i] != (pass == 0)) continue;
+      int skip = 0;
+      for (int j = 0; j < n_blind && !skip; ++j) skip = fabs(dot3(blind_axes[j], cand[i].dir)) < 1e-6;
+      if (skip) continue;
+      if (axis_elements(&c, coeffs, P, cand[i].dir, thr, max_fold)) {
+        revolution = 1;
+        memcpy(rev_axis, cand[i].dir, sizeof rev_axis);
+      } else if (blind[i] && n_blind < 64) {
+        memcpy(blind_axes[n_blind++], cand[i].dir, 3 * sizeof(double));
+      }
+    }
+  free(blind);
+  if (!spherical && !c.st) {
+    double M[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1};
+    try_element(&c, M); /* the central inversion needs no axis (§4.4) */
+  }
+  out->time_parameters_s = tsr_now() - t2 - (c.time_verify - v2);
+  /* 4. the group */
+  double t3 = tsr_now(), v3 = c.time_verify;
+  out->closed = 1;
+  if (spherical && !c.st) {
+    double M[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1}, d;
+    int kh = verify(M, &d, &c);
+    c.n_el = 1;
+    add_family(&c, TSR_SYM_ALL_ROTATIONS, NULL);
+    if (kh) add_element(&c, M, d);
+    snprintf(out->group, sizeof out->group, "%s", kh ? "Kh" : "K");
+    out->continuous = 2;
+  } else if (revolution && !c.st) {
+    double S[9], d, I[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1};
+    tsr_sym_mirror(rev_axis, S);
+    int sigma_h = verify(S, &d, &c);
+    double ds = d, di = 0;
+    int inv = verify(I, &di, &c);
+    double perp[3] = {rev_axis[1] - rev_axis[2], rev_axis[2] - rev_axis[0], rev_axis[0] - rev_axis[1]};
+    if (dot3(perp, perp) < 1e-12) perp[0] = 1, perp[1] = 0, perp[2] = 0;
+    double nrm[3];
+    cross3(rev_axis, perp, nrm);
+    double V[9], dv;
+    tsr_sym_mirror(nrm, V);
+    int sigma_v = verify(V, &dv, &c);
+    c.n_el = 1;
+    add_family(&c, TSR_SYM_REVOLUTION, rev_axis);
+    if (sigma_v) add_family(&c, TSR_SYM_MIRROR_PENCIL, rev_axis);
+    if (sigma_h) add_element(&c, S, ds);
+    if (inv) add_element(&c, I, di);
+    if (sigma_h || inv) add_family(&c, TSR_SYM_HALF_TURN_FAN, rev_axis);
+    snprintf(out->group, sizeof out->group, "%s", (sigma_h || inv) ? (sigma_v ? "Dinfh" : "Cinfh") : (sigma_v ? "Cinfv" : "Cinf"));
+    out->continuous = 1;
+    memcpy(out->principal_axis, rev_axis, sizeof rev_axis);
+  } else if (!c.st) {
+    /* no finite point group is larger than 120 unless it is axial (4n for an n-fold axis) */
+    int biggest_fold = 1;
+    for (size_t i = 1; i < c.n_el; ++i)
+      if ((c.el[i].kind == TSR_SYM_ROTATION || c.el[i].kind == TSR_SYM_ROTOREFLECTION) && c.el[i].fold > biggest_fold)
+        biggest_fold = c.el[i].fold;
+    size_t cap = 4 * (size_t)biggest_fold > 120 ? 4 * (size_t)biggest_fold : 120;
+    st = consistent_closure(&c, cap < max_elements ? cap : max_elements, &out->closed);
+    if (!st) out->order = tsr_symmetry_name_tol(c.el, c.n_el, fmax(1e-6, c.same), out->group, out->principal_axis);
+    /* the order the name implies must be the number of elements found */
+    if (!st && out->order != (int)c.n_el) out->closed = 0;
+    out->order = (int)c.n_el;
+  }
+  out->time_group_s = tsr_now() - t3 - (c.time_verify - v3);
+  out->time_verification_s = c.time_verify;
+  if (!st) st = c.st;
+  out->n_candidates = c.n_candidates;
+  if (c.exhausted) out->closed = 0;
+  out->elements = c.el;
+  out->n_elements = c.n_el;
+  if (!st) canonical_frame(out, coeffs, P, &c.bvh);
+  free(cand);
+  free(all);
+  free(c.cache);
+  tsr_bvh_free(&c.bvh);
+  tsr_moments_free(&own);
+  if (st) {
+    tsr_symmetry_free(out);
+    return st;
+  }
+  return TSR_OK;
+}
+
+tsr_status tsr_symmetry_of_tiles(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *moments,
+                                 const tsr_symmetry_options *options, tsr_device *device, tsr_symmetry *out,
+                                 tsr_error *err) {
+  enum { LARGE = 20000 };
+  size_t nt = tiles->n_tiles;
+  memset(out, 0, nt * sizeof *out);
+  tsr_status first = TSR_OK;
+  size_t first_tile = SIZE_MAX;
+  tsr_error first_err = {0};
+  int threads = tsr_device_threads(device);
+  /* large tiles: one after the other on the given device */
+  for (size_t k = 0; k < nt && !first; ++k) {
+    size_t n = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
+    if (n < LARGE) continue;
+    if (!(moments->area[k] > 0)) continue;
+    tsr_status st = tsr_symmetry_detect(soup, tiles->tile_triangles + tiles->tile_offsets[k], n, tiles->degenerate, moments, k,
+                                        options, device, &out[k], &first_err);
+    if (st) first = st, first_tile = k;
+  }
+  /* small tiles: in parallel, each on its own single-threaded C path */
+  #pragma omp parallel num_threads(threads)
+  {
+    tsr_device *cpu = NULL;
+    tsr_device_options o = {.kind = TSR_DEVICE_CPU, .threads = 1};
+    tsr_error e;
+    tsr_status mine = tsr_device_open(&o, &cpu, &e);
+    #pragma omp for schedule(dynamic, 1)
+    for (size_t k = 0; k < nt; ++k) {
+      size_t n = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
+      if (n >= LARGE || mine) continue;
+      if (!(moments->area[k] > 0)) {
+        snprintf(out[k].group, sizeof out[k].group, "C1");
+        out[k].order = 1, out[k].closed = 1;
+        continue;
+      }
+      tsr_status st = tsr_symmetry_detect(soup, tiles->tile_triangles + tiles->tile_offsets[k], n, tiles->degenerate,
+                                          moments, k, options, cpu, &out[k], &e);
+      if (st) {
+        #pragma omp critical
+        if (k < first_tile) first = st, first_tile = k, first_err = e;
+      }
+    }
+    if (mine) {
+      #pragma omp critical
+      if (!first) first = mine, first_err = e;
+    }
+    tsr_device_close(cpu);
+  }
+  if (first) {
+    for (size_t k = 0; k < nt; ++k) tsr_symmetry_free(&out[k]);
+    if (err) {
+      *err = first_err;
+      if (first_tile != SIZE_MAX) {
+        char msg[TSR_ERROR_MESSAGE_SIZE];
+        snprintf(msg, sizeof msg, "tile %zu: %.2000s", first_tile, first_err.message);
+        tsr_error_set(err, first, "%s", msg);
+      }
+    }
+    return first;
+  }
+  return TSR_OK;
+}
