@@ -21,7 +21,7 @@ fail() { echo "test_analyze: FAIL: $*"; echo "test_analyze: seed $seed"; exit 1;
 
 # ---- 1. generated scenes against their ground truth
 "$TESSERA_GEN_BIN" scene "$w/a.ply" --obj --triangles 30000 --shapes 7 --mirrored 0.4 --remeshed 0.15 --seed "$seed" --quiet
-"$TESSERA_BIN" analyze "$w/a.ply" -o "$w/a" --quiet >"$w/a.stdout" 2>"$w/a.stderr" || fail "analyze a.ply: $(cat "$w/a.stderr")"
+"$TESSERA_BIN" analyze "$w/a.ply" -o "$w/a" --quiet >"$w/a.stdout" 2>"$w/a.stderr" || fail "analyze a.ply: exit $? (over 128: killed by signal minus 128): $(cat "$w/a.stderr")"
 [ ! -s "$w/a.stdout" ] && [ ! -s "$w/a.stderr" ] || fail "--quiet printed something"
 for f in report.json scene.x3d flat.x3d scene.glb flat.glb; do [ -s "$w/a/$f" ] || fail "a/$f missing"; done
 [ -z "$(find "$w/a" -name '.tessera-tmp*')" ] || fail "temporary directory left behind"
