@@ -3,6 +3,10 @@
  *
  *   tessera-gen scene OUT.ply [--triangles N] [--shapes K] [--mirrored F] [--remeshed F]
  *                             [--near-miss N] [--seed S] [--obj] [--stl] [--soup] [--quiet]
+ *   tessera-gen scene OUT.ply --hierarchy [--levels L] [--rows R] [--cols C] [--chairs K]
+ *                             [--mirrored-groups F] [--remeshed F] [--near-miss N] [--triangles N]
+ *                             [--segments S] [--tolerance T] [--soup] [--shuffle] [--seed S]
+ *                             [--obj] [--stl] [--quiet]
  *   tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]
  *                             [--remesh K] [--bump F] [--scale F]
  *   tessera-gen assembly NAME OUT.ply
@@ -37,6 +41,14 @@ static void print_usage(FILE *fp) {
           "                            [--near-miss N] [--seed S] [--obj] [--stl] [--soup] [--quiet]\n"
           "      defaults: 100000 triangles, 8 shapes, 0.25 mirrored, 0.1 re-meshed, 4 near misses,\n"
           "      seed 1, indexed vertices. Also writes OUT.truth.bin and OUT.truth.json.\n"
+          "  tessera-gen scene OUT.ply --hierarchy [--levels L] [--rows R] [--cols C] [--chairs K]\n"
+          "                            [--mirrored-groups F] [--remeshed F] [--near-miss N] [--triangles N]\n"
+          "                            [--segments S] [--tolerance T] [--soup] [--shuffle] [--seed S]\n"
+          "      chairs (seat, back, knob, 4 legs) -> tables with K chairs -> R x C groups -> the scene;\n"
+          "      defaults: levels 3, 2 x 3, 4 chairs, 0.25 mirrored groups, 0.1 re-meshed tiles, 2 near\n"
+          "      misses (a chair moved by 10 x T x its diagonal), 100000 triangles, tolerance 1e-6.\n"
+          "      Also writes OUT.hierarchy.json (docs/generator.md), OUT.truth.bin (tile of every\n"
+          "      triangle) and OUT.truth.json.\n"
           "  tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]\n"
           "                            [--remesh K] [--bump F] [--scale F]\n"
           "  tessera-gen assembly NAME OUT.ply      (pliers, three_spheres, icosahedral)\n"
@@ -83,10 +95,93 @@ static int cmd_list(void) {
   return 0;
 }
 
+static int cmd_hierarchy_scene(int argc, char **argv) {
+  const char *out = argv[0];
+  tsr_gen_hierarchy_options o;
+  tsr_gen_hierarchy_options_default(&o);
+  unsigned flags = 0;
+  int quiet = 0;
+  for (int i = 1; i < argc; ++i) {
+    const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+    double d;
+    if (!strcmp(a, "--hierarchy")) continue;
+    else if (!strcmp(a, "--obj")) flags |= TSR_GEN_WRITE_OBJ;
+    else if (!strcmp(a, "--stl")) flags |= TSR_GEN_WRITE_STL;
+    else if (!strcmp(a, "--soup")) o.soup = 1;
+    else if (!strcmp(a, "--shuffle")) o.shuffle = 1;
+    else if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--levels")) {
+      if (parse_count(v, 1, 3, &d)) return usage_error("--levels: expected 1 (chairs), 2 (objects) or 3 (groups), got '%s'", v ? v : "");
+      o.levels = (int)d, ++i;
+    } else if (!strcmp(a, "--rows")) {
+      if (parse_count(v, 1, 64, &d)) return usage_error("--rows: expected an integer in [1, 64], got '%s'", v ? v : "");
+      o.rows = (int)d, ++i;
+    } else if (!strcmp(a, "--cols")) {
+      if (parse_count(v, 1, 64, &d)) return usage_error("--cols: expected an integer in [1, 64], got '%s'", v ? v : "");
+      o.cols = (int)d, ++i;
+    } else if (!strcmp(a, "--chairs")) {
+      if (parse_count(v, 1, 12, &d)) return usage_error("--chairs: expected an integer in [1, 12], got '%s'", v ? v : "");
+      o.chairs = (int)d, ++i;
+    } else if (!strcmp(a, "--mirrored-groups")) {
+      if (parse_double(v, 0, 1, &d)) return usage_error("--mirrored-groups: expected a fraction in [0, 1], got '%s'", v ? v : "");
+      o.mirrored_fraction = d, ++i;
+    } else if (!strcmp(a, "--remeshed")) {
+      if (parse_double(v, 0, 1, &d)) return usage_error("--remeshed: expected a fraction in [0, 1], got '%s'", v ? v : "");
+      o.remeshed_fraction = d, ++i;
+    } else if (!strcmp(a, "--near-miss")) {
+      if (parse_count(v, 0, 1000, &d)) return usage_error("--near-miss: expected an integer in [0, 1000], got '%s'", v ? v : "");
+      o.n_near_miss = (int)d, ++i;
+    } else if (!strcmp(a, "--triangles")) {
+      if (parse_count(v, 1, 7e8, &d)) return usage_error("--triangles: expected an integer in [1, 7e8], got '%s'", v ? v : "");
+      o.target_triangles = (size_t)d, ++i;
+    } else if (!strcmp(a, "--segments")) {
+      if (parse_count(v, 8, 256, &d) || (int)d % 4) return usage_error("--segments: expected a multiple of 4 in [8, 256], got '%s'", v ? v : "");
+      o.segments = (int)d, ++i;
+    } else if (!strcmp(a, "--tolerance")) {
+      if (parse_double(v, 1e-12, 1e-2, &d)) return usage_error("--tolerance: expected a relative tolerance in [1e-12, 1e-2], got '%s'", v ? v : "");
+      o.tolerance = d, ++i;
+    } else if (!strcmp(a, "--seed")) {
+      if (parse_seed(v, &o.seed)) return usage_error("--seed: expected an unsigned 64-bit integer, got '%s'", v ? v : "");
+      ++i;
+    } else
+      return usage_error("scene --hierarchy: unknown option '%s'", a);
+  }
+  if (o.n_near_miss > 0 && o.levels < 2)
+    return usage_error("%s", "scene --hierarchy: near misses move a chair inside an object: they need --levels 2 or 3 (or --near-miss 0)");
+  double t0 = tsr_now();
+  tsr_gen_hierarchy h;
+  int rc = tsr_gen_hierarchy_build(&o, &h);
+  if (rc) {
+    fprintf(stderr, "tessera-gen: scene --hierarchy: %s\n", tsr_gen_strerror(rc));
+    return rc == TSR_GEN_EARG ? 2 : 1;
+  }
+  double t1 = tsr_now();
+  tsr_error err;
+  tsr_error_clear(&err);
+  tsr_status st = tsr_gen_hierarchy_write(&h, out, flags, &err);
+  double t2 = tsr_now();
+  if (st) {
+    fprintf(stderr, "tessera-gen: %s\n", err.message);
+    tsr_gen_hierarchy_free(&h);
+    return 1;
+  }
+  if (!quiet)
+    printf("%s: %zu triangles, %zu tiles, %zu units, %zu top-level instances, %zu groups, %zu objects, %zu parts "
+           "(%zu mirrored tiles, %zu re-meshed, %zu near misses), %zu closed patterns; build %.2f s, write %.2f s, "
+           "peak RSS %.0f MB\n",
+           out, h.scene.n_triangles, h.n_tiles, h.n_units, h.n_top, h.n_groups, h.n_objects, h.n_parts,
+           h.scene.n_mirrored, h.scene.n_remeshed, h.n_near_miss, h.n_patterns, t1 - t0, t2 - t1,
+           (double)tsr_peak_rss() / 1048576.0);
+  tsr_gen_hierarchy_free(&h);
+  return 0;
+}
+
 static int cmd_scene(int argc, char **argv) {
   if (argc < 1) return usage_error("%s", "scene: missing OUT.ply");
   const char *out = argv[0];
   if (out[0] == '-') return usage_error("scene: expected OUT.ply, got option '%s'", out);
+  for (int i = 1; i < argc; ++i)
+    if (!strcmp(argv[i], "--hierarchy")) return cmd_hierarchy_scene(argc, argv);
   tsr_gen_scene_options o;
   tsr_gen_scene_options_default(&o);
   unsigned flags = 0;

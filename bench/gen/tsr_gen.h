@@ -438,6 +438,127 @@ enum {
 tsr_status tsr_gen_scene_write(const tsr_gen_scene *s, const char *ply_path, unsigned flags,
                                tsr_error *err);
 
+/* ---- hierarchical scenes with ground truth (hierarchy.c) ------------------------------------
+ * Scenes built from several levels of repeated structure (thesis §8.1 patterns, §9.1-9.3 the
+ * hierarchy of instances):
+ *   tile   one edge-connected closed mesh (a box, a cylinder, a UV sphere);
+ *   part   a chair (seat, back, spherical knob, four legs of revolution: 7 tiles) or a table (top and
+ *          four square legs: 5 tiles); tiles of a part touch (contact faces parallel, 1e-5 apart)
+ *          without sharing a vertex or an edge;
+ *   object a table with `chairs` chairs whose seats touch the underside of the table top, laid out
+ *          so that the object is chiral (group C2 for an even number of chairs, C1 otherwise);
+ *   group  rows x cols objects on a grid, 2 units apart (group C2 when the object has it, else C1).
+ * The scene repeats the top level (`levels` 1: chairs, 2: objects, 3: groups) with random rotations
+ * (some mirrored) on a jittered 3D grid, plus `n_near_miss` standalone objects in which one chair
+ * is moved along the table edge by 10 x tolerance x the chair's bounding-box diagonal (still
+ * touching the table). Every tile instance is one copy of a tsr_gen_scene, numbered as tessera
+ * numbers tiles (by lowest output triangle index), so truth.bin maps every triangle to its tile id.
+ * docs/generator.md documents the geometry, the ground truth file and its closed-pattern rule. */
+enum { TSR_GEN_HIER_TILE = 0, TSR_GEN_HIER_PART = 1, TSR_GEN_HIER_OBJECT = 2, TSR_GEN_HIER_GROUP = 3 };
+
+typedef struct tsr_gen_hierarchy_options {
+  int levels;               /* 1 chairs, 2 objects, 3 groups of objects; 0 = 3 */
+  int rows, cols;           /* objects per group (levels 3), 1..64 each; 0 = 2 rows x 3 cols */
+  int chairs;               /* chairs per table, 1..12; 0 = 4 */
+  double mirrored_fraction; /* probability that a top-level instance (not the first) is mirrored */
+  double remeshed_fraction; /* probability that a tile (not in the first top-level instance) is re-meshed */
+  int n_near_miss;          /* standalone near-miss objects, 0..1000; needs levels >= 2 */
+  size_t target_triangles;  /* at least this many triangles (and at least 2 top-level instances); 0 = 100000; <= 7e8 */
+  int segments;             /* segments of the round tiles, a multiple of 4 in [8, 256]; 0 = 8 below a
+                               target of 1e5 triangles, 16 from there on */
+  double tolerance;         /* relative, in (0, 1e-2]; 0 = 1e-6 */
+  int soup;                 /* nonzero: three vertices of its own per triangle */
+  int shuffle;              /* nonzero: triangles globally shuffled (random starting corner each) */
+  uint64_t seed;
+} tsr_gen_hierarchy_options;
+/* levels 3, 2 x 3 objects, 4 chairs, 25 % mirrored, 10 % re-meshed, 2 near misses, 100000
+ * triangles, automatic segments, tolerance 1e-6, indexed, not shuffled, seed 1. */
+void tsr_gen_hierarchy_options_default(tsr_gen_hierarchy_options *o);
+
+typedef struct tsr_gen_hier_instance {
+  double rotation[9];      /* from the unit's reference instance (instance 0): x -> R x + t maps */
+  double translation[3];   /*   the reference's tile r onto this instance's tile r (as surfaces) */
+  int mirrored;            /* det(rotation) < 0 */
+  uint32_t physical;       /* tile units: the tile id; parts/objects/groups: the id the tiles record */
+  double frame_rotation[9], frame_translation[3]; /* world placement of the unit's own frame */
+} tsr_gen_hier_instance;
+
+typedef struct tsr_gen_hier_unit {
+  char name[40];            /* "seat", "back", "knob", "chair_leg", "table_top", "table_leg",
+                               "chair", "table", "object", "object_near_miss<k>", "group" */
+  int level;                /* TSR_GEN_HIER_* */
+  int near_miss;            /* a near-miss object (one instance) */
+  uint32_t shape;           /* tile units: the shape index; UINT32_MAX otherwise */
+  size_t tiles_per_instance;
+  size_t n_instances;       /* sorted by lowest tile id: instance 0 (the reference) holds the lowest */
+  tsr_gen_hier_instance *instances;
+  uint32_t *tiles;          /* n_instances x tiles_per_instance tile ids, row i = instance i, column r
+                               the image of the reference's tile r */
+  int n_symmetries;         /* the unit's group as built: maps of the reference instance onto itself */
+  double (*symmetries)[12]; /* world coordinates, rotation (row-major 9) then translation (3); identity first */
+} tsr_gen_hier_unit;
+
+typedef struct tsr_gen_hier_tile {
+  uint32_t shape;           /* = its tile unit index */
+  uint32_t part_unit;       /* unit index of its part (chair or table) */
+  uint32_t part, object, group; /* physical ids; UINT32_MAX when the level is absent (near-miss
+                               objects have no group; levels 1 has no objects) */
+  uint32_t top;             /* the top-level placement it belongs to */
+  uint8_t mirrored, remeshed, near_miss; /* near_miss: a tile of a moved chair */
+} tsr_gen_hier_tile;
+
+typedef struct tsr_gen_hier_near_miss {
+  uint32_t unit;            /* the near-miss object's unit */
+  uint32_t object, part;    /* physical object and the moved chair */
+  uint32_t slot;            /* the chair's slot in the object (0-based, chairs in unit "object" order) */
+  double distance;          /* = 10 x tolerance x the chair's bounding-box diagonal */
+  double displacement[3];   /* world vector the chair was moved by */
+  double from_rotation[9], from_translation[3]; /* the chair's exact (unmoved) world frame */
+} tsr_gen_hier_near_miss;
+
+typedef struct tsr_gen_hier_pattern {
+  uint32_t unit;            /* the unit whose reference instance (or part of it) is the pattern */
+  char name[48];
+  size_t n_tiles;           /* tiles in one instance */
+  size_t frequency;         /* maximum number of disjoint instances (sigma = 2) */
+  size_t n_instances;       /* all instances, overlapping ones included */
+  uint32_t *tiles;          /* the reference instance's tile ids (n_tiles) */
+} tsr_gen_hier_pattern;
+
+typedef struct tsr_gen_hierarchy {
+  tsr_gen_scene scene;      /* scene.copies[i] is tile i; scene.meshes[k] for k < n_shapes are the shapes */
+  tsr_gen_hierarchy_options options; /* as used, defaults resolved */
+  size_t n_tiles;
+  tsr_gen_hier_tile *tiles;
+  size_t n_units;
+  tsr_gen_hier_unit *units;
+  size_t n_contacts;
+  uint32_t (*contacts)[2];  /* designed touching tile pairs (a < b), sorted; no other pair of tiles
+                               comes closer than min_separation */
+  size_t n_near_miss;
+  tsr_gen_hier_near_miss *near_misses;
+  size_t n_patterns;        /* closed sigma=2 patterns by the documented rule (docs/generator.md) */
+  tsr_gen_hier_pattern *patterns;
+  size_t n_top;             /* top-level placements (groups, objects or chairs, then near-miss objects) */
+  size_t n_parts, n_objects, n_groups; /* physical counts */
+  int chairs_per_object;
+  double contact_gap;       /* distance between touching tiles */
+  double min_separation;    /* lower bound (bounding boxes) of the distance between two tiles of one
+                               top-level instance that do not touch */
+  double instance_gap;      /* lower bound of the distance between objects (and top-level instances) */
+  double diagonal;          /* bounding-box diagonal of the whole scene */
+} tsr_gen_hierarchy;
+
+/* Builds the scene and its truth in memory (deterministic for given options). TSR_GEN_EARG for
+ * an option out of range (near misses with levels 1 included). */
+int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hierarchy *out);
+void tsr_gen_hierarchy_free(tsr_gen_hierarchy *h);
+/* Writes <base>.hierarchy.json (the ground truth, docs/generator.md), then everything
+ * tsr_gen_scene_write writes (<base>.truth.bin: the tile id of every triangle, <base>.truth.json,
+ * optional OBJ/STL, the PLY last). Each file atomically. */
+tsr_status tsr_gen_hierarchy_write(const tsr_gen_hierarchy *h, const char *ply_path, unsigned flags,
+                                   tsr_error *err);
+
 /* Writes one mesh as binary PLY (float64) atomically through tsr_write_ply. */
 tsr_status tsr_gen_mesh_write_ply(const tsr_gen_mesh *m, const char *path, const char *comment,
                                   tsr_error *err);

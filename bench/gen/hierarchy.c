@@ -1,0 +1,1178 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Hierarchical scenes with ground truth: tiles -> parts (chairs, tables) -> objects (a table with
+ * its chairs) -> groups (objects on a grid) -> the scene (groups repeated, some mirrored), plus
+ * near misses (a chair moved by 10 x the tolerance) and re-meshed tiles. It is the test scene of
+ * the local-symmetry, pattern and hierarchy stages and follows the vocabulary of A. Martinet's
+ * thesis (2007): tiles and the neighbourhood graph G_N (§8.1), patterns, instances, frequency
+ * (Definitions 11-13) and closed patterns (Definition 18), the hierarchy of instances (§9.1-9.3).
+ *
+ * The scene is stored as a tsr_gen_scene (one copy per tile, streamed writers of scene.c), with
+ * the copies renumbered the way tessera numbers tiles (by lowest output triangle index), so
+ * truth.bin gives the tile id of every triangle. The hierarchy truth (every tile's part, object
+ * and group; every unit's instances with their transforms from the reference instance and their
+ * tiles; the units' own symmetry groups; the designed contacts; the near misses; the closed
+ * patterns) is kept in memory for the tests and written as <base>.hierarchy.json
+ * (docs/generator.md). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "atomic_file.h"
+#include "tsr_gen.h"
+
+#define CONTACT_GAP 1e-5        /* distance between touching tiles (<< any neighbour distance) */
+#define OBJECT_GAP 2.0          /* free space between neighbouring objects of a group */
+#define TOP_GAP 4.0             /* free space between the bounding spheres of top-level instances */
+#define MAX_TARGET_TRIANGLES 700000000u
+
+/* ---- rigid transforms -------------------------------------------------------------------- */
+typedef struct xform {
+  double R[9], t[3];
+} xform;
+
+static void xf_identity(xform *x) {
+  tsr_gen_mat_identity(x->R);
+  x->t[0] = x->t[1] = x->t[2] = 0.0;
+}
+
+static void xf_translation(xform *x, double tx, double ty, double tz) {
+  xf_identity(x);
+  x->t[0] = tx, x->t[1] = ty, x->t[2] = tz;
+}
+
+/* ab = a o b (b applied first). ab may alias neither. */
+static void xf_compose(const xform *a, const xform *b, xform *ab) {
+  xform r;
+  tsr_gen_mat_mul(a->R, b->R, r.R);
+  tsr_gen_mat_vec(a->R, b->t, r.t);
+  for (int k = 0; k < 3; ++k) r.t[k] += a->t[k];
+  *ab = r;
+}
+
+/* Inverse of an isometry: R^T, -R^T t. */
+static void xf_inverse(const xform *a, xform *inv) {
+  xform r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.R[3 * i + j] = a->R[3 * j + i];
+  tsr_gen_mat_vec(r.R, a->t, r.t);
+  for (int k = 0; k < 3; ++k) r.t[k] = -r.t[k];
+  *inv = r;
+}
+
+static void xf_point(const xform *a, const double p[3], double q[3]) {
+  double r[3];
+  tsr_gen_mat_vec(a->R, p, r);
+  for (int k = 0; k < 3; ++k) q[k] = r[k] + a->t[k];
+}
+
+static const double ROT_Z_PI[9] = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+static const double MIRROR_X[9] = {-1, 0, 0, 0, 1, 0, 0, 0, 1};
+static const double MIRROR_Y[9] = {1, 0, 0, 0, -1, 0, 0, 0, 1};
+static const double MIRROR_Z[9] = {1, 0, 0, 0, 1, 0, 0, 0, -1};
+
+/* ---- tile shapes ------------------------------------------------------------------------- */
+enum { SHAPE_SEAT, SHAPE_BACK, SHAPE_KNOB, SHAPE_CHAIR_LEG, SHAPE_TABLE_TOP, SHAPE_TABLE_LEG, N_SHAPES };
+static const char *const SHAPE_NAMES[N_SHAPES] = {"seat", "back", "knob", "chair_leg", "table_top", "table_leg"};
+
+/* Adds the planar quad a,b,c,d (a fan around its centre) oriented so that its normal points
+ * along `outward`. */
+static void box_face(tsr_gen_builder *b, uint32_t q0, uint32_t q1, uint32_t q2, uint32_t q3, const double outward[3]) {
+  if (b->failed) return;
+  const double *p0 = b->mesh.positions + 3 * (size_t)q0, *p1 = b->mesh.positions + 3 * (size_t)q1,
+               *p2 = b->mesh.positions + 3 * (size_t)q2;
+  double u[3], v[3];
+  for (int k = 0; k < 3; ++k) u[k] = p1[k] - p0[k], v[k] = p2[k] - p0[k];
+  double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  if (n[0] * outward[0] + n[1] * outward[1] + n[2] * outward[2] > 0) tsr_gen_builder_quad(b, q0, q1, q2, q3);
+  else tsr_gen_builder_quad(b, q3, q2, q1, q0);
+}
+
+/* Axis-aligned box ax x ay x az centred at the origin, every face a 4-triangle fan around its
+ * centre (24 triangles, 14 vertices). Group D2h (mirrors x, y, z), D4h when ax == ay (ax, ay, az
+ * must then differ from each other otherwise: no cube). */
+static int make_box(double ax, double ay, double az, tsr_gen_mesh *out, tsr_gen_symmetry *sym) {
+  tsr_gen_builder b = {0};
+  uint32_t c[8];
+  for (int i = 0; i < 8; ++i)
+    c[i] = tsr_gen_builder_vertex(&b, (i & 1 ? 0.5 : -0.5) * ax, (i & 2 ? 0.5 : -0.5) * ay, (i & 4 ? 0.5 : -0.5) * az);
+  const double px[3] = {1, 0, 0}, mx[3] = {-1, 0, 0}, py[3] = {0, 1, 0}, my[3] = {0, -1, 0}, pz[3] = {0, 0, 1},
+               mz[3] = {0, 0, -1};
+  box_face(&b, c[1], c[3], c[7], c[5], px);
+  box_face(&b, c[0], c[4], c[6], c[2], mx);
+  box_face(&b, c[2], c[6], c[7], c[3], py);
+  box_face(&b, c[0], c[1], c[5], c[4], my);
+  box_face(&b, c[4], c[5], c[7], c[6], pz);
+  box_face(&b, c[0], c[2], c[3], c[1], mz);
+  int rc = tsr_gen_builder_finish_shape(&b, out);
+  if (rc) return rc;
+  if (ax == ay) {
+    tsr_gen_symmetry_init(sym, "D4h", 16);
+    double c4[9], z[3] = {0, 0, 1};
+    tsr_gen_mat_rotation(z, M_PI / 2, c4);
+    /* exact entries: cos(pi/2) is not exactly 0 in floating point */
+    for (int i = 0; i < 9; ++i) c4[i] = round(c4[i]);
+    tsr_gen_symmetry_add(sym, c4);
+  } else {
+    tsr_gen_symmetry_init(sym, "D2h", 8);
+    tsr_gen_symmetry_add(sym, MIRROR_Y);
+  }
+  tsr_gen_symmetry_add(sym, MIRROR_X);
+  tsr_gen_symmetry_add(sym, MIRROR_Z);
+  return TSR_GEN_OK;
+}
+
+static void scale_axes(tsr_gen_mesh *m, double sx, double sy, double sz) {
+  for (size_t v = 0; v < m->n_vertices; ++v) m->positions[3 * v] *= sx, m->positions[3 * v + 1] *= sy, m->positions[3 * v + 2] *= sz;
+  tsr_gen_mesh_center(m);
+}
+
+/* Geometry of one object (all lengths in scene units; z up, floor z = 0). */
+typedef struct layout {
+  int segments, rings;
+  double g;                                  /* contact gap */
+  double leg_r, leg_h, leg_at;               /* chair legs: radius, height, |x| = |y| of their axes */
+  double seat_w, seat_h, seat_z;             /* seat: width (square), thickness, centre height */
+  double back_w, back_d, back_h, back_y, back_z;
+  double knob_r, knob_z;
+  double table_w, table_d, table_t, table_z; /* top: width (x), depth (y), thickness, centre height */
+  double tleg_w, tleg_h;                     /* table legs: square width, height */
+  double pitch, offset;                      /* chairs along a table side */
+  int chairs, plus_side, minus_side;
+  double chair_y;                            /* |y| of a chair frame's origin */
+} layout;
+
+static void make_layout(int chairs, int segments, layout *L) {
+  memset(L, 0, sizeof *L);
+  L->segments = segments;
+  L->rings = segments / 2 + 1; /* odd: no equator ring, so the knob has no vertex right above the back */
+  L->g = CONTACT_GAP;
+  L->leg_r = 0.05, L->leg_h = 0.5, L->leg_at = 0.38;
+  L->seat_w = 1.0, L->seat_h = 0.12, L->seat_z = L->leg_h + L->g + 0.5 * L->seat_h;
+  double seat_top = L->leg_h + L->g + L->seat_h;
+  L->back_w = 0.9, L->back_d = 0.08, L->back_h = 0.8, L->back_y = 0.42;
+  L->back_z = seat_top + L->g + 0.5 * L->back_h;
+  L->knob_r = 0.07;
+  L->chairs = chairs;
+  L->plus_side = (chairs + 1) / 2, L->minus_side = chairs / 2;
+  L->pitch = 1.3, L->offset = 0.15 * L->pitch;
+  double xmax = 0.5 * (L->plus_side - 1) * L->pitch + L->offset;
+  L->table_w = 2.0 * (xmax + 0.5 * L->seat_w + 0.4);
+  L->table_d = 1.6, L->table_t = 0.08;
+  L->table_z = seat_top + L->g + 0.5 * L->table_t;
+  L->tleg_w = 0.1, L->tleg_h = seat_top; /* top face 1 gap below the table top */
+  L->chair_y = 0.5 * L->table_d + 0.5 * L->seat_w - 0.3; /* the seat reaches 0.3 under the table */
+}
+
+/* x of chair j on the +y side (0 <= j < plus_side); the -y side has chair j at -x. The offset makes
+ * the layout chiral: no mirror maps the chair positions onto themselves. */
+static double chair_x(const layout *L, int j) { return (j - 0.5 * (L->plus_side - 1)) * L->pitch + L->offset; }
+
+static int make_shape(int shape, const layout *L, tsr_gen_mesh *mesh, tsr_gen_shape_info *info) {
+  memset(info, 0, sizeof *info);
+  int rc = TSR_GEN_OK;
+  tsr_gen_symmetry *sym = &info->symmetry;
+  switch (shape) {
+  case SHAPE_SEAT: rc = make_box(L->seat_w, L->seat_w, L->seat_h, mesh, sym); break;
+  case SHAPE_BACK: rc = make_box(L->back_w, L->back_d, L->back_h, mesh, sym); break;
+  case SHAPE_TABLE_TOP: rc = make_box(L->table_w, L->table_d, L->table_t, mesh, sym); break;
+  case SHAPE_TABLE_LEG: rc = make_box(L->tleg_w, L->tleg_w, L->tleg_h, mesh, sym); break;
+  case SHAPE_CHAIR_LEG:
+    rc = tsr_gen_cylinder(L->segments, mesh, sym, NULL);
+    if (!rc) scale_axes(mesh, L->leg_r, L->leg_r, L->leg_h / 2.5);
+    snprintf(info->round_group, sizeof info->round_group, "Dinfh");
+    break;
+  case SHAPE_KNOB: {
+    rc = tsr_gen_uv_sphere(L->segments, L->rings, mesh, sym, NULL);
+    if (rc) break;
+    scale_axes(mesh, L->knob_r, L->knob_r, L->knob_r);
+    /* Axis along x: the lowest point is then an edge (odd rings), not a pole vertex that would sit
+     * 1e-5 above the back's centre vertex and weld to it. */
+    const double R[9] = {0, 0, 1, 0, 1, 0, -1, 0, 0};
+    double RT[9] = {0, 0, -1, 0, 1, 0, 1, 0, 0};
+    tsr_gen_mesh_transform(mesh, R, NULL);
+    for (int g = 0; g < sym->n_generators; ++g) {
+      double tmp[9];
+      tsr_gen_mat_mul(R, sym->generators[g], tmp);
+      tsr_gen_mat_mul(tmp, RT, sym->generators[g]);
+    }
+    snprintf(info->round_group, sizeof info->round_group, "Kh");
+    break;
+  }
+  default: return TSR_GEN_EARG;
+  }
+  if (rc) return rc;
+  snprintf(info->name, sizeof info->name, "%s", SHAPE_NAMES[shape]);
+  return TSR_GEN_OK;
+}
+
+/* ---- unit types (templates) -------------------------------------------------------------- */
+typedef struct child {
+  int is_tile;
+  int index; /* shape, or unit type */
+  xform xf;  /* placement in the parent's frame */
+} child;
+
+typedef struct unit_type {
+  char name[40];
+  int level, near_miss;
+  size_t n_children;
+  child *children;
+  size_t n_contacts;
+  uint32_t (*contacts)[2]; /* pairs of tile slots of one instance (DFS order), touching */
+  size_t tiles;            /* tiles per instance */
+  size_t triangles;        /* triangles per instance (original meshes) */
+  int n_local;             /* the group as built, in the type's frame */
+  xform *local;
+  /* instances, in emission order */
+  size_t n_inst, cap_inst;
+  xform *inst_frame;
+  size_t *inst_first;      /* first construction tile */
+  uint32_t *inst_physical;
+} unit_type;
+
+static void type_free(unit_type *t) {
+  free(t->children);
+  free(t->contacts);
+  free(t->local);
+  free(t->inst_frame);
+  free(t->inst_first);
+  free(t->inst_physical);
+  memset(t, 0, sizeof *t);
+}
+
+static int type_add_child(unit_type *t, int is_tile, int index, const xform *xf) {
+  child *c = realloc(t->children, (t->n_children + 1) * sizeof *c);
+  if (!c) return TSR_GEN_ENOMEM;
+  t->children = c;
+  c[t->n_children].is_tile = is_tile, c[t->n_children].index = index, c[t->n_children].xf = *xf;
+  t->n_children++;
+  return TSR_GEN_OK;
+}
+
+static int type_add_contact(unit_type *t, size_t a, size_t b) {
+  uint32_t (*c)[2] = realloc(t->contacts, (t->n_contacts + 1) * sizeof *c);
+  if (!c) return TSR_GEN_ENOMEM;
+  t->contacts = c;
+  c[t->n_contacts][0] = (uint32_t)a, c[t->n_contacts][1] = (uint32_t)b;
+  t->n_contacts++;
+  return TSR_GEN_OK;
+}
+
+static int type_set_group(unit_type *t, int n, const double (*R)[9], const double *pivot) {
+  t->local = calloc((size_t)n, sizeof *t->local);
+  if (!t->local) return TSR_GEN_ENOMEM;
+  t->n_local = n;
+  for (int i = 0; i < n; ++i) {
+    /* x -> R (x - pivot) + pivot */
+    memcpy(t->local[i].R, R[i], sizeof R[i]);
+    double rp[3];
+    tsr_gen_mat_vec(R[i], pivot, rp);
+    for (int k = 0; k < 3; ++k) t->local[i].t[k] = pivot[k] - rp[k];
+  }
+  return TSR_GEN_OK;
+}
+
+/* ---- the builder ------------------------------------------------------------------------- */
+typedef struct build_tile {
+  uint32_t shape, mesh;
+  xform world;
+  uint32_t part_unit, part, object, group, top;
+  uint8_t remeshed, near_miss;
+} build_tile;
+
+enum { T_CHAIR, T_TABLE, T_OBJECT, T_GROUP, T_FIXED }; /* near-miss objects follow T_FIXED - 1 */
+
+typedef struct builder {
+  tsr_gen_hierarchy_options o;
+  layout L;
+  tsr_gen_rng rng;
+  tsr_gen_scene *s;
+  size_t mesh_cap;
+  size_t n_types;
+  unit_type *types;
+  size_t n_tiles, cap_tiles;
+  build_tile *tiles;
+  size_t n_contacts, cap_contacts;
+  uint32_t (*contacts)[2];
+  uint32_t n_parts, n_objects, n_groups;
+  int remesh_allowed;
+  int near_miss_tile;
+  uint32_t top;
+} builder;
+
+static int grow(void **p, size_t *cap, size_t need, size_t elem) {
+  if (need <= *cap) return 0;
+  size_t c = *cap ? *cap : 16;
+  while (c < need) {
+    if (c > SIZE_MAX / 2) return -1;
+    c *= 2;
+  }
+  if (c > SIZE_MAX / elem) return -1;
+  void *q = realloc(*p, c * elem);
+  if (!q) return -1;
+  *p = q, *cap = c;
+  return 0;
+}
+
+static int add_scene_mesh(builder *B, uint32_t shape, tsr_gen_variant v, tsr_gen_mesh *mesh) {
+  tsr_gen_scene *s = B->s;
+  if (grow((void **)&s->meshes, &B->mesh_cap, s->n_meshes + 1, sizeof *s->meshes)) return TSR_GEN_ENOMEM;
+  tsr_gen_scene_mesh *m = &s->meshes[s->n_meshes++];
+  m->shape = shape, m->variant = v, m->mesh = *mesh;
+  memset(mesh, 0, sizeof *mesh);
+  return TSR_GEN_OK;
+}
+
+typedef struct ids {
+  uint32_t part_unit, part, object, group;
+} ids;
+
+static int emit_tile(builder *B, int shape, const xform *world, const ids *id) {
+  if (B->n_tiles >= UINT32_MAX - 1) return TSR_GEN_ENOMEM;
+  if (grow((void **)&B->tiles, &B->cap_tiles, B->n_tiles + 1, sizeof *B->tiles)) return TSR_GEN_ENOMEM;
+  build_tile *t = &B->tiles[B->n_tiles];
+  memset(t, 0, sizeof *t);
+  t->shape = (uint32_t)shape, t->mesh = (uint32_t)shape, t->world = *world;
+  t->part_unit = id->part_unit, t->part = id->part, t->object = id->object, t->group = id->group, t->top = B->top;
+  t->near_miss = (uint8_t)B->near_miss_tile;
+  /* The random draw happens for every tile so that the scene does not depend on F's value elsewhere. */
+  double u = tsr_gen_rng_uniform(&B->rng);
+  if (B->remesh_allowed && u < B->o.remeshed_fraction) {
+    tsr_gen_mesh mesh;
+    int rc = tsr_gen_mesh_copy(&B->s->meshes[shape].mesh, &mesh);
+    if (rc) return rc;
+    size_t splits = 2 + mesh.n_triangles / 10;
+    rc = tsr_gen_remesh(&mesh, tsr_gen_mix_seed(B->o.seed, 0x4E5E5000000ull + B->n_tiles), splits);
+    if (!rc) rc = add_scene_mesh(B, (uint32_t)shape, TSR_GEN_REMESHED, &mesh);
+    if (rc) {
+      tsr_gen_mesh_free(&mesh);
+      return rc;
+    }
+    t->mesh = (uint32_t)(B->s->n_meshes - 1);
+    t->remeshed = 1;
+    B->s->n_remeshed++;
+  }
+  B->n_tiles++;
+  return TSR_GEN_OK;
+}
+
+static int emit(builder *B, int type, const xform *world, ids id) {
+  unit_type *T = &B->types[type];
+  size_t first = B->n_tiles;
+  uint32_t physical = 0;
+  if (T->level == TSR_GEN_HIER_PART) id.part_unit = (uint32_t)type, id.part = physical = B->n_parts++;
+  else if (T->level == TSR_GEN_HIER_OBJECT) id.object = physical = B->n_objects++;
+  else if (T->level == TSR_GEN_HIER_GROUP) id.group = physical = B->n_groups++;
+  for (size_t c = 0; c < T->n_children; ++c) {
+    const child *ch = &T->children[c];
+    xform w;
+    xf_compose(world, &ch->xf, &w);
+    int saved = B->near_miss_tile;
+    if (!ch->is_tile && T->near_miss && (int)c == (int)T->n_children - 1) B->near_miss_tile = 1; /* the moved chair is the last child */
+    int rc = ch->is_tile ? emit_tile(B, ch->index, &w, &id) : emit(B, ch->index, &w, id);
+    B->near_miss_tile = saved;
+    if (rc) return rc;
+  }
+  if (B->n_tiles - first != T->tiles) return TSR_GEN_EFAIL;
+  for (size_t k = 0; k < T->n_contacts; ++k) {
+    if (grow((void **)&B->contacts, &B->cap_contacts, B->n_contacts + 1, sizeof *B->contacts)) return TSR_GEN_ENOMEM;
+    B->contacts[B->n_contacts][0] = (uint32_t)(first + T->contacts[k][0]);
+    B->contacts[B->n_contacts][1] = (uint32_t)(first + T->contacts[k][1]);
+    B->n_contacts++;
+  }
+  size_t cap = T->cap_inst;
+  if (grow((void **)&T->inst_frame, &cap, T->n_inst + 1, sizeof *T->inst_frame)) return TSR_GEN_ENOMEM;
+  cap = T->cap_inst;
+  if (grow((void **)&T->inst_first, &cap, T->n_inst + 1, sizeof *T->inst_first)) return TSR_GEN_ENOMEM;
+  cap = T->cap_inst;
+  if (grow((void **)&T->inst_physical, &cap, T->n_inst + 1, sizeof *T->inst_physical)) return TSR_GEN_ENOMEM;
+  T->cap_inst = cap;
+  T->inst_frame[T->n_inst] = *world;
+  T->inst_first[T->n_inst] = first;
+  T->inst_physical[T->n_inst] = physical;
+  T->n_inst++;
+  return TSR_GEN_OK;
+}
+
+/* Tiles and triangles per instance, from the children. */
+static void type_count(builder *B, unit_type *T) {
+  T->tiles = 0, T->triangles = 0;
+  for (size_t c = 0; c < T->n_children; ++c) {
+    const child *ch = &T->children[c];
+    if (ch->is_tile) T->tiles += 1, T->triangles += B->s->meshes[ch->index].mesh.n_triangles;
+    else T->tiles += B->types[ch->index].tiles, T->triangles += B->types[ch->index].triangles;
+  }
+}
+
+/* Largest distance from the type's frame origin of a vertex of an instance placed at identity. */
+static double type_radius(builder *B, int type) {
+  const unit_type *T = &B->types[type];
+  double r = 0.0;
+  for (size_t c = 0; c < T->n_children; ++c) {
+    const child *ch = &T->children[c];
+    double d = sqrt(ch->xf.t[0] * ch->xf.t[0] + ch->xf.t[1] * ch->xf.t[1] + ch->xf.t[2] * ch->xf.t[2]);
+    d += ch->is_tile ? tsr_gen_mesh_radius(&B->s->meshes[ch->index].mesh) : type_radius(B, ch->index);
+    r = fmax(r, d);
+  }
+  return r;
+}
+
+static int build_types(builder *B) {
+  const layout *L = &B->L;
+  int rc;
+  B->n_types = T_FIXED + (size_t)B->o.n_near_miss;
+  B->types = calloc(B->n_types, sizeof *B->types);
+  if (!B->types) return TSR_GEN_ENOMEM;
+  xform x;
+  /* chair: seat, back, knob, 4 legs; contacts seat-back, back-knob, seat-leg */
+  unit_type *chair = &B->types[T_CHAIR];
+  snprintf(chair->name, sizeof chair->name, "chair");
+  chair->level = TSR_GEN_HIER_PART;
+  xf_translation(&x, 0, 0, L->seat_z);
+  if ((rc = type_add_child(chair, 1, SHAPE_SEAT, &x))) return rc;
+  xf_translation(&x, 0, L->back_y, L->back_z);
+  if ((rc = type_add_child(chair, 1, SHAPE_BACK, &x))) return rc;
+  double knob_low = 0.0; /* lowest vertex of the knob mesh (centred) */
+  const tsr_gen_mesh *knob = &B->s->meshes[SHAPE_KNOB].mesh;
+  for (size_t v = 0; v < knob->n_vertices; ++v) knob_low = fmin(knob_low, knob->positions[3 * v + 2]);
+  double back_top = L->back_z + 0.5 * L->back_h;
+  xf_translation(&x, 0, L->back_y, back_top + L->g - knob_low);
+  if ((rc = type_add_child(chair, 1, SHAPE_KNOB, &x))) return rc;
+  for (int i = 0; i < 4; ++i) {
+    xf_translation(&x, (i & 1 ? 1 : -1) * L->leg_at, (i & 2 ? 1 : -1) * L->leg_at, 0.5 * L->leg_h);
+    if ((rc = type_add_child(chair, 1, SHAPE_CHAIR_LEG, &x))) return rc;
+  }
+  if ((rc = type_add_contact(chair, 0, 1)) || (rc = type_add_contact(chair, 1, 2))) return rc;
+  for (int i = 0; i < 4; ++i)
+    if ((rc = type_add_contact(chair, 0, 3 + (size_t)i))) return rc;
+  {
+    const double g[2][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, 1, 0, 0, 0, 1}};
+    const double o[3] = {0, 0, 0};
+    if ((rc = type_set_group(chair, 2, g, o))) return rc;
+  }
+  type_count(B, chair);
+
+  /* table: top, 4 legs */
+  unit_type *table = &B->types[T_TABLE];
+  snprintf(table->name, sizeof table->name, "table");
+  table->level = TSR_GEN_HIER_PART;
+  xf_translation(&x, 0, 0, L->table_z);
+  if ((rc = type_add_child(table, 1, SHAPE_TABLE_TOP, &x))) return rc;
+  for (int i = 0; i < 4; ++i) {
+    xf_translation(&x, (i & 1 ? 1 : -1) * (0.5 * L->table_w - 0.1), (i & 2 ? 1 : -1) * (0.5 * L->table_d - 0.1),
+                   0.5 * L->tleg_h);
+    if ((rc = type_add_child(table, 1, SHAPE_TABLE_LEG, &x))) return rc;
+    if ((rc = type_add_contact(table, 0, 1 + (size_t)i))) return rc;
+  }
+  {
+    const double g[4][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 0, 0, 0, -1, 0, 0, 0, 1},
+                            {-1, 0, 0, 0, -1, 0, 0, 0, 1}};
+    const double o[3] = {0, 0, 0};
+    if ((rc = type_set_group(table, 4, g, o))) return rc;
+  }
+  type_count(B, table);
+
+  /* object: the table, then the chairs (+y side left to right, then the -y side), each seat
+   * touching the underside of the table top */
+  unit_type *object = &B->types[T_OBJECT];
+  snprintf(object->name, sizeof object->name, "object");
+  object->level = TSR_GEN_HIER_OBJECT;
+  xf_identity(&x);
+  if ((rc = type_add_child(object, 0, T_TABLE, &x))) return rc;
+  for (int j = 0; j < L->chairs; ++j) {
+    if (j < L->plus_side) xf_translation(&x, chair_x(L, j), L->chair_y, 0);
+    else {
+      memcpy(x.R, ROT_Z_PI, sizeof x.R);
+      x.t[0] = -chair_x(L, j - L->plus_side), x.t[1] = -L->chair_y, x.t[2] = 0;
+    }
+    if ((rc = type_add_child(object, 0, T_CHAIR, &x))) return rc;
+    if ((rc = type_add_contact(object, 0, table->tiles + (size_t)j * chair->tiles))) return rc;
+  }
+  {
+    const double g[2][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, -1, 0, 0, 0, 1}};
+    const double o[3] = {0, 0, 0};
+    /* the half-turn maps chair j of the +y side onto chair j of the -y side: a symmetry when both
+     * sides hold the same number of chairs */
+    if ((rc = type_set_group(object, L->plus_side == L->minus_side ? 2 : 1, g, o))) return rc;
+  }
+  type_count(B, object);
+
+  /* group: rows x cols objects */
+  unit_type *group = &B->types[T_GROUP];
+  snprintf(group->name, sizeof group->name, "group");
+  group->level = TSR_GEN_HIER_GROUP;
+  double sx = L->table_w + OBJECT_GAP, sy = 2.0 * (L->chair_y + 0.5 * L->seat_w) + OBJECT_GAP;
+  for (int r = 0; r < B->o.rows; ++r)
+    for (int c = 0; c < B->o.cols; ++c) {
+      xf_translation(&x, (c - 0.5 * (B->o.cols - 1)) * sx, (r - 0.5 * (B->o.rows - 1)) * sy, 0);
+      if ((rc = type_add_child(group, 0, T_OBJECT, &x))) return rc;
+    }
+  {
+    const double g[2][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, -1, 0, 0, 0, 1}};
+    const double o[3] = {0, 0, 0};
+    if ((rc = type_set_group(group, object->n_local, g, o))) return rc;
+  }
+  type_count(B, group);
+
+  /* near-miss objects: the object with its last chair moved along the table edge (its own x) */
+  for (int k = 0; k < B->o.n_near_miss; ++k) {
+    unit_type *nm = &B->types[T_FIXED + k];
+    snprintf(nm->name, sizeof nm->name, "object_near_miss%d", k);
+    nm->level = TSR_GEN_HIER_OBJECT;
+    nm->near_miss = 1;
+    /* children: table, then the chairs with the moved one last (slot k mod chairs) */
+    int moved = k % L->chairs;
+    xform moved_xf = object->children[1 + moved].xf;
+    if ((rc = type_add_child(nm, 0, T_TABLE, &object->children[0].xf))) return rc;
+    for (int j = 0; j < L->chairs; ++j)
+      if (j != moved && (rc = type_add_child(nm, 0, T_CHAIR, &object->children[1 + j].xf))) return rc;
+    if ((rc = type_add_child(nm, 0, T_CHAIR, &moved_xf))) return rc;
+    for (int j = 0; j < L->chairs; ++j)
+      if ((rc = type_add_contact(nm, 0, table->tiles + (size_t)j * chair->tiles))) return rc;
+    const double g[1][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}};
+    const double o[3] = {0, 0, 0};
+    if ((rc = type_set_group(nm, 1, g, o))) return rc;
+    type_count(B, nm);
+  }
+  return TSR_GEN_OK;
+}
+
+/* The chair's bounding-box diagonal (the near misses move by 10 x tolerance x it). */
+static double chair_diagonal(builder *B) {
+  const unit_type *T = &B->types[T_CHAIR];
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t c = 0; c < T->n_children; ++c) {
+    const tsr_gen_mesh *m = &B->s->meshes[T->children[c].index].mesh;
+    for (size_t v = 0; v < m->n_vertices; ++v) {
+      double p[3];
+      xf_point(&T->children[c].xf, m->positions + 3 * v, p);
+      for (int k = 0; k < 3; ++k) lo[k] = fmin(lo[k], p[k]), hi[k] = fmax(hi[k], p[k]);
+    }
+  }
+  return sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+void tsr_gen_hierarchy_options_default(tsr_gen_hierarchy_options *o) {
+  if (!o) return;
+  memset(o, 0, sizeof *o);
+  o->levels = 3;
+  o->rows = 2, o->cols = 3;
+  o->chairs = 4;
+  o->mirrored_fraction = 0.25;
+  o->remeshed_fraction = 0.10;
+  o->n_near_miss = 2;
+  o->target_triangles = 100000;
+  o->tolerance = 1e-6;
+  o->seed = 1;
+}
+
+void tsr_gen_hierarchy_free(tsr_gen_hierarchy *h) {
+  if (!h) return;
+  tsr_gen_scene_free(&h->scene);
+  free(h->tiles);
+  for (size_t u = 0; h->units && u < h->n_units; ++u) {
+    free(h->units[u].instances);
+    free(h->units[u].tiles);
+    free(h->units[u].symmetries);
+  }
+  free(h->units);
+  free(h->contacts);
+  free(h->near_misses);
+  for (size_t p = 0; h->patterns && p < h->n_patterns; ++p) free(h->patterns[p].tiles);
+  free(h->patterns);
+  memset(h, 0, sizeof *h);
+}
+
+static int cmp_u32_pair(const void *a, const void *b) {
+  const uint32_t *x = a, *y = b;
+  if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+  return x[1] < y[1] ? -1 : x[1] > y[1];
+}
+
+typedef struct sort_key {
+  uint32_t key;
+  uint32_t index;
+} sort_key;
+
+static int cmp_key(const void *a, const void *b) {
+  const sort_key *x = a, *y = b;
+  if (x->key != y->key) return x->key < y->key ? -1 : 1;
+  return x->index < y->index ? -1 : x->index > y->index;
+}
+
+/* One truth unit from instance frames and construction tile rows. frames: n world frames of the
+ * unit's own frame; rows: n x per construction tile indices; local: the group in the unit frame. */
+static int make_unit(tsr_gen_hier_unit *u, const char *name, int level, int near_miss, uint32_t shape, size_t n,
+                     size_t per, const xform *frames, const size_t *rows, const uint32_t *physical,
+                     const uint32_t *tile_id, int n_local, const xform *local) {
+  memset(u, 0, sizeof *u);
+  snprintf(u->name, sizeof u->name, "%s", name);
+  u->level = level, u->near_miss = near_miss, u->shape = shape;
+  u->tiles_per_instance = per, u->n_instances = n;
+  sort_key *order = malloc((n ? n : 1) * sizeof *order);
+  u->instances = calloc(n ? n : 1, sizeof *u->instances);
+  u->tiles = malloc((n * per > 0 ? n * per : 1) * sizeof *u->tiles);
+  u->symmetries = calloc((size_t)(n_local ? n_local : 1), sizeof *u->symmetries);
+  if (!order || !u->instances || !u->tiles || !u->symmetries) {
+    free(order);
+    return TSR_GEN_ENOMEM;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t lowest = UINT32_MAX;
+    for (size_t r = 0; r < per; ++r) {
+      uint32_t t = tile_id[rows[i * per + r]];
+      if (t < lowest) lowest = t;
+    }
+    order[i].key = lowest, order[i].index = (uint32_t)i;
+  }
+  qsort(order, n, sizeof *order, cmp_key);
+  xform ref_inv;
+  xf_inverse(&frames[order[0].index], &ref_inv);
+  for (size_t i = 0; i < n; ++i) {
+    size_t src = order[i].index;
+    tsr_gen_hier_instance *in = &u->instances[i];
+    xform T;
+    xf_compose(&frames[src], &ref_inv, &T);
+    memcpy(in->rotation, T.R, sizeof T.R);
+    memcpy(in->translation, T.t, sizeof T.t);
+    in->mirrored = tsr_gen_mat_det(T.R) < 0;
+    in->physical = physical ? physical[src] : tile_id[rows[src * per]];
+    memcpy(in->frame_rotation, frames[src].R, sizeof in->frame_rotation);
+    memcpy(in->frame_translation, frames[src].t, sizeof in->frame_translation);
+    for (size_t r = 0; r < per; ++r) u->tiles[i * per + r] = tile_id[rows[src * per + r]];
+  }
+  /* the group of the reference instance, in world coordinates: F g F^-1 */
+  u->n_symmetries = n_local;
+  for (int g = 0; g < n_local; ++g) {
+    xform a, b;
+    xf_compose(&frames[order[0].index], &local[g], &a);
+    xf_compose(&a, &ref_inv, &b);
+    memcpy(u->symmetries[g], b.R, sizeof b.R);
+    memcpy(u->symmetries[g] + 9, b.t, sizeof b.t);
+  }
+  free(order);
+  return TSR_GEN_OK;
+}
+
+/* Distance between two axis-aligned boxes (0 when they overlap): a lower bound of the distance
+ * between the surfaces they contain. */
+static double box_distance(const double *alo, const double *ahi, const double *blo, const double *bhi) {
+  double d2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    double gap = fmax(0.0, fmax(blo[k] - ahi[k], alo[k] - bhi[k]));
+    d2 += gap * gap;
+  }
+  return sqrt(d2);
+}
+
+/* Smallest bounding-box distance between two tiles of one instance of `type` that do not touch,
+ * the instance placed at identity (the boxes are taken in that frame). */
+static int min_separation(builder *B, int type, double *out) {
+  builder local = *B;
+  /* emit into a scratch tile list; the instance records of the types are restored afterwards */
+  local.tiles = NULL, local.n_tiles = 0, local.cap_tiles = 0;
+  local.contacts = NULL, local.n_contacts = 0, local.cap_contacts = 0;
+  local.remesh_allowed = 0;
+  size_t *saved = malloc(B->n_types * sizeof *saved);
+  if (!saved) return TSR_GEN_ENOMEM;
+  for (size_t t = 0; t < B->n_types; ++t) saved[t] = B->types[t].n_inst;
+  xform id;
+  xf_identity(&id);
+  ids none = {UINT32_MAX, UINT32_MAX, UINT32_MAX, UINT32_MAX};
+  int rc = emit(&local, type, &id, none);
+  for (size_t t = 0; t < B->n_types; ++t) B->types[t].n_inst = saved[t];
+  free(saved);
+  double best = INFINITY;
+  if (!rc) {
+    size_t n = local.n_tiles;
+    double *lo = malloc((n ? n : 1) * 3 * sizeof *lo), *hi = malloc((n ? n : 1) * 3 * sizeof *hi);
+    if (!lo || !hi) rc = TSR_GEN_ENOMEM;
+    for (size_t i = 0; !rc && i < n; ++i) {
+      const tsr_gen_mesh *m = &B->s->meshes[local.tiles[i].mesh].mesh;
+      for (int k = 0; k < 3; ++k) lo[3 * i + k] = INFINITY, hi[3 * i + k] = -INFINITY;
+      for (size_t v = 0; v < m->n_vertices; ++v) {
+        double p[3];
+        xf_point(&local.tiles[i].world, m->positions + 3 * v, p);
+        for (int k = 0; k < 3; ++k) lo[3 * i + k] = fmin(lo[3 * i + k], p[k]), hi[3 * i + k] = fmax(hi[3 * i + k], p[k]);
+      }
+    }
+    for (size_t i = 0; !rc && i < n; ++i)
+      for (size_t j = i + 1; j < n; ++j) {
+        int touching = 0;
+        for (size_t c = 0; c < local.n_contacts && !touching; ++c)
+          touching = (local.contacts[c][0] == i && local.contacts[c][1] == j) ||
+                     (local.contacts[c][0] == j && local.contacts[c][1] == i);
+        if (!touching) best = fmin(best, box_distance(lo + 3 * i, hi + 3 * i, lo + 3 * j, hi + 3 * j));
+      }
+    free(lo), free(hi);
+  }
+  free(local.tiles);
+  free(local.contacts);
+  *out = best;
+  return rc;
+}
+
+int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hierarchy *out) {
+  if (!out) return TSR_GEN_EARG;
+  memset(out, 0, sizeof *out);
+  tsr_gen_hierarchy_options o;
+  if (options) o = *options;
+  else tsr_gen_hierarchy_options_default(&o);
+  if (o.levels == 0) o.levels = 3;
+  if (o.rows == 0) o.rows = 2;
+  if (o.cols == 0) o.cols = 3;
+  if (o.chairs == 0) o.chairs = 4;
+  if (o.target_triangles == 0) o.target_triangles = 100000;
+  if (o.tolerance == 0) o.tolerance = 1e-6;
+  if (o.segments == 0) o.segments = o.target_triangles < 100000 ? 8 : 16;
+  if (o.levels < 1 || o.levels > 3 || o.rows < 1 || o.rows > 64 || o.cols < 1 || o.cols > 64 || o.chairs < 1 ||
+      o.chairs > 12 || !(o.mirrored_fraction >= 0 && o.mirrored_fraction <= 1) ||
+      !(o.remeshed_fraction >= 0 && o.remeshed_fraction <= 1) || o.n_near_miss < 0 || o.n_near_miss > 1000 ||
+      (o.n_near_miss > 0 && o.levels < 2) || o.target_triangles > MAX_TARGET_TRIANGLES || o.segments < 8 ||
+      o.segments > 256 || o.segments % 4 || !(o.tolerance > 0 && o.tolerance <= 1e-2))
+    return TSR_GEN_EARG;
+
+  tsr_gen_hierarchy *h = out;
+  h->options = o;
+  tsr_gen_scene *s = &h->scene;
+  s->seed = o.seed;
+  s->soup = o.soup != 0;
+  builder B;
+  memset(&B, 0, sizeof B);
+  B.o = o;
+  B.s = s;
+  make_layout(o.chairs, o.segments, &B.L);
+  tsr_gen_rng_seed(&B.rng, tsr_gen_mix_seed(o.seed, 0x41E2A2C4ull));
+  int rc = TSR_GEN_OK;
+  uint64_t *packed = NULL;
+  uint32_t *tile_id = NULL, *cells = NULL;
+  size_t *rows = NULL;
+  xform *frames = NULL;
+
+  /* shapes */
+  s->n_shapes = N_SHAPES;
+  s->shapes = calloc(N_SHAPES, sizeof *s->shapes);
+  if (!s->shapes) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  for (int k = 0; k < N_SHAPES; ++k) {
+    tsr_gen_mesh mesh;
+    if ((rc = make_shape(k, &B.L, &mesh, &s->shapes[k].info))) goto fail;
+    s->shapes[k].scale = 1.0;
+    if ((rc = add_scene_mesh(&B, (uint32_t)k, TSR_GEN_ORIGINAL, &mesh))) {
+      tsr_gen_mesh_free(&mesh);
+      goto fail;
+    }
+  }
+  if ((rc = build_types(&B))) goto fail;
+  h->chairs_per_object = o.chairs;
+  int top_type = o.levels == 1 ? T_CHAIR : o.levels == 2 ? T_OBJECT : T_GROUP;
+  size_t nm_triangles = (size_t)o.n_near_miss * B.types[T_OBJECT].triangles;
+  size_t per_top = B.types[top_type].triangles;
+  size_t n_top = o.target_triangles > nm_triangles ? (o.target_triangles - nm_triangles + per_top - 1) / per_top : 0;
+  if (n_top < 2) n_top = 2;
+  size_t n_place = n_top + (size_t)o.n_near_miss;
+  h->n_top = n_place;
+
+  /* placements: a jittered 3D grid of cells 2 R + TOP_GAP wide, random rotations, the first
+   * instance proper and original (every shape keeps an original copy), the others mirrored with
+   * probability F */
+  double radius = fmax(type_radius(&B, top_type), o.n_near_miss ? type_radius(&B, T_OBJECT) : 0.0);
+  double cell = 2.0 * radius + TOP_GAP + 1.0;
+  s->spacing = cell;
+  size_t grid = 1;
+  while (grid * grid * grid < n_place) ++grid;
+  size_t n_cells = grid * grid * grid;
+  cells = malloc(n_cells * sizeof *cells);
+  if (!cells) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  for (size_t i = 0; i < n_cells; ++i) cells[i] = (uint32_t)i;
+  double chair_diag = chair_diagonal(&B);
+  h->n_near_miss = (size_t)o.n_near_miss;
+  h->near_misses = calloc(h->n_near_miss ? h->n_near_miss : 1, sizeof *h->near_misses);
+  if (!h->near_misses) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  for (size_t p = 0; p < n_place; ++p) {
+    size_t j = p + (size_t)tsr_gen_rng_below(&B.rng, n_cells - p);
+    uint32_t c = cells[j];
+    cells[j] = cells[p], cells[p] = c;
+    size_t idx[3] = {c / (grid * grid), (c / grid) % grid, c % grid};
+    xform w;
+    tsr_gen_rng_rotation(&B.rng, w.R);
+    int mirrored = p > 0 && tsr_gen_rng_uniform(&B.rng) < o.mirrored_fraction;
+    if (mirrored)
+      for (int i = 0; i < 3; ++i) w.R[3 * i] = -w.R[3 * i];
+    for (int k = 0; k < 3; ++k)
+      w.t[k] = cell * ((double)idx[k] - 0.5 * (double)(grid - 1)) + tsr_gen_rng_range(&B.rng, -0.5, 0.5);
+    int type = p < n_top ? top_type : T_FIXED + (int)(p - n_top);
+    B.top = (uint32_t)p;
+    B.remesh_allowed = p > 0;
+    ids none = {UINT32_MAX, UINT32_MAX, UINT32_MAX, UINT32_MAX};
+    if (type >= T_FIXED) {
+      /* move the last chair along its object's x axis (the table edge it sits at) */
+      unit_type *nm = &B.types[type];
+      double d = 10.0 * o.tolerance * chair_diag;
+      child *moved = &nm->children[nm->n_children - 1];
+      xform exact_world;
+      xf_compose(&w, &moved->xf, &exact_world);
+      tsr_gen_hier_near_miss *rec = &h->near_misses[p - n_top];
+      memcpy(rec->from_rotation, exact_world.R, sizeof rec->from_rotation);
+      memcpy(rec->from_translation, exact_world.t, sizeof rec->from_translation);
+      moved->xf.t[0] += d;
+      rec->distance = d;
+      for (int k = 0; k < 3; ++k) rec->displacement[k] = w.R[3 * k] * d; /* object x axis in the world */
+      rec->slot = (uint32_t)((p - n_top) % (size_t)o.chairs);
+      rec->unit = (uint32_t)type; /* a type index for now; replaced by the unit index below */
+      rec->object = B.n_objects;
+      rec->part = B.n_parts + 1 + (uint32_t)(o.chairs - 1); /* the table, then chairs: the moved chair is last */
+    }
+    if ((rc = emit(&B, type, &w, none))) goto fail;
+  }
+  free(cells);
+  cells = NULL;
+  h->n_parts = B.n_parts, h->n_objects = B.n_objects, h->n_groups = B.n_groups;
+
+  /* the scene copies, in construction order for now */
+  size_t n = B.n_tiles;
+  s->copies = calloc(n ? n : 1, sizeof *s->copies);
+  if (!s->copies) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  s->n_copies = n;
+  size_t total = 0;
+  for (size_t i = 0; i < n; ++i) total += s->meshes[B.tiles[i].mesh].mesh.n_triangles;
+  s->n_triangles = total;
+  packed = malloc((total ? total : 1) * sizeof *packed);
+  s->triangle_rotation = calloc(total ? total : 1, 1);
+  s->triangle_copy = malloc((total ? total : 1) * sizeof *s->triangle_copy);
+  s->triangle_local = malloc((total ? total : 1) * sizeof *s->triangle_local);
+  tile_id = malloc((n ? n : 1) * sizeof *tile_id);
+  if (!packed || !s->triangle_rotation || !s->triangle_copy || !s->triangle_local || !tile_id) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  size_t t = 0;
+  for (size_t i = 0; i < n; ++i) {
+    size_t nt = s->meshes[B.tiles[i].mesh].mesh.n_triangles;
+    for (size_t l = 0; l < nt; ++l) packed[t++] = (uint64_t)i << 32 | (uint64_t)l;
+  }
+  if (o.shuffle) {
+    tsr_gen_rng shuffle_rng;
+    tsr_gen_rng_seed(&shuffle_rng, tsr_gen_mix_seed(o.seed, 0x5F0FF1Eull));
+    for (size_t i = total; i > 1; --i) {
+      size_t j = (size_t)tsr_gen_rng_below(&shuffle_rng, i);
+      uint64_t x = packed[i - 1];
+      packed[i - 1] = packed[j], packed[j] = x;
+    }
+    for (size_t i = 0; i < total; ++i) s->triangle_rotation[i] = (uint8_t)tsr_gen_rng_below(&shuffle_rng, 3);
+  }
+  /* tile ids: construction tiles in the order of their first output triangle */
+  for (size_t i = 0; i < n; ++i) tile_id[i] = UINT32_MAX;
+  uint32_t next = 0;
+  for (size_t i = 0; i < total; ++i) {
+    uint32_t c = (uint32_t)(packed[i] >> 32);
+    if (tile_id[c] == UINT32_MAX) tile_id[c] = next++;
+    s->triangle_copy[i] = 0; /* set below */
+  }
+  for (size_t i = 0; i < total; ++i) {
+    s->triangle_copy[i] = tile_id[packed[i] >> 32];
+    s->triangle_local[i] = (uint32_t)packed[i];
+  }
+  free(packed);
+  packed = NULL;
+  h->n_tiles = n;
+  h->tiles = calloc(n ? n : 1, sizeof *h->tiles);
+  if (!h->tiles) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const build_tile *bt = &B.tiles[i];
+    uint32_t id = tile_id[i];
+    tsr_gen_scene_copy *c = &s->copies[id];
+    c->mesh = bt->mesh, c->shape = bt->shape, c->variant = s->meshes[bt->mesh].variant;
+    memcpy(c->rotation, bt->world.R, sizeof c->rotation);
+    memcpy(c->translation, bt->world.t, sizeof c->translation);
+    c->mirrored = tsr_gen_mat_det(bt->world.R) < 0;
+    s->n_mirrored += (size_t)c->mirrored;
+    tsr_gen_hier_tile *ht = &h->tiles[id];
+    ht->shape = bt->shape, ht->part_unit = bt->part_unit, ht->part = bt->part, ht->object = bt->object;
+    ht->group = bt->group, ht->top = bt->top;
+    ht->mirrored = (uint8_t)c->mirrored, ht->remeshed = bt->remeshed, ht->near_miss = bt->near_miss;
+  }
+  size_t n_vertices = 0;
+  for (size_t i = 0; i < n; ++i) {
+    s->copies[i].first_vertex = n_vertices;
+    n_vertices += s->meshes[s->copies[i].mesh].mesh.n_vertices;
+  }
+  s->n_vertices = s->soup ? 3 * total : n_vertices;
+  if (s->n_vertices > INT32_MAX) {
+    rc = TSR_GEN_EARG;
+    goto fail;
+  }
+  s->n_distinct_meshes = s->n_meshes;
+
+  /* contacts, in tile ids */
+  h->n_contacts = B.n_contacts;
+  h->contacts = malloc((B.n_contacts ? B.n_contacts : 1) * sizeof *h->contacts);
+  if (!h->contacts) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  for (size_t c = 0; c < B.n_contacts; ++c) {
+    uint32_t a = tile_id[B.contacts[c][0]], b = tile_id[B.contacts[c][1]];
+    h->contacts[c][0] = a < b ? a : b, h->contacts[c][1] = a < b ? b : a;
+  }
+  qsort(h->contacts, h->n_contacts, sizeof *h->contacts, cmp_u32_pair);
+
+  /* units: one per tile shape, then every type with instances */
+  size_t n_units = 0;
+  h->units = calloc(N_SHAPES + B.n_types, sizeof *h->units);
+  rows = malloc((n ? n : 1) * sizeof *rows);
+  frames = malloc((n ? n : 1) * sizeof *frames);
+  if (!h->units || !rows || !frames) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  for (int k = 0; k < N_SHAPES; ++k) {
+    size_t m = 0;
+    for (size_t i = 0; i < n; ++i)
+      if (B.tiles[i].shape == (uint32_t)k) rows[m] = i, frames[m] = B.tiles[i].world, ++m;
+    if (!m) continue;
+    const tsr_gen_symmetry *sym = &s->shapes[k].info.symmetry;
+    int order = sym->order;
+    double (*el)[9] = malloc((size_t)order * sizeof *el);
+    xform *local = malloc((size_t)order * sizeof *local);
+    int got = el && local ? tsr_gen_group_elements(sym, el, order) : TSR_GEN_ENOMEM;
+    if (got != order) {
+      free(el), free(local);
+      rc = got < 0 ? got : TSR_GEN_EFAIL;
+      goto fail;
+    }
+    for (int g = 0; g < order; ++g) memcpy(local[g].R, el[g], sizeof el[g]), local[g].t[0] = local[g].t[1] = local[g].t[2] = 0;
+    rc = make_unit(&h->units[n_units], SHAPE_NAMES[k], TSR_GEN_HIER_TILE, 0, (uint32_t)k, m, 1, frames, rows, NULL,
+                   tile_id, order, local);
+    free(el), free(local);
+    n_units++;
+    if (rc) goto fail;
+  }
+  uint32_t *unit_of_type = calloc(B.n_types, sizeof *unit_of_type);
+  if (!unit_of_type) {
+    rc = TSR_GEN_ENOMEM;
+    goto fail;
+  }
+  for (size_t ty = 0; ty < B.n_types; ++ty) {
+    unit_type *T = &B.types[ty];
+    unit_of_type[ty] = UINT32_MAX;
+    if (!T->n_inst) continue;
+    size_t per = T->tiles;
+    size_t *r = malloc(T->n_inst * per * sizeof *r);
+    if (!r) {
+      free(unit_of_type);
+      rc = TSR_GEN_ENOMEM;
+      goto fail;
+    }
+    for (size_t i = 0; i < T->n_inst; ++i)
+      for (size_t k = 0; k < per; ++k) r[i * per + k] = T->inst_first[i] + k;
+    rc = make_unit(&h->units[n_units], T->name, T->level, T->near_miss, UINT32_MAX, T->n_inst, per, T->inst_frame, r,
+                   T->inst_physical, tile_id, T->n_local, T->local);
+    free(r);
+    unit_of_type[ty] = (uint32_t)n_units++;
+    if (rc) {
+      free(unit_of_type);
+      goto fail;
+    }
+  }
+  h->n_units = n_units;
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t pu = h->tiles[i].part_unit;
+    h->tiles[i].part_unit = pu == UINT32_MAX ? UINT32_MAX : unit_of_type[pu];
+  }
+  for (size_t k = 0; k < h->n_near_miss; ++k) h->near_misses[k].unit = unit_of_type[h->near_misses[k].unit];
+  free(unit_of_type);
+
+  /* separations and the scene's diagonal */
+  h->contact_gap = CONTACT_GAP;
+  if ((rc = min_separation(&B, o.levels == 1 ? T_CHAIR : T_OBJECT, &h->min_separation))) goto fail;
+  h->instance_gap = o.levels == 1 ? TOP_GAP : OBJECT_GAP;
+  {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < n; ++i) {
+      const tsr_gen_mesh *m = &s->meshes[s->copies[i].mesh].mesh;
+      xform w;
+      memcpy(w.R, s->copies[i].rotation, sizeof w.R);
+      memcpy(w.t, s->copies[i].translation, sizeof w.t);
+      for (size_t v = 0; v < m->n_vertices; ++v) {
+        double p[3];
+        xf_point(&w, m->positions + 3 * v, p);
+        for (int k = 0; k < 3; ++k) lo[k] = fmin(lo[k], p[k]), hi[k] = fmax(hi[k], p[k]);
+      }
+    }
+    h->diagonal = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  }
+
+  free(tile_id);
+  free(rows);
+  free(frames);
+  free(B.tiles);
+  free(B.contacts);
+  for (size_t ty = 0; ty < B.n_types; ++ty) type_free(&B.types[ty]);
+  free(B.types);
+  return TSR_GEN_OK;
+
+fail:
+  free(packed);
+  free(tile_id);
+  free(cells);
+  free(rows);
+  free(frames);
+  free(B.tiles);
+  free(B.contacts);
+  for (size_t ty = 0; B.types && ty < B.n_types; ++ty) type_free(&B.types[ty]);
+  free(B.types);
+  tsr_gen_hierarchy_free(h);
+  return rc;
+}
+
+/* ---- the truth file ---------------------------------------------------------------------- */
+static void json_xf(FILE *fp, const double R[9], const double t[3]) {
+  fprintf(fp, "[[%.17g,%.17g,%.17g,%.17g],[%.17g,%.17g,%.17g,%.17g],[%.17g,%.17g,%.17g,%.17g]]", R[0], R[1], R[2], t[0],
+          R[3], R[4], R[5], t[1], R[6], R[7], R[8], t[2]);
+}
+
+static void json_id(FILE *fp, uint32_t v) {
+  if (v == UINT32_MAX) fputs("null", fp);
+  else fprintf(fp, "%u", v);
+}
+
+static const char *level_name(int level) {
+  switch (level) {
+  case TSR_GEN_HIER_TILE: return "tile";
+  case TSR_GEN_HIER_PART: return "part";
+  case TSR_GEN_HIER_OBJECT: return "object";
+  case TSR_GEN_HIER_GROUP: return "group";
+  }
+  return "unknown";
+}
+
+static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *path, tsr_error *err) {
+  tsr_atomic_file f;
+  tsr_status st = tsr_atomic_open(&f, path, err);
+  if (st) return st;
+  FILE *fp = f.fp;
+  const tsr_gen_hierarchy_options *o = &h->options;
+  const tsr_gen_scene *s = &h->scene;
+  fprintf(fp, "{\n  \"generator\": \"tessera-gen\",\n  \"kind\": \"hierarchy\",\n  \"format_version\": 1,\n");
+  fprintf(fp,
+          "  \"options\": {\"levels\": %d, \"rows\": %d, \"cols\": %d, \"chairs\": %d, \"mirrored_groups\": %.17g, "
+          "\"remeshed\": %.17g, \"near_miss\": %d, \"triangles\": %zu, \"segments\": %d, \"tolerance\": %.17g, "
+          "\"soup\": %s, \"shuffle\": %s, \"seed\": %llu},\n",
+          o->levels, o->rows, o->cols, o->chairs, o->mirrored_fraction, o->remeshed_fraction, o->n_near_miss,
+          o->target_triangles, o->segments, o->tolerance, o->soup ? "true" : "false", o->shuffle ? "true" : "false",
+          (unsigned long long)o->seed);
+  fprintf(fp,
+          "  \"counts\": {\"triangles\": %zu, \"vertices\": %zu, \"tiles\": %zu, \"units\": %zu, \"top\": %zu, "
+          "\"parts\": %zu, \"objects\": %zu, \"groups\": %zu, \"mirrored_tiles\": %zu, \"remeshed_tiles\": %zu, "
+          "\"near_misses\": %zu, \"contacts\": %zu, \"closed_patterns\": %zu},\n",
+          s->n_triangles, s->n_vertices, h->n_tiles, h->n_units, h->n_top, h->n_parts, h->n_objects, h->n_groups,
+          s->n_mirrored, s->n_remeshed, h->n_near_miss, h->n_contacts, h->n_patterns);
+  fprintf(fp,
+          "  \"geometry\": {\"contact_gap\": %.17g, \"min_separation\": %.17g, \"instance_gap\": %.17g, "
+          "\"diagonal\": %.17g},\n",
+          h->contact_gap, h->min_separation, h->instance_gap, h->diagonal);
+  fprintf(fp, "  \"shapes\": [\n");
+  for (size_t k = 0; k < s->n_shapes; ++k) {
+    const tsr_gen_shape_info *in = &s->shapes[k].info;
+    fprintf(fp,
+            "    {\"id\": %zu, \"name\": \"%s\", \"triangles\": %zu, \"vertices\": %zu, \"group\": \"%s\", "
+            "\"order\": %d, \"round_group\": \"%s\"}%s\n",
+            k, in->name, s->meshes[k].mesh.n_triangles, s->meshes[k].mesh.n_vertices, in->symmetry.name,
+            in->symmetry.order, in->round_group, k + 1 < s->n_shapes ? "," : "");
+  }
+  fprintf(fp, "  ],\n  \"tiles\": [\n");
+  for (size_t i = 0; i < h->n_tiles; ++i) {
+    const tsr_gen_hier_tile *t = &h->tiles[i];
+    fprintf(fp, "    {\"id\": %zu, \"shape\": %u, \"triangles\": %zu, \"part_unit\": ", i, t->shape,
+            s->meshes[s->copies[i].mesh].mesh.n_triangles);
+    json_id(fp, t->part_unit);
+    fputs(", \"part\": ", fp);
+    json_id(fp, t->part);
+    fputs(", \"object\": ", fp);
+    json_id(fp, t->object);
+    fputs(", \"group\": ", fp);
+    json_id(fp, t->group);
+    fprintf(fp, ", \"top\": %u, \"mirrored\": %s, \"remeshed\": %s, \"near_miss\": %s}%s\n", t->top,
+            t->mirrored ? "true" : "false", t->remeshed ? "true" : "false", t->near_miss ? "true" : "false",
+            i + 1 < h->n_tiles ? "," : "");
+  }
+  fprintf(fp, "  ],\n  \"contacts\": [");
+  for (size_t c = 0; c < h->n_contacts; ++c)
+    fprintf(fp, "%s[%u,%u]", c ? "," : "", h->contacts[c][0], h->contacts[c][1]);
+  fprintf(fp, "],\n  \"units\": [\n");
+  for (size_t u = 0; u < h->n_units; ++u) {
+    const tsr_gen_hier_unit *U = &h->units[u];
+    fprintf(fp, "    {\"id\": %zu, \"name\": \"%s\", \"level\": \"%s\", \"near_miss\": %s, \"shape\": ", u, U->name,
+            level_name(U->level), U->near_miss ? "true" : "false");
+    json_id(fp, U->shape);
+    fprintf(fp, ", \"tiles_per_instance\": %zu, \"reference\": 0,\n      \"symmetry\": [", U->tiles_per_instance);
+    for (int g = 0; g < U->n_symmetries; ++g) {
+      if (g) fputc(',', fp);
+      json_xf(fp, U->symmetries[g], U->symmetries[g] + 9);
+    }
+    fprintf(fp, "],\n      \"instances\": [\n");
+    for (size_t i = 0; i < U->n_instances; ++i) {
+      const tsr_gen_hier_instance *in = &U->instances[i];
+      fprintf(fp, "        {\"id\": %zu, \"physical\": %u, \"mirrored\": %s, \"transform\": ", i, in->physical,
+              in->mirrored ? "true" : "false");
+      json_xf(fp, in->rotation, in->translation);
+      fputs(", \"tiles\": [", fp);
+      for (size_t r = 0; r < U->tiles_per_instance; ++r)
+        fprintf(fp, "%s%u", r ? "," : "", U->tiles[i * U->tiles_per_instance + r]);
+      fprintf(fp, "]}%s\n", i + 1 < U->n_instances ? "," : "");
+    }
+    fprintf(fp, "      ]}%s\n", u + 1 < h->n_units ? "," : "");
+  }
+  fprintf(fp, "  ],\n  \"near_misses\": [\n");
+  for (size_t k = 0; k < h->n_near_miss; ++k) {
+    const tsr_gen_hier_near_miss *nm = &h->near_misses[k];
+    fprintf(fp,
+            "    {\"unit\": %u, \"object\": %u, \"part\": %u, \"slot\": %u, \"distance\": %.17g, "
+            "\"displacement\": [%.17g,%.17g,%.17g], \"from_frame\": ",
+            nm->unit, nm->object, nm->part, nm->slot, nm->distance, nm->displacement[0], nm->displacement[1],
+            nm->displacement[2]);
+    json_xf(fp, nm->from_rotation, nm->from_translation);
+    fprintf(fp, "}%s\n", k + 1 < h->n_near_miss ? "," : "");
+  }
+  fprintf(fp, "  ],\n  \"closed_patterns\": [\n");
+  for (size_t p = 0; p < h->n_patterns; ++p) {
+    const tsr_gen_hier_pattern *P = &h->patterns[p];
+    fprintf(fp, "    {\"id\": %zu, \"name\": \"%s\", \"unit\": %u, \"tiles\": %zu, \"frequency\": %zu, \"instances\": %zu, \"reference_tiles\": [",
+            p, P->name, P->unit, P->n_tiles, P->frequency, P->n_instances);
+    for (size_t r = 0; r < P->n_tiles; ++r) fprintf(fp, "%s%u", r ? "," : "", P->tiles[r]);
+    fprintf(fp, "]}%s\n", p + 1 < h->n_patterns ? "," : "");
+  }
+  fprintf(fp, "  ]\n}\n");
+  return tsr_atomic_commit(&f, err);
+}
+
+tsr_status tsr_gen_hierarchy_write(const tsr_gen_hierarchy *h, const char *ply_path, unsigned flags, tsr_error *err) {
+  if (!h || !ply_path || !*ply_path) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy write: no scene or no path");
+  size_t n = strlen(ply_path);
+  size_t base_len = (n > 4 && !strcasecmp(ply_path + n - 4, ".ply")) ? n - 4 : n;
+  char *path = malloc(base_len + 32);
+  if (!path) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", ply_path);
+  memcpy(path, ply_path, base_len);
+  memcpy(path + base_len, ".hierarchy.json", 16);
+  tsr_status st = write_hierarchy_json(h, path, err);
+  free(path);
+  if (st) return st;
+  return tsr_gen_scene_write(&h->scene, ply_path, flags, err);
+}
