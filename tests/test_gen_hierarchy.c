@@ -508,6 +508,468 @@ static void test_scenes(uint64_t seed) {
   tsr_gen_hierarchy_free(&first);
 }
 
+/* ---- brute force of the closed patterns on small scenes ----------------------------------
+ * Independent of the generator's rule: G_N from the file (tile pairs closer than delta, the
+ * distance taken from every vertex of one tile to the other's triangles), every connected tile set
+ * of every component enumerated (Wernicke's ESU: each connected induced subgraph exactly once),
+ * sets grouped by congruence with the generator's exact placements and shape groups (a map from
+ * one anchor tile to each same-shape tile through each element of the shape's group, kept when it
+ * maps every tile onto a tile of the other set with the same shape and an element of its group),
+ * the frequency of each class as the exact maximum independent set of its overlap graph, closed =
+ * no one-tile extension with the same frequency (a superset with the same frequency contains one:
+ * frequencies only drop when tiles are added). */
+#define BF_MAX_COMP 32
+
+typedef struct bf_record {
+  uint32_t comp, mask;
+  int size;
+  uint64_t shapes; /* 6 bits per shape: its count in the set */
+  double spread;   /* sum of squared distances between the tiles' centres */
+  uint32_t cls;
+} bf_record;
+
+typedef struct bf_state {
+  const tsr_gen_hierarchy *h;
+  size_t n_comp;
+  uint32_t (*tiles)[BF_MAX_COMP]; /* component -> tile ids */
+  int *comp_size;
+  uint32_t (*adj)[BF_MAX_COMP];   /* component -> local adjacency masks */
+  bf_record *rec;
+  size_t n_rec, cap_rec;
+  double (*group)[9];             /* all shapes' group elements, concatenated */
+  int group_first[16], group_order[16];
+  int overflow;
+} bf_state;
+
+static void bf_emit(bf_state *st, uint32_t comp, uint32_t mask) {
+  if (st->n_rec == st->cap_rec) {
+    size_t cap = st->cap_rec ? 2 * st->cap_rec : 4096;
+    bf_record *r = realloc(st->rec, cap * sizeof *r);
+    if (!r) {
+      st->overflow = 1;
+      return;
+    }
+    st->rec = r, st->cap_rec = cap;
+  }
+  bf_record *r = &st->rec[st->n_rec++];
+  memset(r, 0, sizeof *r);
+  r->comp = comp, r->mask = mask, r->size = __builtin_popcount(mask);
+  for (int i = 0; i < st->comp_size[comp]; ++i) {
+    if (!(mask >> i & 1)) continue;
+    uint32_t a = st->tiles[comp][i];
+    r->shapes += (uint64_t)1 << (6 * st->h->tiles[a].shape);
+    for (int j = i + 1; j < st->comp_size[comp]; ++j) {
+      if (!(mask >> j & 1)) continue;
+      const double *p = st->h->scene.copies[a].translation, *q = st->h->scene.copies[st->tiles[comp][j]].translation;
+      r->spread += (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
+    }
+  }
+}
+
+static void bf_extend(bf_state *st, uint32_t comp, uint32_t sub, uint32_t ext, int v) {
+  bf_emit(st, comp, sub);
+  uint32_t nsub = 0;
+  for (int i = 0; i < st->comp_size[comp]; ++i)
+    if (sub >> i & 1) nsub |= st->adj[comp][i];
+  while (ext) {
+    int w = __builtin_ctz(ext);
+    ext &= ext - 1;
+    uint32_t excl = st->adj[comp][w] & ~sub & ~nsub & ~((2u << v) - 1); /* > v only */
+    bf_extend(st, comp, sub | 1u << w, ext | excl, v);
+  }
+}
+
+static void xf_of_tile(const tsr_gen_hierarchy *h, uint32_t t, double R[9], double v[3]) {
+  memcpy(R, h->scene.copies[t].rotation, 9 * sizeof(double));
+  memcpy(v, h->scene.copies[t].translation, 3 * sizeof(double));
+}
+
+static int bf_in_group(const bf_state *st, uint32_t shape, const double Q[9]) {
+  for (int g = 0; g < st->group_order[shape]; ++g)
+    if (same_rotation(st->group[st->group_first[shape] + g], Q, 1e-9)) return 1;
+  return 0;
+}
+
+static int bf_congruent(const bf_state *st, const bf_record *A, const bf_record *B) {
+  const tsr_gen_hierarchy *h = st->h;
+  uint32_t ta[BF_MAX_COMP], tb[BF_MAX_COMP];
+  int na = 0, nb = 0;
+  for (int i = 0; i < st->comp_size[A->comp]; ++i)
+    if (A->mask >> i & 1) ta[na++] = st->tiles[A->comp][i];
+  for (int i = 0; i < st->comp_size[B->comp]; ++i)
+    if (B->mask >> i & 1) tb[nb++] = st->tiles[B->comp][i];
+  if (na != nb) return 0;
+  /* anchor: a tile of A whose shape is rarest in A */
+  int anchor = 0, best = 99;
+  for (int i = 0; i < na; ++i) {
+    int count = (int)(A->shapes >> (6 * h->tiles[ta[i]].shape) & 63);
+    if (count < best) best = count, anchor = i;
+  }
+  uint32_t sa = h->tiles[ta[anchor]].shape;
+  double Ra[9], va[3], Rai[9], vai[3];
+  xf_of_tile(h, ta[anchor], Ra, va);
+  invert(Ra, va, Rai, vai);
+  for (int j = 0; j < nb; ++j) {
+    if (h->tiles[tb[j]].shape != sa) continue;
+    double Rb[9], vb[3];
+    xf_of_tile(h, tb[j], Rb, vb);
+    for (int g = 0; g < st->group_order[sa]; ++g) {
+      const double *G = st->group[st->group_first[sa] + g];
+      const double zero[3] = {0, 0, 0};
+      double R1[9], t1[3], M[9], m[3];
+      compose(G, zero, Rai, vai, R1, t1);
+      compose(Rb, vb, R1, t1, M, m);
+      uint32_t used = 0;
+      int ok = 1;
+      for (int x = 0; x < na && ok; ++x) {
+        double Rx[9], vx[3], c[3];
+        xf_of_tile(h, ta[x], Rx, vx);
+        tsr_gen_mat_vec(M, vx, c);
+        for (int k = 0; k < 3; ++k) c[k] += m[k];
+        int found = 0;
+        for (int y = 0; y < nb && !found; ++y) {
+          if (used >> y & 1 || h->tiles[tb[y]].shape != h->tiles[ta[x]].shape) continue;
+          double Ry[9], vy[3];
+          xf_of_tile(h, tb[y], Ry, vy);
+          double d2 = (c[0] - vy[0]) * (c[0] - vy[0]) + (c[1] - vy[1]) * (c[1] - vy[1]) + (c[2] - vy[2]) * (c[2] - vy[2]);
+          if (d2 > 1e-14) continue;
+          /* W_y^-1 M W_x must be an element of the shape's group (its rotation part; the
+           * centres already agree) */
+          double Ryi[9], vyi[3], P[9], p[3], Q[9], q[3];
+          invert(Ry, vy, Ryi, vyi);
+          compose(M, m, Rx, vx, P, p);
+          compose(Ryi, vyi, P, p, Q, q);
+          if (bf_in_group(st, h->tiles[tb[y]].shape, Q)) found = 1, used |= 1u << y;
+        }
+        ok = found;
+      }
+      if (ok) return 1;
+    }
+  }
+  return 0;
+}
+
+static int cmp_record(const void *a, const void *b) {
+  const bf_record *x = a, *y = b;
+  if (x->size != y->size) return x->size < y->size ? -1 : 1;
+  if (x->shapes != y->shapes) return x->shapes < y->shapes ? -1 : 1;
+  if (x->spread != y->spread) return x->spread < y->spread ? -1 : 1;
+  if (x->comp != y->comp) return x->comp < y->comp ? -1 : 1;
+  return x->mask < y->mask ? -1 : x->mask > y->mask;
+}
+
+static int cmp_record_set(const void *a, const void *b) {
+  const bf_record *x = *(const bf_record *const *)a, *y = *(const bf_record *const *)b;
+  if (x->comp != y->comp) return x->comp < y->comp ? -1 : 1;
+  return x->mask < y->mask ? -1 : x->mask > y->mask;
+}
+
+static uint32_t uf_find(uint32_t *parent, uint32_t i) {
+  while (parent[i] != i) parent[i] = parent[parent[i]], i = parent[i];
+  return i;
+}
+
+/* exact maximum independent set of a graph of n <= 64 vertices (adjacency bit masks): some
+ * maximum set holds the minimum-degree vertex v or one of its neighbours */
+static int mis(const uint64_t *adj, uint64_t cand) {
+  if (!cand) return 0;
+  int v = -1, best_degree = 99;
+  for (uint64_t c = cand; c; c &= c - 1) {
+    int u = __builtin_ctzll(c), d = __builtin_popcountll(adj[u] & cand);
+    if (d < best_degree) best_degree = d, v = u;
+  }
+  int best = 0;
+  uint64_t choices = (adj[v] & cand) | (uint64_t)1 << v;
+  for (uint64_t c = choices; c; c &= c - 1) {
+    int u = __builtin_ctzll(c);
+    int got = 1 + mis(adj, cand & ~adj[u] & ~((uint64_t)1 << u));
+    if (got > best) best = got;
+  }
+  return best;
+}
+
+static const bf_record *bf_lookup(bf_record *const *by_set, size_t n, uint32_t comp, uint32_t mask) {
+  bf_record key = {0};
+  key.comp = comp, key.mask = mask;
+  const bf_record *kp = &key;
+  bf_record *const *hit = bsearch(&kp, by_set, n, sizeof *by_set, cmp_record_set);
+  return hit ? *hit : NULL;
+}
+
+static void check_closed_patterns(const char *what, const tsr_gen_hierarchy *h, const char *base) {
+  char ply[600];
+  snprintf(ply, sizeof ply, "%s.ply", base);
+  tsr_error err;
+  tsr_error_clear(&err);
+  CHECK(tsr_gen_hierarchy_write(h, ply, 0, &err) == TSR_OK, "%s: write: %s", what, err.message);
+  readback r;
+  if (read_scene(ply, &r) || !r.ok || r.tiles.n_tiles != h->n_tiles) {
+    CHECK(0, "%s: cannot read the scene back", what);
+    readback_free(&r);
+    return;
+  }
+  const size_t n = h->n_tiles;
+  const double delta = 1e-3; /* between the contact gap and the separation of non-touching tiles */
+  CHECK(h->contact_gap < delta && h->min_separation > delta, "%s: delta %g not between the gap %g and %g", what, delta,
+        h->contact_gap, h->min_separation);
+  /* G_N from the file */
+  double *lo = malloc(3 * n * sizeof *lo), *hi = malloc(3 * n * sizeof *hi);
+  uint32_t *parent = malloc(n * sizeof *parent);
+  uint32_t (*edges)[2] = malloc((n * 8 + 8) * sizeof *edges);
+  size_t n_edges = 0, cap_edges = n * 8 + 8;
+  for (size_t k = 0; k < n; ++k) {
+    parent[k] = (uint32_t)k;
+    for (int c = 0; c < 3; ++c) lo[3 * k + c] = INFINITY, hi[3 * k + c] = -INFINITY;
+    for (size_t v = r.vstart[k]; v < r.vstart[k + 1]; ++v)
+      for (int c = 0; c < 3; ++c) lo[3 * k + c] = fmin(lo[3 * k + c], r.vertices[3 * v + c]), hi[3 * k + c] = fmax(hi[3 * k + c], r.vertices[3 * v + c]);
+  }
+  for (size_t a = 0; a < n; ++a)
+    for (size_t b = a + 1; b < n; ++b) {
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c) {
+        double gap = fmax(0.0, fmax(lo[3 * b + c] - hi[3 * a + c], lo[3 * a + c] - hi[3 * b + c]));
+        d2 += gap * gap;
+      }
+      if (d2 > delta * delta) continue;
+      double best = INFINITY;
+      for (int side = 0; side < 2 && best > delta; ++side) {
+        uint32_t p = (uint32_t)(side ? b : a), q = (uint32_t)(side ? a : b);
+        for (size_t v = r.vstart[p]; v < r.vstart[p + 1] && best > delta; ++v) best = fmin(best, point_tile_distance(&r, q, r.vertices + 3 * v));
+      }
+      if (best > delta) continue;
+      if (n_edges == cap_edges) {
+        cap_edges *= 2;
+        edges = realloc(edges, cap_edges * sizeof *edges);
+      }
+      edges[n_edges][0] = (uint32_t)a, edges[n_edges][1] = (uint32_t)b, n_edges++;
+      uint32_t ra = uf_find(parent, (uint32_t)a), rb = uf_find(parent, (uint32_t)b);
+      if (ra != rb) parent[ra] = rb;
+    }
+  /* the edges found are exactly the designed contacts */
+  int same_edges = n_edges == h->n_contacts;
+  for (size_t e = 0; same_edges && e < n_edges; ++e)
+    same_edges = edges[e][0] == h->contacts[e][0] && edges[e][1] == h->contacts[e][1];
+  CHECK(same_edges, "%s: G_N from the file has %zu edges, the truth %zu contacts (or other pairs)", what, n_edges, h->n_contacts);
+
+  bf_state st;
+  memset(&st, 0, sizeof st);
+  st.h = h;
+  uint32_t *comp_of_root = malloc(n * sizeof *comp_of_root);
+  for (size_t k = 0; k < n; ++k) comp_of_root[k] = UINT32_MAX;
+  st.tiles = calloc(n, sizeof *st.tiles);
+  st.adj = calloc(n, sizeof *st.adj);
+  st.comp_size = calloc(n, sizeof *st.comp_size);
+  int *local = malloc(n * sizeof *local);
+  uint32_t *comp_of = malloc(n * sizeof *comp_of);
+  int too_big = 0;
+  for (size_t k = 0; k < n; ++k) {
+    uint32_t root = uf_find(parent, (uint32_t)k);
+    if (comp_of_root[root] == UINT32_MAX) comp_of_root[root] = (uint32_t)st.n_comp++;
+    uint32_t c = comp_of_root[root];
+    comp_of[k] = c;
+    if (st.comp_size[c] == BF_MAX_COMP) {
+      too_big = 1;
+      continue;
+    }
+    local[k] = st.comp_size[c];
+    st.tiles[c][st.comp_size[c]++] = (uint32_t)k;
+  }
+  CHECK(!too_big, "%s: a component has more than %d tiles", what, BF_MAX_COMP);
+  for (size_t e = 0; !too_big && e < n_edges; ++e) {
+    uint32_t a = edges[e][0], b = edges[e][1], c = comp_of[a];
+    st.adj[c][local[a]] |= 1u << local[b];
+    st.adj[c][local[b]] |= 1u << local[a];
+  }
+  /* group elements of the shapes (in their base frames) */
+  int total = 0;
+  for (size_t k = 0; k < h->scene.n_shapes; ++k) total += h->scene.shapes[k].info.symmetry.order;
+  st.group = malloc((size_t)total * sizeof *st.group);
+  total = 0;
+  for (size_t k = 0; k < h->scene.n_shapes; ++k) {
+    st.group_first[k] = total;
+    st.group_order[k] = tsr_gen_group_elements(&h->scene.shapes[k].info.symmetry, st.group + total,
+                                               h->scene.shapes[k].info.symmetry.order);
+    total += st.group_order[k] > 0 ? st.group_order[k] : 0;
+  }
+  for (size_t c = 0; !too_big && c < st.n_comp; ++c)
+    for (int v = 0; v < st.comp_size[c]; ++v) bf_extend(&st, (uint32_t)c, 1u << v, st.adj[c][v] & ~((2u << v) - 1), v);
+  CHECK(!st.overflow, "%s: out of memory in the enumeration", what);
+  size_t m = st.n_rec;
+  qsort(st.rec, m, sizeof *st.rec, cmp_record);
+  uint32_t *cls_parent = malloc((m ? m : 1) * sizeof *cls_parent);
+  for (size_t i = 0; i < m; ++i) {
+    cls_parent[i] = (uint32_t)i;
+    const bf_record *A = &st.rec[i];
+    uint32_t tried[64];
+    int n_tried = 0;
+    for (size_t j = i; j-- > 0;) {
+      const bf_record *B = &st.rec[j];
+      if (B->size != A->size || B->shapes != A->shapes || A->spread - B->spread > 1e-9 * (1 + A->spread)) break;
+      uint32_t root = uf_find(cls_parent, (uint32_t)j);
+      int seen = 0;
+      for (int k = 0; k < n_tried && !seen; ++k) seen = tried[k] == root;
+      if (seen) continue;
+      if (n_tried < 64) tried[n_tried++] = root;
+      if (bf_congruent(&st, A, &st.rec[root])) {
+        cls_parent[i] = root;
+        break;
+      }
+    }
+  }
+  /* classes, their instances and frequencies */
+  uint32_t *cls_id = malloc((m ? m : 1) * sizeof *cls_id);
+  size_t n_cls = 0;
+  for (size_t i = 0; i < m; ++i) cls_id[i] = UINT32_MAX;
+  for (size_t i = 0; i < m; ++i) {
+    uint32_t root = uf_find(cls_parent, (uint32_t)i);
+    if (cls_id[root] == UINT32_MAX) cls_id[root] = (uint32_t)n_cls++;
+    st.rec[i].cls = cls_id[root];
+  }
+  size_t *cls_start = calloc(n_cls + 1, sizeof *cls_start), *freq = calloc(n_cls ? n_cls : 1, sizeof *freq);
+  uint32_t *members = malloc((m ? m : 1) * sizeof *members);
+  for (size_t i = 0; i < m; ++i) cls_start[st.rec[i].cls + 1]++;
+  for (size_t c = 0; c < n_cls; ++c) cls_start[c + 1] += cls_start[c];
+  size_t *fill = calloc(n_cls ? n_cls : 1, sizeof *fill);
+  for (size_t i = 0; i < m; ++i) members[cls_start[st.rec[i].cls] + fill[st.rec[i].cls]++] = (uint32_t)i;
+  int mis_overflow = 0;
+  uint32_t *by_comp = malloc((m ? m : 1) * sizeof *by_comp);
+  for (size_t c = 0; c < n_cls; ++c) {
+    /* instances in different components are disjoint: sum the components' maximum sets */
+    size_t k0 = cls_start[c], k1 = cls_start[c + 1], f = 0;
+    for (size_t i = k0; i < k1; ++i) by_comp[i] = members[i];
+    for (size_t i = k0 + 1; i < k1; ++i) /* insertion sort by component */
+      for (size_t j = i; j > k0 && st.rec[by_comp[j - 1]].comp > st.rec[by_comp[j]].comp; --j) {
+        uint32_t x = by_comp[j];
+        by_comp[j] = by_comp[j - 1], by_comp[j - 1] = x;
+      }
+    for (size_t a = k0; a < k1;) {
+      size_t b = a;
+      while (b < k1 && st.rec[by_comp[b]].comp == st.rec[by_comp[a]].comp) ++b;
+      int k = (int)(b - a);
+      if (k > 64) {
+        mis_overflow = 1;
+        k = 64;
+      }
+      uint64_t adj[64] = {0};
+      for (int x = 0; x < k; ++x)
+        for (int y = 0; y < k; ++y)
+          if (x != y && (st.rec[by_comp[a + (size_t)x]].mask & st.rec[by_comp[a + (size_t)y]].mask)) adj[x] |= (uint64_t)1 << y;
+      f += (size_t)mis(adj, k == 64 ? ~(uint64_t)0 : (((uint64_t)1 << k) - 1));
+      a = b;
+    }
+    freq[c] = f;
+  }
+  free(by_comp);
+  CHECK(!mis_overflow, "%s: more than 64 instances of a class in one component", what);
+  /* closed: no one-tile extension with the same frequency */
+  bf_record **by_set = malloc((m ? m : 1) * sizeof *by_set);
+  for (size_t i = 0; i < m; ++i) by_set[i] = &st.rec[i];
+  qsort(by_set, m, sizeof *by_set, cmp_record_set);
+  char *closed = calloc(n_cls ? n_cls : 1, 1);
+  size_t n_closed = 0;
+  for (size_t c = 0; c < n_cls; ++c) {
+    if (freq[c] < 2) continue;
+    int is_closed = 1;
+    for (size_t a = cls_start[c]; a < cls_start[c + 1] && is_closed; ++a) {
+      const bf_record *A = &st.rec[members[a]];
+      uint32_t around = 0;
+      for (int i = 0; i < st.comp_size[A->comp]; ++i)
+        if (A->mask >> i & 1) around |= st.adj[A->comp][i];
+      around &= ~A->mask;
+      for (uint32_t e = around; e && is_closed; e &= e - 1) {
+        const bf_record *B = bf_lookup(by_set, m, A->comp, A->mask | 1u << __builtin_ctz(e));
+        if (B && freq[B->cls] == freq[c]) is_closed = 0;
+      }
+    }
+    closed[c] = (char)is_closed;
+    n_closed += (size_t)is_closed;
+  }
+  if (getenv("TSR_TEST_VERBOSE"))
+    printf("%s: %zu tiles, %zu components, %zu connected sets, %zu classes, %zu closed\n", what, n, st.n_comp, m, n_cls,
+           n_closed);
+  /* the generator's patterns are exactly the closed classes, with the same frequencies and
+   * instance counts */
+  CHECK(n_closed == h->n_patterns, "%s: brute force finds %zu closed patterns, the truth lists %zu", what, n_closed,
+        h->n_patterns);
+  char *claimed = calloc(n_cls ? n_cls : 1, 1);
+  for (size_t p = 0; p < h->n_patterns; ++p) {
+    const tsr_gen_hier_pattern *P = &h->patterns[p];
+    uint32_t comp = comp_of[P->tiles[0]], mask = 0;
+    int ok = 1;
+    for (size_t i = 0; i < P->n_tiles; ++i) {
+      ok &= comp_of[P->tiles[i]] == comp;
+      mask |= 1u << local[P->tiles[i]];
+    }
+    const bf_record *R = ok ? bf_lookup(by_set, m, comp, mask) : NULL;
+    CHECK(R != NULL, "%s: pattern %s: its reference tiles are not a connected set of one component", what, P->name);
+    if (!R) continue;
+    CHECK(closed[R->cls], "%s: pattern %s (%zu tiles, frequency %zu) is not closed by the brute force (frequency %zu)",
+          what, P->name, P->n_tiles, P->frequency, freq[R->cls]);
+    CHECK(freq[R->cls] == P->frequency, "%s: pattern %s: frequency %zu, brute force %zu", what, P->name, P->frequency,
+          freq[R->cls]);
+    size_t inst = cls_start[R->cls + 1] - cls_start[R->cls];
+    CHECK(inst == P->n_instances, "%s: pattern %s: %zu instances, brute force %zu", what, P->name, P->n_instances, inst);
+    CHECK(!claimed[R->cls], "%s: pattern %s listed twice", what, P->name);
+    claimed[R->cls] = 1;
+  }
+  free(claimed);
+  free(closed);
+  free(by_set);
+  free(fill);
+  free(members);
+  free(cls_start);
+  free(freq);
+  free(cls_id);
+  free(cls_parent);
+  free(st.group);
+  free(st.rec);
+  free(comp_of);
+  free(local);
+  free(st.comp_size);
+  free(st.adj);
+  free(st.tiles);
+  free(comp_of_root);
+  free(edges);
+  free(parent);
+  free(lo), free(hi);
+  readback_free(&r);
+  const char *suffix[] = {".ply", ".truth.bin", ".truth.json", ".hierarchy.json"};
+  for (int i = 0; i < 4; ++i) {
+    char path[640];
+    snprintf(path, sizeof path, "%s%s", base, suffix[i]);
+    unlink(path);
+  }
+}
+
+static void test_closed_patterns(uint64_t seed) {
+  struct {
+    const char *name;
+    int levels, chairs, near_miss;
+  } cases[] = {
+      {"bf-two-chairs", 2, 2, 2},         /* near misses at both slots: C2 object */
+      {"bf-same-near-miss", 2, 2, 3},     /* two congruent near-miss objects */
+      {"bf-one-chair", 2, 1, 1},          /* C1 object: the table and the chair */
+      {"bf-groups", 3, 2, 1},             /* 1 x 1 groups, mirrored */
+      {"bf-chairs", 1, 1, 0},
+  };
+  char base[512];
+  for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+    tsr_gen_hierarchy_options o;
+    tsr_gen_hierarchy_options_default(&o);
+    o.levels = cases[c].levels, o.chairs = cases[c].chairs, o.n_near_miss = cases[c].near_miss;
+    o.rows = o.cols = 1;
+    o.target_triangles = 1000, o.mirrored_fraction = 0.5, o.remeshed_fraction = 0.2, o.shuffle = 1;
+    o.seed = seed + 100 + c;
+    tsr_gen_hierarchy h;
+    int rc = tsr_gen_hierarchy_build(&o, &h);
+    CHECK(rc == TSR_GEN_OK, "%s: build: %s", cases[c].name, tsr_gen_strerror(rc));
+    if (rc) continue;
+    snprintf(base, sizeof base, "%s/%s", tsr_test_tmpdir(), cases[c].name);
+    check_closed_patterns(cases[c].name, &h, base);
+    tsr_gen_hierarchy_free(&h);
+  }
+}
+
 static void test_arguments(void) {
   tsr_gen_hierarchy h;
   tsr_gen_hierarchy_options o;
@@ -529,6 +991,7 @@ int main(void) {
   uint64_t seed = tsr_test_seed();
   test_arguments();
   test_scenes(seed);
+  test_closed_patterns(seed);
   rmdir(tsr_test_tmpdir());
   return tsr_test_finish();
 }

@@ -714,6 +714,286 @@ static int min_separation(builder *B, int type, double *out) {
   return rc;
 }
 
+/* ---- closed patterns (sigma = 2) by the construction rule (docs/generator.md) -------------
+ * The neighbourhood graph's components are the objects (levels 1: the chairs). Inside an object
+ * the contact graph is a tree: the table top T touches the table legs and every chair's seat;
+ * a seat touches its back and legs, the back its knob. Rule (each step argued in the docs and
+ * checked by the brute force of tests/test_gen_hierarchy.c on small scenes):
+ *  - a chair leg (frequency 4 x chairs) and a table leg (4 x tables) are closed: every larger
+ *    connected set holding one holds its seat (top), which only has a quarter of that frequency;
+ *  - seats, backs, knobs, table tops and every part of a chair or a table that is not all of it
+ *    are not closed: the whole part has the same frequency;
+ *  - a pattern holding T is T, the table legs and a set A of whole chairs at chair positions
+ *    (x along the table edge, side); its instances in one object all share T, so its frequency is
+ *    the number of objects O in which g(A) is a set of chairs of O for some g of the table's group
+ *    {I, Mx, My, Rz(pi)} (acting on positions); it is closed iff that number is >= 2 and adding
+ *    any one position lowers it (a superset with the same frequency would contain such a one-step
+ *    extension with the same frequency); A = {} is the table, A = all positions the object;
+ *  - the chair is closed iff chairs >= 2 and their number exceeds the frequency of every
+ *    single-chair T-pattern. */
+typedef struct chair_pos {
+  double x;
+  int side;
+} chair_pos;
+
+typedef struct pos_universe {
+  size_t n;
+  chair_pos p[128];
+  double eps;
+} pos_universe;
+
+static int pos_find(const pos_universe *U, double x, int side) {
+  for (size_t i = 0; i < U->n; ++i)
+    if (U->p[i].side == side && fabs(U->p[i].x - x) <= U->eps) return (int)i;
+  return -1;
+}
+
+static int pos_add(pos_universe *U, double x, int side) {
+  int i = pos_find(U, x, side);
+  if (i >= 0) return i;
+  if (U->n >= 128) return -1;
+  U->p[U->n].x = x, U->p[U->n].side = side;
+  return (int)U->n++;
+}
+
+typedef struct mask128 {
+  uint64_t w[2];
+} mask128;
+
+static int mask_has(const mask128 *m, int i) { return (int)((m->w[i >> 6] >> (i & 63)) & 1u); }
+static void mask_set(mask128 *m, int i) { m->w[i >> 6] |= (uint64_t)1 << (i & 63); }
+static int mask_subset(const mask128 *a, const mask128 *b) { return !(a->w[0] & ~b->w[0]) && !(a->w[1] & ~b->w[1]); }
+static int mask_count(const mask128 *m) { return __builtin_popcountll(m->w[0]) + __builtin_popcountll(m->w[1]); }
+static int mask_cmp(const void *a, const void *b) {
+  const mask128 *x = a, *y = b;
+  for (int k = 1; k >= 0; --k)
+    if (x->w[k] != y->w[k]) return x->w[k] < y->w[k] ? -1 : 1;
+  return 0;
+}
+
+/* g(A) for the table's group element g (0 I, 1 Mx, 2 My, 3 Rz(pi)); -1 when an image is missing
+ * from the universe (the universe is closed under the group, so it never is). */
+static int mask_image(const pos_universe *U, const mask128 *A, int g, mask128 *out) {
+  memset(out, 0, sizeof *out);
+  for (size_t i = 0; i < U->n; ++i) {
+    if (!mask_has(A, (int)i)) continue;
+    double x = U->p[i].x;
+    int side = U->p[i].side;
+    if (g == 1 || g == 3) x = -x;
+    if (g == 2 || g == 3) side = -side;
+    int j = pos_find(U, x, side);
+    if (j < 0) return -1;
+    mask_set(out, j);
+  }
+  return 0;
+}
+
+static void mask_canonical(const pos_universe *U, const mask128 *A, mask128 *out) {
+  *out = *A;
+  for (int g = 1; g < 4; ++g) {
+    mask128 m;
+    if (!mask_image(U, A, g, &m) && mask_cmp(&m, out) < 0) *out = m;
+  }
+}
+
+typedef struct object_class {
+  mask128 positions;
+  size_t count;         /* objects of this class */
+  uint32_t unit;        /* the unit of its objects */
+  int moved;            /* moved slot, -1 for exact objects */
+} object_class;
+
+/* frequency: objects holding g(A); instances: distinct embeddings summed over objects */
+static size_t pattern_frequency(const pos_universe *U, const object_class *cls, size_t n_cls, const mask128 *A,
+                                size_t *instances) {
+  size_t f = 0, inst = 0;
+  for (size_t c = 0; c < n_cls; ++c) {
+    mask128 seen[4];
+    int n_seen = 0;
+    for (int g = 0; g < 4; ++g) {
+      mask128 m;
+      if (mask_image(U, A, g, &m) || !mask_subset(&m, &cls[c].positions)) continue;
+      int dup = 0;
+      for (int k = 0; k < n_seen && !dup; ++k) dup = !mask_cmp(&seen[k], &m);
+      if (!dup) seen[n_seen++] = m;
+    }
+    if (n_seen) f += cls[c].count, inst += cls[c].count * (size_t)n_seen;
+  }
+  if (instances) *instances = inst;
+  return f;
+}
+
+static int add_pattern(tsr_gen_hierarchy *h, size_t *cap, const char *name, uint32_t unit, const uint32_t *tiles,
+                       size_t n_tiles, size_t frequency, size_t instances) {
+  if (grow((void **)&h->patterns, cap, h->n_patterns + 1, sizeof *h->patterns)) return TSR_GEN_ENOMEM;
+  tsr_gen_hier_pattern *P = &h->patterns[h->n_patterns];
+  memset(P, 0, sizeof *P);
+  P->tiles = malloc((n_tiles ? n_tiles : 1) * sizeof *P->tiles);
+  if (!P->tiles) return TSR_GEN_ENOMEM;
+  memcpy(P->tiles, tiles, n_tiles * sizeof *tiles);
+  snprintf(P->name, sizeof P->name, "%s", name);
+  P->unit = unit, P->n_tiles = n_tiles, P->frequency = frequency, P->n_instances = instances;
+  h->n_patterns++;
+  return TSR_GEN_OK;
+}
+
+static const tsr_gen_hier_unit *unit_named(const tsr_gen_hierarchy *h, const char *name, uint32_t *index) {
+  for (size_t u = 0; u < h->n_units; ++u)
+    if (!strcmp(h->units[u].name, name)) {
+      if (index) *index = (uint32_t)u;
+      return &h->units[u];
+    }
+  return NULL;
+}
+
+static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
+  size_t cap = 0;
+  int rc;
+  uint32_t u_leg, u_tleg, u_chair;
+  const tsr_gen_hier_unit *leg = unit_named(h, "chair_leg", &u_leg), *chair = unit_named(h, "chair", &u_chair);
+  const tsr_gen_hier_unit *tleg = unit_named(h, "table_leg", &u_tleg);
+  size_t n_chairs = chair ? chair->n_instances : 0;
+  if (leg && leg->n_instances >= 2 &&
+      (rc = add_pattern(h, &cap, "chair_leg", u_leg, leg->tiles, 1, leg->n_instances, leg->n_instances)))
+    return rc;
+  if (tleg && tleg->n_instances >= 2 &&
+      (rc = add_pattern(h, &cap, "table_leg", u_tleg, tleg->tiles, 1, tleg->n_instances, tleg->n_instances)))
+    return rc;
+  if (h->options.levels == 1) {
+    if (n_chairs >= 2) return add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs);
+    return TSR_GEN_OK;
+  }
+
+  /* chair positions of every object class, in the object frame */
+  pos_universe U;
+  memset(&U, 0, sizeof U);
+  U.eps = fmin(1e-9, 0.25 * d);
+  int slot_pos[12];
+  for (int j = 0; j < L->chairs; ++j) {
+    double x = j < L->plus_side ? chair_x(L, j) : -chair_x(L, j - L->plus_side);
+    slot_pos[j] = pos_add(&U, x, j < L->plus_side ? 1 : -1);
+  }
+  object_class cls[14];
+  size_t n_cls = 0;
+  uint32_t u_object = UINT32_MAX;
+  const tsr_gen_hier_unit *object = unit_named(h, "object", &u_object);
+  if (object) {
+    memset(&cls[n_cls], 0, sizeof cls[n_cls]);
+    for (int j = 0; j < L->chairs; ++j) mask_set(&cls[n_cls].positions, slot_pos[j]);
+    cls[n_cls].count = object->n_instances, cls[n_cls].unit = u_object, cls[n_cls].moved = -1;
+    n_cls++;
+  }
+  int displaced_pos[12];
+  for (int m = 0; m < L->chairs; ++m) displaced_pos[m] = -1;
+  for (size_t k = 0; k < h->n_near_miss; ++k) {
+    int m = (int)h->near_misses[k].slot;
+    size_t c;
+    for (c = 0; c < n_cls && cls[c].moved != m; ++c) {
+    }
+    if (c == n_cls) {
+      memset(&cls[c], 0, sizeof cls[c]);
+      for (int j = 0; j < L->chairs; ++j)
+        if (j != m) mask_set(&cls[c].positions, slot_pos[j]);
+      double x = U.p[slot_pos[m]].x + d;
+      displaced_pos[m] = pos_add(&U, x, U.p[slot_pos[m]].side);
+      if (displaced_pos[m] < 0) return TSR_GEN_EFAIL;
+      mask_set(&cls[c].positions, displaced_pos[m]);
+      cls[c].moved = m, cls[c].unit = h->near_misses[k].unit;
+      n_cls++;
+    }
+    cls[c].count++;
+  }
+  /* close the universe under the table's group */
+  for (size_t i = 0; i < U.n; ++i) {
+    double x = U.p[i].x;
+    int side = U.p[i].side;
+    if (pos_add(&U, -x, side) < 0 || pos_add(&U, x, -side) < 0 || pos_add(&U, -x, -side) < 0) return TSR_GEN_EFAIL;
+  }
+  /* candidates: every subset of every class's positions, canonical, deduplicated */
+  size_t n_cand = 0, cap_cand = 0;
+  mask128 *cand = NULL;
+  for (size_t c = 0; c < n_cls; ++c) {
+    int idx[24], n = 0;
+    for (size_t i = 0; i < U.n; ++i)
+      if (mask_has(&cls[c].positions, (int)i)) idx[n++] = (int)i;
+    for (uint32_t bits = 0; bits < (1u << n); ++bits) {
+      mask128 A = {{0, 0}}, C;
+      for (int i = 0; i < n; ++i)
+        if (bits >> i & 1) mask_set(&A, idx[i]);
+      mask_canonical(&U, &A, &C);
+      if (grow((void **)&cand, &cap_cand, n_cand + 1, sizeof *cand)) {
+        free(cand);
+        return TSR_GEN_ENOMEM;
+      }
+      cand[n_cand++] = C;
+    }
+  }
+  qsort(cand, n_cand, sizeof *cand, mask_cmp);
+  size_t w = 0;
+  for (size_t i = 0; i < n_cand; ++i)
+    if (!w || mask_cmp(&cand[w - 1], &cand[i])) cand[w++] = cand[i];
+  n_cand = w;
+  size_t best_single = 0;
+  for (size_t i = 0; i < U.n; ++i) {
+    mask128 A = {{0, 0}};
+    mask_set(&A, (int)i);
+    best_single = fmax(best_single, pattern_frequency(&U, cls, n_cls, &A, NULL));
+  }
+  if (n_chairs >= 2 && n_chairs > best_single &&
+      (rc = add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs))) {
+    free(cand);
+    return rc;
+  }
+  /* sorted by size, then canonical mask */
+  for (int size = 0; size <= L->chairs; ++size)
+    for (size_t i = 0; i < n_cand; ++i) {
+      if (mask_count(&cand[i]) != size) continue;
+      size_t inst, f = pattern_frequency(&U, cls, n_cls, &cand[i], &inst);
+      if (f < 2) continue;
+      int closed = 1;
+      for (size_t p = 0; p < U.n && closed; ++p) {
+        if (mask_has(&cand[i], (int)p)) continue;
+        mask128 B = cand[i];
+        mask_set(&B, (int)p);
+        closed = pattern_frequency(&U, cls, n_cls, &B, NULL) < f;
+      }
+      if (!closed) continue;
+      /* the reference: the first object (class order, then instance order) holding A itself */
+      const object_class *oc = NULL;
+      mask128 A = cand[i];
+      for (size_t c = 0; c < n_cls && !oc; ++c)
+        for (int g = 0; g < 4 && !oc; ++g) {
+          mask128 m;
+          if (!mask_image(&U, &cand[i], g, &m) && mask_subset(&m, &cls[c].positions)) oc = &cls[c], A = m;
+        }
+      if (!oc) continue;
+      const tsr_gen_hier_unit *ou = &h->units[oc->unit];
+      uint32_t tiles[5 + 12 * 7];
+      size_t nt = 0;
+      for (size_t r = 0; r < 5; ++r) tiles[nt++] = ou->tiles[r];
+      /* chair order inside the unit's rows: slots in order, the moved one last */
+      size_t order = 0;
+      for (int j = 0; j < L->chairs; ++j) {
+        if (j == oc->moved) continue;
+        if (mask_has(&A, slot_pos[j]))
+          for (size_t r = 0; r < 7; ++r) tiles[nt++] = ou->tiles[5 + order * 7 + r];
+        order++;
+      }
+      if (oc->moved >= 0 && mask_has(&A, displaced_pos[oc->moved]))
+        for (size_t r = 0; r < 7; ++r) tiles[nt++] = ou->tiles[5 + order * 7 + r];
+      char name[48];
+      if (size == 0) snprintf(name, sizeof name, "table");
+      else if (oc->moved < 0 && size == L->chairs) snprintf(name, sizeof name, "object");
+      else snprintf(name, sizeof name, "table+%d_chairs", size);
+      if ((rc = add_pattern(h, &cap, name, oc->unit, tiles, nt, f, inst))) {
+        free(cand);
+        return rc;
+      }
+    }
+  free(cand);
+  return TSR_GEN_OK;
+}
+
 int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hierarchy *out) {
   if (!out) return TSR_GEN_EARG;
   memset(out, 0, sizeof *out);
@@ -1018,6 +1298,8 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
     }
     h->diagonal = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
   }
+
+  if ((rc = closed_patterns(h, &B.L, 10.0 * o.tolerance * chair_diag))) goto fail;
 
   free(tile_id);
   free(rows);
