@@ -357,6 +357,30 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
   CHECK(ids_wrong == 0, "%s: %zu tiles whose part/object/group id disagrees with the units", what, ids_wrong);
   if (h->options.mirrored_fraction == 1.0) CHECK(level_mirrors > 0, "%s: no mirrored instance above the tiles", what);
 
+  /* the construction hierarchy: every node's children partition its reference instance's tiles
+   * (the root's: all tiles), and the levels step down one at a time */
+  for (size_t k = 0; k < h->n_nodes; ++k) {
+    const tsr_gen_hier_node *N = &h->nodes[k];
+    uint32_t *count = calloc(h->n_tiles, sizeof *count);
+    const tsr_gen_hier_unit *U = N->unit == UINT32_MAX ? NULL : &h->units[N->unit];
+    size_t covered = 0;
+    int levels_ok = 1;
+    for (size_t a = 0; a < N->n_arcs; ++a) {
+      const tsr_gen_hier_unit *C = &h->units[N->arcs[a].child];
+      if (U) levels_ok &= C->level == U->level - 1;
+      for (size_t i = 0; i < N->arcs[a].count; ++i)
+        for (size_t j = 0; j < C->tiles_per_instance; ++j) count[C->tiles[N->arcs[a].instances[i] * C->tiles_per_instance + j]]++, covered++;
+    }
+    size_t want = U ? U->tiles_per_instance : h->n_tiles, bad = 0;
+    if (U)
+      for (size_t j = 0; j < U->tiles_per_instance; ++j) bad += count[U->tiles[j]] != 1;
+    else
+      for (size_t j = 0; j < h->n_tiles; ++j) bad += count[j] != 1;
+    CHECK(covered == want && bad == 0 && levels_ok, "%s: hierarchy node %s: children cover %zu tiles of %zu, %zu wrong",
+          what, U ? U->name : "scene", covered, want, bad);
+    free(count);
+  }
+
   /* contacts: the two tiles are the contact gap apart (closest vertex to the other's surface) */
   size_t bad_contacts = 0;
   for (size_t c = 0; c < h->n_contacts; ++c) {
@@ -892,6 +916,8 @@ static void check_closed_patterns(const char *what, const tsr_gen_hierarchy *h, 
   CHECK(n_closed == h->n_patterns, "%s: brute force finds %zu closed patterns, the truth lists %zu", what, n_closed,
         h->n_patterns);
   char *claimed = calloc(n_cls ? n_cls : 1, 1);
+  uint32_t *pattern_cls = calloc(h->n_patterns + 1, sizeof *pattern_cls);
+  const bf_record **pattern_rec = calloc(h->n_patterns + 1, sizeof *pattern_rec);
   for (size_t p = 0; p < h->n_patterns; ++p) {
     const tsr_gen_hier_pattern *P = &h->patterns[p];
     uint32_t comp = comp_of[P->tiles[0]], mask = 0;
@@ -911,7 +937,52 @@ static void check_closed_patterns(const char *what, const tsr_gen_hierarchy *h, 
     CHECK(inst == P->n_instances, "%s: pattern %s: %zu instances, brute force %zu", what, P->name, P->n_instances, inst);
     CHECK(!claimed[R->cls], "%s: pattern %s listed twice", what, P->name);
     claimed[R->cls] = 1;
+    pattern_cls[p] = R->cls;
+    pattern_rec[p] = R;
   }
+  /* the pattern graph: closed classes with an instance inside the pattern's reference instance,
+   * reduced to the direct ones, with the number of disjoint such instances */
+  size_t np = h->n_patterns;
+  uint32_t *inc_count = calloc(np * np + 1, sizeof *inc_count); /* [p][q]: disjoint instances of q in p */
+  for (size_t p = 0; p < np; ++p) {
+    const bf_record *R = pattern_rec[p];
+    if (!R) continue;
+    for (size_t q = 0; q < np; ++q) {
+      if (q == p || !pattern_rec[q]) continue;
+      uint32_t ids[64];
+      int k = 0;
+      for (size_t i = cls_start[pattern_cls[q]]; i < cls_start[pattern_cls[q] + 1]; ++i) {
+        const bf_record *Q = &st.rec[members[i]];
+        if (Q->comp == R->comp && (Q->mask & ~R->mask) == 0 && Q->mask != R->mask && k < 64) ids[k++] = members[i];
+      }
+      uint64_t adj[64] = {0};
+      for (int x = 0; x < k; ++x)
+        for (int y = 0; y < k; ++y)
+          if (x != y && (st.rec[ids[x]].mask & st.rec[ids[y]].mask)) adj[x] |= (uint64_t)1 << y;
+      inc_count[p * np + q] = (uint32_t)mis(adj, k == 64 ? ~(uint64_t)0 : (((uint64_t)1 << k) - 1));
+    }
+  }
+  size_t graph_wrong = 0;
+  for (size_t p = 0; p < np; ++p)
+    for (size_t q = 0; q < np; ++q) {
+      uint32_t c = inc_count[p * np + q];
+      int direct = c > 0;
+      for (size_t via = 0; via < np && direct; ++via)
+        if (via != p && via != q && inc_count[p * np + via] && inc_count[via * np + q]) direct = 0;
+      uint32_t listed = 0;
+      for (size_t k = 0; k < h->patterns[p].n_includes; ++k)
+        if (h->patterns[p].includes[k] == q) listed = h->patterns[p].include_counts[k];
+      if (listed != (direct ? c : 0)) {
+        ++graph_wrong;
+        if (getenv("TSR_TEST_VERBOSE"))
+          printf("%s: %s includes %s: listed %u, brute force %u (%s)\n", what, h->patterns[p].name,
+                 h->patterns[q].name, listed, c, direct ? "direct" : "indirect");
+      }
+    }
+  CHECK(graph_wrong == 0, "%s: %zu pattern-graph arcs differ from the brute force", what, graph_wrong);
+  free(inc_count);
+  free(pattern_cls);
+  free(pattern_rec);
   free(claimed);
   free(closed);
   free(by_set);

@@ -580,7 +580,16 @@ void tsr_gen_hierarchy_free(tsr_gen_hierarchy *h) {
   free(h->units);
   free(h->contacts);
   free(h->near_misses);
-  for (size_t p = 0; h->patterns && p < h->n_patterns; ++p) free(h->patterns[p].tiles);
+  for (size_t p = 0; h->patterns && p < h->n_patterns; ++p) {
+    free(h->patterns[p].tiles);
+    free(h->patterns[p].includes);
+    free(h->patterns[p].include_counts);
+  }
+  for (size_t k = 0; h->nodes && k < h->n_nodes; ++k) {
+    for (size_t a = 0; a < h->nodes[k].n_arcs; ++a) free(h->nodes[k].arcs[a].instances);
+    free(h->nodes[k].arcs);
+  }
+  free(h->nodes);
   free(h->patterns);
   memset(h, 0, sizeof *h);
 }
@@ -796,6 +805,12 @@ static void mask_canonical(const pos_universe *U, const mask128 *A, mask128 *out
   }
 }
 
+enum { PAT_LEG, PAT_TABLE_LEG, PAT_CHAIR, PAT_TABLE_SET };
+typedef struct pattern_kind {
+  int kind;
+  mask128 chairs; /* PAT_TABLE_SET: the chair positions */
+} pattern_kind;
+
 typedef struct object_class {
   mask128 positions;
   size_t count;         /* objects of this class */
@@ -846,28 +861,95 @@ static const tsr_gen_hier_unit *unit_named(const tsr_gen_hierarchy *h, const cha
   return NULL;
 }
 
+typedef struct kind_list {
+  pattern_kind *k;
+  size_t n, cap;
+} kind_list;
+
+static int push_kind(kind_list *K, int kind, const mask128 *chairs) {
+  if (grow((void **)&K->k, &K->cap, K->n + 1, sizeof *K->k)) return TSR_GEN_ENOMEM;
+  memset(&K->k[K->n], 0, sizeof K->k[K->n]);
+  K->k[K->n].kind = kind;
+  if (chairs) K->k[K->n].chairs = *chairs;
+  K->n++;
+  return TSR_GEN_OK;
+}
+
+/* Is pattern q inside pattern p (q != p), and how many disjoint instances of q fit in p's
+ * reference instance (0: not inside)? */
+static size_t inclusion(const pos_universe *U, const pattern_kind *q, const pattern_kind *p) {
+  int np = mask_count(&p->chairs);
+  switch (q->kind) {
+  case PAT_LEG:
+    if (p->kind == PAT_CHAIR) return 4;
+    return p->kind == PAT_TABLE_SET ? 4 * (size_t)np : 0;
+  case PAT_TABLE_LEG: return p->kind == PAT_TABLE_SET ? 4 : 0;
+  case PAT_CHAIR: return p->kind == PAT_TABLE_SET ? (size_t)np : 0;
+  case PAT_TABLE_SET:
+    if (p->kind != PAT_TABLE_SET || mask_count(&q->chairs) >= np) return 0;
+    for (int g = 0; g < 4; ++g) {
+      mask128 m;
+      if (!mask_image(U, &q->chairs, g, &m) && mask_subset(&m, &p->chairs)) return 1; /* all share T */
+    }
+    return 0;
+  }
+  return 0;
+}
+
+static int pattern_includes(tsr_gen_hierarchy *h, const pos_universe *U, const kind_list *K) {
+  size_t n = h->n_patterns;
+  for (size_t p = 0; p < n; ++p) {
+    tsr_gen_hier_pattern *P = &h->patterns[p];
+    P->includes = malloc((n ? n : 1) * sizeof *P->includes);
+    P->include_counts = malloc((n ? n : 1) * sizeof *P->include_counts);
+    if (!P->includes || !P->include_counts) return TSR_GEN_ENOMEM;
+    for (size_t q = 0; q < n; ++q) {
+      if (q == p) continue;
+      size_t c = inclusion(U, &K->k[q], &K->k[p]);
+      if (!c) continue;
+      int direct = 1; /* no closed r with q inside r inside p */
+      for (size_t r = 0; r < n && direct; ++r)
+        if (r != p && r != q && inclusion(U, &K->k[q], &K->k[r]) && inclusion(U, &K->k[r], &K->k[p])) direct = 0;
+      if (!direct) continue;
+      P->includes[P->n_includes] = (uint32_t)q;
+      P->include_counts[P->n_includes] = (uint32_t)c;
+      P->n_includes++;
+    }
+  }
+  return TSR_GEN_OK;
+}
+
 static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
   size_t cap = 0;
   int rc;
+  kind_list K = {0};
+  size_t n_cand = 0, cap_cand = 0;
+  mask128 *cand = NULL;
+  pos_universe U;
+  memset(&U, 0, sizeof U);
+  U.eps = fmin(1e-9, 0.25 * d);
   uint32_t u_leg, u_tleg, u_chair;
   const tsr_gen_hier_unit *leg = unit_named(h, "chair_leg", &u_leg), *chair = unit_named(h, "chair", &u_chair);
   const tsr_gen_hier_unit *tleg = unit_named(h, "table_leg", &u_tleg);
   size_t n_chairs = chair ? chair->n_instances : 0;
   if (leg && leg->n_instances >= 2 &&
-      (rc = add_pattern(h, &cap, "chair_leg", u_leg, leg->tiles, 1, leg->n_instances, leg->n_instances)))
-    return rc;
+      ((rc = add_pattern(h, &cap, "chair_leg", u_leg, leg->tiles, 1, leg->n_instances, leg->n_instances)) ||
+       (rc = push_kind(&K, PAT_LEG, NULL))))
+    goto done;
   if (tleg && tleg->n_instances >= 2 &&
-      (rc = add_pattern(h, &cap, "table_leg", u_tleg, tleg->tiles, 1, tleg->n_instances, tleg->n_instances)))
-    return rc;
+      ((rc = add_pattern(h, &cap, "table_leg", u_tleg, tleg->tiles, 1, tleg->n_instances, tleg->n_instances)) ||
+       (rc = push_kind(&K, PAT_TABLE_LEG, NULL))))
+    goto done;
   if (h->options.levels == 1) {
-    if (n_chairs >= 2) return add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs);
-    return TSR_GEN_OK;
+    if (n_chairs >= 2 &&
+        ((rc = add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs)) ||
+         (rc = push_kind(&K, PAT_CHAIR, NULL))))
+      goto done;
+    rc = pattern_includes(h, &U, &K);
+    goto done;
   }
 
   /* chair positions of every object class, in the object frame */
-  pos_universe U;
-  memset(&U, 0, sizeof U);
-  U.eps = fmin(1e-9, 0.25 * d);
   int slot_pos[12];
   for (int j = 0; j < L->chairs; ++j) {
     double x = j < L->plus_side ? chair_x(L, j) : -chair_x(L, j - L->plus_side);
@@ -896,7 +978,10 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
         if (j != m) mask_set(&cls[c].positions, slot_pos[j]);
       double x = U.p[slot_pos[m]].x + d;
       displaced_pos[m] = pos_add(&U, x, U.p[slot_pos[m]].side);
-      if (displaced_pos[m] < 0) return TSR_GEN_EFAIL;
+      if (displaced_pos[m] < 0) {
+        rc = TSR_GEN_EFAIL;
+        goto done;
+      }
       mask_set(&cls[c].positions, displaced_pos[m]);
       cls[c].moved = m, cls[c].unit = h->near_misses[k].unit;
       n_cls++;
@@ -907,11 +992,12 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
   for (size_t i = 0; i < U.n; ++i) {
     double x = U.p[i].x;
     int side = U.p[i].side;
-    if (pos_add(&U, -x, side) < 0 || pos_add(&U, x, -side) < 0 || pos_add(&U, -x, -side) < 0) return TSR_GEN_EFAIL;
+    if (pos_add(&U, -x, side) < 0 || pos_add(&U, x, -side) < 0 || pos_add(&U, -x, -side) < 0) {
+      rc = TSR_GEN_EFAIL;
+      goto done;
+    }
   }
   /* candidates: every subset of every class's positions, canonical, deduplicated */
-  size_t n_cand = 0, cap_cand = 0;
-  mask128 *cand = NULL;
   for (size_t c = 0; c < n_cls; ++c) {
     int idx[24], n = 0;
     for (size_t i = 0; i < U.n; ++i)
@@ -922,8 +1008,8 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
         if (bits >> i & 1) mask_set(&A, idx[i]);
       mask_canonical(&U, &A, &C);
       if (grow((void **)&cand, &cap_cand, n_cand + 1, sizeof *cand)) {
-        free(cand);
-        return TSR_GEN_ENOMEM;
+        rc = TSR_GEN_ENOMEM;
+        goto done;
       }
       cand[n_cand++] = C;
     }
@@ -940,10 +1026,9 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
     best_single = fmax(best_single, pattern_frequency(&U, cls, n_cls, &A, NULL));
   }
   if (n_chairs >= 2 && n_chairs > best_single &&
-      (rc = add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs))) {
-    free(cand);
-    return rc;
-  }
+      ((rc = add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs)) ||
+       (rc = push_kind(&K, PAT_CHAIR, NULL))))
+    goto done;
   /* sorted by size, then canonical mask */
   for (int size = 0; size <= L->chairs; ++size)
     for (size_t i = 0; i < n_cand; ++i) {
@@ -985,12 +1070,68 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
       if (size == 0) snprintf(name, sizeof name, "table");
       else if (oc->moved < 0 && size == L->chairs) snprintf(name, sizeof name, "object");
       else snprintf(name, sizeof name, "table+%d_chairs", size);
-      if ((rc = add_pattern(h, &cap, name, oc->unit, tiles, nt, f, inst))) {
-        free(cand);
-        return rc;
-      }
+      if ((rc = add_pattern(h, &cap, name, oc->unit, tiles, nt, f, inst)) || (rc = push_kind(&K, PAT_TABLE_SET, &A)))
+        goto done;
     }
+  rc = pattern_includes(h, &U, &K);
+done:
   free(cand);
+  free(K.k);
+  return rc;
+}
+
+/* The construction hierarchy: the root refers to every top-level instance; every unit above the
+ * tiles refers to the instances one level down (near-miss objects: to parts) that lie inside its
+ * reference instance. */
+static int construction_hierarchy(tsr_gen_hierarchy *h) {
+  int top_level = h->options.levels; /* TSR_GEN_HIER_PART/OBJECT/GROUP = 1/2/3 */
+  h->nodes = calloc(h->n_units + 1, sizeof *h->nodes);
+  char *inside = calloc(h->n_tiles ? h->n_tiles : 1, 1);
+  if (!h->nodes || !inside) {
+    free(inside);
+    return TSR_GEN_ENOMEM;
+  }
+  h->n_nodes = 1;
+  h->nodes[0].unit = UINT32_MAX;
+  for (size_t u = 0; u <= h->n_units; ++u) {
+    tsr_gen_hier_node *node = &h->nodes[h->n_nodes - 1];
+    int level;
+    if (u == 0) level = top_level + 1; /* the root */
+    else {
+      const tsr_gen_hier_unit *U = &h->units[u - 1];
+      if (U->level == TSR_GEN_HIER_TILE) continue;
+      node = &h->nodes[h->n_nodes++];
+      node->unit = (uint32_t)(u - 1);
+      level = U->level;
+      for (size_t r = 0; r < U->tiles_per_instance; ++r) inside[U->tiles[r]] = 1;
+    }
+    node->arcs = calloc(h->n_units, sizeof *node->arcs);
+    if (!node->arcs) {
+      free(inside);
+      return TSR_GEN_ENOMEM;
+    }
+    for (size_t v = 0; v < h->n_units; ++v) {
+      const tsr_gen_hier_unit *V = &h->units[v];
+      int wanted = u == 0 ? (V->level == top_level || V->near_miss) : V->level == level - 1;
+      if (!wanted) continue;
+      tsr_gen_hier_arc *arc = &node->arcs[node->n_arcs];
+      arc->child = (uint32_t)v;
+      arc->instances = malloc((V->n_instances ? V->n_instances : 1) * sizeof *arc->instances);
+      if (!arc->instances) {
+        free(inside);
+        return TSR_GEN_ENOMEM;
+      }
+      for (size_t i = 0; i < V->n_instances; ++i)
+        if (u == 0 || inside[V->tiles[i * V->tiles_per_instance]]) arc->instances[arc->count++] = (uint32_t)i;
+      if (arc->count) node->n_arcs++;
+      else free(arc->instances), arc->instances = NULL;
+    }
+    if (u > 0) {
+      const tsr_gen_hier_unit *U = &h->units[u - 1];
+      for (size_t r = 0; r < U->tiles_per_instance; ++r) inside[U->tiles[r]] = 0;
+    }
+  }
+  free(inside);
   return TSR_GEN_OK;
 }
 
@@ -1300,6 +1441,7 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
   }
 
   if ((rc = closed_patterns(h, &B.L, 10.0 * o.tolerance * chair_diag))) goto fail;
+  if ((rc = construction_hierarchy(h))) goto fail;
 
   free(tile_id);
   free(rows);
@@ -1439,7 +1581,24 @@ static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *p
     fprintf(fp, "    {\"id\": %zu, \"name\": \"%s\", \"unit\": %u, \"tiles\": %zu, \"frequency\": %zu, \"instances\": %zu, \"reference_tiles\": [",
             p, P->name, P->unit, P->n_tiles, P->frequency, P->n_instances);
     for (size_t r = 0; r < P->n_tiles; ++r) fprintf(fp, "%s%u", r ? "," : "", P->tiles[r]);
+    fputs("], \"includes\": [", fp);
+    for (size_t k = 0; k < P->n_includes; ++k)
+      fprintf(fp, "%s{\"pattern\": %u, \"count\": %u}", k ? "," : "", P->includes[k], P->include_counts[k]);
     fprintf(fp, "]}%s\n", p + 1 < h->n_patterns ? "," : "");
+  }
+  fprintf(fp, "  ],\n  \"hierarchy\": [\n");
+  for (size_t k = 0; k < h->n_nodes; ++k) {
+    const tsr_gen_hier_node *N = &h->nodes[k];
+    fprintf(fp, "    {\"unit\": ");
+    json_id(fp, N->unit);
+    fprintf(fp, ", \"name\": \"%s\", \"arcs\": [", N->unit == UINT32_MAX ? "scene" : h->units[N->unit].name);
+    for (size_t a = 0; a < N->n_arcs; ++a) {
+      const tsr_gen_hier_arc *A = &N->arcs[a];
+      fprintf(fp, "%s{\"child\": %u, \"count\": %zu, \"instances\": [", a ? "," : "", A->child, A->count);
+      for (size_t i = 0; i < A->count; ++i) fprintf(fp, "%s%u", i ? "," : "", A->instances[i]);
+      fputs("]}", fp);
+    }
+    fprintf(fp, "]}%s\n", k + 1 < h->n_nodes ? "," : "");
   }
   fprintf(fp, "  ]\n}\n");
   return tsr_atomic_commit(&f, err);

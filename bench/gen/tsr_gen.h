@@ -523,7 +523,23 @@ typedef struct tsr_gen_hier_pattern {
   size_t frequency;         /* maximum number of disjoint instances (sigma = 2) */
   size_t n_instances;       /* all instances, overlapping ones included */
   uint32_t *tiles;          /* the reference instance's tile ids (n_tiles) */
+  size_t n_includes;        /* direct sub-patterns (the transitive reduction of inclusion among the
+                               closed patterns): pattern index and the number of disjoint instances
+                               of it inside this pattern's reference instance */
+  uint32_t *includes, *include_counts;
 } tsr_gen_hier_pattern;
+
+typedef struct tsr_gen_hier_arc {
+  uint32_t child;           /* unit index */
+  size_t count;             /* instances of the child inside the parent's reference instance */
+  uint32_t *instances;      /* their instance indices in the child unit */
+} tsr_gen_hier_arc;
+
+typedef struct tsr_gen_hier_node {
+  uint32_t unit;            /* UINT32_MAX: the root (the whole scene) */
+  size_t n_arcs;
+  tsr_gen_hier_arc *arcs;
+} tsr_gen_hier_node;
 
 typedef struct tsr_gen_hierarchy {
   tsr_gen_scene scene;      /* scene.copies[i] is tile i; scene.meshes[k] for k < n_shapes are the shapes */
@@ -539,6 +555,9 @@ typedef struct tsr_gen_hierarchy {
   tsr_gen_hier_near_miss *near_misses;
   size_t n_patterns;        /* closed sigma=2 patterns by the documented rule (docs/generator.md) */
   tsr_gen_hier_pattern *patterns;
+  size_t n_nodes;           /* the construction hierarchy: the root (node 0), then every unit above
+                               the tiles, each referring to the units one level down */
+  tsr_gen_hier_node *nodes;
   size_t n_top;             /* top-level placements (groups, objects or chairs, then near-miss objects) */
   size_t n_parts, n_objects, n_groups; /* physical counts */
   int chairs_per_object;
