@@ -12,6 +12,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <cjson/cJSON.h>
+
 #include "check.h"
 #include "tessera/soup.h"
 #include "tessera/tiles.h"
@@ -257,6 +259,67 @@ static uint8_t *read_file(const char *path, size_t *size) {
   return b;
 }
 
+/* The written OUT.hierarchy.json holds what the in-memory truth holds (the numbers round-trip
+ * exactly: 17 significant digits). */
+static void check_json(const char *what, const tsr_gen_hierarchy *h, const char *path) {
+  size_t size = 0;
+  uint8_t *text = read_file(path, &size);
+  cJSON *j = text ? cJSON_Parse((const char *)text) : NULL;
+  free(text);
+  CHECK(j != NULL, "%s: %s does not parse", what, path);
+  if (!j) return;
+  const cJSON *tiles = cJSON_GetObjectItem(j, "tiles"), *units = cJSON_GetObjectItem(j, "units");
+  const cJSON *pats = cJSON_GetObjectItem(j, "closed_patterns"), *contacts = cJSON_GetObjectItem(j, "contacts");
+  const cJSON *nodes = cJSON_GetObjectItem(j, "hierarchy"), *nms = cJSON_GetObjectItem(j, "near_misses");
+  CHECK(cJSON_GetArraySize(tiles) == (int)h->n_tiles && cJSON_GetArraySize(units) == (int)h->n_units &&
+            cJSON_GetArraySize(pats) == (int)h->n_patterns && cJSON_GetArraySize(contacts) == (int)h->n_contacts &&
+            cJSON_GetArraySize(nodes) == (int)h->n_nodes && cJSON_GetArraySize(nms) == (int)h->n_near_miss,
+        "%s: %s: array sizes differ from the truth", what, path);
+  size_t bad = 0;
+  for (size_t k = 0; k < h->n_tiles && cJSON_GetArraySize(tiles) == (int)h->n_tiles; ++k) {
+    const cJSON *t = cJSON_GetArrayItem(tiles, (int)k);
+    bad += cJSON_GetObjectItem(t, "id")->valuedouble != (double)k;
+    bad += cJSON_GetObjectItem(t, "shape")->valuedouble != h->tiles[k].shape;
+    bad += cJSON_GetObjectItem(t, "triangles")->valuedouble != (double)h->scene.meshes[h->scene.copies[k].mesh].mesh.n_triangles;
+    bad += cJSON_IsTrue(cJSON_GetObjectItem(t, "remeshed")) != (h->tiles[k].remeshed != 0);
+    bad += cJSON_IsTrue(cJSON_GetObjectItem(t, "near_miss")) != (h->tiles[k].near_miss != 0);
+    const cJSON *g = cJSON_GetObjectItem(t, "group");
+    bad += h->tiles[k].group == UINT32_MAX ? !cJSON_IsNull(g) : g->valuedouble != h->tiles[k].group;
+  }
+  for (size_t u = 0; u < h->n_units && cJSON_GetArraySize(units) == (int)h->n_units; ++u) {
+    const tsr_gen_hier_unit *U = &h->units[u];
+    const cJSON *ju = cJSON_GetArrayItem(units, (int)u), *inst = cJSON_GetObjectItem(ju, "instances");
+    bad += strcmp(cJSON_GetObjectItem(ju, "name")->valuestring, U->name) != 0;
+    bad += cJSON_GetArraySize(cJSON_GetObjectItem(ju, "symmetry")) != U->n_symmetries;
+    if (cJSON_GetArraySize(inst) != (int)U->n_instances) {
+      ++bad;
+      continue;
+    }
+    for (size_t i = 0; i < U->n_instances; ++i) {
+      const cJSON *ji = cJSON_GetArrayItem(inst, (int)i), *T = cJSON_GetObjectItem(ji, "transform");
+      const cJSON *jt = cJSON_GetObjectItem(ji, "tiles");
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) {
+          double v = cJSON_GetArrayItem(cJSON_GetArrayItem(T, r), c)->valuedouble;
+          double want = c < 3 ? U->instances[i].rotation[3 * r + c] : U->instances[i].translation[r];
+          bad += v != want;
+        }
+      bad += cJSON_IsTrue(cJSON_GetObjectItem(ji, "mirrored")) != (U->instances[i].mirrored != 0);
+      bad += cJSON_GetArraySize(jt) != (int)U->tiles_per_instance;
+      for (size_t r = 0; r < U->tiles_per_instance && cJSON_GetArraySize(jt) == (int)U->tiles_per_instance; ++r)
+        bad += cJSON_GetArrayItem(jt, (int)r)->valuedouble != U->tiles[i * U->tiles_per_instance + r];
+    }
+  }
+  for (size_t p = 0; p < h->n_patterns && cJSON_GetArraySize(pats) == (int)h->n_patterns; ++p) {
+    const cJSON *jp = cJSON_GetArrayItem(pats, (int)p);
+    bad += cJSON_GetObjectItem(jp, "frequency")->valuedouble != (double)h->patterns[p].frequency;
+    bad += cJSON_GetObjectItem(jp, "tiles")->valuedouble != (double)h->patterns[p].n_tiles;
+    bad += cJSON_GetArraySize(cJSON_GetObjectItem(jp, "includes")) != (int)h->patterns[p].n_includes;
+  }
+  CHECK(bad == 0, "%s: %s: %zu values differ from the in-memory truth", what, path, bad);
+  cJSON_Delete(j);
+}
+
 static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char *base) {
   char ply[600], path[640];
   snprintf(ply, sizeof ply, "%s.ply", base);
@@ -333,7 +396,10 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
                        : U->level == TSR_GEN_HIER_OBJECT ? tb->object
                                                          : tb->group;
         ids_wrong += rec != in->physical;
-        if (U->level == TSR_GEN_HIER_PART) ids_wrong += tb->part_unit != u;
+        if (U->level == TSR_GEN_HIER_PART) ids_wrong += tb->part_unit != u || tb->part_instance != i;
+        if (U->level == TSR_GEN_HIER_TILE) ids_wrong += tb->shape_instance != i || tb->shape != u;
+        if (U->level == TSR_GEN_HIER_OBJECT) ids_wrong += tb->object_unit != u || tb->object_instance != i;
+        if (U->level == TSR_GEN_HIER_GROUP) ids_wrong += tb->group_unit != u || tb->group_instance != i;
       }
     }
     if (U->level == TSR_GEN_HIER_TILE) continue; /* the tile groups are the builders' (tested in test_gen) */
@@ -449,6 +515,8 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
   CHECK(flagged == h->n_near_miss * 7, "%s: %zu near-miss tiles flagged, expected 7 per near miss", what, flagged);
 
   readback_free(&r);
+  snprintf(path, sizeof path, "%s.hierarchy.json", base);
+  check_json(what, h, path);
   const char *suffix[] = {".ply", ".truth.bin", ".truth.json", ".hierarchy.json"};
   for (int i = 0; i < 4; ++i) {
     snprintf(path, sizeof path, "%s%s", base, suffix[i]);

@@ -1419,6 +1419,23 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
   }
   for (size_t k = 0; k < h->n_near_miss; ++k) h->near_misses[k].unit = unit_of_type[h->near_misses[k].unit];
   free(unit_of_type);
+  /* every tile's unit instances */
+  for (size_t i = 0; i < n; ++i) {
+    tsr_gen_hier_tile *ht = &h->tiles[i];
+    ht->shape_instance = ht->part_instance = ht->object_unit = ht->object_instance = UINT32_MAX;
+    ht->group_unit = ht->group_instance = UINT32_MAX;
+  }
+  for (size_t u = 0; u < h->n_units; ++u) {
+    const tsr_gen_hier_unit *U = &h->units[u];
+    for (size_t i = 0; i < U->n_instances; ++i)
+      for (size_t r = 0; r < U->tiles_per_instance; ++r) {
+        tsr_gen_hier_tile *ht = &h->tiles[U->tiles[i * U->tiles_per_instance + r]];
+        if (U->level == TSR_GEN_HIER_TILE) ht->shape_instance = (uint32_t)i;
+        else if (U->level == TSR_GEN_HIER_PART) ht->part_instance = (uint32_t)i;
+        else if (U->level == TSR_GEN_HIER_OBJECT) ht->object_unit = (uint32_t)u, ht->object_instance = (uint32_t)i;
+        else ht->group_unit = (uint32_t)u, ht->group_instance = (uint32_t)i;
+      }
+  }
 
   /* separations and the scene's diagonal */
   h->contact_gap = CONTACT_GAP;
@@ -1533,6 +1550,12 @@ static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *p
     json_id(fp, t->object);
     fputs(", \"group\": ", fp);
     json_id(fp, t->group);
+    fputs(", \"units\": [", fp);
+    fprintf(fp, "[%u,%u]", t->shape, t->shape_instance);
+    if (t->part_unit != UINT32_MAX) fprintf(fp, ",[%u,%u]", t->part_unit, t->part_instance);
+    if (t->object_unit != UINT32_MAX) fprintf(fp, ",[%u,%u]", t->object_unit, t->object_instance);
+    if (t->group_unit != UINT32_MAX) fprintf(fp, ",[%u,%u]", t->group_unit, t->group_instance);
+    fputc(']', fp);
     fprintf(fp, ", \"top\": %u, \"mirrored\": %s, \"remeshed\": %s, \"near_miss\": %s}%s\n", t->top,
             t->mirrored ? "true" : "false", t->remeshed ? "true" : "false", t->near_miss ? "true" : "false",
             i + 1 < h->n_tiles ? "," : "");

@@ -505,6 +505,9 @@ typedef struct tsr_gen_hier_tile {
                                objects have no group; levels 1 has no objects) */
   uint32_t top;             /* the top-level placement it belongs to */
   uint8_t mirrored, remeshed, near_miss; /* near_miss: a tile of a moved chair */
+  /* the same memberships as unit instances (UINT32_MAX when absent): the instance of its tile unit
+   * (unit index = shape), of part_unit, and of object_unit / group_unit */
+  uint32_t shape_instance, part_instance, object_unit, object_instance, group_unit, group_instance;
 } tsr_gen_hier_tile;
 
 typedef struct tsr_gen_hier_near_miss {
