@@ -171,26 +171,31 @@ static int tiles_match(const tsr_gen_hierarchy *h, const readback *r, uint32_t a
   return na == nb && sets_match(r, a, b, R, t, tol);
 }
 
-/* Does (R, t) map the tile set `tiles` (n) onto itself, tile by tile with equal shapes? */
-static int maps_set_onto_itself(const tsr_gen_hierarchy *h, const readback *r, const uint32_t *tiles, size_t n,
-                                const double R[9], const double t[3], double tol) {
+/* Does (R, t) map the tile set `from` (n) onto the tile set `tiles` (n), tile by tile with equal shapes? */
+static int maps_set_onto(const tsr_gen_hierarchy *h, const readback *r, const uint32_t *from, const uint32_t *tiles,
+                         size_t n, const double R[9], const double t[3], double tol) {
   char *used = calloc(n ? n : 1, 1);
   int ok = used != NULL;
   for (size_t i = 0; ok && i < n; ++i) {
     int found = 0;
     for (size_t j = 0; j < n && !found; ++j) {
-      if (used[j] || h->tiles[tiles[j]].shape != h->tiles[tiles[i]].shape) continue;
+      if (used[j] || h->tiles[tiles[j]].shape != h->tiles[from[i]].shape) continue;
       /* quick rejection on the tiles' centres (the images of their meshes' centroids) */
       double c[3], d2 = 0;
-      tsr_gen_mat_vec(R, h->scene.copies[tiles[i]].translation, c);
+      tsr_gen_mat_vec(R, h->scene.copies[from[i]].translation, c);
       for (int k = 0; k < 3; ++k) c[k] += t[k] - h->scene.copies[tiles[j]].translation[k], d2 += c[k] * c[k];
       if (d2 > 1e-12 * h->diagonal * h->diagonal) continue;
-      if (tiles_match(h, r, tiles[i], tiles[j], R, t, tol)) found = 1, used[j] = 1;
+      if (tiles_match(h, r, from[i], tiles[j], R, t, tol)) found = 1, used[j] = 1;
     }
     ok = found;
   }
   free(used);
   return ok;
+}
+
+static int maps_set_onto_itself(const tsr_gen_hierarchy *h, const readback *r, const uint32_t *tiles, size_t n,
+                                const double R[9], const double t[3], double tol) {
+  return maps_set_onto(h, r, tiles, tiles, n, R, t, tol);
 }
 
 static int same_rotation(const double *A, const double *B, double tol) {
@@ -422,6 +427,33 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
   CHECK(det_wrong == 0, "%s: %zu transforms with a determinant that is not the mirrored flag's", what, det_wrong);
   CHECK(ids_wrong == 0, "%s: %zu tiles whose part/object/group id disagrees with the units", what, ids_wrong);
   if (h->options.mirrored_fraction == 1.0) CHECK(level_mirrors > 0, "%s: no mirrored instance above the tiles", what);
+
+  /* the pattern graph's sub-instances: inside the pattern's reference, disjoint, and the image of
+   * the sub-pattern's reference under their transform */
+  size_t bad_sub = 0;
+  for (size_t p = 0; p < h->n_patterns; ++p) {
+    const tsr_gen_hier_pattern *P = &h->patterns[p];
+    char *in_ref = calloc(h->n_tiles, 1), *used = calloc(h->n_tiles, 1);
+    for (size_t i = 0; i < P->n_tiles; ++i) in_ref[P->tiles[i]] = 1;
+    size_t at_xf = 0, at_tiles = 0;
+    for (size_t k = 0; k < P->n_includes; ++k) {
+      const tsr_gen_hier_pattern *Q = &h->patterns[P->includes[k]];
+      for (uint32_t i = 0; i < P->include_counts[k]; ++i, ++at_xf) {
+        const uint32_t *sub = P->include_tiles + at_tiles;
+        at_tiles += Q->n_tiles;
+        for (size_t j = 0; j < Q->n_tiles; ++j) {
+          bad_sub += !in_ref[sub[j]];
+          bad_sub += used[sub[j]]; /* the sub-instances of one include are disjoint */
+          used[sub[j]] = 1;
+        }
+        bad_sub += !maps_set_onto(h, &r, Q->tiles, sub, Q->n_tiles, P->include_transforms[at_xf],
+                                  P->include_transforms[at_xf] + 9, tol);
+      }
+      memset(used, 0, h->n_tiles);
+    }
+    free(in_ref), free(used);
+  }
+  CHECK(bad_sub == 0, "%s: %zu faults in the pattern graph's sub-instances", what, bad_sub);
 
   /* the construction hierarchy: every node's children partition its reference instance's tiles
    * (the root's: all tiles), and the levels step down one at a time */

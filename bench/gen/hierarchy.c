@@ -584,6 +584,8 @@ void tsr_gen_hierarchy_free(tsr_gen_hierarchy *h) {
     free(h->patterns[p].tiles);
     free(h->patterns[p].includes);
     free(h->patterns[p].include_counts);
+    free(h->patterns[p].include_transforms);
+    free(h->patterns[p].include_tiles);
   }
   for (size_t k = 0; h->nodes && k < h->n_nodes; ++k) {
     for (size_t a = 0; a < h->nodes[k].n_arcs; ++a) free(h->nodes[k].arcs[a].instances);
@@ -805,18 +807,20 @@ static void mask_canonical(const pos_universe *U, const mask128 *A, mask128 *out
   }
 }
 
-enum { PAT_LEG, PAT_TABLE_LEG, PAT_CHAIR, PAT_TABLE_SET };
-typedef struct pattern_kind {
-  int kind;
-  mask128 chairs; /* PAT_TABLE_SET: the chair positions */
-} pattern_kind;
-
 typedef struct object_class {
   mask128 positions;
   size_t count;         /* objects of this class */
   uint32_t unit;        /* the unit of its objects */
   int moved;            /* moved slot, -1 for exact objects */
 } object_class;
+
+enum { PAT_LEG, PAT_TABLE_LEG, PAT_CHAIR, PAT_TABLE_SET };
+typedef struct pattern_kind {
+  int kind;
+  mask128 chairs; /* PAT_TABLE_SET: the chair positions, in its reference object's frame */
+  int cls;        /* PAT_TABLE_SET: the object class of its reference */
+} pattern_kind;
+
 
 /* frequency: objects holding g(A); instances: distinct embeddings summed over objects */
 static size_t pattern_frequency(const pos_universe *U, const object_class *cls, size_t n_cls, const mask128 *A,
@@ -861,15 +865,50 @@ static const tsr_gen_hier_unit *unit_named(const tsr_gen_hierarchy *h, const cha
   return NULL;
 }
 
+/* Positions of the chair slots and of the displaced chairs in the position universe. */
+typedef struct table_sets {
+  const layout *L;
+  const pos_universe *U;
+  const object_class *cls;
+  const int *slot_pos, *displaced_pos;
+} table_sets;
+
+/* Tiles of the table-set pattern "chairs at A" in the reference object (instance 0) of class c:
+ * the table's 5 tiles, then the chairs at A (slot order, the moved chair last). */
+static size_t table_set_tiles(const tsr_gen_hierarchy *h, const table_sets *T, int c, const mask128 *A, uint32_t *tiles) {
+  const object_class *oc = &T->cls[c];
+  const tsr_gen_hier_unit *ou = &h->units[oc->unit];
+  size_t nt = 0, order = 0;
+  for (size_t r = 0; r < 5; ++r) tiles[nt++] = ou->tiles[r];
+  for (int j = 0; j < T->L->chairs; ++j) {
+    if (j == oc->moved) continue;
+    if (mask_has(A, T->slot_pos[j]))
+      for (size_t r = 0; r < 7; ++r) tiles[nt++] = ou->tiles[5 + order * 7 + r];
+    order++;
+  }
+  if (oc->moved >= 0 && mask_has(A, T->displaced_pos[oc->moved]))
+    for (size_t r = 0; r < 7; ++r) tiles[nt++] = ou->tiles[5 + order * 7 + r];
+  return nt;
+}
+
+static const double TABLE_GROUP[4][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, 1, 0, 0, 0, 1},
+                                         {1, 0, 0, 0, -1, 0, 0, 0, 1}, {-1, 0, 0, 0, -1, 0, 0, 0, 1}};
+
+static void instance_xf(const tsr_gen_hier_instance *in, double out[12]) {
+  memcpy(out, in->rotation, 9 * sizeof(double));
+  memcpy(out + 9, in->translation, 3 * sizeof(double));
+}
+
 typedef struct kind_list {
   pattern_kind *k;
   size_t n, cap;
 } kind_list;
 
-static int push_kind(kind_list *K, int kind, const mask128 *chairs) {
+static int push_kind(kind_list *K, int kind, const mask128 *chairs, int cls) {
   if (grow((void **)&K->k, &K->cap, K->n + 1, sizeof *K->k)) return TSR_GEN_ENOMEM;
   memset(&K->k[K->n], 0, sizeof K->k[K->n]);
   K->k[K->n].kind = kind;
+  K->k[K->n].cls = cls;
   if (chairs) K->k[K->n].chairs = *chairs;
   K->n++;
   return TSR_GEN_OK;
@@ -896,7 +935,54 @@ static size_t inclusion(const pos_universe *U, const pattern_kind *q, const patt
   return 0;
 }
 
-static int pattern_includes(tsr_gen_hierarchy *h, const pos_universe *U, const kind_list *K) {
+/* The disjoint sub-instances of pattern q inside pattern p's reference instance (c of them):
+ * their maps from q's reference and their tiles, appended to p's include arrays at `at`. */
+static int sub_instances(tsr_gen_hierarchy *h, const table_sets *T, const kind_list *K, size_t p, size_t q, size_t c,
+                         size_t *at_xf, size_t *at_tiles) {
+  tsr_gen_hier_pattern *P = &h->patterns[p];
+  const tsr_gen_hier_pattern *Q = &h->patterns[q];
+  const pattern_kind *kp = &K->k[p], *kq = &K->k[q];
+  size_t found = 0;
+  if (kq->kind == PAT_LEG || kq->kind == PAT_TABLE_LEG || kq->kind == PAT_CHAIR) {
+    uint32_t want = kq->kind == PAT_LEG ? SHAPE_CHAIR_LEG : kq->kind == PAT_TABLE_LEG ? SHAPE_TABLE_LEG : SHAPE_SEAT;
+    for (size_t r = 0; r < P->n_tiles; ++r) {
+      const tsr_gen_hier_tile *t = &h->tiles[P->tiles[r]];
+      if (t->shape != want) continue;
+      const tsr_gen_hier_unit *U = kq->kind == PAT_CHAIR ? &h->units[t->part_unit] : &h->units[t->shape];
+      uint32_t inst = kq->kind == PAT_CHAIR ? t->part_instance : t->shape_instance;
+      instance_xf(&U->instances[inst], P->include_transforms[(*at_xf)++]);
+      memcpy(P->include_tiles + *at_tiles, U->tiles + (size_t)inst * U->tiles_per_instance, Q->n_tiles * sizeof *P->include_tiles);
+      *at_tiles += Q->n_tiles;
+      found++;
+    }
+  } else { /* a table set inside a table set: one, through an element g of the table's group */
+    for (int g = 0; g < 4 && !found; ++g) {
+      mask128 m;
+      if (mask_image(T->U, &kq->chairs, g, &m) || !mask_subset(&m, &kp->chairs)) continue;
+      const tsr_gen_hier_instance *Fp = &h->units[T->cls[kp->cls].unit].instances[0];
+      const tsr_gen_hier_instance *Fq = &h->units[T->cls[kq->cls].unit].instances[0];
+      xform fp, fq, fqi, gx, a, b;
+      memcpy(fp.R, Fp->frame_rotation, sizeof fp.R), memcpy(fp.t, Fp->frame_translation, sizeof fp.t);
+      memcpy(fq.R, Fq->frame_rotation, sizeof fq.R), memcpy(fq.t, Fq->frame_translation, sizeof fq.t);
+      xf_inverse(&fq, &fqi);
+      xf_identity(&gx);
+      memcpy(gx.R, TABLE_GROUP[g], sizeof gx.R);
+      xf_compose(&fp, &gx, &a);
+      xf_compose(&a, &fqi, &b);
+      memcpy(P->include_transforms[*at_xf], b.R, sizeof b.R);
+      memcpy(P->include_transforms[*at_xf] + 9, b.t, sizeof b.t);
+      (*at_xf)++;
+      size_t nt = table_set_tiles(h, T, kp->cls, &m, P->include_tiles + *at_tiles);
+      if (nt != Q->n_tiles) return TSR_GEN_EFAIL;
+      *at_tiles += nt;
+      found++;
+    }
+  }
+  return found == c ? TSR_GEN_OK : TSR_GEN_EFAIL;
+}
+
+static int pattern_includes(tsr_gen_hierarchy *h, const table_sets *T, const kind_list *K) {
+  const pos_universe *U = T->U;
   size_t n = h->n_patterns;
   for (size_t p = 0; p < n; ++p) {
     tsr_gen_hier_pattern *P = &h->patterns[p];
@@ -914,6 +1000,17 @@ static int pattern_includes(tsr_gen_hierarchy *h, const pos_universe *U, const k
       P->includes[P->n_includes] = (uint32_t)q;
       P->include_counts[P->n_includes] = (uint32_t)c;
       P->n_includes++;
+    }
+    size_t n_sub = 0, n_sub_tiles = 0;
+    for (size_t k = 0; k < P->n_includes; ++k)
+      n_sub += P->include_counts[k], n_sub_tiles += P->include_counts[k] * h->patterns[P->includes[k]].n_tiles;
+    P->include_transforms = malloc((n_sub ? n_sub : 1) * sizeof *P->include_transforms);
+    P->include_tiles = malloc((n_sub_tiles ? n_sub_tiles : 1) * sizeof *P->include_tiles);
+    if (!P->include_transforms || !P->include_tiles) return TSR_GEN_ENOMEM;
+    size_t at_xf = 0, at_tiles = 0;
+    for (size_t k = 0; k < P->n_includes; ++k) {
+      int rc = sub_instances(h, T, K, p, P->includes[k], P->include_counts[k], &at_xf, &at_tiles);
+      if (rc) return rc;
     }
   }
   return TSR_GEN_OK;
@@ -934,18 +1031,19 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
   size_t n_chairs = chair ? chair->n_instances : 0;
   if (leg && leg->n_instances >= 2 &&
       ((rc = add_pattern(h, &cap, "chair_leg", u_leg, leg->tiles, 1, leg->n_instances, leg->n_instances)) ||
-       (rc = push_kind(&K, PAT_LEG, NULL))))
+       (rc = push_kind(&K, PAT_LEG, NULL, -1))))
     goto done;
   if (tleg && tleg->n_instances >= 2 &&
       ((rc = add_pattern(h, &cap, "table_leg", u_tleg, tleg->tiles, 1, tleg->n_instances, tleg->n_instances)) ||
-       (rc = push_kind(&K, PAT_TABLE_LEG, NULL))))
+       (rc = push_kind(&K, PAT_TABLE_LEG, NULL, -1))))
     goto done;
   if (h->options.levels == 1) {
     if (n_chairs >= 2 &&
         ((rc = add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs)) ||
-         (rc = push_kind(&K, PAT_CHAIR, NULL))))
+         (rc = push_kind(&K, PAT_CHAIR, NULL, -1))))
       goto done;
-    rc = pattern_includes(h, &U, &K);
+    table_sets TS = {L, &U, NULL, NULL, NULL};
+    rc = pattern_includes(h, &TS, &K);
     goto done;
   }
 
@@ -1027,7 +1125,7 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
   }
   if (n_chairs >= 2 && n_chairs > best_single &&
       ((rc = add_pattern(h, &cap, "chair", u_chair, chair->tiles, chair->tiles_per_instance, n_chairs, n_chairs)) ||
-       (rc = push_kind(&K, PAT_CHAIR, NULL))))
+       (rc = push_kind(&K, PAT_CHAIR, NULL, -1))))
     goto done;
   /* sorted by size, then canonical mask */
   for (int size = 0; size <= L->chairs; ++size)
@@ -1052,28 +1150,20 @@ static int closed_patterns(tsr_gen_hierarchy *h, const layout *L, double d) {
           if (!mask_image(&U, &cand[i], g, &m) && mask_subset(&m, &cls[c].positions)) oc = &cls[c], A = m;
         }
       if (!oc) continue;
-      const tsr_gen_hier_unit *ou = &h->units[oc->unit];
       uint32_t tiles[5 + 12 * 7];
-      size_t nt = 0;
-      for (size_t r = 0; r < 5; ++r) tiles[nt++] = ou->tiles[r];
-      /* chair order inside the unit's rows: slots in order, the moved one last */
-      size_t order = 0;
-      for (int j = 0; j < L->chairs; ++j) {
-        if (j == oc->moved) continue;
-        if (mask_has(&A, slot_pos[j]))
-          for (size_t r = 0; r < 7; ++r) tiles[nt++] = ou->tiles[5 + order * 7 + r];
-        order++;
-      }
-      if (oc->moved >= 0 && mask_has(&A, displaced_pos[oc->moved]))
-        for (size_t r = 0; r < 7; ++r) tiles[nt++] = ou->tiles[5 + order * 7 + r];
+      table_sets TS = {L, &U, cls, slot_pos, displaced_pos};
+      size_t nt = table_set_tiles(h, &TS, (int)(oc - cls), &A, tiles);
       char name[48];
       if (size == 0) snprintf(name, sizeof name, "table");
       else if (oc->moved < 0 && size == L->chairs) snprintf(name, sizeof name, "object");
       else snprintf(name, sizeof name, "table+%d_chairs", size);
-      if ((rc = add_pattern(h, &cap, name, oc->unit, tiles, nt, f, inst)) || (rc = push_kind(&K, PAT_TABLE_SET, &A)))
+      if ((rc = add_pattern(h, &cap, name, oc->unit, tiles, nt, f, inst)) || (rc = push_kind(&K, PAT_TABLE_SET, &A, (int)(oc - cls))))
         goto done;
     }
-  rc = pattern_includes(h, &U, &K);
+  {
+    table_sets TS = {L, &U, cls, slot_pos, displaced_pos};
+    rc = pattern_includes(h, &TS, &K);
+  }
 done:
   free(cand);
   free(K.k);
@@ -1605,8 +1695,20 @@ static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *p
             p, P->name, P->unit, P->n_tiles, P->frequency, P->n_instances);
     for (size_t r = 0; r < P->n_tiles; ++r) fprintf(fp, "%s%u", r ? "," : "", P->tiles[r]);
     fputs("], \"includes\": [", fp);
-    for (size_t k = 0; k < P->n_includes; ++k)
-      fprintf(fp, "%s{\"pattern\": %u, \"count\": %u}", k ? "," : "", P->includes[k], P->include_counts[k]);
+    size_t at_xf = 0, at_tiles = 0;
+    for (size_t k = 0; k < P->n_includes; ++k) {
+      const tsr_gen_hier_pattern *Q = &h->patterns[P->includes[k]];
+      fprintf(fp, "%s{\"pattern\": %u, \"count\": %u, \"sub_instances\": [", k ? "," : "", P->includes[k],
+              P->include_counts[k]);
+      for (uint32_t i = 0; i < P->include_counts[k]; ++i, ++at_xf) {
+        fprintf(fp, "%s{\"transform\": ", i ? "," : "");
+        json_xf(fp, P->include_transforms[at_xf], P->include_transforms[at_xf] + 9);
+        fputs(", \"tiles\": [", fp);
+        for (size_t r = 0; r < Q->n_tiles; ++r) fprintf(fp, "%s%u", r ? "," : "", P->include_tiles[at_tiles++]);
+        fputs("]}", fp);
+      }
+      fputs("]}", fp);
+    }
     fprintf(fp, "]}%s\n", p + 1 < h->n_patterns ? "," : "");
   }
   fprintf(fp, "  ],\n  \"hierarchy\": [\n");

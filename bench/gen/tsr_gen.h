@@ -530,6 +530,11 @@ typedef struct tsr_gen_hier_pattern {
                                closed patterns): pattern index and the number of disjoint instances
                                of it inside this pattern's reference instance */
   uint32_t *includes, *include_counts;
+  /* include k's disjoint sub-instances inside this pattern's reference instance: for each, the map
+   * from the sub-pattern's reference instance (rotation 9 then translation 3) and its tiles (as a
+   * set, the sub-pattern's n_tiles); both concatenated over k in include order */
+  double (*include_transforms)[12];
+  uint32_t *include_tiles;
 } tsr_gen_hier_pattern;
 
 typedef struct tsr_gen_hier_arc {
