@@ -1155,7 +1155,27 @@ static void test_arguments(void) {
   CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "13 chairs accepted");
   tsr_gen_hierarchy_options_default(&o);
   o.mirrored_fraction = 1.5;
-  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "mirrored fraction 1.5 accepted");
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG && h.tiles == NULL, "mirrored fraction 1.5 accepted");
+  tsr_gen_hierarchy_options_default(&o);
+  o.remeshed_fraction = NAN;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "NaN fraction accepted");
+  tsr_gen_hierarchy_options_default(&o);
+  o.target_triangles = 800000000u;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "target beyond the PLY index range accepted");
+  /* a zeroed struct is valid: the defaults, nothing mirrored or re-meshed, no near miss */
+  memset(&o, 0, sizeof o);
+  o.target_triangles = 2000;
+  if (tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_OK) {
+    CHECK(h.options.levels == 3 && h.options.rows == 2 && h.options.cols == 3 && h.options.chairs == 4 &&
+              h.scene.n_mirrored == 0 && h.scene.n_remeshed == 0 && h.n_near_miss == 0 && h.n_groups == 2,
+          "zeroed options: levels %d, %zu groups, %zu mirrored", h.options.levels, h.n_groups, h.scene.n_mirrored);
+    tsr_error err;
+    tsr_error_clear(&err);
+    CHECK(tsr_gen_hierarchy_write(&h, "/nonexistent-dir/x.ply", 0, &err) == TSR_ERR_IO && strstr(err.message, "/nonexistent-dir/"),
+          "write to a missing directory: %s", err.message);
+    tsr_gen_hierarchy_free(&h);
+  } else
+    CHECK(0, "zeroed options rejected");
 }
 
 int main(void) {

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+# `tessera-gen scene OUT --hierarchy` from the command line (run by ctest; environment from
+# tests/CMakeLists.txt): a run writes the PLY, truth.bin, truth.json and hierarchy.json, whose counts
+# agree with each other and with the summary line; the same seed gives byte-identical files; bad
+# options and an unwritable output give one line on stderr, exit 2 (usage) or 1, and no file.
+set -euo pipefail
+: "${TESSERA_GEN_BIN:?}"
+seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
+echo "test_gen_cli: seed $seed (TESSERA_TEST_SEED=$seed replays)"
+w="$PWD/gen_cli_work"
+rm -rf "$w" && mkdir -p "$w"
+fail() { echo "test_gen_cli: FAIL: $*"; echo "test_gen_cli: seed $seed"; exit 1; }
+
+"$TESSERA_GEN_BIN" scene "$w/h.ply" --hierarchy --triangles 3000 --rows 1 --cols 2 --chairs 3 --near-miss 2 \
+  --mirrored-groups 0.5 --remeshed 0.2 --soup --shuffle --seed "$seed" >"$w/out.txt" || fail "a valid run failed"
+for f in h.ply h.truth.bin h.truth.json h.hierarchy.json; do [ -s "$w/$f" ] || fail "$f missing"; done
+python3 - "$w" <<'PY' || fail "the files disagree"
+import json, struct, sys, re
+w = sys.argv[1]
+h = json.load(open(w + "/h.hierarchy.json"))
+c = h["counts"]
+ply = open(w + "/h.ply", "rb").read(400).decode("latin-1")
+faces = int(re.search(r"element face (\d+)", ply).group(1))
+truth = open(w + "/h.truth.bin", "rb").read()
+ids = struct.unpack("<%dI" % (len(truth) // 4), truth)
+assert faces == c["triangles"] == len(ids), (faces, c["triangles"], len(ids))
+assert len(h["tiles"]) == c["tiles"] == max(ids) + 1
+# tile ids are numbered by their lowest triangle: first appearances in increasing order
+first = []
+seen = set()
+for t in ids:
+    if t not in seen:
+        seen.add(t); first.append(t)
+assert first == list(range(c["tiles"])), "tiles not numbered by lowest triangle"
+per_tile = [0] * c["tiles"]
+for t in ids: per_tile[t] += 1
+assert per_tile == [t["triangles"] for t in h["tiles"]]
+assert len(h["near_misses"]) == 2 and len(h["units"]) == c["units"]
+summary = open(w + "/out.txt").read()
+assert ("%d triangles, %d tiles" % (c["triangles"], c["tiles"])) in summary, summary
+PY
+"$TESSERA_GEN_BIN" scene "$w/g.ply" --hierarchy --triangles 3000 --rows 1 --cols 2 --chairs 3 --near-miss 2 \
+  --mirrored-groups 0.5 --remeshed 0.2 --soup --shuffle --seed "$seed" --quiet || fail "second run failed"
+for f in ply truth.bin hierarchy.json; do cmp -s "$w/h.$f" "$w/g.$f" || fail "the same seed gave a different $f"; done
+
+bad() { # expected status, then the arguments
+  local want="$1"; shift
+  rm -f "$w"/bad.*
+  set +e
+  "$TESSERA_GEN_BIN" scene "$w/bad.ply" --hierarchy "$@" >"$w/bad.stdout" 2>"$w/bad.stderr"
+  local rc=$?
+  set -e
+  [ "$rc" = "$want" ] || fail "'$*': exit $rc, expected $want"
+  [ "$(wc -l <"$w/bad.stderr")" = 1 ] || fail "'$*': stderr is not one line: $(cat "$w/bad.stderr")"
+  ls "$w"/bad.* 2>/dev/null | grep -v 'bad.std' && fail "'$*' left a file" || true
+}
+bad 2 --levels 4
+bad 2 --chairs 0
+bad 2 --chairs 13
+bad 2 --rows 65
+bad 2 --segments 10
+bad 2 --mirrored-groups 1.5
+bad 2 --remeshed nan
+bad 2 --tolerance 0.5
+bad 2 --triangles 1.5
+bad 2 --levels 1 --near-miss 1
+bad 2 --seed -3
+bad 2 --frobnicate
+set +e
+"$TESSERA_GEN_BIN" scene "$w/missing/dir/x.ply" --hierarchy --triangles 100 --levels 1 --near-miss 0 2>"$w/io.stderr" >/dev/null
+rc=$?
+set -e
+[ "$rc" = 1 ] || fail "unwritable output: exit $rc"
+[ "$(wc -l <"$w/io.stderr")" = 1 ] && grep -q "missing/dir" "$w/io.stderr" || fail "unwritable output: $(cat "$w/io.stderr")"
+rm -rf "$w"
+echo "test_gen_cli: passed"
