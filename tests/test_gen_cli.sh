@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # `tessera-gen scene OUT --hierarchy` from the command line (run by ctest; environment from
 # tests/CMakeLists.txt): a run writes the PLY, truth.bin, truth.json and hierarchy.json, whose counts
-# agree with each other and with the summary line; the same seed gives byte-identical files; bad
+# agree with each other and with the summary line; `tessera analyze` finds one congruence class per
+# tile shape, with the shape's group, and a lossless result; the same seed gives byte-identical files; bad
 # options and an unwritable output give one line on stderr, exit 2 (usage) or 1, and no file.
 set -euo pipefail
 : "${TESSERA_GEN_BIN:?}"
@@ -43,6 +44,29 @@ PY
 "$TESSERA_GEN_BIN" scene "$w/g.ply" --hierarchy --triangles 3000 --rows 1 --cols 2 --chairs 3 --near-miss 2 \
   --mirrored-groups 0.5 --remeshed 0.2 --soup --shuffle --seed "$seed" --quiet || fail "second run failed"
 for f in ply truth.bin hierarchy.json; do cmp -s "$w/h.$f" "$w/g.$f" || fail "the same seed gave a different $f"; done
+
+# tessera itself sees one congruence class per tile shape (no accidental congruence between the
+# tiles of a part, re-meshed and mirrored tiles in their shape's class) with the shape's group
+if [ -n "${TESSERA_BIN:-}" ]; then
+  "$TESSERA_BIN" analyze "$w/h.ply" -o "$w/h_out" --device cpu --quiet || fail "tessera analyze failed on the scene"
+  [ -s "$w/h_out/report.json" ] || fail "no report.json"
+  python3 - "$w" <<'PY' || fail "tessera's classes are not the truth's shapes"
+import json, sys
+w = sys.argv[1]
+r = json.load(open(w + "/h_out/report.json"))
+h = json.load(open(w + "/h.hierarchy.json"))
+shape_of_class = {}
+for i, t in enumerate(r["tiles"]):
+    shape_of_class.setdefault(t["class"], set()).add(h["tiles"][i]["shape"])
+assert len(r["classes"]) == len(h["shapes"]), (len(r["classes"]), len(h["shapes"]))
+assert all(len(v) == 1 for v in shape_of_class.values()), shape_of_class
+assert sorted(next(iter(v)) for v in shape_of_class.values()) == list(range(len(h["shapes"])))
+for c in r["classes"]:
+    shape = h["shapes"][next(iter(shape_of_class[c["id"]]))]
+    assert c["group"] == shape["group"], (c["group"], shape)
+assert r["lossless"]["ok"]
+PY
+fi
 
 bad() { # expected status, then the arguments
   local want="$1"; shift
