@@ -24,6 +24,7 @@ extern const char tsr_src_tsr_monomials_h[];
 extern const char tsr_src_moments_cl[];
 extern const char tsr_src_tsr_moments_cpu_h[];
 extern const char tsr_src_distance_cl[];
+extern const char tsr_src_meanshift_cl[];
 
 typedef struct {
   const char *name;
@@ -35,6 +36,7 @@ static const program_def kPrograms[] = {
     {"moments",
      {tsr_src_tsr_common_h, tsr_src_tsr_quadrature_h, tsr_src_tsr_monomials_h, tsr_src_tsr_moments_cpu_h, tsr_src_moments_cl, NULL}},
     {"distance", {tsr_src_tsr_common_h, tsr_src_distance_cl, NULL}},
+    {"meanshift", {tsr_src_tsr_common_h, tsr_src_meanshift_cl, NULL}},
 };
 
 const char *tsr_cl_error_name(cl_int code) {

@@ -71,8 +71,29 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
 
 void tsr_meanshift_result_free(tsr_meanshift_result *result);
 
-/* dist² of the metric above. */
+/* dist² of the metric above. θ is evaluated as 4 asin(|q_a − s q_b| / 2) with s = ±1 the sign
+ * that makes s q_a · q_b ≥ 0 (the same angle as 2 acos(|q_a · q_b|), without the loss of
+ * precision of acos near 1). */
 double tsr_gamma_distance2(const tsr_gamma_point *a, const tsr_gamma_point *b, double mu_t, double mu_q);
+
+/* The metric and bandwidth from the tolerances (docs/tolerances.md, "Mean shift in Γ"):
+ * translations are measured in units of eps_t = translation_tolerance, rotations in units of
+ * eps_q = rotation_tolerance radians, mu_t = 1 / eps_t², mu_q = 1 / eps_q², h = 1, so that
+ * dist ≤ 1 reads "within both tolerances"; convergence, merge_radius and max_iterations are set
+ * to 0 (their defaults). Both tolerances must be finite and > 0 (TSR_ERR_ARGUMENT otherwise;
+ * *out is then zeroed). */
+tsr_status tsr_meanshift_options_for(double translation_tolerance, double rotation_tolerance,
+                                     tsr_meanshift_options *out, tsr_error *err);
+
+/* The default tolerances of the scene stages from the relative tolerance epsilon (the symmetry
+ * tolerance, relative to the bounding-box diagonal) and the scene's diagonal D:
+ * eps_t = TSR_MEANSHIFT_TOLERANCE_FACTOR · epsilon · D and eps_q = eps_t / D radians (a rotation
+ * by eps_q moves a point at distance D from its axis by eps_t: the two parts of the metric weigh
+ * the same displacement at the scene's scale), then tsr_meanshift_options_for. The factor leaves
+ * room for the error of both tiles' canonical frames in one mapping. */
+#define TSR_MEANSHIFT_TOLERANCE_FACTOR 10.0
+tsr_status tsr_meanshift_options_from_scene(double epsilon, double diagonal, tsr_meanshift_options *out,
+                                            tsr_error *err);
 
 #ifdef __cplusplus
 }
