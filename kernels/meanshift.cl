@@ -30,10 +30,10 @@ inline double rotation_angle(const double *qa, const double *qb, double *sign) {
     double d = qa[k] - s * qb[k];
     c2 += d * d;
   }
-  double half = 0.5 * sqrt(c2);
-  if (half > 1.0) half = 1.0;
+  double half_chord = 0.5 * sqrt(c2);
+  if (half_chord > 1.0) half_chord = 1.0;
   *sign = s;
-  return 4.0 * asin(half);
+  return 4.0 * asin(half_chord);
 }
 
 inline ulong lower_bound(__global const ulong *keys, ulong n, ulong key) {

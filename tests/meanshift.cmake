@@ -3,3 +3,4 @@
 # against known clusters and a brute force, order and thread independence; the kernel against
 # the reference.
 tsr_add_test(test_meanshift test_meanshift.c)
+tsr_add_test(test_kernel_meanshift test_kernel_meanshift.c)
