@@ -41,7 +41,7 @@
 #include "tessera/meanshift.h"
 #include "util.h"
 
-enum { REC = 8 };                 /* doubles per point record: t[3], q[4], 0 */
+enum { REC = 8, Q = 4 };          /* a point record: t[3], 0, q[4] (two aligned 32-byte halves) */
 #define GRID_AXIS_CELLS 2097152.0 /* 2^21 cells per axis in a key */
 #define DEFAULT_BATCH ((size_t)1 << 20)
 
@@ -60,16 +60,44 @@ static inline double rotation_angle(const double *qa, const double *qb, double *
   return 4.0 * asin(half);
 }
 
+/* Whether mu_t |Δt|² (dist2_t, already ≤ h2) + mu_q θ² ≤ h2 for the rotations qa, qb, and the
+ * aligning sign of qb. With x = |qa − s qb| / 2, θ = 4 asin x lies in [4x, 4x / sqrt(1 − x²)]
+ * (sin y ≤ y ≤ tan y): a candidate clearly outside or inside by a relative margin of 1e-12 is
+ * decided from these bounds, only the others evaluate asin. The decision is the one the exact
+ * formula gives (its rounding error is ~1e-16), and asin, the costliest operation of the
+ * iterations, is rarely called. The kernel's in_ball is the same function. */
+static inline int in_ball(const double *qa, const double *qb, double dist2_t, double mu_q, double h2, double *sign) {
+  double dot = qa[0] * qb[0] + qa[1] * qb[1] + qa[2] * qb[2] + qa[3] * qb[3];
+  double s = dot < 0.0 ? -1.0 : 1.0;
+  double c2 = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    double d = qa[k] - s * qb[k];
+    c2 += d * d;
+  }
+  *sign = s;
+  double x2 = 0.25 * c2;                    /* x² */
+  double lower = mu_q * (16.0 * x2);        /* mu_q (4x)² ≤ mu_q θ² */
+  if (dist2_t + lower * (1.0 - 1e-12) > h2) return 0;
+  if (x2 < 0.5) {
+    double upper = lower / (1.0 - x2);      /* mu_q (4x)² / (1 − x²) ≥ mu_q θ² */
+    if (dist2_t + upper * (1.0 + 1e-12) <= h2) return 1;
+  }
+  double half_chord = sqrt(x2);
+  if (half_chord > 1.0) half_chord = 1.0;
+  double theta = 4.0 * asin(half_chord);
+  return !(dist2_t + mu_q * (theta * theta) > h2);
+}
+
 static inline double record_distance2(const double *a, const double *b, double mu_t, double mu_q) {
   double d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
-  double theta = rotation_angle(a + 3, b + 3, NULL);
+  double theta = rotation_angle(a + Q, b + Q, NULL);
   return mu_t * (d0 * d0 + d1 * d1 + d2 * d2) + mu_q * (theta * theta);
 }
 
 double tsr_gamma_distance2(const tsr_gamma_point *a, const tsr_gamma_point *b, double mu_t, double mu_q) {
-  double ra[7], rb[7];
-  memcpy(ra, a->t, 3 * sizeof(double)), memcpy(ra + 3, a->q, 4 * sizeof(double));
-  memcpy(rb, b->t, 3 * sizeof(double)), memcpy(rb + 3, b->q, 4 * sizeof(double));
+  double ra[REC] = {0}, rb[REC] = {0};
+  memcpy(ra, a->t, 3 * sizeof(double)), memcpy(ra + Q, a->q, 4 * sizeof(double));
+  memcpy(rb, b->t, 3 * sizeof(double)), memcpy(rb + Q, b->q, 4 * sizeof(double));
   return record_distance2(ra, rb, mu_t, mu_q);
 }
 
@@ -142,7 +170,7 @@ static inline uint64_t cell_coord(double v, double lo, double cell) {
 }
 
 static int lex_compare(const double *a, const double *b) {
-  for (int k = 0; k < 7; ++k)
+  for (int k = 0; k < REC; ++k)
     if (a[k] != b[k]) return a[k] < b[k] ? -1 : 1;
   return 0;
 }
@@ -251,6 +279,12 @@ static inline void row_range(const grid *g, int64_t cx, int64_t cy, int64_t cz, 
   *a = g->starts[c], *b = g->starts[e];
 }
 
+/* n records aligned to 64 bytes (free with free()); NULL on overflow or exhaustion. */
+static double *records_alloc(size_t n) {
+  if (n > SIZE_MAX / (REC * sizeof(double))) return NULL;
+  return aligned_alloc(64, n * REC * sizeof(double)); /* a multiple of 64 bytes */
+}
+
 /* ---- the C reference of the kernel ------------------------------------------------------ */
 /* Shifts the iterate x (a record) until its step is below the convergence distance or the cap
  * is reached; returns the number of steps (negative when capped). kernels/meanshift.cl's
@@ -270,11 +304,10 @@ static int shift_point(const grid *g, const double *pts, const params *p, double
           double d0 = r[0] - x[0], d1 = r[1] - x[1], d2 = r[2] - x[2];
           double dist2 = p->mu_t * (d0 * d0 + d1 * d1 + d2 * d2);
           if (dist2 > p->h2) continue;
-          double s, theta = rotation_angle(x + 3, r + 3, &s);
-          dist2 += p->mu_q * (theta * theta);
-          if (dist2 > p->h2) continue;
+          double s;
+          if (!in_ball(x + Q, r + Q, dist2, p->mu_q, p->h2, &s)) continue;
           st[0] += r[0], st[1] += r[1], st[2] += r[2];
-          sq[0] += s * r[3], sq[1] += s * r[4], sq[2] += s * r[5], sq[3] += s * r[6];
+          sq[0] += s * r[4], sq[1] += s * r[5], sq[2] += s * r[6], sq[3] += s * r[7];
           ++count;
         }
       }
@@ -284,11 +317,11 @@ static int shift_point(const grid *g, const double *pts, const params *p, double
     y[0] = st[0] * inv, y[1] = st[1] * inv, y[2] = st[2] * inv;
     double nq = sqrt(sq[0] * sq[0] + sq[1] * sq[1] + sq[2] * sq[2] + sq[3] * sq[3]);
     if (nq > 1e-300) {
-      for (int k = 0; k < 4; ++k) y[3 + k] = sq[k] / nq;
+      for (int k = 0; k < 4; ++k) y[Q + k] = sq[k] / nq;
     } else {
-      for (int k = 0; k < 4; ++k) y[3 + k] = x[3 + k];
+      for (int k = 0; k < 4; ++k) y[Q + k] = x[Q + k];
     }
-    y[7] = 0.0;
+    y[3] = 0.0;
     double step2 = record_distance2(x, y, p->mu_t, p->mu_q);
     memcpy(x, y, sizeof y);
     if (step2 < p->conv2) return it;
@@ -368,7 +401,7 @@ static uint32_t find_root(uint32_t *parent, uint32_t i) {
 }
 
 typedef struct {
-  double pos[7];
+  double pos[REC];
   uint32_t support, first; /* first: the component's index in first-appearance order */
 } mode_rec;
 
@@ -452,23 +485,24 @@ static tsr_status merge_modes(const double *conv, size_t n, const params *p, int
     uint32_t c = comp[u];
     const double *x = uniq + REC * u;
     double w = (double)mult[u], *a = acc + 8 * (size_t)c;
-    if (modes[c].support == 0) memcpy(ref_q + 4 * (size_t)c, x + 3, 4 * sizeof(double)), modes[c].first = c;
+    if (modes[c].support == 0) memcpy(ref_q + 4 * (size_t)c, x + Q, 4 * sizeof(double)), modes[c].first = c;
     double s;
-    rotation_angle(ref_q + 4 * (size_t)c, x + 3, &s);
+    rotation_angle(ref_q + 4 * (size_t)c, x + Q, &s);
     for (int d = 0; d < 3; ++d) a[d] += w * x[d];
-    for (int k = 0; k < 4; ++k) a[3 + k] += s * w * x[3 + k];
+    for (int k = 0; k < 4; ++k) a[3 + k] += s * w * x[Q + k];
     a[7] += w;
     modes[c].support += mult[u];
   }
   for (size_t u = 0; u < nu; ++u) /* a component of one distinct position: that position, exactly */
-    if (modes[comp[u]].support == mult[u]) memcpy(modes[comp[u]].pos, uniq + REC * u, 7 * sizeof(double)), acc[8 * comp[u] + 7] = -1;
+    if (modes[comp[u]].support == mult[u]) memcpy(modes[comp[u]].pos, uniq + REC * u, REC * sizeof(double)), acc[8 * comp[u] + 7] = -1;
   for (size_t c = 0; c < nm; ++c) {
     double *a = acc + 8 * c;
     if (a[7] < 0) continue;
     for (int d = 0; d < 3; ++d) modes[c].pos[d] = a[d] / a[7];
     double nq = sqrt(a[3] * a[3] + a[4] * a[4] + a[5] * a[5] + a[6] * a[6]);
-    for (int k = 0; k < 4; ++k) modes[c].pos[3 + k] = nq > 1e-300 ? a[3 + k] / nq : ref_q[4 * c + k];
-    canonical_sign(modes[c].pos + 3);
+    for (int k = 0; k < 4; ++k) modes[c].pos[Q + k] = nq > 1e-300 ? a[3 + k] / nq : ref_q[4 * c + k];
+    modes[c].pos[3] = 0.0;
+    canonical_sign(modes[c].pos + Q);
   }
   free(acc), free(ref_q);
   qsort(modes, nm, sizeof *modes, compare_modes);
@@ -485,7 +519,7 @@ static tsr_status merge_modes(const double *conv, size_t n, const params *p, int
   if (!out->modes || !out->support) goto oom;
   for (size_t m = 0; m < nm; ++m) {
     memcpy(out->modes[m].t, modes[m].pos, 3 * sizeof(double));
-    memcpy(out->modes[m].q, modes[m].pos + 3, 4 * sizeof(double));
+    memcpy(out->modes[m].q, modes[m].pos + Q, 4 * sizeof(double));
     out->support[m] = modes[m].support;
   }
   goto done;
@@ -525,7 +559,7 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
   int threads = tsr_device_threads(device);
   if (threads < 1) threads = tsr_threads(0);
   double *rec = tsr_alloc_array(REC * (n ? n : 1), sizeof(double));
-  double *pts = tsr_alloc_array(REC * (n ? n : 1), sizeof(double));
+  double *pts = records_alloc(n ? n : 1); /* 64-byte aligned: the kernel reads it as double4 in place on CPU devices */
   double *conv = tsr_alloc_array(REC * (n ? n : 1), sizeof(double));
   uint32_t *order = tsr_alloc_array(n ? n : 1, sizeof *order);
   uint32_t *label_sorted = tsr_alloc_array(n ? n : 1, sizeof *label_sorted);
@@ -541,9 +575,9 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
     memcpy(r, points[i].t, 3 * sizeof(double));
     double nq = sqrt(points[i].q[0] * points[i].q[0] + points[i].q[1] * points[i].q[1] + points[i].q[2] * points[i].q[2] +
                      points[i].q[3] * points[i].q[3]);
-    for (int k = 0; k < 4; ++k) r[3 + k] = points[i].q[k] / nq;
-    canonical_sign(r + 3);
-    r[7] = 0.0;
+    for (int k = 0; k < 4; ++k) r[Q + k] = points[i].q[k] / nq;
+    canonical_sign(r + Q);
+    r[3] = 0.0;
   }
   st = grid_build(rec, n, p.radius_t, threads, &g, pts, order, err);
   if (st) goto done;
@@ -563,7 +597,7 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
     }
   }
   for (size_t k = 0; k < n; ++k) {
-    canonical_sign(conv + REC * k + 3);
+    canonical_sign(conv + REC * k + Q);
     int s = steps[k] < 0 ? -steps[k] : steps[k];
     if (s > out->iterations) out->iterations = s;
     out->capped += steps[k] < 0;
@@ -581,7 +615,7 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
     uint32_t i = order[k];
     out->label[i] = label_sorted[k];
     memcpy(out->converged[i].t, conv + REC * k, 3 * sizeof(double));
-    memcpy(out->converged[i].q, conv + REC * k + 3, 4 * sizeof(double));
+    memcpy(out->converged[i].q, conv + REC * k + Q, 4 * sizeof(double));
   }
 done:
   if (st) tsr_meanshift_result_free(out);
