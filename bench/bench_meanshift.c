@@ -17,9 +17,9 @@
  * Translations fill a box of side L chosen so that the modes are ~20 h apart on average.
  *
  *   bench_meanshift [--kind modes|gamma] [--sizes 1e4,1e5,...] [--modes M] [--ref-max N]
- *                   [--flann-max N] [--repeat R] [--seed S]
+ *                   [--flann-max N] [--single-max N] [--repeat R] [--seed S]
  * --ref-max: largest size the C reference runs at (above: kernel only); --flann-max: largest
- * size the FLANN variant runs at. Each figure is the best of R runs (default 1). */
+ * size the FLANN variant runs at; --single-max: largest size the 1-thread C reference runs at. Each figure is the best of R runs (default 1). */
 #include <flann/flann.h>
 #include <math.h>
 #include <omp.h>
@@ -224,7 +224,7 @@ static double run(tsr_device *d, const tsr_gamma_point *p, size_t n, const tsr_m
 
 int main(int argc, char **argv) {
   const char *kind = "modes", *sizes = "1e4,1e5,1e6,1e7";
-  size_t n_modes = 300, ref_max = (size_t)-1, flann_max = 1000000;
+  size_t n_modes = 300, ref_max = (size_t)-1, flann_max = 1000000, single_max = 1000000;
   int repeat = 1;
   uint64_t seed = 12345;
   for (int i = 1; i < argc; ++i) {
@@ -233,10 +233,11 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "--modes") && i + 1 < argc) n_modes = (size_t)atof(argv[++i]);
     else if (!strcmp(argv[i], "--ref-max") && i + 1 < argc) ref_max = (size_t)atof(argv[++i]);
     else if (!strcmp(argv[i], "--flann-max") && i + 1 < argc) flann_max = (size_t)atof(argv[++i]);
+    else if (!strcmp(argv[i], "--single-max") && i + 1 < argc) single_max = (size_t)atof(argv[++i]);
     else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 0);
     else {
-      fprintf(stderr, "usage: bench_meanshift [--kind modes|gamma] [--sizes 1e4,...] [--modes M] [--ref-max N] [--flann-max N] [--repeat R] [--seed S]\n");
+      fprintf(stderr, "usage: bench_meanshift [--kind modes|gamma] [--sizes 1e4,...] [--modes M] [--ref-max N] [--flann-max N] [--single-max N] [--repeat R] [--seed S]\n");
       return 2;
     }
   }
@@ -287,10 +288,12 @@ int main(int argc, char **argv) {
       size_t len = strlen(agree);
       snprintf(agree + len, sizeof agree - len, "; FLANN positions %zu/%zu within 1e-6 h (largest ball %zu)", close, n, max_ball);
       free(fo);
+    }
+    if (n <= single_max) {
       tsr_device_options o1 = {.kind = TSR_DEVICE_CPU, .threads = 1};
       tsr_device *one;
       if (tsr_device_open(&o1, &one, &e) == TSR_OK) {
-        t_one = run(one, p, n, &o, 1, NULL);
+        t_one = run(one, p, n, &o, repeat, NULL);
         tsr_device_close(one);
       }
     }

@@ -412,6 +412,19 @@ static int compare_modes(const void *a, const void *b) {
   return c ? c : (x->first > y->first) - (x->first < y->first);
 }
 
+/* A hash of a record's coordinates (−0 and +0 hash alike, as lex_compare finds them equal). */
+static uint64_t record_hash(const double *x) {
+  uint64_t h = 0x9e3779b97f4a7c15ull;
+  for (int k = 0; k < REC; ++k) {
+    double v = x[k] + 0.0;
+    uint64_t b;
+    memcpy(&b, &v, sizeof b);
+    h = (h ^ b) * 0xff51afd7ed558ccdull;
+    h ^= h >> 32;
+  }
+  return h;
+}
+
 static int compare_converged(const void *a, const void *b, void *ctx) {
   const double *rec = ctx;
   uint32_t i = *(const uint32_t *)a, j = *(const uint32_t *)b;
@@ -430,16 +443,44 @@ static tsr_status merge_modes(const double *conv, size_t n, const params *p, int
   mode_rec *modes = NULL;
   grid ug = {0};
   if (!idx || !uniq_of) goto oom;
-  for (size_t i = 0; i < n; ++i) idx[i] = (uint32_t)i;
-  qsort_r(idx, n, sizeof *idx, compare_converged, (void *)conv);
-  /* distinct positions in lexicographic order; uniq_of[u] = the point that represents u */
-  mult = tsr_calloc_array(n ? n : 1, sizeof *mult);
-  if (!mult) goto oom;
+  /* distinct positions by hashing (runs of equal neighbours first: points of one cluster are
+   * adjacent in sorted order and mostly stop at the same bits); idx[u] = the first point of the
+   * provisional distinct position u, label_sorted[k] = u */
+  size_t cap = 16;
+  while (cap < 2 * n) cap <<= 1;
+  uint32_t *table = tsr_alloc_array(cap, sizeof *table);
+  if (!table) goto oom;
+  memset(table, 0xff, cap * sizeof *table);
   size_t nu = 0;
-  for (size_t i = 0; i < n; ++i) {
-    if (i == 0 || lex_compare(conv + REC * (size_t)idx[i], conv + REC * (size_t)idx[i - 1])) uniq_of[nu++] = idx[i];
-    label_sorted[idx[i]] = (uint32_t)(nu - 1);
-    mult[nu - 1]++;
+  for (size_t k = 0; k < n; ++k) {
+    const double *x = conv + REC * k;
+    if (k > 0 && lex_compare(x, x - REC) == 0) {
+      label_sorted[k] = label_sorted[k - 1];
+      continue;
+    }
+    size_t h = (size_t)record_hash(x) & (cap - 1);
+    while (table[h] != UINT32_MAX && lex_compare(conv + REC * (size_t)idx[table[h]], x) != 0) h = (h + 1) & (cap - 1);
+    if (table[h] == UINT32_MAX) table[h] = (uint32_t)nu, idx[nu++] = (uint32_t)k;
+    label_sorted[k] = table[h];
+  }
+  free(table);
+  /* the distinct positions in lexicographic order: uniq_of[r] = the first point of rank r */
+  {
+    uint32_t *ord = tsr_alloc_array(nu ? nu : 1, sizeof *ord), *rank = tsr_alloc_array(nu ? nu : 1, sizeof *rank);
+    if (!ord || !rank) {
+      free(ord), free(rank);
+      goto oom;
+    }
+    for (size_t u = 0; u < nu; ++u) ord[u] = idx[u];
+    qsort_r(ord, nu, sizeof *ord, compare_converged, (void *)conv); /* distinct positions: no ties */
+    for (size_t r = 0; r < nu; ++r) uniq_of[r] = ord[r], rank[label_sorted[ord[r]]] = (uint32_t)r;
+    mult = tsr_calloc_array(nu ? nu : 1, sizeof *mult);
+    if (!mult) {
+      free(ord), free(rank);
+      goto oom;
+    }
+    for (size_t k = 0; k < n; ++k) label_sorted[k] = rank[label_sorted[k]], mult[label_sorted[k]]++;
+    free(ord), free(rank);
   }
   uniq = tsr_alloc_array(REC * (nu ? nu : 1), sizeof(double));
   usorted = tsr_alloc_array(REC * (nu ? nu : 1), sizeof(double));
@@ -557,6 +598,9 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
                                   : "non-finite coordinate");
   }
   int threads = tsr_device_threads(device);
+  const char *verbose_env = getenv("TESSERA_MEANSHIFT_VERBOSE");
+  int verbose = verbose_env && *verbose_env == '1';
+  double t_start = tsr_now(), t_grid = 0, t_shift = 0, t_merge = 0;
   if (threads < 1) threads = tsr_threads(0);
   double *rec = tsr_alloc_array(REC * (n ? n : 1), sizeof(double));
   double *pts = records_alloc(n ? n : 1); /* 64-byte aligned: the kernel reads it as double4 in place on CPU devices */
@@ -581,6 +625,7 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
   }
   st = grid_build(rec, n, p.radius_t, threads, &g, pts, order, err);
   if (st) goto done;
+  t_grid = tsr_now();
   free(rec), rec = NULL;
 #ifdef TESSERA_HAVE_OPENCL
   if (tsr_device_is_opencl(device)) {
@@ -602,8 +647,10 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
     if (s > out->iterations) out->iterations = s;
     out->capped += steps[k] < 0;
   }
+  t_shift = tsr_now();
   st = merge_modes(conv, n, &p, threads, out, label_sorted, err);
   if (st) goto done;
+  t_merge = tsr_now();
   out->n_points = n;
   out->label = tsr_alloc_array(n ? n : 1, sizeof *out->label);
   out->converged = tsr_alloc_array(n ? n : 1, sizeof *out->converged);
@@ -617,6 +664,10 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
     memcpy(out->converged[i].t, conv + REC * k, 3 * sizeof(double));
     memcpy(out->converged[i].q, conv + REC * k + Q, 4 * sizeof(double));
   }
+  if (verbose)
+    fprintf(stderr, "tessera: mean shift of %zu points (%s): grid %.3f s, shift %.3f s, merge %.3f s, labels %.3f s; %zu cells, %zu modes\n",
+            n, tsr_device_is_opencl(device) ? "kernel" : "C", t_grid - t_start, t_shift - t_grid, t_merge - t_shift,
+            tsr_now() - t_merge, g.n_cells, out->n_modes);
 done:
   if (st) tsr_meanshift_result_free(out);
   grid_free(&g);

@@ -23,7 +23,15 @@
  *
  * Two paths compute the same iterations: the C reference (always built, OpenMP) and the OpenCL
  * kernel kernels/meanshift.cl (one work-item per point). Neighbour candidates of each iterate
- * come from an index over the input points built on the host. */
+ * come from a uniform grid on the translations (cells of side ≥ h / sqrt(mu_t), sorted cell keys
+ * searched by bisection: the 27 cells around the iterate), built once on the host; the kernel
+ * searches the same arrays. Quaternions are given a canonical sign and the points sorted by cell
+ * and coordinates first, so every sum runs in an order fixed by the set of points: the result is
+ * bit for bit the same for any input order, any signs of the input quaternions and any thread
+ * count; kernel and C reference perform the same operations (see docs/tolerances.md).
+ *
+ * Cost: each step of each point scans the candidates of its 27 cells, so a mode of support k
+ * costs about k² candidate tests per step; a cloud of n points on M modes, n² / M. */
 #ifndef TESSERA_MEANSHIFT_H
 #define TESSERA_MEANSHIFT_H
 
