@@ -237,6 +237,12 @@ int main(void) {
     CHECK(tsr_meanshift(many, c.p, c.n, &o, &rn, &e) == TSR_OK, "trial %d: %s", trial, e.message);
     CHECK(tsr_meanshift(one, c.p, c.n, &o, &r1, &e) == TSR_OK, "trial %d (1 thread): %s", trial, e.message);
     compare_results("1 vs 4 threads", &r1, &rn, NULL);
+    if (trial < 3) { /* no device: the C reference, one thread */
+      tsr_meanshift_result r0;
+      CHECK(tsr_meanshift(NULL, c.p, c.n, &o, &r0, &e) == TSR_OK, "trial %d (no device): %s", trial, e.message);
+      compare_results("no device vs 4 threads", &r0, &rn, NULL);
+      tsr_meanshift_result_free(&r0);
+    }
     CHECK(r1.n_modes == n_centres + n_out && r1.capped == 0, "trial %d: %zu modes for %zu centres + %zu outliers (%d capped)", trial,
           r1.n_modes, n_centres, n_out, r1.capped);
     /* each centre: one mode with the centre's support, near the centre; outliers alone */

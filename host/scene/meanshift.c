@@ -216,7 +216,7 @@ static tsr_status grid_build(const double *rec, size_t n, double min_cell, int t
     }
   double extent = 0;
   for (int d = 0; d < 3 && n; ++d) extent = hi[d] - lo[d] > extent ? hi[d] - lo[d] : extent;
-  double cell = min_cell;
+  double cell = min_cell * (1.0 + 1e-9); /* a point at exactly r_t along one axis stays within one cell after rounding */
   if (extent / cell > GRID_AXIS_CELLS - 4.0) cell = extent / (GRID_AXIS_CELLS - 4.0);
   for (int d = 0; d < 3; ++d) g->lo[d] = n ? lo[d] : 0.0;
   g->cell = cell;
