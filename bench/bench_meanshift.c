@@ -17,10 +17,12 @@
  * Translations fill a box of side L chosen so that the modes are ~20 h apart on average.
  *
  *   bench_meanshift [--kind modes|gamma] [--sizes 1e4,1e5,...] [--modes M] [--ref-max N]
- *                   [--flann-max N] [--single-max N] [--repeat R] [--seed S]
+ *                   [--flann-max N] [--single-max N] [--warm] [--repeat R] [--seed S]
  * --ref-max: largest size the C reference runs at (above: kernel only); --flann-max: largest
- * size the FLANN variant runs at; --single-max: largest size the 1-thread C reference runs at. Each figure is the best of R runs (default 1). */
+ * size the FLANN variant runs at; --single-max: largest size the 1-thread C reference runs at;
+ * --warm: one untimed C run per size first, so no timed run pays the heap's first page faults. Each figure is the best of R runs (default 1). */
 #include <flann/flann.h>
+#include <malloc.h>
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
@@ -225,7 +227,7 @@ static double run(tsr_device *d, const tsr_gamma_point *p, size_t n, const tsr_m
 int main(int argc, char **argv) {
   const char *kind = "modes", *sizes = "1e4,1e5,1e6,1e7";
   size_t n_modes = 300, ref_max = (size_t)-1, flann_max = 1000000, single_max = 1000000;
-  int repeat = 1;
+  int repeat = 1, warm = 0;
   uint64_t seed = 12345;
   for (int i = 1; i < argc; ++i) {
     if (!strcmp(argv[i], "--kind") && i + 1 < argc) kind = argv[++i];
@@ -234,10 +236,11 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "--ref-max") && i + 1 < argc) ref_max = (size_t)atof(argv[++i]);
     else if (!strcmp(argv[i], "--flann-max") && i + 1 < argc) flann_max = (size_t)atof(argv[++i]);
     else if (!strcmp(argv[i], "--single-max") && i + 1 < argc) single_max = (size_t)atof(argv[++i]);
+    else if (!strcmp(argv[i], "--warm")) warm = 1;
     else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 0);
     else {
-      fprintf(stderr, "usage: bench_meanshift [--kind modes|gamma] [--sizes 1e4,...] [--modes M] [--ref-max N] [--flann-max N] [--single-max N] [--repeat R] [--seed S]\n");
+      fprintf(stderr, "usage: bench_meanshift [--kind modes|gamma] [--sizes 1e4,...] [--modes M] [--ref-max N] [--flann-max N] [--single-max N] [--warm] [--repeat R] [--seed S]\n");
       return 2;
     }
   }
@@ -245,6 +248,11 @@ int main(int argc, char **argv) {
     fprintf(stderr, "bench_meanshift: --kind must be modes or gamma\n");
     return 2;
   }
+  /* freed memory stays in the heap (as `tessera analyze` does): a run does not pay the page
+   * faults of the arrays the previous run freed, so the order of the runs does not matter
+   * once the heap has grown (the first C run of each size pays them; see --warm) */
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, -1);
   tsr_device *cpu = NULL, *cl = NULL;
   tsr_error e;
   tsr_device_options co = {.kind = TSR_DEVICE_CPU}, go = {.kind = TSR_DEVICE_OPENCL};
@@ -265,6 +273,7 @@ int main(int argc, char **argv) {
     if (!p) return fprintf(stderr, "out of memory for %zu points\n", n), 1;
     tsr_meanshift_result ref = {0}, dev = {0};
     double t_ref = NAN, t_dev = NAN, t_flann = NAN, t_one = NAN;
+    if (warm) run(cpu, p, n, &o, 1, NULL); /* untimed: grows the heap to this size */
     if (n <= ref_max) t_ref = run(cpu, p, n, &o, repeat, &ref);
     if (cl) {
       run(cl, p, n < 1000 ? n : 1000, &o, 1, NULL); /* build the program before timing */

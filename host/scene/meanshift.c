@@ -44,6 +44,9 @@
 enum { REC = 8, Q = 4 };          /* a point record: t[3], 0, q[4] (two aligned 32-byte halves) */
 #define GRID_AXIS_CELLS 2097152.0 /* 2^21 cells per axis in a key */
 #define DEFAULT_BATCH ((size_t)1 << 20)
+/* The light loops (copies, keys) run on one thread below this many points: waking a team costs
+ * more than the loop there, and much more on a loaded machine. */
+#define PARALLEL_MIN ((size_t)1 << 16)
 
 /* ---- the metric ------------------------------------------------------------------------- */
 static inline double rotation_angle(const double *qa, const double *qb, double *sign) {
@@ -227,7 +230,7 @@ static tsr_status grid_build(const double *rec, size_t n, double min_cell, int t
     free(keys), free(tmp), grid_free(g);
     return tsr_error_set(err, TSR_ERR_MEMORY, "tsr_meanshift: out of memory for the grid of %zu points", n);
   }
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threads) schedule(static) if (n >= PARALLEL_MIN)
   for (size_t i = 0; i < n; ++i) {
     const double *r = rec + REC * i;
     uint64_t c0 = cell_coord(r[0], g->lo[0], cell), c1 = cell_coord(r[1], g->lo[1], cell), c2 = cell_coord(r[2], g->lo[2], cell);
@@ -241,12 +244,12 @@ static tsr_status grid_build(const double *rec, size_t n, double min_cell, int t
     if (i == 0 || keys[i].key != keys[i - 1].key) g->starts[n_cells] = (uint32_t)i, g->keys[n_cells++] = keys[i].key;
   g->starts[n_cells] = (uint32_t)n;
   g->n_cells = n_cells;
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 16)
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 16) if (n >= PARALLEL_MIN)
   for (size_t c = 0; c < n_cells; ++c) {
     size_t a = g->starts[c], b = g->starts[c + 1];
     if (b - a > 1) qsort_r(keys + a, b - a, sizeof *keys, compare_records, (void *)rec);
   }
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threads) schedule(static) if (n >= PARALLEL_MIN)
   for (size_t k = 0; k < n; ++k) {
     order[k] = keys[k].index;
     memcpy(sorted + REC * k, rec + REC * (size_t)keys[k].index, REC * sizeof(double));
@@ -613,7 +616,7 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
     st = tsr_error_set(err, TSR_ERR_MEMORY, "tsr_meanshift: out of memory for %zu points", n);
     goto done;
   }
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(threads) schedule(static) if (n >= PARALLEL_MIN)
   for (size_t i = 0; i < n; ++i) {
     double *r = rec + REC * i;
     memcpy(r, points[i].t, 3 * sizeof(double));
@@ -634,7 +637,7 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
   } else
 #endif
   {
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 64)
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 64) if (n >= 256)
     for (size_t k = 0; k < n; ++k) {
       double *x = conv + REC * k;
       memcpy(x, pts + REC * k, REC * sizeof(double));
