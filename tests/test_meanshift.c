@@ -324,6 +324,20 @@ int main(void) {
     CHECK(r.n_modes == 1 && r.support[0] == 40, "merge radius 2 h: %zu modes (expected 1)", r.n_modes);
     if (r.n_modes == 1) CHECK(fabs(r.modes[0].t[0] - 0.75) < 0.01, "merged mode at x = %g", r.modes[0].t[0]);
     tsr_meanshift_result_free(&r);
+    /* single linkage: three tight groups 0.4 apart on a line, h = 0.3 (each group its own mean
+     * shift mode); merge radius 0.45 links them in a chain (the ends are 0.8 apart), 0.35 not */
+    {
+      tsr_gamma_point c3[30];
+      for (int i = 0; i < 30; ++i) c3[i] = (tsr_gamma_point){.t = {0.4 * (i % 3) + 1e-4 * (i / 3), 0, 0}, .q = {0, 0, 0.6, 0.8}};
+      tsr_meanshift_options oc = {.mu_t = 1, .mu_q = 1, .bandwidth = 0.3, .merge_radius = 0.35};
+      CHECK(tsr_meanshift(many, c3, 30, &oc, &r, &e) == TSR_OK && r.n_modes == 3, "chain, merge 0.35: %zu modes (expected 3)", r.n_modes);
+      tsr_meanshift_result_free(&r);
+      oc.merge_radius = 0.45;
+      CHECK(tsr_meanshift(many, c3, 30, &oc, &r, &e) == TSR_OK && r.n_modes == 1 && r.support[0] == 30,
+            "chain, merge 0.45: %zu modes (expected 1, single linkage)", r.n_modes);
+      if (r.n_modes == 1) CHECK(fabs(r.modes[0].t[0] - 0.4 - 4.5e-4) < 1e-9, "chained mode at x = %.17g", r.modes[0].t[0]);
+      tsr_meanshift_result_free(&r);
+    }
     /* empty input */
     CHECK(tsr_meanshift(many, NULL, 0, &o, &r, &e) == TSR_OK && r.n_modes == 0 && r.n_points == 0, "empty input");
     tsr_meanshift_result_free(&r);
