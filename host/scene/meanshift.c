@@ -27,10 +27,14 @@
  *
  * Modes. Points whose iterates met the same ball contents at some step follow the same path
  * from then on and stop at the same bits, so the converged positions collapse to a few distinct
- * values. These are sorted, made unique, and linked by single linkage (dist < merge_radius)
+ * values. These are made unique (hashing), sorted, and linked by single linkage (dist < merge_radius)
  * through a grid with cells of side merge_radius / sqrt(mu_t); a component's mode is the mean of
- * its distinct positions weighted by their multiplicities, summed in sorted order. Modes are
- * sorted by decreasing support, then by position (t, then q, lexicographic). */
+ * its distinct positions weighted by their multiplicities, summed in sorted order (a component
+ * of one distinct position keeps it exactly). Modes are sorted by decreasing support, then by
+ * position (t, then q, lexicographic).
+ *
+ * Membership. A candidate's θ is first bounded, 4x ≤ θ ≤ 4x / sqrt(1 − x²), and asin is only
+ * evaluated when the bounds do not decide (see in_ball): same decision, far fewer asin calls. */
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
