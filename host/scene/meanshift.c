@@ -27,10 +27,10 @@
  *
  * Modes. Points whose iterates met the same ball contents at some step follow the same path
  * from then on and stop at the same bits, so the converged positions collapse to a few distinct
- * values. These are made unique (hashing), sorted, and linked by single linkage (dist < merge_radius)
- * through a grid with cells of side merge_radius / sqrt(mu_t); a component's mode is the mean of
- * its distinct positions weighted by their multiplicities, summed in sorted order (a component
- * of one distinct position keeps it exactly). Modes are sorted by decreasing support, then by
+ * values. These are made unique (hashing), sorted, and linked by single linkage
+ * (dist < merge_radius) through a grid with cells of side merge_radius / sqrt(mu_t); a
+ * component's mode is the mean of its distinct positions weighted by their multiplicities,
+ * summed in sorted order (a component of one distinct position keeps it exactly). Modes are sorted by decreasing support, then by
  * position (t, then q, lexicographic).
  *
  * Membership. A candidate's θ is first bounded, 4x ≤ θ ≤ 4x / sqrt(1 − x²), and asin is only
