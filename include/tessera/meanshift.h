@@ -23,7 +23,15 @@
  *
  * Two paths compute the same iterations: the C reference (always built, OpenMP) and the OpenCL
  * kernel kernels/meanshift.cl (one work-item per point). Neighbour candidates of each iterate
- * come from an index over the input points built on the host. */
+ * come from a uniform grid on the translations (cells of side ≥ h / sqrt(mu_t), sorted cell keys
+ * searched by bisection: the 27 cells around the iterate), built once on the host; the kernel
+ * searches the same arrays. Quaternions are given a canonical sign and the points sorted by cell
+ * and coordinates first, so every sum runs in an order fixed by the set of points: the result is
+ * bit for bit the same for any input order, any signs of the input quaternions and any thread
+ * count; kernel and C reference perform the same operations (see docs/tolerances.md).
+ *
+ * Cost: each step of each point scans the candidates of its 27 cells, so a mode of support k
+ * costs about k² candidate tests per step; a cloud of n points on M modes, n² / M. */
 #ifndef TESSERA_MEANSHIFT_H
 #define TESSERA_MEANSHIFT_H
 
@@ -71,8 +79,29 @@ tsr_status tsr_meanshift(tsr_device *device, const tsr_gamma_point *points, size
 
 void tsr_meanshift_result_free(tsr_meanshift_result *result);
 
-/* dist² of the metric above. */
+/* dist² of the metric above. θ is evaluated as 4 asin(|q_a − s q_b| / 2) with s = ±1 the sign
+ * that makes s q_a · q_b ≥ 0 (the same angle as 2 acos(|q_a · q_b|), without the loss of
+ * precision of acos near 1). */
 double tsr_gamma_distance2(const tsr_gamma_point *a, const tsr_gamma_point *b, double mu_t, double mu_q);
+
+/* The metric and bandwidth from the tolerances (docs/tolerances.md, "Mean shift in Γ"):
+ * translations are measured in units of eps_t = translation_tolerance, rotations in units of
+ * eps_q = rotation_tolerance radians, mu_t = 1 / eps_t², mu_q = 1 / eps_q², h = 1, so that
+ * dist ≤ 1 reads "within both tolerances"; convergence, merge_radius and max_iterations are set
+ * to 0 (their defaults). Both tolerances must be finite and > 0 (TSR_ERR_ARGUMENT otherwise;
+ * *out is then zeroed). */
+tsr_status tsr_meanshift_options_for(double translation_tolerance, double rotation_tolerance,
+                                     tsr_meanshift_options *out, tsr_error *err);
+
+/* The default tolerances of the scene stages from the relative tolerance epsilon (the symmetry
+ * tolerance, relative to the bounding-box diagonal) and the scene's diagonal D:
+ * eps_t = TSR_MEANSHIFT_TOLERANCE_FACTOR · epsilon · D and eps_q = eps_t / D radians (a rotation
+ * by eps_q moves a point at distance D from its axis by eps_t: the two parts of the metric weigh
+ * the same displacement at the scene's scale), then tsr_meanshift_options_for. The factor leaves
+ * room for the error of both tiles' canonical frames in one mapping. */
+#define TSR_MEANSHIFT_TOLERANCE_FACTOR 10.0
+tsr_status tsr_meanshift_options_from_scene(double epsilon, double diagonal, tsr_meanshift_options *out,
+                                            tsr_error *err);
 
 #ifdef __cplusplus
 }
