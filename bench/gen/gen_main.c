@@ -6,6 +6,7 @@
  *   tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]
  *                             [--remesh K] [--bump F] [--scale F]
  *   tessera-gen assembly NAME OUT.ply
+ *   tessera-gen cad OUT.ply [--copies N] [--triangulations T] [--mirrored K] [--seed S] [--obj] [--soup] [--quiet]
  *   tessera-gen list
  *
  * Errors are one line on stderr and a non-zero exit status (2 for bad usage, 1 for failures). */
@@ -40,6 +41,9 @@ static void print_usage(FILE *fp) {
           "  tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]\n"
           "                            [--remesh K] [--bump F] [--scale F]\n"
           "  tessera-gen assembly NAME OUT.ply      (pliers, three_spheres, icosahedral)\n"
+          "  tessera-gen cad OUT.ply [--copies N] [--triangulations T] [--mirrored K] [--seed S] [--obj] [--soup] [--quiet]\n"
+          "      one chiral CAD-like part, N copies (default 10) with T triangulations (default 6), K mirrored\n"
+          "      (default 3). Also writes OUT.truth.bin and OUT.truth.json.\n"
           "  tessera-gen list\n");
 }
 
@@ -254,12 +258,58 @@ static int cmd_assembly(int argc, char **argv) {
   return st ? 1 : 0;
 }
 
+static int cmd_cad(int argc, char **argv) {
+  if (argc < 1 || argv[0][0] == '-') return usage_error("%s", "cad: expected OUT.ply");
+  const char *out = argv[0];
+  tsr_gen_cad_options o = {.copies = 10, .triangulations = 6, .mirrored = 3, .seed = 1};
+  unsigned flags = 0;
+  int quiet = 0;
+  for (int i = 1; i < argc; ++i) {
+    const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+    double d;
+    if (!strcmp(a, "--obj")) flags |= TSR_GEN_WRITE_OBJ;
+    else if (!strcmp(a, "--soup")) o.soup = 1;
+    else if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--copies")) {
+      if (parse_count(v, 1, 100000, &d)) return usage_error("--copies: expected an integer in [1, 100000], got '%s'", v ? v : "");
+      o.copies = (int)d, ++i;
+    } else if (!strcmp(a, "--triangulations")) {
+      if (parse_count(v, 1, 1000, &d)) return usage_error("--triangulations: expected an integer in [1, 1000], got '%s'", v ? v : "");
+      o.triangulations = (int)d, ++i;
+    } else if (!strcmp(a, "--mirrored")) {
+      if (parse_count(v, 0, 100000, &d)) return usage_error("--mirrored: expected a copy count, got '%s'", v ? v : "");
+      o.mirrored = (int)d, ++i;
+    } else if (!strcmp(a, "--seed")) {
+      if (parse_seed(v, &o.seed)) return usage_error("--seed: expected an unsigned 64-bit integer, got '%s'", v ? v : "");
+      ++i;
+    } else
+      return usage_error("cad: unknown option '%s'", a);
+  }
+  if (o.mirrored > o.copies) return usage_error("--mirrored: %d copies mirrored out of %d", o.mirrored, o.copies);
+  tsr_gen_scene s;
+  int rc = tsr_gen_cad_scene_build(&o, &s);
+  if (rc) {
+    fprintf(stderr, "tessera-gen: cad: %s\n", tsr_gen_strerror(rc));
+    return 1;
+  }
+  tsr_error err;
+  tsr_error_clear(&err);
+  tsr_status st = tsr_gen_scene_write(&s, out, flags, &err);
+  if (st) fprintf(stderr, "tessera-gen: %s\n", err.message);
+  else if (!quiet)
+    printf("%s: %zu triangles, %zu copies (%zu mirrored) of one part with %zu triangulations\n", out, s.n_triangles,
+           s.n_copies, s.n_mirrored, s.n_meshes);
+  tsr_gen_scene_free(&s);
+  return st ? 1 : 0;
+}
+
 int main(int argc, char **argv) {
   if (argc < 2) return usage_error("%s", "missing command: scene, shape, assembly, list or help");
   const char *cmd = argv[1];
   if (!strcmp(cmd, "scene")) return cmd_scene(argc - 2, argv + 2);
   if (!strcmp(cmd, "shape")) return cmd_shape(argc - 2, argv + 2);
   if (!strcmp(cmd, "assembly")) return cmd_assembly(argc - 2, argv + 2);
+  if (!strcmp(cmd, "cad")) return cmd_cad(argc - 2, argv + 2);
   if (!strcmp(cmd, "list")) return argc == 2 ? cmd_list() : usage_error("%s", "list: takes no arguments");
   if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
     print_usage(stdout);

@@ -438,6 +438,19 @@ enum {
 tsr_status tsr_gen_scene_write(const tsr_gen_scene *s, const char *ply_path, unsigned flags,
                                tsr_error *err);
 
+/* ---- one CAD-like part with several triangulations (cad_part.c) ---------------------------- */
+typedef struct tsr_gen_cad_options {
+  int copies;          /* N copies of the part, 1..100000 */
+  int triangulations;  /* T distinct triangulations of its surface, 1..1000; copy c uses c mod T */
+  int mirrored;        /* K of the N copies (spread evenly) are mirror images, 0..N */
+  uint64_t seed;
+  int soup;            /* as tsr_gen_scene_options.soup */
+} tsr_gen_cad_options;
+/* Builds the scene (one shape "cad_part", group C1, chiral; meshes[i] its triangulation i, i > 0
+ * "remeshed"; n_distinct_meshes = min(T, N)) for tsr_gen_scene_write. TSR_GEN_EARG for options
+ * out of range. Free with tsr_gen_scene_free. Deterministic for given options. */
+int tsr_gen_cad_scene_build(const tsr_gen_cad_options *options, tsr_gen_scene *out);
+
 /* Writes one mesh as binary PLY (float64) atomically through tsr_write_ply. */
 tsr_status tsr_gen_mesh_write_ply(const tsr_gen_mesh *m, const char *path, const char *comment,
                                   tsr_error *err);

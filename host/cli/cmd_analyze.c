@@ -4,7 +4,10 @@
  *   OUTDIR/report.json   docs/schema/report.schema.json
  *   OUTDIR/scene.x3d     instanced (DEF/USE), OUTDIR/flat.x3d   the flat reference
  *   OUTDIR/scene.glb     instanced (shared meshes), OUTDIR/flat.glb
- * Every file is written to a temporary name and renamed only when all of them are complete. */
+ * Every file is written to a temporary name and renamed only when all of them are complete.
+ * --match mesh (default) stores one mesh per distinct triangulation and checks that the files
+ * reproduce every input triangle; --match surface stores one mesh per verified class (thesis
+ * §5.1) and checks the surface distance of every instance to its tile (tessera/surface_check.h). */
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -18,17 +21,23 @@
 #include "json_out.h"
 #include "tessera/export.h"
 #include "tessera/instancing.h"
+#include "tessera/surface_check.h"
 #include "util.h"
 
 static void usage(FILE *fp) {
   fprintf(fp,
-          "usage: tessera analyze IN -o OUTDIR [--tolerance T] [--class-tolerance T] [--order 2P] [--digits D] [options]\n"
+          "usage: tessera analyze IN -o OUTDIR [--tolerance T] [--class-tolerance T] [--order 2P] [--digits D]\n"
+          "                       [--match mesh|surface] [options]\n"
           "  The whole pipeline: tiles, moments, congruence classes, symmetry groups, isometries, and the scene\n"
           "  written back instanced (X3D DEF/USE, glTF 2.0 binary) with flat references, plus report.json.\n"
           "  --tolerance T        geometric tolerance, relative to each tile's bounding-box diagonal (default 1e-6)\n"
           "  --class-tolerance T  descriptor tolerance (default 10 x tolerance)\n"
           "  --order 2P           moment order for descriptors, axes and labels, even, 2..10 (default 8)\n"
           "  --digits D           significant digits of the X3D numbers (default 9)\n"
+          "  --match mesh|surface what an instance shares with its stored mesh: the same triangles (mesh, the\n"
+          "                       default: lossless, one stored mesh per distinct triangulation) or the same\n"
+          "                       surface (one stored mesh per congruence class; every instance within\n"
+          "                       tolerance x the input's diagonal of its tile, two-sided surface distance d_A)\n"
           "%s",
           cli_common_help);
 }
@@ -70,6 +79,7 @@ typedef struct {
   size_t x3d[2], glb[2]; /* instanced, flat */
   double dev_x3d[2], dev_glb[2], dev_exact;
   size_t rebuilt_x3d, rebuilt_glb;
+  tsr_surface_distance surf[3]; /* --match surface: exact, x3d, glb */
 } figures;
 
 static tsr_status write_report(const char *path, const cli_options *o, const tsr_soup *soup, const tsr_tiles *tiles,
@@ -94,6 +104,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_knumber(&j, "weld_tolerance", tiles->weld_tolerance);
   tsr_json_kint(&j, "order", 2 * m->P);
   tsr_json_kint(&j, "x3d_digits", digits);
+  tsr_json_kstring(&j, "match", in->match == TSR_MATCH_SURFACE ? "surface" : "mesh");
   tsr_json_kstring(&j, "device", tsr_device_description(dev));
   tsr_json_object_end(&j);
   /* the figures */
@@ -125,21 +136,40 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_knumber(&j, "ratio", f->glb[0] ? (double)f->glb[1] / (double)f->glb[0] : 0);
   tsr_json_object_end(&j);
   tsr_json_object_end(&j);
-  /* lossless */
+  /* the check: lossless (mesh) or surface */
   double tol = in->tolerance * tiles->diagonal;
   double worst = fmax(fmax(f->dev_x3d[0], f->dev_glb[0]), f->dev_exact);
-  tsr_json_key(&j, "lossless");
-  tsr_json_object(&j);
-  tsr_json_knumber(&j, "tolerance", tol);
-  tsr_json_knumber(&j, "max_deviation_exact", f->dev_exact);
-  tsr_json_knumber(&j, "max_deviation_x3d", f->dev_x3d[0]);
-  tsr_json_knumber(&j, "max_deviation_glb", f->dev_glb[0]);
-  tsr_json_knumber(&j, "max_deviation_flat_x3d", f->dev_x3d[1]);
-  tsr_json_knumber(&j, "max_deviation_flat_glb", f->dev_glb[1]);
-  tsr_json_kint(&j, "triangles_reconstructed_x3d", (int64_t)f->rebuilt_x3d);
-  tsr_json_kint(&j, "triangles_reconstructed_glb", (int64_t)f->rebuilt_glb);
-  tsr_json_kbool(&j, "ok", worst <= tol && f->rebuilt_x3d == soup->n_triangles && f->rebuilt_glb == soup->n_triangles);
-  tsr_json_object_end(&j);
+  tsr_json_kstring(&j, "check", in->match == TSR_MATCH_SURFACE ? "surface" : "lossless");
+  if (in->match == TSR_MATCH_SURFACE) {
+    double worst_s = fmax(fmax(f->surf[0].max_distance, f->surf[1].max_distance), f->surf[2].max_distance);
+    tsr_json_key(&j, "surface");
+    tsr_json_object(&j);
+    tsr_json_knumber(&j, "tolerance", tol);
+    tsr_json_knumber(&j, "max_distance_exact", f->surf[0].max_distance);
+    tsr_json_knumber(&j, "max_distance_x3d", f->surf[1].max_distance);
+    tsr_json_knumber(&j, "max_distance_glb", f->surf[2].max_distance);
+    tsr_json_kint(&j, "worst_tile_x3d", (int64_t)f->surf[1].worst_tile);
+    tsr_json_kint(&j, "worst_tile_glb", (int64_t)f->surf[2].worst_tile);
+    tsr_json_knumber(&j, "max_deviation_flat_x3d", f->dev_x3d[1]);
+    tsr_json_knumber(&j, "max_deviation_flat_glb", f->dev_glb[1]);
+    tsr_json_kint(&j, "tiles_checked", (int64_t)f->surf[0].tiles);
+    tsr_json_kint(&j, "instances_checked", (int64_t)f->surf[0].instances);
+    tsr_json_kbool(&j, "ok", worst_s <= tol && f->dev_x3d[1] <= tol && f->dev_glb[1] <= tol && f->surf[0].tiles == in->n_tiles);
+    tsr_json_object_end(&j);
+  } else {
+    tsr_json_key(&j, "lossless");
+    tsr_json_object(&j);
+    tsr_json_knumber(&j, "tolerance", tol);
+    tsr_json_knumber(&j, "max_deviation_exact", f->dev_exact);
+    tsr_json_knumber(&j, "max_deviation_x3d", f->dev_x3d[0]);
+    tsr_json_knumber(&j, "max_deviation_glb", f->dev_glb[0]);
+    tsr_json_knumber(&j, "max_deviation_flat_x3d", f->dev_x3d[1]);
+    tsr_json_knumber(&j, "max_deviation_flat_glb", f->dev_glb[1]);
+    tsr_json_kint(&j, "triangles_reconstructed_x3d", (int64_t)f->rebuilt_x3d);
+    tsr_json_kint(&j, "triangles_reconstructed_glb", (int64_t)f->rebuilt_glb);
+    tsr_json_kbool(&j, "ok", worst <= tol && f->rebuilt_x3d == soup->n_triangles && f->rebuilt_glb == soup->n_triangles);
+    tsr_json_object_end(&j);
+  }
   tsr_json_key(&j, "timing_s");
   tsr_json_object(&j);
   tsr_json_knumber(&j, "load", f->load);
@@ -150,7 +180,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_knumber(&j, "isometries", in->time_isometries_s);
   tsr_json_knumber(&j, "variants", in->time_variants_s);
   tsr_json_knumber(&j, "export", f->export_s);
-  tsr_json_knumber(&j, "lossless_check", f->check);
+  tsr_json_knumber(&j, in->match == TSR_MATCH_SURFACE ? "surface_check" : "lossless_check", f->check);
   tsr_json_knumber(&j, "total", tsr_now() - f->total);
   tsr_json_object_end(&j);
   tsr_json_kint(&j, "peak_memory_bytes", (int64_t)tsr_peak_rss());
@@ -238,6 +268,11 @@ int cmd_analyze(int argc, char **argv) {
       long v = strtol(argv[++i], &end, 10);
       if (*end || v < 3 || v > 17) return cli_error("--digits expects 3..17"), CLI_USAGE;
       digits = (int)v;
+    } else if (!strcmp(a, "--match") && i + 1 < argc) {
+      const char *v = argv[++i];
+      if (!strcmp(v, "mesh")) io.match = TSR_MATCH_MESH;
+      else if (!strcmp(v, "surface")) io.match = TSR_MATCH_SURFACE;
+      else return cli_error("--match expects mesh or surface, got '%s'", v), CLI_USAGE;
     } else if (cli_positional("analyze", a, &o, usage)) {
       return CLI_USAGE;
     }
@@ -317,7 +352,8 @@ int cmd_analyze(int argc, char **argv) {
     f.export_s = tsr_now() - t;
   }
   if (!rc) {
-    stage(&pg, "lossless check");
+    int surface = in.match == TSR_MATCH_SURFACE;
+    stage(&pg, surface ? "surface check" : "lossless check");
     double t = tsr_now();
     tsr_encoding x3d, glb;
     tsr_x3d_encoding(&digits, &x3d);
@@ -328,14 +364,30 @@ int cmd_analyze(int argc, char **argv) {
     tsr_instancing_deviations(&soup, &tiles, &in, encs, 2, devs, &f.rebuilt_x3d);
     f.rebuilt_glb = f.rebuilt_x3d; /* one correspondence serves both files */
     f.dev_x3d[0] = devs[0], f.dev_x3d[1] = devs[1], f.dev_glb[0] = devs[2], f.dev_glb[1] = devs[3];
+    /* surface instancing: the flat files are still checked triangle by triangle (above); the
+     * instanced ones by the two-sided surface distance of every instance to its tile */
+    const tsr_encoding *surf_encs[3] = {NULL, &x3d, &glb};
+    if (surface && tsr_instancing_surface_distances(&soup, &tiles, &in, surf_encs, 3, dev, f.surf, &e)) rc = cli_fail(&e);
     f.check = tsr_now() - t;
     char rpath[8300];
     snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);
-    if (write_report(rpath, &o, &soup, &tiles, &m, &in, dev, &f, digits, &e)) rc = cli_fail(&e);
+    if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, dev, &f, digits, &e)) rc = cli_fail(&e);
     /* the output is lossless by construction; a failed check is a bug, and then nothing is
      * written rather than a scene that silently differs from the input */
     double tol = in.tolerance * tiles.diagonal, worst = fmax(fmax(f.dev_x3d[0], f.dev_glb[0]), f.dev_exact);
-    if (!rc && !(worst <= tol && f.rebuilt_x3d == soup.n_triangles && f.rebuilt_glb == soup.n_triangles)) {
+    if (surface) {
+      /* bounded like the lossless check: ε x the input's diagonal, on the numbers as written */
+      int bad = f.surf[1].max_distance > f.surf[2].max_distance ? 1 : 2;
+      if (f.surf[0].max_distance > f.surf[bad].max_distance) bad = 0;
+      double worst_s = f.surf[bad].max_distance, worst_flat = fmax(f.dev_x3d[1], f.dev_glb[1]);
+      if (!rc && !(worst_s <= tol && worst_flat <= tol)) {
+        cli_error("%s: surface check failed (max d_A %.3g at tile %zu in %s, flat deviation %.3g; tolerance %.3g); "
+                  "no output written",
+                  o.input, worst_s, f.surf[bad].worst_tile, bad == 0 ? "double precision" : bad == 1 ? "scene.x3d" : "scene.glb",
+                  worst_flat, tol);
+        rc = CLI_FAIL;
+      }
+    } else if (!rc && !(worst <= tol && f.rebuilt_x3d == soup.n_triangles && f.rebuilt_glb == soup.n_triangles)) {
       cli_error("%s: lossless check failed (max deviation %.3g > tolerance %.3g, or %zu/%zu of %zu triangles rebuilt); "
                 "no output written",
                 o.input, worst, tol, f.rebuilt_x3d, f.rebuilt_glb, soup.n_triangles);
@@ -358,11 +410,14 @@ int cmd_analyze(int argc, char **argv) {
   }
   if (!rc && !o.quiet) {
     double tc = in.stored_triangles ? (double)in.input_triangles / (double)in.stored_triangles : 0;
+    int surface = in.match == TSR_MATCH_SURFACE;
     printf("%s: %zu triangles, %zu tiles, %zu classes, %zu stored meshes (%zu instances, %zu mirrored), "
-           "triangles %.2f:1, X3D %.2f:1, GLB %.2f:1, max deviation %.3g, %.2f s -> %s/\n",
+           "triangles %.2f:1, X3D %.2f:1, GLB %.2f:1, max %s %.3g, %.2f s -> %s/\n",
            o.input, soup.n_triangles, tiles.n_tiles, in.n_classes, in.n_meshes, in.n_tiles - in.n_meshes, in.n_mirrored, tc,
            f.x3d[0] ? (double)f.x3d[1] / (double)f.x3d[0] : 0, f.glb[0] ? (double)f.glb[1] / (double)f.glb[0] : 0,
-           fmax(f.dev_x3d[0], f.dev_glb[0]), tsr_now() - f.total, outdir);
+           surface ? "surface distance" : "deviation",
+           surface ? fmax(f.surf[1].max_distance, f.surf[2].max_distance) : fmax(f.dev_x3d[0], f.dev_glb[0]), tsr_now() - f.total,
+           outdir);
   }
   tsr_instancing_free(&in);
   tsr_moments_free(&m);

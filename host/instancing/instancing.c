@@ -423,6 +423,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
   size_t nt = tiles->n_tiles;
   out->tolerance = eps;
   out->floor = o.floor;
+  out->match = o.match;
   out->n_tiles = nt;
   out->input_triangles = soup->n_triangles;
   double t0 = tsr_now();
@@ -587,6 +588,13 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
           memcpy(mesh_M, r->M, sizeof mesh_M);
           dev = r->value;
           ti->distance = r->value;
+        } else if (o.match == TSR_MATCH_SURFACE) { /* the surface is what is stored: an instance of
+                                                      the representative's mesh by the verified map */
+          ti->distance = r->value;
+          out->n_remeshed_copies++;
+          found = 0;
+          memcpy(mesh_M, r->M, sizeof mesh_M);
+          dev = r->value;
         } else {
           ti->distance = r->value;
           out->n_remeshed_copies++;
@@ -694,7 +702,8 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
     tsr_instancing_free(out);
     return st;
   }
-  out->max_deviation = tsr_instancing_deviation(soup, tiles, out, 0, NULL, NULL);
+  /* surface matching: re-meshed instances have no corner correspondence to measure */
+  out->max_deviation = o.match == TSR_MATCH_SURFACE ? 0 : tsr_instancing_deviation(soup, tiles, out, 0, NULL, NULL);
   return TSR_OK;
 }
 

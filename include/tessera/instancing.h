@@ -13,6 +13,8 @@
  *    (a re-meshed copy), stored as a mesh *variant* of the class (or an instance of an earlier
  *    variant); a member no map verifies for starts a class of its own (a descriptor false
  *    positive, thesis Table 4.10).
+ *    With TSR_MATCH_SURFACE a re-meshed copy is instead an instance of the representative's
+ *    mesh by its verified map: one stored mesh per verified class (thesis §5.1).
  * 4. Stored meshes are kept in the frame of their representative tile, centred on its centroid.
  *
  * The result is deterministic: classes, variants and representatives follow tile order whatever
@@ -35,12 +37,22 @@
 extern "C" {
 #endif
 
+/* What a stored mesh must share with the tiles that are its instances. */
+typedef enum tsr_match_mode {
+  TSR_MATCH_MESH = 0,    /* the same mesh (vertices and triangles): lossless, the default; a class
+                            with re-meshed members stores one mesh per distinct triangulation */
+  TSR_MATCH_SURFACE = 1  /* the same surface (thesis §4.5, §5.1): every verified class stores one
+                            mesh, its representative's, and every member is an instance of it by
+                            the verified isometry; checked by tsr_instancing_surface_distances */
+} tsr_match_mode;
+
 typedef struct tsr_instancing_options {
   double tolerance;        /* ε, relative to each tile's bounding-box diagonal; 0 = 1e-6 */
   double class_tolerance;  /* descriptor τ; 0 = 10 ε */
   double floor;            /* absolute tolerance floor (the input's precision, e.g. 4 x tsr_soup_quantum);
                               each tile's tolerance is max(ε x its diagonal, floor) */
   int threads;             /* 0 = the device's */
+  tsr_match_mode match;    /* 0 = TSR_MATCH_MESH */
 } tsr_instancing_options;
 
 typedef struct tsr_tile_instance {
@@ -50,7 +62,9 @@ typedef struct tsr_tile_instance {
   double t[3];             /* the tile's centroid */
   double class_M[9];       /* maps the class representative (centred) onto the tile (centred) */
   int proper;              /* det M > 0; 0 for a mirrored copy */
-  double deviation;        /* largest vertex deviation of the mesh match (absolute) */
+  double deviation;        /* largest vertex deviation of the mesh match (absolute); with
+                              TSR_MATCH_SURFACE, for a tile whose mesh is not its stored mesh's
+                              (no vertex correspondence exists), the d_A of M instead */
   double distance;         /* d_A of class_M on the surfaces when the meshes differ, else = deviation */
 } tsr_tile_instance;
 
@@ -74,7 +88,10 @@ typedef struct tsr_instancing {
   size_t n_mirror_copies;     /* tiles that are mirror images of their class representative: no
                                  proper map exists (proper maps are preferred whenever one does) */
   size_t n_remeshed_copies, n_descriptor_splits;
-  double max_deviation;       /* over all tiles, recomputed from the soup (see tsr_instancing_deviation) */
+  double max_deviation;       /* over all tiles, recomputed from the soup (see tsr_instancing_deviation);
+                                 TSR_MATCH_SURFACE: 0, not computed (a re-meshed instance has no corner
+                                 correspondence; see tsr_instancing_surface_distances) */
+  tsr_match_mode match;       /* the mode the instancing was computed with */
   double tolerance;           /* ε used */
   double floor;               /* absolute tolerance floor used */
   tsr_classes descriptor;     /* the descriptor classes before verification */
