@@ -3,15 +3,26 @@
 """Independent check of a `tessera analyze` output directory (used by tests/test_analyze.sh).
 
 It re-reads the written files rather than trusting report.json:
-  * report.json: valid against docs/schema/report.schema.json; lossless.ok, deviations within the tolerance, every triangle rebuilt;
+  * report.json: valid against docs/schema/report.schema.json; lossless.ok, deviations within the tolerance, every triangle rebuilt
+    (check = lossless), or surface.ok and distances within the tolerance (check = surface, `analyze --match surface`);
   * scene.x3d / flat.x3d: well-formed XML; one DEF per stored mesh, one USE per other tile,
     mirrored Transforms (negative determinant) counted; both files expanded into world
     triangles and matched one to one against the input OBJ within the tolerance;
   * scene.glb / flat.glb: GLB container, one glTF mesh per stored mesh, one node per tile,
     negative-determinant node matrices counted, expanded and matched against the input with
     the glTF winding rule (a node with a negative determinant flips the winding);
+  * check = surface (every class one stored mesh, re-meshed copies instances of it): instead of
+    the one-to-one match of scene.x3d / scene.glb, an own surface distance (closest points on
+    triangles, a uniform grid; nothing of tessera's): every vertex of every expanded instance
+    lies within the distance the report claims of the input's surface and every input vertex
+    within it of the expanded instances' surface (two-sided, d_A of eq. 4.8), triangle centroids
+    both ways within the tolerance, every instance triangle facing like an input triangle
+    under it, each instance's area and centroid those of its tile, the total area the input's;
+    the flat files are still matched one to one;
   * with a generator truth file: stored meshes and stored triangles equal the optimum of
-    tile-level instancing (one per distinct mesh used by some copy).
+    tile-level instancing (one per distinct mesh used by some copy), or with check = surface
+    one stored mesh per congruence class of the truth (a base shape with its re-meshed and
+    mirrored copies; each near miss its own).
 usage: check_analyze.py OUTDIR INPUT.obj [TRUTH.json]      exit 1 on the first failure
 """
 import json
@@ -182,6 +193,7 @@ def x3d_triangles(path):
     if scene is None:
         fail(path + ": no Scene element")
     defs, tris, counts = {}, [], {"DEF": 0, "USE": 0, "plain": 0, "mirrored": 0, "stored_triangles": 0}
+    groups = []  # the world triangles of each Shape, in file order (one per tile)
 
     def shape_tris(shape):
         its = shape.find("IndexedTriangleSet")
@@ -222,13 +234,16 @@ def x3d_triangles(path):
                         counts["plain"] += 1
                     counts["stored_triangles"] += len(local)
                 flip = det3(M) < 0  # the winding rule of glTF, which viewers also apply to X3D
+                groups.append([])
                 for tri in local:
                     w = [apply(M, t, p) for p in tri]
                     tris.append((w[0], w[2], w[1]) if flip else tuple(w))
+                    groups[-1].append(tris[-1])
             else:
                 walk(ch, M, t)
 
     walk(scene, [[1, 0, 0], [0, 1, 0], [0, 0, 1]], (0.0, 0.0, 0.0))
+    counts["groups"] = groups
     return tris, counts
 
 
@@ -269,7 +284,7 @@ def glb_triangles(path):
             tl += [(P[idx[i]], P[idx[i + 1]], P[idx[i + 2]]) for i in range(0, len(idx), 3)]
         mesh_tris.append(tl)
         stored += len(tl)
-    tris, mirrored, nodes_with_mesh = [], 0, 0
+    tris, mirrored, nodes_with_mesh, groups = [], 0, 0, []
     for node in gltf["nodes"]:
         if "children" in node:
             fail(path + ": unexpected node hierarchy")
@@ -292,10 +307,13 @@ def glb_triangles(path):
             t = tuple(node.get("translation", [0, 0, 0]))
         flip = det3(M) < 0
         mirrored += flip
+        groups.append([])
         for tri in mesh_tris[node["mesh"]]:
             w = [apply(M, t, p) for p in tri]
             tris.append((w[0], w[2], w[1]) if flip else tuple(w))
-    return tris, {"meshes": len(gltf["meshes"]), "nodes": nodes_with_mesh, "mirrored": mirrored, "stored_triangles": stored}
+            groups[-1].append(tris[-1])
+    return tris, {"meshes": len(gltf["meshes"]), "nodes": nodes_with_mesh, "mirrored": mirrored, "stored_triangles": stored,
+                  "groups": groups}
 
 
 def match(label, produced, source, tol, oriented):
@@ -309,9 +327,162 @@ def match(label, produced, source, tol, oriented):
         fail("%s: %d input triangles missing" % (label, m.missing()))
 
 
+def sub3(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross3(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def point_triangle_distance(p, a, b, c):
+    """Euclidean distance from p to the closed triangle abc: p is projected on the plane when
+    the projection falls inside (barycentric signs of the three sub-triangles), otherwise the
+    nearest of the three edges (clamped segment projections) wins. Degenerate triangles fall
+    to the edge case, which is exact for segments and points."""
+    ab, ac = sub3(b, a), sub3(c, a)
+    n = cross3(ab, ac)
+    nn = dot3(n, n)
+    if nn > 1e-24 * dot3(ab, ab) * dot3(ac, ac):
+        ap = sub3(p, a)
+        h = dot3(ap, n) / nn
+        q = (p[0] - h * n[0], p[1] - h * n[1], p[2] - h * n[2])
+        if (dot3(cross3(sub3(b, a), sub3(q, a)), n) >= 0 and dot3(cross3(sub3(c, b), sub3(q, b)), n) >= 0 and
+                dot3(cross3(sub3(a, c), sub3(q, c)), n) >= 0):
+            return abs(h) * math.sqrt(nn)
+    best = None
+    for u, v in ((a, b), (b, c), (c, a)):
+        e = sub3(v, u)
+        ee = dot3(e, e)
+        s = 0.0 if ee == 0 else min(1.0, max(0.0, dot3(sub3(p, u), e) / ee))
+        d = sub3(p, (u[0] + s * e[0], u[1] + s * e[1], u[2] + s * e[2]))
+        d = math.sqrt(dot3(d, d))
+        best = d if best is None or d < best else best
+    return best
+
+
+class Surface:
+    """A triangle set with a uniform grid: each triangle is listed in every cell its bounding
+    box, grown by `reach`, meets, so every triangle within `reach` of a point is in the point's
+    cell. within(p, r <= reach) answers whether some triangle is within r of p."""
+
+    def __init__(self, tris, reach):
+        self.tris = tris
+        self.reach = reach
+        ext = sorted(max(max(t[i][r] for i in range(3)) - min(t[i][r] for i in range(3)) for r in range(3)) for t in tris)
+        self.cell = max(ext[len(ext) // 2] if ext else 1.0, 4 * reach, 1e-300)
+        self.grid = {}
+        self.box = []  # per triangle: lo x, y, z, hi x, y, z (a point farther than r from the box is farther from the triangle)
+        for i, t in enumerate(tris):
+            self.box.append(tuple(min(t[0][r], t[1][r], t[2][r]) for r in range(3)) + tuple(max(t[0][r], t[1][r], t[2][r]) for r in range(3)))
+            lo = [int(math.floor((self.box[i][r] - reach) / self.cell)) for r in range(3)]
+            hi = [int(math.floor((self.box[i][3 + r] + reach) / self.cell)) for r in range(3)]
+            for x in range(lo[0], hi[0] + 1):
+                for y in range(lo[1], hi[1] + 1):
+                    for z in range(lo[2], hi[2] + 1):
+                        self.grid.setdefault((x, y, z), []).append(i)
+
+    def near(self, p, r):
+        """Indices of the triangles within r (<= reach) of p, and the smallest distance seen."""
+        out, best = [], math.inf
+        for i in self.grid.get(tuple(int(math.floor(p[k] / self.cell)) for k in range(3)), ()):
+            if self.far(i, p, r):
+                continue
+            t = self.tris[i]
+            d = point_triangle_distance(p, t[0], t[1], t[2])
+            best = min(best, d)
+            if d <= r:
+                out.append(i)
+        return out, best
+
+    def far(self, i, p, r):
+        b = self.box[i]
+        return (p[0] < b[0] - r or p[0] > b[3] + r or p[1] < b[1] - r or p[1] > b[4] + r or p[2] < b[2] - r or
+                p[2] > b[5] + r)
+
+    def within(self, p, r):
+        for i in self.grid.get(tuple(int(math.floor(p[k] / self.cell)) for k in range(3)), ()):
+            if self.far(i, p, r):
+                continue
+            t = self.tris[i]
+            if point_triangle_distance(p, t[0], t[1], t[2]) <= r:
+                return True
+        return False
+
+
+def doubled_area(t):
+    n = cross3(sub3(t[1], t[0]), sub3(t[2], t[0]))
+    return math.sqrt(dot3(n, n))
+
+
+def area_centroid(tris):
+    area, c = 0.0, [0.0, 0.0, 0.0]
+    for t in tris:
+        a = 0.5 * doubled_area(t)
+        area += a
+        for r in range(3):
+            c[r] += a * (t[0][r] + t[1][r] + t[2][r]) / 3
+    return area, [x / area for x in c] if area > 0 else c
+
+
+def unit_normal(t):
+    n = cross3(sub3(t[1], t[0]), sub3(t[2], t[0]))
+    l = math.sqrt(dot3(n, n))
+    return None if l == 0 else (n[0] / l, n[1] / l, n[2] / l)
+
+
+def surface_check(label, groups, source_tris, claimed, tol, tiles, diag):
+    """The independent two-sided surface check of an instanced file (see the module comment)."""
+    if len(groups) != len(tiles):
+        fail("%s: %d instances, the report has %d tiles" % (label, len(groups), len(tiles)))
+    inst = [t for g in groups for t in g]
+    inp = Surface(source_tris, tol)
+    out = Surface(inst, tol)
+    in_area = sum(area_centroid([t])[0] for t in source_tris)
+    worst = 0.0
+    for k, g in enumerate(groups):  # instance -> input
+        a, c = area_centroid(g)
+        ta = tiles[k]["area"]
+        if abs(a - ta) > 1e-6 * ta + 16 * tol * math.sqrt(max(ta, 0)) + 1e-12 * diag * diag:
+            fail("%s: instance %d has area %.9g, its tile %.9g" % (label, k, a, ta))
+        if a > 0 and math.dist(c, tiles[k]["centroid"]) > 4 * tol:
+            fail("%s: instance %d has its centroid %.3g from its tile's" % (label, k, math.dist(c, tiles[k]["centroid"])))
+        for p in {p for t in g for p in t}:
+            if not inp.within(p, claimed):
+                fail("%s: vertex %r of instance %d is farther than %.3g from the input surface (%.3g)" %
+                     (label, p, k, claimed, inp.near(p, tol)[1]))
+        for t in g:
+            m = tuple(sum(t[i][r] for i in range(3)) / 3 for r in range(3))
+            near, best = inp.near(m, tol)
+            worst = max(worst, best)
+            if not near:
+                fail("%s: a triangle centroid of instance %d is %.3g from the input surface" % (label, k, best))
+            # orientation: some input triangle under a (not sliver) instance triangle faces the same way
+            longest = max(dot3(sub3(t[i], t[j]), sub3(t[i], t[j])) for i, j in ((0, 1), (1, 2), (2, 0)))
+            n = unit_normal(t)
+            if n is not None and doubled_area(t) > 1e-6 * longest:
+                if not any(u is not None and dot3(u, n) > 0.5 for u in (unit_normal(source_tris[i]) for i in near)):
+                    fail("%s: a triangle of instance %d faces away from the input surface under it" % (label, k))
+    for p in {p for t in source_tris for p in t}:  # input -> instances
+        if not out.within(p, claimed):
+            fail("%s: input vertex %r is farther than %.3g from every instance (%.3g)" % (label, p, claimed, out.near(p, tol)[1]))
+    for t in source_tris:
+        m = tuple(sum(t[i][r] for i in range(3)) / 3 for r in range(3))
+        if not out.within(m, tol):
+            fail("%s: an input triangle centroid is farther than %.3g from every instance" % (label, tol))
+    inst_area = sum(area_centroid([t])[0] for t in inst)
+    if abs(inst_area - in_area) > 1e-6 * in_area:
+        fail("%s: instances cover an area of %.9g, the input %.9g" % (label, inst_area, in_area))
+    return worst
+
+
 def validate(value, schema, root, where="report"):
     """The subset of JSON Schema that docs/schema/report.schema.json uses: type, required,
-    properties, items, const, $ref."""
+    properties, items, const, enum, allOf with if/then (if: properties with const), $ref."""
     if "$ref" in schema:
         ref = root
         for part in schema["$ref"].lstrip("#/").split("/"):
@@ -323,6 +494,14 @@ def validate(value, schema, root, where="report"):
         fail("%s: expected %s, got %r" % (where, t, type(value).__name__))
     if "const" in schema and value != schema["const"]:
         fail("%s: expected %r" % (where, schema["const"]))
+    if "enum" in schema and value not in schema["enum"]:
+        fail("%s: %r is not one of %r" % (where, value, schema["enum"]))
+    for sub in schema.get("allOf", []):
+        cond = sub.get("if")
+        if cond is None:
+            validate(value, sub, root, where)
+        elif isinstance(value, dict) and all(k in value and value[k] == v.get("const") for k, v in cond["properties"].items()):
+            validate(value, sub["then"], root, where)
     if isinstance(value, dict):
         for k in schema.get("required", []):
             if k not in value:
@@ -335,6 +514,14 @@ def validate(value, schema, root, where="report"):
             validate(v, schema["items"], root, "%s[%d]" % (where, i))
 
 
+def expected_surface_classes(truth):
+    """Congruence classes of the truth: a base shape with its originals, re-meshed and mirrored
+    copies (mirror images are congruent: an improper isometry maps them); each near-miss mesh
+    (a bump, a 1 % scale) is congruent to nothing else."""
+    return len({("shape", cp["shape"]) if cp["variant"] in ("original", "remeshed") else ("mesh", cp["mesh"])
+                for cp in truth["copies"]})
+
+
 def main():
     outdir, obj = sys.argv[1], sys.argv[2]
     truth = json.load(open(sys.argv[3])) if len(sys.argv) > 3 else None
@@ -344,14 +531,25 @@ def main():
     validate(rep, schema, schema)
     if rep.get("format") != "tessera.report":
         fail("report.json: wrong format tag")
-    fig, ll = rep["figures"], rep["lossless"]
+    surface = rep["check"] == "surface"
+    if surface != (rep["options"].get("match") == "surface"):
+        fail("report: check %s with match %s" % (rep["check"], rep["options"].get("match")))
+    fig, ll = rep["figures"], rep["surface" if surface else "lossless"]
     n_in = rep["input"]["triangles"]
     if not ll["ok"]:
-        fail("report says lossless.ok = false")
-    for k in ("max_deviation_exact", "max_deviation_x3d", "max_deviation_glb"):
+        fail("report says %s.ok = false" % rep["check"])
+    keys = ("max_distance_exact", "max_distance_x3d", "max_distance_glb") if surface else \
+        ("max_deviation_exact", "max_deviation_x3d", "max_deviation_glb")
+    for k in keys + ("max_deviation_flat_x3d", "max_deviation_flat_glb"):
         if not ll[k] <= ll["tolerance"]:
             fail("report: %s %.3g above tolerance %.3g" % (k, ll[k], ll["tolerance"]))
-    if ll["triangles_reconstructed_x3d"] != n_in or ll["triangles_reconstructed_glb"] != n_in:
+    if surface:
+        if ll["tiles_checked"] != fig["tiles"]:
+            fail("report: %d of %d tiles checked" % (ll["tiles_checked"], fig["tiles"]))
+        if fig["stored_meshes"] != fig["classes"] or any(m["instances"] != sum(1 for t in rep["tiles"] if t["class"] == m["class"])
+                                                        for m in rep["meshes"]):
+            fail("report: match = surface, but %d stored meshes for %d classes" % (fig["stored_meshes"], fig["classes"]))
+    elif ll["triangles_reconstructed_x3d"] != n_in or ll["triangles_reconstructed_glb"] != n_in:
         fail("report: not every triangle reconstructed")
     if len(rep["tiles"]) != fig["tiles"] or len(rep["meshes"]) != fig["stored_meshes"]:
         fail("report: tile or mesh table length disagrees with the figures")
@@ -375,6 +573,8 @@ def main():
     def claimed(key, float32=False):
         return min(tol, 1.01 * ll[key] + 1e-12 * diag + (f32 if float32 else 0))
 
+    # the input's surface as triangles (a polygon fanned: the same plane region)
+    source_tris = [(f[0], f[i], f[i + 1]) for f in source for i in range(1, len(f) - 1)]
     tris, c = x3d_triangles(outdir + "/scene.x3d")
     if c["DEF"] + c["plain"] != fig["stored_meshes"] or c["USE"] != fig["tiles"] - fig["stored_meshes"]:
         fail("scene.x3d: %d DEF + %d plain / %d USE, expected %d / %d" % (c["DEF"], c["plain"], c["USE"], fig["stored_meshes"],
@@ -382,7 +582,11 @@ def main():
     if c["mirrored"] != fig["mirrored_instances"] or c["stored_triangles"] != fig["stored_triangles"]:
         fail("scene.x3d: %d mirrored transforms, %d stored triangles; report %d, %d" %
              (c["mirrored"], c["stored_triangles"], fig["mirrored_instances"], fig["stored_triangles"]))
-    match("scene.x3d", tris, source, claimed("max_deviation_x3d"), oriented=True)
+    measured = {}
+    if surface:
+        measured["x3d"] = surface_check("scene.x3d", c["groups"], source_tris, claimed("max_distance_x3d"), tol, rep["tiles"], diag)
+    else:
+        match("scene.x3d", tris, source, claimed("max_deviation_x3d"), oriented=True)
     tris, c = x3d_triangles(outdir + "/flat.x3d")
     if c["DEF"] or c["USE"] or c["plain"] != fig["tiles"] or c["stored_triangles"] != n_in:
         fail("flat.x3d: not a flat copy of the input")
@@ -390,25 +594,39 @@ def main():
 
     tris, c = glb_triangles(outdir + "/scene.glb")
     if c["meshes"] != fig["stored_meshes"] or c["nodes"] != fig["tiles"] or c["mirrored"] != fig["mirrored_instances"]:
-        fail("scene.glb: %r disagrees with the report" % c)
-    match("scene.glb", tris, source, claimed("max_deviation_glb", True), oriented=True)
+        fail("scene.glb: %r disagrees with the report" % {k: v for k, v in c.items() if k != "groups"})
+    if surface:
+        measured["glb"] = surface_check("scene.glb", c["groups"], source_tris, claimed("max_distance_glb", True), tol, rep["tiles"],
+                                        diag)
+    else:
+        match("scene.glb", tris, source, claimed("max_deviation_glb", True), oriented=True)
     tris, c = glb_triangles(outdir + "/flat.glb")
     if c["stored_triangles"] != n_in or c["mirrored"]:
         fail("flat.glb: not a flat copy of the input")
     match("flat.glb", tris, source, claimed("max_deviation_flat_glb", True), oriented=True)
 
     if truth:
-        used = sorted({cp["mesh"] for cp in truth["copies"]})
-        tri = {m["id"]: m["triangles"] for m in truth["meshes"]}
-        optimum_meshes, optimum_tris = len(used), sum(tri[i] for i in used)
-        if fig["stored_meshes"] != optimum_meshes or fig["stored_triangles"] != optimum_tris:
-            fail("%d stored meshes / %d triangles; the optimum is %d / %d" %
-                 (fig["stored_meshes"], fig["stored_triangles"], optimum_meshes, optimum_tris))
         if fig["tiles"] != len(truth["copies"]):
             fail("%d tiles, the scene has %d copies" % (fig["tiles"], len(truth["copies"])))
-    print("check_analyze: %s ok: %d tiles, %d meshes (%d mirrored instances), triangles %.3f:1, X3D %.2f:1, GLB %.2f:1" %
-          (outdir, fig["tiles"], fig["stored_meshes"], fig["mirrored_instances"], fig["triangle_compression"],
-           fig["x3d"]["ratio"], fig["glb"]["ratio"]))
+        if surface:
+            want = expected_surface_classes(truth)
+            if fig["stored_meshes"] != want or fig["classes"] != want:
+                fail("match = surface: %d stored meshes, %d classes; the truth has %d congruence classes" %
+                     (fig["stored_meshes"], fig["classes"], want))
+        else:
+            used = sorted({cp["mesh"] for cp in truth["copies"]})
+            tri = {m["id"]: m["triangles"] for m in truth["meshes"]}
+            optimum_meshes, optimum_tris = len(used), sum(tri[i] for i in used)
+            if fig["stored_meshes"] != optimum_meshes or fig["stored_triangles"] != optimum_tris:
+                fail("%d stored meshes / %d triangles; the optimum is %d / %d" %
+                     (fig["stored_meshes"], fig["stored_triangles"], optimum_meshes, optimum_tris))
+    extra = ""
+    if surface:
+        extra = ", surface check: centroid distances up to %.3g (x3d) / %.3g (glb), bound %.3g" % (measured["x3d"], measured["glb"], tol)
+    print("check_analyze: %s ok (%s): %d tiles, %d meshes (%d mirrored instances), tiles per mesh %.2f:1, triangles %.3f:1, "
+          "X3D %.2f:1, GLB %.2f:1%s" %
+          (outdir, rep["check"], fig["tiles"], fig["stored_meshes"], fig["mirrored_instances"], fig["tiles"] / fig["stored_meshes"],
+           fig["triangle_compression"], fig["x3d"]["ratio"], fig["glb"]["ratio"], extra))
 
 
 if __name__ == "__main__":
