@@ -365,20 +365,65 @@ def point_triangle_distance(p, a, b, c):
     return best
 
 
+def newell(f):
+    n = [0.0, 0.0, 0.0]
+    for i in range(len(f)):
+        a, b = f[i], f[(i + 1) % len(f)]
+        n[0] += (a[1] - b[1]) * (a[2] + b[2])
+        n[1] += (a[2] - b[2]) * (a[0] + b[0])
+        n[2] += (a[0] - b[0]) * (a[1] + b[1])
+    return tuple(n)
+
+
+def point_face_distance(p, f):
+    """Distance from p to a face: a triangle, or a polygon taken as the planar region its
+    corners bound in the plane of its Newell normal (any shape, convex or not: the projection
+    of p inside by the even-odd rule, else the nearest edge). For a non-planar polygon this is
+    an approximation within its non-planarity."""
+    if len(f) == 3:
+        return point_triangle_distance(p, f[0], f[1], f[2])
+    n = newell(f)
+    nn = math.sqrt(dot3(n, n))
+    best = math.inf
+    if nn > 0:
+        u = (n[0] / nn, n[1] / nn, n[2] / nn)
+        c = tuple(sum(q[r] for q in f) / len(f) for r in range(3))
+        h = dot3(sub3(p, c), u)
+        # 2D coordinates: drop the axis the normal is largest along
+        ax = max(range(3), key=lambda r: abs(u[r]))
+        i, j = [r for r in range(3) if r != ax]
+        x, y = p[i] - h * u[i], p[j] - h * u[j]
+        inside = False
+        for k in range(len(f)):
+            a, b = f[k], f[(k + 1) % len(f)]
+            if (a[j] > y) != (b[j] > y) and x < a[i] + (y - a[j]) * (b[i] - a[i]) / (b[j] - a[j]):
+                inside = not inside
+        if inside:
+            best = abs(h)
+    for k in range(len(f)):
+        a, b = f[k], f[(k + 1) % len(f)]
+        e = sub3(b, a)
+        ee = dot3(e, e)
+        t = 0.0 if ee == 0 else min(1.0, max(0.0, dot3(sub3(p, a), e) / ee))
+        d = sub3(p, (a[0] + t * e[0], a[1] + t * e[1], a[2] + t * e[2]))
+        best = min(best, math.sqrt(dot3(d, d)))
+    return best
+
+
 class Surface:
-    """A triangle set with a uniform grid: each triangle is listed in every cell its bounding
-    box, grown by `reach`, meets, so every triangle within `reach` of a point is in the point's
-    cell. within(p, r <= reach) answers whether some triangle is within r of p."""
+    """A set of faces (triangles or polygons) with a uniform grid: each face is listed in every
+    cell its bounding box, grown by `reach`, meets, so every face within `reach` of a point is in
+    the point's cell. within(p, r <= reach) answers whether some face is within r of p."""
 
     def __init__(self, tris, reach):
         self.tris = tris
         self.reach = reach
-        ext = sorted(max(max(t[i][r] for i in range(3)) - min(t[i][r] for i in range(3)) for r in range(3)) for t in tris)
+        ext = sorted(max(max(q[r] for q in t) - min(q[r] for q in t) for r in range(3)) for t in tris)
         self.cell = max(ext[len(ext) // 2] if ext else 1.0, 4 * reach, 1e-300)
         self.grid = {}
         self.box = []  # per triangle: lo x, y, z, hi x, y, z (a point farther than r from the box is farther from the triangle)
         for i, t in enumerate(tris):
-            self.box.append(tuple(min(t[0][r], t[1][r], t[2][r]) for r in range(3)) + tuple(max(t[0][r], t[1][r], t[2][r]) for r in range(3)))
+            self.box.append(tuple(min(q[r] for q in t) for r in range(3)) + tuple(max(q[r] for q in t) for r in range(3)))
             lo = [int(math.floor((self.box[i][r] - reach) / self.cell)) for r in range(3)]
             hi = [int(math.floor((self.box[i][3 + r] + reach) / self.cell)) for r in range(3)]
             for x in range(lo[0], hi[0] + 1):
@@ -392,8 +437,7 @@ class Surface:
         for i in self.grid.get(tuple(int(math.floor(p[k] / self.cell)) for k in range(3)), ()):
             if self.far(i, p, r):
                 continue
-            t = self.tris[i]
-            d = point_triangle_distance(p, t[0], t[1], t[2])
+            d = point_face_distance(p, self.tris[i])
             best = min(best, d)
             if d <= r:
                 out.append(i)
@@ -408,8 +452,7 @@ class Surface:
         for i in self.grid.get(tuple(int(math.floor(p[k] / self.cell)) for k in range(3)), ()):
             if self.far(i, p, r):
                 continue
-            t = self.tris[i]
-            if point_triangle_distance(p, t[0], t[1], t[2]) <= r:
+            if point_face_distance(p, self.tris[i]) <= r:
                 return True
         return False
 
@@ -430,19 +473,35 @@ def area_centroid(tris):
 
 
 def unit_normal(t):
-    n = cross3(sub3(t[1], t[0]), sub3(t[2], t[0]))
+    n = newell(t)
     l = math.sqrt(dot3(n, n))
     return None if l == 0 else (n[0] / l, n[1] / l, n[2] / l)
 
 
-def surface_check(label, groups, source_tris, claimed, tol, tiles, diag):
+def surface_check(label, groups, source, claimed, tol, tiles, diag):
     """The independent two-sided surface check of an instanced file (see the module comment)."""
     if len(groups) != len(tiles):
         fail("%s: %d instances, the report has %d tiles" % (label, len(groups), len(tiles)))
     inst = [t for g in groups for t in g]
-    inp = Surface(source_tris, tol)
+    # the input's surface: its triangles and, for a polygon, every triangle on its corners (in
+    # its cyclic order, so oriented like it): whatever triangulation a reader picks for a
+    # non-planar polygon lies in that union, as the lossless match accepts any n-2 triangles on
+    # a polygon's corners; above 10 corners the planar region of point_face_distance
+    pieces, area_lo, area_hi = [], 0.0, 0.0
+    for f in source:
+        if len(f) == 3 or len(f) > 10:
+            pieces.append(f)
+            a = 0.5 * math.sqrt(dot3(newell(f), newell(f)))
+            area_lo, area_hi = area_lo + a, area_hi + a
+            continue
+        corner_tris = [(f[i], f[j], f[k]) for i in range(len(f)) for j in range(i + 1, len(f)) for k in range(j + 1, len(f))]
+        pieces += corner_tris
+        # any triangulation's area is at least the polygon's vector area and at most the sum of
+        # its corner triangles' areas (exact bounds are not needed: planar inputs make lo = area)
+        area_lo += 0.5 * math.sqrt(dot3(newell(f), newell(f)))
+        area_hi += sum(0.5 * doubled_area(t) for t in corner_tris)
+    inp = Surface(pieces, tol)
     out = Surface(inst, tol)
-    in_area = sum(area_centroid([t])[0] for t in source_tris)
     worst = 0.0
     for k, g in enumerate(groups):  # instance -> input
         a, c = area_centroid(g)
@@ -465,18 +524,21 @@ def surface_check(label, groups, source_tris, claimed, tol, tiles, diag):
             longest = max(dot3(sub3(t[i], t[j]), sub3(t[i], t[j])) for i, j in ((0, 1), (1, 2), (2, 0)))
             n = unit_normal(t)
             if n is not None and doubled_area(t) > 1e-6 * longest:
-                if not any(u is not None and dot3(u, n) > 0.5 for u in (unit_normal(source_tris[i]) for i in near)):
+                if not any(u is not None and dot3(u, n) > 0.5 for u in (unit_normal(pieces[i]) for i in near)):
                     fail("%s: a triangle of instance %d faces away from the input surface under it" % (label, k))
-    for p in {p for t in source_tris for p in t}:  # input -> instances
+    for p in {p for t in source for p in t}:  # input -> instances
         if not out.within(p, claimed):
             fail("%s: input vertex %r is farther than %.3g from every instance (%.3g)" % (label, p, claimed, out.near(p, tol)[1]))
-    for t in source_tris:
-        m = tuple(sum(t[i][r] for i in range(3)) / 3 for r in range(3))
-        if not out.within(m, tol):
-            fail("%s: an input triangle centroid is farther than %.3g from every instance" % (label, tol))
+    for t in source:  # a triangle's centroid, or a polygon's edge midpoints (on it, convex or not)
+        samples = [tuple(sum(q[r] for q in t) / 3 for r in range(3))] if len(t) == 3 else \
+            [tuple((t[k][r] + t[(k + 1) % len(t)][r]) / 2 for r in range(3)) for k in range(len(t))]
+        for m in samples:
+            if not out.within(m, tol):
+                fail("%s: an input face's sample point %r is farther than %.3g from every instance" % (label, m, tol))
     inst_area = sum(area_centroid([t])[0] for t in inst)
-    if abs(inst_area - in_area) > 1e-6 * in_area:
-        fail("%s: instances cover an area of %.9g, the input %.9g" % (label, inst_area, in_area))
+    if not area_lo * (1 - 1e-6) <= inst_area <= area_hi * (1 + 1e-6):
+        fail("%s: instances cover an area of %.9g, the input %.9g (%.9g with its polygons' largest triangulations)" %
+             (label, inst_area, area_lo, area_hi))
     return worst
 
 
@@ -573,8 +635,6 @@ def main():
     def claimed(key, float32=False):
         return min(tol, 1.01 * ll[key] + 1e-12 * diag + (f32 if float32 else 0))
 
-    # the input's surface as triangles (a polygon fanned: the same plane region)
-    source_tris = [(f[0], f[i], f[i + 1]) for f in source for i in range(1, len(f) - 1)]
     tris, c = x3d_triangles(outdir + "/scene.x3d")
     if c["DEF"] + c["plain"] != fig["stored_meshes"] or c["USE"] != fig["tiles"] - fig["stored_meshes"]:
         fail("scene.x3d: %d DEF + %d plain / %d USE, expected %d / %d" % (c["DEF"], c["plain"], c["USE"], fig["stored_meshes"],
@@ -584,7 +644,7 @@ def main():
              (c["mirrored"], c["stored_triangles"], fig["mirrored_instances"], fig["stored_triangles"]))
     measured = {}
     if surface:
-        measured["x3d"] = surface_check("scene.x3d", c["groups"], source_tris, claimed("max_distance_x3d"), tol, rep["tiles"], diag)
+        measured["x3d"] = surface_check("scene.x3d", c["groups"], source, claimed("max_distance_x3d"), tol, rep["tiles"], diag)
     else:
         match("scene.x3d", tris, source, claimed("max_deviation_x3d"), oriented=True)
     tris, c = x3d_triangles(outdir + "/flat.x3d")
@@ -596,7 +656,7 @@ def main():
     if c["meshes"] != fig["stored_meshes"] or c["nodes"] != fig["tiles"] or c["mirrored"] != fig["mirrored_instances"]:
         fail("scene.glb: %r disagrees with the report" % {k: v for k, v in c.items() if k != "groups"})
     if surface:
-        measured["glb"] = surface_check("scene.glb", c["groups"], source_tris, claimed("max_distance_glb", True), tol, rep["tiles"],
+        measured["glb"] = surface_check("scene.glb", c["groups"], source, claimed("max_distance_glb", True), tol, rep["tiles"],
                                         diag)
     else:
         match("scene.glb", tris, source, claimed("max_deviation_glb", True), oriented=True)

@@ -115,6 +115,10 @@ if [ -d "${TESSERA_SHARED_DATA:-/nonexistent}/scenes" ]; then
     [ -s "$obj" ] || { xz -dc "$src" >"$obj.tmp" && mv "$obj.tmp" "$obj"; }
     "$TESSERA_BIN" analyze "$obj" -o "$w/$name" --quiet
     $check "$w/$name" "$obj"
+    if [ "$name" != conference ]; then # --match surface too (the Conference room is too large for the Python check)
+      "$TESSERA_BIN" analyze "$obj" -o "$w/${name}_surface" --match surface --quiet
+      $check "$w/${name}_surface" "$obj"
+    fi
   done
 else
   echo "test_analyze: ../shared/data/scenes absent; shared scenes skipped"
