@@ -137,12 +137,14 @@ fm, fs = m["figures"], s["figures"]
 want = {"mesh": (6, "lossless"), "surface": (1, "surface")}
 for name, r in (("mesh", m), ("surface", s)):
     f = r["figures"]
-    if (f["stored_meshes"], r["check"]) != want[name] or f["tiles"] != 10 or f["classes"] != 1 or f["mirror_image_copies"] != 3:
-        sys.exit("cad, match %s: %d stored meshes, check %s, %d tiles, %d classes, %d mirror images; expected %r, 10, 1, 3"
+    # mirror images of the representative: the 3 mirrored copies, or the 7 others when the
+    # representative (the first tile) is itself one of the mirrored copies
+    if (f["stored_meshes"], r["check"]) != want[name] or f["tiles"] != 10 or f["classes"] != 1 or f["mirror_image_copies"] not in (3, 7):
+        sys.exit("cad, match %s: %d stored meshes, check %s, %d tiles, %d classes, %d mirror images; expected %r, 10, 1, 3 or 7"
                  % (name, f["stored_meshes"], r["check"], f["tiles"], f["classes"], f["mirror_image_copies"], want[name]))
-if fs["mirrored_instances"] != 3 or not s["surface"]["max_distance_glb"] <= s["surface"]["tolerance"]:
-    sys.exit("cad, match surface: %d mirrored instances (expected 3), d_A %.3g, bound %.3g"
-             % (fs["mirrored_instances"], s["surface"]["max_distance_glb"], s["surface"]["tolerance"]))
+if fs["mirrored_instances"] != fs["mirror_image_copies"] or not s["surface"]["max_distance_glb"] <= s["surface"]["tolerance"]:
+    sys.exit("cad, match surface: %d mirrored instances (expected %d), d_A %.3g, bound %.3g"
+             % (fs["mirrored_instances"], fs["mirror_image_copies"], s["surface"]["max_distance_glb"], s["surface"]["tolerance"]))
 print("test_analyze: cad part x10, 6 triangulations: mesh %d meshes (%.2f:1), surface %d mesh (%.0f:1), max d_A %.3g <= %.3g"
       % (fm["stored_meshes"], fm["tiles"] / fm["stored_meshes"], fs["stored_meshes"], fs["tiles"] / fs["stored_meshes"],
          max(s["surface"]["max_distance_x3d"], s["surface"]["max_distance_glb"]), s["surface"]["tolerance"]))' "$w/cad_mesh" "$w/cad_surface" \
