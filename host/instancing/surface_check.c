@@ -2,12 +2,15 @@
 /* The surface check of an instanced scene (thesis §4.4.3 eq. 4.8 applied to the written
  * instances, §5.1 instancing "whatever the tessellation"; see tessera/surface_check.h).
  *
- * For every tile the input tile's triangles go into one BVH (origin: the tile's centroid) and,
- * for every encoding, the instance as the file stores it into another (its vertices encoded as
- * the writer prints them, then placed by the encoded transform, relative to the same centroid).
- * The two one-sided terms are tsr_max_distance of each side's vertices to the other side's
- * surface under the identity: the measure never inverts a rounded (slightly non-orthogonal)
- * transform, and it is the same d_A the verification bounded, now on the numbers a reader gets.
+ * Every stored mesh goes into one BVH per encoding (its vertices as the writer prints them,
+ * centred), every input tile into one BVH (origin: its centroid). A transformed instance is then
+ * the mesh BVH under J = the transform as the file encodes it, taken to the tile's frame, and its
+ * two one-sided terms are one tsr_isometry_distances call (J v against the tile, J^-1 u against
+ * the mesh). J is orthogonal to double precision (the writers encode the rotation as a
+ * quaternion or axis-angle, rebuilt normalised), so J^-1 = J^T adds only rounding. A tile in
+ * place is written in world coordinates: its encoded copy gets a BVH of its own and both terms
+ * are tsr_max_distance under the identity. It is the d_A the verification bounded, now on the
+ * numbers a reader gets.
  *
  * Work split: tiles in parallel, each on a single-threaded C path (results are pure functions
  * of the tile), and on an OpenCL device the large tiles one after the other on the device. The
@@ -25,9 +28,32 @@ enum { MAX_ENCODINGS = 8, DEVICE_MIN_TRIANGLES = 8192 };
 
 static const double IDENTITY12[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
 
-/* d(k) of tile k for each encoding into d[0..n_enc). */
+/* The BVHs of stored mesh i as each encoding stores its positions (centred; NULL encoding:
+ * exact), built once and shared by every tile that is a transformed instance of it. */
+static tsr_status mesh_bvhs(const tsr_mesh_shape *S, size_t i, const tsr_encoding *const *encs, size_t n_enc, tsr_bvh *out,
+                            tsr_error *err) {
+  double *q = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
+  if (!q) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the surface check of mesh %zu", i);
+  tsr_status st = TSR_OK;
+  for (size_t c = 0; c < n_enc && !st; ++c) {
+    memcpy(q, S->positions, 3 * S->n_vertices * sizeof(double));
+    if (encs[c] && encs[c]->position)
+      for (size_t v = 0; v < S->n_vertices; ++v) encs[c]->position(q + 3 * v, encs[c]->user);
+    st = tsr_bvh_build(q, S->n_vertices, S->triangles, S->n_triangles, NULL, 0, NULL, NULL, &out[c], err);
+  }
+  free(q);
+  return st;
+}
+
+/* d(k) of tile k for each encoding into d[0..n_enc). A transformed instance is measured as
+ * max(max_v dist(J v, tile), max_u dist(J^-1 u, mesh)) with J = the encoded transform taken to
+ * the tile's frame (tsr_isometry_distances; the writers' encoded rotations are built from a
+ * normalised quaternion, orthogonal to double precision, so J^-1 = J^T is exact to rounding);
+ * a tile in place is written in world coordinates like the flat file, and its encoded copy is
+ * measured directly under the identity. */
 static tsr_status tile_distance(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, size_t k,
-                                const tsr_encoding *const *encs, size_t n_enc, tsr_device *dev, double *d, tsr_error *err) {
+                                const tsr_encoding *const *encs, size_t n_enc, const tsr_bvh *mesh_bvh, tsr_device *dev, double *d,
+                                tsr_error *err) {
   const tsr_tile_instance *ti = &in->tiles[k];
   const tsr_mesh_shape *S = &in->shapes[ti->mesh];
   size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
@@ -35,39 +61,37 @@ static tsr_status tile_distance(const tsr_soup *soup, const tsr_tiles *tiles, co
   tsr_status st = tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, tiles->tile_triangles + b,
                                 e - b, ti->t, NULL, &tile_bvh, err);
   if (st) return st;
-  double *q = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
-  if (!q) {
-    tsr_bvh_free(&tile_bvh);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the surface check of tile %zu", k);
-  }
-  /* a tile in place is written in world coordinates, like the flat file */
-  int in_place = tsr_instancing_in_place(in, k);
-  for (size_t c = 0; c < n_enc && !st; ++c) {
-    const tsr_encoding *enc = encs[c];
-    double M[9], t[3];
-    memcpy(M, ti->M, sizeof M), memcpy(t, ti->t, sizeof t);
-    if (!in_place && enc && enc->transform) enc->transform(M, t, enc->user);
-    for (size_t v = 0; v < S->n_vertices; ++v) {
-      double p[3], *w = q + 3 * v;
-      memcpy(p, S->positions + 3 * v, sizeof p);
-      if (in_place) {
-        for (int r = 0; r < 3; ++r) w[r] = p[r] + ti->t[r];
+  if (!tsr_instancing_in_place(in, k)) {
+    for (size_t c = 0; c < n_enc && !st; ++c) {
+      const tsr_encoding *enc = encs[c];
+      double M[9], t[3];
+      memcpy(M, ti->M, sizeof M), memcpy(t, ti->t, sizeof t);
+      if (enc && enc->transform) enc->transform(M, t, enc->user);
+      double J[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], t[0] - ti->t[0], t[1] - ti->t[1], t[2] - ti->t[2]};
+      const tsr_bvh *X = &mesh_bvh[c];
+      st = tsr_isometry_distances(dev, X, X->points, X->n_points, &tile_bvh, tile_bvh.points, tile_bvh.n_points, J, 1, &d[c], err);
+    }
+  } else {
+    double *q = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
+    if (!q) st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+    for (size_t c = 0; c < n_enc && !st; ++c) {
+      const tsr_encoding *enc = encs[c];
+      for (size_t v = 0; v < S->n_vertices; ++v) {
+        double *w = q + 3 * v;
+        for (int r = 0; r < 3; ++r) w[r] = S->positions[3 * v + r] + ti->t[r];
         if (enc && enc->position) enc->position(w, enc->user);
         for (int r = 0; r < 3; ++r) w[r] -= ti->t[r];
-      } else {
-        if (enc && enc->position) enc->position(p, enc->user);
-        for (int r = 0; r < 3; ++r) w[r] = M[3 * r] * p[0] + M[3 * r + 1] * p[1] + M[3 * r + 2] * p[2] + (t[r] - ti->t[r]);
       }
+      st = tsr_bvh_build(q, S->n_vertices, S->triangles, S->n_triangles, NULL, 0, NULL, NULL, &inst_bvh, err);
+      if (st) break;
+      double d_inst = 0, d_tile = 0; /* instance vertices to the tile, tile vertices to the instance */
+      st = tsr_max_distance(dev, &tile_bvh, inst_bvh.points, inst_bvh.n_points, IDENTITY12, 1, &d_inst, err);
+      if (!st) st = tsr_max_distance(dev, &inst_bvh, tile_bvh.points, tile_bvh.n_points, IDENTITY12, 1, &d_tile, err);
+      tsr_bvh_free(&inst_bvh);
+      d[c] = fmax(d_inst, d_tile);
     }
-    st = tsr_bvh_build(q, S->n_vertices, S->triangles, S->n_triangles, NULL, 0, NULL, NULL, &inst_bvh, err);
-    if (st) break;
-    double d_inst = 0, d_tile = 0; /* instance vertices to the tile, tile vertices to the instance */
-    st = tsr_max_distance(dev, &tile_bvh, inst_bvh.points, inst_bvh.n_points, IDENTITY12, 1, &d_inst, err);
-    if (!st) st = tsr_max_distance(dev, &inst_bvh, tile_bvh.points, tile_bvh.n_points, IDENTITY12, 1, &d_tile, err);
-    tsr_bvh_free(&inst_bvh);
-    d[c] = fmax(d_inst, d_tile);
+    free(q);
   }
-  free(q);
   tsr_bvh_free(&tile_bvh);
   if (st && err) {
     char msg[sizeof err->message];
@@ -88,7 +112,7 @@ tsr_status tsr_instancing_surface_distances(const tsr_soup *soup, const tsr_tile
   double *d = tsr_alloc_array(nt * (n_enc ? n_enc : 1) + 1, sizeof(double));
   if (!d) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the surface check");
   int use_device = tsr_device_is_opencl(device);
-  /* tile order decides which error is reported: the lowest failing tile of each pass */
+  /* order decides which error is reported: the lowest failing mesh, else the lowest failing tile */
   tsr_status first = TSR_OK;
   size_t first_tile = SIZE_MAX;
   tsr_error first_err;
@@ -96,6 +120,24 @@ tsr_status tsr_instancing_surface_distances(const tsr_soup *soup, const tsr_tile
   for (size_t i = 0; i < nt * n_enc; ++i) d[i] = NAN; /* every tile is measured below, or the call fails */
   int threads = tsr_device_threads(device);
   if (threads < 1) threads = 1;
+  /* the stored meshes' BVHs, once per encoding (not for a mesh whose one user is in place) */
+  size_t nm = in->n_meshes, ne = n_enc ? n_enc : 1;
+  tsr_bvh *mesh_bvh = tsr_calloc_array(nm * ne + 1, sizeof(tsr_bvh));
+  if (!mesh_bvh) {
+    free(d);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the surface check");
+  }
+  #pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+  for (size_t i = 0; i < nm; ++i) {
+    if (in->meshes[i].n_instances == 1 && tsr_instancing_in_place(in, in->meshes[i].tile)) continue;
+    tsr_error e;
+    tsr_status s = mesh_bvhs(&in->shapes[i], i, encs, n_enc, mesh_bvh + i * ne, &e);
+    if (s) {
+      #pragma omp critical(tsr_surface_check_error)
+      if (i < first_tile) first = s, first_tile = i, first_err = e;
+    }
+  }
+  int mesh_failed = first != TSR_OK; /* a mesh failure is reported before any tile's */
   #pragma omp parallel num_threads(threads)
   {
     tsr_device *cpu = NULL;
@@ -106,7 +148,8 @@ tsr_status tsr_instancing_surface_distances(const tsr_soup *soup, const tsr_tile
     for (size_t k = 0; k < nt; ++k) {
       size_t n_tile = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k], n_inst = in->shapes[in->tiles[k].mesh].n_triangles;
       if (use_device && (n_tile >= DEVICE_MIN_TRIANGLES || n_inst >= DEVICE_MIN_TRIANGLES)) continue; /* below */
-      tsr_status s = mine ? mine : tile_distance(soup, tiles, in, k, encs, n_enc, cpu, d + k * n_enc, &e);
+      if (mesh_failed) continue;
+      tsr_status s = mine ? mine : tile_distance(soup, tiles, in, k, encs, n_enc, mesh_bvh + in->tiles[k].mesh * ne, cpu, d + k * n_enc, &e);
       if (s) {
         #pragma omp critical(tsr_surface_check_error)
         if (k < first_tile) first = s, first_tile = k, first_err = e;
@@ -117,10 +160,12 @@ tsr_status tsr_instancing_surface_distances(const tsr_soup *soup, const tsr_tile
   for (size_t k = 0; use_device && !first && k < nt; ++k) {
     size_t n_tile = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k], n_inst = in->shapes[in->tiles[k].mesh].n_triangles;
     if (n_tile >= DEVICE_MIN_TRIANGLES || n_inst >= DEVICE_MIN_TRIANGLES) {
-      tsr_status s = tile_distance(soup, tiles, in, k, encs, n_enc, device, d + k * n_enc, &first_err);
+      tsr_status s = tile_distance(soup, tiles, in, k, encs, n_enc, mesh_bvh + in->tiles[k].mesh * ne, device, d + k * n_enc, &first_err);
       if (s) first = s;
     }
   }
+  for (size_t i = 0; i < nm * ne; ++i) tsr_bvh_free(&mesh_bvh[i]);
+  free(mesh_bvh);
   if (first) {
     free(d);
     if (err) *err = first_err;

@@ -14,8 +14,10 @@
  * where the instance is the stored mesh under its transform with the numbers as the file stores
  * them (tsr_encoding: X3D decimal digits, glTF float32), exactly as a reader rebuilds it. Both
  * terms are measured by the library's exact point-to-surface distance (tessera/distance.h:
- * tsr_bvh_build, tsr_max_distance) with the identity transform in the tile's frame (positions
- * relative to its centroid), so no inverse of a rounded transform enters the measure. */
+ * tsr_bvh_build, tsr_isometry_distances, tsr_max_distance) in the tile's frame (positions
+ * relative to its centroid); each stored mesh's BVH is built once per encoding and shared by
+ * its instances. The encoded transforms are orthogonal to double precision (rebuilt from a
+ * normalised quaternion), so inverting them adds only rounding. */
 #ifndef TESSERA_SURFACE_CHECK_H
 #define TESSERA_SURFACE_CHECK_H
 
