@@ -8,11 +8,8 @@
 #  3. the same structure on the C reference path, on OpenCL and with one thread (determinism);
 #  4. progress lines only with --verbose (stderr is not a terminal here), nothing with --quiet;
 #  5. bad input: one line on stderr naming the file, non-zero exit, no output file;
-#  6. the scenes of ../shared/data/scenes when present: lossless, checked the same way;
-#  7. --match surface: the CAD example (10 copies, 6 triangulations, 3 mirror images: 6 stored
-#     meshes by default, 1 with surface) and a scene of re-meshed and mirrored copies, checked by
-#     check_analyze.py's own surface distance and against the truth's congruence classes; the same
-#     bytes on every device and thread count; --match mesh = the default, byte for byte.
+#  6. the scenes of ../shared/data/scenes when present: lossless, checked the same way.
+# --match surface is tested by tests/test_analyze_surface.sh.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
 seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
@@ -115,73 +112,9 @@ if [ -d "${TESSERA_SHARED_DATA:-/nonexistent}/scenes" ]; then
     [ -s "$obj" ] || { xz -dc "$src" >"$obj.tmp" && mv "$obj.tmp" "$obj"; }
     "$TESSERA_BIN" analyze "$obj" -o "$w/$name" --quiet
     $check "$w/$name" "$obj"
-    if [ "$name" != conference ]; then # --match surface too (the Conference room is too large for the Python check)
-      "$TESSERA_BIN" analyze "$obj" -o "$w/${name}_surface" --match surface --quiet
-      $check "$w/${name}_surface" "$obj"
-    fi
   done
 else
   echo "test_analyze: ../shared/data/scenes absent; shared scenes skipped"
 fi
-# ---- 7. --match surface: one stored mesh per congruence class, whatever the triangulation
-# the issue's example: one CAD part, 10 copies, 6 triangulations, 3 of them mirror images
-"$TESSERA_GEN_BIN" cad "$w/cad.ply" --obj --copies 10 --triangulations 6 --mirrored 3 --seed "$seed" --quiet
-"$TESSERA_BIN" analyze "$w/cad.obj" -o "$w/cad_mesh" --quiet
-"$TESSERA_BIN" analyze "$w/cad.obj" -o "$w/cad_surface" --match surface --quiet
-$check "$w/cad_mesh" "$w/cad.obj" "$w/cad.truth.json"
-$check "$w/cad_surface" "$w/cad.obj" "$w/cad.truth.json"
-python3 -c '
-import json, sys
-m, s = (json.load(open(d + "/report.json")) for d in sys.argv[1:3])
-fm, fs = m["figures"], s["figures"]
-want = {"mesh": (6, "lossless"), "surface": (1, "surface")}
-for name, r in (("mesh", m), ("surface", s)):
-    f = r["figures"]
-    # mirror images of the representative: the 3 mirrored copies, or the 7 others when the
-    # representative (the first tile) is itself one of the mirrored copies
-    if (f["stored_meshes"], r["check"]) != want[name] or f["tiles"] != 10 or f["classes"] != 1 or f["mirror_image_copies"] not in (3, 7):
-        sys.exit("cad, match %s: %d stored meshes, check %s, %d tiles, %d classes, %d mirror images; expected %r, 10, 1, 3 or 7"
-                 % (name, f["stored_meshes"], r["check"], f["tiles"], f["classes"], f["mirror_image_copies"], want[name]))
-if fs["mirrored_instances"] != fs["mirror_image_copies"] or not s["surface"]["max_distance_glb"] <= s["surface"]["tolerance"]:
-    sys.exit("cad, match surface: %d mirrored instances (expected %d), d_A %.3g, bound %.3g"
-             % (fs["mirrored_instances"], fs["mirror_image_copies"], s["surface"]["max_distance_glb"], s["surface"]["tolerance"]))
-print("test_analyze: cad part x10, 6 triangulations: mesh %d meshes (%.2f:1), surface %d mesh (%.0f:1), max d_A %.3g <= %.3g"
-      % (fm["stored_meshes"], fm["tiles"] / fm["stored_meshes"], fs["stored_meshes"], fs["tiles"] / fs["stored_meshes"],
-         max(s["surface"]["max_distance_x3d"], s["surface"]["max_distance_glb"]), s["surface"]["tolerance"]))' "$w/cad_mesh" "$w/cad_surface" \
-  || fail "the CAD example"
-# a scene with many re-meshed and mirrored copies and near misses, against its truth
-"$TESSERA_GEN_BIN" scene "$w/r.ply" --obj --triangles 15000 --shapes 5 --mirrored 0.4 --remeshed 0.5 --near-miss 2 --seed "$((seed + 2))" --quiet
-"$TESSERA_BIN" analyze "$w/r.obj" -o "$w/r_surface" --match surface --quiet
-$check "$w/r_surface" "$w/r.obj" "$w/r.truth.json"
-# the same decisions and bytes on the C path with one thread; the default stays the mesh mode
-OMP_NUM_THREADS=1 "$TESSERA_BIN" analyze "$w/r.obj" -o "$w/r_surface_1t" --match surface --quiet --device cpu
-[ "$(structure "$w/r_surface")" = "$(structure "$w/r_surface_1t")" ] || fail "--match surface: OpenCL/all threads and C/1 thread disagree"
-cmp -s "$w/r_surface/scene.x3d" "$w/r_surface_1t/scene.x3d" || fail "--match surface: scene.x3d differs with the device or thread count"
-cmp -s "$w/r_surface/scene.glb" "$w/r_surface_1t/scene.glb" || fail "--match surface: scene.glb differs with the device or thread count"
-"$TESSERA_BIN" analyze "$w/a.ply" -o "$w/a_mesh" --match mesh --quiet
-for f in scene.x3d scene.glb flat.x3d flat.glb; do cmp -s "$w/a/$f" "$w/a_mesh/$f" || fail "--match mesh changes $f"; done
-if [ -f "${TESSERA_NODE_MODULES:-}/gltf-validator/package.json" ] && command -v node >/dev/null; then
-  NODE_PATH="$TESSERA_NODE_MODULES" node "$TESSERA_SOURCE_DIR/tests/gltf_validate.js" "$w/cad_surface/scene.glb" "$w/r_surface/scene.glb" \
-    || fail "the glTF validator reports errors on the --match surface files"
-fi
-# a tile of more than 8192 triangles is measured on the OpenCL device (when there is one): the
-# same distances as the C path
-"$TESSERA_GEN_BIN" shape uv_sphere "$w/sphere.ply" --segments 96 --rings 48 >/dev/null
-"$TESSERA_BIN" analyze "$w/sphere.ply" -o "$w/sphere_dev" --match surface --quiet
-"$TESSERA_BIN" analyze "$w/sphere.ply" -o "$w/sphere_cpu" --match surface --quiet --device cpu
-python3 -c '
-import json, sys
-a, b = (json.load(open(d + "/report.json"))["surface"] for d in sys.argv[1:3])
-for k in ("max_distance_exact", "max_distance_x3d", "max_distance_glb"):
-    if abs(a[k] - b[k]) > 1e-12 * a["tolerance"] / 1e-6 or not a[k] <= a["tolerance"]:
-        sys.exit("sphere: %s %.17g on the default device, %.17g on the C path (bound %.3g)" % (k, a[k], b[k], a["tolerance"]))' \
-  "$w/sphere_dev" "$w/sphere_cpu" || fail "--match surface: device and C path measure differently"
-# a bad value is a usage error naming the option
-rc=0
-"$TESSERA_BIN" analyze "$w/cad.obj" -o "$w/bad_match" --match foo 2>"$w/bad.stderr" || rc=$?
-[ "$rc" = 2 ] || fail "--match foo: exit status $rc, not 2"
-grep -q -- '--match' "$w/bad.stderr" || fail "--match foo: the message does not name the option: $(cat "$w/bad.stderr")"
-[ ! -e "$w/bad_match" ] || fail "--match foo: output written"
-
 rm -rf "$w"
 echo "test_analyze: all checks passed (seed $seed)"
