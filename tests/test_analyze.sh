@@ -9,6 +9,7 @@
 #  4. progress lines only with --verbose (stderr is not a terminal here), nothing with --quiet;
 #  5. bad input: one line on stderr naming the file, non-zero exit, no output file;
 #  6. the scenes of ../shared/data/scenes when present: lossless, checked the same way.
+# --match surface is tested by tests/test_analyze_surface.sh.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
 seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
