@@ -522,7 +522,9 @@ static void test_many_degenerate_faces(void) {
   CHECK(s.n_triangles == n, "%s: %zu triangles, expected %zu", path, s.n_triangles, n);
   CHECK(s.n_vertices == 3, "%s: %zu vertices", path, s.n_vertices);
   if (s.n_triangles == n) CHECK(s.face_index[n - 1] == n - 1 && s.triangles[3 * n - 1] == 0, "%s: last face wrong", path);
-  CHECK(dt < (UNDER_ASAN ? 30 : 5), "%s: loading %zu degenerate faces took %.2f s", path, n, dt);
+  /* a guard against a quadratic path (10^7 faces would take hours), not a speed test: the
+   * bound is loose because the machine may be shared (speed is measured in bench/) */
+  CHECK(dt < (UNDER_ASAN ? 120 : 60), "%s: loading %zu degenerate faces took %.2f s", path, n, dt);
   printf("%zu degenerate faces loaded in %.2f s\n", n, dt);
   tsr_soup_free(&s);
   unlink(path);
