@@ -1,0 +1,520 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Maximum (weighted) independent sets: exact through Cliquer on the complement of each
+ * connected component, greedy by minimum (weighted) degree beyond (thesis §8.2.1 and §9.3.1;
+ * Östergård 2002, "A fast algorithm for the maximum clique problem", as implemented by
+ * Niskanen & Östergård's Cliquer; the greedy of Kako, Ono, Hirata & Halldórsson 2005 and Sakai,
+ * Togasaki & Yamazaki 2003). The contract is in include/tessera/independent_set.h.
+ *
+ * Cliquer's budget. Cliquer's only hook inside a search is its time_function, called after
+ * each iteration of the outermost loop. Returning FALSE from it is not usable: in Cliquer 1.21
+ * the weighted search then frees its current clique and the cleanup frees it again through an
+ * assertion (the process aborts; checked with the Debian package). So when the budget is
+ * spent the hook returns TRUE but empties every edge set of the (private) complement graph:
+ * the remaining outer iterations then see no neighbours and finish at once, and the clique
+ * Cliquer returns is the best one found before the stop (plus, possibly, a single vertex),
+ * still a clique of the original complement. The set is checked against the graph anyway. */
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tessera/independent_set.h"
+#include "util.h"
+
+#include <cliquer/cliquer.h>
+
+struct tsr_mis_graph {
+  uint32_t n;
+  size_t m;          /* distinct edges */
+  size_t *offsets;   /* n + 1 */
+  uint32_t *adj;     /* 2 m neighbour indices, increasing per vertex */
+  double *weights;   /* n, or NULL (unit weights) */
+};
+
+static double vertex_weight(const tsr_mis_graph *g, uint32_t v) { return g->weights ? g->weights[v] : 1.0; }
+
+static int cmp_u32(const void *a, const void *b) {
+  uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+  return (x > y) - (x < y);
+}
+
+tsr_status tsr_mis_graph_create(size_t vertex_count, const uint32_t *edges, size_t edge_count,
+                                const double *weights, tsr_mis_graph **out, tsr_error *err) {
+  if (!out) return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: no output graph pointer");
+  *out = NULL;
+  if (vertex_count >= UINT32_MAX)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: %zu vertices (at most %u)", vertex_count,
+                         (unsigned)(UINT32_MAX - 1));
+  if (edge_count > 0 && !edges)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: %zu edges but no edge array", edge_count);
+  if (edge_count > SIZE_MAX / 4)
+    return tsr_error_set(err, TSR_ERR_MEMORY, "independent set: %zu edges overflow the adjacency", edge_count);
+  for (size_t k = 0; k < edge_count; ++k) {
+    uint32_t a = edges[2 * k], b = edges[2 * k + 1];
+    if (a >= vertex_count || b >= vertex_count)
+      return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: edge %zu (%u, %u) has an endpoint >= %zu vertices",
+                           k, (unsigned)a, (unsigned)b, vertex_count);
+    if (a == b)
+      return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: edge %zu is a self-loop on vertex %u", k,
+                           (unsigned)a);
+  }
+  if (weights)
+    for (size_t v = 0; v < vertex_count; ++v)
+      if (!isfinite(weights[v]) || !(weights[v] > 0))
+        return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: weight %g of vertex %zu is not finite and > 0",
+                             weights[v], v);
+
+  tsr_mis_graph *g = calloc(1, sizeof *g);
+  if (!g) return tsr_error_set(err, TSR_ERR_MEMORY, "independent set: out of memory for the graph");
+  g->n = (uint32_t)vertex_count;
+  g->offsets = calloc(vertex_count + 1, sizeof *g->offsets);
+  g->adj = edge_count ? malloc(2 * edge_count * sizeof *g->adj) : NULL;
+  g->weights = weights && vertex_count ? malloc(vertex_count * sizeof *g->weights) : NULL;
+  size_t *fill = calloc(vertex_count + 1, sizeof *fill);
+  if (!g->offsets || (edge_count && !g->adj) || (weights && vertex_count && !g->weights) || !fill) {
+    free(fill);
+    tsr_mis_graph_destroy(g);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "independent set: out of memory for %zu vertices, %zu edges",
+                         vertex_count, edge_count);
+  }
+  if (g->weights) memcpy(g->weights, weights, vertex_count * sizeof *g->weights);
+  for (size_t k = 0; k < 2 * edge_count; ++k) g->offsets[edges[k] + 1]++;
+  for (size_t v = 0; v < vertex_count; ++v) g->offsets[v + 1] += g->offsets[v];
+  for (size_t k = 0; k < edge_count; ++k) {
+    uint32_t a = edges[2 * k], b = edges[2 * k + 1];
+    g->adj[g->offsets[a] + fill[a]++] = b;
+    g->adj[g->offsets[b] + fill[b]++] = a;
+  }
+  /* sort each list, drop repeated edges, compact in place */
+  size_t write = 0;
+  for (size_t v = 0; v < vertex_count; ++v) {
+    size_t begin = g->offsets[v], end = g->offsets[v + 1];
+    if (end - begin > 1) qsort(g->adj + begin, end - begin, sizeof *g->adj, cmp_u32);
+    g->offsets[v] = write;
+    for (size_t k = begin; k < end; ++k)
+      if (k == begin || g->adj[k] != g->adj[k - 1]) g->adj[write++] = g->adj[k];
+  }
+  g->offsets[vertex_count] = write;
+  g->m = write / 2;
+  free(fill);
+  *out = g;
+  return TSR_OK;
+}
+
+void tsr_mis_graph_destroy(tsr_mis_graph *g) {
+  if (!g) return;
+  free(g->offsets);
+  free(g->adj);
+  free(g->weights);
+  free(g);
+}
+
+size_t tsr_mis_graph_vertex_count(const tsr_mis_graph *g) { return g ? g->n : 0; }
+size_t tsr_mis_graph_edge_count(const tsr_mis_graph *g) { return g ? g->m : 0; }
+int tsr_mis_graph_is_weighted(const tsr_mis_graph *g) { return g && g->weights; }
+
+int tsr_mis_graph_adjacent(const tsr_mis_graph *g, uint32_t u, uint32_t v) {
+  if (!g || u >= g->n || v >= g->n) return 0;
+  const uint32_t *lo = g->adj + g->offsets[u], *hi = g->adj + g->offsets[u + 1];
+  while (lo < hi) {
+    const uint32_t *mid = lo + (hi - lo) / 2;
+    if (*mid == v) return 1;
+    if (*mid < v) lo = mid + 1;
+    else hi = mid;
+  }
+  return 0;
+}
+
+void tsr_mis_options_default(tsr_mis_options *o) {
+  if (!o) return;
+  o->exact_max_vertices = TSR_MIS_DEFAULT_EXACT_MAX_VERTICES;
+  o->exact_time_budget_s = TSR_MIS_DEFAULT_EXACT_TIME_BUDGET_S;
+  o->greedy_rule = TSR_MIS_GREEDY_MIN_WEIGHTED_DEGREE;
+}
+
+void tsr_mis_result_free(tsr_mis_result *r) {
+  if (!r) return;
+  free(r->vertices);
+  memset(r, 0, sizeof *r);
+}
+
+/* ---- greedy: an indexed binary min-heap of (key, index) ------------------------------ */
+
+typedef struct greedy_heap {
+  uint32_t *heap;  /* vertex at each heap slot */
+  uint32_t *slot;  /* heap slot of each vertex, UINT32_MAX once out */
+  double *key;
+  uint32_t size;
+} greedy_heap;
+
+static int heap_before(const greedy_heap *h, uint32_t a, uint32_t b) {
+  if (h->key[a] != h->key[b]) return h->key[a] < h->key[b];
+  return a < b; /* ties: lowest index first */
+}
+
+static void heap_place(greedy_heap *h, uint32_t pos, uint32_t v) {
+  h->heap[pos] = v;
+  h->slot[v] = pos;
+}
+
+static void heap_up(greedy_heap *h, uint32_t pos) {
+  uint32_t v = h->heap[pos];
+  while (pos > 0) {
+    uint32_t parent = (pos - 1) / 2;
+    if (!heap_before(h, v, h->heap[parent])) break;
+    heap_place(h, pos, h->heap[parent]);
+    pos = parent;
+  }
+  heap_place(h, pos, v);
+}
+
+static void heap_down(greedy_heap *h, uint32_t pos) {
+  uint32_t v = h->heap[pos];
+  for (;;) {
+    uint32_t child = 2 * pos + 1;
+    if (child >= h->size) break;
+    if (child + 1 < h->size && heap_before(h, h->heap[child + 1], h->heap[child])) child++;
+    if (!heap_before(h, h->heap[child], v)) break;
+    heap_place(h, pos, h->heap[child]);
+    pos = child;
+  }
+  heap_place(h, pos, v);
+}
+
+static void heap_remove(greedy_heap *h, uint32_t v) {
+  uint32_t pos = h->slot[v];
+  if (pos == UINT32_MAX) return;
+  h->slot[v] = UINT32_MAX;
+  uint32_t last = h->heap[--h->size];
+  if (pos == h->size) return;
+  heap_place(h, pos, last);
+  heap_up(h, pos);
+  heap_down(h, h->slot[last]);
+}
+
+/* The key to minimise: d_w(v) = w(N(v)) / w(v) (Definition 24) or (deg(v) + 1) / w(v), the
+ * inverse of GWMIN's w(v) / (deg(v) + 1). Both only decrease as neighbours are deleted. */
+static double greedy_key(tsr_mis_greedy_rule rule, double w, double neighbour_weight, uint32_t degree) {
+  if (rule == TSR_MIS_GREEDY_GWMIN) return ((double)degree + 1.0) / w;
+  return degree ? neighbour_weight / w : 0.0;
+}
+
+/* Marks chosen[v] = 1 for the greedy's set. 0, or -1 when out of memory. */
+static int greedy_mark(const tsr_mis_graph *g, tsr_mis_greedy_rule rule, unsigned char *chosen) {
+  uint32_t n = g->n;
+  if (n == 0) return 0;
+  greedy_heap h = {malloc(n * sizeof *h.heap), malloc(n * sizeof *h.slot), malloc(n * sizeof *h.key), 0};
+  uint32_t *degree = malloc(n * sizeof *degree);
+  double *neighbour_weight = malloc(n * sizeof *neighbour_weight);
+  if (!h.heap || !h.slot || !h.key || !degree || !neighbour_weight) {
+    free(h.heap), free(h.slot), free(h.key), free(degree), free(neighbour_weight);
+    return -1;
+  }
+  for (uint32_t v = 0; v < n; ++v) {
+    degree[v] = (uint32_t)(g->offsets[v + 1] - g->offsets[v]);
+    double s = 0;
+    for (size_t k = g->offsets[v]; k < g->offsets[v + 1]; ++k) s += vertex_weight(g, g->adj[k]);
+    neighbour_weight[v] = s;
+    h.key[v] = greedy_key(rule, vertex_weight(g, v), s, degree[v]);
+    h.heap[v] = v;
+    h.slot[v] = v;
+  }
+  h.size = n;
+  for (uint32_t pos = n / 2; pos-- > 0;) heap_down(&h, pos);
+  memset(chosen, 0, n);
+  while (h.size > 0) {
+    uint32_t v = h.heap[0];
+    heap_remove(&h, v);
+    chosen[v] = 1;
+    for (size_t k = g->offsets[v]; k < g->offsets[v + 1]; ++k) {
+      uint32_t u = g->adj[k];
+      if (h.slot[u] == UINT32_MAX) continue;
+      heap_remove(&h, u);
+      double wu = vertex_weight(g, u);
+      for (size_t j = g->offsets[u]; j < g->offsets[u + 1]; ++j) {
+        uint32_t x = g->adj[j];
+        if (h.slot[x] == UINT32_MAX) continue;
+        degree[x]--;
+        /* exact zero once no neighbour is left, whatever the rounding of the subtractions */
+        neighbour_weight[x] = degree[x] ? neighbour_weight[x] - wu : 0.0;
+        h.key[x] = greedy_key(rule, vertex_weight(g, x), neighbour_weight[x], degree[x]);
+        heap_up(&h, h.slot[x]);
+      }
+    }
+  }
+  free(h.heap), free(h.slot), free(h.key), free(degree), free(neighbour_weight);
+  return 0;
+}
+
+/* ---- components ------------------------------------------------------------------------ */
+
+typedef struct components {
+  size_t count;
+  size_t *start;     /* count + 1 offsets into order */
+  uint32_t *order;   /* vertices grouped by component, increasing inside each; components
+                        ordered by their lowest vertex */
+  size_t *edges;     /* count: distinct edges inside each component */
+} components;
+
+static void components_free(components *c) {
+  free(c->start), free(c->order), free(c->edges);
+  memset(c, 0, sizeof *c);
+}
+
+static int components_find(const tsr_mis_graph *g, components *c) {
+  uint32_t n = g->n;
+  memset(c, 0, sizeof *c);
+  uint32_t *label = malloc((n ? n : 1) * sizeof *label);
+  uint32_t *queue = malloc((n ? n : 1) * sizeof *queue);
+  c->order = malloc((n ? n : 1) * sizeof *c->order);
+  c->start = malloc(((size_t)n + 1) * sizeof *c->start);
+  c->edges = calloc(n ? n : 1, sizeof *c->edges);
+  if (!label || !queue || !c->order || !c->start || !c->edges) {
+    free(label), free(queue), components_free(c);
+    return -1;
+  }
+  for (uint32_t v = 0; v < n; ++v) label[v] = UINT32_MAX;
+  uint32_t count = 0;
+  for (uint32_t s = 0; s < n; ++s) {
+    if (label[s] != UINT32_MAX) continue;
+    size_t head = 0, tail = 0;
+    queue[tail++] = s;
+    label[s] = count;
+    while (head < tail) {
+      uint32_t v = queue[head++];
+      for (size_t k = g->offsets[v]; k < g->offsets[v + 1]; ++k) {
+        uint32_t u = g->adj[k];
+        if (label[u] == UINT32_MAX) label[u] = count, queue[tail++] = u;
+      }
+    }
+    count++;
+  }
+  /* counting sort by label keeps the increasing order of the vertices inside each one */
+  memset(c->start, 0, ((size_t)count + 1) * sizeof *c->start);
+  for (uint32_t v = 0; v < n; ++v) c->start[label[v] + 1]++;
+  for (uint32_t k = 0; k < count; ++k) c->start[k + 1] += c->start[k];
+  size_t *next = malloc(((size_t)count + 1) * sizeof *next);
+  if (!next) {
+    free(label), free(queue), components_free(c);
+    return -1;
+  }
+  memcpy(next, c->start, ((size_t)count + 1) * sizeof *next);
+  for (uint32_t v = 0; v < n; ++v) {
+    c->order[next[label[v]]++] = v;
+    c->edges[label[v]] += g->offsets[v + 1] - g->offsets[v];
+  }
+  for (uint32_t k = 0; k < count; ++k) c->edges[k] /= 2;
+  c->count = count;
+  free(next), free(label), free(queue);
+  return 0;
+}
+
+/* ---- exact: Cliquer on the complement of one component -------------------------------- */
+
+static pthread_mutex_t cliquer_lock = PTHREAD_MUTEX_INITIALIZER;
+
+typedef struct cliquer_budget {
+  graph_t *complement;
+  double deadline;
+  int stopped;
+} cliquer_budget;
+
+/* Cliquer's time hook: `done` outer iterations of `total` are over. See the file comment for
+ * why a spent budget empties the edge sets instead of returning FALSE. */
+static boolean cliquer_time_hook(int level, int done, int total, int max, double cpu_s, double real_s,
+                                 clique_options *opts) {
+  cliquer_budget *b = opts->user_data;
+  if (!b->stopped && done < total && tsr_now() > b->deadline) {
+    b->stopped = 1;
+    for (int v = 0; v < b->complement->n; ++v) set_empty(b->complement->edges[v]);
+  }
+  return TRUE;
+}
+
+enum { CLIQUER_WEIGHT_TOTAL = 1 << 29 };
+
+/* Solves the component vertices[0..k) (k >= 2, increasing) into chosen[] (global flags).
+ * Returns 1 exact, 0 stopped by the budget (chosen then holds Cliquer's best clique found,
+ * maybe not maximal), -1 out of memory or an invalid answer. local[] maps global -> local
+ * for this component's vertices (scratch owned by the caller). */
+static int exact_component(const tsr_mis_graph *g, const uint32_t *vertices, int k, uint32_t *local,
+                           double time_budget_s, unsigned char *chosen) {
+  for (int i = 0; i < k; ++i) local[vertices[i]] = (uint32_t)i;
+  int result = -1;
+  pthread_mutex_lock(&cliquer_lock);
+  graph_t *cg = graph_new(k);
+  if (!cg) goto done;
+  unsigned char *row = calloc((size_t)k, 1);
+  if (!row) {
+    graph_free(cg);
+    goto done;
+  }
+  for (int i = 0; i < k; ++i) {
+    uint32_t v = vertices[i];
+    for (size_t e = g->offsets[v]; e < g->offsets[v + 1]; ++e) row[local[g->adj[e]]] = 1;
+    for (int j = i + 1; j < k; ++j)
+      if (!row[j]) GRAPH_ADD_EDGE(cg, i, j);
+    for (size_t e = g->offsets[v]; e < g->offsets[v + 1]; ++e) row[local[g->adj[e]]] = 0;
+  }
+  free(row);
+  int weighted = 0;
+  if (g->weights) {
+    double total = 0;
+    int integral = 1;
+    for (int i = 0; i < k; ++i) {
+      double w = g->weights[vertices[i]];
+      total += w;
+      if (w != floor(w)) integral = 0;
+    }
+    int as_is = integral && total <= CLIQUER_WEIGHT_TOTAL;
+    double scale = as_is ? 1.0 : CLIQUER_WEIGHT_TOTAL / total;
+    for (int i = 0; i < k; ++i) {
+      double w = g->weights[vertices[i]] * scale;
+      long long q = llround(w);
+      cg->weights[i] = q < 1 ? 1 : (int)q;
+      if (i > 0 && cg->weights[i] != cg->weights[0]) weighted = 1;
+    }
+  }
+  cliquer_budget budget = {cg, tsr_now() + time_budget_s, 0};
+  clique_options opts;
+  memset(&opts, 0, sizeof opts);
+  opts.reorder_function = reorder_by_greedy_coloring;
+  opts.time_function = time_budget_s > 0 ? cliquer_time_hook : NULL;
+  opts.user_data = &budget;
+  set_t clique = weighted ? clique_find_single(cg, 0, 0, FALSE, &opts)
+                          : clique_unweighted_find_single(cg, 0, 0, FALSE, &opts);
+  graph_free(cg);
+  if (!clique) goto done;
+  int size = 0;
+  for (int i = 0; i < k; ++i)
+    if (SET_CONTAINS(clique, i)) chosen[vertices[i]] = 1, size++;
+  set_free(clique);
+  /* an independent set of the original graph, or we do not use it */
+  int valid = size > 0;
+  for (int i = 0; i < k && valid; ++i) {
+    uint32_t v = vertices[i];
+    if (!chosen[v]) continue;
+    for (size_t e = g->offsets[v]; e < g->offsets[v + 1]; ++e)
+      if (chosen[g->adj[e]]) valid = 0;
+  }
+  if (!valid) {
+    for (int i = 0; i < k; ++i) chosen[vertices[i]] = 0;
+    goto done;
+  }
+  result = budget.stopped ? 0 : 1;
+done:
+  pthread_mutex_unlock(&cliquer_lock);
+  return result;
+}
+
+/* Adds, in increasing order, every vertex of the component with no chosen neighbour. */
+static void complete_to_maximal(const tsr_mis_graph *g, const uint32_t *vertices, size_t k, unsigned char *chosen) {
+  for (size_t i = 0; i < k; ++i) {
+    uint32_t v = vertices[i];
+    if (chosen[v]) continue;
+    int free_vertex = 1;
+    for (size_t e = g->offsets[v]; e < g->offsets[v + 1] && free_vertex; ++e)
+      if (chosen[g->adj[e]]) free_vertex = 0;
+    if (free_vertex) chosen[v] = 1;
+  }
+}
+
+static double set_weight(const tsr_mis_graph *g, const uint32_t *vertices, size_t k, const unsigned char *chosen) {
+  double w = 0;
+  for (size_t i = 0; i < k; ++i)
+    if (chosen[vertices[i]]) w += vertex_weight(g, vertices[i]);
+  return w;
+}
+
+/* ---- the front function ---------------------------------------------------------------- */
+
+static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, double time_budget_s,
+                        tsr_mis_greedy_rule rule, tsr_mis_result *r, tsr_error *err) {
+  if (r) memset(r, 0, sizeof *r);
+  if (!g || !r) return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: NULL graph or result");
+  if (rule != TSR_MIS_GREEDY_MIN_WEIGHTED_DEGREE && rule != TSR_MIS_GREEDY_GWMIN)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "independent set: unknown greedy rule %d", (int)rule);
+  if (exact_max_vertices > TSR_MIS_EXACT_VERTEX_LIMIT) exact_max_vertices = TSR_MIS_EXACT_VERTEX_LIMIT;
+  uint32_t n = g->n;
+  unsigned char *greedy = calloc(n ? n : 1, 1), *exact = calloc(n ? n : 1, 1);
+  uint32_t *local = malloc((n ? n : 1) * sizeof *local);
+  components c;
+  int comp_ok = components_find(g, &c) == 0;
+  if (!greedy || !exact || !local || !comp_ok || greedy_mark(g, rule, greedy) != 0) {
+    free(greedy), free(exact), free(local);
+    if (comp_ok) components_free(&c);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "independent set: out of memory for %u vertices", (unsigned)n);
+  }
+  r->component_count = c.count;
+  tsr_status status = TSR_OK;
+  for (size_t k = 0; k < c.count; ++k) {
+    const uint32_t *verts = c.order + c.start[k];
+    size_t size = c.start[k + 1] - c.start[k];
+    if (size > r->largest_component) r->largest_component = size;
+    /* one vertex, or a complete graph: the greedy takes its heaviest (lowest-index) vertex,
+     * which is optimal */
+    if (size == 1 || c.edges[k] == size * (size - 1) / 2) {
+      r->exact_component_count++;
+      continue;
+    }
+    if (size > exact_max_vertices) continue;
+    int got = exact_component(g, verts, (int)size, local, time_budget_s, exact);
+    if (got < 0) {
+      /* Cliquer could not allocate (or answered nonsense, which the check above rejected) */
+      status = tsr_error_set(err, TSR_ERR_MEMORY, "independent set: the exact search of a %zu-vertex component failed",
+                             size);
+      break;
+    }
+    if (got == 1) {
+      r->exact_component_count++;
+    } else {
+      r->stopped_component_count++;
+      complete_to_maximal(g, verts, size, exact);
+      if (!(set_weight(g, verts, size, exact) > set_weight(g, verts, size, greedy))) {
+        for (size_t i = 0; i < size; ++i) exact[verts[i]] = 0;
+        continue;
+      }
+    }
+    for (size_t i = 0; i < size; ++i) greedy[verts[i]] = exact[verts[i]];
+  }
+  components_free(&c);
+  free(exact), free(local);
+  if (status != TSR_OK) {
+    free(greedy);
+    memset(r, 0, sizeof *r);
+    return status;
+  }
+  size_t count = 0;
+  for (uint32_t v = 0; v < n; ++v) count += greedy[v];
+  r->vertices = count ? malloc(count * sizeof *r->vertices) : NULL;
+  if (count && !r->vertices) {
+    free(greedy);
+    memset(r, 0, sizeof *r);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "independent set: out of memory for the result");
+  }
+  for (uint32_t v = 0; v < n; ++v)
+    if (greedy[v]) {
+      r->vertices[r->count++] = v;
+      r->weight += vertex_weight(g, v);
+    }
+  r->exact = r->exact_component_count == r->component_count;
+  free(greedy);
+  return TSR_OK;
+}
+
+tsr_status tsr_mis_solve(const tsr_mis_graph *graph, const tsr_mis_options *options, tsr_mis_result *result,
+                         tsr_error *err) {
+  tsr_mis_options o;
+  tsr_mis_options_default(&o);
+  if (options) o = *options;
+  return solve(graph, o.exact_max_vertices, o.exact_time_budget_s, o.greedy_rule, result, err);
+}
+
+tsr_status tsr_mis_greedy(const tsr_mis_graph *graph, tsr_mis_greedy_rule rule, tsr_mis_result *result,
+                          tsr_error *err) {
+  return solve(graph, 0, 0, rule, result, err);
+}
+
+tsr_status tsr_mis_exact(const tsr_mis_graph *graph, double time_budget_s, tsr_mis_result *result, tsr_error *err) {
+  return solve(graph, TSR_MIS_EXACT_VERTEX_LIMIT, time_budget_s, TSR_MIS_GREEDY_MIN_WEIGHTED_DEGREE, result, err);
+}
