@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "check.h"
 #include "tessera/independent_set.h"
@@ -81,6 +82,8 @@ static tsr_mis_graph *build(const test_graph *t) {
   CHECK(s == TSR_OK && g, "graph_create: %s", e.message);
   return g;
 }
+
+static double tsr_sq3(double x, double y, double z) { return x * x + y * y + z * z; }
 
 static double w_of(const test_graph *t, size_t v) { return t->weights ? t->weights[v] : 1.0; }
 
@@ -460,6 +463,56 @@ static void test_budget(tsr_rng *rng) {
   }
 }
 
+static double seconds_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* A search that Cliquer cannot finish (a 500-vertex unit-disk graph of mean degree 8 in the
+ * cube: one such search ran for more than 9 minutes) is stopped by the watchdog in the middle
+ * of one outer iteration. The bound on the time is a liveness check (without the watchdog the
+ * call does not return for minutes), not a speed measurement. */
+static void test_budget_stops_a_long_search(tsr_rng *rng) {
+  for (int kind = 0; kind < 2; ++kind) {
+    size_t n = 500;
+    double r = cbrt(8.0 / ((double)n * 4.0 / 3.0 * M_PI));
+    test_graph t = {n, 0, NULL, NULL};
+    size_t cap = 0;
+    double *p = malloc(3 * n * sizeof *p);
+    for (size_t i = 0; i < 3 * n; ++i) p[i] = tsr_rng_uniform(rng);
+    for (uint32_t a = 0; a < n; ++a)
+      for (uint32_t b = a + 1; b < n; ++b)
+        if (tsr_sq3(p[3 * a] - p[3 * b], p[3 * a + 1] - p[3 * b + 1], p[3 * a + 2] - p[3 * b + 2]) < r * r)
+          add_edge(&t, &cap, a, b);
+    for (uint32_t v = 1; v < n; ++v) add_edge(&t, &cap, v - 1, v); /* one component */
+    free(p);
+    random_weights(rng, &t, kind ? INTEGER_WEIGHTS : UNWEIGHTED);
+    tsr_mis_graph *g = build(&t);
+    if (!g) {
+      test_graph_free(&t);
+      continue;
+    }
+    tsr_error e;
+    tsr_mis_result r0, greedy;
+    double t0 = seconds_now();
+    CHECK(tsr_mis_exact(g, 0.2, &r0, &e) == TSR_OK, "exact: %s", e.message);
+    double elapsed = seconds_now() - t0;
+    CHECK(elapsed < 60, "%s: a 0.2 s budget took %.1f s", kind_name((enum weight_kind)(kind ? 1 : 0)), elapsed);
+    CHECK(r0.exact == 0 && r0.stopped_component_count == 1, "%s: finished within 0.2 s?",
+          kind_name((enum weight_kind)(kind ? 1 : 0)));
+    double w = check_set("stopped search", &t, g, &r0, 1);
+    CHECK(tsr_mis_greedy(g, TSR_MIS_GREEDY_MIN_WEIGHTED_DEGREE, &greedy, &e) == TSR_OK, "greedy");
+    CHECK(w >= greedy.weight, "stopped search %.17g lighter than the greedy's %.17g", w, greedy.weight);
+    printf("stopped search (%s, n=%zu m=%zu): %.3f s, weight %g, greedy %g\n",
+           kind_name((enum weight_kind)(kind ? 1 : 0)), n, t.m, elapsed, w, greedy.weight);
+    tsr_mis_result_free(&r0);
+    tsr_mis_result_free(&greedy);
+    tsr_mis_graph_destroy(g);
+    test_graph_free(&t);
+  }
+}
+
 static void test_edge_cases(void) {
   tsr_error e;
   tsr_mis_graph *g = NULL;
@@ -553,6 +606,7 @@ int main(void) {
   test_medium_vs_branching(&rng);
   test_components(&rng);
   test_budget(&rng);
+  test_budget_stops_a_long_search(&rng);
   test_threads(&rng);
   return tsr_test_finish();
 }

@@ -5,18 +5,25 @@
  * Niskanen & Östergård's Cliquer; the greedy of Kako, Ono, Hirata & Halldórsson 2005 and Sakai,
  * Togasaki & Yamazaki 2003). The contract is in include/tessera/independent_set.h.
  *
- * Cliquer's budget. Cliquer's only hook inside a search is its time_function, called after
- * each iteration of the outermost loop. Returning FALSE from it is not usable: in Cliquer 1.21
- * the weighted search then frees its current clique and the cleanup frees it again through an
- * assertion (the process aborts; checked with the Debian package). So when the budget is
- * spent the hook returns TRUE but empties every edge set of the (private) complement graph:
- * the remaining outer iterations then see no neighbours and finish at once, and the clique
- * Cliquer returns is the best one found before the stop (plus, possibly, a single vertex),
- * still a clique of the original complement. The set is checked against the graph anyway. */
+ * Cliquer's budget. Cliquer has no way to stop a search from the outside that works: its
+ * time_function is called only between the iterations of its outermost loop (one iteration
+ * alone ran for more than 9 minutes on a 500-vertex unit-disk component in bench_independent_set), and
+ * returning FALSE from it makes Cliquer 1.21's weighted search free its current clique twice
+ * (an assertion aborts the process; checked with the Debian package). So a watchdog thread,
+ * armed with each component's deadline, empties every edge set of the (private) complement
+ * graph when the deadline passes: every open recursion level then sees no neighbours and
+ * returns at once, and the remaining outer iterations are trivial. Edges are only ever
+ * removed, so any clique Cliquer still reports is a clique of the original complement (the best
+ * found before the stop, or a single vertex); the set is checked against the graph anyway. The
+ * watchdog's stores race with Cliquer's loads of the same words: they are whole aligned words
+ * (indivisible on the machines tessera targets), and seeing an edge vanish early or late only
+ * changes how much of the search is done, never the validity of what is returned. */
+#include <errno.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "tessera/independent_set.h"
 #include "util.h"
@@ -313,22 +320,88 @@ static int components_find(const tsr_mis_graph *g, components *c) {
 
 static pthread_mutex_t cliquer_lock = PTHREAD_MUTEX_INITIALIZER;
 
-typedef struct cliquer_budget {
+/* The watchdog (see the file comment): one thread per solve that needs Cliquer with a time
+ * budget, armed around each component's search. */
+typedef struct watchdog {
+  pthread_mutex_t lock;
+  pthread_cond_t wake;
+  pthread_t thread;
+  int started, quit, armed, stopped;
+  struct timespec deadline; /* CLOCK_MONOTONIC */
   graph_t *complement;
-  double deadline;
-  int stopped;
-} cliquer_budget;
+} watchdog;
 
-/* Cliquer's time hook: `done` outer iterations of `total` are over. See the file comment for
- * why a spent budget empties the edge sets instead of returning FALSE. */
-static boolean cliquer_time_hook(int level, int done, int total, int max, double cpu_s, double real_s,
-                                 clique_options *opts) {
-  cliquer_budget *b = opts->user_data;
-  if (!b->stopped && done < total && tsr_now() > b->deadline) {
-    b->stopped = 1;
-    for (int v = 0; v < b->complement->n; ++v) set_empty(b->complement->edges[v]);
+static void *watchdog_main(void *arg) {
+  watchdog *w = arg;
+  pthread_mutex_lock(&w->lock);
+  while (!w->quit) {
+    if (!w->armed || w->stopped) {
+      pthread_cond_wait(&w->wake, &w->lock);
+      continue;
+    }
+    if (pthread_cond_timedwait(&w->wake, &w->lock, &w->deadline) != ETIMEDOUT) continue;
+    if (w->armed && !w->stopped) {
+      graph_t *g = w->complement;
+      for (int v = 0; v < g->n; ++v) {
+        setelement *e = g->edges[v];
+        for (setelement k = 0; k < SET_ARRAY_LENGTH(e); ++k) __atomic_store_n(&e[k], 0, __ATOMIC_RELAXED);
+      }
+      w->stopped = 1;
+    }
   }
-  return TRUE;
+  pthread_mutex_unlock(&w->lock);
+  return NULL;
+}
+
+static int watchdog_start(watchdog *w) {
+  memset(w, 0, sizeof *w);
+  pthread_condattr_t attr;
+  if (pthread_condattr_init(&attr)) return -1;
+  pthread_condattr_setclock(&attr, CLOCK_MONOTONIC);
+  int bad = pthread_mutex_init(&w->lock, NULL) || pthread_cond_init(&w->wake, &attr);
+  pthread_condattr_destroy(&attr);
+  if (bad || pthread_create(&w->thread, NULL, watchdog_main, w)) return -1;
+  w->started = 1;
+  return 0;
+}
+
+static void watchdog_stop(watchdog *w) {
+  if (!w->started) return;
+  pthread_mutex_lock(&w->lock);
+  w->quit = 1;
+  pthread_cond_signal(&w->wake);
+  pthread_mutex_unlock(&w->lock);
+  pthread_join(w->thread, NULL);
+  pthread_cond_destroy(&w->wake);
+  pthread_mutex_destroy(&w->lock);
+  w->started = 0;
+}
+
+static void watchdog_arm(watchdog *w, graph_t *g, double seconds) {
+  struct timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  double whole = floor(seconds);
+  long long sec = now.tv_sec + (long long)whole;
+  long long nsec = now.tv_nsec + (long long)((seconds - whole) * 1e9);
+  if (nsec >= 1000000000) sec++, nsec -= 1000000000;
+  pthread_mutex_lock(&w->lock);
+  w->deadline.tv_sec = (time_t)sec;
+  w->deadline.tv_nsec = (long)nsec;
+  w->complement = g;
+  w->armed = 1;
+  w->stopped = 0;
+  pthread_cond_signal(&w->wake);
+  pthread_mutex_unlock(&w->lock);
+}
+
+/* Disarms; returns whether the deadline passed during the search. */
+static int watchdog_disarm(watchdog *w) {
+  pthread_mutex_lock(&w->lock);
+  int stopped = w->stopped;
+  w->armed = 0;
+  w->complement = NULL;
+  pthread_mutex_unlock(&w->lock);
+  return stopped;
 }
 
 enum { CLIQUER_WEIGHT_TOTAL = 1 << 29 };
@@ -338,7 +411,7 @@ enum { CLIQUER_WEIGHT_TOTAL = 1 << 29 };
  * maybe not maximal), -1 out of memory or an invalid answer. local[] maps global -> local
  * for this component's vertices (scratch owned by the caller). */
 static int exact_component(const tsr_mis_graph *g, const uint32_t *vertices, int k, uint32_t *local,
-                           double time_budget_s, unsigned char *chosen) {
+                           double time_budget_s, watchdog *dog, unsigned char *chosen) {
   for (int i = 0; i < k; ++i) local[vertices[i]] = (uint32_t)i;
   int result = -1;
   pthread_mutex_lock(&cliquer_lock);
@@ -375,14 +448,13 @@ static int exact_component(const tsr_mis_graph *g, const uint32_t *vertices, int
       if (i > 0 && cg->weights[i] != cg->weights[0]) weighted = 1;
     }
   }
-  cliquer_budget budget = {cg, tsr_now() + time_budget_s, 0};
-  clique_options opts;
+  clique_options opts; /* no time_function: Cliquer's default one prints to stdout */
   memset(&opts, 0, sizeof opts);
   opts.reorder_function = reorder_by_greedy_coloring;
-  opts.time_function = time_budget_s > 0 ? cliquer_time_hook : NULL;
-  opts.user_data = &budget;
+  if (time_budget_s > 0) watchdog_arm(dog, cg, time_budget_s);
   set_t clique = weighted ? clique_find_single(cg, 0, 0, FALSE, &opts)
                           : clique_unweighted_find_single(cg, 0, 0, FALSE, &opts);
+  int stopped = time_budget_s > 0 ? watchdog_disarm(dog) : 0;
   graph_free(cg);
   if (!clique) goto done;
   int size = 0;
@@ -401,7 +473,7 @@ static int exact_component(const tsr_mis_graph *g, const uint32_t *vertices, int
     for (int i = 0; i < k; ++i) chosen[vertices[i]] = 0;
     goto done;
   }
-  result = budget.stopped ? 0 : 1;
+  result = stopped ? 0 : 1;
 done:
   pthread_mutex_unlock(&cliquer_lock);
   return result;
@@ -447,6 +519,7 @@ static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, doubl
   }
   r->component_count = c.count;
   tsr_status status = TSR_OK;
+  watchdog dog = {0};
   for (size_t k = 0; k < c.count; ++k) {
     const uint32_t *verts = c.order + c.start[k];
     size_t size = c.start[k + 1] - c.start[k];
@@ -458,7 +531,11 @@ static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, doubl
       continue;
     }
     if (size > exact_max_vertices) continue;
-    int got = exact_component(g, verts, (int)size, local, time_budget_s, exact);
+    if (time_budget_s > 0 && !dog.started && watchdog_start(&dog) != 0) {
+      status = tsr_error_set(err, TSR_ERR_MEMORY, "independent set: cannot start the time-budget thread");
+      break;
+    }
+    int got = exact_component(g, verts, (int)size, local, time_budget_s, &dog, exact);
     if (got < 0) {
       /* Cliquer could not allocate (or answered nonsense, which the check above rejected) */
       status = tsr_error_set(err, TSR_ERR_MEMORY, "independent set: the exact search of a %zu-vertex component failed",
@@ -477,6 +554,7 @@ static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, doubl
     }
     for (size_t i = 0; i < size; ++i) greedy[verts[i]] = exact[verts[i]];
   }
+  watchdog_stop(&dog);
   components_free(&c);
   free(exact), free(local);
   if (status != TSR_OK) {

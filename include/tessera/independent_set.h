@@ -28,14 +28,14 @@
  *     exact solver below 100 vertices): larger components are not given to Cliquer.
  *     Components of up to TSR_MIS_EXACT_VERTEX_LIMIT vertices can be solved exactly.
  *   exact_time_budget_s (default TSR_MIS_DEFAULT_EXACT_TIME_BUDGET_S = 0.5 s of wall time,
- *     <= 0: no limit): Cliquer is stopped when the time is spent. Cliquer looks at the clock
- *     only between the iterations of its outermost loop (one per vertex), so a search can run
- *     past the budget by one such iteration. A stopped component gets the better of the
- *     greedy's set and the best clique Cliquer had found, completed to a maximal set; it counts
- *     as not exact. A time budget makes which components finish depend on the machine's speed
- *     and load; for bit-reproducible output on every machine set it to 0 and bound the work
- *     with exact_max_vertices alone.
- *
+ *     <= 0: no limit): a watchdog thread stops Cliquer when the time is spent (the search then
+ *     unwinds in O(depth k^2) for a k-vertex component: milliseconds). A stopped component gets
+ *     the better of the greedy's set and the best clique Cliquer had found, completed to a
+ *     maximal set; it counts as not exact. A time budget makes which components finish depend
+ *     on the machine's speed and load; for bit-reproducible output on every machine set it to
+ *     0 and bound the work with exact_max_vertices alone (which does not bound the time: one
+ *     500-vertex component ran for more than 9 minutes).
+
  * Weights: optional, one per vertex, finite and > 0 (NULL: every weight 1, the unweighted
  * problem). Cliquer works with integer weights whose sum fits an int: integer weights with a
  * component sum up to 2^29 are used as they are (the exact answer is exact); otherwise each
@@ -44,9 +44,10 @@
  * reported is always summed from the caller's weights.
  *
  * Determinism: the same graph and options give the same set (without a time budget, on every
- * machine). The functions are single-threaded and may be called from several threads at once;
- * Cliquer keeps global state, so calls into it are serialised by a lock (the time budget counts
- * from the moment a component's search starts, not while it waits for the lock). */
+ * machine). The functions compute on the calling thread (plus the watchdog, which only waits)
+ * and may be called from several threads at once; Cliquer keeps global state, so calls into it
+ * are serialised by a lock (the time budget counts from the moment a component's search
+ * starts, not while it waits for the lock). */
 #ifndef TESSERA_INDEPENDENT_SET_H
 #define TESSERA_INDEPENDENT_SET_H
 
