@@ -9,7 +9,7 @@
  *   gnp       G(n, p) with mean degree about 4 and 10 (n = 50 .. 200): no geometry, the
  *             hard case for the exact search.
  * For every graph: the greedy (minimum weighted degree, Definition 24, and GWMIN), the exact
- * search with a budget of S seconds per component (default 10), and the front function with its
+ * search with a budget of S seconds per graph (default 10), and the front function with its
  * defaults (300 vertices, 0.5 s). Ratios greedy/exact are taken only where the exact search
  * finished; the summary gives their worst and mean per family. Weights, when on, are uniform
  * integers 1..100 (instance costs in triangles). */
@@ -152,7 +152,7 @@ int main(int argc, char **argv) {
       return 2;
     }
   }
-  printf("exact budget %.3g s per component; front function: %d vertices, %.2g s\n", budget,
+  printf("exact budget %.3g s per graph; front function: %d vertices, %.2g s per graph\n", budget,
          TSR_MIS_DEFAULT_EXACT_MAX_VERTICES, TSR_MIS_DEFAULT_EXACT_TIME_BUDGET_S);
   printf("%-8s %-10s %-3s %5s %6s %5s %5s | %10s %8s | %10s %8s %-3s | %-6s %-6s | %10s %7s %s\n", "family", "shape", "wt",
          "n", "m", "comp", "big", "greedy", "t_gr s", "exact", "t_ex s", "fin", "ratio", "gwmin", "front", "t_fr s",

@@ -487,6 +487,18 @@ static void test_budget_stops_a_long_search(tsr_rng *rng) {
           add_edge(&t, &cap, a, b);
     for (uint32_t v = 1; v < n; ++v) add_edge(&t, &cap, v - 1, v); /* one component */
     free(p);
+    /* plus 10 small components (paths with chords, 12 vertices each): searched first, so
+     * solved exactly before the hard one takes the rest of the graph's budget */
+    enum { SMALL = 10, SMALL_N = 12 };
+    for (int part = 0; part < SMALL; ++part) {
+      uint32_t base = (uint32_t)(n + (size_t)part * SMALL_N);
+      for (uint32_t v = 1; v < SMALL_N; ++v) add_edge(&t, &cap, base + v - 1, base + v);
+      for (int chord = 0; chord < 6; ++chord) {
+        uint32_t a = (uint32_t)(tsr_rng_next(rng) % SMALL_N), b = (uint32_t)(tsr_rng_next(rng) % SMALL_N);
+        if (a != b) add_edge(&t, &cap, base + a, base + b);
+      }
+    }
+    t.n = n + SMALL * SMALL_N;
     random_weights(rng, &t, kind ? INTEGER_WEIGHTS : UNWEIGHTED);
     tsr_mis_graph *g = build(&t);
     if (!g) {
@@ -501,11 +513,14 @@ static void test_budget_stops_a_long_search(tsr_rng *rng) {
     CHECK(elapsed < 60, "%s: a 0.2 s budget took %.1f s", kind_name((enum weight_kind)(kind ? 1 : 0)), elapsed);
     CHECK(r0.exact == 0 && r0.stopped_component_count == 1, "%s: finished within 0.2 s?",
           kind_name((enum weight_kind)(kind ? 1 : 0)));
+    CHECK(r0.component_count == 1 + SMALL && r0.exact_component_count == SMALL && r0.largest_component == n,
+          "%zu components (%d built), %zu exact (want the %d small ones), largest %zu", r0.component_count, 1 + SMALL,
+          r0.exact_component_count, SMALL, r0.largest_component);
     double w = check_set("stopped search", &t, g, &r0, 1);
     CHECK(tsr_mis_greedy(g, TSR_MIS_GREEDY_MIN_WEIGHTED_DEGREE, &greedy, &e) == TSR_OK, "greedy");
     CHECK(w >= greedy.weight, "stopped search %.17g lighter than the greedy's %.17g", w, greedy.weight);
     printf("stopped search (%s, n=%zu m=%zu): %.3f s, weight %g, greedy %g\n",
-           kind_name((enum weight_kind)(kind ? 1 : 0)), n, t.m, elapsed, w, greedy.weight);
+           kind_name((enum weight_kind)(kind ? 1 : 0)), t.n, t.m, elapsed, w, greedy.weight);
     tsr_mis_result_free(&r0);
     tsr_mis_result_free(&greedy);
     tsr_mis_graph_destroy(g);

@@ -411,10 +411,11 @@ enum { CLIQUER_WEIGHT_TOTAL = 1 << 29 };
  * maybe not maximal), -1 out of memory or an invalid answer. local[] maps global -> local
  * for this component's vertices (scratch owned by the caller). */
 static int exact_component(const tsr_mis_graph *g, const uint32_t *vertices, int k, uint32_t *local,
-                           double time_budget_s, watchdog *dog, unsigned char *chosen) {
+                           double time_budget_s, watchdog *dog, unsigned char *chosen, double *searched_s) {
   for (int i = 0; i < k; ++i) local[vertices[i]] = (uint32_t)i;
   int result = -1;
   pthread_mutex_lock(&cliquer_lock);
+  double t0 = tsr_now();
   graph_t *cg = graph_new(k);
   if (!cg) goto done;
   unsigned char *row = calloc((size_t)k, 1);
@@ -475,6 +476,7 @@ static int exact_component(const tsr_mis_graph *g, const uint32_t *vertices, int
   }
   result = stopped ? 0 : 1;
 done:
+  *searched_s = tsr_now() - t0;
   pthread_mutex_unlock(&cliquer_lock);
   return result;
 }
@@ -500,6 +502,16 @@ static double set_weight(const tsr_mis_graph *g, const uint32_t *vertices, size_
 
 /* ---- the front function ---------------------------------------------------------------- */
 
+typedef struct component_rank {
+  size_t size, index;
+} component_rank;
+
+static int cmp_rank(const void *a, const void *b) {
+  const component_rank *x = a, *y = b;
+  if (x->size != y->size) return (x->size > y->size) - (x->size < y->size);
+  return (x->index > y->index) - (x->index < y->index);
+}
+
 static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, double time_budget_s,
                         tsr_mis_greedy_rule rule, tsr_mis_result *r, tsr_error *err) {
   if (r) memset(r, 0, sizeof *r);
@@ -519,8 +531,19 @@ static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, doubl
   }
   r->component_count = c.count;
   tsr_status status = TSR_OK;
+  /* smallest components first (ties: lowest vertex), so a spent time budget leaves the fewest
+   * components to the greedy */
+  component_rank *rank = malloc((c.count ? c.count : 1) * sizeof *rank);
+  if (!rank) {
+    free(greedy), free(exact), free(local), components_free(&c);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "independent set: out of memory for %zu components", c.count);
+  }
+  for (size_t k = 0; k < c.count; ++k) rank[k].size = c.start[k + 1] - c.start[k], rank[k].index = k;
+  qsort(rank, c.count, sizeof *rank, cmp_rank);
   watchdog dog = {0};
-  for (size_t k = 0; k < c.count; ++k) {
+  double searched_s = 0; /* time spent inside Cliquer searches, against time_budget_s */
+  for (size_t j = 0; j < c.count; ++j) {
+    size_t k = rank[j].index;
     const uint32_t *verts = c.order + c.start[k];
     size_t size = c.start[k + 1] - c.start[k];
     if (size > r->largest_component) r->largest_component = size;
@@ -531,11 +554,18 @@ static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, doubl
       continue;
     }
     if (size > exact_max_vertices) continue;
+    double remaining_s = time_budget_s - searched_s;
+    if (time_budget_s > 0 && remaining_s <= 0) {
+      r->stopped_component_count++; /* the graph's budget is spent: not started */
+      continue;
+    }
     if (time_budget_s > 0 && !dog.started && watchdog_start(&dog) != 0) {
       status = tsr_error_set(err, TSR_ERR_MEMORY, "independent set: cannot start the time-budget thread");
       break;
     }
-    int got = exact_component(g, verts, (int)size, local, time_budget_s, &dog, exact);
+    double took_s = 0;
+    int got = exact_component(g, verts, (int)size, local, time_budget_s > 0 ? remaining_s : 0, &dog, exact, &took_s);
+    searched_s += took_s;
     if (got < 0) {
       /* Cliquer could not allocate (or answered nonsense, which the check above rejected) */
       status = tsr_error_set(err, TSR_ERR_MEMORY, "independent set: the exact search of a %zu-vertex component failed",
@@ -554,6 +584,7 @@ static tsr_status solve(const tsr_mis_graph *g, size_t exact_max_vertices, doubl
     }
     for (size_t i = 0; i < size; ++i) greedy[verts[i]] = exact[verts[i]];
   }
+  free(rank);
   watchdog_stop(&dog);
   components_free(&c);
   free(exact), free(local);

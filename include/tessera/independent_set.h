@@ -23,18 +23,21 @@
  * components within the budget below exactly, the others greedily. The greedy on the whole
  * graph gives, on each component, the same set as the greedy on that component alone.
  *
- * Budget (per component, tsr_mis_options):
- *   exact_max_vertices (default TSR_MIS_DEFAULT_EXACT_MAX_VERTICES = 300; the thesis used the
- *     exact solver below 100 vertices): larger components are not given to Cliquer.
- *     Components of up to TSR_MIS_EXACT_VERTEX_LIMIT vertices can be solved exactly.
- *   exact_time_budget_s (default TSR_MIS_DEFAULT_EXACT_TIME_BUDGET_S = 0.5 s of wall time,
- *     <= 0: no limit): a watchdog thread stops Cliquer when the time is spent (the search then
- *     unwinds in O(depth k^2) for a k-vertex component: milliseconds). A stopped component gets
- *     the better of the greedy's set and the best clique Cliquer had found, completed to a
- *     maximal set; it counts as not exact. A time budget makes which components finish depend
- *     on the machine's speed and load; for bit-reproducible output on every machine set it to
- *     0 and bound the work with exact_max_vertices alone (which does not bound the time: one
- *     500-vertex component ran for more than 9 minutes).
+ * Budget (tsr_mis_options):
+ *   exact_max_vertices (default TSR_MIS_DEFAULT_EXACT_MAX_VERTICES = 300, per component; the
+ *     thesis used the exact solver below 100 vertices): larger components are not given to
+ *     Cliquer. Components of up to TSR_MIS_EXACT_VERTEX_LIMIT vertices can be solved exactly.
+ *   exact_time_budget_s (default TSR_MIS_DEFAULT_EXACT_TIME_BUDGET_S = 0.5 s of wall time per
+ *     graph, <= 0: no limit): the total time of the graph's Cliquer searches. Components are
+ *     searched smallest first (ties: lowest vertex), each with what is left of the budget; a
+ *     watchdog thread stops a search when it is spent (the search then unwinds in O(depth k^2)
+ *     for a k-vertex component: milliseconds), and the components not yet searched are left to
+ *     the greedy. A stopped component gets the better of the greedy's set and the best clique
+ *     Cliquer had found, completed to a maximal set; stopped and unsearched components count as
+ *     not exact. A time budget makes which components finish depend on the machine's speed and
+ *     load; for bit-reproducible output on every machine set it to 0 and bound the work with
+ *     exact_max_vertices alone (which does not bound the time: one 500-vertex component ran
+ *     for more than 9 minutes).
 
  * Weights: optional, one per vertex, finite and > 0 (NULL: every weight 1, the unweighted
  * problem). Cliquer works with integer weights whose sum fits an int: integer weights with a
@@ -93,7 +96,7 @@ typedef enum tsr_mis_greedy_rule {
 
 typedef struct tsr_mis_options {
   size_t exact_max_vertices;  /* components up to this size go to Cliquer; 0: none (greedy only) */
-  double exact_time_budget_s; /* per component; <= 0: no limit */
+  double exact_time_budget_s; /* per graph, all its Cliquer searches together; <= 0: no limit */
   tsr_mis_greedy_rule greedy_rule;
 } tsr_mis_options;
 
@@ -108,7 +111,8 @@ typedef struct tsr_mis_result {
   size_t component_count;       /* connected components of the graph (isolated vertices count) */
   size_t exact_component_count; /* of which solved exactly (trivial ones included) */
   size_t largest_component;     /* vertices of the largest component */
-  size_t stopped_component_count; /* components whose Cliquer search ran out of time */
+  size_t stopped_component_count; /* within exact_max_vertices but not solved: the time budget
+                                     ran out during or before their search */
 } tsr_mis_result;
 
 void tsr_mis_result_free(tsr_mis_result *result); /* frees vertices, zeroes *result; NULL allowed */
@@ -125,8 +129,8 @@ tsr_status tsr_mis_solve(const tsr_mis_graph *graph, const tsr_mis_options *opti
 tsr_status tsr_mis_greedy(const tsr_mis_graph *graph, tsr_mis_greedy_rule rule,
                           tsr_mis_result *result, tsr_error *err);
 
-/* Exact on every component of up to TSR_MIS_EXACT_VERTEX_LIMIT vertices within
- * time_budget_s each (<= 0: no limit); result->exact says whether all finished. Same as
+/* Exact on every component of up to TSR_MIS_EXACT_VERTEX_LIMIT vertices within time_budget_s
+ * for the whole graph (<= 0: no limit); result->exact says whether all finished. Same as
  * tsr_mis_solve with exact_max_vertices = TSR_MIS_EXACT_VERTEX_LIMIT. */
 tsr_status tsr_mis_exact(const tsr_mis_graph *graph, double time_budget_s, tsr_mis_result *result,
                          tsr_error *err);
