@@ -560,6 +560,8 @@ static void test_edge_cases(void) {
             r.weight == 7,
         "pendant: exact set {1, 3} of weight 7");
   tsr_mis_result_free(&r);
+  CHECK(tsr_mis_exact(g, 1e300, &r, &e) == TSR_OK && r.exact && r.weight == 7, "a huge time budget");
+  tsr_mis_result_free(&r);
   tsr_mis_graph_destroy(g);
 
   /* bad arguments */

@@ -380,6 +380,7 @@ static void watchdog_stop(watchdog *w) {
 static void watchdog_arm(watchdog *w, graph_t *g, double seconds) {
   struct timespec now;
   clock_gettime(CLOCK_MONOTONIC, &now);
+  if (seconds > 1e9) seconds = 1e9; /* about 30 years: keeps the deadline representable */
   double whole = floor(seconds);
   long long sec = now.tv_sec + (long long)whole;
   long long nsec = now.tv_nsec + (long long)((seconds - whole) * 1e9);
