@@ -1,0 +1,410 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* The neighbourhood graph G_N of a scene (thesis §8.1): one vertex per tile coloured by its
+ * congruence class, an edge where two tiles' surfaces come within δ.
+ *
+ * The thesis prunes the distance computations with Quinlan's sphere trees (1994); here two
+ * levels of axis-aligned box trees do the same job:
+ *  1. a tree over the tiles' boxes: each tile's box enlarged by δ is queried against it, which
+ *     gives the candidate pairs whose boxes come within δ (O(n log n + k));
+ *  2. a tree over the triangles of each tile (built once per tile, bounds in float rounded
+ *     outward so pruning stays conservative, 16 bytes a triangle instead of the ~100 of
+ *     tessera/distance.h's tsr_bvh, which also stores corners, points and a grid): each
+ *     candidate pair is decided by a dual traversal of its two trees, node pairs farther than δ
+ *     pruned, stopping at the first triangle pair within δ.
+ * Triangle pairs are measured exactly (tri_distance.c). The result is the sorted edge set, so
+ * it does not depend on the thread count. */
+#include <float.h>
+#include <math.h>
+#include <omp.h>
+#include <string.h>
+
+#include "tessera/scene.h"
+#include "util.h"
+
+enum { LEAF_ITEMS = 4 };
+
+typedef struct box_node {
+  float lo[3], hi[3];
+  uint32_t first; /* inner: first child (children first, first+1); leaf: first item in perm */
+  uint32_t count; /* 0 for an inner node */
+} box_node;
+
+/* A box tree over `n` items whose boxes are lo/hi (3 doubles each, indexed by item); perm
+ * receives the items in leaf order, nodes at most 2n-1. Returns the node count. */
+typedef struct {
+  const double *lo, *hi;
+  uint32_t *perm;
+  box_node *nodes;
+  size_t n_nodes;
+  double *centre; /* 3 per position in perm (scratch, permuted with it) */
+} tree_build;
+
+static float round_down(double v) {
+  float f = (float)v;
+  if ((double)f > v) f = nextafterf(f, -INFINITY);
+  return f;
+}
+static float round_up(double v) {
+  float f = (float)v;
+  if ((double)f < v) f = nextafterf(f, INFINITY);
+  return f;
+}
+
+static void swap_items(tree_build *b, size_t i, size_t j) {
+  uint32_t t = b->perm[i];
+  b->perm[i] = b->perm[j], b->perm[j] = t;
+  for (int d = 0; d < 3; ++d) {
+    double c = b->centre[3 * i + d];
+    b->centre[3 * i + d] = b->centre[3 * j + d], b->centre[3 * j + d] = c;
+  }
+}
+
+/* Partial sort of [first, last) by centre along axis so position k holds the k-th (Hoare
+ * quickselect; ties broken by item id so the tree does not depend on the input order's luck). */
+static int centre_less(const tree_build *b, size_t i, size_t j, int axis) {
+  double ci = b->centre[3 * i + axis], cj = b->centre[3 * j + axis];
+  return ci < cj || (ci == cj && b->perm[i] < b->perm[j]);
+}
+static void select_kth(tree_build *b, size_t first, size_t last, size_t k, int axis) {
+  while (last - first > 1) {
+    size_t mid = first + (last - first) / 2;
+    /* median of three as pivot, moved to last-1 */
+    size_t a = first, c = last - 1;
+    if (centre_less(b, mid, a, axis)) swap_items(b, mid, a);
+    if (centre_less(b, c, a, axis)) swap_items(b, c, a);
+    if (centre_less(b, mid, c, axis)) swap_items(b, mid, c);
+    /* now c holds the median of the three */
+    size_t store = first;
+    for (size_t i = first; i < last - 1; ++i)
+      if (centre_less(b, i, last - 1, axis)) swap_items(b, i, store++);
+    swap_items(b, store, last - 1);
+    if (store == k) return;
+    if (k < store)
+      last = store;
+    else
+      first = store + 1;
+  }
+}
+
+static void build_node(tree_build *b, size_t node, size_t first, size_t last) {
+  box_node *nd = &b->nodes[node];
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  double clo[3] = {INFINITY, INFINITY, INFINITY}, chi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t i = first; i < last; ++i) {
+    uint32_t it = b->perm[i];
+    for (int d = 0; d < 3; ++d) {
+      if (b->lo[3 * (size_t)it + d] < lo[d]) lo[d] = b->lo[3 * (size_t)it + d];
+      if (b->hi[3 * (size_t)it + d] > hi[d]) hi[d] = b->hi[3 * (size_t)it + d];
+      double c = b->centre[3 * i + d];
+      if (c < clo[d]) clo[d] = c;
+      if (c > chi[d]) chi[d] = c;
+    }
+  }
+  for (int d = 0; d < 3; ++d) nd->lo[d] = round_down(lo[d]), nd->hi[d] = round_up(hi[d]);
+  if (last - first <= LEAF_ITEMS) {
+    nd->first = (uint32_t)first, nd->count = (uint32_t)(last - first);
+    return;
+  }
+  int axis = 0;
+  for (int d = 1; d < 3; ++d)
+    if (chi[d] - clo[d] > chi[axis] - clo[axis]) axis = d;
+  size_t mid = first + (last - first) / 2;
+  select_kth(b, first, last, mid, axis);
+  size_t child = b->n_nodes;
+  b->n_nodes += 2;
+  nd->first = (uint32_t)child, nd->count = 0;
+  build_node(b, child, first, mid);
+  build_node(b, child + 1, mid, last);
+}
+
+/* Builds the tree of items[0..n) (n >= 1) into nodes (2n-1 room) and perm (n). */
+static size_t build_tree(const double *lo, const double *hi, const uint32_t *items, size_t n, box_node *nodes,
+                         uint32_t *perm, double *centre_scratch) {
+  tree_build b = {lo, hi, perm, nodes, 1, centre_scratch};
+  for (size_t i = 0; i < n; ++i) {
+    perm[i] = items ? items[i] : (uint32_t)i;
+    for (int d = 0; d < 3; ++d)
+      centre_scratch[3 * i + d] = 0.5 * (lo[3 * (size_t)perm[i] + d] + hi[3 * (size_t)perm[i] + d]);
+  }
+  build_node(&b, 0, 0, n);
+  return b.n_nodes;
+}
+
+static double box_distance2(const float alo[3], const float ahi[3], const float blo[3], const float bhi[3]) {
+  double s = 0;
+  for (int d = 0; d < 3; ++d) {
+    double g = (double)blo[d] - (double)ahi[d], h = (double)alo[d] - (double)bhi[d];
+    if (h > g) g = h;
+    if (g > 0) s += g * g;
+  }
+  return s;
+}
+
+static void triangle_corners(const tsr_soup *soup, uint32_t t, double c[9]) {
+  for (int k = 0; k < 3; ++k) memcpy(c + 3 * k, soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)t + k], 3 * sizeof(double));
+}
+
+/* Per-tile triangle trees, stored back to back. */
+typedef struct {
+  size_t *node_offset;  /* n_tiles+1 */
+  box_node *nodes;
+  uint32_t *perm;       /* soup triangle ids in leaf order, at tile_offsets */
+} tile_trees;
+
+static int within(const tsr_soup *soup, uint32_t ta, uint32_t tb, double delta, size_t *tests) {
+  double a[9], b[9];
+  triangle_corners(soup, ta, a);
+  triangle_corners(soup, tb, b);
+  ++*tests;
+  return tsr_triangle_triangle_distance(a, b, NULL, NULL) <= delta;
+}
+
+/* Dual traversal of the trees of tiles A and B: 1 when some triangle pair is within delta. */
+static int tiles_within(const tsr_soup *soup, const tile_trees *tt, const size_t *toff, uint32_t A, uint32_t B,
+                        double delta, size_t *tests) {
+  const box_node *na = tt->nodes + tt->node_offset[A], *nb = tt->nodes + tt->node_offset[B];
+  const uint32_t *pa = tt->perm + toff[A], *pb = tt->perm + toff[B];
+  double d2 = delta * delta * (1 + 1e-9) + DBL_MIN;
+  uint32_t stack[2 * 256];
+  int sp = 0;
+  stack[sp++] = 0, stack[sp++] = 0;
+  while (sp) {
+    uint32_t ib = stack[--sp], ia = stack[--sp];
+    const box_node *x = &na[ia], *y = &nb[ib];
+    if (box_distance2(x->lo, x->hi, y->lo, y->hi) > d2) continue;
+    if (x->count && y->count) {
+      for (uint32_t i = 0; i < x->count; ++i)
+        for (uint32_t j = 0; j < y->count; ++j)
+          if (within(soup, pa[x->first + i], pb[y->first + j], delta, tests)) return 1;
+      continue;
+    }
+    /* descend the larger inner node (or the only one) */
+    int split_a;
+    if (!x->count && !y->count) {
+      double ea = 0, eb = 0;
+      for (int d = 0; d < 3; ++d) ea += (double)x->hi[d] - x->lo[d], eb += (double)y->hi[d] - y->lo[d];
+      split_a = ea >= eb;
+    } else {
+      split_a = !x->count;
+    }
+    if (sp + 4 > (int)(sizeof stack / sizeof stack[0])) {
+      /* never with median-split trees (depth <= 32 each); if it were, the brute force over the
+         two tiles is still exact */
+      for (size_t i = 0; i < toff[A + 1] - toff[A]; ++i)
+        for (size_t j = 0; j < toff[B + 1] - toff[B]; ++j)
+          if (within(soup, pa[i], pb[j], delta, tests)) return 1;
+      return 0;
+    }
+    if (split_a) {
+      stack[sp++] = x->first + 1, stack[sp++] = ib;
+      stack[sp++] = x->first, stack[sp++] = ib;
+    } else {
+      stack[sp++] = ia, stack[sp++] = y->first + 1;
+      stack[sp++] = ia, stack[sp++] = y->first;
+    }
+  }
+  return 0;
+}
+
+void tsr_neighbour_graph_free(tsr_neighbour_graph *g) {
+  if (!g) return;
+  free(g->colour);
+  free(g->edges);
+  memset(g, 0, sizeof *g);
+}
+
+static tsr_status start_graph(const tsr_tiles *tiles, const uint32_t *colour, double delta, tsr_neighbour_graph *out,
+                              tsr_error *err) {
+  memset(out, 0, sizeof *out);
+  if (!(delta >= 0) || !isfinite(delta))
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "neighbour distance must be a finite number >= 0, got %g", delta);
+  out->n_tiles = tiles->n_tiles;
+  out->colour = tsr_alloc_array(tiles->n_tiles + 1, sizeof(uint32_t));
+  if (!out->colour) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the neighbourhood graph");
+  for (size_t k = 0; k < tiles->n_tiles; ++k) out->colour[k] = colour ? colour[k] : 0;
+  out->delta = delta;
+  return TSR_OK;
+}
+
+static int edge_cmp(const void *a, const void *b) {
+  const uint32_t *x = a, *y = b;
+  if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+  return x[1] < y[1] ? -1 : x[1] > y[1];
+}
+
+tsr_status tsr_neighbour_graph_brute_force(const tsr_soup *soup, const tsr_tiles *tiles, const uint32_t *colour,
+                                           double delta, tsr_neighbour_graph *out, tsr_error *err) {
+  double t0 = tsr_now();
+  tsr_status st = start_graph(tiles, colour, delta, out, err);
+  if (st) return st;
+  size_t cap = 0;
+  for (size_t a = 0; a < tiles->n_tiles; ++a)
+    for (size_t b = a + 1; b < tiles->n_tiles; ++b) {
+      int hit = 0;
+      for (size_t i = tiles->tile_offsets[a]; !hit && i < tiles->tile_offsets[a + 1]; ++i)
+        for (size_t j = tiles->tile_offsets[b]; !hit && j < tiles->tile_offsets[b + 1]; ++j)
+          hit = within(soup, tiles->tile_triangles[i], tiles->tile_triangles[j], delta, &out->n_triangle_tests);
+      ++out->n_candidate_pairs;
+      if (!hit) continue;
+      if (tsr_grow((void **)&out->edges, &cap, out->n_edges + 1, sizeof *out->edges)) {
+        tsr_neighbour_graph_free(out);
+        return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the neighbourhood graph");
+      }
+      out->edges[out->n_edges][0] = (uint32_t)a, out->edges[out->n_edges][1] = (uint32_t)b;
+      ++out->n_edges;
+    }
+  out->time_s = tsr_now() - t0;
+  return TSR_OK;
+}
+
+typedef struct {
+  uint32_t (*edges)[2];
+  size_t n, cap;
+  size_t candidates, tests;
+  int failed;
+} edge_list;
+
+tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tiles, const uint32_t *colour, double delta,
+                                     int threads, tsr_neighbour_graph *out, tsr_error *err) {
+  double t0 = tsr_now();
+  tsr_status st = start_graph(tiles, colour, delta, out, err);
+  if (st) return st;
+  size_t nt = tiles->n_tiles, ntri = tiles->n_triangles;
+  if (nt < 2) {
+    out->time_s = tsr_now() - t0;
+    return TSR_OK;
+  }
+  int nthreads = tsr_threads(threads);
+  /* triangle boxes, indexed by soup triangle id */
+  double *tlo = tsr_alloc_array(3 * ntri, sizeof(double)), *thi = tsr_alloc_array(3 * ntri, sizeof(double));
+  double *klo = tsr_alloc_array(3 * nt, sizeof(double)), *khi = tsr_alloc_array(3 * nt, sizeof(double));
+  tile_trees tt = {tsr_alloc_array(nt + 1, sizeof(size_t)), NULL, tsr_alloc_array(ntri + 1, sizeof(uint32_t))};
+  box_node *tile_nodes = tsr_alloc_array(2 * nt, sizeof(box_node));
+  uint32_t *tile_perm = tsr_alloc_array(nt, sizeof(uint32_t));
+  double *scratch = tsr_alloc_array(3 * nt, sizeof(double));
+  edge_list *lists = tsr_calloc_array((size_t)nthreads, sizeof(edge_list));
+  if (!tlo || !thi || !klo || !khi || !tt.node_offset || !tt.perm || !tile_nodes || !tile_perm || !scratch || !lists) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the neighbourhood graph of %zu tiles", nt);
+    goto done;
+  }
+  tt.node_offset[0] = 0;
+  for (size_t k = 0; k < nt; ++k) {
+    size_t n = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
+    tt.node_offset[k + 1] = tt.node_offset[k] + (n ? 2 * n - 1 : 0);
+  }
+  tt.nodes = tsr_alloc_array(tt.node_offset[nt] + 1, sizeof(box_node));
+  if (!tt.nodes) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees of %zu triangles", ntri);
+    goto done;
+  }
+  /* the tiles' boxes from their triangles (tiles->info may be absent) and the per-tile trees */
+  size_t max_tile = 0;
+  for (size_t k = 0; k < nt; ++k)
+    if (tiles->tile_offsets[k + 1] - tiles->tile_offsets[k] > max_tile) max_tile = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
+  int fail = 0;
+#pragma omp parallel num_threads(nthreads)
+  {
+    double *sc = tsr_alloc_array(3 * max_tile + 3, sizeof(double));
+    if (!sc) {
+#pragma omp atomic write
+      fail = 1;
+    }
+#pragma omp for schedule(dynamic, 64)
+    for (size_t k = 0; k < nt; ++k) {
+      if (!sc) continue;
+      size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+      double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+      for (size_t i = b; i < e; ++i) {
+        uint32_t t = tiles->tile_triangles[i];
+        double c[9];
+        triangle_corners(soup, t, c);
+        for (int d = 0; d < 3; ++d) {
+          double l = fmin(c[d], fmin(c[3 + d], c[6 + d])), h = fmax(c[d], fmax(c[3 + d], c[6 + d]));
+          tlo[3 * (size_t)t + d] = l, thi[3 * (size_t)t + d] = h;
+          if (l < lo[d]) lo[d] = l;
+          if (h > hi[d]) hi[d] = h;
+        }
+      }
+      for (int d = 0; d < 3; ++d) klo[3 * k + d] = lo[d] - delta, khi[3 * k + d] = hi[d];
+      if (e > b) build_tree(tlo, thi, tiles->tile_triangles + b, e - b, tt.nodes + tt.node_offset[k], tt.perm + b, sc);
+    }
+    free(sc);
+  }
+  if (fail) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees");
+    goto done;
+  }
+  /* the tile tree over boxes enlarged by delta on the low side only: two enlarged boxes overlap
+     iff the original boxes are within delta on every axis */
+  build_tree(klo, khi, NULL, nt, tile_nodes, tile_perm, scratch);
+#pragma omp parallel num_threads(nthreads)
+  {
+    edge_list *L = &lists[omp_get_thread_num()];
+#pragma omp for schedule(dynamic, 16)
+    for (size_t a = 0; a < nt; ++a) {
+      if (L->failed) continue;
+      float qlo[3], qhi[3];
+      for (int d = 0; d < 3; ++d) qlo[d] = round_down(klo[3 * a + d]), qhi[d] = round_up(khi[3 * a + d]);
+      uint32_t stack[128];
+      int sp = 0;
+      stack[sp++] = 0;
+      while (sp) {
+        const box_node *nd = &tile_nodes[stack[--sp]];
+        int overlap = 1;
+        for (int d = 0; d < 3; ++d)
+          if (nd->lo[d] > qhi[d] || nd->hi[d] < qlo[d]) overlap = 0;
+        if (!overlap) continue;
+        if (!nd->count) {
+          stack[sp++] = nd->first, stack[sp++] = nd->first + 1;
+          continue;
+        }
+        for (uint32_t i = 0; i < nd->count; ++i) {
+          uint32_t b = tile_perm[nd->first + i];
+          if (b <= a) continue;
+          int ov = 1;
+          for (int d = 0; d < 3; ++d)
+            if (klo[3 * (size_t)b + d] > khi[3 * a + d] || khi[3 * (size_t)b + d] < klo[3 * a + d]) ov = 0;
+          if (!ov) continue;
+          ++L->candidates;
+          if (!tiles_within(soup, &tt, tiles->tile_offsets, (uint32_t)a, b, delta, &L->tests)) continue;
+          if (tsr_grow((void **)&L->edges, &L->cap, L->n + 1, sizeof *L->edges)) {
+            L->failed = 1;
+            break;
+          }
+          L->edges[L->n][0] = (uint32_t)a, L->edges[L->n][1] = b;
+          ++L->n;
+        }
+      }
+    }
+  }
+  size_t total = 0;
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].failed) {
+      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the edges of the neighbourhood graph");
+      goto done;
+    }
+    total += lists[t].n;
+    out->n_candidate_pairs += lists[t].candidates;
+    out->n_triangle_tests += lists[t].tests;
+  }
+  out->edges = tsr_alloc_array(total + 1, sizeof *out->edges);
+  if (!out->edges) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the edges of the neighbourhood graph");
+    goto done;
+  }
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].n) memcpy(out->edges + out->n_edges, lists[t].edges, lists[t].n * sizeof *out->edges);
+    out->n_edges += lists[t].n;
+  }
+  qsort(out->edges, out->n_edges, sizeof *out->edges, edge_cmp);
+done:
+  if (lists)
+    for (int t = 0; t < nthreads; ++t) free(lists[t].edges);
+  free(lists), free(scratch), free(tile_perm), free(tile_nodes), free(tt.nodes), free(tt.perm), free(tt.node_offset);
+  free(khi), free(klo), free(thi), free(tlo);
+  if (st)
+    tsr_neighbour_graph_free(out);
+  else
+    out->time_s = tsr_now() - t0;
+  return st;
+}

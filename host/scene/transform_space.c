@@ -1,0 +1,209 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Filling the transformation space Γ = R³ × RP³ (thesis §8.3.2–8.3.3, Algorithms 3 and 4,
+ * Theorem 9), with the reduction of §8.3.5.
+ *
+ * For two congruent tiles i, j with class maps M_i, M_j from the representative (centred) and
+ * centroids p_i, p_j, every isometry mapping i onto j is K = M_j G M_i^T for G in the
+ * representative's group (Property 4; Algorithm 4's "all frames of T_i times all frames of T_j"
+ * reduces to this), with translation t = p_j − K p_i (Algorithm 3, line 3). Proper K go to Γ⁺
+ * as (t, q(K)); improper K to Γ⁻ as (t, q(−K)) — −K is a rotation because det K = −1 in 3-D.
+ * The reverse map of Algorithm 3 is the map of the ordered pair (j, i), which is generated as
+ * such when both tiles are in one component; across components only CC_a ⇝ CC_b, b > a, is
+ * generated (§8.3.5: the reverse direction holds the same information).
+ *
+ * Translations are of the maps in coordinates centred on the scene's bounding-box centre, so
+ * their size (and rounding) is that of the scene, not of its distance from the origin.
+ *
+ * Continuous groups are kept analytic (tsr_continuous_pair): the maps of a revolution pair are
+ * the curve C_ij(t) of Theorem 9 (every rotation taking the axis v_i to v_j, translation
+ * p_j − R p_i), those of a spherical pair every rotation with its translation on the sphere of
+ * centre p_j and radius |p_i|; local_symmetries.c joins them to the discrete clusters. */
+#include <math.h>
+#include <string.h>
+
+#include "tessera/scene.h"
+#include "util.h"
+
+static double det3(const double M[9]) {
+  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
+}
+
+void tsr_quaternion_from_matrix(const double R[9], double q[4]) {
+  double tr = R[0] + R[4] + R[8];
+  double w, x, y, z;
+  if (tr >= R[0] && tr >= R[4] && tr >= R[8]) {
+    w = 0.5 * sqrt(fmax(0, 1 + tr));
+    double f = 0.25 / w;
+    x = (R[7] - R[5]) * f, y = (R[2] - R[6]) * f, z = (R[3] - R[1]) * f;
+  } else if (R[0] >= R[4] && R[0] >= R[8]) {
+    x = 0.5 * sqrt(fmax(0, 1 + R[0] - R[4] - R[8]));
+    double f = 0.25 / x;
+    w = (R[7] - R[5]) * f, y = (R[1] + R[3]) * f, z = (R[2] + R[6]) * f;
+  } else if (R[4] >= R[8]) {
+    y = 0.5 * sqrt(fmax(0, 1 - R[0] + R[4] - R[8]));
+    double f = 0.25 / y;
+    w = (R[2] - R[6]) * f, x = (R[1] + R[3]) * f, z = (R[5] + R[7]) * f;
+  } else {
+    z = 0.5 * sqrt(fmax(0, 1 - R[0] - R[4] + R[8]));
+    double f = 0.25 / z;
+    w = (R[3] - R[1]) * f, x = (R[2] + R[6]) * f, y = (R[5] + R[7]) * f;
+  }
+  double n = sqrt(w * w + x * x + y * y + z * z);
+  q[0] = w / n, q[1] = x / n, q[2] = y / n, q[3] = z / n;
+  /* canonical sign: w > 0, or the first non-zero component positive */
+  int k = 0;
+  while (k < 3 && q[k] == 0) ++k;
+  if (q[k] < 0)
+    for (int i = 0; i < 4; ++i) q[i] = -q[i];
+}
+
+void tsr_matrix_from_quaternion(const double q[4], double R[9]) {
+  double w = q[0], x = q[1], y = q[2], z = q[3];
+  R[0] = 1 - 2 * (y * y + z * z), R[1] = 2 * (x * y - w * z), R[2] = 2 * (x * z + w * y);
+  R[3] = 2 * (x * y + w * z), R[4] = 1 - 2 * (x * x + z * z), R[5] = 2 * (y * z - w * x);
+  R[6] = 2 * (x * z - w * y), R[7] = 2 * (y * z + w * x), R[8] = 1 - 2 * (x * x + y * y);
+}
+
+void tsr_transform_space_free(tsr_transform_space *s) {
+  if (!s) return;
+  free(s->proper), free(s->improper), free(s->proper_pair), free(s->improper_pair), free(s->continuous);
+  memset(s, 0, sizeof *s);
+}
+
+static int has_kind(const tsr_symmetry *g, tsr_sym_kind k) {
+  for (size_t i = 0; i < g->n_elements; ++i)
+    if (g->elements[i].kind == k) return 1;
+  return 0;
+}
+
+static int has_improper(const tsr_symmetry *g) {
+  for (size_t i = 0; i < g->n_elements; ++i) {
+    tsr_sym_kind k = g->elements[i].kind;
+    if (k == TSR_SYM_MIRROR || k == TSR_SYM_INVERSION || k == TSR_SYM_ROTOREFLECTION || k == TSR_SYM_MIRROR_PENCIL) return 1;
+  }
+  return 0;
+}
+
+typedef struct {
+  uint32_t cls, comp, tile;
+} member;
+
+static int member_cmp(const void *x, const void *y) {
+  const member *a = x, *b = y;
+  if (a->cls != b->cls) return a->cls < b->cls ? -1 : 1;
+  if (a->comp != b->comp) return a->comp < b->comp ? -1 : 1;
+  return a->tile < b->tile ? -1 : a->tile > b->tile;
+}
+
+static int push_point(tsr_gamma_point **pts, uint32_t (**pairs)[2], size_t *n, size_t *cap, const double K[9],
+                      const double pi[3], const double pj[3], uint32_t i, uint32_t j, int improper) {
+  if (*n == *cap) {
+    size_t c = *cap;
+    if (tsr_grow((void **)pts, &c, *n + 1, sizeof **pts)) return -1;
+    size_t c2 = *cap;
+    if (tsr_grow((void **)pairs, &c2, *n + 1, sizeof **pairs)) return -1;
+    *cap = c < c2 ? c : c2;
+  }
+  tsr_gamma_point *p = &(*pts)[*n];
+  for (int r = 0; r < 3; ++r) p->t[r] = pj[r] - (K[3 * r] * pi[0] + K[3 * r + 1] * pi[1] + K[3 * r + 2] * pi[2]);
+  double R[9];
+  for (int k = 0; k < 9; ++k) R[k] = improper ? -K[k] : K[k];
+  tsr_quaternion_from_matrix(R, p->q);
+  (*pairs)[*n][0] = i, (*pairs)[*n][1] = j;
+  ++*n;
+  return 0;
+}
+
+tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
+                                    size_t max_points, tsr_transform_space *out, tsr_error *err) {
+  double t0 = tsr_now();
+  memset(out, 0, sizeof *out);
+  if (!max_points) max_points = (size_t)1 << 28;
+  size_t nt = tiles->n_tiles;
+  /* the scene's box centre from the tiles' boxes */
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t k = 0; k < nt; ++k)
+    for (int d = 0; d < 3; ++d) {
+      if (tiles->info[k].bbox_min[d] < lo[d]) lo[d] = tiles->info[k].bbox_min[d];
+      if (tiles->info[k].bbox_max[d] > hi[d]) hi[d] = tiles->info[k].bbox_max[d];
+    }
+  for (int d = 0; d < 3; ++d) out->origin[d] = nt ? 0.5 * (lo[d] + hi[d]) : 0;
+  member *mem = tsr_alloc_array(nt + 1, sizeof *mem);
+  if (!mem) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the transformation space");
+  size_t nm = 0;
+  for (size_t k = 0; k < nt; ++k) {
+    if (!(tiles->info[k].area > 0)) continue;
+    mem[nm].cls = in->tiles[k].cls, mem[nm].comp = labels ? labels->component[k] : 0, mem[nm].tile = (uint32_t)k;
+    ++nm;
+  }
+  qsort(mem, nm, sizeof *mem, member_cmp);
+  size_t cap_p = 0, cap_i = 0, cap_c = 0;
+  tsr_status st = TSR_OK;
+  for (size_t s = 0; s < nm && !st;) {
+    size_t e = s;
+    while (e < nm && mem[e].cls == mem[s].cls) ++e;
+    const tsr_symmetry *G = &in->class_group[mem[s].cls];
+    size_t n = e - s, order = G->continuous ? 1 : (G->n_elements ? G->n_elements : 1);
+    out->basic_pairs += n * (n - 1);
+    out->basic_mappings += n * (n - 1) * order;
+    for (size_t a = s; a < e && !st; ++a)
+      for (size_t b = s; b < e && !st; ++b) {
+        if (a == b) continue;
+        /* members are sorted by component: CC_a ⇝ CC_b for comp(a) <= comp(b) only */
+        if (labels && mem[b].comp < mem[a].comp) continue;
+        uint32_t i = mem[a].tile, j = mem[b].tile;
+        ++out->reduced_pairs;
+        out->reduced_mappings += order;
+        const tsr_tile_instance *ti = &in->tiles[i], *tj = &in->tiles[j];
+        double pi[3], pj[3];
+        for (int d = 0; d < 3; ++d) pi[d] = ti->t[d] - out->origin[d], pj[d] = tj->t[d] - out->origin[d];
+        if (G->continuous) {
+          if (tsr_grow((void **)&out->continuous, &cap_c, out->n_continuous + 1, sizeof *out->continuous)) {
+            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous pairs");
+            break;
+          }
+          tsr_continuous_pair *c = &out->continuous[out->n_continuous++];
+          c->i = i, c->j = j;
+          c->kind = G->continuous == 2 ? TSR_CONTINUOUS_SPHERICAL : TSR_CONTINUOUS_REVOLUTION;
+          c->both_signs = G->continuous == 1 && has_kind(G, TSR_SYM_HALF_TURN_FAN);
+          c->proper = 1;
+          c->improper = has_improper(G);
+          continue;
+        }
+        if (out->n_proper + out->n_improper + order > max_points) {
+          st = tsr_error_set(err, TSR_ERR_RANGE,
+                             "the transformation space would hold more than %zu points (%zu tile pairs so far)", max_points,
+                             out->reduced_pairs);
+          break;
+        }
+        for (size_t g = 0; g < order; ++g) {
+          static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+          const double *Gm = G->n_elements ? G->elements[g].matrix : I;
+          double MG[9], K[9];
+          /* K = M_j G M_i^T */
+          for (int r = 0; r < 3; ++r)
+            for (int c2 = 0; c2 < 3; ++c2)
+              MG[3 * r + c2] = tj->class_M[3 * r] * Gm[c2] + tj->class_M[3 * r + 1] * Gm[3 + c2] + tj->class_M[3 * r + 2] * Gm[6 + c2];
+          for (int r = 0; r < 3; ++r)
+            for (int c2 = 0; c2 < 3; ++c2)
+              K[3 * r + c2] = MG[3 * r] * ti->class_M[3 * c2] + MG[3 * r + 1] * ti->class_M[3 * c2 + 1] +
+                              MG[3 * r + 2] * ti->class_M[3 * c2 + 2];
+          int improper = det3(K) < 0;
+          int rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &cap_i, K, pi, pj, i, j, 1)
+                            : push_point(&out->proper, &out->proper_pair, &out->n_proper, &cap_p, K, pi, pj, i, j, 0);
+          if (rc) {
+            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for %zu points of the transformation space",
+                               out->n_proper + out->n_improper);
+            break;
+          }
+        }
+      }
+    s = e;
+  }
+  free(mem);
+  if (st)
+    tsr_transform_space_free(out);
+  else
+    out->time_s = tsr_now() - t0;
+  return st;
+}

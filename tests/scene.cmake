@@ -1,0 +1,6 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# The scene level (thesis ch. 8): neighbourhood graph, edge labels, transformation space,
+# local symmetries.
+if(TARGET tessera_gen)
+  tsr_add_test(test_neighbour_graph test_neighbour_graph.c LIBS tessera_gen)
+endif()
