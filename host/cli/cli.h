@@ -57,5 +57,6 @@ int cmd_devices(int argc, char **argv);
 int cmd_moments(int argc, char **argv);
 int cmd_symmetry(int argc, char **argv);
 int cmd_analyze(int argc, char **argv);
+int cmd_local_symmetries(int argc, char **argv);
 
 #endif

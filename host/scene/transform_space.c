@@ -149,7 +149,9 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
     for (size_t a = s; a < e && !st; ++a)
       for (size_t b = s; b < e && !st; ++b) {
         if (a == b) continue;
-        /* members are sorted by component: CC_a ⇝ CC_b for comp(a) <= comp(b) only */
+        /* CC_a ⇝ CC_b for comp(a) <= comp(b) only; across components the reverse maps are
+           added from the forward ones (Algorithm 3, lines 7-9 and 12-14) */
+        int reverse = labels && mem[b].comp > mem[a].comp;
         if (labels && mem[b].comp < mem[a].comp) continue;
         uint32_t i = mem[a].tile, j = mem[b].tile;
         ++out->reduced_pairs;
@@ -168,9 +170,18 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
           c->both_signs = G->continuous == 1 && has_kind(G, TSR_SYM_HALF_TURN_FAN);
           c->proper = 1;
           c->improper = has_improper(G);
+          if (reverse) {
+            if (tsr_grow((void **)&out->continuous, &cap_c, out->n_continuous + 1, sizeof *out->continuous)) {
+              st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous pairs");
+              break;
+            }
+            out->continuous[out->n_continuous] = out->continuous[out->n_continuous - 1];
+            out->continuous[out->n_continuous].i = j, out->continuous[out->n_continuous].j = i;
+            ++out->n_continuous;
+          }
           continue;
         }
-        if (out->n_proper + out->n_improper + order > max_points) {
+        if (out->n_proper + out->n_improper + 2 * order > max_points) {
           st = tsr_error_set(err, TSR_ERR_RANGE,
                              "the transformation space would hold more than %zu points (%zu tile pairs so far)", max_points,
                              out->reduced_pairs);
@@ -191,6 +202,13 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
           int improper = det3(K) < 0;
           int rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &cap_i, K, pi, pj, i, j, 1)
                             : push_point(&out->proper, &out->proper_pair, &out->n_proper, &cap_p, K, pi, pj, i, j, 0);
+          if (!rc && reverse) { /* K^-1 = K^T, t~ = p_i - K^T p_j = -K^T t */
+            double KT[9];
+            for (int r = 0; r < 3; ++r)
+              for (int c2 = 0; c2 < 3; ++c2) KT[3 * r + c2] = K[3 * c2 + r];
+            rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &cap_i, KT, pj, pi, j, i, 1)
+                          : push_point(&out->proper, &out->proper_pair, &out->n_proper, &cap_p, KT, pj, pi, j, i, 0);
+          }
           if (rc) {
             st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for %zu points of the transformation space",
                                out->n_proper + out->n_improper);

@@ -1,0 +1,217 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* `tessera local-symmetries IN --json OUT.json [--full] [--neighbour-distance D] [--sigma S]
+ * [--tolerance T] [--no-reduction]`: the local symmetries of the scene (thesis §8.3): the
+ * neighbourhood graph's statistics, the mappings basic/reduced (Fig. 8.21) and one entry per
+ * cluster of Γ± with at least σ supporting tile pairs. Layout:
+ * docs/schema/local_symmetries.schema.json. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "atomic_file.h"
+#include "cli.h"
+#include "json_out.h"
+#include "tessera/instancing.h"
+#include "tessera/moments.h"
+#include "tessera/scene.h"
+#include "util.h"
+
+static void usage(FILE *fp) {
+  fprintf(fp,
+          "usage: tessera local-symmetries IN --json OUT.json [--full] [--neighbour-distance D] [--sigma S]\n"
+          "                                [--tolerance T] [--no-reduction] [options]\n"
+          "  Local symmetries of the scene (thesis 8.3): maps x -> R x + t that carry at least S tile pairs\n"
+          "  of congruent tiles onto each other, from the neighbourhood graph, the reduced mappings and a\n"
+          "  mean shift in the transformation space.\n"
+          "  --full                  list the supporting tile pairs of every local symmetry\n"
+          "  --neighbour-distance D  tiles closer than D x bounding-box diagonal are neighbours (default 1e-4)\n"
+          "  --sigma S               frequency threshold, integer >= 2 (default 2)\n"
+          "  --tolerance T           symmetry tolerance, relative, in (0, 1) (default 1e-6)\n"
+          "  --no-reduction          map every pair of congruent tiles (the basic mappings of 8.3.5)\n"
+          "%s",
+          cli_common_help);
+}
+
+static void write_pairs(tsr_json *j, const char *key, uint32_t (*p)[2], size_t n) {
+  tsr_json_key(j, key);
+  tsr_json_array(j);
+  for (size_t k = 0; k < n; ++k) {
+    tsr_json_array(j);
+    tsr_json_int(j, p[k][0]);
+    tsr_json_int(j, p[k][1]);
+    tsr_json_array_end(j);
+  }
+  tsr_json_array_end(j);
+}
+
+int cmd_local_symmetries(int argc, char **argv) {
+  cli_options o = {0};
+  const char *json = NULL;
+  int full = 0;
+  tsr_local_symmetry_options lo = {0};
+  tsr_instancing_options io = {0};
+  for (int i = 0; i < argc; ++i) {
+    const char *a = argv[i];
+    int r = cli_common_option(argc, argv, &i, &o);
+    if (r < 0) return CLI_USAGE;
+    if (r) continue;
+    char *end = NULL;
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      usage(stdout);
+      return CLI_OK;
+    } else if (!strcmp(a, "--json") && i + 1 < argc) {
+      json = argv[++i];
+    } else if (!strcmp(a, "--full")) {
+      full = 1;
+    } else if (!strcmp(a, "--no-reduction")) {
+      lo.no_reduction = 1;
+    } else if (!strcmp(a, "--neighbour-distance") && i + 1 < argc) {
+      lo.neighbour_distance = strtod(argv[++i], &end);
+      if (*end || !(lo.neighbour_distance > 0 && lo.neighbour_distance < 1)) {
+        cli_error("--neighbour-distance expects a number in (0, 1), got '%s'", argv[i]);
+        return CLI_USAGE;
+      }
+    } else if (!strcmp(a, "--sigma") && i + 1 < argc) {
+      long v = strtol(argv[++i], &end, 10);
+      if (*end || end == argv[i] || v < 2 || v > 1000000) {
+        cli_error("--sigma expects an integer >= 2, got '%s'", argv[i]);
+        return CLI_USAGE;
+      }
+      lo.sigma = (int)v;
+    } else if (!strcmp(a, "--tolerance") && i + 1 < argc) {
+      io.tolerance = strtod(argv[++i], &end);
+      if (*end || !(io.tolerance > 0 && io.tolerance < 1)) {
+        cli_error("--tolerance expects a number in (0, 1), got '%s'", argv[i]);
+        return CLI_USAGE;
+      }
+    } else if (cli_positional("local-symmetries", a, &o, usage)) {
+      return CLI_USAGE;
+    }
+  }
+  if (!o.input || !json) {
+    cli_error(!o.input ? "local-symmetries: no input file" : "local-symmetries: --json OUT.json is required");
+    usage(stderr);
+    return CLI_USAGE;
+  }
+  double t0 = tsr_now(), load_s = 0, tiles_s = 0, moments_s = 0, inst_s = 0;
+  tsr_soup soup = {0};
+  tsr_tiles tiles = {0};
+  tsr_moments m = {0};
+  tsr_instancing in = {0};
+  tsr_local_symmetries ls = {0};
+  tsr_device *dev = NULL;
+  tsr_error e;
+  int rc = cli_open_device(&o, &dev);
+  if (!rc) rc = cli_load(&o, &soup, &load_s);
+  if (!rc) {
+    double t = tsr_now();
+    cli_memory_keep();
+    if (tsr_tiles_build(&soup, &o.weld, &tiles, &e) || tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
+    cli_memory_release();
+    tiles_s = tsr_now() - t;
+  }
+  if (!rc) {
+    double t = tsr_now();
+    tsr_moments_options mo = {.max_order = 8};
+    if (tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
+    moments_s = tsr_now() - t;
+  }
+  if (!rc) {
+    double t = tsr_now();
+    io.floor = 4 * tsr_soup_quantum(&soup);
+    io.threads = o.device.threads;
+    if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
+    inst_s = tsr_now() - t;
+  }
+  lo.threads = o.device.threads;
+  if (!rc && tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
+  if (!rc) {
+    tsr_atomic_file f;
+    if (tsr_atomic_open(&f, json, &e)) {
+      rc = cli_fail(&e);
+    } else {
+      tsr_json j;
+      cli_json_begin(&j, f.fp, 3, "tessera.local_symmetries");
+      tsr_json_kstring(&j, "input", o.input);
+      tsr_json_kint(&j, "triangles", (int64_t)soup.n_triangles);
+      tsr_json_knumber(&j, "tolerance", in.tolerance);
+      tsr_json_knumber(&j, "diagonal", tiles.diagonal);
+      tsr_json_kint(&j, "sigma", lo.sigma ? lo.sigma : 2);
+      tsr_json_kbool(&j, "reduction", !lo.no_reduction);
+      tsr_json_kstring(&j, "device", tsr_device_description(dev));
+      tsr_json_key(&j, "graph");
+      tsr_json_object(&j);
+      tsr_json_kint(&j, "tiles", (int64_t)ls.n_tiles);
+      tsr_json_kint(&j, "classes", (int64_t)ls.n_classes);
+      tsr_json_knumber(&j, "neighbour_distance", ls.graph.delta);
+      tsr_json_kint(&j, "edges", (int64_t)ls.graph.n_edges);
+      tsr_json_kint(&j, "candidate_pairs", (int64_t)ls.graph.n_candidate_pairs);
+      tsr_json_kint(&j, "labels", (int64_t)ls.labels.n_labels);
+      tsr_json_kint(&j, "kept_edges", (int64_t)(lo.no_reduction ? ls.graph.n_edges : ls.labels.n_kept));
+      tsr_json_kint(&j, "components", (int64_t)(lo.no_reduction ? 0 : ls.labels.n_components));
+      tsr_json_object_end(&j);
+      tsr_json_key(&j, "mappings");
+      tsr_json_object(&j);
+      tsr_json_kint(&j, "basic", (int64_t)ls.basic_mappings);
+      tsr_json_kint(&j, "reduced", (int64_t)ls.reduced_mappings);
+      tsr_json_kint(&j, "basic_tile_pairs", (int64_t)ls.basic_pairs);
+      tsr_json_kint(&j, "reduced_tile_pairs", (int64_t)ls.reduced_pairs);
+      tsr_json_kint(&j, "proper_points", (int64_t)ls.n_proper_points);
+      tsr_json_kint(&j, "improper_points", (int64_t)ls.n_improper_points);
+      tsr_json_kint(&j, "continuous_pairs", (int64_t)ls.n_continuous_pairs);
+      tsr_json_kint(&j, "modes_proper", (int64_t)ls.n_modes_proper);
+      tsr_json_kint(&j, "modes_improper", (int64_t)ls.n_modes_improper);
+      tsr_json_knumber(&j, "construction_s", ls.time_labels_s + ls.time_points_s);
+      tsr_json_object_end(&j);
+      tsr_json_key(&j, "meanshift");
+      tsr_json_object(&j);
+      tsr_json_knumber(&j, "mu_t", ls.mu_t);
+      tsr_json_knumber(&j, "mu_q", ls.mu_q);
+      tsr_json_knumber(&j, "bandwidth", ls.bandwidth);
+      tsr_json_object_end(&j);
+      tsr_json_key(&j, "local_symmetries");
+      tsr_json_array(&j);
+      for (size_t k = 0; k < ls.n; ++k) {
+        const tsr_local_symmetry *s = &ls.items[k];
+        tsr_json_object(&j);
+        tsr_json_kbool(&j, "proper", s->proper);
+        tsr_json_key(&j, "rotation");
+        tsr_json_array(&j);
+        for (int r = 0; r < 3; ++r) tsr_json_vec3(&j, s->rotation + 3 * r);
+        tsr_json_array_end(&j);
+        tsr_json_kvec3(&j, "translation", s->translation);
+        tsr_json_kint(&j, "pairs", (int64_t)s->n_pairs);
+        if (full) write_pairs(&j, "tile_pairs", s->pairs, s->n_pairs);
+        tsr_json_kint(&j, "joined", (int64_t)s->n_joined);
+        write_pairs(&j, "continuous_pairs", s->joined, s->n_joined);
+        tsr_json_object_end(&j);
+      }
+      tsr_json_array_end(&j);
+      tsr_json_key(&j, "timing_s");
+      tsr_json_object(&j);
+      tsr_json_knumber(&j, "load", load_s);
+      tsr_json_knumber(&j, "tiles", tiles_s);
+      tsr_json_knumber(&j, "moments", moments_s);
+      tsr_json_knumber(&j, "instancing", inst_s);
+      tsr_json_knumber(&j, "graph", ls.time_graph_s);
+      tsr_json_knumber(&j, "labels", ls.time_labels_s);
+      tsr_json_knumber(&j, "points", ls.time_points_s);
+      tsr_json_knumber(&j, "meanshift", ls.time_meanshift_s);
+      tsr_json_knumber(&j, "join", ls.time_join_s);
+      tsr_json_knumber(&j, "total", tsr_now() - t0);
+      tsr_json_object_end(&j);
+      tsr_json_object_end(&j);
+      if (tsr_atomic_commit(&f, &e)) rc = cli_fail(&e);
+    }
+    if (!rc && !o.quiet)
+      printf("%s: %zu tiles, %zu edges, mappings %zu basic / %zu reduced, %zu local symmetries, %.3f s\n", o.input,
+             ls.n_tiles, ls.graph.n_edges, ls.basic_mappings, ls.reduced_mappings, ls.n, tsr_now() - t0);
+  }
+  tsr_local_symmetries_free(&ls);
+  tsr_instancing_free(&in);
+  tsr_moments_free(&m);
+  tsr_tiles_free(&tiles);
+  tsr_soup_free(&soup);
+  tsr_device_close(dev);
+  return rc;
+}

@@ -1,0 +1,542 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Local symmetries of a scene (thesis §8.3, Property 7): G_N -> edge labels -> reduced mappings
+ * -> points of Γ± -> mean shift -> clusters with at least σ supporting tile pairs -> tiles with
+ * continuous groups joined (§8.3.4).
+ *
+ * Parameters. Γ is measured in the units of the mean shift's helper
+ * (tsr_meanshift_options_from_scene: translations in eps_t = 10 ε D, rotations in eps_q = eps_t / D,
+ * h = 1; docs/tolerances.md), ε the symmetry tolerance, D the scene's diagonal.
+ *
+ * Each cluster's map is then refitted to the centroids of its supporting pairs (Horn's
+ * closed-form absolute orientation, 1987: the rotation is the top eigenvector of a 4x4
+ * symmetric matrix) and every pair is checked at the tile level: |T p_i − p_j| within
+ * τ_i + τ_j (τ the tiles' tolerances, tessera/instancing.h), the worst outlier dropped and
+ * the fit repeated. The clustering tolerance is scene-relative (it must absorb the error of
+ * the tiles' frames over the whole scene), the tile-level check separates near misses that
+ * are far below it (a part moved by 10 ε of its own size). When the supporting centroids are
+ * (nearly) collinear the rotation about their line is not fixed by them: the cluster's mode
+ * rotation is kept and only the translation refitted.
+ *
+ * Continuous tiles (revolution, spherical; tsr_continuous_pair) join a local symmetry T when
+ * T p_i = p_j (and T v_i = ± v_j for the axes): rather than a k-d tree over the modes queried
+ * with each pair's sphere or curve of translations (Fig. 8.17), the same test is run from the
+ * other side, each local symmetry's image of each continuous tile looked up in a grid of the
+ * class's centroids (cell = the tolerance): O(local symmetries × continuous tiles) lookups. */
+#include <math.h>
+#include <string.h>
+
+#include "tessera/scene.h"
+#include "util.h"
+
+static double det3(const double M[9]) {
+  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
+}
+static void apply3(const double M[9], const double v[3], double w[3]) {
+  double r[3];
+  for (int k = 0; k < 3; ++k) r[k] = M[3 * k] * v[0] + M[3 * k + 1] * v[1] + M[3 * k + 2] * v[2];
+  memcpy(w, r, sizeof r);
+}
+
+void tsr_local_symmetries_free(tsr_local_symmetries *s) {
+  if (!s) return;
+  tsr_neighbour_graph_free(&s->graph);
+  tsr_edge_labels_free(&s->labels);
+  for (size_t k = 0; k < s->n; ++k) free(s->items[k].pairs), free(s->items[k].joined);
+  free(s->items);
+  memset(s, 0, sizeof *s);
+}
+
+static double tile_tol(const tsr_tiles *tiles, const tsr_instancing *in, uint32_t k) {
+  const tsr_tile_info *ti = &tiles->info[k];
+  double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
+                  tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+  double t = in->tolerance * d;
+  return t > in->floor ? t : in->floor;
+}
+
+/* Jacobi eigen-decomposition of a symmetric 4x4 matrix: eigenvalues in w, vectors in V's columns */
+static void jacobi4(double A[4][4], double w[4], double V[4][4]) {
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) V[i][j] = i == j;
+  for (int sweep = 0; sweep < 60; ++sweep) {
+    double off = 0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j) off += A[i][j] * A[i][j];
+    if (off < 1e-300) break;
+    for (int p = 0; p < 4; ++p)
+      for (int q = p + 1; q < 4; ++q) {
+        if (A[p][q] == 0) continue;
+        double theta = (A[q][q] - A[p][p]) / (2 * A[p][q]);
+        double t = (theta >= 0 ? 1 : -1) / (fabs(theta) + sqrt(theta * theta + 1));
+        double c = 1 / sqrt(t * t + 1), s = t * c;
+        for (int k = 0; k < 4; ++k) {
+          double akp = A[k][p], akq = A[k][q];
+          A[k][p] = c * akp - s * akq, A[k][q] = s * akp + c * akq;
+        }
+        for (int k = 0; k < 4; ++k) {
+          double apk = A[p][k], aqk = A[q][k];
+          A[p][k] = c * apk - s * aqk, A[q][k] = s * apk + c * aqk;
+        }
+        for (int k = 0; k < 4; ++k) {
+          double vkp = V[k][p], vkq = V[k][q];
+          V[k][p] = c * vkp - s * vkq, V[k][q] = s * vkp + c * vkq;
+        }
+      }
+  }
+  for (int i = 0; i < 4; ++i) w[i] = A[i][i];
+}
+
+/* Least-squares map x -> sgn R x + t (R a rotation, sgn = +1 proper, −1 improper) taking the
+ * points a[k] onto b[k] for the k with use[k]; R kept (only t fitted) when the a[k] are nearly
+ * collinear. Horn 1987 on the targets sgn·b. */
+static void fit_map(const double (*a)[3], const double (*b)[3], const uint8_t *use, size_t n, int sgn, double K[9],
+                    double t[3]) {
+  double ca[3] = {0, 0, 0}, cb[3] = {0, 0, 0};
+  size_t m = 0;
+  for (size_t k = 0; k < n; ++k)
+    if (use[k]) {
+      for (int d = 0; d < 3; ++d) ca[d] += a[k][d], cb[d] += sgn * b[k][d];
+      ++m;
+    }
+  if (!m) return;
+  for (int d = 0; d < 3; ++d) ca[d] /= m, cb[d] /= m;
+  double S[3][3] = {{0}}, C[3][3] = {{0}};
+  for (size_t k = 0; k < n; ++k) {
+    if (!use[k]) continue;
+    double x[3], y[3];
+    for (int d = 0; d < 3; ++d) x[d] = a[k][d] - ca[d], y[d] = sgn * b[k][d] - cb[d];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) S[i][j] += x[i] * y[j], C[i][j] += x[i] * x[j];
+  }
+  /* spread of the sources: collinear when the second eigenvalue of their covariance is tiny */
+  double A4[4][4] = {{C[0][0], C[0][1], C[0][2], 0}, {C[1][0], C[1][1], C[1][2], 0}, {C[2][0], C[2][1], C[2][2], 0}, {0, 0, 0, 0}};
+  double w[4], V[4][4];
+  jacobi4(A4, w, V);
+  double e[3] = {w[0], w[1], w[2]};
+  for (int i = 0; i < 3; ++i)
+    for (int j = i + 1; j < 3; ++j)
+      if (e[j] > e[i]) {
+        double x = e[i];
+        e[i] = e[j], e[j] = x;
+      }
+  int rotation_fixed = e[1] > 1e-6 * e[0] && e[0] > 0;
+  if (rotation_fixed) {
+    double N[4][4] = {
+        {S[0][0] + S[1][1] + S[2][2], S[1][2] - S[2][1], S[2][0] - S[0][2], S[0][1] - S[1][0]},
+        {S[1][2] - S[2][1], S[0][0] - S[1][1] - S[2][2], S[0][1] + S[1][0], S[2][0] + S[0][2]},
+        {S[2][0] - S[0][2], S[0][1] + S[1][0], -S[0][0] + S[1][1] - S[2][2], S[1][2] + S[2][1]},
+        {S[0][1] - S[1][0], S[2][0] + S[0][2], S[1][2] + S[2][1], -S[0][0] - S[1][1] + S[2][2]}};
+    jacobi4(N, w, V);
+    int best = 0;
+    for (int i = 1; i < 4; ++i)
+      if (w[i] > w[best]) best = i;
+    double q[4] = {V[0][best], V[1][best], V[2][best], V[3][best]}, R[9];
+    double nq = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (int i = 0; i < 4; ++i) q[i] /= nq;
+    tsr_matrix_from_quaternion(q, R);
+    for (int k = 0; k < 9; ++k) K[k] = sgn * R[k];
+  }
+  /* t from the centroids: sgn b̄ = R ā + sgn t  =>  t = b̄_orig − K ā */
+  double Ka[3];
+  apply3(K, ca, Ka);
+  for (int d = 0; d < 3; ++d) t[d] = sgn * cb[d] - Ka[d];
+}
+
+typedef struct {
+  uint32_t i, j;
+  uint32_t point; /* a point of the pair in the cluster: its own map K_ij */
+} pair_t;
+
+static int pair_cmp(const void *x, const void *y) {
+  const pair_t *a = x, *b = y;
+  if (a->i != b->i) return a->i < b->i ? -1 : 1;
+  if (a->j != b->j) return a->j < b->j ? -1 : 1;
+  return a->point < b->point ? -1 : a->point > b->point;
+}
+
+static int pair_cmp2(const void *x, const void *y) { /* (i, j) only */
+  const uint32_t *a = x, *b = y;
+  if (a[0] != b[0]) return a[0] < b[0] ? -1 : 1;
+  return a[1] < b[1] ? -1 : a[1] > b[1];
+}
+
+static int item_cmp(const void *x, const void *y) {
+  const tsr_local_symmetry *a = x, *b = y;
+  if (a->proper != b->proper) return a->proper ? -1 : 1;
+  if (a->n_pairs != b->n_pairs) return a->n_pairs > b->n_pairs ? -1 : 1;
+  /* then by the first supporting pair (unique per cluster once pairs are disjoint) */
+  if (a->n_pairs && b->n_pairs) {
+    int c = pair_cmp2(a->pairs, b->pairs);
+    if (c) return c;
+  }
+  for (int k = 0; k < 3; ++k)
+    if (a->translation[k] != b->translation[k]) return a->translation[k] < b->translation[k] ? -1 : 1;
+  return 0;
+}
+
+/* grid of tile centroids of one class, for the continuous join */
+typedef struct {
+  uint64_t key;
+  uint32_t tile;
+} cell_entry;
+static int cell_cmp(const void *x, const void *y) {
+  const cell_entry *a = x, *b = y;
+  if (a->key != b->key) return a->key < b->key ? -1 : 1;
+  return a->tile < b->tile ? -1 : a->tile > b->tile;
+}
+static uint64_t cell_key(const double p[3], double cell) {
+  uint64_t k = 0;
+  for (int d = 0; d < 3; ++d) {
+    int64_t c = (int64_t)floor(p[d] / cell) + (1 << 20);
+    if (c < 0) c = 0;
+    if (c >= (1 << 21)) c = (1 << 21) - 1;
+    k |= (uint64_t)c << (21 * d);
+  }
+  return k;
+}
+
+/* Clusters of one side of Γ into local symmetries appended to out->items. */
+static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_transform_space *ts,
+                               int proper, tsr_device *dev, const tsr_meanshift_options *mo, int sigma,
+                               tsr_local_symmetries *out, size_t *cap, tsr_error *err) {
+  size_t n = proper ? ts->n_proper : ts->n_improper;
+  const tsr_gamma_point *pts = proper ? ts->proper : ts->improper;
+  const uint32_t(*pp)[2] = proper ? (const uint32_t(*)[2])ts->proper_pair : (const uint32_t(*)[2])ts->improper_pair;
+  if (!n) return TSR_OK;
+  tsr_meanshift_result r;
+  tsr_status st = tsr_meanshift(dev, pts, n, mo, &r, err);
+  if (st) return st;
+  if (proper)
+    out->n_modes_proper = r.n_modes;
+  else
+    out->n_modes_improper = r.n_modes;
+  /* points by mode: counting sort */
+  size_t *start = tsr_calloc_array(r.n_modes + 1, sizeof(size_t));
+  uint32_t *order = tsr_alloc_array(n, sizeof(uint32_t));
+  if (!start || !order) {
+    free(start), free(order);
+    tsr_meanshift_result_free(&r);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the clusters");
+  }
+  for (size_t k = 0; k < n; ++k) ++start[r.label[k] + 1];
+  for (size_t m = 0; m < r.n_modes; ++m) start[m + 1] += start[m];
+  {
+    size_t *fill = tsr_alloc_array(r.n_modes + 1, sizeof(size_t));
+    if (!fill) {
+      free(start), free(order);
+      tsr_meanshift_result_free(&r);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the clusters");
+    }
+    memcpy(fill, start, (r.n_modes + 1) * sizeof(size_t));
+    for (size_t k = 0; k < n; ++k) order[fill[r.label[k]]++] = (uint32_t)k;
+    free(fill);
+  }
+  for (size_t m = 0; m < r.n_modes && !st; ++m) {
+    size_t b = start[m], e = start[m + 1];
+    if (e - b < (size_t)sigma) continue;
+    pair_t *pairs = tsr_alloc_array(e - b, sizeof *pairs);
+    double(*pa)[3] = tsr_alloc_array(e - b, sizeof *pa), (*pb)[3] = tsr_alloc_array(e - b, sizeof *pb);
+    double *res = tsr_alloc_array(e - b, sizeof(double)), *tol = tsr_alloc_array(e - b, sizeof(double));
+    uint8_t *use = tsr_alloc_array(e - b, 1);
+    if (!pairs || !pa || !pb || !res || !tol || !use) {
+      free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
+      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for a cluster");
+      break;
+    }
+    size_t np = 0;
+    for (size_t k = b; k < e; ++k) pairs[np].i = pp[order[k]][0], pairs[np].j = pp[order[k]][1], pairs[np].point = order[k], ++np;
+    qsort(pairs, np, sizeof *pairs, pair_cmp);
+    size_t u = 0;
+    for (size_t k = 0; k < np; ++k)
+      if (!u || pairs[k].i != pairs[u - 1].i || pairs[k].j != pairs[u - 1].j) pairs[u++] = pairs[k];
+    np = u;
+    /* the mode's map, then the fit to the centroids with outliers dropped; the dropped pairs
+       are fitted again (a near miss falls in the cluster of its original and is its own map) */
+    double R[9];
+    tsr_matrix_from_quaternion(r.modes[m].q, R);
+    uint8_t *done = tsr_calloc_array(np + 1, 1);
+    double *Kp = tsr_alloc_array(9 * np + 9, sizeof(double)), *rad = tsr_alloc_array(np + 1, sizeof(double));
+    if (!done || !Kp || !rad) {
+      free(done), free(Kp), free(rad);
+      free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
+      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for a cluster");
+      break;
+    }
+    for (size_t k = 0; k < np; ++k) {
+      for (int d = 0; d < 3; ++d)
+        pa[k][d] = in->tiles[pairs[k].i].t[d] - ts->origin[d], pb[k][d] = in->tiles[pairs[k].j].t[d] - ts->origin[d];
+      tol[k] = tile_tol(tiles, in, pairs[k].i) + tile_tol(tiles, in, pairs[k].j);
+      double Rp[9];
+      tsr_matrix_from_quaternion(pts[pairs[k].point].q, Rp);
+      for (int q = 0; q < 9; ++q) Kp[9 * k + q] = proper ? Rp[q] : -Rp[q];
+      const tsr_tile_info *tf = &tiles->info[pairs[k].i];
+      rad[k] = 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
+                          tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
+    }
+    for (int attempt = 0; attempt < 8 && !st; ++attempt) {
+      double K[9], t[3];
+      for (int k = 0; k < 9; ++k) K[k] = proper ? R[k] : -R[k];
+      memcpy(t, r.modes[m].t, sizeof t);
+      size_t left = 0;
+      for (size_t k = 0; k < np; ++k) use[k] = !done[k], left += use[k];
+      if (left < (size_t)sigma) break;
+      /* consensus start: each remaining pair's own map, placed on the pair (x ↦ K_ij (x − p_i)
+         + p_j), is a hypothesis; the one with most pairs within 4x their tolerance wins (at most
+         64 hypotheses, evenly spaced, lowest index on ties), and its inliers start the fit */
+      {
+        size_t n_hyp = left < 64 ? left : 64, best_count = 0, seen = 0, pick = 0;
+        uint8_t *best_use = tsr_calloc_array(np + 1, 1);
+        for (size_t k = 0, h = 0; k < np && best_use && h < n_hyp; ++k) {
+          if (done[k]) continue;
+          if ((seen++ * n_hyp) / left != h) continue; /* evenly spaced among the remaining */
+          ++h;
+          const double *Kh = Kp + 9 * k;
+          double th[3], x[3];
+          apply3(Kh, pa[k], x);
+          for (int d = 0; d < 3; ++d) th[d] = pb[k][d] - x[d];
+          size_t count = 0;
+          for (size_t l = 0; l < np; ++l) {
+            if (done[l]) continue;
+            apply3(Kh, pa[l], x);
+            double rt = sqrt(tsr_sq(x[0] + th[0] - pb[l][0]) + tsr_sq(x[1] + th[1] - pb[l][1]) + tsr_sq(x[2] + th[2] - pb[l][2]));
+            double rot = 0;
+            for (int q = 0; q < 9; ++q) rot += tsr_sq(Kh[q] - Kp[9 * l + q]);
+            rot = 0.25 * sqrt(rot) * rad[l];
+            if (rt <= 4 * tol[l] && rot <= 4 * tol[l]) ++count;
+          }
+          if (count > best_count) best_count = count, pick = k;
+        }
+        if (best_use && best_count) {
+          const double *Kh = Kp + 9 * pick;
+          double th[3], x[3];
+          apply3(Kh, pa[pick], x);
+          for (int d = 0; d < 3; ++d) th[d] = pb[pick][d] - x[d];
+          for (size_t l = 0; l < np; ++l) {
+            use[l] = 0;
+            if (done[l]) continue;
+            apply3(Kh, pa[l], x);
+            double rt = sqrt(tsr_sq(x[0] + th[0] - pb[l][0]) + tsr_sq(x[1] + th[1] - pb[l][1]) + tsr_sq(x[2] + th[2] - pb[l][2]));
+            double rot = 0;
+            for (int q = 0; q < 9; ++q) rot += tsr_sq(Kh[q] - Kp[9 * l + q]);
+            rot = 0.25 * sqrt(rot) * rad[l];
+            use[l] = rt <= 4 * tol[l] && rot <= 4 * tol[l];
+          }
+          memcpy(K, Kh, sizeof K);
+          memcpy(t, th, sizeof t);
+        }
+        free(best_use);
+      }
+      /* drop the largest residual among those beyond their tolerance, refit, until none is */
+      for (size_t round = 0; round < np; ++round) {
+        fit_map((const double(*)[3])pa, (const double(*)[3])pb, use, np, proper ? 1 : -1, K, t);
+        size_t worst = SIZE_MAX;
+        double worst_res = 0;
+        for (size_t k = 0; k < np; ++k) {
+          if (!use[k]) continue;
+          double x[3];
+          apply3(K, pa[k], x);
+          res[k] = sqrt(tsr_sq(x[0] + t[0] - pb[k][0]) + tsr_sq(x[1] + t[1] - pb[k][1]) + tsr_sq(x[2] + t[2] - pb[k][2]));
+          /* and the tile's own map: a rotation off by X moves its points by up to |X| r_i */
+          double rot = 0;
+          for (int q = 0; q < 9; ++q) rot += tsr_sq(K[q] - Kp[9 * k + q]);
+          rot = 0.25 * sqrt(rot) * rad[k]; /* class maps are good to ~2 ε each (d_A <= τ), so 4x slack */
+          if (rot > res[k]) res[k] = rot;
+          if (res[k] > tol[k] && res[k] > worst_res) worst_res = res[k], worst = k;
+        }
+        if (worst == SIZE_MAX) break;
+        use[worst] = 0;
+      }
+      size_t kept = 0;
+      for (size_t k = 0; k < np; ++k) kept += use[k];
+      if (!kept) break;
+      for (size_t k = 0; k < np; ++k)
+        if (use[k]) done[k] = 1;
+      if (kept < (size_t)sigma) continue;
+      uint32_t(*sel)[2] = tsr_alloc_array(kept, sizeof *sel);
+      if (!sel || tsr_grow((void **)&out->items, cap, out->n + 1, sizeof *out->items)) {
+        free(sel);
+        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the local symmetries");
+        break;
+      }
+      size_t u2 = 0;
+      for (size_t k = 0; k < np; ++k)
+        if (use[k]) sel[u2][0] = pairs[k].i, sel[u2][1] = pairs[k].j, ++u2;
+      tsr_local_symmetry *ls = &out->items[out->n++];
+      memset(ls, 0, sizeof *ls);
+      ls->proper = proper;
+      memcpy(ls->rotation, K, sizeof K);
+      /* x' = x − o: x ↦ K (x − o) + t + o = K x + (t + o − K o) */
+      double Ko[3];
+      apply3(K, ts->origin, Ko);
+      for (int d = 0; d < 3; ++d) ls->translation[d] = t[d] + ts->origin[d] - Ko[d];
+      ls->n_pairs = kept;
+      ls->pairs = sel;
+    }
+    free(done), free(Kp), free(rad);
+    free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
+  }
+  free(start), free(order);
+  tsr_meanshift_result_free(&r);
+  return st;
+}
+
+static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_transform_space *ts,
+                                  double cell, tsr_local_symmetries *out, tsr_error *err) {
+  if (!ts->n_continuous || !out->n) return TSR_OK;
+  /* the tiles that take part, and a grid of their centroids (keyed with their class) */
+  size_t nt = tiles->n_tiles, ne = 0;
+  uint8_t *cont = tsr_calloc_array(nt + 1, 1);
+  cell_entry *grid = NULL;
+  if (!cont) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous join");
+  for (size_t k = 0; k < ts->n_continuous; ++k) cont[ts->continuous[k].i] = cont[ts->continuous[k].j] = 1;
+  for (size_t k = 0; k < nt; ++k) ne += cont[k];
+  grid = tsr_alloc_array(ne + 1, sizeof *grid);
+  uint32_t *list = tsr_alloc_array(ne + 1, sizeof(uint32_t));
+  if (!grid || !list) {
+    free(cont), free(grid), free(list);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous join");
+  }
+  size_t m = 0;
+  for (size_t k = 0; k < nt; ++k)
+    if (cont[k]) {
+      grid[m].key = cell_key(in->tiles[k].t, cell), grid[m].tile = (uint32_t)k, list[m] = (uint32_t)k;
+      ++m;
+    }
+  qsort(grid, m, sizeof *grid, cell_cmp);
+  tsr_status st = TSR_OK;
+  for (size_t s = 0; s < out->n && !st; ++s) {
+    tsr_local_symmetry *ls = &out->items[s];
+    size_t cap = 0;
+    for (size_t a = 0; a < m && !st; ++a) {
+      uint32_t i = list[a];
+      const tsr_symmetry *G = &in->class_group[in->tiles[i].cls];
+      int improper_ok = 0;
+      for (size_t g = 0; g < G->n_elements; ++g) {
+        tsr_sym_kind kd = G->elements[g].kind;
+        if (kd == TSR_SYM_MIRROR || kd == TSR_SYM_INVERSION || kd == TSR_SYM_ROTOREFLECTION || kd == TSR_SYM_MIRROR_PENCIL)
+          improper_ok = 1;
+      }
+      /* a copy is reached by a proper or an improper map depending on its class map; the family
+         holds both determinants when the group has an improper element */
+      double q[3];
+      apply3(ls->rotation, in->tiles[i].t, q);
+      for (int d = 0; d < 3; ++d) q[d] += ls->translation[d];
+      double vi[3] = {0, 0, 0};
+      if (G->continuous == 1) apply3(in->tiles[i].class_M, G->principal_axis, vi), apply3(ls->rotation, vi, vi);
+      double ti = tile_tol(tiles, in, i);
+      int64_t c0[3];
+      for (int d = 0; d < 3; ++d) c0[d] = (int64_t)floor(q[d] / cell);
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            double probe[3] = {(c0[0] + dx + 0.5) * cell, (c0[1] + dy + 0.5) * cell, (c0[2] + dz + 0.5) * cell};
+            cell_entry want = {cell_key(probe, cell), 0};
+            size_t lo = 0, hi = m;
+            while (lo < hi) {
+              size_t mid = (lo + hi) / 2;
+              if (cell_cmp(&grid[mid], &want) < 0)
+                lo = mid + 1;
+              else
+                hi = mid;
+            }
+            for (size_t g = lo; g < m && grid[g].key == want.key; ++g) {
+              uint32_t j = grid[g].tile;
+              if (j == i || in->tiles[j].cls != in->tiles[i].cls) continue;
+              /* the determinant of ls must be reachable: class maps differ by det, times the group */
+              int det_ij = det3(in->tiles[i].class_M) * det3(in->tiles[j].class_M) > 0 ? 1 : -1;
+              int det_ls = ls->proper ? 1 : -1;
+              if (det_ij != det_ls && !improper_ok) continue;
+              double tj = tile_tol(tiles, in, j), tol = 4 * (ti + tj);
+              double dist = sqrt(tsr_sq(q[0] - in->tiles[j].t[0]) + tsr_sq(q[1] - in->tiles[j].t[1]) +
+                                 tsr_sq(q[2] - in->tiles[j].t[2]));
+              if (dist > tol) continue;
+              if (G->continuous == 1) {
+                double vj[3];
+                apply3(in->tiles[j].class_M, G->principal_axis, vj);
+                const tsr_tile_info *tf = &tiles->info[i];
+                double r = 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
+                                      tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
+                double ang_tol = r > 0 ? tol / r : 1e-6;
+                double dm = sqrt(tsr_sq(vi[0] - vj[0]) + tsr_sq(vi[1] - vj[1]) + tsr_sq(vi[2] - vj[2]));
+                double dp = sqrt(tsr_sq(vi[0] + vj[0]) + tsr_sq(vi[1] + vj[1]) + tsr_sq(vi[2] + vj[2]));
+                int both = 0;
+                for (size_t e = 0; e < G->n_elements; ++e) both |= G->elements[e].kind == TSR_SYM_HALF_TURN_FAN;
+                if (!(dm <= ang_tol || (both && dp <= ang_tol))) continue;
+              }
+              if (tsr_grow((void **)&ls->joined, &cap, ls->n_joined + 1, sizeof *ls->joined)) {
+                st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous join");
+                break;
+              }
+              ls->joined[ls->n_joined][0] = i, ls->joined[ls->n_joined][1] = j;
+              ++ls->n_joined;
+            }
+          }
+    }
+    if (ls->n_joined) qsort(ls->joined, ls->n_joined, sizeof *ls->joined, pair_cmp2);
+  }
+  free(cont), free(grid), free(list);
+  return st;
+}
+
+tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                        const tsr_local_symmetry_options *options, tsr_device *device,
+                                        tsr_local_symmetries *out, tsr_error *err) {
+  memset(out, 0, sizeof *out);
+  tsr_local_symmetry_options o = options ? *options : (tsr_local_symmetry_options){0};
+  if (o.neighbour_distance < 0 || !isfinite(o.neighbour_distance))
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "neighbour distance must be >= 0, got %g", o.neighbour_distance);
+  double rel = o.neighbour_distance > 0 ? o.neighbour_distance : 1e-4;
+  int sigma = o.sigma > 0 ? o.sigma : 2;
+  double eps = o.tolerance > 0 ? o.tolerance : in->tolerance;
+  double D = tiles->diagonal > 0 ? tiles->diagonal : 1;
+  out->n_tiles = tiles->n_tiles;
+  out->n_classes = in->n_classes;
+  uint32_t *colour = tsr_alloc_array(tiles->n_tiles + 1, sizeof(uint32_t));
+  if (!colour) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+  for (size_t k = 0; k < tiles->n_tiles; ++k) colour[k] = in->tiles[k].cls;
+  double t = tsr_now();
+  tsr_status st = tsr_neighbour_graph_build(soup, tiles, colour, rel * D, o.threads, &out->graph, err);
+  free(colour);
+  out->time_graph_s = tsr_now() - t;
+  if (st) goto fail;
+  t = tsr_now();
+  tsr_edge_label_options lo = {.sigma = sigma};
+  if (!o.no_reduction) {
+    st = tsr_edge_labels_compute(tiles, in, &out->graph, &lo, &out->labels, err);
+    if (st) goto fail;
+  }
+  out->time_labels_s = tsr_now() - t;
+  t = tsr_now();
+  tsr_transform_space ts;
+  st = tsr_transform_space_fill(tiles, in, o.no_reduction ? NULL : &out->labels, 0, &ts, err);
+  out->time_points_s = tsr_now() - t;
+  if (st) goto fail;
+  out->basic_pairs = ts.basic_pairs, out->basic_mappings = ts.basic_mappings;
+  out->reduced_pairs = ts.reduced_pairs, out->reduced_mappings = ts.reduced_mappings;
+  out->n_proper_points = ts.n_proper, out->n_improper_points = ts.n_improper, out->n_continuous_pairs = ts.n_continuous;
+  tsr_meanshift_options mo;
+  st = tsr_meanshift_options_from_scene(eps, D, &mo, err);
+  if (st) {
+    tsr_transform_space_free(&ts);
+    goto fail;
+  }
+  out->mu_t = mo.mu_t, out->mu_q = mo.mu_q, out->bandwidth = mo.bandwidth;
+  t = tsr_now();
+  size_t cap = 0;
+  st = cluster_side(tiles, in, &ts, 1, device, &mo, sigma, out, &cap, err);
+  if (!st) st = cluster_side(tiles, in, &ts, 0, device, &mo, sigma, out, &cap, err);
+  out->time_meanshift_s = tsr_now() - t;
+  t = tsr_now();
+  if (!st) qsort(out->items, out->n, sizeof *out->items, item_cmp);
+  if (!st) {
+    double cell = 1 / sqrt(mo.mu_t); /* eps_t */
+    st = join_continuous(tiles, in, &ts, cell, out, err);
+  }
+  out->time_join_s = tsr_now() - t;
+  tsr_transform_space_free(&ts);
+  if (st) goto fail;
+  return TSR_OK;
+fail:
+  tsr_local_symmetries_free(out);
+  return st;
+}

@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Checks `tessera local-symmetries --full` output against a hierarchical scene's ground truth
+(tessera-gen scene --hierarchy, docs/generator.md):
+
+ 1. complete: for every unit above the tile level (part, object, group) and every two of its
+    instances a, b, the truth's copy map T_b T_a^-1 is a local symmetry whose supporting tile
+    pairs (and continuous pairs joined to it) contain (a.tiles[r], b.tiles[r]) for every r;
+ 2. explained: every local symmetry's map is T_b G T_a^-1 for instances a, b of some unit that
+    hold its first supporting pair and G in that unit's symmetry;
+ 3. exact pairs: every supporting pair (i, j) of a local symmetry T is mapped by it, i.e.
+    T_j^-1 T T_i is an element of the tile's own symmetry (so a near miss, a chair moved by
+    10 x the tolerance, never supports the map of its unmoved original: its displacement is
+    above the 1e-7 D the maps are compared at).
+Usage: check_local_symmetries.py OUT.json SCENE.hierarchy.json [--max-checked N]
+"""
+import json
+import sys
+
+
+def mat(T):
+    return [r[:3] for r in T], [r[3] for r in T]
+
+
+def mul(A, B):
+    (RA, tA), (RB, tB) = A, B
+    R = [[sum(RA[i][k] * RB[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    t = [sum(RA[i][k] * tB[k] for k in range(3)) + tA[i] for i in range(3)]
+    return R, t
+
+
+def inv(A):
+    R, t = A
+    RT = [[R[j][i] for j in range(3)] for i in range(3)]
+    return RT, [-sum(RT[i][k] * t[k] for k in range(3)) for i in range(3)]
+
+
+def close(A, B, rot_tol, t_tol):
+    (RA, tA), (RB, tB) = A, B
+    return (max(abs(RA[i][j] - RB[i][j]) for i in range(3) for j in range(3)) <= rot_tol and
+            max(abs(tA[i] - tB[i]) for i in range(3)) <= t_tol)
+
+
+def main():
+    out = json.load(open(sys.argv[1]))
+    h = json.load(open(sys.argv[2]))
+    max_checked = 20000
+    if "--max-checked" in sys.argv:
+        max_checked = int(sys.argv[sys.argv.index("--max-checked") + 1])
+    D = h["geometry"]["diagonal"]
+    rot_tol, t_tol = 1e-6, 1e-7 * D
+    units = h["units"]
+    tiles = h["tiles"]
+    ls = out["local_symmetries"]
+    failures = []
+    maps = [([r for r in s["rotation"]], s["translation"]) for s in ls]
+    pairsets = [set(map(tuple, s["tile_pairs"])) | set(map(tuple, s["continuous_pairs"])) for s in ls]
+    by_pair = {}
+    for k, s in enumerate(ls):
+        for p in s["tile_pairs"][:1]:
+            by_pair.setdefault(tuple(p), []).append(k)
+        for p in s["tile_pairs"]:
+            by_pair.setdefault(("any",) + tuple(p), []).append(k)
+    # tile -> its tile unit instance (unit id, instance)
+    tile_unit = {}
+    for u_id, u in enumerate(units):
+        if u["level"] != "tile":
+            continue
+        for inst in u["instances"]:
+            tile_unit[inst["tiles"][0]] = (u_id, inst)
+    # 1. completeness
+    n_truth = 0
+    for u in units:
+        if u["level"] == "tile" or len(u["instances"]) < 2:
+            continue
+        for a in u["instances"]:
+            for b in u["instances"]:
+                if a is b:
+                    continue
+                n_truth += 1
+                T = mul(mat(b["transform"]), inv(mat(a["transform"])))
+                want = set(zip(a["tiles"], b["tiles"]))
+                cands = by_pair.get(("any", a["tiles"][0], b["tiles"][0]), [])
+                ok = any(close(maps[k], T, rot_tol, t_tol) and want <= pairsets[k] for k in cands)
+                if not ok:
+                    best = max((len(want & pairsets[k]) for k in cands if close(maps[k], T, rot_tol, t_tol)), default=0)
+                    failures.append("%s instance %d -> %d: no local symmetry with all %d pairs (best %d)" %
+                                    (u["name"], a["id"], b["id"], len(want), best))
+    # 2 and 3 on up to max_checked local symmetries (every k-th when there are more)
+    step = max(1, len(ls) // max_checked)
+    n_checked = 0
+    for k in range(0, len(ls), step):
+        s = ls[k]
+        T = maps[k]
+        n_checked += 1
+        i, j = s["tile_pairs"][0]
+        ui = {uid: inst for uid, inst in tiles[i]["units"]}
+        explained = False
+        for uid, ia in tiles[i]["units"]:
+            for ujd, jb in tiles[j]["units"]:
+                if ujd != uid:
+                    continue
+                U = units[uid]
+                A, B = mat(U["instances"][ia]["transform"]), mat(U["instances"][jb]["transform"])
+                for G in U["symmetry"]:
+                    if close(mul(mul(B, mat(G)), inv(A)), T, rot_tol, t_tol):
+                        explained = True
+                        break
+                if explained:
+                    break
+            if explained:
+                break
+        if not explained:
+            failures.append("local symmetry %d (%d pairs, first %d -> %d) is explained by no unit" % (k, s["pairs"], i, j))
+        for (a, b) in s["tile_pairs"] + s["continuous_pairs"]:
+            ua, ia = tile_unit[a]
+            ub, ib = tile_unit[b]
+            if ua != ub:
+                failures.append("local symmetry %d pairs tiles %d and %d of different shapes" % (k, a, b))
+                continue
+            M = mul(inv(mat(ib["transform"])), mul(T, mat(ia["transform"])))
+            if not any(close(M, mat(G), rot_tol, t_tol) for G in units[ua]["symmetry"]):
+                failures.append("local symmetry %d: pair %d -> %d is not mapped by it" % (k, a, b))
+                break
+    print("%d local symmetries, %d truth copy maps, %d checked, %d failures" % (len(ls), n_truth, n_checked, len(failures)))
+    for f in failures[:20]:
+        print("FAIL", f)
+    sys.exit(1 if failures else 0)
+
+
+if __name__ == "__main__":
+    main()
