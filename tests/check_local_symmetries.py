@@ -48,7 +48,10 @@ def main():
     if "--max-checked" in sys.argv:
         max_checked = int(sys.argv[sys.argv.index("--max-checked") + 1])
     D = h["geometry"]["diagonal"]
-    rot_tol, t_tol = 1e-6, 1e-7 * D
+    eps = out["tolerance"]
+    # maps are compared at a tenth of the tolerance (1e-7 D at the default 1e-6): far below a
+    # near miss's displacement (10 eps of its part's size)
+    rot_tol, t_tol = max(1e-6, eps), 0.1 * eps * D
     units = h["units"]
     tiles = h["tiles"]
     ls = out["local_symmetries"]
@@ -112,13 +115,24 @@ def main():
                 break
         if not explained:
             failures.append("local symmetry %d (%d pairs, first %d -> %d) is explained by no unit" % (k, s["pairs"], i, j))
-        for (a, b) in s["tile_pairs"] + s["continuous_pairs"]:
+        for n_pair, (a, b) in enumerate(s["tile_pairs"] + s["continuous_pairs"]):
             ua, ia = tile_unit[a]
             ub, ib = tile_unit[b]
             if ua != ub:
                 failures.append("local symmetry %d pairs tiles %d and %d of different shapes" % (k, a, b))
                 continue
             M = mul(inv(mat(ib["transform"])), mul(T, mat(ia["transform"])))
+            if n_pair >= len(s["tile_pairs"]):
+                # a joined continuous tile: any rotation about its centre (axis) may map it, so
+                # only the centre is checked: the group's fixed point, the mean of its
+                # elements' images of the origin
+                G = units[ua]["symmetry"]
+                c = [sum(g[r][3] for g in G) / len(G) for r in range(3)]
+                Mc = [sum(M[0][r][q] * c[q] for q in range(3)) + M[1][r] for r in range(3)]
+                if max(abs(Mc[r] - c[r]) for r in range(3)) > t_tol:
+                    failures.append("local symmetry %d: joined pair %d -> %d: centres %.3g apart" %
+                                    (k, a, b, max(abs(Mc[r] - c[r]) for r in range(3))))
+                continue
             if not any(close(M, mat(G), rot_tol, t_tol) for G in units[ua]["symmetry"]):
                 failures.append("local symmetry %d: pair %d -> %d is not mapped by it" % (k, a, b))
                 break

@@ -4,3 +4,4 @@
 if(TARGET tessera_gen)
   tsr_add_test(test_neighbour_graph test_neighbour_graph.c LIBS tessera_gen)
 endif()
+tsr_add_script_test(test_local_symmetries test_local_symmetries.sh)

@@ -446,7 +446,7 @@ static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *
               int det_ij = det3(in->tiles[i].class_M) * det3(in->tiles[j].class_M) > 0 ? 1 : -1;
               int det_ls = ls->proper ? 1 : -1;
               if (det_ij != det_ls && !improper_ok) continue;
-              double tj = tile_tol(tiles, in, j), tol = 4 * (ti + tj);
+              double tj = tile_tol(tiles, in, j), tol = ti + tj;
               double dist = sqrt(tsr_sq(q[0] - in->tiles[j].t[0]) + tsr_sq(q[1] - in->tiles[j].t[1]) +
                                  tsr_sq(q[2] - in->tiles[j].t[2]));
               if (dist > tol) continue;
