@@ -8,6 +8,7 @@
     pairs (and continuous pairs joined to it) contain (a.tiles[r], b.tiles[r]) for every r;
  2. explained: every local symmetry's map is T_b G T_a^-1 for instances a, b of some unit that
     hold its first supporting pair and G in that unit's symmetry;
+ 0. the output is valid against docs/schema/local_symmetries.schema.json;
  3. exact pairs: every supporting pair (i, j) of a local symmetry T is mapped by it, i.e.
     T_j^-1 T T_i is an element of the tile's own symmetry (so a near miss, a chair moved by
     10 x the tolerance, never supports the map of its unmoved original: its displacement is
@@ -15,7 +16,11 @@
 Usage: check_local_symmetries.py OUT.json SCENE.hierarchy.json [--max-checked N]
 """
 import json
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check_analyze import validate  # noqa: E402  (the JSON Schema subset the schemas use)
 
 
 def mat(T):
@@ -44,6 +49,10 @@ def close(A, B, rot_tol, t_tol):
 def main():
     out = json.load(open(sys.argv[1]))
     h = json.load(open(sys.argv[2]))
+    schema_path = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs", "schema",
+                               "local_symmetries.schema.json")
+    schema = json.load(open(schema_path))
+    validate(out, schema, schema, "local_symmetries.json")
     max_checked = 20000
     if "--max-checked" in sys.argv:
         max_checked = int(sys.argv[sys.argv.index("--max-checked") + 1])

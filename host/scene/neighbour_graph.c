@@ -195,12 +195,25 @@ static int tiles_within(const tsr_soup *soup, const tile_trees *tt, const size_t
           if (within(soup, pa[i], pb[j], delta, tests)) return 1;
       return 0;
     }
-    if (split_a) {
-      stack[sp++] = x->first + 1, stack[sp++] = ib;
-      stack[sp++] = x->first, stack[sp++] = ib;
-    } else {
-      stack[sp++] = ia, stack[sp++] = y->first + 1;
-      stack[sp++] = ia, stack[sp++] = y->first;
+    /* the nearer child pair is popped first: a pair within delta, when there is one, is met
+       sooner and ends the search */
+    uint32_t c0a, c0b, c1a, c1b;
+    if (split_a)
+      c0a = x->first, c1a = x->first + 1, c0b = c1b = ib;
+    else
+      c0a = c1a = ia, c0b = y->first, c1b = y->first + 1;
+    double d0 = box_distance2(na[c0a].lo, na[c0a].hi, nb[c0b].lo, nb[c0b].hi);
+    double d1 = box_distance2(na[c1a].lo, na[c1a].hi, nb[c1b].lo, nb[c1b].hi);
+    if (d1 <= d2) {
+      if (d0 <= d2 && d0 <= d1) {
+        stack[sp++] = c1a, stack[sp++] = c1b;
+        stack[sp++] = c0a, stack[sp++] = c0b;
+      } else {
+        if (d0 <= d2) stack[sp++] = c0a, stack[sp++] = c0b;
+        stack[sp++] = c1a, stack[sp++] = c1b;
+      }
+    } else if (d0 <= d2) {
+      stack[sp++] = c0a, stack[sp++] = c0b;
     }
   }
   return 0;
