@@ -6,6 +6,7 @@
  *    the returned closest points, which must lie on the two sets at the returned distance;
  *    random triangles of every shape (slivers, segments, points, parallel and coplanar pairs,
  *    crossings);
+ *  - quaternion <-> matrix conversions (round trips, half-turns, sign convention, action);
  *  - G_N from the box trees against the all-pairs brute force on random scenes of separate
  *    triangles and of meshed shapes, for several δ, and for every thread count. */
 #include <math.h>
@@ -307,6 +308,42 @@ static void test_graph_meshes(tsr_rng *rng) {
   for (int k = 0; k < 4; ++k) tsr_gen_mesh_free(&shapes[k]);
 }
 
+/* quaternion <-> matrix: round trips on random rotations, half-turns and the identity, the
+   sign convention, and q acting like R on vectors (Hamilton product q v q*) */
+static void test_quaternions(tsr_rng *rng) {
+  for (int iter = 0; iter < 3000; ++iter) {
+    double R[9], q[4], R2[9];
+    if (iter % 10 == 1) { /* a half-turn about a random axis: trace -1, w = 0 */
+      double a[3];
+      random_point(rng, a, 1);
+      double n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+      for (int k = 0; k < 3; ++k) a[k] /= n;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) R[3 * i + j] = 2 * a[i] * a[j] - (i == j);
+    } else if (iter % 10 == 2) {
+      for (int k = 0; k < 9; ++k) R[k] = k % 4 == 0;
+    } else {
+      tsr_rng_rotation(rng, R);
+    }
+    tsr_quaternion_from_matrix(R, q);
+    tsr_matrix_from_quaternion(q, R2);
+    double err = 0, nq = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (int k = 0; k < 9; ++k) err = fmax(err, fabs(R[k] - R2[k]));
+    int k0 = 0;
+    while (k0 < 3 && q[k0] == 0) ++k0;
+    CHECK(err <= 1e-14 && fabs(nq - 1) <= 1e-15 && q[k0] > 0, "quaternion %d: round trip %.3g, |q| - 1 = %.3g, sign %g", iter,
+          err, nq - 1, q[k0]);
+    double v[3], w[3], u[3];
+    random_point(rng, v, 1);
+    for (int r = 0; r < 3; ++r) w[r] = R[3 * r] * v[0] + R[3 * r + 1] * v[1] + R[3 * r + 2] * v[2];
+    /* q v q*: u = v + 2 w_q (qv x v) + 2 qv x (qv x v) */
+    double c1[3] = {q[2] * v[2] - q[3] * v[1], q[3] * v[0] - q[1] * v[2], q[1] * v[1] - q[2] * v[0]};
+    double c2[3] = {q[2] * c1[2] - q[3] * c1[1], q[3] * c1[0] - q[1] * c1[2], q[1] * c1[1] - q[2] * c1[0]};
+    for (int k = 0; k < 3; ++k) u[k] = v[k] + 2 * q[0] * c1[k] + 2 * c2[k];
+    CHECK(dist3(u, w) <= 1e-14, "quaternion %d does not rotate like its matrix (%.3g)", iter, dist3(u, w));
+  }
+}
+
 static void test_bad(void) {
   tsr_soup s = {0};
   tsr_tiles t = {0};
@@ -322,6 +359,7 @@ int main(void) {
   test_distances(&rng);
   test_graph_triangles(&rng);
   test_graph_meshes(&rng);
+  test_quaternions(&rng);
   test_bad();
   return tsr_test_finish();
 }

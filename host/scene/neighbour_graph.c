@@ -144,6 +144,15 @@ static void triangle_corners(const tsr_soup *soup, uint32_t t, double c[9]) {
   for (int k = 0; k < 3; ++k) memcpy(c + 3 * k, soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)t + k], 3 * sizeof(double));
 }
 
+/* the exact distance only (the brute-force reference) */
+static int within_exact(const tsr_soup *soup, uint32_t ta, uint32_t tb, double delta, size_t *tests) {
+  double a[9], b[9];
+  triangle_corners(soup, ta, a);
+  triangle_corners(soup, tb, b);
+  ++*tests;
+  return tsr_triangle_triangle_distance(a, b, NULL, NULL) <= delta;
+}
+
 /* Per-tile triangle trees, stored back to back. */
 typedef struct {
   size_t *node_offset;  /* n_tiles+1 */
@@ -155,6 +164,15 @@ static int within(const tsr_soup *soup, uint32_t ta, uint32_t tb, double delta, 
   double a[9], b[9];
   triangle_corners(soup, ta, a);
   triangle_corners(soup, tb, b);
+  /* the two triangles' boxes first (exact in double): most leaf pairs end here */
+  double g2 = 0;
+  for (int d = 0; d < 3; ++d) {
+    double alo = fmin(a[d], fmin(a[3 + d], a[6 + d])), ahi = fmax(a[d], fmax(a[3 + d], a[6 + d]));
+    double blo = fmin(b[d], fmin(b[3 + d], b[6 + d])), bhi = fmax(b[d], fmax(b[3 + d], b[6 + d]));
+    double gap = fmax(blo - ahi, alo - bhi);
+    if (gap > 0) g2 += gap * gap;
+  }
+  if (g2 > delta * delta) return 0;
   ++*tests;
   return tsr_triangle_triangle_distance(a, b, NULL, NULL) <= delta;
 }
@@ -256,7 +274,7 @@ tsr_status tsr_neighbour_graph_brute_force(const tsr_soup *soup, const tsr_tiles
       int hit = 0;
       for (size_t i = tiles->tile_offsets[a]; !hit && i < tiles->tile_offsets[a + 1]; ++i)
         for (size_t j = tiles->tile_offsets[b]; !hit && j < tiles->tile_offsets[b + 1]; ++j)
-          hit = within(soup, tiles->tile_triangles[i], tiles->tile_triangles[j], delta, &out->n_triangle_tests);
+          hit = within_exact(soup, tiles->tile_triangles[i], tiles->tile_triangles[j], delta, &out->n_triangle_tests);
       ++out->n_candidate_pairs;
       if (!hit) continue;
       if (tsr_grow((void **)&out->edges, &cap, out->n_edges + 1, sizeof *out->edges)) {

@@ -118,7 +118,7 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
                                     size_t max_points, tsr_transform_space *out, tsr_error *err) {
   double t0 = tsr_now();
   memset(out, 0, sizeof *out);
-  if (!max_points) max_points = (size_t)1 << 28;
+  if (!max_points) max_points = (size_t)1 << 25; /* 2 GiB of points and pairs */
   size_t nt = tiles->n_tiles;
   /* the scene's box centre from the tiles' boxes */
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};

@@ -143,20 +143,22 @@ typedef struct tsr_transform_space {
   uint32_t (*improper_pair)[2];
   size_t n_continuous;
   tsr_continuous_pair *continuous;
-  /* Fig. 8.21: "basic" every ordered pair of distinct congruent tiles, "reduced" those of
-   * CC_a ⇝ CC_b, b >= a; pairs and the points of Γ they give (1 per continuous pair) */
+  /* Fig. 8.21: "basic" every ordered pair of distinct congruent tiles, "reduced" the pairs
+   * computed (CC_a ⇝ CC_b, b >= a), and the maps they give (1 per continuous pair) */
   size_t basic_pairs, basic_mappings, reduced_pairs, reduced_mappings;
   double time_s;
 } tsr_transform_space;
 
 /* Fills Γ± with the maps between every pair of congruent tiles (same verified class, both of
- * non-zero area) i in CC_a and j in CC_b, b > a (forward maps only: CC_b ⇝ CC_a holds the
- * inverses), and both directions of every pair inside one component. labels NULL: no reduction
- * (every ordered pair). Each pair's maps are M_j G M_i^T for every element G of the
- * representative's finite group (Property 4); tiles with continuous groups give one
- * tsr_continuous_pair instead. Quaternions have w > 0 (or the first non-zero component
- * positive). Points are listed by (i, j), then by group element. Errors: TSR_ERR_MEMORY,
- * TSR_ERR_RANGE (more than max_points points; 0 = 2^28). */
+ * non-zero area) i in CC_a and j in CC_b, b >= a: across components the forward maps are
+ * computed and their reverses derived from them (Algorithm 3), inside a component every
+ * ordered pair is mapped; so Γ holds the maps of every ordered pair, and "reduced" counts the
+ * maps computed. labels NULL: no reduction (every ordered pair computed). Each pair's maps are
+ * M_j G M_i^T for every element G of the representative's finite group (Property 4); tiles
+ * with continuous groups give tsr_continuous_pair entries instead. Quaternions have w > 0 (or
+ * the first non-zero component positive). Points are listed by class, then by pair, then by
+ * group element. Errors: TSR_ERR_MEMORY, TSR_ERR_RANGE (more than max_points points; 0 = 2^25,
+ * 2 GiB with their pairs). */
 tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
                                     size_t max_points, tsr_transform_space *out, tsr_error *err);
 void tsr_transform_space_free(tsr_transform_space *s);
