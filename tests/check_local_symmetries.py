@@ -3,6 +3,8 @@
 """Checks `tessera local-symmetries --full` output against a hierarchical scene's ground truth
 (tessera-gen scene --hierarchy, docs/generator.md):
 
+ G_N: its edges are the truth's contacts, and two edges share a label iff their two-tile
+    objects are congruent (only "if" when some tile has a continuous group);
  1. complete: for every unit above the tile level (part, object, group) and every two of its
     instances a, b, the truth's copy map T_b T_a^-1 is a local symmetry whose supporting tile
     pairs (and continuous pairs joined to it) contain (a.tiles[r], b.tiles[r]) for every r;
@@ -80,6 +82,41 @@ def main():
             continue
         for inst in u["instances"]:
             tile_unit[inst["tiles"][0]] = (u_id, inst)
+    # G_N: its edges are the designed contacts; two edges share a label iff their two-tile
+    # objects are congruent (same shapes, same relative pose up to both tiles' own groups)
+    if "edge_list" in out["graph"]:
+        edges = [tuple(e[:2]) for e in out["graph"]["edge_list"]]
+        if edges != [tuple(c) for c in h["contacts"]]:
+            failures.append("G_N has %d edges, the truth %d contacts (first differences %s)" %
+                            (len(edges), len(h["contacts"]), sorted(set(edges) ^ set(map(tuple, h["contacts"])))[:5]))
+        labelled = [e for e in out["graph"]["edge_list"] if e[2] >= 0]
+
+        def key(A):  # rounded pose, for hashing
+            return tuple(round(x, 6) + 0.0 for r in A[0] for x in r) + tuple(round(x, 6) + 0.0 for x in A[1])
+
+        def poses(a, b):  # every pose of b in a's frames
+            ua, ia = tile_unit[a]
+            ub, ib = tile_unit[b]
+            P = mul(inv(mat(ia["transform"])), mat(ib["transform"]))
+            return {key(mul(mul(inv(mat(Ga)), P), mat(Gb))) for Ga in units[ua]["symmetry"] for Gb in units[ub]["symmetry"]}
+
+        def canon(a, b):
+            sa, sb = tiles[a]["shape"], tiles[b]["shape"]
+            if sa > sb:
+                a, b, sa, sb = b, a, sb, sa
+            ps = poses(a, b)
+            if sa == sb:
+                ps |= poses(b, a)
+            return (sa, sb), min(ps)
+        label_of_truth, truth_of_label = {}, {}
+        for a, b, lab in labelled[:400]:
+            c = canon(a, b)
+            if label_of_truth.setdefault(c, lab) != lab:
+                failures.append("edges %d-%d: label %d, a congruent edge has label %d" % (a, b, lab, label_of_truth[c]))
+            # labels of tiles with continuous groups keep invariants only (may merge poses):
+            # the converse is checked when every group is finite
+            if out["mappings"]["continuous_pairs"] == 0 and truth_of_label.setdefault(lab, c) != c:
+                failures.append("edge %d-%d shares label %d with a non-congruent edge" % (a, b, lab))
     # 1. completeness
     n_truth = 0
     for u in units:

@@ -149,6 +149,18 @@ int cmd_local_symmetries(int argc, char **argv) {
       tsr_json_kint(&j, "labels", (int64_t)ls.labels.n_labels);
       tsr_json_kint(&j, "kept_edges", (int64_t)(lo.no_reduction ? ls.graph.n_edges : ls.labels.n_kept));
       tsr_json_kint(&j, "components", (int64_t)(lo.no_reduction ? 0 : ls.labels.n_components));
+      if (full) { /* every edge [a, b, label] (label -1 with --no-reduction) */
+        tsr_json_key(&j, "edge_list");
+        tsr_json_array(&j);
+        for (size_t k = 0; k < ls.graph.n_edges; ++k) {
+          tsr_json_array(&j);
+          tsr_json_int(&j, ls.graph.edges[k][0]);
+          tsr_json_int(&j, ls.graph.edges[k][1]);
+          tsr_json_int(&j, lo.no_reduction ? -1 : (int64_t)ls.labels.label[k]);
+          tsr_json_array_end(&j);
+        }
+        tsr_json_array_end(&j);
+      }
       tsr_json_object_end(&j);
       tsr_json_key(&j, "mappings");
       tsr_json_object(&j);
