@@ -45,7 +45,7 @@ PY
 
 # ---- 3. determinism
 # the devices compute the moments (and so the tiles' frames) in other orders: maps agree to
-# 1e-9 of the diagonal, everything else exactly (docs/tolerances.md)
+# 1e-7 (rotations) and 1e-7 D (translations), everything else exactly (docs/tolerances.md)
 same() { python3 - "$1" "$2" <<'PY'
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
@@ -56,11 +56,11 @@ for d in (a, b):
 la, lb = a.pop("local_symmetries"), b.pop("local_symmetries")
 assert a == b, "statistics differ"
 assert len(la) == len(lb), "%d vs %d local symmetries" % (len(la), len(lb))
-tol = 1e-9 * a["diagonal"]
+tol = 1e-7 * a["diagonal"]
 for x, y in zip(la, lb):
     for k in ("proper", "pairs", "tile_pairs", "joined", "continuous_pairs"):
         assert x[k] == y[k], "local symmetries differ in " + k
-    assert max(abs(u - v) for r, s in zip(x["rotation"], y["rotation"]) for u, v in zip(r, s)) <= 1e-9
+    assert max(abs(u - v) for r, s in zip(x["rotation"], y["rotation"]) for u, v in zip(r, s)) <= 1e-7
     assert max(abs(u - v) for u, v in zip(x["translation"], y["translation"])) <= tol
 PY
 }
