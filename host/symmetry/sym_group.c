@@ -120,8 +120,11 @@ void tsr_sym_classify_tol(const double M[9], double tol, tsr_sym_element *e) {
     axis[0] = 0, axis[1] = 0, axis[2] = 1;
   }
   double angle; /* of the element: rotation angle, or rotoreflection angle α = π + b */
+  /* b within the matching tolerance (tol turns) of 0 or π is the identity / inversion / mirror:
+   * products of elements measured on a rounded shape carry angles off by about the tolerance */
+  double snap = fmax(1e-7, 2 * M_PI * tol);
   if (!improper) {
-    if (b <= 1e-7) {
+    if (b <= snap) {
       e->kind = TSR_SYM_IDENTITY;
       e->fold = 1;
       return;
@@ -129,14 +132,14 @@ void tsr_sym_classify_tol(const double M[9], double tol, tsr_sym_element *e) {
     e->kind = TSR_SYM_ROTATION;
     angle = b;
   } else {
-    if (b <= 1e-7) {
+    if (b <= snap) {
       e->kind = TSR_SYM_INVERSION;
       e->angle = M_PI;
       e->fold = 2, e->power = 1;
       return;
     }
     angle = M_PI + b;
-    if (fabs(b - M_PI) < 1e-7) {
+    if (fabs(b - M_PI) < snap) {
       e->kind = TSR_SYM_MIRROR;
       canonical_axis(axis);
       memcpy(e->axis, axis, sizeof axis);
@@ -193,6 +196,8 @@ tsr_status tsr_sym_close(tsr_sym_element **elements, size_t *n, size_t *cap, siz
         if (stop_on_failure) return TSR_OK;
         continue;
       }
+      for (size_t k = 0; k < *n && !known; ++k) known = tsr_sym_equal((*elements)[k].matrix, P, same_tol);
+      if (known) continue; /* refined onto an element already listed */
       if (tsr_grow((void **)elements, cap, *n + 1, sizeof **elements))
         return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory closing a symmetry group");
       tsr_sym_classify_tol(P, same_tol / (2 * M_PI) > 1e-8 ? same_tol / (2 * M_PI) : 1e-8, &(*elements)[*n]);

@@ -17,11 +17,12 @@ void tsr_sym_classify_tol(const double M[9], double tol, tsr_sym_element *e);
 /* tsr_symmetry_name with axes equal/perpendicular within tol (radians). */
 int tsr_symmetry_name_tol(const tsr_sym_element *el, size_t n, double tol, char name[16], double principal[3]);
 
-/* Verifies a candidate isometry on the shape: 1 when it is a symmetry (and *distance = d_A). */
-typedef int (*tsr_sym_verify_fn)(const double M[9], double *distance, void *user);
+/* Verifies a candidate isometry on the shape: 1 when it is a symmetry (and *distance = d_A). The
+ * function may replace M by a refined element that verified in its place. */
+typedef int (*tsr_sym_verify_fn)(double M[9], double *distance, void *user);
 
 /* Closes (*elements)[0..*n) under right multiplication by the listed generators (indices into
- * the array), verifying every new product; products that fail verification are dropped and
+ * the array), verifying every new product (the element kept is the one verify leaves); products that fail verification are dropped and
  * clear *closed (and end the closure when stop_on_failure is set). Two matrices within same_tol
  * entrywise are the same element. Stops at max_elements (clearing *closed). The array grows
  * as needed. */

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "sym_axes.h"
+#include "sym_geometry.h"
 #include "sym_group.h"
 #include "sym_params.h"
 #include "tessera/distance.h"
@@ -39,6 +40,8 @@ typedef struct sym_ctx {
   size_t max_candidates; /* budget of candidates verified on the shape */
   double same;           /* entrywise matrix tolerance under which two elements are one */
   int exhausted;
+  tsr_kdtree kd;         /* the vertices (bvh.points), built at the first refinement */
+  int kd_ready;
 } sym_ctx;
 
 static int verify(const double M[9], double *dist, void *user) {
@@ -80,6 +83,46 @@ static int verify(const double M[9], double *dist, void *user) {
   return ok;
 }
 
+/* M refined on the vertices (tsr_refine_isometry, matches within 20 tolerances); 0 when no
+ * refinement is possible or it changes nothing. */
+static int refine(sym_ctx *c, const double M[9], double R[9]) {
+  if (!c->kd_ready) {
+    if (tsr_kdtree_build(&c->kd, c->bvh.points, c->bvh.n_points)) {
+      c->st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory for the symmetry refinement");
+      return 0;
+    }
+    c->kd_ready = 1;
+  }
+  return tsr_refine_isometry(&c->kd, M, 20 * c->tol, 512, R) && !tsr_sym_equal(R, M, 1e-15);
+}
+
+/* verify(M), with the element refined on the vertices where the input's rounding calls for it:
+ * when M fails but nearly fits (64 sample points within 20 tolerances of the surface, both ways:
+ * an axis or a normal slightly off, as rounding leaves the moments' candidates), the refined
+ * element is verified in its place; when M passes with a d_A that is not negligible (above a
+ * twentieth of the tolerance), the refined element replaces it if its d_A is no larger. The
+ * latter keeps products of measured elements from drifting away from the shape's own elements
+ * over long words of the closure. On success M holds the element that verified. The shape decides
+ * either way: only d_A within the tolerance accepts. */
+static int verify_refined(sym_ctx *c, double M[9], double *dist) {
+  double R[9], d2;
+  if (verify(M, dist, c)) {
+    if (*dist > 0.05 * c->tol && !c->st && !c->exhausted && refine(c, M, R) && verify(R, &d2, c) && d2 <= *dist) {
+      memcpy(M, R, sizeof R);
+      *dist = d2;
+    }
+    return 1;
+  }
+  if (c->st || c->exhausted) return 0;
+  double A[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
+  if (!tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, 20 * c->tol, 64)) return 0;
+  if (!refine(c, M, R) || !verify(R, dist, c)) return 0;
+  memcpy(M, R, sizeof R);
+  return 1;
+}
+
+static int verify_refined_cb(double M[9], double *dist, void *user) { return verify_refined(user, M, dist); }
+
 /* Appends a verified element unless an equal one is listed. Returns its index. */
 static long add_element(sym_ctx *c, const double M[9], double dist) {
   for (size_t i = 0; i < c->n_el; ++i)
@@ -99,11 +142,58 @@ static long add_element(sym_ctx *c, const double M[9], double dist) {
   return (long)c->n_el++;
 }
 
-static int try_element(sym_ctx *c, const double M[9]) {
+/* Candidate axes from classes of equivalent points (tsr_shell_directions): the vertices by their
+ * distance from the centre and their valence, the triangle centres by distance and perimeter.
+ * At most 8 classes of each and 3 directions per class. Returns the number written to out. */
+enum { GEOMETRIC_AXES = 48 };
+static int geometric_axes(sym_ctx *c, const tsr_soup *soup, const uint32_t *triangles, size_t n, double *out, int cap) {
+  const tsr_bvh *b = &c->bvh;
+  double *keys = tsr_alloc_array(b->n_points > b->n_triangles ? b->n_points : b->n_triangles, sizeof(double));
+  double *centres = tsr_alloc_array(3 * b->n_triangles, sizeof(double));
+  if (!keys || !centres) {
+    free(keys), free(centres);
+    c->st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory for candidate axes");
+    return 0;
+  }
+  /* valence: point_vertex is ascending, so each corner's point is found by bisection */
+  memset(keys, 0, b->n_points * sizeof(double));
+  for (size_t t = 0; t < n; ++t)
+    for (int k = 0; k < 3; ++k) {
+      uint32_t v = soup->triangles[3 * (size_t)triangles[t] + k];
+      size_t lo = 0, hi = b->n_points;
+      while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (b->point_vertex[mid] < v) lo = mid + 1;
+        else hi = mid;
+      }
+      if (lo < b->n_points && b->point_vertex[lo] == v) keys[lo] += 1;
+    }
+  int nv = tsr_shell_directions(b->points, keys, b->n_points, 2 * c->tol, 0.5, 8, 3, out, cap);
+  for (size_t t = 0; t < b->n_triangles; ++t) {
+    const double *v = b->corners + 9 * t;
+    double per = 0;
+    for (int e = 0; e < 3; ++e) {
+      const double *p = v + 3 * e, *q = v + 3 * ((e + 1) % 3);
+      per += sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+    }
+    keys[t] = per;
+    for (int k = 0; k < 3; ++k) centres[3 * t + k] = (v[k] + v[3 + k] + v[6 + k]) / 3;
+  }
+  int nt = nv < 0 ? -1 : tsr_shell_directions(centres, keys, b->n_triangles, 2 * c->tol, 6 * c->tol, 8, 3, out + 3 * nv, cap - nv);
+  free(keys), free(centres);
+  if (nv < 0 || nt < 0) {
+    c->st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory for candidate axes");
+    return 0;
+  }
+  return nv + nt;
+}
+
+static int try_element(sym_ctx *c, const double M_in[9]) {
   for (size_t i = 0; i < c->n_el; ++i)
-    if (tsr_sym_equal(c->el[i].matrix, M, c->same)) return 1;
-  double d;
-  if (!verify(M, &d, c)) return 0;
+    if (tsr_sym_equal(c->el[i].matrix, M_in, c->same)) return 1;
+  double d, M[9];
+  memcpy(M, M_in, sizeof M);
+  if (!verify_refined(c, M, &d)) return 0;
   return add_element(c, M, d) >= 0;
 }
 
@@ -202,60 +292,82 @@ static int ring_folds(sym_ctx *c, const double a[3], int *folds, int cap) {
   return nf;
 }
 
-/* Elements about one candidate axis. Returns 1 when the axis is a true revolution axis. */
-static int axis_elements(sym_ctx *c, const double *coeffs, int P, const double a[3], double thr, int max_fold) {
-  double e[2 * TSR_MOMENT_MAX_P + 1];
-  tsr_moment_spectrum(coeffs, P, a, e);
-  int fold = tsr_moment_fold(e, P, thr), k_true = 1;
-  if (fold == 0) {
-    /* looks like a revolution: is it one? (angles that are no rational fraction of 2π) */
+/* Elements about one candidate axis. Returns 1 when the axis is a true revolution axis.
+ *
+ * The fold is decided by d_A, not read from the moments: the moments' m-spectrum is exact for
+ * exact input, but input rounding well inside the tolerance leaves noise in every m, and a fold
+ * above 2P shows no m at all. So every fold 2..2P is tried, then the folds the ring of vertices
+ * farthest from the axis allows (about the axis as refined by the first rotation that verified),
+ * each with the early-exit test first. Near a surface of revolution every rotation about the axis
+ * stays within the facet error of the surface, so "the first k that passes" would pick a near
+ * miss (201 for a 200-gon); the exact fold has the smallest d_A (up to rounding: among those
+ * within twice the smallest d_A the largest fold wins). */
+static int axis_elements(sym_ctx *c, int P, const double a_in[3], int max_fold) {
+  double a[3] = {a_in[0], a_in[1], a_in[2]};
+  {
+    /* a revolution must pass at angles that are no rational fraction of 2π */
     double R1[9], R2[9], d;
     tsr_sym_rotation(a, 1.0, R1);
     tsr_sym_rotation(a, M_SQRT2, R2);
     if (verify(R1, &d, c) && verify(R2, &d, c)) return 1;
-    /* A fold the moments cannot see: the candidates come from the ring of vertices farthest
-     * from the axis, and the one with the smallest d_A wins. Near a surface of revolution every
-     * rotation about the axis stays within the facet error of the surface, so "the first k that
-     * passes" would pick a near-miss (201 for a 200-gon); the exact fold has d_A at rounding. */
-    int folds[256], nf = ring_folds(c, a, folds, 256);
-    double best_d = INFINITY;
-    for (int i = 0; i < nf; ++i) {
-      if (folds[i] > max_fold) continue;
-      double R[9], dist;
-      tsr_sym_rotation(a, 2 * M_PI / folds[i], R);
-      if (!verify(R, &dist, c)) continue;
-      double slack = 1e-3 * c->tol + 1e-14 * c->bvh.diagonal;
-      if (dist < best_d - slack || (dist <= best_d + slack && folds[i] > k_true)) best_d = fmin(best_d, dist), k_true = folds[i];
-    }
-    if (k_true > 1) {
-      double R[9];
-      tsr_sym_rotation(a, 2 * M_PI / k_true, R);
-      add_element(c, R, best_d);
-    }
-    /* moments that look like a revolution see no perpendicular element either */
-    if (k_true > 1) perpendicular_from_vertices(c, a);
-  } else {
-    for (int k = fold; k >= 2; --k) {
-      if (fold % k) continue;
-      double R[9];
-      tsr_sym_rotation(a, 2 * M_PI / k, R);
-      if (tsr_moment_residual(coeffs, P, R) <= thr && try_element(c, R)) {
-        k_true = k;
-        break;
+  }
+  enum { MAX_FOLDS = 300 };
+  int folds[MAX_FOLDS], nf = 0, tested[MAX_FOLDS], n_tested = 0;
+  double dist[MAX_FOLDS], mats[MAX_FOLDS][9];
+  int ok[MAX_FOLDS];
+  for (int k = 2 * P; k >= 2; --k) folds[nf++] = k;
+  for (int stage = 0; stage < 2; ++stage) {
+    if (stage == 1) {
+      /* the ring folds, about the axis refined by the best rotation found so far */
+      int best = -1;
+      for (int i = 0; i < n_tested; ++i)
+        if (ok[i] && (best < 0 || dist[i] < dist[best])) best = i;
+      if (best >= 0) {
+        tsr_sym_element e;
+        tsr_sym_classify_tol(mats[best], 1e-8, &e);
+        if (e.kind == TSR_SYM_ROTATION && dot3(e.axis, a) * dot3(e.axis, a) > 0.5) {
+          double sg = dot3(e.axis, a) < 0 ? -1 : 1;
+          for (int k = 0; k < 3; ++k) a[k] = sg * e.axis[k];
+        }
       }
+      int ring[256];
+      nf = ring_folds(c, a, ring, 256);
+      for (int i = 0; i < nf; ++i) folds[i] = ring[i];
+    }
+    for (int i = 0; i < nf && n_tested < MAX_FOLDS && !c->st; ++i) {
+      int k = folds[i], dup = 0;
+      for (int j = 0; j < n_tested && !dup; ++j) dup = tested[j] == k;
+      if (dup || k > max_fold) continue;
+      tsr_sym_rotation(a, 2 * M_PI / k, mats[n_tested]);
+      tested[n_tested] = k;
+      ok[n_tested] = verify_refined(c, mats[n_tested], &dist[n_tested]);
+      ++n_tested;
     }
   }
-  if (tsr_moment_mirror_residual(e, P) <= thr) {
-    double M[9];
-    tsr_sym_mirror(a, M);
-    try_element(c, M);
+  int k_true = 1, pick = -1;
+  double best_d = INFINITY;
+  for (int i = 0; i < n_tested; ++i)
+    if (ok[i]) best_d = fmin(best_d, dist[i]);
+  double slack = fmax(best_d, 1e-3 * c->tol + 1e-14 * c->bvh.diagonal);
+  for (int i = 0; i < n_tested; ++i)
+    if (ok[i] && dist[i] <= best_d + slack && tested[i] > k_true) k_true = tested[i], pick = i;
+  if (pick >= 0) {
+    add_element(c, mats[pick], dist[pick]);
+    tsr_sym_element e;
+    tsr_sym_classify_tol(mats[pick], 1e-8, &e);
+    double sg = dot3(e.axis, a) < 0 ? -1 : 1;
+    for (int k = 0; k < 3; ++k) a[k] = sg * e.axis[k];
+    /* the elements containing the axis: vertical mirrors, 2-fold axes perpendicular to it */
+    perpendicular_from_vertices(c, a);
   }
+  double M[9];
+  tsr_sym_mirror(a, M);
+  try_element(c, M);
   /* rotoreflections S_2d (angle π/d) for d dividing the fold; S_2 is the inversion */
   for (int d = k_true; d >= 2; --d) {
     if (k_true % d) continue;
-    double M[9];
     tsr_sym_rotoreflection(a, M_PI / d, M);
-    if (tsr_moment_residual(coeffs, P, M) <= thr && try_element(c, M)) break;
+    if (try_element(c, M)) break;
   }
   return 0;
 }
@@ -397,7 +509,9 @@ static tsr_status consistent_closure(sym_ctx *c, size_t max_elements, int *close
   for (size_t k = 1; k < n0 && !st && !c->st; ++k) {
     const tsr_sym_element *g = &found[order[k]];
     int known = 0;
-    for (size_t i = 0; i < c->n_el && !known; ++i) known = tsr_sym_equal(c->el[i].matrix, g->matrix, c->same);
+    /* two verified elements each within the tolerance of one symmetry of the ideal shape can
+     * differ by up to twice the tolerance (measured elements of a rounded shape do) */
+    for (size_t i = 0; i < c->n_el && !known; ++i) known = tsr_sym_equal(c->el[i].matrix, g->matrix, 2 * c->same);
     if (known) continue;
     if (ng == 64) {
       *closed = 0;
@@ -414,7 +528,7 @@ static tsr_status consistent_closure(sym_ctx *c, size_t max_elements, int *close
     memcpy(tg, gens, ng * sizeof(size_t));
     tg[ng] = nt - 1;
     int ok = 1;
-    st = tsr_sym_close(&trial, &nt, &cap_trial, max_elements, ng + 1, tg, verify, c, 1, c->same, &ok, c->err);
+    st = tsr_sym_close(&trial, &nt, &cap_trial, max_elements, ng + 1, tg, verify_refined_cb, c, 1, c->same, &ok, c->err);
     if (st) break;
     if (!ok) {
       *closed = 0;
@@ -535,7 +649,7 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
   if (!spherical && !c.st) {
     for (int p = 1; p <= P; ++p)
       if (tsr_moment_anisotropy(coeffs, p) > 1e-10) informative[n_inf++] = p, out->orders_used |= 1 << p;
-    cand = tsr_alloc_array(512 * (size_t)(n_inf ? n_inf : 1), sizeof *cand);
+    cand = tsr_alloc_array(512 * (size_t)(n_inf ? n_inf : 1) + GEOMETRIC_AXES, sizeof *cand);
     if (!cand) c.st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for candidate axes");
     for (int i = 0; i < n_inf && !c.st; ++i) {
       tsr_critical_dir found[512];
@@ -562,6 +676,19 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
         ++n_cand;
       }
     }
+    /* and from the shape's own points (sym_geometry.c): what the moments say about a nearly
+     * isotropic shape written with few digits is rounding noise */
+    double dirs[3 * GEOMETRIC_AXES];
+    int nd = c.st ? 0 : geometric_axes(&c, soup, triangles, n, dirs, GEOMETRIC_AXES);
+    for (int j = 0; j < nd; ++j) {
+      int dup = 0;
+      for (int q = 0; q < n_cand && !dup; ++q) dup = fabs(dot3(cand[q].dir, dirs + 3 * j)) > cos(c.same);
+      if (dup) continue;
+      memset(&cand[n_cand], 0, sizeof cand[n_cand]);
+      memcpy(cand[n_cand].dir, dirs + 3 * j, 3 * sizeof(double));
+      cand[n_cand].kind = 2;
+      ++n_cand;
+    }
   }
   out->time_axes_s = tsr_now() - t1 - (c.time_verify - v1);
   /* 3. parameters and verification, axis by axis */
@@ -584,7 +711,7 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
       int skip = 0;
       for (int j = 0; j < n_blind && !skip; ++j) skip = fabs(dot3(blind_axes[j], cand[i].dir)) < 1e-6;
       if (skip) continue;
-      if (axis_elements(&c, coeffs, P, cand[i].dir, thr, max_fold)) {
+      if (axis_elements(&c, P, cand[i].dir, max_fold)) {
         revolution = 1;
         memcpy(rev_axis, cand[i].dir, sizeof rev_axis);
       } else if (blind[i] && n_blind < 64) {
@@ -654,6 +781,7 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
   free(cand);
   free(all);
   free(c.cache);
+  tsr_kdtree_free(&c.kd);
   tsr_bvh_free(&c.bvh);
   tsr_moments_free(&own);
   if (st) {
