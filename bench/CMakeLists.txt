@@ -14,3 +14,8 @@ foreach(src ${bench_sources})
     target_link_libraries(${name} PRIVATE tessera_gen)
   endif()
 endforeach()
+# The symmetry-group catalogue (issue 9.1) shares its case runner and brute force with the tests.
+if(TARGET bench_group_catalogue)
+  target_sources(bench_group_catalogue PRIVATE ${PROJECT_SOURCE_DIR}/tests/catalogue_case.c ${PROJECT_SOURCE_DIR}/tests/brute_group.c)
+  target_include_directories(bench_group_catalogue PRIVATE ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/bench/gen)
+endif()

@@ -6,6 +6,7 @@
  *   tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]
  *                             [--remesh K] [--bump F] [--scale F]
  *   tessera-gen assembly NAME OUT.ply
+ *   tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--ply]
  *   tessera-gen list
  *
  * Errors are one line on stderr and a non-zero exit status (2 for bad usage, 1 for failures). */
@@ -16,6 +17,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <sys/stat.h>
+
+#include "atomic_file.h"
 #include "tsr_gen.h"
 #include "util.h"
 
@@ -40,6 +44,10 @@ static void print_usage(FILE *fp) {
           "  tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]\n"
           "                            [--remesh K] [--bump F] [--scale F]\n"
           "  tessera-gen assembly NAME OUT.ply      (pliers, three_spheres, icosahedral)\n"
+          "  tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--ply]\n"
+          "      the solids catalogue of issue 9.1 (Platonic, Archimedean, prisms, antiprisms, pyramids,\n"
+          "      tubes, geodesic spheres), each moved randomly and written with D significant digits\n"
+          "      (default 6, 1..17; seed 1) as OUTDIR/NAME.obj (or .ply, float64 holding the rounded values)\n"
           "  tessera-gen list\n");
 }
 
@@ -254,12 +262,81 @@ static int cmd_assembly(int argc, char **argv) {
   return st ? 1 : 0;
 }
 
+/* The issue 9.1 catalogue as files: every entry moved and rounded exactly as
+ * bench_group_catalogue's case with the same seed and digits (tsr_gen_solids_rounded), so that
+ * `tessera symmetry OUTDIR/NAME.obj` reproduces a case of the benchmark. */
+static int cmd_catalogue(int argc, char **argv) {
+  if (argc < 1 || argv[0][0] == '-') return usage_error("%s", "catalogue: expected OUTDIR");
+  const char *dir = argv[0];
+  int digits = 6, ply = 0;
+  uint64_t seed = 1;
+  for (int i = 1; i < argc; ++i) {
+    const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+    double d;
+    if (!strcmp(a, "--digits")) {
+      if (parse_count(v, 1, 17, &d)) return usage_error("--digits: expected an integer in [1, 17], got '%s'", v ? v : "");
+      digits = (int)d, ++i;
+    } else if (!strcmp(a, "--seed")) {
+      if (parse_seed(v, &seed)) return usage_error("--seed: expected an unsigned 64-bit integer, got '%s'", v ? v : "");
+      ++i;
+    } else if (!strcmp(a, "--ply")) {
+      ply = 1;
+    } else
+      return usage_error("catalogue: unknown option '%s'", a);
+  }
+  if (mkdir(dir, 0777) && errno != EEXIST) {
+    fprintf(stderr, "tessera-gen: %s: cannot create the directory: %s\n", dir, strerror(errno));
+    return 1;
+  }
+  size_t n = tsr_gen_solids_count();
+  for (size_t idx = 0; idx < n; ++idx) {
+    tsr_gen_mesh m;
+    tsr_gen_solid_info info;
+    double rounding;
+    int rc = tsr_gen_solids_rounded(idx, digits, seed, &m, &info, &rounding);
+    if (rc) {
+      fprintf(stderr, "tessera-gen: catalogue entry %zu: %s\n", idx, tsr_gen_strerror(rc));
+      return 1;
+    }
+    char path[4096], comment[200];
+    snprintf(path, sizeof path, "%s/%s.%s", dir, info.name, ply ? "ply" : "obj");
+    snprintf(comment, sizeof comment, "tessera-gen catalogue %s (%s), %d significant digits, seed %llu, rounding %.3g of the diagonal",
+             info.name, info.family, digits, (unsigned long long)seed, rounding);
+    tsr_error err;
+    tsr_error_clear(&err);
+    tsr_status st = TSR_OK;
+    if (ply) {
+      st = tsr_gen_mesh_write_ply(&m, path, comment, &err);
+    } else {
+      tsr_atomic_file f;
+      st = tsr_atomic_open(&f, path, &err);
+      if (!st) {
+        fprintf(f.fp, "# %s\n", comment);
+        for (size_t v = 0; v < m.n_vertices; ++v)
+          fprintf(f.fp, "v %.*g %.*g %.*g\n", digits, m.positions[3 * v], digits, m.positions[3 * v + 1], digits,
+                  m.positions[3 * v + 2]);
+        for (size_t t = 0; t < m.n_triangles; ++t)
+          fprintf(f.fp, "f %u %u %u\n", m.triangles[3 * t] + 1, m.triangles[3 * t + 1] + 1, m.triangles[3 * t + 2] + 1);
+        st = tsr_atomic_commit(&f, &err);
+      }
+    }
+    tsr_gen_mesh_free(&m);
+    if (st) {
+      fprintf(stderr, "tessera-gen: %s\n", err.message);
+      return 1;
+    }
+  }
+  printf("%s: %zu catalogue solids, %d significant digits, seed %llu\n", dir, n, digits, (unsigned long long)seed);
+  return 0;
+}
+
 int main(int argc, char **argv) {
-  if (argc < 2) return usage_error("%s", "missing command: scene, shape, assembly, list or help");
+  if (argc < 2) return usage_error("%s", "missing command: scene, shape, assembly, catalogue, list or help");
   const char *cmd = argv[1];
   if (!strcmp(cmd, "scene")) return cmd_scene(argc - 2, argv + 2);
   if (!strcmp(cmd, "shape")) return cmd_shape(argc - 2, argv + 2);
   if (!strcmp(cmd, "assembly")) return cmd_assembly(argc - 2, argv + 2);
+  if (!strcmp(cmd, "catalogue")) return cmd_catalogue(argc - 2, argv + 2);
   if (!strcmp(cmd, "list")) return argc == 2 ? cmd_list() : usage_error("%s", "list: takes no arguments");
   if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
     print_usage(stdout);

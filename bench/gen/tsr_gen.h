@@ -307,6 +307,41 @@ const char *tsr_gen_catalog_help(size_t i); /* one line: parameters, defaults an
 int tsr_gen_shape_by_name(const char *name, const tsr_gen_shape_params *params, tsr_gen_mesh *out,
                           tsr_gen_shape_info *info);
 
+/* ---- the solids catalogue of issue 9.1 (catalogue_solids.c) ---------------------------------
+ * Entries 0 .. tsr_gen_solids_count()-1, in this order (families): the 5 Platonic solids
+ * ("platonic"); the 13 Archimedean solids including both chiral snubs ("archimedean");
+ * prisms, antiprisms and pyramids with n = 3..12, 13, 16, 17, 20, 24, 31, 32, 48, 63, 64 sides
+ * ("prism", "antiprism", "pyramid": as tsr_gen_prism etc.); closed thick-walled tubes
+ * (tsr_gen_tube) with n = 3..12, 16, 20, 24, 31, 40, 48, 64, 77, 99, 100 ("tube"); geodesic
+ * spheres ("geodesic"): class I subdivisions at frequency 1..6 of the icosahedron
+ * ("geodesic_ico_fF"), octahedron ("geodesic_oct_fF") and tetrahedron ("geodesic_tet_fF"), a
+ * chiral icosahedral one (interior face points turned 0.08 rad about the face centre,
+ * "geodesic_chiral_fF", F = 4..6) and UV spheres 8x5, 12x6, 20x10. Each mesh is closed, outward,
+ * one tile, centred on its area centroid; faces with 4+ corners are fans around their centre, so
+ * the mesh has the full group of its solid. No group is recorded: callers determine it (the
+ * tests use an independent brute force). tsr_gen_solids_entry fills *out (caller frees with
+ * tsr_gen_mesh_free) and *info (may be NULL); TSR_GEN_EARG for index >= count or out == NULL. */
+typedef struct tsr_gen_solid_info {
+  char name[32];   /* e.g. "icosahedron", "snub_dodecahedron", "prism17", "tube40",
+                      "geodesic_ico_f4", "uv_sphere20x10" */
+  char family[16]; /* "platonic", "archimedean", "prism", "antiprism", "pyramid", "tube", "geodesic" */
+} tsr_gen_solid_info;
+size_t tsr_gen_solids_count(void);
+int tsr_gen_solids_entry(size_t index, tsr_gen_mesh *out, tsr_gen_solid_info *info);
+/* x written with `digits` (1..17) significant digits ("%.*g") and read back (strtod): exactly
+ * the value a file written that way holds. */
+double tsr_gen_round_significant(double x, int digits);
+/* A uniformly random rotation R and a translation t with coordinates uniform in [-scale, scale]. */
+void tsr_gen_random_motion(tsr_gen_rng *rng, double scale, double R[9], double t[3]);
+/* A catalogue case: entry `index` moved by tsr_gen_random_motion (rng seeded with
+ * tsr_gen_solids_case_seed(seed, index, digits), translation scale = the entry's diagonal) and
+ * every coordinate rounded with tsr_gen_round_significant(., digits), 1 <= digits <= 17.
+ * *rounding (may be NULL) gets the largest distance between a vertex and its rounded position
+ * divided by the rounded mesh's bounding-box diagonal. Errors as tsr_gen_solids_entry. */
+uint64_t tsr_gen_solids_case_seed(uint64_t seed, size_t index, int digits);
+int tsr_gen_solids_rounded(size_t index, int digits, uint64_t seed, tsr_gen_mesh *out, tsr_gen_solid_info *info,
+                           double *rounding);
+
 /* ---- assemblies for the constructive algorithm (assemblies.c) --------------------------------
  * Separate part meshes (distinct tiles: no shared vertex, positive gaps between parts), each
  * closed and outward; the whole assembly is translated so that its area-weighted centroid is at

@@ -1,0 +1,102 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* bench_group_catalogue: tessera's symmetry groups on the solids catalogue (issue 9.1) against
+ * an independent brute force (tests/brute_group.c). For every catalogue entry
+ * (bench/gen/catalogue_solids.c) and 4, 5, 6, 7 significant digits: a random rigid motion, the
+ * coordinates rounded as a file written with that many digits holds them, the tolerance by the
+ * issue's rule (1e-6 when the rounding is below a quarter of it, else 1e-4), the brute force's
+ * group (expected) and tessera's (got). One line per case, then passes per family.
+ *
+ *   bench_group_catalogue [--seed S] [--digits D] [--only SUBSTRING] [--device cpu|auto]
+ *                         [--failures]   (print only the failing cases)
+ * The seed is printed; --seed replays a run. Exit status 0 (a benchmark measures, it does not
+ * assert; tests/test_group_catalogue.c asserts). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "catalogue_case.h"
+#include "tsr_gen.h"
+
+#define MAX_FAMILIES 16
+
+int main(int argc, char **argv) {
+  uint64_t seed = ((uint64_t)time(NULL) << 20) ^ (uint64_t)getpid();
+  int only_digits = 0, failures_only = 0;
+  const char *only = NULL;
+  tsr_device_options dopt = {.kind = TSR_DEVICE_CPU};
+  for (int i = 1; i < argc; ++i) {
+    if (!strcmp(argv[i], "--seed") && i + 1 < argc) seed = strtoull(argv[++i], NULL, 0);
+    else if (!strcmp(argv[i], "--digits") && i + 1 < argc) only_digits = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
+    else if (!strcmp(argv[i], "--failures")) failures_only = 1;
+    else if (!strcmp(argv[i], "--device") && i + 1 < argc) {
+      ++i;
+      if (!strcmp(argv[i], "auto")) dopt.kind = TSR_DEVICE_AUTO;
+      else if (strcmp(argv[i], "cpu")) {
+        fprintf(stderr, "bench_group_catalogue: --device expects cpu or auto\n");
+        return 2;
+      }
+    } else {
+      fprintf(stderr, "usage: bench_group_catalogue [--seed S] [--digits D] [--only SUBSTRING] [--device cpu|auto] [--failures]\n");
+      return 2;
+    }
+  }
+  tsr_device *dev = NULL;
+  tsr_error e;
+  if (tsr_device_open(&dopt, &dev, &e)) {
+    fprintf(stderr, "bench_group_catalogue: %s\n", e.message);
+    return 1;
+  }
+  printf("# bench_group_catalogue --seed %llu   device: %s\n", (unsigned long long)seed, tsr_device_description(dev));
+  printf("# %-28s %6s %9s %9s %-7s %-11s %-11s %-4s %8s %8s\n", "name", "digits", "rounding", "tolerance", "exact",
+         "expected", "got", "ok", "brute_s", "tessera_s");
+  char families[MAX_FAMILIES][16];
+  int fam_total[MAX_FAMILIES] = {0}, fam_pass[MAX_FAMILIES] = {0}, fam_exact[MAX_FAMILIES] = {0}, n_fam = 0;
+  int total = 0, passed = 0, errors = 0;
+  double brute_s = 0, lib_s = 0;
+  for (size_t idx = 0; idx < tsr_gen_solids_count(); ++idx) {
+    tsr_gen_solid_info info;
+    tsr_gen_mesh m;
+    if (tsr_gen_solids_entry(idx, &m, &info)) {
+      printf("entry %zu: does not build\n", idx);
+      ++errors;
+      continue;
+    }
+    tsr_gen_mesh_free(&m);
+    if (only && !strstr(info.name, only)) continue;
+    for (int digits = 4; digits <= 7; ++digits) {
+      if (only_digits && digits != only_digits) continue;
+      catalogue_case c;
+            int rc = catalogue_case_run(idx, digits, seed, dev, &c);
+      int f = 0;
+      while (f < n_fam && strcmp(families[f], c.family)) ++f;
+      if (f == n_fam && n_fam < MAX_FAMILIES) snprintf(families[n_fam++], 16, "%s", c.family);
+      if (f >= MAX_FAMILIES) f = MAX_FAMILIES - 1;
+      ++total, ++fam_total[f];
+      if (rc) {
+        ++errors;
+        printf("  %-28s %6d ERROR %s\n", c.name, digits, c.error);
+        continue;
+      }
+      passed += c.pass, fam_pass[f] += c.pass;
+      fam_exact[f] += !strcmp(c.exact, c.expected);
+      brute_s += c.brute_s, lib_s += c.library_s;
+      if (failures_only && c.pass) continue;
+      char ex[24], got[24];
+      snprintf(ex, sizeof ex, "%s(%d)", c.expected, c.expected_order);
+      snprintf(got, sizeof got, "%s(%d)", c.got, c.got_order);
+      printf("  %-28s %6d %9.2e %9.0e %-7s %-11s %-11s %-4s %8.3f %8.3f\n", c.name, digits, c.rounding, c.tolerance,
+             c.exact, ex, got, c.pass ? "pass" : "FAIL", c.brute_s, c.library_s);
+      fflush(stdout);
+    }
+  }
+  printf("# summary (seed %llu): %d / %d pass, %d errors; brute force %.1f s, tessera %.1f s in all\n",
+         (unsigned long long)seed, passed, total, errors, brute_s, lib_s);
+  printf("# %-12s %6s %6s %s\n", "family", "pass", "cases", "cases where the rounded mesh keeps the exact group");
+  for (int f = 0; f < n_fam; ++f)
+    printf("# %-12s %6d %6d %d\n", families[f], fam_pass[f], fam_total[f], fam_exact[f]);
+  tsr_device_close(dev);
+  return 0;
+}

@@ -1,0 +1,9 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Issue 9.1: tessera's groups on the solids catalogue against the independent brute force.
+# Expected to fail until the symmetry stage is fixed (branch `groups`); switch it off with
+# -DTESSERA_GROUP_CATALOGUE_TEST=OFF meanwhile.
+option(TESSERA_GROUP_CATALOGUE_TEST "run test_group_catalogue (issue 9.1)" ON)
+if(TARGET tessera_gen AND TESSERA_GROUP_CATALOGUE_TEST)
+  tsr_add_test(test_group_catalogue test_group_catalogue.c catalogue_case.c brute_group.c LIBS tessera_gen TIMEOUT 300)
+  target_include_directories(test_group_catalogue PRIVATE ${PROJECT_SOURCE_DIR}/bench/gen)
+endif()

@@ -1,0 +1,72 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Issue 9.1: tessera's symmetry group of every solid of the catalogue (bench/gen/
+ * catalogue_solids.c), moved by a random rigid motion and rounded to 4..7 significant digits,
+ * must equal the group the independent brute force (brute_group.c) finds at the issue's
+ * tolerance (see catalogue_case.h). Fails on any mismatch.
+ *
+ * To stay under a minute in Release, each entry runs at one digit count (4 + (index + seed) % 4,
+ * so every digit count is covered and a new seed moves the pairing) and the n-gonal families
+ * are sampled: n in {3, 4, 5, 6, 7, 8, 12, 17, 31, 64} for prisms, antiprisms and pyramids,
+ * {3, 4, 5, 6, 7, 8, 12, 31, 40, 100} for tubes; every Platonic, Archimedean and geodesic entry
+ * runs. TESSERA_GROUP_CATALOGUE_FULL=1 runs every entry at all four digit counts (what
+ * bench_group_catalogue measures). Also checked: the brute force's group on the rounded mesh
+ * equals its group on the exact mesh whenever 4 x rounding < tolerance (each exact symmetry then
+ * still holds within the tolerance), so the expectation itself is sound. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "catalogue_case.h"
+#include "check.h"
+#include "tsr_gen.h"
+
+static int sampled(const char *name) {
+  static const char *const families[] = {"prism", "antiprism", "pyramid", "tube"};
+  static const int polygon[] = {3, 4, 5, 6, 7, 8, 12, 17, 31, 64};
+  static const int tube[] = {3, 4, 5, 6, 7, 8, 12, 31, 40, 100};
+  for (int f = 0; f < 4; ++f) {
+    size_t l = strlen(families[f]);
+    if (strncmp(name, families[f], l) || name[l] < '0' || name[l] > '9') continue;
+    int n = atoi(name + l);
+    const int *list = f == 3 ? tube : polygon;
+    for (int k = 0; k < 10; ++k)
+      if (list[k] == n) return 1;
+    return 0;
+  }
+  return 1;
+}
+
+int main(void) {
+  uint64_t seed = tsr_test_seed();
+  const char *full_env = getenv("TESSERA_GROUP_CATALOGUE_FULL");
+  int full = full_env && !strcmp(full_env, "1");
+  tsr_device_options o = {.kind = TSR_DEVICE_CPU};
+  tsr_device *dev = NULL;
+  tsr_error e;
+  CHECK(tsr_device_open(&o, &dev, &e) == TSR_OK, "device: %s", e.message);
+  int cases = 0, passes = 0;
+  for (size_t idx = 0; dev && idx < tsr_gen_solids_count(); ++idx) {
+    tsr_gen_mesh m;
+    tsr_gen_solid_info info;
+    CHECK(tsr_gen_solids_entry(idx, &m, &info) == TSR_GEN_OK, "catalogue entry %zu does not build", idx);
+    tsr_gen_mesh_free(&m);
+    if (!full && !sampled(info.name)) continue;
+    for (int digits = 4; digits <= 7; ++digits) {
+      if (!full && digits != 4 + (int)((idx + seed) % 4)) continue;
+      catalogue_case c;
+      int rc = catalogue_case_run(idx, digits, seed, dev, &c);
+      ++cases;
+      CHECK(rc == 0, "%s", c.error);
+      if (rc) continue;
+      passes += c.pass;
+      CHECK(c.pass, "%s with %d digits (rounding %.2e, tolerance %.0e): tessera %s (%d), brute force %s (%d)", c.name,
+            digits, c.rounding, c.tolerance, c.got, c.got_order, c.expected, c.expected_order);
+      CHECK(!(4 * c.rounding < c.tolerance) || (!strcmp(c.exact, c.expected) && c.exact_order == c.expected_order),
+            "%s with %d digits: brute force %s (%d) on the rounded mesh, %s (%d) on the exact one", c.name, digits,
+            c.expected, c.expected_order, c.exact, c.exact_order);
+    }
+  }
+  printf("test_group_catalogue: %d / %d cases pass (%s)\n", passes, cases, full ? "full catalogue" : "sampled");
+  tsr_device_close(dev);
+  return tsr_test_finish();
+}
