@@ -4,7 +4,9 @@
  * tubes D_nh, propellers C_n and D_n, point sets for Cs, Ci, C_nh, S_2n, Th, a random
  * tetrahedron C1; and checks that it is not permissive: a moved vertex, triangles that break the
  * vertex set's symmetry, and rounding above the tolerance all lower the group. Every shape is
- * also moved by a random rigid motion (fresh seed; TESSERA_TEST_SEED replays). */
+ * also moved by a random rigid motion (fresh seed; TESSERA_TEST_SEED replays). And every entry of
+ * the solids catalogue (bench/gen/catalogue_solids.c): closed, oriented, one tile, unique name,
+ * the textbook group of its family. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -313,6 +315,94 @@ static void test_not_permissive(void) {
   tsr_gen_mesh_free(&ico);
 }
 
+/* Edge of a triangle as a sortable key: directed (a, b). */
+static int compare_u64_keys(const void *pa, const void *pb) {
+  uint64_t a = *(const uint64_t *)pa, b = *(const uint64_t *)pb;
+  return a < b ? -1 : a > b;
+}
+
+static size_t find_root(size_t *parent, size_t i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+
+/* Every catalogue entry: closed and consistently oriented (each directed edge once, its reverse
+ * once), positive volume, one edge-connected tile, a unique name, and the textbook group of its
+ * family on the exact mesh. */
+static void test_catalogue_entries(void) {
+  size_t n = tsr_gen_solids_count();
+  CHECK(n >= 5 + 13 + 4 * 20 + 20, "catalogue has only %zu entries", n);
+  char(*names)[32] = calloc(n, sizeof *names);
+  size_t families[7] = {0};
+  static const char *const family_names[7] = {"platonic", "archimedean", "prism", "antiprism", "pyramid", "tube", "geodesic"};
+  for (size_t i = 0; i < n; ++i) {
+    tsr_gen_mesh m;
+    tsr_gen_solid_info info;
+    if (tsr_gen_solids_entry(i, &m, &info) != TSR_GEN_OK) {
+      CHECK(0, "catalogue entry %zu does not build", i);
+      continue;
+    }
+    snprintf(names[i], sizeof names[i], "%s", info.name);
+    for (size_t j = 0; j < i; ++j) CHECK(strcmp(names[j], info.name), "entry %zu repeats the name %s", i, info.name);
+    int fam = -1;
+    for (int f = 0; f < 7; ++f)
+      if (!strcmp(info.family, family_names[f])) fam = f, ++families[f];
+    CHECK(fam >= 0, "%s: unknown family '%s'", info.name, info.family);
+    /* closed and oriented */
+    size_t ne = 3 * m.n_triangles;
+    uint64_t *e = malloc(ne * sizeof *e);
+    for (size_t t = 0; t < m.n_triangles; ++t)
+      for (int c = 0; c < 3; ++c)
+        e[3 * t + c] = ((uint64_t)m.triangles[3 * t + c] << 32) | m.triangles[3 * t + (c + 1) % 3];
+    qsort(e, ne, sizeof *e, compare_u64_keys);
+    size_t bad = 0;
+    for (size_t k = 0; k < ne; ++k) {
+      if (k + 1 < ne && e[k] == e[k + 1]) ++bad; /* a directed edge used twice */
+      uint64_t rev = (e[k] << 32) | (e[k] >> 32);
+      if (!bsearch(&rev, e, ne, sizeof *e, compare_u64_keys)) ++bad;
+    }
+    CHECK(bad == 0, "%s: %zu edge defects (not closed or not consistently oriented)", info.name, bad);
+    CHECK(tsr_gen_mesh_volume(&m) > 0, "%s: volume %g", info.name, tsr_gen_mesh_volume(&m));
+    /* one tile: union of triangles over shared (undirected) edges */
+    size_t *parent = malloc(m.n_triangles * sizeof *parent);
+    uint64_t(*ue)[2] = malloc(ne * sizeof *ue);
+    for (size_t t = 0; t < m.n_triangles; ++t) parent[t] = t;
+    for (size_t t = 0; t < m.n_triangles; ++t)
+      for (int c = 0; c < 3; ++c) {
+        uint64_t a = m.triangles[3 * t + c], b = m.triangles[3 * t + (c + 1) % 3];
+        ue[3 * t + c][0] = a < b ? (a << 32) | b : (b << 32) | a;
+        ue[3 * t + c][1] = t;
+      }
+    qsort(ue, ne, sizeof *ue, compare_u64_keys); /* sorts by the first word */
+    for (size_t k = 0; k + 1 < ne; ++k)
+      if (ue[k][0] == ue[k + 1][0]) parent[find_root(parent, ue[k][1])] = find_root(parent, ue[k + 1][1]);
+    size_t roots = 0;
+    for (size_t t = 0; t < m.n_triangles; ++t) roots += find_root(parent, t) == t;
+    CHECK(roots == 1, "%s: %zu edge-connected pieces", info.name, roots);
+    free(parent), free(ue), free(e);
+    /* the textbook group of the family */
+    char expect[16] = "";
+    int order = 0, k = 0;
+    if (sscanf(info.name, "prism%d", &k) == 1) snprintf(expect, sizeof expect, "D%dh", k), order = 4 * k;
+    else if (sscanf(info.name, "antiprism%d", &k) == 1) snprintf(expect, sizeof expect, "D%dd", k), order = 4 * k;
+    else if (sscanf(info.name, "pyramid%d", &k) == 1) snprintf(expect, sizeof expect, "C%dv", k), order = 2 * k;
+    else if (sscanf(info.name, "tube%d", &k) == 1) snprintf(expect, sizeof expect, "D%dh", k), order = 4 * k;
+    else if (sscanf(info.name, "uv_sphere%d", &k) == 1) snprintf(expect, sizeof expect, "D%dh", k), order = 4 * k;
+    else if (!strncmp(info.name, "geodesic_ico", 12)) snprintf(expect, sizeof expect, "Ih"), order = 120;
+    else if (!strncmp(info.name, "geodesic_chiral", 15)) snprintf(expect, sizeof expect, "I"), order = 60;
+    else if (!strncmp(info.name, "geodesic_oct", 12)) snprintf(expect, sizeof expect, "Oh"), order = 48;
+    else if (!strncmp(info.name, "geodesic_tet", 12)) snprintf(expect, sizeof expect, "Td"), order = 24;
+    if (order) expect_mesh(info.name, &m, expect, order); /* Platonic and Archimedean: test_solids, test_archimedean */
+    else CHECK(fam <= 1, "%s: no textbook group known to the test", info.name);
+    tsr_gen_mesh_free(&m);
+  }
+  CHECK(families[0] == 5 && families[1] == 13, "%zu Platonic, %zu Archimedean entries", families[0], families[1]);
+  for (int f = 2; f < 6; ++f) CHECK(families[f] == 20, "%zu %s entries", families[f], family_names[f]);
+  tsr_gen_mesh m;
+  CHECK(tsr_gen_solids_entry(n, &m, NULL) == TSR_GEN_EARG, "entry past the end accepted");
+  free(names);
+}
+
 static void test_names(void) {
   CHECK(brute_group_name_order("D40h") == 160, "D40h");
   CHECK(brute_group_name_order("D5d") == 20, "D5d");
@@ -330,6 +420,7 @@ int main(void) {
   test_names();
   test_solids();
   test_archimedean();
+  test_catalogue_entries();
   test_families();
   test_point_groups();
   test_not_permissive();
