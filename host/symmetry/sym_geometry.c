@@ -142,7 +142,8 @@ static int procrustes(const double H[9], double sign, double X[9]) {
 
 static int has_axis(tsr_sym_kind k) { return k == TSR_SYM_ROTATION || k == TSR_SYM_MIRROR || k == TSR_SYM_ROTOREFLECTION; }
 
-int tsr_refine_isometry(const tsr_kdtree *t, const double M[9], double cut, size_t max_samples, double out[9]) {
+int tsr_refine_isometry(const tsr_kdtree *t, const double M[9], double cut, size_t max_samples, double angle_tol,
+                        double out[9]) {
   size_t n = t->n;
   if (n < 4) return 0;
   tsr_sym_element e0;
@@ -179,25 +180,19 @@ int tsr_refine_isometry(const tsr_kdtree *t, const double M[9], double cut, size
     }
     if (matched < 4 || !procrustes(H, sign, X)) return 0;
   }
+  /* snap: the refined axis (normal), and for rotations and
+   * rotoreflections the refined angle replaced by the simplest fraction of a turn within
+   * angle_tol (the least-squares angle is as precise as the vertices; products of measured
+   * elements are not, and their drift would otherwise accumulate) */
   tsr_sym_element e1;
-  tsr_sym_classify_tol(X, 1e-8, &e1);
-  if (e1.kind != e0.kind) return 0;
-  double a0[3], a1[3];
-  memcpy(a0, e0.axis, sizeof a0), memcpy(a1, e1.axis, sizeof a1);
-  if (dot3(a0, a1) < 0) a1[0] = -a1[0], a1[1] = -a1[1], a1[2] = -a1[2];
-  double ax[3];
-  cross3(a0, a1, ax);
-  double s = sqrt(dot3(ax, ax)), c = dot3(a0, a1);
-  if (!(s > 0)) {
-    memcpy(out, M, 9 * sizeof(double));
-    return 1;
-  }
-  double Q[9], QM[9], Qt[9];
-  tsr_sym_rotation(ax, atan2(s, c), Q);
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) Qt[3 * i + j] = Q[3 * j + i];
-  tsr_sym_mul(Q, M, QM);
-  tsr_sym_mul(QM, Qt, out);
+  tsr_sym_classify_tol(X, angle_tol, &e1);
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  if (e1.kind == TSR_SYM_IDENTITY || e1.kind == TSR_SYM_INVERSION)
+    for (int i = 0; i < 9; ++i) out[i] = e1.kind == TSR_SYM_IDENTITY ? I[i] : -I[i];
+  else if (e1.kind == TSR_SYM_MIRROR) tsr_sym_mirror(e1.axis, out);
+  else if (e1.fold > 0 && e1.kind == TSR_SYM_ROTATION) tsr_sym_rotation(e1.axis, 2 * M_PI * e1.power / e1.fold, out);
+  else if (e1.fold > 0) tsr_sym_rotoreflection(e1.axis, 2 * M_PI * e1.power / e1.fold, out);
+  else memcpy(out, X, 9 * sizeof(double));
   return 1;
 }
 

@@ -27,12 +27,15 @@ size_t tsr_kdtree_nearest(const tsr_kdtree *t, const double q[3], double *d2);
  * of at most `max_samples` sample points p (a fixed golden-ratio stride) is matched with the
  * point nearest to M p; matches farther than `cut` are dropped; the orthogonal matrix with the
  * determinant of M that best maps the samples onto their matches (least squares, the Kabsch /
- * orthogonal Procrustes solution) replaces M; three rounds. The result is then snapped to an
- * element of M's own kind: M conjugated by the smallest rotation that takes M's axis (rotation
- * axis, mirror normal, rotoreflection axis) onto the refined one, so a rotation by 2π/k stays a
- * rotation by exactly 2π/k. Writes out and returns 1 when at least 4 matches held in the last
- * round and the element has an axis (not the identity or the inversion), else 0. */
-int tsr_refine_isometry(const tsr_kdtree *t, const double M[9], double cut, size_t max_samples, double out[9]);
+ * orthogonal Procrustes solution) replaces M; three rounds. The result is then snapped to the
+ * element its classification at `angle_tol` turns names (tsr_sym_classify_tol): the identity or
+ * the inversion, a mirror through the refined plane, or a rotation (rotoreflection) about the
+ * refined axis by the simplest fraction of a turn within angle_tol of the refined angle (the
+ * refined matrix itself when no fraction with a denominator up to 100000 is that close). Writes
+ * out and returns 1 when at least 4 matches held in every round and M has an axis (is not the
+ * identity or the inversion), else 0. */
+int tsr_refine_isometry(const tsr_kdtree *t, const double M[9], double cut, size_t max_samples, double angle_tol,
+                        double out[9]);
 
 /* Candidate axes from the shape's own points (thesis §4.4.1 takes them from the moments only).
  * Any symmetry about the centre permutes the points that share a rotation-invariant signature:

@@ -42,6 +42,7 @@ typedef struct sym_ctx {
   int exhausted;
   tsr_kdtree kd;         /* the vertices (bvh.points), built at the first refinement */
   int kd_ready;
+  int inexact;           /* some element verified with d_A above the resolution (rounded input) */
 } sym_ctx;
 
 static int verify(const double M[9], double *dist, void *user) {
@@ -93,28 +94,44 @@ static int refine(sym_ctx *c, const double M[9], double R[9]) {
     }
     c->kd_ready = 1;
   }
-  return tsr_refine_isometry(&c->kd, M, 20 * c->tol, 512, R) && !tsr_sym_equal(R, M, 1e-15);
+  return tsr_refine_isometry(&c->kd, M, 20 * c->tol, 512, fmax(1e-8, c->same / (2 * M_PI)), R) &&
+         !tsr_sym_equal(R, M, 1e-15);
 }
 
 /* verify(M), with the element refined on the vertices where the input's rounding calls for it:
  * when M fails but nearly fits (64 sample points within 20 tolerances of the surface, both ways:
  * an axis or a normal slightly off, as rounding leaves the moments' candidates), the refined
- * element is verified in its place; when M passes with a d_A that is not negligible (above a
- * twentieth of the tolerance), the refined element replaces it if its d_A is no larger. The
- * latter keeps products of measured elements from drifting away from the shape's own elements
- * over long words of the closure. On success M holds the element that verified. The shape decides
- * either way: only d_A within the tolerance accepts. */
+ * element is verified in its place; when M passes with a d_A above the resolution of the
+ * verification (a thousandth of the tolerance: the input is not exact), the refined element
+ * replaces it when it verifies too, even with a slightly larger d_A (a max, where the
+ * refinement minimises a sum of squares): it is the element the vertex correspondence defines,
+ * with its angle an exact fraction of a turn, so products of measured elements do not drift away
+ * from the shape's own elements over the long words of the closure (a 32-gon prism at 1e-4 gave
+ * rotations by π + 2e-4, fold 13959). Once one element has shown that the input is not exact,
+ * every candidate that nearly fits is refined first and the refined element verified (then M
+ * itself if that fails): one d_A per element instead of two. On success M holds the element
+ * that verified. The shape decides either way: only d_A within the tolerance accepts. */
 static int verify_refined(sym_ctx *c, double M[9], double *dist) {
-  double R[9], d2;
-  if (verify(M, dist, c)) {
-    if (*dist > 0.05 * c->tol && !c->st && !c->exhausted && refine(c, M, R) && verify(R, &d2, c) && d2 <= *dist) {
+  double R[9], d2, A[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
+  if (c->inexact) { /* refine first: one d_A instead of two for every element of a rounded shape */
+    if (!tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, 20 * c->tol, 64)) return 0;
+    if (refine(c, M, R) && verify(R, dist, c)) {
       memcpy(M, R, sizeof R);
-      *dist = d2;
+      return 1;
+    }
+    return verify(M, dist, c);
+  }
+  if (verify(M, dist, c)) {
+    if (*dist > 1e-3 * c->tol && !c->st && !c->exhausted) {
+      c->inexact = 1;
+      if (refine(c, M, R) && verify(R, &d2, c)) {
+        memcpy(M, R, sizeof R);
+        *dist = d2;
+      }
     }
     return 1;
   }
   if (c->st || c->exhausted) return 0;
-  double A[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
   if (!tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, 20 * c->tol, 64)) return 0;
   if (!refine(c, M, R) || !verify(R, dist, c)) return 0;
   memcpy(M, R, sizeof R);
@@ -305,11 +322,21 @@ static int ring_folds(sym_ctx *c, const double a[3], int *folds, int cap) {
 static int axis_elements(sym_ctx *c, int P, const double a_in[3], int max_fold) {
   double a[3] = {a_in[0], a_in[1], a_in[2]};
   {
-    /* a revolution must pass at angles that are no rational fraction of 2π */
+    /* a revolution must pass at angles that are no rational fraction of 2π, and at the worst
+     * angle for a polygonal ring: half the step of the finest ring fold (a vertex then lands
+     * mid-chord, where a facet is farthest from the round surface; a 100-gon tube at a
+     * tolerance between the two passes at 1 rad and √2 rad but is no revolution) */
     double R1[9], R2[9], d;
     tsr_sym_rotation(a, 1.0, R1);
     tsr_sym_rotation(a, M_SQRT2, R2);
-    if (verify(R1, &d, c) && verify(R2, &d, c)) return 1;
+    if (verify(R1, &d, c) && verify(R2, &d, c)) {
+      int ring[256], nr = ring_folds(c, a, ring, 256), finest = 0;
+      for (int i = 0; i < nr; ++i)
+        if (ring[i] > finest) finest = ring[i];
+      double H[9];
+      tsr_sym_rotation(a, M_PI / finest, H);
+      if (finest < 2 || verify(H, &d, c)) return 1;
+    }
   }
   enum { MAX_FOLDS = 300 };
   int folds[MAX_FOLDS], nf = 0, tested[MAX_FOLDS], n_tested = 0;
