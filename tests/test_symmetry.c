@@ -6,13 +6,16 @@
  * 1e-8 of a true element (matrix entries, i.e. axes within ~1e-8 rad) with d_A within the
  * tolerance. Round shapes give their discrete group below their facet error and the
  * continuous one (D∞h, Kh) above it. Real models (../shared, skipped when absent): Spot, the
- * teapot and Suzanne have one mirror plane, the Stanford bunny none. */
+ * teapot and Suzanne have one mirror plane, the Stanford bunny none. Files written with few
+ * digits (issue 9.1): the icosahedron with 6 decimals at 1e-6, a 40-sided pipe with 6 and a
+ * 32-gon prism with 5 significant digits at 1e-4, a geodesic sphere with 4 at 1e-4 and 1e-3. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
 #include "mesh_soup.h"
+#include "tessera/distance.h"
 #include "tessera/symmetry.h"
 #include "tessera/tiles.h"
 
@@ -146,6 +149,139 @@ static void round_shapes(tsr_rng *rng) {
   tsr_gen_mesh_free(&m);
 }
 
+/* Issue 9.1: files written with few digits. The mesh is moved by a random rigid motion (the
+ * translation within `shift`), every coordinate rounded as "%.*f" (decimals) or "%.*g"
+ * (significant digits) writes it, and the group searched at `tolerance`. The expectation is the
+ * generator's group, measured independently of the search: every true element (conjugated by
+ * the motion) must have d_A within the tolerance on the rounded mesh, otherwise the motion is
+ * drawn again (the rounding, not the search, would then decide). Each element found must be
+ * within twice the element tolerance of a true one. */
+static void round_mesh(tsr_gen_mesh *m, int significant, int digits) {
+  char buf[64];
+  for (size_t i = 0; i < 3 * m->n_vertices; ++i) {
+    snprintf(buf, sizeof buf, significant ? "%.*g" : "%.*f", digits, m->positions[i]);
+    m->positions[i] = strtod(buf, NULL);
+  }
+}
+
+static void check_rounded(const char *name, const tsr_gen_mesh *mesh, const tsr_gen_symmetry *truth, int significant,
+                          int digits, double shift, double tolerance, tsr_rng *rng, tsr_device *dev) {
+  static double truth_el[1024][9];
+  int n = tsr_gen_group_elements(truth, truth_el, 1024);
+  CHECK(n == truth->order, "%s: truth closes to %d elements, expected %d", name, n, truth->order);
+  for (int draw = 0; draw < 10; ++draw) {
+    tsr_gen_mesh m;
+    tsr_gen_mesh_copy(mesh, &m);
+    double R[9], Rt[9], t[3];
+    for (int k = 0; k < 3; ++k) t[k] = tsr_rng_range(rng, -shift, shift);
+    tsr_rng_rotation(rng, R);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) Rt[3 * a + b] = R[3 * b + a];
+    tsr_gen_mesh_transform(&m, R, t);
+    round_mesh(&m, significant, digits);
+    tsr_soup s;
+    tsr_test_soup_from_mesh(&m, &s);
+    tsr_symmetry sym;
+    tsr_error e;
+    tsr_symmetry_options o = {.tolerance = tolerance};
+    if (tsr_symmetry_detect(&s, NULL, 0, NULL, NULL, 0, &o, dev, &sym, &e) != TSR_OK) {
+      CHECK(0, "%s: %s", name, e.message);
+      tsr_soup_free(&s), tsr_gen_mesh_free(&m);
+      return;
+    }
+    /* the reference: d_A of every true element on the rounded mesh, about its centroid */
+    tsr_bvh bvh;
+    CHECK(tsr_bvh_build(s.positions, s.n_vertices, s.triangles, s.n_triangles, NULL, 0, sym.centroid, NULL, &bvh, &e) == TSR_OK,
+          "%s: %s", name, e.message);
+    double world[1024][9], worst = 0;
+    for (int k = 0; k < n; ++k) {
+      double RG[9];
+      matmul(R, truth_el[k], RG);
+      matmul(RG, Rt, world[k]);
+      double A[12] = {0}, d = INFINITY;
+      memcpy(A, world[k], sizeof world[k]);
+      CHECK(tsr_symmetry_distance(NULL, &bvh, bvh.points, bvh.n_points, A, &d, &e) == TSR_OK, "%s: %s", name, e.message);
+      worst = fmax(worst, d);
+    }
+    tsr_bvh_free(&bvh);
+    if (worst <= sym.tolerance) {
+      CHECK(!strcmp(sym.group, truth->name) && sym.order == n, "%s (%d %s, tolerance %.0e): group %s (%d), expected %s (%d)",
+            name, digits, significant ? "significant digits" : "decimals", tolerance, sym.group, sym.order, truth->name, n);
+      CHECK(sym.closed, "%s: the group did not close", name);
+      double same = 2 * fmax(1e-6, 2 * tolerance), off = 0;
+      for (size_t i = 0; i < sym.n_elements; ++i) {
+        double best = INFINITY;
+        for (int k = 0; k < n; ++k) {
+          double d = 0;
+          for (int q = 0; q < 9; ++q) d = fmax(d, fabs(world[k][q] - sym.elements[i].matrix[q]));
+          best = fmin(best, d);
+        }
+        off = fmax(off, best);
+        CHECK(sym.elements[i].distance <= sym.tolerance, "%s: element %zu has d_A %.3g above the tolerance %.3g", name, i,
+              sym.elements[i].distance, sym.tolerance);
+      }
+      CHECK(off <= same, "%s: an element is %.3g (entrywise) off the nearest true one", name, off);
+      draw = 10;
+    } else if (draw == 9) {
+      CHECK(0, "%s: the rounding alone breaks the truth in 10 draws (worst d_A %.3g, tolerance %.3g)", name, worst,
+            sym.tolerance);
+    }
+    tsr_symmetry_free(&sym);
+    tsr_soup_free(&s);
+    tsr_gen_mesh_free(&m);
+  }
+}
+
+/* A closed thick-walled pipe of s sides: outer and inner walls and two annuli, every quad split
+ * along one diagonal (4s vertices, 8s triangles; the surface, not the triangulation, has D_sh). */
+static void split_pipe(int s, tsr_gen_mesh *out, tsr_gen_symmetry *sym) {
+  tsr_gen_builder b = {0};
+  const double radius[4] = {1.0, 1.0, 0.8, 0.8}, z[4] = {-0.25, 0.25, -0.25, 0.25};
+  uint32_t ring[4];
+  for (int r = 0; r < 4; ++r) {
+    ring[r] = (uint32_t)b.mesh.n_vertices;
+    for (int j = 0; j < s; ++j) tsr_gen_builder_vertex(&b, radius[r] * cos(2 * M_PI * j / s), radius[r] * sin(2 * M_PI * j / s), z[r]);
+  }
+  for (int j = 0; j < s; ++j) {
+    uint32_t j0 = (uint32_t)j, j1 = (uint32_t)((j + 1) % s);
+    const uint32_t quads[4][4] = {{ring[0] + j0, ring[0] + j1, ring[1] + j1, ring[1] + j0},
+                                  {ring[2] + j1, ring[2] + j0, ring[3] + j0, ring[3] + j1},
+                                  {ring[1] + j0, ring[1] + j1, ring[3] + j1, ring[3] + j0},
+                                  {ring[0] + j1, ring[0] + j0, ring[2] + j0, ring[2] + j1}};
+    for (int q = 0; q < 4; ++q) {
+      tsr_gen_builder_triangle(&b, quads[q][0], quads[q][1], quads[q][2]);
+      tsr_gen_builder_triangle(&b, quads[q][0], quads[q][2], quads[q][3]);
+    }
+  }
+  CHECK(tsr_gen_builder_finish_shape(&b, out) == TSR_GEN_OK, "split pipe");
+  double zaxis[3] = {0, 0, 1}, yaxis[3] = {0, 1, 0}, Rz[9], My[9], Mz[9];
+  tsr_gen_mat_rotation(zaxis, 2 * M_PI / s, Rz);
+  tsr_gen_mat_reflection(yaxis, My);
+  tsr_gen_mat_reflection(zaxis, Mz);
+  char name[8];
+  snprintf(name, sizeof name, "D%dh", s);
+  tsr_gen_symmetry_init(sym, name, 4 * s);
+  tsr_gen_symmetry_add(sym, Rz), tsr_gen_symmetry_add(sym, My), tsr_gen_symmetry_add(sym, Mz);
+}
+
+static void rounded_inputs(tsr_rng *rng) {
+  tsr_gen_mesh m;
+  tsr_gen_symmetry sym;
+  CHECK(tsr_gen_icosahedron(&m, &sym) == TSR_GEN_OK && tsr_gen_scale(&m, 2.0) == TSR_GEN_OK, "icosahedron");
+  check_rounded("icosahedron, 6 decimals", &m, &sym, 0, 6, 2.0, 1e-6, rng, g_cpu);
+  tsr_gen_mesh_free(&m);
+  split_pipe(40, &m, &sym);
+  check_rounded("40-sided thick pipe, 6 significant digits", &m, &sym, 1, 6, 2.0, 1e-4, rng, g_cpu);
+  tsr_gen_mesh_free(&m);
+  CHECK(tsr_gen_geodesic_sphere(2, &m, &sym, NULL) == TSR_GEN_OK && tsr_gen_scale(&m, 0.5) == TSR_GEN_OK, "geodesic");
+  check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-4, rng, g_cpu);
+  check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-3, rng, g_cl);
+  tsr_gen_mesh_free(&m);
+  CHECK(tsr_gen_prism(32, &m, &sym) == TSR_GEN_OK, "prism");
+  check_rounded("32-gon prism, 5 significant digits", &m, &sym, 1, 5, 1.0, 1e-4, rng, g_cpu);
+  tsr_gen_mesh_free(&m);
+}
+
 static void real_models(void) {
   struct {
     const char *file, *group;
@@ -185,6 +321,7 @@ int main(void) {
   polyhedra(&rng);
   families(&rng);
   round_shapes(&rng);
+  rounded_inputs(&rng);
   real_models();
   tsr_device_close(g_cpu);
   tsr_device_close(g_cl);
