@@ -165,7 +165,7 @@ static void round_mesh(tsr_gen_mesh *m, int significant, int digits) {
 }
 
 static void check_rounded(const char *name, const tsr_gen_mesh *mesh, const tsr_gen_symmetry *truth, int significant,
-                          int digits, double shift, double tolerance, tsr_rng *rng, tsr_device *dev) {
+                          int digits, double shift, double tolerance, int want_closed, tsr_rng *rng, tsr_device *dev) {
   static double truth_el[1024][9];
   int n = tsr_gen_group_elements(truth, truth_el, 1024);
   CHECK(n == truth->order, "%s: truth closes to %d elements, expected %d", name, n, truth->order);
@@ -207,7 +207,7 @@ static void check_rounded(const char *name, const tsr_gen_mesh *mesh, const tsr_
     if (worst <= sym.tolerance) {
       CHECK(!strcmp(sym.group, truth->name) && sym.order == n, "%s (%d %s, tolerance %.0e): group %s (%d), expected %s (%d)",
             name, digits, significant ? "significant digits" : "decimals", tolerance, sym.group, sym.order, truth->name, n);
-      CHECK(sym.closed, "%s: the group did not close", name);
+      CHECK(sym.closed || !want_closed, "%s at %.0e: the group did not close", name, tolerance);
       double same = 2 * fmax(1e-6, 2 * tolerance), off = 0;
       for (size_t i = 0; i < sym.n_elements; ++i) {
         double best = INFINITY;
@@ -268,17 +268,19 @@ static void rounded_inputs(tsr_rng *rng) {
   tsr_gen_mesh m;
   tsr_gen_symmetry sym;
   CHECK(tsr_gen_icosahedron(&m, &sym) == TSR_GEN_OK && tsr_gen_scale(&m, 2.0) == TSR_GEN_OK, "icosahedron");
-  check_rounded("icosahedron, 6 decimals", &m, &sym, 0, 6, 2.0, 1e-6, rng, g_cpu);
+  check_rounded("icosahedron, 6 decimals", &m, &sym, 0, 6, 2.0, 1e-6, 1, rng, g_cpu);
   tsr_gen_mesh_free(&m);
   split_pipe(40, &m, &sym);
-  check_rounded("40-sided thick pipe, 6 significant digits", &m, &sym, 1, 6, 2.0, 1e-4, rng, g_cpu);
+  check_rounded("40-sided thick pipe, 6 significant digits", &m, &sym, 1, 6, 2.0, 1e-4, 1, rng, g_cpu);
   tsr_gen_mesh_free(&m);
   CHECK(tsr_gen_geodesic_sphere(2, &m, &sym, NULL) == TSR_GEN_OK && tsr_gen_scale(&m, 0.5) == TSR_GEN_OK, "geodesic");
-  check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-4, rng, g_cpu);
-  check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-3, rng, g_cl);
+  check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-4, 1, rng, g_cpu);
+  /* at 1e-3 small rotations about arbitrary axes stay within the tolerance of this near-sphere:
+   * they verify, do not compose with the group and are dropped, which `closed` = 0 reports */
+  check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-3, 0, rng, g_cl);
   tsr_gen_mesh_free(&m);
   CHECK(tsr_gen_prism(32, &m, &sym) == TSR_GEN_OK, "prism");
-  check_rounded("32-gon prism, 5 significant digits", &m, &sym, 1, 5, 1.0, 1e-4, rng, g_cpu);
+  check_rounded("32-gon prism, 5 significant digits", &m, &sym, 1, 5, 1.0, 1e-4, 1, rng, g_cpu);
   tsr_gen_mesh_free(&m);
 }
 

@@ -85,9 +85,9 @@ static void nearest_range(const tsr_kdtree *t, const double q[3], size_t lo, siz
   }
 }
 
-size_t tsr_kdtree_nearest(const tsr_kdtree *t, const double q[3], double *d2) {
+size_t tsr_kdtree_nearest(const tsr_kdtree *t, const double q[3], double max_d2, double *d2) {
   size_t best = SIZE_MAX;
-  double bd2 = INFINITY;
+  double bd2 = max_d2;
   nearest_range(t, q, 0, t->n, 0, &best, &bd2);
   if (d2) *d2 = bd2;
   return best;
@@ -171,8 +171,8 @@ int tsr_refine_isometry(const tsr_kdtree *t, const double M[9], double cut, size
     for (size_t k = 0; k < ns; ++k) {
       const double *p = t->points + 3 * ((k * stride) % n);
       double q[3] = {dot3(X, p), dot3(X + 3, p), dot3(X + 6, p)}, d2;
-      size_t j = tsr_kdtree_nearest(t, q, &d2);
-      if (j == SIZE_MAX || d2 > cut * cut) continue;
+      size_t j = tsr_kdtree_nearest(t, q, cut * cut, &d2);
+      if (j == SIZE_MAX) continue;
       const double *m = t->points + 3 * j;
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) H[3 * r + c] += m[r] * p[c];

@@ -19,9 +19,9 @@ typedef struct tsr_kdtree {
 /* 0, or -1 when out of memory (then *t is zeroed). */
 int tsr_kdtree_build(tsr_kdtree *t, const double *points, size_t n);
 void tsr_kdtree_free(tsr_kdtree *t);
-/* Index of the point nearest to q (the lowest index among exact ties) and its squared distance;
- * SIZE_MAX for an empty tree. */
-size_t tsr_kdtree_nearest(const tsr_kdtree *t, const double q[3], double *d2);
+/* Index of the point nearest to q (the lowest index among exact ties) and its squared distance,
+ * among the points closer than sqrt(max_d2) (INFINITY: all); SIZE_MAX when there is none. */
+size_t tsr_kdtree_nearest(const tsr_kdtree *t, const double q[3], double max_d2, double *d2);
 
 /* Refines the orthogonal matrix M (about the origin of the points) on the point set: every one
  * of at most `max_samples` sample points p (a fixed golden-ratio stride) is matched with the

@@ -43,6 +43,7 @@ typedef struct sym_ctx {
   tsr_kdtree kd;         /* the vertices (bvh.points), built at the first refinement */
   int kd_ready;
   int inexact;           /* some element verified with d_A above the resolution (rounded input) */
+  size_t n_refined;      /* refinements so far (at most MAX_REFINEMENTS) */
 } sym_ctx;
 
 static int verify(const double M[9], double *dist, void *user) {
@@ -84,8 +85,18 @@ static int verify(const double M[9], double *dist, void *user) {
   return ok;
 }
 
-/* M refined on the vertices (tsr_refine_isometry, matches within 20 tolerances); 0 when no
- * refinement is possible or it changes nothing. */
+/* A candidate "nearly fits" when 64 sample vertices lie within NEAR tolerances of the surface
+ * (both ways), the tolerance taken at most ROUNDING of the diagonal: the refinement corrects what
+ * the rounding of a file leaves (4 significant digits and more: at most ~1e-4 of the diagonal,
+ * the issue's loosest case), which keeps the candidates within a few times that; a wrong
+ * candidate is off by a good part of the shape, and on a noisy scan at a loose tolerance nearly
+ * everything would nearly fit. Refinements cost 768 nearest-vertex queries each and are capped
+ * per shape; past the cap d_A alone decides. */
+#define ROUNDING 1e-4
+enum { NEAR = 4, MAX_REFINEMENTS = 1024 };
+
+/* M refined on the vertices (tsr_refine_isometry, matches within NEAR tolerances); 0 when no
+ * refinement is possible, the cap is reached or it changes nothing. */
 static int refine(sym_ctx *c, const double M[9], double R[9]) {
   if (!c->kd_ready) {
     if (tsr_kdtree_build(&c->kd, c->bvh.points, c->bvh.n_points)) {
@@ -94,12 +105,14 @@ static int refine(sym_ctx *c, const double M[9], double R[9]) {
     }
     c->kd_ready = 1;
   }
-  return tsr_refine_isometry(&c->kd, M, 20 * c->tol, 512, fmax(1e-8, c->same / (2 * M_PI)), R) &&
+  if (c->n_refined >= MAX_REFINEMENTS) return 0;
+  c->n_refined++;
+  return tsr_refine_isometry(&c->kd, M, NEAR * c->tol, 256, fmax(1e-8, c->same / (2 * M_PI)), R) &&
          !tsr_sym_equal(R, M, 1e-15);
 }
 
 /* verify(M), with the element refined on the vertices where the input's rounding calls for it:
- * when M fails but nearly fits (64 sample points within 20 tolerances of the surface, both ways:
+ * when M fails but nearly fits (see NEAR:
  * an axis or a normal slightly off, as rounding leaves the moments' candidates), the refined
  * element is verified in its place; when M passes with a d_A above the resolution of the
  * verification (a thousandth of the tolerance: the input is not exact), the refined element
@@ -113,9 +126,9 @@ static int refine(sym_ctx *c, const double M[9], double R[9]) {
  * that verified. The shape decides either way: only d_A within the tolerance accepts. */
 static int verify_refined(sym_ctx *c, double M[9], double *dist) {
   double R[9], d2, A[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
+  double near = NEAR * fmin(c->tol, ROUNDING * c->bvh.diagonal);
   if (c->inexact) { /* refine first: one d_A instead of two for every element of a rounded shape */
-    if (!tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, 20 * c->tol, 64)) return 0;
-    if (refine(c, M, R) && verify(R, dist, c)) {
+    if (tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, near, 64) && refine(c, M, R) && verify(R, dist, c)) {
       memcpy(M, R, sizeof R);
       return 1;
     }
@@ -132,7 +145,7 @@ static int verify_refined(sym_ctx *c, double M[9], double *dist) {
     return 1;
   }
   if (c->st || c->exhausted) return 0;
-  if (!tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, 20 * c->tol, 64)) return 0;
+  if (!tsr_symmetry_fits(&c->bvh, c->bvh.points, c->bvh.n_points, A, near, 64)) return 0;
   if (!refine(c, M, R) || !verify(R, dist, c)) return 0;
   memcpy(M, R, sizeof R);
   return 1;
@@ -241,22 +254,25 @@ static void perpendicular_from_vertices(sym_ctx *c, const double a[3]) {
   const double *v0 = pt + 3 * best;
   double h0 = dot3(v0, a), r0 = sqrt(rbest), p0[3];
   for (int k = 0; k < 3; ++k) p0[k] = v0[k] - h0 * a[k];
-  int have_mirror = 0, have_c2 = 0;
-  for (size_t i = 0; i < n && !(have_mirror && have_c2); ++i) {
+  /* at most 16 tries of each kind: at a loose tolerance on a dense mesh most vertices qualify */
+  int have_mirror = 0, have_c2 = 0, tries_mirror = 0, tries_c2 = 0;
+  for (size_t i = 0; i < n && !(have_mirror && have_c2) && (tries_mirror < 16 || tries_c2 < 16); ++i) {
     const double *v = pt + 3 * i;
     double h = dot3(v, a), pv[3];
     for (int k = 0; k < 3; ++k) pv[k] = v[k] - h * a[k];
     double r = sqrt(dot3(pv, pv));
     if (fabs(r - r0) > 2 * c->tol) continue;
-    if (!have_mirror && fabs(h - h0) <= 2 * c->tol && i != best) {
+    if (!have_mirror && tries_mirror < 16 && fabs(h - h0) <= 2 * c->tol && i != best) {
       double nrm[3] = {p0[0] - pv[0], p0[1] - pv[1], p0[2] - pv[2]};
       if (sqrt(dot3(nrm, nrm)) > 1e-9 * r0) {
         double M[9];
         tsr_sym_mirror(nrm, M);
         have_mirror = try_element(c, M);
+        ++tries_mirror;
       }
     }
-    if (!have_c2 && fabs(h + h0) <= 2 * c->tol) {
+    if (!have_c2 && tries_c2 < 16 && fabs(h + h0) <= 2 * c->tol) {
+      ++tries_c2;
       double bis[3] = {p0[0] + pv[0], p0[1] + pv[1], p0[2] + pv[2]};
       if (sqrt(dot3(bis, bis)) <= 1e-9 * r0) { /* opposite projections: the axis is perpendicular to both */
         bis[0] = a[1] * p0[2] - a[2] * p0[1], bis[1] = a[2] * p0[0] - a[0] * p0[2], bis[2] = a[0] * p0[1] - a[1] * p0[0];
@@ -357,8 +373,17 @@ static int axis_elements(sym_ctx *c, int P, const double a_in[3], int max_fold) 
           for (int k = 0; k < 3; ++k) a[k] = sg * e.axis[k];
         }
       }
+      /* the 8 largest: the exact fold and its larger divisors (loose tolerances make rings
+       * of near-misses) */
       int ring[256];
       nf = ring_folds(c, a, ring, 256);
+      for (int i = 0; i < nf; ++i)
+        for (int j = i + 1; j < nf; ++j)
+          if (ring[j] > ring[i]) {
+            int t = ring[i];
+            ring[i] = ring[j], ring[j] = t;
+          }
+      if (nf > 8) nf = 8;
       for (int i = 0; i < nf; ++i) folds[i] = ring[i];
     }
     for (int i = 0; i < nf && n_tested < MAX_FOLDS && !c->st; ++i) {
