@@ -333,8 +333,9 @@ static int ring_folds(sym_ctx *c, const double a[3], int *folds, int cap) {
  * farthest from the axis allows (about the axis as refined by the first rotation that verified),
  * each with the early-exit test first. Near a surface of revolution every rotation about the axis
  * stays within the facet error of the surface, so "the first k that passes" would pick a near
- * miss (201 for a 200-gon); the exact fold has the smallest d_A (up to rounding: among those
- * within twice the smallest d_A the largest fold wins). */
+ * miss (201 for a 200-gon); the fold with the smallest d_A divides the exact one, which is the
+ * largest passing multiple of it (rounding spreads the d_A of the exact fold and its divisors, so
+ * the smallest d_A alone may pick a divisor). */
 static int axis_elements(sym_ctx *c, int P, const double a_in[3], int max_fold) {
   double a[3] = {a_in[0], a_in[1], a_in[2]};
   {
@@ -396,13 +397,12 @@ static int axis_elements(sym_ctx *c, int P, const double a_in[3], int max_fold) 
       ++n_tested;
     }
   }
-  int k_true = 1, pick = -1;
+  int k_true = 1, pick = -1, k_best = 0;
   double best_d = INFINITY;
   for (int i = 0; i < n_tested; ++i)
-    if (ok[i]) best_d = fmin(best_d, dist[i]);
-  double slack = fmax(best_d, 1e-3 * c->tol + 1e-14 * c->bvh.diagonal);
+    if (ok[i] && dist[i] < best_d) best_d = dist[i], k_best = tested[i];
   for (int i = 0; i < n_tested; ++i)
-    if (ok[i] && dist[i] <= best_d + slack && tested[i] > k_true) k_true = tested[i], pick = i;
+    if (ok[i] && tested[i] % k_best == 0 && tested[i] > k_true) k_true = tested[i], pick = i;
   if (pick >= 0) {
     add_element(c, mats[pick], dist[pick]);
     tsr_sym_element e;
