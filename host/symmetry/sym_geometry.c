@@ -244,7 +244,15 @@ int tsr_shell_directions(const double *points, const double *keys, size_t n, dou
   for (size_t s = 0; s < n;) { /* runs of radii chained within tol_r, then split by key */
     size_t e = s + 1;
     while (e < n && pk[e].r - pk[e - 1].r <= tol_r) ++e;
-    qsort(pk + s, e - s, sizeof *pk, by_key);
+    if (e - s > 16) {
+      qsort(pk + s, e - s, sizeof *pk, by_key);
+    } else { /* most runs are one point long: no qsort call (and its buffer) for each */
+      for (size_t i = s + 1; i < e; ++i)
+        for (size_t j = i; j > s && by_key(&pk[j], &pk[j - 1]) < 0; --j) {
+          point_key t = pk[j];
+          pk[j] = pk[j - 1], pk[j - 1] = t;
+        }
+    }
     for (size_t a = s; a < e;) {
       size_t b = a + 1;
       while (b < e && pk[b].key - pk[b - 1].key <= tol_key) ++b;

@@ -412,9 +412,15 @@ static int axis_elements(sym_ctx *c, int P, const double a_in[3], int max_fold) 
     /* the elements containing the axis: vertical mirrors, 2-fold axes perpendicular to it */
     perpendicular_from_vertices(c, a);
   }
+  /* the mirror normal to the axis: about the candidate itself, then about the axis of the
+   * rotation found when that moved it (at a loose tolerance an ε-rotation about a nearby axis
+   * can pass while the candidate is the exact mirror normal) */
   double M[9];
-  tsr_sym_mirror(a, M);
-  try_element(c, M);
+  tsr_sym_mirror(a_in, M);
+  if (!try_element(c, M) && fabs(dot3(a, a_in)) < 1 - 1e-15) {
+    tsr_sym_mirror(a, M);
+    try_element(c, M);
+  }
   /* rotoreflections S_2d (angle π/d) for d dividing the fold; S_2 is the inversion */
   for (int d = k_true; d >= 2; --d) {
     if (k_true % d) continue;
