@@ -50,10 +50,13 @@ int main(int argc, char **argv) {
     return 1;
   }
   printf("# bench_group_catalogue --seed %llu   device: %s\n", (unsigned long long)seed, tsr_device_description(dev));
-  printf("# %-28s %6s %9s %9s %-7s %-11s %-11s %-4s %8s %8s\n", "name", "digits", "rounding", "tolerance", "exact",
-         "expected", "got", "ok", "brute_s", "tessera_s");
+  printf("# %-28s %-11s %6s %9s %9s %-7s %-11s %-11s %-4s %8s %8s\n", "name", "family", "digits", "rounding", "tolerance",
+         "exact", "expected", "got", "ok", "brute_s", "tessera_s");
   char families[MAX_FAMILIES][16];
+  /* per family and per digit count (index 4..7): cases, passes, cases whose rounded mesh keeps
+   * the exact group at the chosen tolerance, and passes among those */
   int fam_total[MAX_FAMILIES] = {0}, fam_pass[MAX_FAMILIES] = {0}, fam_exact[MAX_FAMILIES] = {0}, n_fam = 0;
+  int fam_exact_pass[MAX_FAMILIES] = {0}, dig_total[8] = {0}, dig_pass[8] = {0}, dig_exact[8] = {0}, dig_exact_pass[8] = {0};
   int total = 0, passed = 0, errors = 0;
   double brute_s = 0, lib_s = 0;
   for (size_t idx = 0; idx < tsr_gen_solids_count(); ++idx) {
@@ -80,23 +83,30 @@ int main(int argc, char **argv) {
         printf("  %-28s %6d ERROR %s\n", c.name, digits, c.error);
         continue;
       }
+      int kept = !strcmp(c.exact, c.expected) && c.exact_order == c.expected_order;
       passed += c.pass, fam_pass[f] += c.pass;
-      fam_exact[f] += !strcmp(c.exact, c.expected);
+      fam_exact[f] += kept, fam_exact_pass[f] += kept && c.pass;
+      ++dig_total[digits], dig_pass[digits] += c.pass, dig_exact[digits] += kept, dig_exact_pass[digits] += kept && c.pass;
       brute_s += c.brute_s, lib_s += c.library_s;
       if (failures_only && c.pass) continue;
       char ex[24], got[24];
       snprintf(ex, sizeof ex, "%s(%d)", c.expected, c.expected_order);
       snprintf(got, sizeof got, "%s(%d)", c.got, c.got_order);
-      printf("  %-28s %6d %9.2e %9.0e %-7s %-11s %-11s %-4s %8.3f %8.3f\n", c.name, digits, c.rounding, c.tolerance,
-             c.exact, ex, got, c.pass ? "pass" : "FAIL", c.brute_s, c.library_s);
+      printf("  %-28s %-11s %6d %9.2e %9.0e %-7s %-11s %-11s %-4s %8.3f %8.3f\n", c.name, c.family, digits, c.rounding,
+             c.tolerance, c.exact, ex, got, c.pass ? "pass" : "FAIL", c.brute_s, c.library_s);
       fflush(stdout);
     }
   }
   printf("# summary (seed %llu): %d / %d pass, %d errors; brute force %.1f s, tessera %.1f s in all\n",
          (unsigned long long)seed, passed, total, errors, brute_s, lib_s);
-  printf("# %-12s %6s %6s %s\n", "family", "pass", "cases", "cases where the rounded mesh keeps the exact group");
+  printf("# kept = the brute force finds the exact (unrounded) group on the rounded mesh at the chosen tolerance\n");
+  printf("# %-12s %6s %6s %6s %12s\n", "family", "cases", "pass", "kept", "pass&kept");
   for (int f = 0; f < n_fam; ++f)
-    printf("# %-12s %6d %6d %d\n", families[f], fam_pass[f], fam_total[f], fam_exact[f]);
+    printf("# %-12s %6d %6d %6d %12d\n", families[f], fam_total[f], fam_pass[f], fam_exact[f], fam_exact_pass[f]);
+  for (int d = 4; d <= 7; ++d)
+    if (dig_total[d])
+      printf("# %-12s %6d %6d %6d %12d\n", d == 4 ? "4 digits" : d == 5 ? "5 digits" : d == 6 ? "6 digits" : "7 digits",
+             dig_total[d], dig_pass[d], dig_exact[d], dig_exact_pass[d]);
   tsr_device_close(dev);
   return 0;
 }
