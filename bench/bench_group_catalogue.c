@@ -57,7 +57,7 @@ int main(int argc, char **argv) {
    * the exact group at the chosen tolerance, and passes among those */
   int fam_total[MAX_FAMILIES] = {0}, fam_pass[MAX_FAMILIES] = {0}, fam_exact[MAX_FAMILIES] = {0}, n_fam = 0;
   int fam_exact_pass[MAX_FAMILIES] = {0}, dig_total[8] = {0}, dig_pass[8] = {0}, dig_exact[8] = {0}, dig_exact_pass[8] = {0};
-  int total = 0, passed = 0, errors = 0;
+  int total = 0, passed = 0, errors = 0, edge = 0, fam_asserted[MAX_FAMILIES] = {0}, dig_asserted[8] = {0};
   double brute_s = 0, lib_s = 0;
   for (size_t idx = 0; idx < tsr_gen_solids_count(); ++idx) {
     tsr_gen_solid_info info;
@@ -84,29 +84,34 @@ int main(int argc, char **argv) {
         continue;
       }
       int kept = !strcmp(c.exact, c.expected) && c.exact_order == c.expected_order;
-      passed += c.pass, fam_pass[f] += c.pass;
+      if (!c.asserted) ++edge;
+      passed += c.pass && c.asserted, fam_pass[f] += c.pass && c.asserted, fam_asserted[f] += c.asserted;
       fam_exact[f] += kept, fam_exact_pass[f] += kept && c.pass;
-      ++dig_total[digits], dig_pass[digits] += c.pass, dig_exact[digits] += kept, dig_exact_pass[digits] += kept && c.pass;
+      ++dig_total[digits], dig_pass[digits] += c.pass && c.asserted, dig_exact[digits] += kept;
+      dig_exact_pass[digits] += kept && c.pass, dig_asserted[digits] += c.asserted;
       brute_s += c.brute_s, lib_s += c.library_s;
       if (failures_only && c.pass) continue;
       char ex[24], got[24];
       snprintf(ex, sizeof ex, "%s(%d)", c.expected, c.expected_order);
       snprintf(got, sizeof got, "%s(%d)", c.got, c.got_order);
       printf("  %-28s %-11s %6d %9.2e %9.0e %-7s %-11s %-11s %-4s %8.3f %8.3f\n", c.name, c.family, digits, c.rounding,
-             c.tolerance, c.exact, ex, got, c.pass ? "pass" : "FAIL", c.brute_s, c.library_s);
+             c.tolerance, c.exact, ex, got, c.asserted ? (c.pass ? "pass" : "FAIL") : (c.pass ? "edge=" : "edge!"),
+             c.brute_s, c.library_s);
       fflush(stdout);
     }
   }
-  printf("# summary (seed %llu): %d / %d pass, %d errors; brute force %.1f s, tessera %.1f s in all\n",
-         (unsigned long long)seed, passed, total, errors, brute_s, lib_s);
+  printf("# summary (seed %llu): %d / %d asserted cases pass; %d edge cases (rounding >= tolerance / 4: not asserted;\n"
+         "#   'edge=' tessera agrees with the brute force, 'edge!' it does not); %d errors; brute force %.1f s, tessera %.1f s\n",
+         (unsigned long long)seed, passed, total - edge - errors, edge, errors, brute_s, lib_s);
   printf("# kept = the brute force finds the exact (unrounded) group on the rounded mesh at the chosen tolerance\n");
-  printf("# %-12s %6s %6s %6s %12s\n", "family", "cases", "pass", "kept", "pass&kept");
+  printf("# %-12s %6s %9s %6s %6s %10s\n", "family", "cases", "asserted", "pass", "kept", "pass&kept");
   for (int f = 0; f < n_fam; ++f)
-    printf("# %-12s %6d %6d %6d %12d\n", families[f], fam_total[f], fam_pass[f], fam_exact[f], fam_exact_pass[f]);
+    printf("# %-12s %6d %9d %6d %6d %10d\n", families[f], fam_total[f], fam_asserted[f], fam_pass[f], fam_exact[f],
+           fam_exact_pass[f]);
   for (int d = 4; d <= 7; ++d)
     if (dig_total[d])
-      printf("# %-12s %6d %6d %6d %12d\n", d == 4 ? "4 digits" : d == 5 ? "5 digits" : d == 6 ? "6 digits" : "7 digits",
-             dig_total[d], dig_pass[d], dig_exact[d], dig_exact_pass[d]);
+      printf("# %-12s %6d %9d %6d %6d %10d\n", d == 4 ? "4 digits" : d == 5 ? "5 digits" : d == 6 ? "6 digits" : "7 digits",
+             dig_total[d], dig_asserted[d], dig_pass[d], dig_exact[d], dig_exact_pass[d]);
   tsr_device_close(dev);
   return 0;
 }

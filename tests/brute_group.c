@@ -162,6 +162,7 @@ typedef struct search {
   uint32_t *perm, *hit; /* scratch */
   uint32_t *perms;      /* accepted permutations, order x n */
   double (*mats)[9];
+  double *errors;       /* largest vertex displacement of each accepted element */
   int order, capacity;
   double max_error;
 } search;
@@ -214,12 +215,108 @@ static void try_map(search *s, const double M0[9], uint32_t *stamp) {
     double(*m)[9] = realloc(s->mats, (size_t)cap * sizeof *m);
     if (!m) return;
     s->mats = m;
+    double *e = realloc(s->errors, (size_t)cap * sizeof *e);
+    if (!e) return;
+    s->errors = e;
     s->capacity = cap;
   }
   memcpy(s->perms + (size_t)s->order * s->n, s->perm, s->n * sizeof *s->perm);
   memcpy(s->mats[s->order], M, sizeof M[0] * 9);
+  s->errors[s->order] = err;
   ++s->order;
   s->max_error = fmax(s->max_error, err);
+}
+
+/* ---- closure ------------------------------------------------------------------------------
+ * Near the tolerance, the maps accepted one by one need not form a group (two elements within
+ * tol compose to one that is not). The group reported is then the closed subset left after
+ * dropping the worst element (largest displacement) until the rest is closed under composition;
+ * a finite closed set containing the identity is a group. */
+static uint64_t perm_hash(const uint32_t *p, size_t n) {
+  uint64_t h = 1469598103934665603ull;
+  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+typedef struct hashed_perm {
+  uint64_t hash;
+  int index;
+} hashed_perm;
+static int compare_hashed(const void *pa, const void *pb) {
+  const hashed_perm *a = pa, *b = pb;
+  if (a->hash != b->hash) return a->hash < b->hash ? -1 : 1;
+  return a->index - b->index;
+}
+
+/* 1 when {perms[k] : alive[k]} is closed under composition. */
+static int is_closed(const search *s, const uint8_t *alive, uint32_t *work) {
+  const size_t n = s->n;
+  hashed_perm *table = malloc((size_t)s->order * sizeof *table);
+  if (!table) return 0;
+  int m = 0;
+  for (int k = 0; k < s->order; ++k)
+    if (alive[k]) table[m].hash = perm_hash(s->perms + (size_t)k * n, n), table[m].index = k, ++m;
+  qsort(table, (size_t)m, sizeof *table, compare_hashed);
+  int closed = 1;
+  for (int a = 0; a < s->order && closed; ++a) {
+    if (!alive[a]) continue;
+    const uint32_t *pa = s->perms + (size_t)a * n;
+    for (int b = 0; b < s->order && closed; ++b) {
+      if (!alive[b]) continue;
+      const uint32_t *pb = s->perms + (size_t)b * n;
+      for (size_t i = 0; i < n; ++i) work[i] = pa[pb[i]]; /* a after b */
+      uint64_t h = perm_hash(work, n);
+      int lo = 0, hi = m; /* first entry with hash >= h */
+      while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        if (table[mid].hash < h) lo = mid + 1;
+        else hi = mid;
+      }
+      int found = 0;
+      for (int e = lo; e < m && table[e].hash == h && !found; ++e)
+        found = !memcmp(s->perms + (size_t)table[e].index * n, work, n * sizeof *work);
+      closed = found;
+    }
+  }
+  free(table);
+  return closed;
+}
+
+/* Keeps the largest closed subset found by dropping worst elements; returns 1 when nothing had
+ * to be dropped. Compacts perms, mats and errors. */
+static int close_group(search *s, uint32_t *work) {
+  uint8_t *alive = malloc((size_t)s->order);
+  if (!alive) return 0;
+  memset(alive, 1, (size_t)s->order);
+  int dropped = 0, identity = -1;
+  for (int k = 0; k < s->order && identity < 0; ++k) {
+    const uint32_t *p = s->perms + (size_t)k * s->n;
+    size_t i = 0;
+    while (i < s->n && p[i] == i) ++i;
+    if (i == s->n) identity = k;
+  }
+  while (!is_closed(s, alive, work)) {
+    int worst = -1;
+    for (int k = 0; k < s->order; ++k) /* never the identity */
+      if (k != identity && alive[k] && (worst < 0 || s->errors[k] > s->errors[worst])) worst = k;
+    if (worst < 0) break;
+    alive[worst] = 0, dropped = 1;
+  }
+  int m = 0;
+  for (int k = 0; k < s->order; ++k) {
+    if (!alive[k]) continue;
+    if (m != k) {
+      memmove(s->perms + (size_t)m * s->n, s->perms + (size_t)k * s->n, s->n * sizeof *s->perms);
+      memcpy(s->mats[m], s->mats[k], sizeof s->mats[k]);
+      s->errors[m] = s->errors[k];
+    }
+    ++m;
+  }
+  s->order = m;
+  s->max_error = 0;
+  for (int k = 0; k < m; ++k) s->max_error = fmax(s->max_error, s->errors[k]);
+  free(alive);
+  return !dropped;
 }
 
 /* Order of permutation k (lcm of its cycle lengths). */
@@ -465,6 +562,8 @@ int brute_group_find(const double *positions, size_t n_vertices, const uint32_t 
   }
   free(shell_size), free(shell_first);
   if (s.order < 1) goto done; /* not even the identity: a bug or bad input */
+  out->n_accepted = s.order;
+  out->closed = close_group(&s, s.perm);
   classify(&s, out, seen);
   out->max_error = s.max_error;
   out->elements = s.mats;
@@ -472,7 +571,7 @@ int brute_group_find(const double *positions, size_t n_vertices, const uint32_t 
   rc = 0;
 done:
   grid_free(&s.grid);
-  free(q), free(rad), free(shell), free(s.perm), free(s.hit), free(seen), free(s.tri_keys), free(s.perms), free(s.mats);
+  free(q), free(rad), free(shell), free(s.perm), free(s.hit), free(seen), free(s.tri_keys), free(s.perms), free(s.mats), free(s.errors);
   if (rc) {
     size_t nc = out->n_candidates;
     memset(out, 0, sizeof *out);

@@ -16,7 +16,12 @@
  * correspondence (polar decomposition, Newton iteration), which must then pass the definition
  * above. Elements are deduplicated by their vertex permutation, and the set is classified into
  * Schoenflies notation from its rotation subgroup (orders from the permutation cycles, which
- * are exact), mirrors, inversion and improper rotations. */
+ * are exact), mirrors, inversion and improper rotations.
+ *
+ * Near the tolerance (rounding errors comparable to it) the maps accepted one by one need not
+ * form a group; the finder then drops the worst (largest displacement) until the rest is closed
+ * under composition, reports that subgroup, and sets closed = 0: such a case has no well-defined
+ * group at that tolerance. */
 #ifndef TSR_TEST_BRUTE_GROUP_H
 #define TSR_TEST_BRUTE_GROUP_H
 
@@ -35,6 +40,8 @@ typedef struct brute_group {
   double centre[3];      /* vertex centroid */
   double max_error;      /* largest |M p - p_pi| over accepted elements and vertices */
   size_t n_candidates;   /* frame maps tried */
+  int n_accepted;        /* maps that passed one by one */
+  int closed;            /* 1 when they formed a group; 0 when some had to be dropped (see below) */
   double (*elements)[9]; /* `order` orthogonal matrices, row-major, acting on p - centre; owned */
 } brute_group;
 

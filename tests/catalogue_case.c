@@ -53,6 +53,8 @@ int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_device *devi
   c->brute_s = tsr_now() - t0;
   snprintf(c->expected, sizeof c->expected, "%s", g.name);
   c->expected_order = g.order;
+  c->expected_closed = g.closed;
+  c->asserted = c->rounding < c->tolerance / 4 && g.closed;
   brute_group_free(&g);
 
   /* the library, as `tessera symmetry` runs it */

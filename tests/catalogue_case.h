@@ -29,6 +29,11 @@ typedef struct catalogue_case {
   int expected_order;
   char got[16];           /* tessera */
   int got_order;
+  int expected_closed;    /* brute_group.closed: the maps within tolerance formed a group */
+  int asserted;           /* the issue's premise holds: rounding < tolerance / 4 (and the
+                             expectation is a group); otherwise the case sits at the edge of
+                             the tolerance, where the group depends on how distances are
+                             measured, and it is reported but not asserted */
   int pass;               /* got == expected (name and order) */
   double brute_s, library_s;
   char error[160];        /* non-empty when the case could not be run */

@@ -403,6 +403,41 @@ static void test_catalogue_entries(void) {
   free(names);
 }
 
+/* Near the tolerance the maps accepted one by one need not compose: the reported set must still
+ * be a group with a name (never "?"), whose order is the name's order. Rounded solids at
+ * tolerances around their rounding error. */
+static void test_always_a_group(void) {
+  int unclosed = 0, runs = 0;
+  for (size_t i = 0; i < tsr_gen_solids_count(); i += 5) {
+    for (int digits = 3; digits <= 4; ++digits) {
+      tsr_gen_mesh m;
+      tsr_gen_solid_info info;
+      double rounding;
+      uint64_t seed = tsr_rng_next(&g_rng);
+      if (tsr_gen_solids_rounded(i, digits, seed, &m, &info, &rounding)) {
+        CHECK(0, "catalogue entry %zu does not round", i);
+        continue;
+      }
+      double diag = tsr_gen_mesh_diagonal(&m);
+      for (int k = 0; k < 3; ++k) {
+        double tol = rounding * (0.5 + 0.75 * k) * diag;
+        brute_group g;
+        int rc = brute_group_find(m.positions, m.n_vertices, m.triangles, m.n_triangles, tol, &g);
+        ++runs;
+        CHECK(rc == 0 && strcmp(g.name, "?") && brute_group_name_order(g.name) == g.order,
+              "%s, %d digits (seed %llu), tolerance %.2f x rounding: %s with %d elements (%d accepted)", info.name,
+              digits, (unsigned long long)seed, 0.5 + 0.75 * k, g.name, g.order, g.n_accepted);
+        CHECK(rc == 0 && g.n_accepted >= g.order && (g.closed == (g.n_accepted == g.order)), "%s: closed flag",
+              info.name);
+        unclosed += rc == 0 && !g.closed;
+        brute_group_free(&g);
+      }
+      tsr_gen_mesh_free(&m);
+    }
+  }
+  printf("test_always_a_group: %d of %d runs needed elements dropped to close the group\n", unclosed, runs);
+}
+
 static void test_names(void) {
   CHECK(brute_group_name_order("D40h") == 160, "D40h");
   CHECK(brute_group_name_order("D5d") == 20, "D5d");
@@ -424,5 +459,6 @@ int main(void) {
   test_families();
   test_point_groups();
   test_not_permissive();
+  test_always_a_group();
   return tsr_test_finish();
 }

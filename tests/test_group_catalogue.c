@@ -11,7 +11,13 @@
  * runs. TESSERA_GROUP_CATALOGUE_FULL=1 runs every entry at all four digit counts (what
  * bench_group_catalogue measures). Also checked: the brute force's group on the rounded mesh
  * equals its group on the exact mesh whenever 4 x rounding < tolerance (each exact symmetry then
- * still holds within the tolerance), so the expectation itself is sound. */
+ * still holds within the tolerance), so the expectation itself is sound.
+ *
+ * Only cases within the issue's rule are asserted: rounding below a quarter of the tolerance.
+ * With 4 significant digits the rounding (1.2e-4 .. 2.8e-4 of the diagonal) exceeds even 1e-4,
+ * so the rounded mesh has lost its symmetry at that tolerance and its group depends on how
+ * distances are measured (vertex displacement here, d_A in tessera): those cases are counted
+ * and reported by bench_group_catalogue but not asserted. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -44,7 +50,7 @@ int main(void) {
   tsr_device *dev = NULL;
   tsr_error e;
   CHECK(tsr_device_open(&o, &dev, &e) == TSR_OK, "device: %s", e.message);
-  int cases = 0, passes = 0;
+  int cases = 0, passes = 0, edge = 0;
   for (size_t idx = 0; dev && idx < tsr_gen_solids_count(); ++idx) {
     tsr_gen_mesh m;
     tsr_gen_solid_info info;
@@ -58,6 +64,10 @@ int main(void) {
       ++cases;
       CHECK(rc == 0, "%s", c.error);
       if (rc) continue;
+      if (!c.asserted) { /* rounding above a quarter of the tolerance: outside the rule */
+        ++edge;
+        continue;
+      }
       passes += c.pass;
       CHECK(c.pass, "%s with %d digits (rounding %.2e, tolerance %.0e): tessera %s (%d), brute force %s (%d)", c.name,
             digits, c.rounding, c.tolerance, c.got, c.got_order, c.expected, c.expected_order);
@@ -66,7 +76,9 @@ int main(void) {
             c.expected, c.expected_order, c.exact, c.exact_order);
     }
   }
-  printf("test_group_catalogue: %d / %d cases pass (%s)\n", passes, cases, full ? "full catalogue" : "sampled");
+  printf("test_group_catalogue: %d / %d asserted cases pass (%s); %d more cases have a rounding above a quarter of\n"
+         "  the tolerance (4 significant digits: always above 1e-4 / 4) and are not asserted\n",
+         passes, cases - edge, full ? "full catalogue" : "sampled", edge);
   tsr_device_close(dev);
   return tsr_test_finish();
 }
