@@ -7,3 +7,7 @@ if(TARGET tessera_gen AND TESSERA_GROUP_CATALOGUE_TEST)
   tsr_add_test(test_group_catalogue test_group_catalogue.c catalogue_case.c brute_group.c LIBS tessera_gen TIMEOUT 300)
   target_include_directories(test_group_catalogue PRIVATE ${PROJECT_SOURCE_DIR}/bench/gen)
 endif()
+# `tessera-gen catalogue`: the files of the catalogue (always on: it does not depend on the fix).
+if(TARGET tessera-gen)
+  tsr_add_script_test(test_gen_catalogue test_gen_catalogue.sh)
+endif()
