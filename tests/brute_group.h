@@ -21,7 +21,10 @@
  * Near the tolerance (rounding errors comparable to it) the maps accepted one by one need not
  * form a group; the finder then drops the worst (largest displacement) until the rest is closed
  * under composition, reports that subgroup, and sets closed = 0: such a case has no well-defined
- * group at that tolerance. */
+ * group at that tolerance. Likewise the map judged is the least-squares one of its vertex
+ * correspondence, not the minimax one, so a map whose best largest displacement lies within a
+ * few percent of tol may be judged either way; the catalogue harness asserts only cases whose
+ * rounding is below tol / 4, far from that edge. */
 #ifndef TSR_TEST_BRUTE_GROUP_H
 #define TSR_TEST_BRUTE_GROUP_H
 
