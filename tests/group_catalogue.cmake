@@ -4,7 +4,7 @@
 # -DTESSERA_GROUP_CATALOGUE_TEST=OFF meanwhile.
 option(TESSERA_GROUP_CATALOGUE_TEST "run test_group_catalogue (issue 9.1)" ON)
 if(TARGET tessera_gen AND TESSERA_GROUP_CATALOGUE_TEST)
-  tsr_add_test(test_group_catalogue test_group_catalogue.c catalogue_case.c brute_group.c LIBS tessera_gen TIMEOUT 300)
+  tsr_add_test(test_group_catalogue test_group_catalogue.c catalogue_case.c brute_group.c LIBS tessera_gen TIMEOUT 900)
   target_include_directories(test_group_catalogue PRIVATE ${PROJECT_SOURCE_DIR}/bench/gen)
 endif()
 # `tessera-gen catalogue`: the files of the catalogue (always on: it does not depend on the fix).

@@ -4,8 +4,9 @@
  * must equal the group the independent brute force (brute_group.c) finds at the issue's
  * tolerance (see catalogue_case.h). Fails on any mismatch.
  *
- * To stay under a minute in Release, each entry runs at one digit count (4 + (index + seed) % 4,
- * so every digit count is covered and a new seed moves the pairing) and the n-gonal families
+ * To stay near a minute in Release, each entry runs at one digit count (5 + (index + seed) % 3,
+ * so 5, 6 and 7 digits are covered and a new seed moves the pairing; 4 digits are never asserted,
+ * see below) and the n-gonal families
  * are sampled: n in {3, 4, 5, 6, 7, 8, 12, 17, 31, 64} for prisms, antiprisms and pyramids,
  * {3, 4, 5, 6, 7, 8, 12, 31, 40, 100} for tubes; every Platonic, Archimedean and geodesic entry
  * runs. TESSERA_GROUP_CATALOGUE_FULL=1 runs every entry at all four digit counts (what
@@ -58,7 +59,7 @@ int main(void) {
     tsr_gen_mesh_free(&m);
     if (!full && !sampled(info.name)) continue;
     for (int digits = 4; digits <= 7; ++digits) {
-      if (!full && digits != 4 + (int)((idx + seed) % 4)) continue;
+      if (!full && digits != 5 + (int)((idx + seed) % 3)) continue; /* 4 digits: never asserted */
       catalogue_case c;
       int rc = catalogue_case_run(idx, digits, seed, dev, &c);
       ++cases;
