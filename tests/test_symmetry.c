@@ -271,7 +271,9 @@ static void rounded_inputs(tsr_rng *rng) {
   check_rounded("icosahedron, 6 decimals", &m, &sym, 0, 6, 2.0, 1e-6, 1, rng, g_cpu);
   tsr_gen_mesh_free(&m);
   split_pipe(40, &m, &sym);
-  check_rounded("40-sided thick pipe, 6 significant digits", &m, &sym, 1, 6, 2.0, 1e-4, 1, rng, g_cpu);
+  /* closed is not required: a mirror or half-turn a few milliradians off the true ones slides
+   * the vertices along the walls and can verify at 1e-4 without composing with the group */
+  check_rounded("40-sided thick pipe, 6 significant digits", &m, &sym, 1, 6, 2.0, 1e-4, 0, rng, g_cpu);
   tsr_gen_mesh_free(&m);
   CHECK(tsr_gen_geodesic_sphere(2, &m, &sym, NULL) == TSR_GEN_OK && tsr_gen_scale(&m, 0.5) == TSR_GEN_OK, "geodesic");
   check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-4, 1, rng, g_cpu);
