@@ -404,6 +404,8 @@ static int cmd_cad(int argc, char **argv) {
            s.n_copies, s.n_mirrored, s.n_meshes);
   tsr_gen_scene_free(&s);
   return st ? 1 : 0;
+}
+
 /* The issue 9.1 catalogue as files: every entry moved and rounded exactly as
  * bench_group_catalogue's case with the same seed and digits (tsr_gen_solids_rounded), so that
  * `tessera symmetry OUTDIR/NAME.obj` reproduces a case of the benchmark. */
