@@ -58,5 +58,6 @@ int cmd_moments(int argc, char **argv);
 int cmd_symmetry(int argc, char **argv);
 int cmd_analyze(int argc, char **argv);
 int cmd_local_symmetries(int argc, char **argv);
+int cmd_patterns(int argc, char **argv);
 
 #endif

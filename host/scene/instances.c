@@ -1,0 +1,816 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* From local symmetries to instances (thesis §8.3.4, "Patterns generation", after Mitra et al.
+ * 2006): the matching of tile sets under isometries and the growth of instance pairs.
+ *
+ * A tile x of class c is described by its centroid and its pose points: the class map M_x
+ * applied to the orbit, under the representative's group, of one generic point at half the
+ * representative's diagonal (finite groups up to 48 elements; an orbit is invariant under the
+ * group, so the points do not depend on which of the tile's maps M_x is), or to the axis end
+ * points c ± r u for revolution tiles and groups of more than 48 elements (both ends when the
+ * group flips the axis), or the centroid alone for spherical tiles. An isometry carries x onto
+ * y when x and y are of one class and every pose point of x lands within the tolerance on one of
+ * y's. Candidate isometries between tile sets come from an anchor tile with a finite group
+ * (T = M_b G M_a^T for every tile b of its class and every element G, Property 4) or, when the
+ * set has none, from frames of three labelled points (centroids and axis points). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "patterns_internal.h"
+#include "util.h"
+
+enum { MAX_ANCHOR_ORDER = 48 };
+
+/* ---- tile-set hash table ----------------------------------------------------------------- */
+
+static uint64_t set_hash(const uint32_t *s, size_t k) {
+  uint64_t h = 1469598103934665603ull ^ (uint64_t)k;
+  for (size_t i = 0; i < k; ++i) {
+    h ^= s[i];
+    h *= 1099511628211ull;
+    h ^= h >> 29;
+  }
+  return h;
+}
+
+void tsr_set_table_free(tsr_set_table *t) {
+  free(t->arena);
+  free(t->off);
+  free(t->len);
+  free(t->value);
+  free(t->slot);
+  memset(t, 0, sizeof *t);
+}
+
+static int entry_equal(const tsr_set_table *t, size_t e, const uint32_t *s, size_t k) {
+  return t->len[e] == k && !memcmp(t->arena + t->off[e], s, k * sizeof *s);
+}
+
+uint32_t tsr_set_table_get(const tsr_set_table *t, const uint32_t *s, size_t k) {
+  if (!t->n_slots) return UINT32_MAX;
+  size_t m = t->n_slots - 1;
+  for (size_t h = set_hash(s, k) & m;; h = (h + 1) & m) {
+    uint32_t e = t->slot[h];
+    if (!e) return UINT32_MAX;
+    if (entry_equal(t, e - 1, s, k)) return t->value[e - 1];
+  }
+}
+
+static int rehash(tsr_set_table *t, size_t n_slots) {
+  uint32_t *slot = calloc(n_slots, sizeof *slot);
+  if (!slot) return -1;
+  for (size_t e = 0; e < t->n; ++e) {
+    size_t h = set_hash(t->arena + t->off[e], t->len[e]) & (n_slots - 1);
+    while (slot[h]) h = (h + 1) & (n_slots - 1);
+    slot[h] = (uint32_t)(e + 1);
+  }
+  free(t->slot);
+  t->slot = slot;
+  t->n_slots = n_slots;
+  return 0;
+}
+
+int tsr_set_table_put(tsr_set_table *t, const uint32_t *s, size_t k, uint32_t value) {
+  if (tsr_set_table_get(t, s, k) != UINT32_MAX) return 0;
+  if (2 * (t->n + 1) > t->n_slots && rehash(t, t->n_slots ? 2 * t->n_slots : 64)) return -1;
+  if (t->n == t->cap) {
+    size_t cap = t->cap ? 2 * t->cap : 64;
+    size_t *off = realloc(t->off, cap * sizeof *off);
+    if (off) t->off = off;
+    uint32_t *len = realloc(t->len, cap * sizeof *len);
+    if (len) t->len = len;
+    uint32_t *val = realloc(t->value, cap * sizeof *val);
+    if (val) t->value = val;
+    if (!off || !len || !val) return -1;
+    t->cap = cap;
+  }
+  if (t->arena_n + k > t->arena_cap) {
+    size_t cap = t->arena_cap ? t->arena_cap : 256;
+    while (cap < t->arena_n + k) cap *= 2;
+    uint32_t *a = realloc(t->arena, cap * sizeof *a);
+    if (!a) return -1;
+    t->arena = a;
+    t->arena_cap = cap;
+  }
+  memcpy(t->arena + t->arena_n, s, k * sizeof *s);
+  t->off[t->n] = t->arena_n;
+  t->len[t->n] = (uint32_t)k;
+  t->value[t->n] = value;
+  t->arena_n += k;
+  size_t m = t->n_slots - 1, h = set_hash(s, k) & m;
+  while (t->slot[h]) h = (h + 1) & m;
+  t->slot[h] = (uint32_t)(t->n + 1);
+  t->n++;
+  return 1;
+}
+
+/* ---- small linear algebra ---------------------------------------------------------------- */
+
+static void mat_vec(const double M[9], const double v[3], double o[3]) {
+  for (int i = 0; i < 3; ++i) o[i] = M[3 * i] * v[0] + M[3 * i + 1] * v[1] + M[3 * i + 2] * v[2];
+}
+static void mat_mul(const double A[9], const double B[9], double C[9]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+static void mat_mul_bt(const double A[9], const double B[9], double C[9]) { /* A B^T */
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
+}
+static double dist3(const double a[3], const double b[3]) {
+  double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
+  return sqrt(x * x + y * y + z * z);
+}
+static void apply(const double R[9], const double t[3], const double p[3], double o[3]) {
+  mat_vec(R, p, o);
+  for (int i = 0; i < 3; ++i) o[i] += t[i];
+}
+
+/* ---- context ----------------------------------------------------------------------------- */
+
+static uint64_t cell_key_of(int64_t x, int64_t y, int64_t z) {
+  return ((uint64_t)(x & 0x1fffff) << 42) | ((uint64_t)(y & 0x1fffff) << 21) | (uint64_t)(z & 0x1fffff);
+}
+
+static double *g_sort_centroid;
+static double g_sort_cell;
+static uint64_t key_of_tile(uint32_t x) {
+  const double *p = g_sort_centroid + 3 * (size_t)x;
+  return cell_key_of((int64_t)floor(p[0] / g_sort_cell), (int64_t)floor(p[1] / g_sort_cell),
+                     (int64_t)floor(p[2] / g_sort_cell));
+}
+
+typedef struct keyed { uint64_t key; uint32_t tile; } keyed;
+static int keyed_cmp(const void *a, const void *b) {
+  const keyed *x = a, *y = b;
+  if (x->key != y->key) return x->key < y->key ? -1 : 1;
+  return x->tile < y->tile ? -1 : x->tile > y->tile;
+}
+
+void tsr_pattern_context_free(tsr_pattern_context *c) {
+  free(c->centroid);
+  free(c->tol);
+  free(c->pose_off);
+  free(c->pose);
+  free(c->axis_point);
+  free(c->axis_point2);
+  free(c->finite_anchor);
+  free(c->class_order);
+  free(c->class_off);
+  free(c->class_tiles);
+  free(c->adj_off);
+  free(c->adj);
+  free(c->cell_key);
+  free(c->cell_start);
+  free(c->cell_tiles);
+  free(c->stamp);
+  free((void *)c->cls);
+  memset(c, 0, sizeof *c);
+}
+
+static int group_flips_axis(const tsr_symmetry *g) {
+  if (!strcmp(g->group, "Dinfh")) return 1;
+  if (g->continuous) return 0;
+  for (size_t e = 0; e < g->n_elements; ++e) {
+    double v[3];
+    mat_vec(g->elements[e].matrix, g->principal_axis, v);
+    if (v[0] * g->principal_axis[0] + v[1] * g->principal_axis[1] + v[2] * g->principal_axis[2] < -0.5) return 1;
+  }
+  return 0;
+}
+
+tsr_status tsr_pattern_context_init(tsr_pattern_context *c, const tsr_tiles *tiles, const tsr_instancing *in,
+                                    const tsr_neighbour_graph *g, double factor, tsr_error *err) {
+  memset(c, 0, sizeof *c);
+  size_t n = tiles->n_tiles;
+  if (in->n_tiles != n || (g && g->n_tiles != n))
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "patterns: tiles, instancing and graph sizes differ");
+  if (!(factor > 0)) factor = 4;
+  c->n_tiles = n;
+  c->n_classes = in->n_classes;
+  c->in = in;
+  uint32_t *cls = malloc((n ? n : 1) * sizeof *cls);
+  c->cls = cls;
+  c->centroid = malloc((3 * n + 1) * sizeof *c->centroid);
+  c->tol = malloc((n + 1) * sizeof *c->tol);
+  c->axis_point = malloc((3 * n + 1) * sizeof(double));
+  c->axis_point2 = malloc((3 * n + 1) * sizeof(double));
+  c->finite_anchor = calloc(c->n_classes + 1, 1);
+  c->class_order = calloc(c->n_classes + 1, sizeof(int));
+  c->class_off = calloc(c->n_classes + 2, sizeof(size_t));
+  c->class_tiles = malloc((n + 1) * sizeof(uint32_t));
+  c->pose_off = calloc(n + 1, sizeof(size_t));
+  c->adj_off = calloc(n + 2, sizeof(size_t));
+  c->stamp = calloc(n + 1, sizeof(uint32_t));
+  if (!cls || !c->centroid || !c->tol || !c->axis_point || !c->axis_point2 || !c->finite_anchor ||
+      !c->class_order || !c->class_off || !c->class_tiles || !c->pose_off || !c->adj_off || !c->stamp)
+    goto nomem;
+  c->eps = in->tolerance; /* the lever arm of an anchor map adds ε per unit of distance */
+  double max_tol = 0;
+  for (size_t x = 0; x < n; ++x) {
+    cls[x] = in->tiles[x].cls;
+    memcpy(c->centroid + 3 * x, in->tiles[x].t, 3 * sizeof(double));
+    const tsr_tile_info *ti = &tiles->info[x];
+    double d = dist3(ti->bbox_min, ti->bbox_max);
+    double base = in->tolerance * d;
+    if (base < in->floor) base = in->floor;
+    if (!(base > 0)) base = 1e-12 * (tiles->diagonal > 0 ? tiles->diagonal : 1);
+    c->tol[x] = factor * base;
+    if (c->tol[x] > max_tol) max_tol = c->tol[x];
+    c->class_off[cls[x] + 1]++;
+  }
+  for (size_t k = 0; k < c->n_classes; ++k) c->class_off[k + 1] += c->class_off[k];
+  {
+    size_t *fill = calloc(c->n_classes + 1, sizeof *fill);
+    if (!fill) goto nomem;
+    for (size_t x = 0; x < n; ++x) c->class_tiles[c->class_off[cls[x]] + fill[cls[x]]++] = (uint32_t)x;
+    free(fill);
+  }
+  /* pose points */
+  size_t total = 0;
+  for (size_t x = 0; x < n; ++x) {
+    const tsr_symmetry *gr = &in->class_group[cls[x]];
+    size_t np = 1;
+    if (!gr->continuous && gr->n_elements >= 1 && gr->n_elements <= MAX_ANCHOR_ORDER) np = gr->n_elements;
+    else if (gr->continuous != 2) np = group_flips_axis(gr) ? 2 : 1;
+    c->pose_off[x] = total;
+    total += np;
+  }
+  c->pose_off[n] = total;
+  c->pose = malloc((3 * total + 1) * sizeof(double));
+  if (!c->pose) goto nomem;
+  for (size_t k = 0; k < c->n_classes; ++k) {
+    const tsr_symmetry *gr = &in->class_group[k];
+    if (!gr->continuous && gr->n_elements >= 1 && gr->n_elements <= MAX_ANCHOR_ORDER) {
+      c->finite_anchor[k] = 1;
+      c->class_order[k] = (int)gr->n_elements;
+    }
+  }
+  for (size_t x = 0; x < n; ++x) {
+    uint32_t k = cls[x];
+    const tsr_symmetry *gr = &in->class_group[k];
+    const tsr_tile_instance *ti = &in->tiles[x];
+    uint32_t rep = in->class_rep[k];
+    double r = 0.5 * dist3(tiles->info[rep].bbox_min, tiles->info[rep].bbox_max);
+    double *P = c->pose + 3 * c->pose_off[x];
+    double u[3] = {0, 0, 0};
+    mat_vec(ti->class_M, gr->principal_axis, u);
+    for (int i = 0; i < 3; ++i) {
+      c->axis_point[3 * x + i] = ti->t[i] + r * u[i];
+      c->axis_point2[3 * x + i] = ti->t[i] - r * u[i];
+    }
+    if (c->finite_anchor[k]) {
+      /* a generic point: no element of a finite point group fixes it */
+      const double gp[3] = {0.2672612419124244 * r, 0.5345224838248488 * r, 0.8017837257372732 * r};
+      for (size_t e = 0; e < gr->n_elements; ++e) {
+        double v[3], w[3];
+        mat_vec(gr->elements[e].matrix, gp, v);
+        mat_vec(ti->class_M, v, w);
+        for (int i = 0; i < 3; ++i) P[3 * e + i] = ti->t[i] + w[i];
+      }
+    } else if (gr->continuous == 2) {
+      memcpy(P, ti->t, 3 * sizeof(double));
+      memcpy(c->axis_point + 3 * x, ti->t, 3 * sizeof(double));
+      memcpy(c->axis_point2 + 3 * x, ti->t, 3 * sizeof(double));
+    } else {
+      memcpy(P, c->axis_point + 3 * x, 3 * sizeof(double));
+      if (c->pose_off[x + 1] - c->pose_off[x] == 2) memcpy(P + 3, c->axis_point2 + 3 * x, 3 * sizeof(double));
+      else memcpy(c->axis_point2 + 3 * x, c->axis_point + 3 * x, 3 * sizeof(double));
+    }
+  }
+  /* adjacency */
+  if (g) {
+    for (size_t e = 0; e < g->n_edges; ++e) {
+      c->adj_off[g->edges[e][0] + 1]++;
+      c->adj_off[g->edges[e][1] + 1]++;
+    }
+    for (size_t x = 0; x < n; ++x) c->adj_off[x + 1] += c->adj_off[x];
+    c->adj = malloc((c->adj_off[n] + 1) * sizeof(uint32_t));
+    size_t *fill = calloc(n + 1, sizeof *fill);
+    if (!c->adj || !fill) {
+      free(fill);
+      goto nomem;
+    }
+    for (size_t e = 0; e < g->n_edges; ++e) { /* edges sorted by (a, b): lists come out sorted */
+      uint32_t a = g->edges[e][0], b = g->edges[e][1];
+      c->adj[c->adj_off[a] + fill[a]++] = b;
+    }
+    for (size_t e = 0; e < g->n_edges; ++e) {
+      uint32_t a = g->edges[e][0], b = g->edges[e][1];
+      c->adj[c->adj_off[b] + fill[b]++] = a;
+    }
+    free(fill);
+  }
+  /* centroid grid */
+  c->cell = 2 * max_tol > 0 ? 2 * max_tol : 1;
+  if (tiles->diagonal > 0 && c->cell < tiles->diagonal * 1e-9) c->cell = tiles->diagonal * 1e-9;
+  {
+    keyed *kk = malloc((n + 1) * sizeof *kk);
+    if (!kk) goto nomem;
+    g_sort_centroid = c->centroid;
+    g_sort_cell = c->cell;
+    for (size_t x = 0; x < n; ++x) kk[x] = (keyed){key_of_tile((uint32_t)x), (uint32_t)x};
+    qsort(kk, n, sizeof *kk, keyed_cmp);
+    c->cell_tiles = malloc((n + 1) * sizeof(uint32_t));
+    c->cell_key = malloc((n + 1) * sizeof(uint64_t));
+    c->cell_start = malloc((n + 2) * sizeof(size_t));
+    if (!c->cell_tiles || !c->cell_key || !c->cell_start) {
+      free(kk);
+      goto nomem;
+    }
+    size_t m = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (!i || kk[i].key != kk[i - 1].key) {
+        c->cell_key[m] = kk[i].key;
+        c->cell_start[m++] = i;
+      }
+      c->cell_tiles[i] = kk[i].tile;
+    }
+    c->cell_start[m] = n;
+    c->n_cells = m;
+    free(kk);
+  }
+  return TSR_OK;
+nomem:
+  tsr_pattern_context_free(c);
+  return tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory for the matching context");
+}
+
+/* ---- matching ---------------------------------------------------------------------------- */
+
+static int pose_match(const tsr_pattern_context *c, const double R[9], const double t[3], uint32_t x, uint32_t y,
+                      double tol) {
+  size_t nx = c->pose_off[x + 1] - c->pose_off[x], ny = c->pose_off[y + 1] - c->pose_off[y];
+  if (nx != ny) return 0;
+  const double *PX = c->pose + 3 * c->pose_off[x], *PY = c->pose + 3 * c->pose_off[y];
+  for (size_t i = 0; i < nx; ++i) {
+    double q[3];
+    apply(R, t, PX + 3 * i, q);
+    int ok = 0;
+    for (size_t j = 0; j < ny && !ok; ++j) ok = dist3(q, PY + 3 * j) <= tol;
+    if (!ok) return 0;
+  }
+  return 1;
+}
+
+static size_t find_cell(const tsr_pattern_context *c, uint64_t key) {
+  size_t lo = 0, hi = c->n_cells;
+  while (lo < hi) {
+    size_t mid = (lo + hi) / 2;
+    if (c->cell_key[mid] < key) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo < c->n_cells && c->cell_key[lo] == key ? lo : SIZE_MAX;
+}
+
+uint32_t tsr_pattern_map_tile(const tsr_pattern_context *c, const double R[9], const double t[3], uint32_t x,
+                              double lever, const uint8_t *used) {
+  double p[3];
+  apply(R, t, c->centroid + 3 * (size_t)x, p);
+  double tol = c->tol[x] + c->eps * lever;
+  int64_t lo[3], hi[3];
+  for (int i = 0; i < 3; ++i) {
+    lo[i] = (int64_t)floor((p[i] - tol) / c->cell);
+    hi[i] = (int64_t)floor((p[i] + tol) / c->cell);
+    if (hi[i] - lo[i] > 4) return UINT32_MAX; /* cannot happen with the cell at twice the largest tolerance
+                                                 unless the lever is huge: refuse rather than scan */
+  }
+  uint32_t best = UINT32_MAX;
+  for (int64_t a = lo[0]; a <= hi[0]; ++a)
+    for (int64_t b = lo[1]; b <= hi[1]; ++b)
+      for (int64_t d = lo[2]; d <= hi[2]; ++d) {
+        size_t ci = find_cell(c, cell_key_of(a, b, d));
+        if (ci == SIZE_MAX) continue;
+        for (size_t i = c->cell_start[ci]; i < c->cell_start[ci + 1]; ++i) {
+          uint32_t y = c->cell_tiles[i];
+          if (y >= best || c->cls[y] != c->cls[x] || (used && used[y])) continue;
+          if (dist3(p, c->centroid + 3 * (size_t)y) > tol) continue;
+          if (!pose_match(c, R, t, x, y, tol)) continue;
+          best = y;
+        }
+      }
+  return best;
+}
+
+typedef struct found_list {
+  uint32_t *tiles;
+  double (*rot)[9];
+  double (*trans)[3];
+  size_t n, cap, k;
+  tsr_set_table seen;
+  uint32_t *sorted;
+  uint8_t *used;
+  size_t max;
+  int overflow, nomem;
+} found_list;
+
+static int cmp_u32(const void *a, const void *b) {
+  uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* Tries (R, t) on the reference; appends the image when it is a new tile set. */
+static void try_map(tsr_pattern_context *c, const uint32_t *ref, size_t k, uint32_t anchor, const double R[9],
+                    const double t[3], found_list *f) {
+  if (f->overflow || f->nomem) return;
+  uint32_t *img = f->sorted; /* scratch: images in reference order at [k .. 2k) */
+  uint32_t *ord = f->sorted + k;
+  size_t q;
+  const double *ca = c->centroid + 3 * (size_t)anchor;
+  for (q = 0; q < k; ++q) {
+    uint32_t y = tsr_pattern_map_tile(c, R, t, ref[q], dist3(c->centroid + 3 * (size_t)ref[q], ca), f->used);
+    if (y == UINT32_MAX) break;
+    ord[q] = y;
+    f->used[y] = 1;
+  }
+  for (size_t r = 0; r < q; ++r) f->used[ord[r]] = 0;
+  if (q < k) return;
+  memcpy(img, ord, k * sizeof *img);
+  qsort(img, k, sizeof *img, cmp_u32);
+  int put = tsr_set_table_put(&f->seen, img, k, (uint32_t)f->n);
+  if (put < 0) {
+    f->nomem = 1;
+    return;
+  }
+  if (!put) return;
+  if (f->n == f->max) {
+    f->overflow = 1;
+    return;
+  }
+  if (f->n == f->cap) {
+    size_t cap = f->cap ? 2 * f->cap : 16;
+    uint32_t *tl = realloc(f->tiles, cap * k * sizeof *tl);
+    if (tl) f->tiles = tl;
+    double(*ro)[9] = realloc(f->rot, cap * sizeof *ro);
+    if (ro) f->rot = ro;
+    double(*tr)[3] = realloc(f->trans, cap * sizeof *tr);
+    if (tr) f->trans = tr;
+    if (!tl || !ro || !tr) {
+      f->nomem = 1;
+      return;
+    }
+    f->cap = cap;
+  }
+  memcpy(f->tiles + f->n * k, ord, k * sizeof *ord);
+  memcpy(f->rot[f->n], R, sizeof f->rot[0]);
+  memcpy(f->trans[f->n], t, sizeof f->trans[0]);
+  f->n++;
+}
+
+static void frame_from(const double p0[3], const double p1[3], const double *p2, double F[9]) {
+  double e1[3], e2[3], e3[3];
+  double l = dist3(p1, p0);
+  for (int i = 0; i < 3; ++i) e1[i] = (p1[i] - p0[i]) / l;
+  if (p2) {
+    double v[3], d = 0;
+    for (int i = 0; i < 3; ++i) v[i] = p2[i] - p0[i];
+    for (int i = 0; i < 3; ++i) d += v[i] * e1[i];
+    for (int i = 0; i < 3; ++i) e2[i] = v[i] - d * e1[i];
+  } else {
+    int m = fabs(e1[0]) < fabs(e1[1]) ? (fabs(e1[0]) < fabs(e1[2]) ? 0 : 2) : (fabs(e1[1]) < fabs(e1[2]) ? 1 : 2);
+    double a[3] = {0, 0, 0}, d;
+    a[m] = 1;
+    d = a[0] * e1[0] + a[1] * e1[1] + a[2] * e1[2];
+    for (int i = 0; i < 3; ++i) e2[i] = a[i] - d * e1[i];
+  }
+  double l2 = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+  for (int i = 0; i < 3; ++i) e2[i] /= l2;
+  e3[0] = e1[1] * e2[2] - e1[2] * e2[1];
+  e3[1] = e1[2] * e2[0] - e1[0] * e2[2];
+  e3[2] = e1[0] * e2[1] - e1[1] * e2[0];
+  for (int i = 0; i < 3; ++i) {
+    F[i] = e1[i];
+    F[3 + i] = e2[i];
+    F[6 + i] = e3[i];
+  }
+}
+
+/* R = Fq^T diag(1,1,s) Fp, t = q0 - R p0 */
+static void frames_map(const double Fp[9], const double Fq[9], int s, const double p0[3], const double q0[3],
+                       double R[9], double t[3]) {
+  double D[9];
+  memcpy(D, Fp, sizeof D);
+  if (s < 0)
+    for (int i = 6; i < 9; ++i) D[i] = -D[i];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R[3 * i + j] = Fq[i] * D[j] + Fq[3 + i] * D[3 + j] + Fq[6 + i] * D[6 + j];
+  double v[3];
+  mat_vec(R, p0, v);
+  for (int i = 0; i < 3; ++i) t[i] = q0[i] - v[i];
+}
+
+/* labelled points of a continuous-only set: centroid (role 0) and axis points (role 1) */
+static const double *point_of(const tsr_pattern_context *c, uint32_t x, int role) {
+  return role == 0 ? c->centroid + 3 * (size_t)x : role == 1 ? c->axis_point + 3 * (size_t)x : c->axis_point2 + 3 * (size_t)x;
+}
+
+tsr_status tsr_pattern_search(tsr_pattern_context *c, const uint32_t *ref, size_t k, size_t max_instances,
+                              tsr_pattern *out, tsr_error *err) {
+  memset(out, 0, sizeof *out);
+  found_list f = {0};
+  f.k = k;
+  f.max = max_instances ? max_instances : ((size_t)1 << 20);
+  f.sorted = malloc(2 * k * sizeof *f.sorted);
+  f.used = calloc(c->n_tiles + 1, 1);
+  if (!f.sorted || !f.used) f.nomem = 1;
+  /* the identity first: the reference is instance 0 */
+  const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, Z[3] = {0, 0, 0};
+  if (!f.nomem) try_map(c, ref, k, ref[0], I, Z, &f);
+  /* anchor: the tile with the smallest finite group */
+  uint32_t anchor = UINT32_MAX;
+  for (size_t q = 0; q < k; ++q) {
+    uint32_t x = ref[q], kx = c->cls[x];
+    if (c->finite_anchor[kx] && (anchor == UINT32_MAX || c->class_order[kx] < c->class_order[c->cls[anchor]] ||
+                                 (c->class_order[kx] == c->class_order[c->cls[anchor]] &&
+                                  c->class_off[kx + 1] - c->class_off[kx] <
+                                      c->class_off[c->cls[anchor] + 1] - c->class_off[c->cls[anchor]])))
+      anchor = x;
+  }
+  if (anchor != UINT32_MAX) {
+    uint32_t ka = c->cls[anchor];
+    const tsr_symmetry *gr = &c->in->class_group[ka];
+    const double *Ma = c->in->tiles[anchor].class_M;
+    for (size_t i = c->class_off[ka]; i < c->class_off[ka + 1] && !f.nomem && !f.overflow; ++i) {
+      uint32_t b = c->class_tiles[i];
+      const double *Mb = c->in->tiles[b].class_M;
+      for (size_t e = 0; e < gr->n_elements; ++e) {
+        double MG[9], R[9], t[3], v[3];
+        mat_mul(Mb, gr->elements[e].matrix, MG);
+        mat_mul_bt(MG, Ma, R);
+        mat_vec(R, c->centroid + 3 * (size_t)anchor, v);
+        for (int j = 0; j < 3; ++j) t[j] = c->centroid[3 * (size_t)b + j] - v[j];
+        try_map(c, ref, k, anchor, R, t, &f);
+      }
+    }
+  } else {
+    /* frames of labelled points: p0 the first tile's centroid, p1 the farthest point, p2 the
+       farthest from the line p0 p1 */
+    uint32_t x0 = ref[0];
+    const double *p0 = c->centroid + 3 * (size_t)x0;
+    size_t q1 = SIZE_MAX, q2 = SIZE_MAX;
+    int r1 = 0, r2 = 0;
+    double d1 = c->tol[x0], d2 = 0;
+    for (size_t q = 0; q < k; ++q)
+      for (int role = 0; role < 3; ++role) {
+        double d = dist3(point_of(c, ref[q], role), p0);
+        if (d > d1) {
+          d1 = d;
+          q1 = q;
+          r1 = role;
+        }
+      }
+    if (q1 == SIZE_MAX) {
+      for (size_t i = c->class_off[c->cls[x0]]; i < c->class_off[c->cls[x0] + 1]; ++i) {
+        uint32_t b = c->class_tiles[i];
+        double t[3];
+        for (int j = 0; j < 3; ++j) t[j] = c->centroid[3 * (size_t)b + j] - p0[j];
+        try_map(c, ref, k, x0, I, t, &f);
+      }
+    } else {
+      const double *p1 = point_of(c, ref[q1], r1);
+      d2 = c->tol[x0];
+      double u[3];
+      for (int j = 0; j < 3; ++j) u[j] = (p1[j] - p0[j]) / d1;
+      for (size_t q = 0; q < k; ++q)
+        for (int role = 0; role < 3; ++role) {
+          const double *p = point_of(c, ref[q], role);
+          double v[3], a = 0;
+          for (int j = 0; j < 3; ++j) v[j] = p[j] - p0[j];
+          for (int j = 0; j < 3; ++j) a += v[j] * u[j];
+          for (int j = 0; j < 3; ++j) v[j] -= a * u[j];
+          double d = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+          if (d > d2) {
+            d2 = d;
+            q2 = q;
+            r2 = role;
+          }
+        }
+      const double *p2 = q2 == SIZE_MAX ? NULL : point_of(c, ref[q2], r2);
+      double Fp[9];
+      frame_from(p0, p1, p2, Fp);
+      double tol = c->tol[x0] + c->eps * d1 + c->tol[ref[q1]];
+      double d01 = d1, d02 = p2 ? dist3(p2, p0) : 0, d12 = p2 ? dist3(p2, p1) : 0;
+      uint32_t k0 = c->cls[x0], k1 = c->cls[ref[q1]], k2 = p2 ? c->cls[ref[q2]] : 0;
+      for (size_t i0 = c->class_off[k0]; i0 < c->class_off[k0 + 1] && !f.nomem && !f.overflow; ++i0) {
+        const double *s0 = c->centroid + 3 * (size_t)c->class_tiles[i0];
+        for (size_t i1 = c->class_off[k1]; i1 < c->class_off[k1 + 1]; ++i1)
+        for (int v1 = r1 ? 1 : 0; v1 <= (r1 ? 2 : 0); ++v1) { /* an axis may flip: either end */
+          const double *s1 = point_of(c, c->class_tiles[i1], v1);
+          if (fabs(dist3(s0, s1) - d01) > tol) continue;
+          if (!p2) {
+            double Fq[9], R[9], t[3];
+            frame_from(s0, s1, NULL, Fq);
+            for (int s = 1; s >= -1; s -= 2) {
+              frames_map(Fp, Fq, s, p0, s0, R, t);
+              try_map(c, ref, k, x0, R, t, &f);
+            }
+            continue;
+          }
+          for (size_t i2 = c->class_off[k2]; i2 < c->class_off[k2 + 1]; ++i2)
+          for (int v2 = r2 ? 1 : 0; v2 <= (r2 ? 2 : 0); ++v2) {
+            const double *s2 = point_of(c, c->class_tiles[i2], v2);
+            if (fabs(dist3(s0, s2) - d02) > tol || fabs(dist3(s1, s2) - d12) > tol) continue;
+            double Fq[9], R[9], t[3];
+            frame_from(s0, s1, s2, Fq);
+            for (int s = 1; s >= -1; s -= 2) {
+              frames_map(Fp, Fq, s, p0, s0, R, t);
+              try_map(c, ref, k, x0, R, t, &f);
+            }
+          }
+        }
+      }
+    }
+  }
+  free(f.sorted);
+  free(f.used);
+  tsr_set_table_free(&f.seen);
+  if (f.nomem || f.overflow) {
+    free(f.tiles);
+    free(f.rot);
+    free(f.trans);
+    if (f.nomem) return tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory for the instances");
+    return tsr_error_set(err, TSR_ERR_RANGE, "patterns: a pattern of %zu tiles has more than %zu instances", k, f.max);
+  }
+  out->n_tiles = k;
+  out->n_instances = f.n;
+  out->tiles = f.tiles;
+  out->rotation = f.rot;
+  out->translation = f.trans;
+  return TSR_OK;
+}
+
+/* ---- growth of instance pairs along G_N (§8.3.4) ----------------------------------------- */
+
+/* The set A grown from the supporting pair (i, j) of T: a neighbour k of A joins when T carries it
+ * onto a congruent tile not yet in B. Writes A sorted into a, returns |A| (0 when T does not carry
+ * i onto j, or A = B). */
+static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double t[3], uint32_t i, uint32_t j,
+                        uint32_t *a, uint32_t *b, uint8_t *inA, uint8_t *inB) {
+  if (tsr_pattern_map_tile(c, R, t, i, 0, NULL) == UINT32_MAX) {
+    /* the lowest matching tile may be another copy at the same place: accept j itself */
+    if (c->cls[i] != c->cls[j]) return 0;
+    double p[3];
+    apply(R, t, c->centroid + 3 * (size_t)i, p);
+    if (dist3(p, c->centroid + 3 * (size_t)j) > c->tol[i] || !pose_match(c, R, t, i, j, c->tol[i])) return 0;
+  }
+  size_t na = 0, nb = 0;
+  a[na++] = i;
+  b[nb++] = j;
+  inA[i] = 1;
+  inB[j] = 1;
+  const double *ci = c->centroid + 3 * (size_t)i;
+  for (size_t h = 0; h < na; ++h) {
+    uint32_t x = a[h];
+    for (size_t e = c->adj_off[x]; e < c->adj_off[x + 1]; ++e) {
+      uint32_t y = c->adj[e];
+      if (inA[y]) continue;
+      uint32_t z = tsr_pattern_map_tile(c, R, t, y, dist3(c->centroid + 3 * (size_t)y, ci), inB);
+      if (z == UINT32_MAX) continue;
+      a[na++] = y;
+      b[nb++] = z;
+      inA[y] = 1;
+      inB[z] = 1;
+    }
+  }
+  int same = 1;
+  for (size_t h = 0; h < na; ++h) same &= inB[a[h]];
+  for (size_t h = 0; h < na; ++h) inA[a[h]] = 0;
+  for (size_t h = 0; h < nb; ++h) inB[b[h]] = 0;
+  if (same) return 0;
+  qsort(a, na, sizeof *a, cmp_u32);
+  return na;
+}
+
+typedef struct set_ref { size_t off, k; } set_ref;
+static const uint32_t *g_sets_arena;
+static int set_ref_cmp(const void *x, const void *y) {
+  const set_ref *a = x, *b = y;
+  if (a->k != b->k) return a->k < b->k ? -1 : 1;
+  for (size_t i = 0; i < a->k; ++i) {
+    uint32_t u = g_sets_arena[a->off + i], v = g_sets_arena[b->off + i];
+    if (u != v) return u < v ? -1 : 1;
+  }
+  return 0;
+}
+
+tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_local_symmetries *ls,
+                                 const tsr_pattern_options *options, tsr_patterns *out, tsr_error *err) {
+  memset(out, 0, sizeof *out);
+  tsr_pattern_options o = options ? *options : (tsr_pattern_options){0};
+  double t0 = tsr_now();
+  tsr_pattern_context c;
+  tsr_status st = tsr_pattern_context_init(&c, tiles, in, &ls->graph, o.tolerance_factor, err);
+  if (st) return st;
+  size_t n = c.n_tiles;
+  uint32_t *a = malloc((2 * n + 1) * sizeof *a);
+  uint8_t *inA = calloc(n + 1, 1), *inB = calloc(n + 1, 1);
+  tsr_set_table grown = {0};
+  tsr_pattern *cand = NULL;
+  size_t n_cand = 0, cap_cand = 0, n_pairs = 0;
+  set_ref *refs = NULL;
+  tsr_set_table owner = {0};
+  if (!a || !inA || !inB) goto nomem;
+  /* 1. grow every supporting pair of every local symmetry */
+  for (size_t s = 0; s < ls->n; ++s) {
+    const tsr_local_symmetry *T = &ls->items[s];
+    for (size_t p = 0; p < T->n_pairs; ++p) {
+      ++n_pairs;
+      size_t k = grow_pair(&c, T->rotation, T->translation, T->pairs[p][0], T->pairs[p][1], a, a + n, inA, inB);
+      if (k >= 2 && tsr_set_table_put(&grown, a, k, 0) < 0) goto nomem;
+    }
+  }
+  /* 2. distinct grown sets in canonical order; each not yet an instance of a pattern founds one,
+        whose instances are searched in the whole scene (Property 8: congruent sets of any
+        cluster fall into one class) */
+  refs = malloc((grown.n + 1) * sizeof *refs);
+  if (!refs) goto nomem;
+  for (size_t e = 0; e < grown.n; ++e) refs[e] = (set_ref){grown.off[e], grown.len[e]};
+  g_sets_arena = grown.arena;
+  qsort(refs, grown.n, sizeof *refs, set_ref_cmp);
+  st = tsr_patterns_of_classes(&c, &cand, &n_cand, err);
+  if (st) goto fail;
+  cap_cand = n_cand;
+  for (size_t e = 0; e < grown.n; ++e) {
+    const uint32_t *s = grown.arena + refs[e].off;
+    size_t k = refs[e].k;
+    if (tsr_set_table_get(&owner, s, k) != UINT32_MAX) continue;
+    tsr_pattern p;
+    st = tsr_pattern_search(&c, s, k, o.max_instances, &p, err);
+    if (st) goto fail;
+    /* the reference is the lowest instance (sets come in canonical order, but an instance found
+       by the search may be lower than the set that founded the pattern) */
+    size_t low = 0;
+    uint32_t *sorted = malloc(2 * k * sizeof *sorted);
+    if (!sorted) {
+      tsr_pattern_free_one(&p);
+      goto nomem;
+    }
+    for (size_t r = 0; r < p.n_instances; ++r) {
+      memcpy(sorted, p.tiles + r * k, k * sizeof *sorted);
+      qsort(sorted, k, sizeof *sorted, cmp_u32);
+      if (r) {
+        memcpy(sorted + k, p.tiles + low * k, k * sizeof *sorted);
+        qsort(sorted + k, k, sizeof *sorted, cmp_u32);
+        if (memcmp(sorted, sorted + k, k * sizeof *sorted) < 0) low = r;
+      }
+    }
+    if (low) {
+      memcpy(sorted, p.tiles + low * k, k * sizeof *sorted);
+      qsort(sorted, k, sizeof *sorted, cmp_u32);
+      tsr_pattern_free_one(&p);
+      st = tsr_pattern_search(&c, sorted, k, o.max_instances, &p, err);
+      if (st) {
+        free(sorted);
+        goto fail;
+      }
+    }
+    for (size_t r = 0; r < p.n_instances; ++r) {
+      memcpy(sorted, p.tiles + r * k, k * sizeof *sorted);
+      qsort(sorted, k, sizeof *sorted, cmp_u32);
+      if (tsr_set_table_put(&owner, sorted, k, (uint32_t)n_cand) < 0) {
+        free(sorted);
+        tsr_pattern_free_one(&p);
+        goto nomem;
+      }
+    }
+    free(sorted);
+    if (n_cand == cap_cand) {
+      size_t cap = cap_cand ? 2 * cap_cand : 16;
+      tsr_pattern *np = realloc(cand, cap * sizeof *np);
+      if (!np) {
+        tsr_pattern_free_one(&p);
+        goto nomem;
+      }
+      cand = np;
+      cap_cand = cap;
+    }
+    cand[n_cand++] = p;
+  }
+  double t1 = tsr_now();
+  free(a);
+  free(inA);
+  free(inB);
+  free(refs);
+  tsr_set_table_free(&grown);
+  tsr_set_table_free(&owner);
+  tsr_pattern_context_free(&c);
+  st = tsr_patterns_finish(cand, n_cand, &o, 0, out, err);
+  if (st) return st;
+  out->method = TSR_PATTERNS_SYMMETRY;
+  out->n_candidates = n_pairs;
+  out->time_instances_s = t1 - t0;
+  return TSR_OK;
+nomem:
+  st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory growing the instances");
+fail:
+  for (size_t q = 0; q < n_cand; ++q) tsr_pattern_free_one(&cand[q]);
+  free(cand);
+  free(a);
+  free(inA);
+  free(inB);
+  free(refs);
+  tsr_set_table_free(&grown);
+  tsr_set_table_free(&owner);
+  tsr_pattern_context_free(&c);
+  return st;
+}
