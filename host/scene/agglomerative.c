@@ -9,7 +9,7 @@
  * instance of Q holds an instance of P). The generating parent of Q (§8.2.2): take Q's lowest
  * instance (sorted tile lists compared lexicographically), remove its lowest tile whose removal
  * leaves it connected; the pattern of what remains is Q's unique generating parent. Only then is
- * Q's frequency computed (exactly, tessera/independent_set.h) and Q extended when frequent.
+ * Q's frequency computed (tessera/independent_set.h, exact within 300 vertices and 2 s per graph) and Q extended when frequent.
  * closed_only swaps lines 6 and 8 (§8.2.4): the frequency of every one-tile extension Q is
  * computed, and P is closed iff none has P's frequency (frequencies never grow with inclusion,
  * and a connected superset is reached by one-tile steps, so this is Definition 18). */
@@ -197,10 +197,11 @@ tsr_status tsr_patterns_agglomerative(const tsr_tiles *tiles, const tsr_instanci
   A.sigma = A.o.sigma > 0 ? A.o.sigma : 2;
   A.mis = A.o.mis;
   if (!A.mis.exact_max_vertices && !(A.mis.exact_time_budget_s > 0)) {
-    /* exact frequencies: every component to Cliquer, no time budget */
+    /* the defaults (components up to 300 vertices to Cliquer) with 2 s per graph: large overlap
+       graphs of big lattices would otherwise keep Cliquer for hours; the flag says when the
+       greedy answered */
     tsr_mis_options_default(&A.mis);
-    A.mis.exact_max_vertices = TSR_MIS_EXACT_VERTEX_LIMIT;
-    A.mis.exact_time_budget_s = 0;
+    A.mis.exact_time_budget_s = 2;
   }
   A.err = err;
   A.t0 = tsr_now();

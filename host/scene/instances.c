@@ -642,7 +642,8 @@ tsr_status tsr_pattern_search(tsr_pattern_context *c, const uint32_t *ref, size_
 /* ---- growth of instance pairs along G_N (§8.3.4) ----------------------------------------- */
 
 /* The set A grown from the supporting pair (i, j) of T: a neighbour k of A joins when T carries it
- * onto a congruent tile not yet in B. Writes A sorted into a, returns |A| (0 when T does not carry
+ * onto a congruent tile z, with k and z in neither instance yet (the pair of instances stays
+ * disjoint: a tile that T maps onto itself, on the plane of a mirror, ends the growth there). Writes A sorted into a, returns |A| (0 when T does not carry
  * i onto j, or A = B). */
 static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double t[3], uint32_t i, uint32_t j,
                         uint32_t *a, uint32_t *b, uint8_t *inA, uint8_t *inB) {
@@ -663,9 +664,9 @@ static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double 
     uint32_t x = a[h];
     for (size_t e = c->adj_off[x]; e < c->adj_off[x + 1]; ++e) {
       uint32_t y = c->adj[e];
-      if (inA[y]) continue;
+      if (inA[y] || inB[y]) continue; /* the two instances stay disjoint */
       uint32_t z = tsr_pattern_map_tile(c, R, t, y, dist3(c->centroid + 3 * (size_t)y, ci), inB);
-      if (z == UINT32_MAX) continue;
+      if (z == UINT32_MAX || z == y || inA[z]) continue;
       a[na++] = y;
       b[nb++] = z;
       inA[y] = 1;

@@ -1,0 +1,147 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+# `tessera patterns` (run by ctest; TESSERA_BIN, TESSERA_GEN_BIN from tests/CMakeLists.txt).
+# 1. Hierarchical scenes (random seed, TESSERA_TEST_SEED replays) with mirrored groups, re-meshed
+#    tiles, near misses and round (revolution, spherical) tiles: the closed patterns of the
+#    symmetry method equal the generator's ground truth (tests/check_patterns.py: every truth
+#    pattern found with its frequency, tile and instance counts, nothing extra); on the small
+#    ones the agglomerative method too, and both list the same closed patterns.
+# 2. The plane seat of Fig. 8.3 (two seats of 16 tiles, each with two mirrored 7-tile armrests,
+#    built here): exactly 2 closed patterns, the armrest (frequency 4) and the seat (2).
+# 3. Same output on --device cpu and opencl, 1 thread and all; bad input and the time limit:
+#    one line, non-zero exit, no file.
+set -u
+seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
+echo "test_patterns: seed $seed (TESSERA_TEST_SEED=$seed replays)"
+w="$PWD/patterns_work"
+rm -rf "$w" && mkdir -p "$w"
+here="$(cd "$(dirname "$0")" && pwd)"
+fail() { echo "test_patterns: FAIL: $*"; echo "test_patterns: seed $seed"; exit 1; }
+T="$TESSERA_BIN"
+G="$TESSERA_GEN_BIN"
+
+# --- 1. ground truth -----------------------------------------------------------------------
+gen() { "$G" scene "$w/$1.ply" --hierarchy --quiet --seed "$seed" "${@:2}" || fail "tessera-gen $1 failed"; }
+gen big --levels 3 --rows 1 --cols 2 --chairs 3 --near-miss 2 --triangles 3000 --mirrored-groups 0.5 --remeshed 0.2 --soup --shuffle
+gen obj --levels 2 --chairs 2 --near-miss 1 --triangles 1000 --mirrored-groups 0.5 --remeshed 0.3
+gen chairs --levels 1 --near-miss 0 --triangles 1000 --mirrored-groups 0.5 --remeshed 0.3
+gen tables --levels 2 --chairs 1 --near-miss 0 --triangles 600 --mirrored-groups 0.5 --remeshed 0.2
+for s in big obj chairs tables; do
+  "$T" patterns "$w/$s.ply" --json "$w/$s.sym.json" --quiet || fail "$s: symmetry method failed"
+  python3 "$here/check_patterns.py" "$w/$s.sym.json" "$w/$s.hierarchy.json" || fail "$s: symmetry method != truth"
+done
+for s in chairs tables; do
+  "$T" patterns "$w/$s.ply" --json "$w/$s.agg.json" --method agglomerative --time-limit 300 --quiet ||
+    fail "$s: agglomerative method failed"
+  python3 "$here/check_patterns.py" "$w/$s.agg.json" "$w/$s.hierarchy.json" || fail "$s: agglomerative != truth"
+  "$T" patterns "$w/$s.ply" --json "$w/$s.aggc.json" --method agglomerative --closed-only --quiet ||
+    fail "$s: agglomerative --closed-only failed"
+  python3 - "$w/$s.sym.json" "$w/$s.agg.json" "$w/$s.aggc.json" <<'PY' || fail "$s: the methods disagree"
+import json, sys
+def closed(path):
+    d = json.load(open(path))
+    return {frozenset(frozenset(i) for i in p["instances"]): (p["tiles"], p["frequency"]) for p in d["patterns"] if p["closed"]}, d
+a, da = closed(sys.argv[1]); b, db = closed(sys.argv[2]); c, dc = closed(sys.argv[3])
+assert a == b, f"symmetry {sorted(a.values())} vs agglomerative {sorted(b.values())}"
+assert b == c, f"agglomerative {sorted(b.values())} vs closed-only {sorted(c.values())}"
+assert all(p["closed"] for p in dc["patterns"]) and dc["counts"]["frequent"] == db["counts"]["frequent"]
+# the lattice holds every frequent pattern: each closed one's sub-patterns are listed, and every
+# listed pattern has frequency >= sigma with frequencies never growing along "includes"
+for p in db["patterns"]:
+    assert p["frequency"] >= db["sigma"]
+    for q in p["includes"]:
+        assert db["patterns"][q]["frequency"] >= p["frequency"] and db["patterns"][q]["tiles"] < p["tiles"]
+print(f"methods agree: {len(a)} closed patterns, {db['counts']['frequent']} frequent (agglomerative)")
+PY
+done
+
+# --- 2. the plane seat (Fig. 8.3) ------------------------------------------------------------
+python3 - "$w/seat.obj" <<'PY'
+import sys
+boxes = []
+g = 2e-4  # gap between touching parts: above the weld tolerance, below the neighbour distance
+def box(x0, y0, z0, x1, y1, z1):
+    boxes.append((x0, y0, z0, x1, y1, z1))
+arm = [(0.30, 2.0, 0.20), (0.28, 1.9, 0.25), (0.26, 1.8, 0.30), (0.24, 1.7, 0.35), (0.22, 1.6, 0.40), (0.20, 1.5, 0.45), (0.18, 1.4, 0.50)]
+for sx in (0.0, 10.0):
+    box(sx - 2, -2, 0, sx + 2, 2, 0.5)                     # seat
+    box(sx - 2, 1.5, 0.5 + g, sx + 2, 2, 3.5)              # back
+    for side in (-1, 1):                                   # two armrests, mirror images
+        z = 0.5
+        for (wx, wy, h) in arm:
+            cx, cy = sx + side * 1.6 + side * 0.05 * (wx - 0.2), -0.2 + 0.3 * (wy - 1.7)
+            box(cx - wx / 2, cy - wy / 2, z + g, cx + wx / 2, cy + wy / 2, z + g + h)
+            z += g + h
+with open(sys.argv[1], "w") as f:
+    n = 0
+    for (x0, y0, z0, x1, y1, z1) in boxes:
+        for i in range(8):
+            f.write(f"v {x1 if i & 1 else x0} {y1 if i & 2 else y0} {z1 if i & 4 else z0}\n")
+        for q in ((0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)):
+            f.write("f " + " ".join(str(n + 1 + v) for v in q) + "\n")
+        n += 8
+PY
+for m in symmetry agglomerative; do
+  "$T" patterns "$w/seat.obj" --json "$w/seat.$m.json" --method "$m" --export-patterns "$w/seat.$m.ply" --quiet ||
+    fail "seat: $m failed"
+  python3 - "$w/seat.$m.json" <<'PY' || fail "seat: $m does not give the armrest and the seat"
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["tiles"] == 32, d["tiles"]
+closed = sorted((p["tiles"], p["frequency"], len(p["instances"])) for p in d["patterns"] if p["closed"])
+assert closed == [(7, 4, 4), (16, 2, 2)], closed
+arm = next(p for p in d["patterns"] if p["closed"] and p["tiles"] == 7)
+dets = sorted(t["proper"] for t in arm["transforms"])
+assert dets == [False, False, True, True], dets  # two armrests are mirror images of the reference
+assert all(p["exact_frequency"] for p in d["patterns"])
+maximal = [p["tiles"] for p in d["patterns"] if p["maximal"]]
+assert maximal == [16], maximal
+PY
+  [ -s "$w/seat.$m.ply" ] || fail "seat: no --export-patterns file"
+done
+
+# --- 3. determinism, bad input ---------------------------------------------------------------
+# the same patterns, instances, flags and graph exactly; transforms within 1e-9 of the scene
+# (they come from the per-tile class maps, which agree across devices within the tolerances)
+same() {
+  python3 - "$1" "$2" <<'PY'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for d in (a, b):
+    for k in ("timing_s", "device", "input"):
+        d.pop(k)
+ta = [p.pop("transforms") for p in a["patterns"]]
+tb = [p.pop("transforms") for p in b["patterns"]]
+assert a == b, "patterns differ"
+for x, y in zip(ta, tb):
+    assert len(x) == len(y)
+    for u, v in zip(x, y):
+        assert u["proper"] == v["proper"]
+        fu = sum(u["rotation"], []) + u["translation"]
+        fv = sum(v["rotation"], []) + v["translation"]
+        assert max(abs(p - q) for p, q in zip(fu, fv)) < 1e-9, (fu, fv)
+PY
+}
+"$T" patterns "$w/obj.ply" --json "$w/cpu1.json" --device cpu --threads 1 --quiet || fail "cpu run failed"
+"$T" patterns "$w/obj.ply" --json "$w/cpu.json" --device cpu --quiet || fail "cpu run failed"
+same "$w/cpu1.json" "$w/cpu.json" || fail "--device cpu --threads 1 differs from all threads"
+if "$T" patterns "$w/obj.ply" --json "$w/cl.json" --device opencl --threads 1 --quiet 2>"$w/cl.err"; then
+  same "$w/cpu1.json" "$w/cl.json" || fail "--device opencl differs from --device cpu"
+elif [ "${TESSERA_ALLOW_NO_OPENCL:-0}" != 1 ]; then
+  fail "no OpenCL device ($(cat "$w/cl.err")); set TESSERA_ALLOW_NO_OPENCL=1 to allow"
+fi
+out="$w/none.json"
+"$T" patterns "$w/missing.ply" --json "$out" 2>"$w/e1" && fail "a missing input succeeded"
+[ "$(wc -l <"$w/e1")" = 1 ] && grep -q missing.ply "$w/e1" || fail "missing input: not one line naming the file"
+[ -e "$out" ] && fail "a failed run left $out"
+printf 'ply\nformat ascii 1.0\nelement vertex 3\n' >"$w/bad.ply"
+"$T" patterns "$w/bad.ply" --json "$out" 2>"$w/e2" && fail "a malformed input succeeded"
+grep -q bad.ply "$w/e2" || fail "malformed input: the message does not name the file"
+[ -e "$out" ] && fail "a failed run left $out"
+"$T" patterns "$w/obj.ply" --json "$out" --method nope 2>/dev/null; [ $? = 2 ] || fail "--method nope: not a usage error"
+"$T" patterns "$w/obj.ply" --json "$out" --sigma 1 2>/dev/null; [ $? = 2 ] || fail "--sigma 1: not a usage error"
+"$T" patterns "$w/big.ply" --json "$out" --export-patterns "$w/none.ply" --method agglomerative --time-limit 0.2 2>"$w/e3"
+[ $? = 1 ] || fail "the time limit did not stop the agglomerative method with exit 1"
+grep -q "time limit" "$w/e3" && [ "$(wc -l <"$w/e3")" = 1 ] || fail "time limit: not one clear line: $(cat "$w/e3")"
+[ -e "$out" ] || [ -e "$w/none.ply" ] && fail "a stopped run left a file"
+echo "test_patterns: ok"
