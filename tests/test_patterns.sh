@@ -100,6 +100,35 @@ PY
   [ -s "$w/seat.$m.ply" ] || fail "seat: no --export-patterns file"
 done
 
+# every transform carries the reference's tile centroids onto its instance's (tessera tiles gives
+# the centroids), and the output has the keys docs/schema/patterns.schema.json requires
+for s in seat.symmetry seat.agglomerative big.sym tables.agg; do
+  src="$w/${s%%.*}"; [ -e "$src.obj" ] && src="$src.obj" || src="$src.ply"
+  "$T" tiles "$src" --json "$w/$s.tiles.json" --quiet || fail "tiles of $src failed"
+  python3 - "$w/$s.json" "$w/$s.tiles.json" "$here/../docs/schema/patterns.schema.json" <<'PY' || fail "$s: transforms or keys wrong"
+import json, sys
+d, t, schema = (json.load(open(p)) for p in sys.argv[1:4])
+for k in schema["required"]:
+    assert k in d, k
+c = [x["centroid"] for x in t["tiles"]]
+diag = max(max(x["bbox_max"][i] for x in t["tiles"]) - min(x["bbox_min"][i] for x in t["tiles"]) for i in range(3))
+for p in d["patterns"]:
+    for k in schema["$defs"]["pattern"]["required"]:
+        assert k in p, k
+    ref = p["instances"][0]
+    assert ref == sorted(ref)
+    for inst, tr in zip(p["instances"], p["transforms"]):
+        R, tt = tr["rotation"], tr["translation"]
+        det = (R[0][0] * (R[1][1] * R[2][2] - R[1][2] * R[2][1]) - R[0][1] * (R[1][0] * R[2][2] - R[1][2] * R[2][0])
+               + R[0][2] * (R[1][0] * R[2][1] - R[1][1] * R[2][0]))
+        assert abs(abs(det) - 1) < 1e-9 and (det > 0) == tr["proper"]
+        for a, b in zip(ref, inst):
+            m = [sum(R[i][j] * c[a][j] for j in range(3)) + tt[i] for i in range(3)]
+            assert max(abs(m[i] - c[b][i]) for i in range(3)) < 1e-5 * diag, (p["id"], a, b, m, c[b])
+print(f"{sys.argv[1]}: {len(d['patterns'])} patterns, transforms verified on the centroids")
+PY
+done
+
 # --- 3. determinism, bad input ---------------------------------------------------------------
 # the same patterns, instances, flags and graph exactly; transforms within 1e-9 of the scene
 # (they come from the per-tile class maps, which agree across devices within the tolerances)
