@@ -646,7 +646,8 @@ tsr_status tsr_pattern_search(tsr_pattern_context *c, const uint32_t *ref, size_
  * disjoint: a tile that T maps onto itself, on the plane of a mirror, ends the growth there). Writes A sorted into a, returns |A| (0 when T does not carry
  * i onto j, or A = B). */
 static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double t[3], uint32_t i, uint32_t j,
-                        uint32_t *a, uint32_t *b, uint8_t *inA, uint8_t *inB) {
+                        uint32_t *a, uint32_t *b, uint8_t *inA, uint8_t *inB, uint32_t *cover, uint32_t *cover_to,
+                        uint32_t cover_stamp) {
   if (tsr_pattern_map_tile(c, R, t, i, 0, NULL) == UINT32_MAX) {
     /* the lowest matching tile may be another copy at the same place: accept j itself */
     if (c->cls[i] != c->cls[j]) return 0;
@@ -675,6 +676,11 @@ static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double 
   }
   int same = 1;
   for (size_t h = 0; h < na; ++h) same &= inB[a[h]];
+  if (cover && !same)
+    for (size_t h = 0; h < na; ++h) {
+      cover[a[h]] = cover_stamp;
+      cover_to[a[h]] = b[h];
+    }
   for (size_t h = 0; h < na; ++h) inA[a[h]] = 0;
   for (size_t h = 0; h < nb; ++h) inB[b[h]] = 0;
   if (same) return 0;
@@ -710,13 +716,21 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
   size_t n_cand = 0, cap_cand = 0, n_pairs = 0;
   set_ref *refs = NULL;
   tsr_set_table owner = {0};
+  uint32_t *cover = NULL, *cover_to = NULL;
   if (!a || !inA || !inB) goto nomem;
   /* 1. grow every supporting pair of every local symmetry */
+  /* a supporting pair already matched inside an instance pair grown for the same T would grow
+     the same pair again: skipped */
+  cover = calloc(n + 1, sizeof *cover);
+  cover_to = calloc(n + 1, sizeof *cover_to);
+  if (!cover || !cover_to) goto nomem;
   for (size_t s = 0; s < ls->n; ++s) {
     const tsr_local_symmetry *T = &ls->items[s];
     for (size_t p = 0; p < T->n_pairs; ++p) {
       ++n_pairs;
-      size_t k = grow_pair(&c, T->rotation, T->translation, T->pairs[p][0], T->pairs[p][1], a, a + n, inA, inB);
+      uint32_t pi = T->pairs[p][0], pj = T->pairs[p][1];
+      if (cover[pi] == (uint32_t)s + 1 && cover_to[pi] == pj) continue;
+      size_t k = grow_pair(&c, T->rotation, T->translation, pi, pj, a, a + n, inA, inB, cover, cover_to, (uint32_t)s + 1);
       if (k >= 2 && tsr_set_table_put(&grown, a, k, 0) < 0) goto nomem;
     }
   }
@@ -788,6 +802,8 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
     cand[n_cand++] = p;
   }
   double t1 = tsr_now();
+  free(cover);
+  free(cover_to);
   free(a);
   free(inA);
   free(inB);
@@ -804,6 +820,8 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
 nomem:
   st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory growing the instances");
 fail:
+  free(cover);
+  free(cover_to);
   for (size_t q = 0; q < n_cand; ++q) tsr_pattern_free_one(&cand[q]);
   free(cand);
   free(a);
