@@ -144,6 +144,15 @@ static void triangle_corners(const tsr_soup *soup, uint32_t t, double c[9]) {
   for (int k = 0; k < 3; ++k) memcpy(c + 3 * k, soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)t + k], 3 * sizeof(double));
 }
 
+/* the exact distance only (the brute-force reference) */
+static int within_exact(const tsr_soup *soup, uint32_t ta, uint32_t tb, double delta, size_t *tests) {
+  double a[9], b[9];
+  triangle_corners(soup, ta, a);
+  triangle_corners(soup, tb, b);
+  ++*tests;
+  return tsr_triangle_triangle_distance(a, b, NULL, NULL) <= delta;
+}
+
 /* Per-tile triangle trees, stored back to back. */
 typedef struct {
   size_t *node_offset;  /* n_tiles+1 */
@@ -155,6 +164,15 @@ static int within(const tsr_soup *soup, uint32_t ta, uint32_t tb, double delta, 
   double a[9], b[9];
   triangle_corners(soup, ta, a);
   triangle_corners(soup, tb, b);
+  /* the two triangles' boxes first (exact in double): most leaf pairs end here */
+  double g2 = 0;
+  for (int d = 0; d < 3; ++d) {
+    double alo = fmin(a[d], fmin(a[3 + d], a[6 + d])), ahi = fmax(a[d], fmax(a[3 + d], a[6 + d]));
+    double blo = fmin(b[d], fmin(b[3 + d], b[6 + d])), bhi = fmax(b[d], fmax(b[3 + d], b[6 + d]));
+    double gap = fmax(blo - ahi, alo - bhi);
+    if (gap > 0) g2 += gap * gap;
+  }
+  if (g2 > delta * delta) return 0;
   ++*tests;
   return tsr_triangle_triangle_distance(a, b, NULL, NULL) <= delta;
 }
@@ -195,12 +213,25 @@ static int tiles_within(const tsr_soup *soup, const tile_trees *tt, const size_t
           if (within(soup, pa[i], pb[j], delta, tests)) return 1;
       return 0;
     }
-    if (split_a) {
-      stack[sp++] = x->first + 1, stack[sp++] = ib;
-      stack[sp++] = x->first, stack[sp++] = ib;
-    } else {
-      stack[sp++] = ia, stack[sp++] = y->first + 1;
-      stack[sp++] = ia, stack[sp++] = y->first;
+    /* the nearer child pair is popped first: a pair within delta, when there is one, is met
+       sooner and ends the search */
+    uint32_t c0a, c0b, c1a, c1b;
+    if (split_a)
+      c0a = x->first, c1a = x->first + 1, c0b = c1b = ib;
+    else
+      c0a = c1a = ia, c0b = y->first, c1b = y->first + 1;
+    double d0 = box_distance2(na[c0a].lo, na[c0a].hi, nb[c0b].lo, nb[c0b].hi);
+    double d1 = box_distance2(na[c1a].lo, na[c1a].hi, nb[c1b].lo, nb[c1b].hi);
+    if (d1 <= d2) {
+      if (d0 <= d2 && d0 <= d1) {
+        stack[sp++] = c1a, stack[sp++] = c1b;
+        stack[sp++] = c0a, stack[sp++] = c0b;
+      } else {
+        if (d0 <= d2) stack[sp++] = c0a, stack[sp++] = c0b;
+        stack[sp++] = c1a, stack[sp++] = c1b;
+      }
+    } else if (d0 <= d2) {
+      stack[sp++] = c0a, stack[sp++] = c0b;
     }
   }
   return 0;
@@ -243,7 +274,7 @@ tsr_status tsr_neighbour_graph_brute_force(const tsr_soup *soup, const tsr_tiles
       int hit = 0;
       for (size_t i = tiles->tile_offsets[a]; !hit && i < tiles->tile_offsets[a + 1]; ++i)
         for (size_t j = tiles->tile_offsets[b]; !hit && j < tiles->tile_offsets[b + 1]; ++j)
-          hit = within(soup, tiles->tile_triangles[i], tiles->tile_triangles[j], delta, &out->n_triangle_tests);
+          hit = within_exact(soup, tiles->tile_triangles[i], tiles->tile_triangles[j], delta, &out->n_triangle_tests);
       ++out->n_candidate_pairs;
       if (!hit) continue;
       if (tsr_grow((void **)&out->edges, &cap, out->n_edges + 1, sizeof *out->edges)) {
