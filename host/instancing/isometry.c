@@ -317,6 +317,17 @@ static uint32_t nearest_vertex(const tsr_mesh_index *v, const double q[3], doubl
 double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *bi, const double M[9],
                       double tol, uint32_t *tri_map, uint8_t *corner_map) {
   if (a->n_vertices != b->n_vertices || a->n_triangles != b->n_triangles) return -1;
+  /* Most maps tried are wrong (a seed times every element of a large group, against meshes of
+   * another variant), and a wrong map misplaces almost every vertex: a few vertices looked up
+   * before anything is allocated reject it in O(1) instead of O(vertices + triangles). The
+   * answer is the same either way: the full pass below repeats these lookups. */
+  for (size_t i = 0, n_probe = a->n_vertices < 4 ? a->n_vertices : 4; i < n_probe; ++i) {
+    const double *p = a->positions + 3 * (a->n_vertices * i / n_probe);
+    double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2], M[3] * p[0] + M[4] * p[1] + M[5] * p[2],
+                   M[6] * p[0] + M[7] * p[1] + M[8] * p[2]};
+    double d;
+    if (nearest_vertex(bi, q, tol, &d) == UINT32_MAX) return -1;
+  }
   uint32_t *vmap = tsr_alloc_array(a->n_vertices + 1, sizeof(uint32_t));
   uint8_t *used_v = calloc(b->n_vertices + 1, 1), *used_t = calloc(b->n_triangles + 1, 1);
   double worst = 0;
