@@ -35,6 +35,8 @@ typedef struct {
   double tol;           /* absolute tolerance of this class */
   double diag;          /* the representative's bounding-box diagonal */
   int informative[8], n_informative;
+  tsr_labelled_direction *labels[8]; /* the representative's labelled directions of each informative order */
+  int n_labels[8];
   tsr_bvh bvh;          /* built on demand (surface checks) */
   int have_bvh;
 } class_data;
@@ -296,7 +298,8 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
   for (int oi = 0; oi <= cd->n_informative && cand && tries && r->kind != REL_MESH; ++oi) {
     int n_axes = 0, n;
     if (oi < cd->n_informative) {
-      n = tsr_isometry_candidates(cA, cB, m->P, cd->informative[oi], label_tol, angle_tol, cand, CAP, &n_axes);
+      n = tsr_isometry_candidates_labelled(cA, cd->labels[oi], cd->n_labels[oi], cB, cd->informative[oi], label_tol, angle_tol,
+                                           cand, CAP, &n_axes);
     } else {
       n = vertex_pair_candidates(&cd->mesh, &B, cd->tol, cand, CAP);
       n_axes = 2;
@@ -372,13 +375,14 @@ static void class_data_free(class_data *cd) {
   tsr_mesh_index_free(cd->index);
   tsr_symmetry_free(&cd->group);
   free(cd->elements);
+  for (int i = 0; i < 8; ++i) free(cd->labels[i]);
   if (cd->have_bvh) tsr_bvh_free(&cd->bvh);
   memset(cd, 0, sizeof *cd);
 }
 
 /* Everything about a class representative: its mesh, index, group and surface BVH. */
 static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
-                                  uint32_t rep, double eps, double floor, tsr_device *dev, tsr_error *err) {
+                                  uint32_t rep, int has_members, double eps, double floor, tsr_device *dev, tsr_error *err) {
   memset(cd, 0, sizeof *cd);
   cd->rep = rep;
   const double *g = m->centroid + 3 * (size_t)rep;
@@ -405,6 +409,15 @@ static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const ts
   }
   for (int p = 1; p <= m->P; ++p)
     if (tsr_moment_anisotropy(m->coeffs + (size_t)rep * m->n_coeffs, p) > 1e-10) cd->informative[cd->n_informative++] = p;
+  /* the representative's side of every seed, derived once for all members (relate() uses the
+   * same label tolerance) */
+  double label_tol = fmax(1e-9, 10 * (cd->tol / fmax(cd->diag, 1e-300)));
+  for (int oi = 0; oi < cd->n_informative && has_members; ++oi) {
+    cd->labels[oi] = tsr_alloc_array(TSR_ISOMETRY_MAX_LABELS, sizeof *cd->labels[oi]);
+    if (!cd->labels[oi]) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+    cd->n_labels[oi] = tsr_isometry_labels(m->coeffs + (size_t)rep * m->n_coeffs, cd->informative[oi], label_tol, cd->labels[oi],
+                                           TSR_ISOMETRY_MAX_LABELS);
+  }
   st = tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, tiles->tile_triangles + b, e - b, g,
                      NULL, &cd->bvh, err);
   if (!st) cd->have_bvh = 1;
@@ -481,7 +494,8 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
       #pragma omp for schedule(dynamic, 1)
       for (size_t g = 0; g < nb; ++g) {
         if (mine) continue;
-        tsr_status s = class_data_init(&cds[g], soup, tiles, m, gmem[gofs[done_groups + g]], eps, o.floor, cpu, &e);
+        tsr_status s = class_data_init(&cds[g], soup, tiles, m, gmem[gofs[done_groups + g]],
+                                       gofs[done_groups + g + 1] - gofs[done_groups + g] > 1, eps, o.floor, cpu, &e);
         if (s) {
           #pragma omp critical
           if (!first) first = s, first_err = e;

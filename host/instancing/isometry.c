@@ -18,11 +18,7 @@
 #include "tessera/moments.h"
 #include "util.h"
 
-typedef struct {
-  double d[3];
-  double value;
-  int mult; /* directions of the same shape with the same label */
-} labelled;
+typedef tsr_labelled_direction labelled;
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static void cross3(const double *a, const double *b, double *c) {
@@ -122,13 +118,25 @@ static void matmul(const double *A, const double *B, double *C) {
   memcpy(C, T, sizeof T);
 }
 
+int tsr_isometry_labels(const double *coeffs, int p, double label_tol, tsr_labelled_direction *out, int cap) {
+  return directions(coeffs, p, 4, label_tol, out, cap < TSR_ISOMETRY_MAX_LABELS ? cap : TSR_ISOMETRY_MAX_LABELS);
+}
+
 int tsr_isometry_candidates(const double *ca, const double *cb, int P, int p, double label_tol, double angle_tol,
                             double (*out)[9], int cap, int *n_axes) {
   (void)P;
-  labelled A[512], B[512];
+  labelled A[TSR_ISOMETRY_MAX_LABELS];
+  int na = directions(ca, p, 4, label_tol, A, TSR_ISOMETRY_MAX_LABELS);
+  return tsr_isometry_candidates_labelled(ca, A, na, cb, p, label_tol, angle_tol, out, cap, n_axes);
+}
+
+int tsr_isometry_candidates_labelled(const double *ca, const tsr_labelled_direction *A, int na, const double *cb, int p,
+                                     double label_tol, double angle_tol, double (*out)[9], int cap, int *n_axes) {
+  labelled B[TSR_ISOMETRY_MAX_LABELS];
   *n_axes = 0;
-  int na = directions(ca, p, 4, label_tol, A, 512), nb = directions(cb, p, 4, label_tol, B, 512);
-  if (na == 0 || nb == 0) return 0;
+  if (na == 0) return 0;
+  int nb = directions(cb, p, 4, label_tol, B, TSR_ISOMETRY_MAX_LABELS);
+  if (nb == 0) return 0;
   double mean = fabs(tsr_moment_mean(ca, p));
   /* a1: the rarest label; a2: the rarest among the directions not parallel to a1, then the
    * most perpendicular */

@@ -39,6 +39,23 @@ extern "C" {
 int tsr_isometry_candidates(const double *coeffs_a, const double *coeffs_b, int P, int p, double label_tol,
                             double angle_tol, double (*out)[9], int cap, int *n_axes);
 
+/* The same in two steps, for one shape A matched against many shapes B: A's labelled critical
+ * directions of order 2p, computed once (tsr_isometry_labels: at most
+ * min(cap, TSR_ISOMETRY_MAX_LABELS) written to out, their number returned; a pure function of
+ * the arguments), then the candidates against each B (tsr_isometry_candidates_labelled, with A's
+ * coefficients, labels and count; same contract and the very same output as
+ * tsr_isometry_candidates given the same label_tol). */
+enum { TSR_ISOMETRY_MAX_LABELS = 512 };
+typedef struct tsr_labelled_direction {
+  double d[3];  /* unit critical direction */
+  double value; /* the moment function there: the label an isometry preserves */
+  int mult;     /* directions of the same shape with the same label (within label_tol) */
+} tsr_labelled_direction;
+int tsr_isometry_labels(const double *coeffs, int p, double label_tol, tsr_labelled_direction *out, int cap);
+int tsr_isometry_candidates_labelled(const double *coeffs_a, const tsr_labelled_direction *labels_a, int n_labels_a,
+                                     const double *coeffs_b, int p, double label_tol, double angle_tol, double (*out)[9],
+                                     int cap, int *n_axes);
+
 /* A shape's mesh for mesh-level matching: distinct (welded) vertices relative to the shape's
  * centroid and triangles as indices into them. */
 typedef struct tsr_mesh_shape {
