@@ -6,6 +6,9 @@
  *   tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]
  *                             [--remesh K] [--bump F] [--scale F]
  *   tessera-gen assembly NAME OUT.ply
+ *   tessera-gen gltf-instanced OUT.gltf|OUT.glb [--meshes K] [--levels L] [--branching B]
+ *                             [--blob-level V] [--offset D] [--scale F] [--spread S] [--matrix-digits D]
+ *                             [--seed S] [--quiet]
  *   tessera-gen list
  *
  * Errors are one line on stderr and a non-zero exit status (2 for bad usage, 1 for failures). */
@@ -40,6 +43,11 @@ static void print_usage(FILE *fp) {
           "  tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]\n"
           "                            [--remesh K] [--bump F] [--scale F]\n"
           "  tessera-gen assembly NAME OUT.ply      (pliers, three_spheres, icosahedral)\n"
+          "  tessera-gen gltf-instanced OUT.gltf|OUT.glb [--meshes K] [--levels L] [--branching B]\n"
+          "                            [--blob-level V] [--offset D] [--scale F] [--spread S] [--matrix-digits D]\n"
+          "                            [--seed S] [--quiet]\n"
+          "      defaults: 3 meshes, 5 levels, branching 2, blob level 2 (320 triangles), offset 200,\n"
+          "      scale 10, spread 100, 9 digits (exact float32), seed 1. Also writes OUT.truth.json.\n"
           "  tessera-gen list\n");
 }
 
@@ -254,12 +262,67 @@ static int cmd_assembly(int argc, char **argv) {
   return st ? 1 : 0;
 }
 
+static int cmd_gltf_instanced(int argc, char **argv) {
+  if (argc < 1) return usage_error("%s", "gltf-instanced: missing OUT.gltf or OUT.glb");
+  const char *out = argv[0];
+  if (out[0] == '-') return usage_error("gltf-instanced: expected OUT.gltf or OUT.glb, got option '%s'", out);
+  tsr_gen_gltf_instanced_options o = {.n_meshes = 3, .levels = 5, .branching = 2, .blob_level = 2, .offset = 200, .scale = 10,
+                                      .spread = 100, .seed = 1, .matrix_digits = 9};
+  int quiet = 0;
+  for (int i = 1; i < argc; ++i) {
+    const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+    double d;
+    if (!strcmp(a, "--quiet")) quiet = 1;
+    else if (!strcmp(a, "--meshes")) {
+      if (parse_count(v, 1, 64, &d)) return usage_error("--meshes: expected an integer in [1, 64], got '%s'", v ? v : "");
+      o.n_meshes = (int)d, ++i;
+    } else if (!strcmp(a, "--levels")) {
+      if (parse_count(v, 1, 16, &d)) return usage_error("--levels: expected an integer in [1, 16], got '%s'", v ? v : "");
+      o.levels = (int)d, ++i;
+    } else if (!strcmp(a, "--branching")) {
+      if (parse_count(v, 1, 16, &d)) return usage_error("--branching: expected an integer in [1, 16], got '%s'", v ? v : "");
+      o.branching = (int)d, ++i;
+    } else if (!strcmp(a, "--blob-level")) {
+      if (parse_count(v, 1, 4, &d)) return usage_error("--blob-level: expected an integer in [1, 4], got '%s'", v ? v : "");
+      o.blob_level = (int)d, ++i;
+    } else if (!strcmp(a, "--matrix-digits")) {
+      if (parse_count(v, 3, 9, &d)) return usage_error("--matrix-digits: expected an integer in [3, 9], got '%s'", v ? v : "");
+      o.matrix_digits = (int)d, ++i;
+    } else if (!strcmp(a, "--offset")) {
+      if (parse_double(v, 0, 1e7, &d)) return usage_error("--offset: expected a length in [0, 1e7], got '%s'", v ? v : "");
+      o.offset = d, ++i;
+    } else if (!strcmp(a, "--scale")) {
+      if (parse_double(v, 1e-6, 1e6, &d)) return usage_error("--scale: expected a factor in [1e-6, 1e6], got '%s'", v ? v : "");
+      o.scale = d, ++i;
+    } else if (!strcmp(a, "--spread")) {
+      if (parse_double(v, 0, 1e7, &d)) return usage_error("--spread: expected a length in [0, 1e7], got '%s'", v ? v : "");
+      o.spread = d, ++i;
+    } else if (!strcmp(a, "--seed")) {
+      if (parse_seed(v, &o.seed)) return usage_error("--seed: expected an unsigned 64-bit integer, got '%s'", v ? v : "");
+      ++i;
+    } else
+      return usage_error("gltf-instanced: unknown option '%s'", a);
+  }
+  tsr_gen_gltf_instanced_truth t;
+  tsr_error err;
+  tsr_error_clear(&err);
+  if (tsr_gen_gltf_instanced_write(&o, out, &t, &err)) {
+    fprintf(stderr, "tessera-gen: %s\n", err.message);
+    return 1;
+  }
+  if (!quiet)
+    printf("%s: %zu meshes (%zu stored triangles) used by %zu of %zu nodes (%zu flat triangles), max |W^T W - I| %.3g\n", out,
+           t.n_meshes, t.stored_triangles, t.n_instances, t.n_nodes, t.flat_triangles, t.max_orthogonality_error);
+  return 0;
+}
+
 int main(int argc, char **argv) {
-  if (argc < 2) return usage_error("%s", "missing command: scene, shape, assembly, list or help");
+  if (argc < 2) return usage_error("%s", "missing command: scene, shape, assembly, gltf-instanced, list or help");
   const char *cmd = argv[1];
   if (!strcmp(cmd, "scene")) return cmd_scene(argc - 2, argv + 2);
   if (!strcmp(cmd, "shape")) return cmd_shape(argc - 2, argv + 2);
   if (!strcmp(cmd, "assembly")) return cmd_assembly(argc - 2, argv + 2);
+  if (!strcmp(cmd, "gltf-instanced")) return cmd_gltf_instanced(argc - 2, argv + 2);
   if (!strcmp(cmd, "list")) return argc == 2 ? cmd_list() : usage_error("%s", "list: takes no arguments");
   if (!strcmp(cmd, "help") || !strcmp(cmd, "--help") || !strcmp(cmd, "-h")) {
     print_usage(stdout);

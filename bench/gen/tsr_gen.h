@@ -442,6 +442,35 @@ tsr_status tsr_gen_scene_write(const tsr_gen_scene *s, const char *ply_path, uns
 tsr_status tsr_gen_mesh_write_ply(const tsr_gen_mesh *m, const char *path, const char *comment,
                                   tsr_error *err);
 
+/* ---- instanced glTF (gltf_instanced.c) ----------------------------------------------------
+ * A glTF 2.0 scene (.gltf with the buffer as a base64 data URI, or .glb) of n_meshes asymmetric
+ * blobs (tsr_gen_blob of blob_level: 20*4^level triangles) scaled by `scale`, translated by
+ * `offset` along a random direction and stored once each in float32, and a node tree of
+ * `levels` levels with `branching` children per node (branching^levels leaves; the leaves use
+ * the meshes round-robin). Every node carries a float32 column-major `matrix`: a uniform random
+ * rotation and a translation uniform in [-spread, spread]^3, rounded entry by entry to float32
+ * (and printed with matrix_digits significant digits, 3..9).
+ * Also writes <base>.truth.json (base: path without .gltf/.glb): counts (meshes, nodes,
+ * instances, stored_triangles = the file's own instanced triangles, flat_triangles), every leaf
+ * with its mesh and its world matrix composed in double, and max_orthogonality_error =
+ * max |W^T W - I| over the leaves' linear parts. Deterministic for given options; both files
+ * atomic. Returns a tsr_status (TSR_ERR_ARGUMENT for options out of range: n_meshes 1..64, at
+ * most the number of leaves; levels 1..16; branching 1..16; blob_level 1..4; at most 100000
+ * nodes). */
+typedef struct tsr_gen_gltf_instanced_options {
+  int n_meshes, levels, branching, blob_level;
+  int matrix_digits; /* significant digits of the written matrix entries: 9 (default) writes the
+                        float32 values exactly; fewer emulates exporters that print 6 or 7 */
+  double offset, scale, spread;
+  uint64_t seed;
+} tsr_gen_gltf_instanced_options;
+typedef struct tsr_gen_gltf_instanced_truth {
+  size_t n_meshes, n_nodes, n_instances, stored_triangles, flat_triangles;
+  double max_orthogonality_error;
+} tsr_gen_gltf_instanced_truth;
+tsr_status tsr_gen_gltf_instanced_write(const tsr_gen_gltf_instanced_options *options, const char *path,
+                                        tsr_gen_gltf_instanced_truth *truth, tsr_error *err);
+
 #ifdef __cplusplus
 }
 #endif
