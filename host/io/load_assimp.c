@@ -22,7 +22,13 @@
  *   such nodes, the instance keeps the same front side as the original: the soup then looks
  *   exactly as if the mirrored copy had been modelled in place.
  * - No logger is attached, so Assimp prints nothing; import errors are reported with
- *   aiGetErrorString(). */
+ *   aiGetErrorString().
+ * - The precision the world positions do not show is recorded in the soup: Assimp's ai_real
+ *   is float32, so a mesh's coordinates are known to the float32 spacing at their magnitude
+ *   (source_quantum, scaled by the transform), and the composed node transforms are rigid
+ *   only to their largest |sigma - 1| (transform_rigidity): float32 matrices are orthogonal to
+ *   ~1e-7 each, more after composition or when printed with few digits. Neither shows in the
+ *   flattened doubles, which are no longer float32 values (docs/tolerances.md). */
 #include <assimp/cimport.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -52,6 +58,39 @@ static void multiply(const double a[16], const double b[16], double out[16]) {
       for (int k = 0; k < 4; ++k) s += a[4 * r + k] * b[4 * k + c];
       out[4 * r + c] = s;
     }
+}
+
+/* Largest |sigma - 1| over the singular values of the linear part of a row-major 4x4: the
+ * eigenvalues of the symmetric G = A^T A by the trigonometric closed form (Smith 1961). */
+static double rigidity_error(const double m[16], double *sigma_max) {
+  double G[3][3];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) G[r][c] = m[r] * m[c] + m[4 + r] * m[4 + c] + m[8 + r] * m[8 + c];
+  double q = (G[0][0] + G[1][1] + G[2][2]) / 3;
+  double p1 = G[0][1] * G[0][1] + G[0][2] * G[0][2] + G[1][2] * G[1][2];
+  double p2 = (G[0][0] - q) * (G[0][0] - q) + (G[1][1] - q) * (G[1][1] - q) + (G[2][2] - q) * (G[2][2] - q) + 2 * p1;
+  double lam[3];
+  if (p2 <= 0) {
+    lam[0] = lam[1] = lam[2] = q;
+  } else {
+    double p = sqrt(p2 / 6), B[3][3];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) B[r][c] = (G[r][c] - (r == c ? q : 0)) / p;
+    double detB = B[0][0] * (B[1][1] * B[2][2] - B[1][2] * B[2][1]) - B[0][1] * (B[1][0] * B[2][2] - B[1][2] * B[2][0]) +
+                  B[0][2] * (B[1][0] * B[2][1] - B[1][1] * B[2][0]);
+    double h = fmin(1, fmax(-1, detB / 2)), phi = acos(h) / 3;
+    lam[0] = q + 2 * p * cos(phi);
+    lam[2] = q + 2 * p * cos(phi + 2.0943951023931957);
+    lam[1] = 3 * q - lam[0] - lam[2];
+  }
+  double worst = 0, smax = 0;
+  for (int i = 0; i < 3; ++i) {
+    double s = sqrt(fmax(lam[i], 0));
+    worst = fmax(worst, fabs(s - 1));
+    smax = fmax(smax, s);
+  }
+  *sigma_max = smax;
+  return worst;
 }
 
 static double determinant3(const double m[16]) {
@@ -96,13 +135,22 @@ static tsr_status add_instance(assimp_loader *l, unsigned mi, const double world
   if (nv > UINT32_MAX - base)
     return tsr_error_set(l->err, TSR_ERR_RANGE, "%s: more than 2^32-1 vertices after flattening the instances", l->path);
   if (tsr_grow((void **)&out->positions, &l->vertex_capacity, base + nv, 3 * sizeof(double))) return oom(l);
+  double sigma_max, local_max = 0;
+  out->transform_rigidity = fmax(out->transform_rigidity, rigidity_error(world, &sigma_max));
   for (size_t v = 0; v < nv; ++v) {
     double p[3] = {mesh->mVertices[v].x, mesh->mVertices[v].y, mesh->mVertices[v].z};
+    local_max = fmax(local_max, fmax(fabs(p[0]), fmax(fabs(p[1]), fabs(p[2]))));
     double *dst = out->positions + 3 * (base + v);
     for (int r = 0; r < 3; ++r)
       dst[r] = world[4 * r] * p[0] + world[4 * r + 1] * p[1] + world[4 * r + 2] * p[2] + world[4 * r + 3];
   }
   out->n_vertices = base + nv;
+  if (local_max > 0 && isfinite(local_max)) { /* the spacing of ai_real at the mesh's largest coordinate */
+    int e;
+    frexp(local_max, &e);
+    double spacing = ldexp(1.0, e - (sizeof(ai_real) == sizeof(float) ? 24 : 53));
+    out->source_quantum = fmax(out->source_quantum, spacing * sigma_max);
+  }
 
   int mirrored = determinant3(world) < 0;
   size_t first_triangle = l->sink.n_triangles;

@@ -125,6 +125,8 @@ tsr_status tsr_soup_append(tsr_soup *dst, tsr_soup *src, tsr_error *err) {
   dst->n_vertices = nv, dst->n_triangles = nt, dst->n_meshes = nm, dst->n_files = nf;
   dst->n_polygons += src->n_polygons;
   dst->n_skipped_primitives += src->n_skipped_primitives;
+  if (src->source_quantum > dst->source_quantum) dst->source_quantum = src->source_quantum;
+  if (src->transform_rigidity > dst->transform_rigidity) dst->transform_rigidity = src->transform_rigidity;
   memset(src, 0, sizeof *src);
   return TSR_OK;
 }
@@ -265,6 +267,6 @@ double tsr_soup_quantum(const tsr_soup *soup) {
     frexp(maxabs, &e); /* maxabs = m 2^e, 0.5 <= m < 1: float spacing there is 2^(e-24) */
     fspacing = ldexp(1.0, e - 24);
   }
-  double q = fmax(decimal, fspacing);
+  double q = fmax(fmax(decimal, fspacing), soup->source_quantum);
   return q > 0 ? q : 1e-16 * maxabs;
 }

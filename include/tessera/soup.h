@@ -45,6 +45,18 @@ typedef struct tsr_soup {
   char **files;            /* owned paths as given to the loader */
   size_t n_polygons;       /* source faces with more than 3 corners (triangulated on load) */
   size_t n_skipped_primitives; /* points and lines in the file, ignored */
+  /* What the loader knows of the precision of the positions that the numbers in `positions`
+   * do not show (both 0 when there is nothing to add; tsr_soup_append keeps the larger):
+   * source_quantum: the spacing of the number format the loader read the coordinates in, at
+   *   their magnitude before any node transform (Assimp hands out float32: a mesh instanced by
+   *   transforms is float32 data moved by doubles, no longer float32 values in world space);
+   * transform_rigidity: the largest departure from rigidity of the linear part of an
+   *   instance's composed node transform, max |sigma_i - 1| over its singular values (float32
+   *   matrices composed over several levels, or printed with few digits, are rigid only to
+   *   ~1e-7..1e-5): a copy placed by such a transform differs from a rigid copy by up to
+   *   transform_rigidity x its distance from its own centroid. */
+  double source_quantum;
+  double transform_rigidity;
 } tsr_soup;
 
 typedef enum tsr_loader {
@@ -79,8 +91,9 @@ void tsr_soup_bounds(const tsr_soup *soup, double min[3], double max[3]);
  * them: the decimal step when they were written with a fixed number of decimals (10^-k), or the
  * float32 spacing at the largest coordinate when they are float32 values (directly, or printed
  * in decimal from float32 — then the float spacing is the real precision), whichever is larger;
- * ~1e-16 of the largest coordinate for full double precision. Copies of one object in such a
- * file differ by up to a few quanta, whatever the object's size. */
+ * ~1e-16 of the largest coordinate for full double precision; never less than
+ * soup->source_quantum (the loader's own knowledge). Copies of one object in such a file
+ * differ by up to a few quanta, whatever the object's size. */
 double tsr_soup_quantum(const tsr_soup *soup);
 
 /* Index of the mesh triangle t came from (binary search in soup->meshes). */
