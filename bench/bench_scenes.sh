@@ -9,10 +9,17 @@
 #  4. `tessera analyze` on the shared scenes and generated scenes of 1e5, 1e6, 1e7 triangles,
 #     side by side with the peers a user would try on the same soup: assimp export -fi
 #     (aiProcess_FindInstances), gltfpack (lossless -noq, and its default quantized output), and
-#     glTF-Transform dedup + instance when installed in build-bench-node/ (npm).
+#     glTF-Transform dedup + instance when installed in build-bench-node/ (npm);
+#  5. scaling of `tessera analyze` on the soups of part 1's generator (--soup --shapes 16) at
+#     1e6, 3e6, 6e6 and 12.7e6 triangles: every stage's time and the exponent of its least-squares
+#     fit t = c n^k (log t against log n); with TESSERA_BENCH_BASELINE=/path/to/old/tessera the
+#     old binary runs on the same soups and every output file is compared (report.json without
+#     its timing and peak-memory fields).
 # Usage: bash bench/bench_scenes.sh [BUILD_DIR] [WORK_DIR]     (defaults: build, /tmp/tessera-bench)
 #   TESSERA_BENCH_SIZES="100000 1000000" limits part 1 and 4; TESSERA_BENCH_SKIP_PEERS=1;
-#   TESSERA_BENCH_PARTS="1 3" runs only those parts.
+#   TESSERA_BENCH_PARTS="1 3" runs only those parts (default 1 2 3 4); part 5 sizes:
+#   TESSERA_BENCH_SCALING_SIZES (default "1000000 3000000 6000000 12700000"; the 12.7e6 soup is a
+#   1.1 GB PLY: give a WORK_DIR outside the repository).
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 build="${1:-build}"
@@ -151,6 +158,63 @@ for name, k in (("assimp export -fi", 3), ("gltfpack -noq (lossless)", 5), ("glt
         label, name, m, n, " (%d GPU-instanced)" % inst if inst else "", t, flat_bytes / b, s))
 EOF
 }
+
+if part 5; then
+echo "## 5. tessera analyze scaling, generated soups (--soup --shapes 16)"
+echo
+scaling_sizes="${TESSERA_BENCH_SCALING_SIZES:-1000000 3000000 6000000 12700000}"
+baseline="${TESSERA_BENCH_BASELINE:-}"
+runs=()
+for n in $scaling_sizes; do
+  f="$work/soup_$n.ply"
+  [ -s "$f" ] || "$gen" scene "$f" --triangles "$n" --soup --shapes 16 --quiet
+  timed wall "$bin" analyze "$f" -o "$work/scale_$n" --quiet || continue
+  runs+=("$n:$wall:$work/scale_$n/report.json")
+  if [ -n "$baseline" ]; then
+    timed wall_old "$baseline" analyze "$f" -o "$work/scale_old_$n" --quiet || continue
+    runs+=("old$n:$wall_old:$work/scale_old_$n/report.json")
+    same=1
+    for o in scene.x3d scene.glb flat.x3d flat.glb; do cmp -s "$work/scale_$n/$o" "$work/scale_old_$n/$o" || { same=0; echo "outputs differ at $n: $o"; }; done
+    python3 - "$work/scale_$n/report.json" "$work/scale_old_$n/report.json" <<'EOF2' || same=0
+import json, sys
+def strip(p):
+    r = json.load(open(p)); r.pop("timing_s", None); r.pop("peak_memory_bytes", None); return r
+sys.exit(0 if strip(sys.argv[1]) == strip(sys.argv[2]) else 1)
+EOF2
+    [ "$same" = 1 ] && echo "outputs at $n: identical to the baseline's (report.json without timings)" || echo "outputs at $n: DIFFER from the baseline's"
+  fi
+done
+echo
+python3 - "${runs[@]}" <<'EOF2'
+import json, math, sys
+stages = ["load", "tiles", "moments", "classes", "symmetry_groups", "isometries", "variants", "export", "lossless_check"]
+rows = {"new": [], "old": []}
+for spec in sys.argv[1:]:
+    label, wall, path = spec.split(":", 2)
+    r = json.load(open(path)); t = r["timing_s"]
+    which = "old" if label.startswith("old") else "new"
+    rows[which].append((r["input"]["triangles"], float(wall), [t.get(s, 0.0) for s in stages], r.get("peak_memory_bytes", 0)))
+def fit(xs, ys):
+    pts = [(math.log(x), math.log(y)) for x, y in zip(xs, ys) if y > 0]
+    if len(pts) < 2: return float("nan")
+    mx = sum(p[0] for p in pts) / len(pts); my = sum(p[1] for p in pts) / len(pts)
+    sxx = sum((p[0] - mx) ** 2 for p in pts)
+    return sum((p[0] - mx) * (p[1] - my) for p in pts) / sxx if sxx > 0 else float("nan")
+for which in ("new", "old"):
+    rs = rows[which]
+    if not rs: continue
+    print("%s binary:" % ("this" if which == "new" else "baseline"))
+    print()
+    print("| triangles | " + " | ".join(stages) + " | wall s | peak RSS |")
+    print("|---:|" + "---:|" * (len(stages) + 2))
+    for n, wall, ts, mem in rs:
+        print("| %d | " % n + " | ".join("%.2f" % x for x in ts) + " | **%.1f** | %.2f GB |" % (wall, mem / 1e9))
+    ns = [r[0] for r in rs]
+    print("| exponent k (t ~ n^k) | " + " | ".join("%.2f" % fit(ns, [r[2][i] for r in rs]) for i in range(len(stages))) +
+          " | %.2f | |" % fit(ns, [r[1] for r in rs]))
+    print()
+EOF2
+fi
 
 part 4 || exit 0
 echo "## 4. tessera analyze"
