@@ -18,11 +18,7 @@
 #include "tessera/moments.h"
 #include "util.h"
 
-typedef struct {
-  double d[3];
-  double value;
-  int mult; /* directions of the same shape with the same label */
-} labelled;
+typedef tsr_labelled_direction labelled;
 
 static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static void cross3(const double *a, const double *b, double *c) {
@@ -122,13 +118,25 @@ static void matmul(const double *A, const double *B, double *C) {
   memcpy(C, T, sizeof T);
 }
 
+int tsr_isometry_labels(const double *coeffs, int p, double label_tol, tsr_labelled_direction *out, int cap) {
+  return directions(coeffs, p, 4, label_tol, out, cap < TSR_ISOMETRY_MAX_LABELS ? cap : TSR_ISOMETRY_MAX_LABELS);
+}
+
 int tsr_isometry_candidates(const double *ca, const double *cb, int P, int p, double label_tol, double angle_tol,
                             double (*out)[9], int cap, int *n_axes) {
   (void)P;
-  labelled A[512], B[512];
+  labelled A[TSR_ISOMETRY_MAX_LABELS];
+  int na = directions(ca, p, 4, label_tol, A, TSR_ISOMETRY_MAX_LABELS);
+  return tsr_isometry_candidates_labelled(ca, A, na, cb, p, label_tol, angle_tol, out, cap, n_axes);
+}
+
+int tsr_isometry_candidates_labelled(const double *ca, const tsr_labelled_direction *A, int na, const double *cb, int p,
+                                     double label_tol, double angle_tol, double (*out)[9], int cap, int *n_axes) {
+  labelled B[TSR_ISOMETRY_MAX_LABELS];
   *n_axes = 0;
-  int na = directions(ca, p, 4, label_tol, A, 512), nb = directions(cb, p, 4, label_tol, B, 512);
-  if (na == 0 || nb == 0) return 0;
+  if (na == 0) return 0;
+  int nb = directions(cb, p, 4, label_tol, B, TSR_ISOMETRY_MAX_LABELS);
+  if (nb == 0) return 0;
   double mean = fabs(tsr_moment_mean(ca, p));
   /* a1: the rarest label; a2: the rarest among the directions not parallel to a1, then the
    * most perpendicular */
@@ -317,6 +325,17 @@ static uint32_t nearest_vertex(const tsr_mesh_index *v, const double q[3], doubl
 double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *bi, const double M[9],
                       double tol, uint32_t *tri_map, uint8_t *corner_map) {
   if (a->n_vertices != b->n_vertices || a->n_triangles != b->n_triangles) return -1;
+  /* Most maps tried are wrong (a seed times every element of a large group, against meshes of
+   * another variant), and a wrong map misplaces almost every vertex: a few vertices looked up
+   * before anything is allocated reject it in O(1) instead of O(vertices + triangles). The
+   * answer is the same either way: the full pass below repeats these lookups. */
+  for (size_t i = 0, n_probe = a->n_vertices < 4 ? a->n_vertices : 4; i < n_probe; ++i) {
+    const double *p = a->positions + 3 * (a->n_vertices * i / n_probe);
+    double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2], M[3] * p[0] + M[4] * p[1] + M[5] * p[2],
+                   M[6] * p[0] + M[7] * p[1] + M[8] * p[2]};
+    double d;
+    if (nearest_vertex(bi, q, tol, &d) == UINT32_MAX) return -1;
+  }
   uint32_t *vmap = tsr_alloc_array(a->n_vertices + 1, sizeof(uint32_t));
   uint8_t *used_v = calloc(b->n_vertices + 1, 1), *used_t = calloc(b->n_triangles + 1, 1);
   double worst = 0;
