@@ -140,9 +140,12 @@ static void test_distances(tsr_rng *rng) {
     double scale = 3;
     int ok = d <= ref + 1e-10 * scale && d >= ref - 1e-9 * scale && on_triangle(cp, a) && on_triangle(cq, b) &&
              fabs(dist3(cp, cq) - d) <= 1e-10 * scale;
-    /* symmetric */
+    /* symmetric: the two argument orders take different rounding paths; near contact (coplanar
+     * overlaps, kind 1) a distance is the square root of a rounded square, so its absolute error
+     * is about sqrt(DBL_EPSILON) x the coordinates' scale, not DBL_EPSILON (a swap gave 3.4e-11
+     * against 3.5e-10 in a Debug build without FMA) */
     double d2 = tsr_triangle_triangle_distance(b, a, NULL, NULL);
-    ok = ok && fabs(d2 - d) <= 1e-10 * scale;
+    ok = ok && fabs(d2 - d) <= (d < 1e-6 ? 1.5e-8 : 1e-10) * scale;
     if (!ok && n_fail++ < 5)
       CHECK(0, "triangle distance %d (kind %d): %.17g, reference %.17g, swapped %.17g, closest pair %.3g apart, on: %d %d",
             iter, special, d, ref, d2, dist3(cp, cq), on_triangle(cp, a), on_triangle(cq, b));

@@ -187,7 +187,7 @@ tsr_status tsr_edge_labels_compute(const tsr_tiles *tiles, const tsr_instancing 
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "edge labels: graph (%zu tiles), instancing (%zu) and tiles (%zu) differ",
                          g->n_tiles, in->n_tiles, tiles->n_tiles);
   int sigma = options && options->sigma > 0 ? options->sigma : 2;
-  ctx c = {tiles, in, options && options->pose_tolerance > 0 ? options->pose_tolerance : 1,
+  ctx c = {tiles, in, options && options->pose_tolerance > 0 ? options->pose_tolerance : 4,
            options && options->max_group_products ? options->max_group_products : 4096, 0};
   size_t ne = g->n_edges, nt = tiles->n_tiles;
   out->n_edges = ne;

@@ -100,7 +100,9 @@ typedef struct tsr_edge_label_options {
   int sigma;                 /* frequency threshold σ; 0 = 2 */
   double pose_tolerance;     /* two poses are equal when both their translation and their
                                 rotation (times the tile radius) differ by at most this many
-                                times (τ_a + τ_b)(1 + |d| / r_a), τ the tiles' tolerances; 0 = 1 */
+                                times (τ_a + τ_b)(1 + |d| / r_a), τ the tiles' tolerances; 0 = 4
+                                (a label that merges poses only keeps more edges; one
+                                that splits a pose could drop edges the patterns need) */
   size_t max_group_products; /* above |G_a| |G_b| products the label keeps the invariants only;
                                 0 = 4096 */
 } tsr_edge_label_options;
