@@ -7,6 +7,7 @@
 
 #include "json_out.h"
 #include "tessera/tessera.h"
+#include "tessera/scene.h"
 
 /* Options most commands accept. */
 typedef struct cli_options {
@@ -57,6 +58,10 @@ int cmd_devices(int argc, char **argv);
 int cmd_moments(int argc, char **argv);
 int cmd_symmetry(int argc, char **argv);
 int cmd_analyze(int argc, char **argv);
+/* --neighbour-distance D, --sigma S, --tolerance T and --no-reduction of the scene-level
+ * commands into lo and io: 1 when argv[*i] was one of them (*i then points at its last word), 0
+ * when it is none, -1 after printing the error of a bad value (a usage error). */
+int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io);
 int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);
 

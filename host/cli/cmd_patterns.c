@@ -106,6 +106,7 @@ int cmd_patterns(int argc, char **argv) {
   for (int i = 0; i < argc; ++i) {
     const char *a = argv[i];
     int r = cli_common_option(argc, argv, &i, &o);
+    if (r == 0) r = cli_scene_option(argc, argv, &i, &lo, &io);
     if (r < 0) return CLI_USAGE;
     if (r) continue;
     char *end = NULL;
@@ -120,8 +121,6 @@ int cmd_patterns(int argc, char **argv) {
       full = 1;
     } else if (!strcmp(a, "--closed-only")) {
       po.closed_only = 1;
-    } else if (!strcmp(a, "--no-reduction")) {
-      lo.no_reduction = 1;
     } else if (!strcmp(a, "--method") && i + 1 < argc) {
       ++i;
       if (!strcmp(argv[i], "symmetry")) method = TSR_PATTERNS_SYMMETRY;
@@ -136,30 +135,11 @@ int cmd_patterns(int argc, char **argv) {
         cli_error("--time-limit expects a number of seconds > 0, got '%s'", argv[i]);
         return CLI_USAGE;
       }
-    } else if (!strcmp(a, "--neighbour-distance") && i + 1 < argc) {
-      lo.neighbour_distance = strtod(argv[++i], &end);
-      if (*end || !(lo.neighbour_distance > 0 && lo.neighbour_distance < 1)) {
-        cli_error("--neighbour-distance expects a number in (0, 1), got '%s'", argv[i]);
-        return CLI_USAGE;
-      }
-    } else if (!strcmp(a, "--sigma") && i + 1 < argc) {
-      long v = strtol(argv[++i], &end, 10);
-      if (*end || end == argv[i] || v < 2 || v > 1000000) {
-        cli_error("--sigma expects an integer >= 2, got '%s'", argv[i]);
-        return CLI_USAGE;
-      }
-      lo.sigma = (int)v;
-      po.sigma = (int)v;
-    } else if (!strcmp(a, "--tolerance") && i + 1 < argc) {
-      io.tolerance = strtod(argv[++i], &end);
-      if (*end || !(io.tolerance > 0 && io.tolerance < 1)) {
-        cli_error("--tolerance expects a number in (0, 1), got '%s'", argv[i]);
-        return CLI_USAGE;
-      }
     } else if (cli_positional("patterns", a, &o, usage)) {
       return CLI_USAGE;
     }
   }
+  po.sigma = lo.sigma; /* one σ for the edge labels and the patterns */
   if (!o.input || !json) {
     cli_error(!o.input ? "patterns: no input file" : "patterns: --json OUT.json is required");
     usage(stderr);

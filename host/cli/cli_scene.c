@@ -1,0 +1,45 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* The options of the scene-level commands (local-symmetries, patterns): thesis §8.1 (the
+ * neighbourhood distance δ), §8.3.5 (σ and the reduction) and the symmetry tolerance ε. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+
+int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io) {
+  const char *a = argv[*i];
+  int has_value = *i + 1 < argc;
+  char *end = NULL;
+  if (!strcmp(a, "--no-reduction")) {
+    lo->no_reduction = 1;
+    return 1;
+  }
+  if (!has_value) return 0;
+  const char *v = argv[*i + 1];
+  if (!strcmp(a, "--neighbour-distance")) {
+    double d = strtod(v, &end);
+    if (end == v || *end || !(d > 0 && d < 1)) {
+      cli_error("--neighbour-distance expects a number in (0, 1), got '%s'", v);
+      return -1;
+    }
+    lo->neighbour_distance = d;
+  } else if (!strcmp(a, "--sigma")) {
+    long s = strtol(v, &end, 10);
+    if (*end || end == v || s < 2 || s > 1000000) {
+      cli_error("--sigma expects an integer >= 2, got '%s'", v);
+      return -1;
+    }
+    lo->sigma = (int)s;
+  } else if (!strcmp(a, "--tolerance")) {
+    double t = strtod(v, &end);
+    if (end == v || *end || !(t > 0 && t < 1)) {
+      cli_error("--tolerance expects a number in (0, 1), got '%s'", v);
+      return -1;
+    }
+    io->tolerance = t;
+  } else {
+    return 0;
+  }
+  ++*i;
+  return 1;
+}
