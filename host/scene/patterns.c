@@ -275,7 +275,8 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
         for (size_t u = 0; u < n_sub[b] && direct; ++u) {
           uint32_t c2 = sub[b][u];
           if (c2 == a || pos[c2] == UINT32_MAX) continue;
-          if (bsearch(&a, sub[c2], n_sub[c2], sizeof a, cmp_u32)) direct = 0;
+          /* a pattern without sub-patterns has no array (bsearch must not get NULL) */
+          if (n_sub[c2] && bsearch(&a, sub[c2], n_sub[c2], sizeof a, cmp_u32)) direct = 0;
         }
         if (direct) inc[ni++] = pos[a];
       }
