@@ -61,6 +61,10 @@ int cmd_analyze(int argc, char **argv);
 /* --neighbour-distance D, --sigma S, --tolerance T and --no-reduction of the scene-level
  * commands into lo and io: 1 when argv[*i] was one of them (*i then points at its last word), 0
  * when it is none, -1 after printing the error of a bad value (a usage error). */
+/* The instancing tolerances every command derives from the input alike: the floor of 4 quanta
+ * of the input's number format, and ε never below 4 δ when the loader composed transforms that
+ * are rigid only to δ (instanced glTF). io->tolerance 0 stands for the default 1e-6. */
+void cli_instancing_tolerances(const tsr_soup *soup, tsr_instancing_options *io);
 int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io);
 int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);

@@ -211,3 +211,12 @@ void cli_memory_release(void) {
   mallopt(M_MMAP_MAX, 65536); /* glibc's defaults */
   mallopt(M_TRIM_THRESHOLD, 128 * 1024);
 }
+
+void cli_instancing_tolerances(const tsr_soup *soup, tsr_instancing_options *io) {
+  /* copies in a file written at limited precision differ by a few quanta whatever their size */
+  io->floor = 4 * tsr_soup_quantum(soup);
+  /* copies placed by transforms that are rigid only to δ differ from rigid copies by up to δ
+   * times their extent: ε is never taken below 4 δ (as the floor is 4 quanta) */
+  double eps = io->tolerance > 0 ? io->tolerance : 1e-6;
+  if (4 * soup->transform_rigidity > eps) io->tolerance = 4 * soup->transform_rigidity;
+}

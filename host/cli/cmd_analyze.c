@@ -319,12 +319,7 @@ int cmd_analyze(int argc, char **argv) {
     f.moments = tsr_now() - t;
   }
   if (!rc) {
-    /* copies in a file written at limited precision differ by a few quanta whatever their size */
-    io.floor = 4 * tsr_soup_quantum(&soup);
-    /* copies placed by transforms that are rigid only to δ differ from rigid copies by up to δ
-     * times their extent: ε is never taken below 4 δ (as the floor is 4 quanta) */
-    double eps = io.tolerance > 0 ? io.tolerance : 1e-6;
-    if (4 * soup.transform_rigidity > eps) io.tolerance = 4 * soup.transform_rigidity;
+    cli_instancing_tolerances(&soup, &io);
     stage(&pg, "classes, symmetry groups and isometries (tolerance %.3g, floor %.3g from the input's precision)",
           io.tolerance > 0 ? io.tolerance : 1e-6, io.floor);
     if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);

@@ -97,7 +97,7 @@ int cmd_local_symmetries(int argc, char **argv) {
   }
   if (!rc) {
     double t = tsr_now();
-    io.floor = 4 * tsr_soup_quantum(&soup);
+    cli_instancing_tolerances(&soup, &io);
     io.threads = o.device.threads;
     if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
     inst_s = tsr_now() - t;
