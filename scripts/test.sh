@@ -13,10 +13,18 @@ if [ "${TESSERA_SKIP_SETUP:-0}" != 1 ]; then bash scripts/setup-debian.sh; fi
 jobs="$(nproc)"
 # The Khronos glTF validator for test_analyze, from the npm registry (pinned); its absence is a
 # failure here, not a skip.
-if [ ! -f build-node/node_modules/gltf-validator/package.json ]; then
-  echo "== npm install gltf-validator"
+# The browser tests' scripts (three.js, X_ITE, puppeteer-core driving Debian's chromium: nothing
+# downloads a browser) come from the same place, pinned.
+NODE_PACKAGES="gltf-validator@2.0.0-dev.3.10 three@0.149.0 x_ite@11.6.6 puppeteer-core@22.15.0"
+need_npm=0
+for p in gltf-validator three x_ite puppeteer-core; do
+  [ -f "build-node/node_modules/$p/package.json" ] || need_npm=1
+done
+if [ "$need_npm" = 1 ]; then
+  echo "== npm install $NODE_PACKAGES"
   mkdir -p build-node
-  npm install --prefix build-node --no-audit --no-fund --silent gltf-validator@2.0.0-dev.3.10
+  # shellcheck disable=SC2086
+  PUPPETEER_SKIP_DOWNLOAD=1 npm install --prefix build-node --no-audit --no-fund --silent $NODE_PACKAGES
 fi
 export TESSERA_REQUIRE_GLTF_VALIDATOR=1
 echo "== release build and tests"

@@ -1,0 +1,124 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* tessera — the hierarchy of instances (thesis ch. 9): the HAG built from the pattern graph
+ * (§9.2.1, Definition 21, Fig. 9.4), made non-overlapping by a maximum weighted independent set
+ * of each node's sub-instances (Property 9, §9.3.1), costed for ray tracing (§9.3.2, C(P) with
+ * the reference cost C_ref, the α-greedy) and pruned of single-instantiated patterns in reverse
+ * topological order (Definition 25, Algorithm 7).
+ *
+ * Frames. A node is a generic object: a pattern (tessera/patterns.h) in the coordinates of its
+ * reference instance, which are the input's world coordinates around that instance (the
+ * reference instance is a real place in the scene). The root (node 0) is the whole scene in
+ * world coordinates. An arc (parent -> child) is one sub-instance of the child placed inside the
+ * parent's reference instance: the map x -> M x + t carries the child's reference instance onto
+ * that sub-instance, so (M, t) is the child pattern's transform of that instance (det M = ±1,
+ * mirrored when -1). A path from the root composes the maps of its arcs; Definition 20: every
+ * path from the root to a node is one instance of it in the scene.
+ *
+ * Tiles. Every node lists the tiles of its reference instance (`tiles`, sorted; for the root all
+ * tiles 0..n-1). Each of them is covered either by exactly one arc (the sub-instance holding it)
+ * or is one of the node's own tiles (`own`, positions into `tiles`), which the writers draw from
+ * the tile-level instancing (tessera/instancing.h: stored mesh + isometry) in the node's frame.
+ * An arc's `slots[q]` gives, for the q-th tile of the child's reference instance, its position in
+ * the parent's `tiles`: following slots down a path names the input tile every drawn tile stands
+ * for (tsr_hierarchy_expand).
+ *
+ * Losslessness. With TSR_MATCH_MESH an arc is kept only when each of its tiles, rebuilt from the
+ * child's reference tile (its stored mesh under its isometry) through the arc's composed map,
+ * lands on the input tile it stands for, vertex by vertex within that tile's tolerance, so the
+ * expanded hierarchy reproduces the input's triangles; with TSR_MATCH_SURFACE the surfaces must
+ * agree within the tolerance (d_A). Sub-instances that fail stay drawn as own tiles.
+ *
+ * Determinism: the result depends only on the inputs, not on thread count or device. */
+#ifndef TESSERA_HIERARCHY_H
+#define TESSERA_HIERARCHY_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "tessera/instancing.h"
+#include "tessera/patterns.h"
+#include "tessera/soup.h"
+#include "tessera/status.h"
+#include "tessera/tiles.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct tsr_hierarchy_arc {
+  uint32_t child;           /* node index */
+  uint32_t instance;        /* the child pattern's instance index this sub-instance is */
+  double M[9];              /* row-major; maps the child's reference instance onto the sub-instance */
+  double t[3];
+  uint32_t *slots;          /* nodes[child].n_tiles entries: positions in this node's `tiles` */
+} tsr_hierarchy_arc;
+
+typedef struct tsr_hierarchy_node {
+  int64_t pattern;          /* index into tsr_patterns.items; -1 for the root */
+  size_t n_tiles;
+  uint32_t *tiles;          /* the reference instance's tiles, sorted */
+  size_t n_own;
+  uint32_t *own;            /* positions into `tiles` drawn directly (not under any arc) */
+  size_t n_arcs;
+  tsr_hierarchy_arc *arcs;  /* the chosen, pairwise disjoint sub-instances (Property 9) */
+  size_t n_parents;         /* arcs that point at this node (in-degree, Definition 25) */
+  size_t n_paths;           /* instances of the node in the scene (paths from the root) */
+  size_t level;             /* longest path from this node down to a leaf tile: 1 = only own tiles */
+  double n_poly;            /* N_poly: triangles of the reference instance */
+  double cost;              /* C(P) of §9.3.2 in triangle units, with C_ref per arc */
+} tsr_hierarchy_node;
+
+typedef enum tsr_hierarchy_mis {
+  TSR_HIERARCHY_ALPHA_GREEDY = 0,  /* §9.3.2: repeatedly the sub-instance of largest α */
+  TSR_HIERARCHY_MWIS_GREEDY = 1,   /* §9.3.1: minimum weighted degree (Kako et al.), weight n_i - c_i */
+  TSR_HIERARCHY_MWIS_EXACT = 2     /* Cliquer's weighted search up to mis.exact_max_vertices, greedy beyond */
+} tsr_hierarchy_mis;
+
+typedef struct tsr_hierarchy_options {
+  double ref_cost;          /* C_ref in triangle units; <= 0: TSR_HIERARCHY_DEFAULT_REF_COST */
+  tsr_hierarchy_mis selection;
+  int keep_single;          /* nonzero: skip Algorithm 7 (single-instantiated patterns stay) */
+  tsr_mis_options mis;      /* for TSR_HIERARCHY_MWIS_EXACT */
+  int threads;              /* 0 = all */
+} tsr_hierarchy_options;
+
+typedef struct tsr_hierarchy {
+  size_t n_nodes;
+  tsr_hierarchy_node *nodes;  /* node 0 is the root; parents before children (topological order) */
+  double ref_cost;            /* the C_ref used */
+  size_t depth;               /* root's level */
+  size_t n_arcs;              /* arcs of the HAG */
+  size_t n_paths;             /* tile instances drawn when every path is expanded (= input tiles) */
+  size_t n_removed_single;    /* nodes removed by Algorithm 7 */
+  size_t n_inexact;           /* nodes whose selection was not solved exactly */
+  double cost_flat;           /* storage cost without instancing: the input's triangles */
+  double cost;                /* the root's C(P) */
+  double compression;         /* cost_flat / cost (Fig. 9.10) */
+  double time_s;
+} tsr_hierarchy;
+
+/* C_ref when options->ref_cost <= 0 (see docs for the bytes behind it). */
+#define TSR_HIERARCHY_DEFAULT_REF_COST 4.0
+
+/* Builds the hierarchy from the patterns `pats` (either method) over the tiles and their
+ * instancing. Errors: TSR_ERR_ARGUMENT (sizes differ), TSR_ERR_MEMORY. On failure *out is
+ * zeroed. */
+tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                               const tsr_patterns *pats, const tsr_hierarchy_options *options, tsr_hierarchy *out,
+                               tsr_error *err);
+
+/* Visits every drawn tile of the expanded hierarchy: `own_tile` is the tile of node `node`'s
+ * reference instance that is written (nodes[node].tiles[own[k]]: its stored mesh under its
+ * isometry, in the node's frame), M/t the composed map of the path from the node's frame to
+ * world, and `input_tile` the input tile the drawn copy stands for. Order: depth first from the root, arcs in order.
+ * Returns the number of visits, or stops early (returning it) when visit returns nonzero. */
+typedef int (*tsr_hierarchy_visit)(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3],
+                                   uint32_t input_tile);
+size_t tsr_hierarchy_expand(const tsr_hierarchy *h, tsr_hierarchy_visit visit, void *user);
+
+void tsr_hierarchy_free(tsr_hierarchy *h); /* NULL allowed; zeroes *h */
+
+#ifdef __cplusplus
+}
+#endif
+#endif
