@@ -176,6 +176,7 @@ class Matcher:
         if best_i < 0:
             return False
         self.left[best_i] -= 1
+        self.last = best_i  # the input face taken
         return True
 
     def missing(self):

@@ -866,3 +866,82 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
   memcpy(dev, worst, 2 * n_enc * sizeof(double));
   if (n_reconstructed) *n_reconstructed = count;
 }
+
+size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                        uint32_t own_tile, uint32_t input_tile, const double (*A)[9], const double (*b)[3],
+                                        const tsr_encoding *const *encs, size_t n_enc, double *dev) {
+  enum { MAX_ENC = 8 };
+  if (n_enc > MAX_ENC) n_enc = MAX_ENC;
+  for (size_t e = 0; e < n_enc; ++e) dev[e] = INFINITY;
+  if (!n_enc || own_tile >= in->n_tiles || input_tile >= in->n_tiles) return 0;
+  const tsr_tile_instance *ti = &in->tiles[own_tile];
+  int world = tsr_instancing_in_place(in, own_tile);
+  /* the drawn copy's exact map from the stored (centred) mesh: x -> (A M) p + (A t + b) */
+  double Mc[9], tc[3];
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c)
+      Mc[3 * r + c] = A[0][3 * r] * ti->M[c] + A[0][3 * r + 1] * ti->M[3 + c] + A[0][3 * r + 2] * ti->M[6 + c];
+    tc[r] = A[0][3 * r] * ti->t[0] + A[0][3 * r + 1] * ti->t[1] + A[0][3 * r + 2] * ti->t[2] + b[0][r];
+  }
+  tsr_mesh_shape S_own = {0}, B = {0};
+  const tsr_mesh_shape *S = &in->shapes[ti->mesh];
+  if (world) { /* written as the tile's own positions: its mesh centred on its centroid, M = I */
+    if (tsr_tile_mesh_shape(soup, tiles, own_tile, ti->t, &S_own, NULL)) return 0;
+    S = &S_own;
+  }
+  /* the input tile centred where the copy's centre lands, so that the match needs only Mc */
+  if (tsr_tile_mesh_shape(soup, tiles, input_tile, tc, &B, NULL)) {
+    tsr_mesh_shape_free(&S_own);
+    return 0;
+  }
+  const tsr_tile_info *inf = &tiles->info[input_tile];
+  double diag = sqrt(tsr_sq(inf->bbox_max[0] - inf->bbox_min[0]) + tsr_sq(inf->bbox_max[1] - inf->bbox_min[1]) +
+                     tsr_sq(inf->bbox_max[2] - inf->bbox_min[2]));
+  /* the correspondence only: generous (4 tile tolerances); the corner errors below are the measure */
+  double tol = fmax(1e-9 * (1 + B.radius), 4 * fmax(in->floor, in->tolerance * diag));
+  uint32_t *tri_map = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
+  uint8_t *corner_map = tsr_alloc_array(3 * S->n_triangles + 3, 1);
+  double *q_of = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
+  tsr_mesh_index *Bi = NULL;
+  double d = -1;
+  if (tri_map && corner_map && q_of && S->n_triangles == B.n_triangles && !tsr_mesh_index_build(&B, tol, &Bi, NULL))
+    d = tsr_mesh_match(S, &B, Bi, Mc, tol, tri_map, corner_map);
+  size_t rebuilt = 0;
+  if (d >= 0) {
+    rebuilt = S->n_triangles;
+    for (size_t e = 0; e < n_enc; ++e) {
+      const tsr_encoding *enc = encs ? encs[e] : NULL;
+      double Me[9], te[3];
+      memcpy(Me, ti->M, sizeof Me), memcpy(te, ti->t, sizeof te);
+      if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
+      for (size_t v = 0; v < S->n_vertices; ++v) {
+        double p[3], q[3], *w = q_of + 3 * v;
+        memcpy(p, S->positions + 3 * v, sizeof p);
+        if (world) {
+          for (int r = 0; r < 3; ++r) q[r] = p[r] + ti->t[r];
+          if (enc && enc->position) enc->position(q, enc->user);
+        } else {
+          if (enc && enc->position) enc->position(p, enc->user);
+          for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+        }
+        for (int r = 0; r < 3; ++r) w[r] = A[e][3 * r] * q[0] + A[e][3 * r + 1] * q[1] + A[e][3 * r + 2] * q[2] + b[e][r];
+      }
+      double worst = 0;
+      for (size_t i = 0; i < S->n_triangles; ++i) {
+        uint32_t soup_t = B.soup_triangle[tri_map[i]];
+        for (int c = 0; c < 3; ++c) {
+          const double *q = q_of + 3 * (size_t)S->triangles[3 * i + c];
+          const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + corner_map[3 * i + c]];
+          double err = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
+          if (err > worst) worst = err;
+        }
+      }
+      dev[e] = worst;
+    }
+  }
+  free(tri_map), free(corner_map), free(q_of);
+  tsr_mesh_index_free(Bi);
+  tsr_mesh_shape_free(&B);
+  tsr_mesh_shape_free(&S_own);
+  return rebuilt;
+}

@@ -1,12 +1,15 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Helpers shared by the scene writers: isometry decomposition and the encodings of the files
- * (what a reader gets back), used to measure the lossless reconstruction exactly as written. */
+/* Helpers shared by the scene writers: isometry decomposition, the encodings of the files (what a
+ * reader gets back, used to measure the lossless reconstruction exactly as written), the class
+ * colours and the viewpoint, and the lossless check through the hierarchy (thesis ch. 9,
+ * Definition 20: every path from the root is one instance). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "tessera/export.h"
+#include "util.h"
 
 static double det3(const double M[9]) {
   return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
@@ -105,4 +108,145 @@ void tsr_glb_encoding(tsr_encoding *enc) {
   enc->position = glb_position;
   enc->transform = glb_transform;
   enc->user = NULL;
+}
+
+/* ---- presentation: class colours and the viewpoint ---------------------------------------- */
+
+static double hash_unit(uint64_t x) { /* splitmix64 finaliser: well-spread bits for consecutive ids */
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  x ^= x >> 31;
+  return (double)(x >> 11) / 9007199254740992.0;
+}
+
+void tsr_export_class_colour(uint32_t cls, int no_colors, double rgb[3]) {
+  if (no_colors) {
+    rgb[0] = rgb[1] = rgb[2] = 0.7;
+    return;
+  }
+  /* saturation and value kept in a band where a headlit shape is neither washed out nor dark */
+  double h = 6 * hash_unit(2 * (uint64_t)cls), s = 0.45 + 0.4 * hash_unit(2 * (uint64_t)cls + 1), v = 0.85;
+  int i = (int)h % 6;
+  double f = h - floor(h), p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
+  const double table[6][3] = {{v, t, p}, {q, v, p}, {p, v, t}, {p, q, v}, {t, p, v}, {v, p, q}};
+  for (int k = 0; k < 3; ++k) rgb[k] = table[i][k];
+}
+
+double tsr_export_viewpoint(const tsr_soup *soup, double fov, double centre[3], double position[3]) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t c = 0; c < 3 * soup->n_triangles; ++c) {
+    const double *p = soup->positions + 3 * (size_t)soup->triangles[c];
+    for (int k = 0; k < 3; ++k) lo[k] = fmin(lo[k], p[k]), hi[k] = fmax(hi[k], p[k]);
+  }
+  if (!soup->n_triangles) {
+    centre[0] = centre[1] = centre[2] = 0;
+    position[0] = position[1] = 0, position[2] = 10;
+    return 0;
+  }
+  double r = 0;
+  for (int k = 0; k < 3; ++k) centre[k] = 0.5 * (lo[k] + hi[k]), r += tsr_sq(hi[k] - lo[k]);
+  r = 0.5 * sqrt(r);
+  if (!(r > 0)) r = 1;
+  /* the sphere of radius r seen under the half angle fov/2: distance r / sin(fov/2) */
+  double dist = r / sin(0.5 * fov);
+  position[0] = centre[0], position[1] = centre[1], position[2] = centre[2] + dist;
+  return r;
+}
+
+/* ---- the lossless check through the hierarchy --------------------------------------------- */
+
+enum { MAX_ENC = 8 };
+
+typedef struct {
+  const tsr_soup *soup;
+  const tsr_tiles *tiles;
+  const tsr_instancing *in;
+  const tsr_hierarchy *h;
+  const tsr_encoding *const *encs;
+  size_t n_enc;
+  double dev[MAX_ENC];
+  size_t rebuilt, drawn;
+  uint32_t *visits; /* per input tile */
+  int bad_index;
+} hwalk;
+
+static void compose(const double A[9], const double b[3], const double M[9], const double t[3], double AM[9], double c[3]) {
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) AM[3 * r + k] = A[3 * r] * M[k] + A[3 * r + 1] * M[3 + k] + A[3 * r + 2] * M[6 + k];
+    c[r] = A[3 * r] * t[0] + A[3 * r + 1] * t[1] + A[3 * r + 2] * t[2] + b[r];
+  }
+}
+
+/* input_of[q]: the input tile position q of node `ni`'s reference instance stands for on this path */
+static int walk_node(hwalk *w, size_t ni, const uint32_t *input_of, const double (*A)[9], const double (*b)[3], size_t depth) {
+  const tsr_hierarchy_node *nd = &w->h->nodes[ni];
+  if (depth > w->h->n_nodes) return w->bad_index = 1, -1; /* a cycle: not a DAG */
+  for (size_t k = 0; k < nd->n_own; ++k) {
+    if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= w->in->n_tiles) return w->bad_index = 1, -1;
+    uint32_t own = nd->tiles[nd->own[k]], input = input_of[nd->own[k]];
+    double dev[MAX_ENC];
+    size_t got = tsr_instancing_placed_deviations(w->soup, w->tiles, w->in, own, input, A, b, w->encs, w->n_enc, dev);
+    for (size_t e = 0; e < w->n_enc; ++e) w->dev[e] = fmax(w->dev[e], dev[e]);
+    w->rebuilt += got;
+    w->drawn++;
+    w->visits[input]++;
+  }
+  for (size_t a = 0; a < nd->n_arcs; ++a) {
+    const tsr_hierarchy_arc *arc = &nd->arcs[a];
+    if (arc->child >= w->h->n_nodes || arc->child == ni) return w->bad_index = 1, -1;
+    const tsr_hierarchy_node *ch = &w->h->nodes[arc->child];
+    uint32_t *child_input = tsr_alloc_array(ch->n_tiles + 1, sizeof(uint32_t));
+    if (!child_input) return -2;
+    for (size_t q = 0; q < ch->n_tiles; ++q) {
+      if (arc->slots[q] >= nd->n_tiles) {
+        free(child_input);
+        return w->bad_index = 1, -1;
+      }
+      child_input[q] = input_of[arc->slots[q]];
+    }
+    double A2[MAX_ENC][9], b2[MAX_ENC][3];
+    for (size_t e = 0; e < w->n_enc; ++e) {
+      double M[9], t[3];
+      memcpy(M, arc->M, sizeof M), memcpy(t, arc->t, sizeof t);
+      const tsr_encoding *enc = w->encs ? w->encs[e] : NULL;
+      if (enc && enc->transform) enc->transform(M, t, enc->user); /* the arc's Transform as written */
+      compose(A[e], b[e], M, t, A2[e], b2[e]);
+    }
+    int r = walk_node(w, arc->child, child_input, (const double (*)[9])A2, (const double (*)[3])b2, depth + 1);
+    free(child_input);
+    if (r) return r;
+  }
+  return 0;
+}
+
+tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                    const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
+                                    size_t *n_reconstructed, size_t *n_drawn, int *covered, tsr_error *err) {
+  if (n_enc > MAX_ENC || !h->n_nodes || h->nodes[0].n_tiles != in->n_tiles)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy check: %zu encodings, root of %zu tiles for %zu",
+                         n_enc, h->n_nodes ? h->nodes[0].n_tiles : 0, in->n_tiles);
+  hwalk w = {.soup = soup, .tiles = tiles, .in = in, .h = h, .encs = encs, .n_enc = n_enc};
+  w.visits = calloc(in->n_tiles + 1, sizeof(uint32_t));
+  uint32_t *root_input = malloc((in->n_tiles + 1) * sizeof(uint32_t));
+  if (!w.visits || !root_input) {
+    free(w.visits), free(root_input);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "hierarchy check: out of memory");
+  }
+  for (size_t q = 0; q < in->n_tiles; ++q) root_input[q] = h->nodes[0].tiles[q];
+  double A[MAX_ENC][9], b[MAX_ENC][3];
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  for (size_t e = 0; e < n_enc; ++e) memcpy(A[e], I, sizeof I), b[e][0] = b[e][1] = b[e][2] = 0;
+  int r = walk_node(&w, 0, root_input, (const double (*)[9])A, (const double (*)[3])b, 0);
+  free(root_input);
+  int once = 1;
+  for (size_t k = 0; k < in->n_tiles; ++k) once &= w.visits[k] == 1;
+  free(w.visits);
+  if (r == -2) return tsr_error_set(err, TSR_ERR_MEMORY, "hierarchy check: out of memory");
+  if (r) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy check: a node, slot or tile index out of range (or a cycle)");
+  for (size_t e = 0; e < n_enc; ++e) dev[e] = w.dev[e];
+  if (n_reconstructed) *n_reconstructed = w.rebuilt;
+  if (n_drawn) *n_drawn = w.drawn;
+  if (covered) *covered = once;
+  return TSR_OK;
 }

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* glTF 2.0 binary (.glb) writer (Khronos glTF 2.0 specification, §4.4 binary format): one mesh
  * per stored mesh shared by all nodes that use it, TRS nodes with scale (1,1,-1) for mirrored
- * copies. See tessera/export.h. */
+ * copies, the hierarchy of instances (thesis ch. 9) as a node tree repeated per instance, and
+ * EXT_mesh_gpu_instancing for repeated leaves. See tessera/export.h. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -94,90 +95,293 @@ static int add_mesh(bytes_buf *bin, text_buf *views, text_buf *accs, size_t *n_v
   return 0;
 }
 
+typedef struct {
+  bytes_buf bin;
+  text_buf views, accs, meshes, nodes, roots;
+  size_t n_views, n_accs, n_nodes, n_roots;
+  int oom;
+  const tsr_instancing *in;
+  int gpu_instancing;
+  /* EXT_mesh_gpu_instancing groups of each HAG node (index n_nodes: a one-level scene's root),
+   * computed and written once, shared by the node's copies */
+  size_t **groups;      /* per node: triples (mesh, TRANSLATION accessor, ROTATION accessor) */
+  size_t *n_groups;
+  unsigned char *grouped_done;
+  unsigned char *tile_grouped; /* scratch: n_tiles */
+  int used_instancing;
+} glb_writer;
+
+static void append_mesh(glb_writer *w, const tsr_mesh_shape *s, const double offset[3], size_t material) {
+  w->oom |= add_mesh(&w->bin, &w->views, &w->accs, &w->n_views, &w->n_accs, s, offset);
+  w->oom |= tprintf(&w->meshes, "%s{\"primitives\":[{\"attributes\":{\"POSITION\":%zu},\"indices\":%zu,\"material\":%zu,\"mode\":4}]}",
+                    w->meshes.len ? "," : "", w->n_accs - 2, w->n_accs - 1, material);
+}
+
+static size_t material_of(const glb_writer *w, uint32_t cls, int no_colors) { return no_colors || !w->in ? 0 : cls; }
+
+/* Appends a node placing mesh `mesh` by (M, t) (identity: no transform), returns its index. */
+static size_t tile_node(glb_writer *w, uint32_t mesh, const double *M, const double *t) {
+  w->oom |= tprintf(&w->nodes, "%s{\"mesh\":%u", w->n_nodes ? "," : "", mesh);
+  if (M) {
+    double R[9], q[4];
+    int mirrored;
+    tsr_isometry_decompose(M, R, &mirrored, NULL, q);
+    float qf[4] = {(float)q[0], (float)q[1], (float)q[2], (float)q[3]}, tf[3] = {(float)t[0], (float)t[1], (float)t[2]};
+    w->oom |= tprintf(&w->nodes, ",\"translation\":[%.9g,%.9g,%.9g]", tf[0], tf[1], tf[2]);
+    if (!(qf[0] == 0 && qf[1] == 0 && qf[2] == 0 && qf[3] == 1))
+      w->oom |= tprintf(&w->nodes, ",\"rotation\":[%.9g,%.9g,%.9g,%.9g]", qf[0], qf[1], qf[2], qf[3]);
+    if (mirrored) w->oom |= tprintf(&w->nodes, ",\"scale\":[1,1,-1]");
+  }
+  w->oom |= tprintf(&w->nodes, "}");
+  return w->n_nodes++;
+}
+
+/* The instancing groups of a list of own tiles: every stored mesh placed (not in place) with a
+ * proper map at least twice; its TRANSLATION and ROTATION accessors appended to the buffer. */
+static void make_groups(glb_writer *w, size_t slot, const uint32_t *own_tiles, size_t n_own) {
+  w->grouped_done[slot] = 1;
+  const tsr_instancing *in = w->in;
+  size_t *count = tsr_calloc_array(in->n_meshes + 1, sizeof(size_t));
+  size_t *list = tsr_calloc_array(3 * n_own + 3, sizeof(size_t));
+  if (!count || !list) {
+    free(count), free(list);
+    w->oom = 1;
+    return;
+  }
+  for (size_t k = 0; k < n_own; ++k) {
+    const tsr_tile_instance *ti = &in->tiles[own_tiles[k]];
+    if (!tsr_instancing_in_place(in, own_tiles[k]) && ti->proper) count[ti->mesh]++;
+  }
+  size_t ng = 0;
+  for (size_t k = 0; k < n_own && !w->oom; ++k) { /* groups in order of first occurrence */
+    const tsr_tile_instance *ti = &in->tiles[own_tiles[k]];
+    if (tsr_instancing_in_place(in, own_tiles[k]) || !ti->proper || count[ti->mesh] < 2) continue;
+    size_t m = ti->mesh, n = count[m];
+    count[m] = 0; /* done */
+    size_t t_off = w->bin.size;
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t j = k; j < n_own; ++j) {
+      const tsr_tile_instance *tj = &in->tiles[own_tiles[j]];
+      if (tj->mesh != m || !tj->proper || tsr_instancing_in_place(in, own_tiles[j])) continue;
+      float tf[3] = {(float)tj->t[0], (float)tj->t[1], (float)tj->t[2]};
+      for (int r = 0; r < 3; ++r) lo[r] = fminf(lo[r], tf[r]), hi[r] = fmaxf(hi[r], tf[r]);
+      w->oom |= put(&w->bin, tf, sizeof tf);
+    }
+    size_t r_off = w->bin.size;
+    for (size_t j = k; j < n_own; ++j) {
+      const tsr_tile_instance *tj = &in->tiles[own_tiles[j]];
+      if (tj->mesh != m || !tj->proper || tsr_instancing_in_place(in, own_tiles[j])) continue;
+      double R[9], q[4];
+      int mirrored;
+      tsr_isometry_decompose(tj->M, R, &mirrored, NULL, q);
+      float qf[4] = {(float)q[0], (float)q[1], (float)q[2], (float)q[3]};
+      w->oom |= put(&w->bin, qf, sizeof qf);
+    }
+    size_t end = w->bin.size;
+    w->oom |= tprintf(&w->views, ",{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu}",
+                      t_off, r_off - t_off, r_off, end - r_off);
+    w->oom |= tprintf(&w->accs,
+                      ",{\"bufferView\":%zu,\"componentType\":5126,\"count\":%zu,\"type\":\"VEC3\",\"min\":[%.9g,%.9g,%.9g],"
+                      "\"max\":[%.9g,%.9g,%.9g]},{\"bufferView\":%zu,\"componentType\":5126,\"count\":%zu,\"type\":\"VEC4\"}",
+                      w->n_views, n, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], w->n_views + 1, n);
+    list[3 * ng] = m, list[3 * ng + 1] = w->n_accs, list[3 * ng + 2] = w->n_accs + 1;
+    w->n_views += 2, w->n_accs += 2, ++ng;
+  }
+  free(count);
+  w->groups[slot] = list;
+  w->n_groups[slot] = ng;
+}
+
+/* Appends the nodes of a content (own tiles, then the arcs of HAG node `ni`, or none) and writes
+ * their indices into `out` (a comma-separated list). */
+static void content_nodes(glb_writer *w, const tsr_hierarchy *h, size_t slot, const uint32_t *own_tiles, size_t n_own, size_t ni,
+                          text_buf *out, size_t *n_out, size_t depth, tsr_status *st, tsr_error *err) {
+  const tsr_instancing *in = w->in;
+  if (w->gpu_instancing) {
+    if (!w->grouped_done[slot]) make_groups(w, slot, own_tiles, n_own);
+    for (size_t g = 0; g < w->n_groups[slot] && !w->oom; ++g) {
+      const size_t *G = w->groups[slot] + 3 * g;
+      w->oom |= tprintf(&w->nodes,
+                        "%s{\"mesh\":%zu,\"extensions\":{\"EXT_mesh_gpu_instancing\":{\"attributes\":{\"TRANSLATION\":%zu,"
+                        "\"ROTATION\":%zu}}}}",
+                        w->n_nodes ? "," : "", G[0], G[1], G[2]);
+      w->oom |= tprintf(out, *n_out ? ",%zu" : "%zu", w->n_nodes++);
+      ++*n_out;
+      w->used_instancing = 1;
+    }
+  }
+  for (size_t k = 0; k < n_own && !w->oom; ++k) {
+    size_t tile = own_tiles[k];
+    const tsr_tile_instance *ti = &in->tiles[tile];
+    int in_place = tsr_instancing_in_place(in, tile);
+    if (w->gpu_instancing && !in_place && ti->proper) {
+      int grouped = 0;
+      for (size_t g = 0; g < w->n_groups[slot]; ++g) grouped |= w->groups[slot][3 * g] == ti->mesh;
+      if (grouped) continue;
+    }
+    size_t idx = in_place ? tile_node(w, ti->mesh, NULL, NULL) : tile_node(w, ti->mesh, ti->M, ti->t);
+    w->oom |= tprintf(out, *n_out ? ",%zu" : "%zu", idx);
+    ++*n_out;
+  }
+  if (!h) return;
+  const tsr_hierarchy_node *nd = &h->nodes[ni];
+  if (depth > h->n_nodes) {
+    *st = tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: a cycle through node %zu", ni);
+    return;
+  }
+  for (size_t a = 0; a < nd->n_arcs && !w->oom && !*st; ++a) {
+    const tsr_hierarchy_arc *arc = &nd->arcs[a];
+    if (arc->child >= h->n_nodes || arc->child == 0) {
+      *st = tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: arc to node %u out of range", ni, arc->child);
+      return;
+    }
+    const tsr_hierarchy_node *ch = &h->nodes[arc->child];
+    uint32_t *child_own = tsr_alloc_array(ch->n_own + 1, sizeof(uint32_t));
+    if (!child_own) {
+      w->oom = 1;
+      return;
+    }
+    for (size_t k = 0; k < ch->n_own; ++k) {
+      if (ch->own[k] >= ch->n_tiles || ch->tiles[ch->own[k]] >= in->n_tiles) {
+        free(child_own);
+        *st = tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %u: own tile out of range", arc->child);
+        return;
+      }
+      child_own[k] = ch->tiles[ch->own[k]];
+    }
+    text_buf kids = {0};
+    size_t n_kids = 0;
+    content_nodes(w, h, arc->child, child_own, ch->n_own, arc->child, &kids, &n_kids, depth + 1, st, err);
+    free(child_own);
+    if (!*st && !w->oom) {
+      double R[9], q[4];
+      int mirrored;
+      tsr_isometry_decompose(arc->M, R, &mirrored, NULL, q);
+      float qf[4] = {(float)q[0], (float)q[1], (float)q[2], (float)q[3]};
+      float tf[3] = {(float)arc->t[0], (float)arc->t[1], (float)arc->t[2]};
+      w->oom |= tprintf(&w->nodes, "%s{\"translation\":[%.9g,%.9g,%.9g]", w->n_nodes ? "," : "", tf[0], tf[1], tf[2]);
+      if (!(qf[0] == 0 && qf[1] == 0 && qf[2] == 0 && qf[3] == 1))
+        w->oom |= tprintf(&w->nodes, ",\"rotation\":[%.9g,%.9g,%.9g,%.9g]", qf[0], qf[1], qf[2], qf[3]);
+      if (mirrored) w->oom |= tprintf(&w->nodes, ",\"scale\":[1,1,-1]");
+      if (n_kids) w->oom |= tprintf(&w->nodes, ",\"children\":[%s]", kids.s);
+      w->oom |= tprintf(&w->nodes, "}");
+      w->oom |= tprintf(out, *n_out ? ",%zu" : "%zu", w->n_nodes++);
+      ++*n_out;
+    }
+    free(kids.s);
+  }
+}
+
 tsr_status tsr_write_glb(const char *path, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                          const tsr_export_options *options, size_t *bytes, tsr_error *err) {
   tsr_export_options o = {0};
   if (options) o = *options;
-  bytes_buf bin = {0};
-  text_buf views = {0}, accs = {0}, meshes = {0}, nodes = {0}, json = {0};
-  size_t n_views = 0, n_accs = 0, n_meshes = 0;
+  const tsr_hierarchy *h = o.flat ? NULL : o.hierarchy;
+  if (!o.flat && !in) return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the instanced scene needs the instancing", path);
+  if (h && (!h->n_nodes || h->nodes[0].n_tiles != in->n_tiles))
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy's root does not hold the scene's %zu tiles", path, in->n_tiles);
+  glb_writer w = {.in = in, .gpu_instancing = o.gpu_instancing && !o.flat};
+  text_buf json = {0}, mats = {0};
   tsr_status st = TSR_OK;
-  int oom = 0;
   static const double zero[3] = {0, 0, 0};
+  /* materials: one per congruence class (the colours of the X3D file), or one grey */
+  size_t n_mat = o.no_colors || !in ? 1 : in->n_classes;
+  for (size_t c = 0; c < n_mat; ++c) {
+    double rgb[3];
+    tsr_export_class_colour((uint32_t)c, o.no_colors || !in, rgb);
+    w.oom |= tprintf(&mats, "%s{\"pbrMetallicRoughness\":{\"baseColorFactor\":[%.3g,%.3g,%.3g,1],\"metallicFactor\":0,"
+                     "\"roughnessFactor\":0.8},\"doubleSided\":true}", c ? "," : "", rgb[0], rgb[1], rgb[2]);
+  }
   if (o.flat) {
-    for (size_t k = 0; k < tiles->n_tiles && !st && !oom; ++k) {
+    for (size_t k = 0; k < tiles->n_tiles && !st && !w.oom; ++k) {
       tsr_mesh_shape s;
       const double *g = in ? in->tiles[k].t : tiles->info[k].centroid;
       st = tsr_tile_mesh_shape(soup, tiles, k, g, &s, err);
       if (st) break;
-      oom |= add_mesh(&bin, &views, &accs, &n_views, &n_accs, &s, g);
-      oom |= tprintf(&meshes, "%s{\"primitives\":[{\"attributes\":{\"POSITION\":%zu},\"indices\":%zu,\"mode\":4}]}", k ? "," : "",
-                     n_accs - 2, n_accs - 1);
-      oom |= tprintf(&nodes, "%s{\"mesh\":%zu}", k ? "," : "", k);
-      ++n_meshes;
+      append_mesh(&w, &s, g, material_of(&w, in ? in->tiles[k].cls : 0, o.no_colors));
       tsr_mesh_shape_free(&s);
+      (void)tile_node(&w, (uint32_t)k, NULL, NULL);
+      w.oom |= tprintf(&w.roots, k ? ",%zu" : "%zu", k);
+      ++w.n_roots;
     }
   } else {
-    for (size_t i = 0; i < in->n_meshes && !oom && !st; ++i) {
+    for (size_t i = 0; i < in->n_meshes && !w.oom && !st; ++i) {
       size_t tile = in->meshes[i].tile;
+      size_t mat = material_of(&w, in->meshes[i].cls, o.no_colors);
       if (tsr_instancing_in_place(in, tile)) { /* the only copy: in world coordinates, as in the flat file */
         tsr_mesh_shape s;
         st = tsr_tile_mesh_shape(soup, tiles, tile, in->tiles[tile].t, &s, err);
         if (st) break;
-        oom |= add_mesh(&bin, &views, &accs, &n_views, &n_accs, &s, in->tiles[tile].t);
+        append_mesh(&w, &s, in->tiles[tile].t, mat);
         tsr_mesh_shape_free(&s);
       } else {
-        oom |= add_mesh(&bin, &views, &accs, &n_views, &n_accs, &in->shapes[i], zero);
+        append_mesh(&w, &in->shapes[i], zero, mat);
       }
-      oom |= tprintf(&meshes, "%s{\"primitives\":[{\"attributes\":{\"POSITION\":%zu},\"indices\":%zu,\"mode\":4}]}", i ? "," : "",
-                     n_accs - 2, n_accs - 1);
     }
-    n_meshes = in->n_meshes;
-    for (size_t k = 0; k < in->n_tiles && !oom && !st; ++k) {
-      const tsr_tile_instance *ti = &in->tiles[k];
-      if (tsr_instancing_in_place(in, k)) {
-        oom |= tprintf(&nodes, "%s{\"mesh\":%u}", k ? "," : "", ti->mesh);
-        continue;
+    size_t slots = (h ? h->n_nodes : 0) + 1;
+    w.groups = tsr_calloc_array(slots, sizeof(size_t *));
+    w.n_groups = tsr_calloc_array(slots, sizeof(size_t));
+    w.grouped_done = tsr_calloc_array(slots, 1);
+    uint32_t *own = tsr_alloc_array(in->n_tiles + 1, sizeof(uint32_t));
+    if (!w.groups || !w.n_groups || !w.grouped_done || !own) w.oom = 1;
+    if (!w.oom && !st) {
+      size_t n_own = 0;
+      if (h) {
+        const tsr_hierarchy_node *root = &h->nodes[0];
+        for (size_t k = 0; k < root->n_own && !st; ++k) {
+          if (root->own[k] >= root->n_tiles || root->tiles[root->own[k]] >= in->n_tiles)
+            st = tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: hierarchy: root: own tile out of range", path);
+          else
+            own[n_own++] = root->tiles[root->own[k]];
+        }
+      } else {
+        for (size_t k = 0; k < in->n_tiles; ++k) own[n_own++] = (uint32_t)k;
       }
-      double R[9], q[4];
-      int mirrored;
-      tsr_isometry_decompose(ti->M, R, &mirrored, NULL, q);
-      float qf[4] = {(float)q[0], (float)q[1], (float)q[2], (float)q[3]}, tf[3] = {(float)ti->t[0], (float)ti->t[1], (float)ti->t[2]};
-      oom |= tprintf(&nodes, "%s{\"mesh\":%u,\"translation\":[%.9g,%.9g,%.9g]", k ? "," : "", ti->mesh, tf[0], tf[1], tf[2]);
-      if (!(qf[0] == 0 && qf[1] == 0 && qf[2] == 0 && qf[3] == 1))
-        oom |= tprintf(&nodes, ",\"rotation\":[%.9g,%.9g,%.9g,%.9g]", qf[0], qf[1], qf[2], qf[3]);
-      if (mirrored) oom |= tprintf(&nodes, ",\"scale\":[1,1,-1]");
-      oom |= tprintf(&nodes, "}");
+      if (!st) content_nodes(&w, h, h ? 0 : slots - 1, own, n_own, 0, &w.roots, &w.n_roots, 0, &st, err);
     }
+    free(own);
+    for (size_t s = 0; w.groups && s < slots; ++s) free(w.groups[s]);
+    free(w.groups), free(w.n_groups), free(w.grouped_done);
   }
-  size_t n_nodes = o.flat ? tiles->n_tiles : in->n_tiles;
-  if (!st && !oom) {
-    oom |= tprintf(&json, "{\"asset\":{\"version\":\"2.0\",\"generator\":\"tessera %s (%s)\"},\"scene\":0,\"scenes\":[{\"nodes\":[",
-                   TESSERA_VERSION_STRING, o.flat ? "flat" : "instanced");
-    for (size_t k = 0; k < n_nodes && !oom; ++k) oom |= tprintf(&json, k ? ",%zu" : "%zu", k);
-    oom |= tprintf(&json, "]}],\"nodes\":[%s],\"meshes\":[%s],\"accessors\":[%s],\"bufferViews\":[%s],\"buffers\":[{\"byteLength\":%zu}]}",
-                   nodes.s ? nodes.s : "", meshes.s ? meshes.s : "", accs.s ? accs.s : "", views.s ? views.s : "", bin.size);
-    while (!oom && json.len % 4) oom |= tprintf(&json, " ");
+  /* a camera framing the scene (the X3D Viewpoint's) */
+  double c[3], pos[3], fov = 0.785398163397448;
+  double r = tsr_export_viewpoint(soup, fov, c, pos);
+  double dist = pos[2] - c[2], znear = r > 0 ? 0.5 * (dist - r) : 0.1, zfar = r > 0 ? 2 * (dist + r) : 100;
+  if (!st && !w.oom) {
+    w.oom |= tprintf(&w.nodes, "%s{\"name\":\"view of the whole scene\",\"camera\":0,\"translation\":[%.9g,%.9g,%.9g]}",
+                     w.n_nodes ? "," : "", (float)pos[0], (float)pos[1], (float)pos[2]);
+    w.oom |= tprintf(&w.roots, w.n_roots ? ",%zu" : "%zu", w.n_nodes++);
+    ++w.n_roots;
+    w.oom |= tprintf(&json, "{\"asset\":{\"version\":\"2.0\",\"generator\":\"tessera %s (%s)\"},", TESSERA_VERSION_STRING,
+                     o.flat ? "flat" : h ? "hierarchical" : "instanced");
+    if (w.used_instancing) w.oom |= tprintf(&json, "\"extensionsUsed\":[\"EXT_mesh_gpu_instancing\"],");
+    w.oom |= tprintf(&json,
+                     "\"scene\":0,\"scenes\":[{\"nodes\":[%s]}],\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":%.9g,"
+                     "\"znear\":%.9g,\"zfar\":%.9g}}],",
+                     w.roots.s ? w.roots.s : "", fov, (float)znear, (float)zfar);
+    w.oom |= tprintf(&json, "\"nodes\":[%s],\"meshes\":[%s],\"materials\":[%s],\"accessors\":[%s],\"bufferViews\":[%s],\"buffers\":[{\"byteLength\":%zu}]}",
+                     w.nodes.s ? w.nodes.s : "", w.meshes.s ? w.meshes.s : "", mats.s ? mats.s : "", w.accs.s ? w.accs.s : "",
+                     w.views.s ? w.views.s : "", w.bin.size);
+    while (!w.oom && json.len % 4) w.oom |= tprintf(&json, " ");
   }
-  if (oom && !st) st = tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-  if (!st && (uint64_t)12 + 16 + json.len + bin.size > UINT32_MAX)
-    st = tsr_error_set(err, TSR_ERR_RANGE, "%s: %zu bytes exceed the 4 GiB limit of a .glb file", path, json.len + bin.size);
+  if (w.oom && !st) st = tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  if (!st && (uint64_t)12 + 16 + json.len + w.bin.size > UINT32_MAX)
+    st = tsr_error_set(err, TSR_ERR_RANGE, "%s: %zu bytes exceed the 4 GiB limit of a .glb file", path, json.len + w.bin.size);
   if (!st) {
-    (void)n_meshes;
     tsr_atomic_file f;
     st = tsr_atomic_open(&f, path, err);
     if (!st) {
-      uint32_t header[3] = {0x46546C67u, 2u, (uint32_t)(12 + 8 + json.len + 8 + bin.size)};
-      uint32_t jchunk[2] = {(uint32_t)json.len, 0x4E4F534Au}, bchunk[2] = {(uint32_t)bin.size, 0x004E4942u};
+      uint32_t header[3] = {0x46546C67u, 2u, (uint32_t)(12 + 8 + json.len + 8 + w.bin.size)};
+      uint32_t jchunk[2] = {(uint32_t)json.len, 0x4E4F534Au}, bchunk[2] = {(uint32_t)w.bin.size, 0x004E4942u};
       fwrite(header, 4, 3, f.fp);
       fwrite(jchunk, 4, 2, f.fp);
       fwrite(json.s, 1, json.len, f.fp);
       fwrite(bchunk, 4, 2, f.fp);
-      if (bin.size) fwrite(bin.data, 1, bin.size, f.fp);
+      if (w.bin.size) fwrite(w.bin.data, 1, w.bin.size, f.fp);
       st = tsr_atomic_commit(&f, err);
-      if (!st && bytes) *bytes = 12 + 8 + json.len + 8 + bin.size;
+      if (!st && bytes) *bytes = 12 + 8 + json.len + 8 + w.bin.size;
     }
   }
-  free(bin.data), free(views.s), free(accs.s), free(meshes.s), free(nodes.s), free(json.s);
+  free(w.bin.data), free(w.views.s), free(w.accs.s), free(w.meshes.s), free(w.nodes.s), free(w.roots.s), free(json.s), free(mats.s);
   return st;
 }

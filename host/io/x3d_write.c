@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* X3D 3.3 XML writer (ISO/IEC 19775-1, 19776-1): DEF/USE instancing of stored meshes, the
- * measure of compression the thesis uses (§5.1). See tessera/export.h. */
+ * measure of compression the thesis uses (§5.1), and the hierarchy of instances (ch. 9: every
+ * pattern a Group DEF, every further instance a Transform + Group USE). See tessera/export.h. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -10,6 +11,19 @@
 #include "tessera/export.h"
 #include "tessera/tessera.h"
 #include "util.h"
+
+#define X3D_FIELD_OF_VIEW 0.785398163397448 /* the X3D default, pi/4 */
+
+typedef struct {
+  FILE *fp;
+  const tsr_soup *soup;
+  const tsr_tiles *tiles;
+  const tsr_instancing *in;
+  int digits, no_colors;
+  unsigned char *mesh_defined;    /* n_meshes */
+  unsigned char *class_defined;   /* n_classes + 1 (the last: the grey of no_colors) */
+  unsigned char *pattern_defined; /* hierarchy nodes */
+} x3d_writer;
 
 static void shape_geometry(FILE *fp, const tsr_mesh_shape *s, const double offset[3], int digits) {
   fputs("<IndexedTriangleSet solid='false' index='", fp);
@@ -24,72 +38,146 @@ static void shape_geometry(FILE *fp, const tsr_mesh_shape *s, const double offse
   fputs("'/></IndexedTriangleSet>", fp);
 }
 
-static void header(FILE *fp, const char *what) {
+/* The class's Appearance: defined at its first use, USEd after (one DEF for all with no_colors). */
+static void appearance(x3d_writer *w, uint32_t cls) {
+  size_t slot = w->no_colors || !w->in ? (w->in ? w->in->n_classes : 0) : cls;
+  if (w->class_defined[slot]) {
+    fprintf(w->fp, "<Appearance USE='C%zu'/>", slot);
+    return;
+  }
+  w->class_defined[slot] = 1;
+  double rgb[3];
+  tsr_export_class_colour(cls, w->no_colors || !w->in, rgb);
+  fprintf(w->fp, "<Appearance DEF='C%zu'><Material diffuseColor='%.3g %.3g %.3g'/></Appearance>", slot, rgb[0], rgb[1], rgb[2]);
+}
+
+static void header(x3d_writer *w, const char *what) {
+  FILE *fp = w->fp;
   fprintf(fp,
           "<?xml version='1.0' encoding='UTF-8'?>\n"
           "<!DOCTYPE X3D PUBLIC 'ISO//Web3D//DTD X3D 3.3//EN' 'http://www.web3d.org/specifications/x3d-3.3.dtd'>\n"
           "<X3D profile='Interchange' version='3.3'>\n<head><meta name='generator' content='tessera %s'/>"
           "<meta name='description' content='%s'/></head>\n<Scene>\n",
           TESSERA_VERSION_STRING, what);
+  /* a headlight and a view of the whole bounding box (without them a browser may show nothing) */
+  double c[3], pos[3];
+  tsr_export_viewpoint(w->soup, X3D_FIELD_OF_VIEW, c, pos);
+  int d = w->digits;
+  fprintf(fp, "<NavigationInfo headlight='true' type='\"EXAMINE\" \"ANY\"'/>\n");
+  fprintf(fp,
+          "<Viewpoint description='the whole scene' position='%.*g %.*g %.*g' orientation='0 0 1 0' "
+          "centerOfRotation='%.*g %.*g %.*g' fieldOfView='%.9g'/>\n",
+          d, pos[0], d, pos[1], d, pos[2], d, c[0], d, c[1], d, c[2], X3D_FIELD_OF_VIEW);
+}
+
+static tsr_status world_shape(x3d_writer *w, size_t k, const double g[3], uint32_t cls, tsr_error *err) {
+  tsr_mesh_shape s;
+  tsr_status st = tsr_tile_mesh_shape(w->soup, w->tiles, k, g, &s, err);
+  if (st) return st;
+  fputs("<Shape>", w->fp);
+  appearance(w, cls);
+  shape_geometry(w->fp, &s, g, w->digits);
+  fputs("</Shape>\n", w->fp);
+  tsr_mesh_shape_free(&s);
+  return TSR_OK;
+}
+
+static void transform_open(x3d_writer *w, const double M[9], const double t[3]) {
+  double R[9], aa[4];
+  int mirrored, d = w->digits;
+  tsr_isometry_decompose(M, R, &mirrored, aa, NULL);
+  fprintf(w->fp, "<Transform translation='%.*g %.*g %.*g' rotation='%.*g %.*g %.*g %.*g'%s>", d, t[0], d, t[1], d, t[2], d, aa[0], d,
+          aa[1], d, aa[2], d, aa[3], mirrored ? " scale='1 1 -1'" : "");
+}
+
+/* Tile k as the one-level file writes it: in place, or its stored mesh (DEF once, USE after) under its isometry. */
+static tsr_status instanced_tile(x3d_writer *w, size_t k, tsr_error *err) {
+  const tsr_tile_instance *ti = &w->in->tiles[k];
+  if (tsr_instancing_in_place(w->in, k)) return world_shape(w, k, ti->t, ti->cls, err); /* the only copy, as in the flat file */
+  transform_open(w, ti->M, ti->t);
+  if (w->mesh_defined[ti->mesh]) {
+    fprintf(w->fp, "<Shape USE='M%u'/>", ti->mesh);
+  } else {
+    w->mesh_defined[ti->mesh] = 1;
+    static const double zero[3] = {0, 0, 0};
+    fprintf(w->fp, "<Shape DEF='M%u'>", ti->mesh);
+    appearance(w, w->in->meshes[ti->mesh].cls);
+    shape_geometry(w->fp, &w->in->shapes[ti->mesh], zero, w->digits);
+    fputs("</Shape>", w->fp);
+  }
+  fputs("</Transform>\n", w->fp);
+  return TSR_OK;
+}
+
+/* The content of HAG node `ni`: its own tiles, then its arcs, each child defined at its first
+ * occurrence (depth first: the DEF precedes every USE in document order). */
+static tsr_status pattern_content(x3d_writer *w, const tsr_hierarchy *h, size_t ni, size_t depth, tsr_error *err) {
+  const tsr_hierarchy_node *nd = &h->nodes[ni];
+  if (depth > h->n_nodes) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: a cycle through node %zu", ni);
+  for (size_t k = 0; k < nd->n_own; ++k) {
+    if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= w->in->n_tiles)
+      return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: own tile out of range", ni);
+    tsr_status st = instanced_tile(w, nd->tiles[nd->own[k]], err);
+    if (st) return st;
+  }
+  for (size_t a = 0; a < nd->n_arcs; ++a) {
+    const tsr_hierarchy_arc *arc = &nd->arcs[a];
+    if (arc->child >= h->n_nodes || arc->child == 0)
+      return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: arc to node %u out of range", ni, arc->child);
+    transform_open(w, arc->M, arc->t);
+    if (w->pattern_defined[arc->child]) {
+      fprintf(w->fp, "<Group USE='P%u'/>", arc->child);
+    } else {
+      w->pattern_defined[arc->child] = 1;
+      fprintf(w->fp, "<Group DEF='P%u'>\n", arc->child);
+      tsr_status st = pattern_content(w, h, arc->child, depth + 1, err);
+      if (st) return st;
+      fputs("</Group>", w->fp);
+    }
+    fputs("</Transform>\n", w->fp);
+  }
+  return TSR_OK;
 }
 
 tsr_status tsr_write_x3d(const char *path, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                          const tsr_export_options *options, size_t *bytes, tsr_error *err) {
   tsr_export_options o = {0};
   if (options) o = *options;
-  int digits = o.digits > 0 && o.digits <= 17 ? o.digits : 9;
+  x3d_writer w = {.soup = soup, .tiles = tiles, .in = in, .digits = o.digits > 0 && o.digits <= 17 ? o.digits : 9,
+                  .no_colors = o.no_colors};
+  const tsr_hierarchy *h = o.flat ? NULL : o.hierarchy;
+  if (!o.flat && !in) return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the instanced scene needs the instancing", path);
+  if (h && (!h->n_nodes || h->nodes[0].n_tiles != in->n_tiles))
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy's root does not hold the scene's %zu tiles", path, in->n_tiles);
+  w.class_defined = tsr_calloc_array((in ? in->n_classes : 0) + 1, 1);
+  w.mesh_defined = tsr_calloc_array((in ? in->n_meshes : 0) + 1, 1);
+  w.pattern_defined = tsr_calloc_array((h ? h->n_nodes : 0) + 1, 1);
+  if (!w.class_defined || !w.mesh_defined || !w.pattern_defined) {
+    free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  }
   tsr_atomic_file f;
   tsr_status st = tsr_atomic_open(&f, path, err);
-  if (st) return st;
-  FILE *fp = f.fp;
-  if (o.flat) {
-    header(fp, "flat: every tile in world coordinates");
-    for (size_t k = 0; k < tiles->n_tiles && !st; ++k) {
-      tsr_mesh_shape s;
-      const double *g = in ? in->tiles[k].t : tiles->info[k].centroid;
-      st = tsr_tile_mesh_shape(soup, tiles, k, g, &s, err);
-      if (st) break;
-      fputs("<Shape>", fp);
-      shape_geometry(fp, &s, g, digits);
-      fputs("</Shape>\n", fp);
-      tsr_mesh_shape_free(&s);
-    }
-  } else {
-    header(fp, "instanced: each distinct tile mesh stored once (DEF), every copy a Transform + USE; "
-               "tiles without copies in world coordinates");
-    unsigned char *defined = tsr_calloc_array(in->n_meshes, 1);
-    if (!defined) st = tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-    for (size_t k = 0; k < in->n_tiles && !st; ++k) {
-      const tsr_tile_instance *ti = &in->tiles[k];
-      if (tsr_instancing_in_place(in, k)) { /* the only copy: in world coordinates, as in the flat file */
-        tsr_mesh_shape s;
-        st = tsr_tile_mesh_shape(soup, tiles, k, ti->t, &s, err);
-        if (st) break;
-        fputs("<Shape>", fp);
-        shape_geometry(fp, &s, ti->t, digits);
-        fputs("</Shape>\n", fp);
-        tsr_mesh_shape_free(&s);
-        continue;
-      }
-      double R[9], aa[4];
-      int mirrored;
-      tsr_isometry_decompose(ti->M, R, &mirrored, aa, NULL);
-      fprintf(fp, "<Transform translation='%.*g %.*g %.*g' rotation='%.*g %.*g %.*g %.*g'%s>", digits, ti->t[0], digits, ti->t[1],
-              digits, ti->t[2], digits, aa[0], digits, aa[1], digits, aa[2], digits, aa[3], mirrored ? " scale='1 1 -1'" : "");
-      if (defined[ti->mesh]) {
-        fprintf(fp, "<Shape USE='M%u'/>", ti->mesh);
-      } else {
-        defined[ti->mesh] = 1;
-        static const double zero[3] = {0, 0, 0};
-        fprintf(fp, "<Shape DEF='M%u'>", ti->mesh);
-        shape_geometry(fp, &in->shapes[ti->mesh], zero, digits);
-        fputs("</Shape>", fp);
-      }
-      fputs("</Transform>\n", fp);
-    }
-    free(defined);
+  if (st) {
+    free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined);
+    return st;
   }
-  fputs("</Scene>\n</X3D>\n", fp);
+  w.fp = f.fp;
+  if (o.flat) {
+    header(&w, "flat: every tile in world coordinates");
+    for (size_t k = 0; k < tiles->n_tiles && !st; ++k)
+      st = world_shape(&w, k, in ? in->tiles[k].t : tiles->info[k].centroid, in ? in->tiles[k].cls : 0, err);
+  } else if (h) {
+    header(&w, "hierarchical: every pattern a Group DEF, every instance of it a Transform of a Group USE; each distinct "
+               "tile mesh stored once (DEF), every copy a Transform + USE; tiles without copies in world coordinates");
+    st = pattern_content(&w, h, 0, 0, err);
+  } else {
+    header(&w, "instanced: each distinct tile mesh stored once (DEF), every copy a Transform + USE; "
+               "tiles without copies in world coordinates");
+    for (size_t k = 0; k < in->n_tiles && !st; ++k) st = instanced_tile(&w, k, err);
+  }
+  fputs("</Scene>\n</X3D>\n", w.fp);
+  free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined);
   if (st) {
     tsr_atomic_abort(&f);
     return st;

@@ -17,6 +17,26 @@
  * Flat: the same tiles, each as its own mesh in world coordinates, with the same number format:
  * the like-with-like baseline for the size ratios.
  *
+ * Hierarchical (options->hierarchy, tessera/hierarchy.h; thesis ch. 9): every HAG node below the
+ * root is a pattern written once and referred to by every instance of it.
+ *  - X3D: the first occurrence of node k (depth first, arcs in order, so every DEF precedes its
+ *    USEs in document order) is a `Group DEF='P<k>'` holding the node's own tiles (as in the
+ *    one-level file: Transform of the tile's isometry + Shape DEF/USE of its stored mesh) and its
+ *    arcs, each a `Transform` of the arc's (M, t) (mirrored by scale '1 1 -1' when det M < 0, as
+ *    above) holding the child's `Group DEF` or `Group USE`. The root's content is the Scene's.
+ *  - glTF: a node has one parent, so the node tree is repeated for every path while the meshes
+ *    are shared. With gpu_instancing, the non-mirrored instances of one stored mesh among the
+ *    own tiles of one HAG node (2 or more) become a single node using EXT_mesh_gpu_instancing
+ *    (TRANSLATION, ROTATION, SCALE accessors, written once per HAG node and shared by its
+ *    copies); the same applies to the root of a one-level scene.
+ * Presentation (both formats): a headlight, a viewpoint framing the scene's bounding box (X3D
+ * `NavigationInfo headlight='true' type='"EXAMINE" "ANY"'`, a `Viewpoint` on the +z side of the
+ * box's centre looking down -z, far enough that the bounding sphere fits the 45 degree field of
+ * view; glTF: a perspective camera node placed the same way), and one material per congruence
+ * class whose colour is a hash of the class id (tsr_export_class_colour: the same colour for a
+ * class in X3D and glTF), or plain grey with no_colors. X3D writes each class's Appearance once
+ * (DEF 'C<class>') and USEs it after.
+ *
  * Numbers: X3D writes `digits` significant decimal digits (default 9); glTF stores float32
  * positions (relative to each mesh's centroid for the instanced file) and float32 transforms.
  * Files are written to a temporary name and renamed when complete. */
@@ -24,7 +44,9 @@
 #define TESSERA_EXPORT_H
 
 #include <stddef.h>
+#include <stdint.h>
 
+#include "tessera/hierarchy.h"
 #include "tessera/instancing.h"
 #include "tessera/soup.h"
 #include "tessera/status.h"
@@ -37,6 +59,9 @@ extern "C" {
 typedef struct tsr_export_options {
   int digits;  /* significant digits in X3D, 1..17; 0 = 9 */
   int flat;    /* nonzero: write the flat (uninstanced) version */
+  const tsr_hierarchy *hierarchy; /* NULL: one level of tile instances; else the HAG (not with flat) */
+  int no_colors;      /* nonzero: every shape plain grey instead of a colour per class */
+  int gpu_instancing; /* glTF only: EXT_mesh_gpu_instancing for repeated leaves (see above) */
 } tsr_export_options;
 
 /* Writes the scene as X3D; `in` gives the instancing (required unless options->flat). On
@@ -56,6 +81,31 @@ void tsr_isometry_decompose(const double M[9], double R[9], int *mirrored, doubl
  * tsr_write_glb stores them (float32). */
 void tsr_x3d_encoding(const int *digits, tsr_encoding *enc);
 void tsr_glb_encoding(tsr_encoding *enc);
+
+/* The colour of congruence class `cls` (linear RGB in [0, 1]): hue, saturation and value from a
+ * hash of the class id, so a class keeps its colour from run to run and in both formats;
+ * no_colors gives the plain grey (0.7, 0.7, 0.7). */
+void tsr_export_class_colour(uint32_t cls, int no_colors, double rgb[3]);
+
+/* The viewpoint both writers use: the centre of the bounding box of every soup vertex that a
+ * triangle uses, and a position on the +z side at the distance where the bounding sphere
+ * fills the vertical field of view `fov` (radians). Returns the sphere's radius (0 for an
+ * empty soup: then centre = 0 and position = (0, 0, 10)). */
+double tsr_export_viewpoint(const tsr_soup *soup, double fov, double centre[3], double position[3]);
+
+/* The lossless check through the hierarchy (thesis ch. 9, Definition 20): every path from the
+ * root of `h` is expanded with each arc's transform as encs[e] stores it (NULL = exact), and
+ * every drawn tile (a node's own tile: its stored mesh under its isometry, in place as the
+ * writers write it) is compared, corner by corner, with the input tile the path stands for.
+ * dev[e] gets the largest corner distance for encoding e (INFINITY when a drawn tile does not
+ * reproduce its input tile's triangles one to one, same orientation, under the glTF winding
+ * rule), *n_reconstructed the triangles drawn that did, *n_drawn the drawn tiles (= input tiles
+ * when the hierarchy covers the scene once), and *covered (may be NULL) whether every input
+ * tile was drawn exactly once. n_enc <= 8. Errors: TSR_ERR_MEMORY, TSR_ERR_ARGUMENT (a node or
+ * slot index out of range). */
+tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                    const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
+                                    size_t *n_reconstructed, size_t *n_drawn, int *covered, tsr_error *err);
 
 #ifdef __cplusplus
 }

@@ -137,6 +137,19 @@ double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, co
 void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                                const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed);
 
+/* One drawn copy of a hierarchy (tessera/hierarchy.h): tile `own_tile`'s stored mesh under its
+ * isometry (or, for a tile in place, its own world positions), carried by the path map
+ * x -> A x + b, compared corner by corner with input tile `input_tile`. For each encoding
+ * encs[e] (NULL = exact) the stored positions and the tile's transform are encoded as that file
+ * writes them and A[e], b[e] is the path map as the file's arcs compose it (the caller encodes
+ * each arc); dev[e] gets the largest corner distance. The correspondence is derived once, with
+ * the exact map A[0] (encs[0] should be NULL). Returns the triangles reproduced, or 0 (every
+ * dev[e] INFINITY) when the copy does not reproduce the input tile one to one with the same
+ * orientation (glTF winding rule). n_enc <= 8. */
+size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                        uint32_t own_tile, uint32_t input_tile, const double (*A)[9], const double (*b)[3],
+                                        const tsr_encoding *const *encs, size_t n_enc, double *dev);
+
 /* The centred mesh of a tile (distinct welded vertices, every triangle including degenerate ones). */
 tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t tile, const double centroid[3],
                                tsr_mesh_shape *out, tsr_error *err);
