@@ -1,0 +1,584 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* The Hierarchical Assembly Graph from the pattern graph (thesis §9.1, §9.2.1, Definitions
+ * 20-21, Fig. 9.4), made usable (§9.3: Property 9, the ray-tracing cost, Algorithm 7).
+ *
+ * Nodes: the root (the whole scene, frequency 1) and one node per σ-frequent *closed* pattern,
+ * as the thesis builds its HAG from the frequent closed patterns (§9.2.1); a non-closed pattern
+ * has the frequency of a pattern containing it, so its instances would only ever be
+ * single-instantiated sub-instances of that pattern, which Algorithm 7 removes anyway.
+ *
+ * Candidate sub-instances of a node X: every instance of a smaller live pattern lying in X's
+ * reference instance. They are listed by decreasing pattern size, so the arcs of the transitive
+ * reduction (the largest sub-patterns) come first, then the other inclusions (§9.2.1 step 2);
+ * an instance lying inside an instance already listed is *used* (Fig. 9.4: the chair's legs
+ * inside the chairs of a table are no arcs of the table) and skipped; so are exact duplicates
+ * (a symmetric pattern lists one instance per self-map, on the same tiles).
+ *
+ * Losslessness (TSR_MATCH_MESH): every tile of a candidate is drawn as the child draws it (its
+ * stored mesh under the composed map, following the child's own arcs) moved by the arc's map;
+ * it must use the same stored mesh as the input tile and land on it: the composed linear part,
+ * relative to the tile's own instancing map M_b, is G = M_b^T M', and G must map the stored mesh
+ * onto itself as a mesh (tsr_mesh_match; the identity within the tolerance is the fast path)
+ * with deviation(G) + |t' - t_b| + deviation(b) <= the tile's tolerance (max(ε x diagonal,
+ * floor)), which bounds the distance of every rebuilt corner from the input corner. With
+ * TSR_MATCH_SURFACE the pattern stage's surface verification of every tile (centroid and orbit
+ * of a generic point within the tolerance) is the check; the output's d_A check runs on the
+ * expanded hierarchy (analyze).
+ *
+ * Nodes are computed children first (increasing size, the root last): candidates, their overlap
+ * graph, the selection (hierarchy_cost.c), the cost C(P). Algorithm 7 then removes, in reverse
+ * topological order, the first node of in-degree 1 (counted over the arcs of nodes reachable
+ * from the root) and recomputes every node above it, until none is left; nodes no path reaches
+ * are dropped. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hierarchy_internal.h"
+#include "tessera/hierarchy.h"
+#include "util.h"
+
+#define NONE UINT32_MAX
+
+typedef struct work_node {
+  int64_t pattern;        /* -1 root */
+  size_t n_tiles;
+  uint32_t *tiles;        /* sorted reference tiles (owned) */
+  double n_poly;
+  int alive;
+  /* the last computation */
+  size_t n_arcs;
+  tsr_hierarchy_arc *arcs; /* child = work node index */
+  double cost;
+  int exact;
+  double (*dM)[9];        /* per position: the map from its stored mesh to this node's frame */
+  double (*dt)[3];
+  uint32_t *dmesh;
+  size_t in_degree, n_paths, level;
+  int reachable;
+} work_node;
+
+typedef struct anchor_entry {
+  uint32_t node, instance;
+} anchor_entry;
+
+typedef struct hag_work {
+  const tsr_soup *soup;
+  const tsr_tiles *tiles;
+  const tsr_instancing *in;
+  const tsr_patterns *pats;
+  tsr_hierarchy_options opt;
+  size_t n;               /* work nodes; order: increasing size, root last */
+  work_node *nodes;
+  size_t *anchor_off;     /* per tile: instances whose first tile it is */
+  anchor_entry *anchors;
+  uint32_t *pos;          /* per tile: position in the node being computed, NONE elsewhere */
+  double *tile_tol, *tile_radius;
+  tsr_mesh_index **mesh_index; /* per stored mesh, built on demand */
+} hag_work;
+
+static void mat_mul(const double A[9], const double B[9], double C[9]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+
+static void mat_vec(const double A[9], const double v[3], double out[3]) {
+  for (int i = 0; i < 3; ++i) out[i] = A[3 * i] * v[0] + A[3 * i + 1] * v[1] + A[3 * i + 2] * v[2];
+}
+
+/* Whether the tile b, drawn from stored mesh `mesh` by q = M p + t, lands on the input tile. */
+static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3]) {
+  const tsr_tile_instance *ti = &w->in->tiles[b];
+  if (w->in->match == TSR_MATCH_SURFACE) return 1;
+  if (mesh != ti->mesh) return 0;
+  double tol = w->tile_tol[b];
+  double dt = sqrt(tsr_sq(t[0] - ti->t[0]) + tsr_sq(t[1] - ti->t[1]) + tsr_sq(t[2] - ti->t[2]));
+  double budget = tol - dt - ti->deviation;
+  if (!(budget >= 0)) return 0;
+  /* G = M_b^T M: the composed map relative to the tile's own one */
+  double Mbt[9], G[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Mbt[3 * i + j] = ti->M[3 * j + i];
+  mat_mul(Mbt, M, G);
+  const tsr_mesh_shape *S = &w->in->shapes[mesh];
+  double off = 0;
+  for (int k = 0; k < 9; ++k) off += tsr_sq(G[k] - (k % 4 == 0 ? 1.0 : 0.0));
+  if (sqrt(off) * S->radius <= budget) return 1; /* every vertex moves by at most |G - I| r */
+  /* a symmetry of the stored mesh (a box placed by a different element of its group) */
+  if (!w->mesh_index[mesh]) {
+    if (tsr_mesh_index_build(S, fmax(tol, 1e-300), &w->mesh_index[mesh], NULL)) return 0;
+  }
+  double d = tsr_mesh_match(S, S, w->mesh_index[mesh], G, budget, NULL, NULL);
+  return d >= 0 && d <= budget;
+}
+
+typedef struct candidate {
+  uint32_t child, instance;
+  uint32_t *slots;
+  double n_poly;
+} candidate;
+
+static int candidate_order(const void *a, const void *b, void *ctx) {
+  const candidate *x = a, *y = b;
+  const hag_work *w = ctx;
+  size_t nx = w->nodes[x->child].n_tiles, ny = w->nodes[y->child].n_tiles;
+  if (nx != ny) return nx > ny ? -1 : 1;
+  if (x->child != y->child) return x->child < y->child ? -1 : 1;
+  return x->instance < y->instance ? -1 : x->instance > y->instance;
+}
+
+/* a portable stable sort of the small candidate lists (insertion into a merge sort) */
+static void sort_candidates(candidate *c, size_t n, hag_work *w, candidate *tmp) {
+  if (n < 2) return;
+  size_t h = n / 2;
+  sort_candidates(c, h, w, tmp);
+  sort_candidates(c + h, n - h, w, tmp);
+  size_t i = 0, j = h, k = 0;
+  while (i < h && j < n) tmp[k++] = candidate_order(&c[j], &c[i], w) < 0 ? c[j++] : c[i++];
+  while (i < h) tmp[k++] = c[i++];
+  while (j < n) tmp[k++] = c[j++];
+  memcpy(c, tmp, n * sizeof *c);
+}
+
+static void node_clear(work_node *X) {
+  for (size_t a = 0; a < X->n_arcs; ++a) free(X->arcs[a].slots);
+  free(X->arcs);
+  X->arcs = NULL;
+  X->n_arcs = 0;
+}
+
+static tsr_status oom(tsr_error *err) { return tsr_error_set(err, TSR_ERR_MEMORY, "hierarchy: out of memory"); }
+
+/* Candidates, selection, arcs, drawn maps and cost of node x (its children computed). */
+static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
+  work_node *X = &w->nodes[x];
+  const tsr_instancing *in = w->in;
+  node_clear(X);
+  for (size_t p = 0; p < X->n_tiles; ++p) w->pos[X->tiles[p]] = (uint32_t)p;
+  candidate *c = NULL, *tmp = NULL;
+  size_t nc = 0, cap = 0;
+  tsr_status st = TSR_OK;
+  uint32_t *cover_head = NULL, *cover_next = NULL, *cover_cand = NULL, *edges = NULL, *group = NULL, *child_of = NULL;
+  double *npoly = NULL, *gcost = NULL;
+  uint8_t *chosen = NULL, *keep = NULL;
+  size_t n_cover = 0, cover_cap = 0, ne = 0, ecap = 0;
+  /* 1. every instance of a smaller live pattern inside X's reference that lands losslessly */
+  for (size_t p = 0; p < X->n_tiles && !st; ++p) {
+    uint32_t tile = X->tiles[p];
+    for (size_t k = w->anchor_off[tile]; k < w->anchor_off[tile + 1]; ++k) {
+      uint32_t y = w->anchors[k].node, r = w->anchors[k].instance;
+      const work_node *Y = &w->nodes[y];
+      if (!Y->alive || Y->n_tiles >= X->n_tiles) continue;
+      const tsr_pattern *P = &w->pats->items[Y->pattern];
+      const uint32_t *it = P->tiles + (size_t)r * P->n_tiles;
+      int inside = 1;
+      for (size_t q = 0; q < P->n_tiles && inside; ++q) inside = w->pos[it[q]] != NONE;
+      if (!inside) continue;
+      const double *R = P->rotation[r], *t = P->translation[r];
+      int lands = 1;
+      for (size_t q = 0; q < P->n_tiles && lands; ++q) {
+        double M2[9], t2[3];
+        mat_mul(R, Y->dM[q], M2);
+        mat_vec(R, Y->dt[q], t2);
+        for (int i = 0; i < 3; ++i) t2[i] += t[i];
+        lands = tile_lands(w, it[q], Y->dmesh[q], M2, t2);
+      }
+      if (!lands) continue;
+      if (tsr_grow((void **)&c, &cap, nc + 1, sizeof *c)) {
+        st = oom(err);
+        break;
+      }
+      candidate *cd = &c[nc++];
+      cd->child = y, cd->instance = r, cd->n_poly = Y->n_poly;
+      cd->slots = tsr_alloc_array(P->n_tiles, sizeof(uint32_t));
+      if (!cd->slots) {
+        st = oom(err);
+        break;
+      }
+      for (size_t q = 0; q < P->n_tiles; ++q) cd->slots[q] = w->pos[it[q]];
+    }
+  }
+  for (size_t p = 0; p < X->n_tiles; ++p) w->pos[X->tiles[p]] = NONE;
+  if (st) goto done;
+  tmp = tsr_alloc_array(nc + 1, sizeof *tmp);
+  cover_head = tsr_alloc_array(X->n_tiles + 1, sizeof *cover_head);
+  keep = calloc(nc + 1, 1);
+  if (!tmp || !cover_head || !keep) {
+    st = oom(err);
+    goto done;
+  }
+  sort_candidates(c, nc, w, tmp);
+  /* 2. used sub-instances: inside (or equal to) one listed before */
+  for (size_t p = 0; p < X->n_tiles; ++p) cover_head[p] = NONE;
+  size_t nk = 0;
+  for (size_t i = 0; i < nc; ++i) {
+    size_t m = w->nodes[c[i].child].n_tiles;
+    int used = 0;
+    for (uint32_t e = cover_head[c[i].slots[0]]; e != NONE && !used; e = cover_next[e]) {
+      uint32_t d = cover_cand[e];
+      int all = 1;
+      for (size_t q = 1; q < m && all; ++q) {
+        int found = 0;
+        for (uint32_t f = cover_head[c[i].slots[q]]; f != NONE && !found; f = cover_next[f]) found = cover_cand[f] == d;
+        all = found;
+      }
+      used = all;
+    }
+    if (used) continue;
+    keep[i] = 1;
+    if (tsr_grow((void **)&cover_next, &cover_cap, n_cover + m, sizeof *cover_next) ||
+        !(cover_cand = realloc(cover_cand, cover_cap * sizeof *cover_cand))) {
+      st = oom(err);
+      goto done;
+    }
+    for (size_t q = 0; q < m; ++q) {
+      uint32_t s = c[i].slots[q];
+      cover_cand[n_cover] = (uint32_t)nk;
+      cover_next[n_cover] = cover_head[s];
+      cover_head[s] = (uint32_t)n_cover++;
+    }
+    ++nk;
+  }
+  /* compact the kept candidates (their index = nk order used in the cover lists) */
+  {
+    size_t j = 0;
+    for (size_t i = 0; i < nc; ++i) {
+      if (keep[i]) c[j++] = c[i];
+      else free(c[i].slots);
+    }
+    nc = j;
+  }
+  /* 3. the overlap graph: candidates sharing a tile */
+  for (size_t p = 0; p < X->n_tiles; ++p)
+    for (uint32_t e = cover_head[p]; e != NONE; e = cover_next[e])
+      for (uint32_t f = cover_next[e]; f != NONE; f = cover_next[f]) {
+        if (tsr_grow((void **)&edges, &ecap, 2 * ne + 2, sizeof *edges)) {
+          st = oom(err);
+          goto done;
+        }
+        edges[2 * ne] = cover_cand[e], edges[2 * ne + 1] = cover_cand[f], ++ne;
+      }
+  /* 4. selection (hierarchy_cost.c) */
+  group = tsr_alloc_array(nc + 1, sizeof *group);
+  child_of = tsr_alloc_array(nc + 1, sizeof *child_of);
+  npoly = tsr_alloc_array(nc + 1, sizeof *npoly);
+  gcost = tsr_alloc_array(nc + 1, sizeof *gcost);
+  chosen = calloc(nc + 1, 1);
+  if (!group || !child_of || !npoly || !gcost || !chosen) {
+    st = oom(err);
+    goto done;
+  }
+  size_t ng = 0;
+  for (size_t i = 0; i < nc; ++i) {
+    if (i == 0 || c[i].child != c[i - 1].child) child_of[ng] = c[i].child, gcost[ng] = w->nodes[c[i].child].cost, ++ng;
+    group[i] = (uint32_t)(ng - 1);
+    npoly[i] = c[i].n_poly;
+  }
+  tsr_hag_problem prob = {.n = nc, .n_poly = npoly, .group = group, .n_groups = ng, .group_cost = gcost, .edges = edges,
+                          .n_edges = ne, .ref_cost = w->opt.ref_cost};
+  int exact = 1;
+  st = tsr_hag_choose(&prob, w->opt.selection, &w->opt.mis, chosen, &exact, err);
+  if (st) goto done;
+  X->exact = exact;
+  X->cost = tsr_hag_cost(&prob, X->n_poly, chosen);
+  /* 5. arcs, and the drawn map of every position */
+  size_t na = 0;
+  for (size_t i = 0; i < nc; ++i) na += chosen[i] != 0;
+  X->arcs = calloc(na + 1, sizeof *X->arcs);
+  if (!X->arcs) {
+    st = oom(err);
+    goto done;
+  }
+  for (size_t p = 0; p < X->n_tiles; ++p) {
+    const tsr_tile_instance *ti = &in->tiles[X->tiles[p]];
+    memcpy(X->dM[p], ti->M, sizeof X->dM[p]);
+    memcpy(X->dt[p], ti->t, sizeof X->dt[p]);
+    X->dmesh[p] = ti->mesh;
+  }
+  for (size_t i = 0; i < nc; ++i) {
+    if (!chosen[i]) continue;
+    const work_node *Y = &w->nodes[c[i].child];
+    const tsr_pattern *P = &w->pats->items[Y->pattern];
+    tsr_hierarchy_arc *a = &X->arcs[X->n_arcs++];
+    a->child = c[i].child;
+    a->instance = c[i].instance;
+    memcpy(a->M, P->rotation[c[i].instance], sizeof a->M);
+    memcpy(a->t, P->translation[c[i].instance], sizeof a->t);
+    a->slots = c[i].slots;
+    c[i].slots = NULL;
+    for (size_t q = 0; q < Y->n_tiles; ++q) {
+      uint32_t s = a->slots[q];
+      mat_mul(a->M, Y->dM[q], X->dM[s]);
+      mat_vec(a->M, Y->dt[q], X->dt[s]);
+      for (int k = 0; k < 3; ++k) X->dt[s][k] += a->t[k];
+      X->dmesh[s] = Y->dmesh[q];
+    }
+  }
+done:
+  for (size_t i = 0; i < nc; ++i) free(c[i].slots);
+  free(c), free(tmp), free(cover_head), free(cover_next), free(cover_cand), free(edges), free(group), free(child_of);
+  free(npoly), free(gcost), free(chosen), free(keep);
+  return st;
+}
+
+/* in-degree (arcs from reachable nodes), paths and levels; nodes ordered children first */
+static void reach(hag_work *w) {
+  for (size_t i = 0; i < w->n; ++i) w->nodes[i].in_degree = 0, w->nodes[i].n_paths = 0, w->nodes[i].reachable = 0;
+  work_node *root = &w->nodes[w->n - 1];
+  root->reachable = 1, root->n_paths = 1;
+  for (size_t i = w->n; i-- > 0;) {
+    work_node *X = &w->nodes[i];
+    if (!X->reachable) continue;
+    for (size_t a = 0; a < X->n_arcs; ++a) {
+      work_node *Y = &w->nodes[X->arcs[a].child];
+      Y->reachable = 1;
+      Y->in_degree++;
+      Y->n_paths += X->n_paths;
+    }
+  }
+  for (size_t i = 0; i < w->n; ++i) {
+    work_node *X = &w->nodes[i];
+    X->level = 1;
+    for (size_t a = 0; a < X->n_arcs; ++a) {
+      size_t l = w->nodes[X->arcs[a].child].level + 1;
+      if (l > X->level) X->level = l;
+    }
+  }
+}
+
+static void work_free(hag_work *w) {
+  for (size_t i = 0; i < w->n; ++i) {
+    node_clear(&w->nodes[i]);
+    free(w->nodes[i].tiles), free(w->nodes[i].dM), free(w->nodes[i].dt), free(w->nodes[i].dmesh);
+  }
+  free(w->nodes);
+  free(w->anchor_off), free(w->anchors), free(w->pos), free(w->tile_tol), free(w->tile_radius);
+  if (w->mesh_index)
+    for (size_t m = 0; m < w->in->n_meshes; ++m) tsr_mesh_index_free(w->mesh_index[m]);
+  free(w->mesh_index);
+}
+
+static int node_size_order(const void *a, const void *b, void *ctx) {
+  const hag_work *w = ctx;
+  const work_node *x = a, *y = b;
+  (void)w;
+  if (x->pattern < 0 || y->pattern < 0) return (x->pattern < 0) - (y->pattern < 0);
+  if (x->n_tiles != y->n_tiles) return x->n_tiles < y->n_tiles ? -1 : 1;
+  return x->pattern < y->pattern ? -1 : x->pattern > y->pattern;
+}
+
+static void sort_nodes(work_node *v, size_t n, hag_work *w) {
+  for (size_t i = 1; i < n; ++i) { /* insertion sort: patterns are few */
+    work_node x = v[i];
+    size_t j = i;
+    while (j > 0 && node_size_order(&v[j - 1], &x, w) > 0) v[j] = v[j - 1], --j;
+    v[j] = x;
+  }
+}
+
+static tsr_status export_result(hag_work *w, tsr_hierarchy *out, tsr_error *err) {
+  /* output order: root, then reachable nodes by decreasing size (parents before children) */
+  uint32_t *index_of = tsr_alloc_array(w->n, sizeof *index_of);
+  if (!index_of) return oom(err);
+  size_t n_out = 0;
+  for (size_t i = w->n; i-- > 0;) index_of[i] = w->nodes[i].reachable ? (uint32_t)n_out++ : NONE;
+  out->nodes = calloc(n_out, sizeof *out->nodes);
+  if (!out->nodes) {
+    free(index_of);
+    return oom(err);
+  }
+  out->n_nodes = n_out;
+  for (size_t i = w->n; i-- > 0;) {
+    work_node *X = &w->nodes[i];
+    if (index_of[i] == NONE) continue;
+    tsr_hierarchy_node *N = &out->nodes[index_of[i]];
+    N->pattern = X->pattern;
+    N->n_tiles = X->n_tiles;
+    N->tiles = X->tiles;
+    X->tiles = NULL;
+    N->n_arcs = X->n_arcs;
+    N->arcs = X->arcs;
+    X->arcs = NULL;
+    X->n_arcs = 0;
+    for (size_t a = 0; a < N->n_arcs; ++a) N->arcs[a].child = index_of[N->arcs[a].child];
+    N->own = tsr_alloc_array(N->n_tiles + 1, sizeof *N->own);
+    if (!N->own) {
+      free(index_of);
+      return oom(err);
+    }
+    N->n_parents = X->in_degree;
+    N->n_paths = X->n_paths;
+    N->level = X->level;
+    N->n_poly = X->n_poly;
+    N->cost = X->cost;
+    if (!X->exact) ++out->n_inexact;
+    out->n_arcs += N->n_arcs;
+  }
+  /* own tiles: the positions no arc covers (children's sizes are known now) */
+  for (size_t k = 0; k < n_out; ++k) {
+    tsr_hierarchy_node *N = &out->nodes[k];
+    uint8_t *covered = calloc(N->n_tiles + 1, 1);
+    if (!covered) {
+      free(index_of);
+      return oom(err);
+    }
+    for (size_t a = 0; a < N->n_arcs; ++a) {
+      const tsr_hierarchy_arc *A = &N->arcs[a];
+      for (size_t q = 0; q < out->nodes[A->child].n_tiles; ++q) covered[A->slots[q]] = 1;
+    }
+    N->n_own = 0;
+    for (size_t p = 0; p < N->n_tiles; ++p)
+      if (!covered[p]) N->own[N->n_own++] = (uint32_t)p;
+    free(covered);
+  }
+  free(index_of);
+  size_t paths = 0;
+  for (size_t k = 0; k < n_out; ++k) paths += out->nodes[k].n_paths * out->nodes[k].n_own;
+  out->n_paths = paths;
+  out->depth = out->nodes[0].level;
+  out->cost = out->nodes[0].cost;
+  out->cost_flat = (double)w->soup->n_triangles;
+  out->compression = out->cost > 0 ? out->cost_flat / out->cost : 0;
+  return TSR_OK;
+}
+
+tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                               const tsr_patterns *pats, const tsr_hierarchy_options *options, tsr_hierarchy *out,
+                               tsr_error *err) {
+  if (out) memset(out, 0, sizeof *out);
+  if (!soup || !tiles || !in || !pats || !out)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: NULL argument");
+  if (tiles->n_tiles != in->n_tiles || tiles->n_triangles != soup->n_triangles || !tiles->info)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: the tiles (%zu), instancing (%zu) and soup (%zu triangles) differ",
+                         tiles->n_tiles, in->n_tiles, soup->n_triangles);
+  for (size_t p = 0; p < pats->n; ++p)
+    for (size_t k = 0; k < pats->items[p].n_tiles * pats->items[p].n_instances; ++k)
+      if (pats->items[p].tiles[k] >= tiles->n_tiles)
+        return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: pattern %zu names tile %u of %zu", p,
+                             pats->items[p].tiles[k], tiles->n_tiles);
+  double t0 = tsr_now();
+  hag_work w = {.soup = soup, .tiles = tiles, .in = in, .pats = pats};
+  w.opt = options ? *options : (tsr_hierarchy_options){0};
+  if (!(w.opt.ref_cost > 0)) w.opt.ref_cost = TSR_HIERARCHY_DEFAULT_REF_COST;
+  if (w.opt.mis.exact_max_vertices == 0 && w.opt.mis.exact_time_budget_s == 0) {
+    tsr_mis_greedy_rule rule = w.opt.mis.greedy_rule;
+    tsr_mis_options_default(&w.opt.mis);
+    w.opt.mis.greedy_rule = rule;
+  }
+  size_t nt = tiles->n_tiles;
+  tsr_status st = TSR_OK;
+  size_t n_closed = 0;
+  for (size_t p = 0; p < pats->n; ++p) n_closed += pats->items[p].closed != 0;
+  w.nodes = calloc(n_closed + 1, sizeof *w.nodes);
+  w.pos = tsr_alloc_array(nt + 1, sizeof *w.pos);
+  w.tile_tol = tsr_alloc_array(nt + 1, sizeof *w.tile_tol);
+  w.tile_radius = tsr_alloc_array(nt + 1, sizeof *w.tile_radius);
+  w.anchor_off = calloc(nt + 2, sizeof *w.anchor_off);
+  w.mesh_index = calloc(in->n_meshes + 1, sizeof *w.mesh_index);
+  if (!w.nodes || !w.pos || !w.tile_tol || !w.tile_radius || !w.anchor_off || !w.mesh_index) {
+    st = oom(err);
+    goto fail;
+  }
+  for (size_t k = 0; k < nt; ++k) {
+    const tsr_tile_info *ti = &tiles->info[k];
+    double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
+                    tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+    w.tile_tol[k] = fmax(in->tolerance * d, in->floor);
+    w.pos[k] = NONE;
+  }
+  /* the work nodes: closed patterns, then the root; sorted children first */
+  for (size_t p = 0; p < pats->n; ++p) {
+    const tsr_pattern *P = &pats->items[p];
+    if (!P->closed) continue;
+    work_node *X = &w.nodes[w.n++];
+    X->pattern = (int64_t)p;
+    X->n_tiles = P->n_tiles;
+    X->tiles = tsr_alloc_array(P->n_tiles + 1, sizeof *X->tiles);
+    if (!X->tiles) {
+      st = oom(err);
+      goto fail;
+    }
+    memcpy(X->tiles, P->tiles, P->n_tiles * sizeof *X->tiles);
+  }
+  {
+    work_node *R = &w.nodes[w.n++];
+    R->pattern = -1;
+    R->n_tiles = nt;
+    R->tiles = tsr_alloc_array(nt + 1, sizeof *R->tiles);
+    if (!R->tiles) {
+      st = oom(err);
+      goto fail;
+    }
+    for (size_t k = 0; k < nt; ++k) R->tiles[k] = (uint32_t)k;
+  }
+  sort_nodes(w.nodes, w.n, &w);
+  for (size_t i = 0; i < w.n; ++i) {
+    work_node *X = &w.nodes[i];
+    X->alive = 1;
+    X->n_poly = 0;
+    for (size_t p = 0; p < X->n_tiles; ++p) X->n_poly += tiles->info[X->tiles[p]].n_triangles;
+    X->dM = tsr_alloc_array(X->n_tiles + 1, sizeof *X->dM);
+    X->dt = tsr_alloc_array(X->n_tiles + 1, sizeof *X->dt);
+    X->dmesh = tsr_alloc_array(X->n_tiles + 1, sizeof *X->dmesh);
+    if (!X->dM || !X->dt || !X->dmesh) {
+      st = oom(err);
+      goto fail;
+    }
+  }
+  /* instances indexed by their first tile */
+  size_t n_anchor = 0;
+  for (size_t i = 0; i + 1 < w.n; ++i) {
+    const tsr_pattern *P = &pats->items[w.nodes[i].pattern];
+    for (size_t r = 0; r < P->n_instances; ++r) ++w.anchor_off[P->tiles[r * P->n_tiles] + 1];
+    n_anchor += P->n_instances;
+  }
+  for (size_t k = 0; k < nt; ++k) w.anchor_off[k + 1] += w.anchor_off[k];
+  w.anchors = tsr_alloc_array(n_anchor + 1, sizeof *w.anchors);
+  size_t *fill = tsr_alloc_array(nt + 1, sizeof *fill);
+  if (!w.anchors || !fill) {
+    free(fill);
+    st = oom(err);
+    goto fail;
+  }
+  memcpy(fill, w.anchor_off, nt * sizeof *fill);
+  for (size_t i = 0; i + 1 < w.n; ++i) {
+    const tsr_pattern *P = &pats->items[w.nodes[i].pattern];
+    for (size_t r = 0; r < P->n_instances; ++r)
+      w.anchors[fill[P->tiles[r * P->n_tiles]]++] = (anchor_entry){(uint32_t)i, (uint32_t)r};
+  }
+  free(fill);
+  /* every node, children first */
+  for (size_t i = 0; i < w.n && !st; ++i) st = compute_node(&w, i, err);
+  if (st) goto fail;
+  reach(&w);
+  /* Algorithm 7: the first single-instantiated node in reverse topological order, removed,
+   * and the nodes above it recomputed, until none is left */
+  while (!w.opt.keep_single) {
+    size_t v = w.n;
+    for (size_t i = 0; i + 1 < w.n; ++i)
+      if (w.nodes[i].alive && w.nodes[i].reachable && w.nodes[i].in_degree == 1) {
+        v = i;
+        break;
+      }
+    if (v == w.n) break;
+    w.nodes[v].alive = 0;
+    node_clear(&w.nodes[v]);
+    ++out->n_removed_single;
+    for (size_t i = v + 1; i < w.n && !st; ++i)
+      if (w.nodes[i].alive && w.nodes[i].n_tiles > w.nodes[v].n_tiles) st = compute_node(&w, i, err);
+    if (st) goto fail;
+    reach(&w);
+  }
+  size_t removed = out->n_removed_single;
+  st = export_result(&w, out, err);
+  if (st) goto fail;
+  out->n_removed_single = removed;
+  out->ref_cost = w.opt.ref_cost;
+  work_free(&w);
+  out->time_s = tsr_now() - t0;
+  return TSR_OK;
+fail:
+  work_free(&w);
+  tsr_hierarchy_free(out);
+  return st;
+}
