@@ -8,11 +8,14 @@
  * single-instantiated sub-instances of that pattern, which Algorithm 7 removes anyway.
  *
  * Candidate sub-instances of a node X: every instance of a smaller live pattern lying in X's
- * reference instance. They are listed by decreasing pattern size, so the arcs of the transitive
- * reduction (the largest sub-patterns) come first, then the other inclusions (§9.2.1 step 2);
- * an instance lying inside an instance already listed is *used* (Fig. 9.4: the chair's legs
- * inside the chairs of a table are no arcs of the table) and skipped; so are exact duplicates
- * (a symmetric pattern lists one instance per self-map, on the same tiles).
+ * reference instance, listed by decreasing pattern size, so the arcs of the transitive
+ * reduction (the largest sub-patterns) come first, then the other inclusions (§9.2.1 steps 1
+ * and 2). The thesis marks an instance lying inside one already used as used (Fig. 9.4: the
+ * chairs' legs are no arcs of the table holding the chairs); here that follows from the
+ * non-overlap selection (an instance inside another overlaps it), so every one is listed and
+ * the selection chooses: a sub-instance inside a candidate the selection drops (one of two
+ * overlapping pairs of seats, Fig. 9.5) can still be used. Exact duplicates (a symmetric pattern
+ * lists one instance per self-map, on the same tiles) are listed once.
  *
  * Losslessness (TSR_MATCH_MESH): every tile of a candidate is drawn as the child draws it (its
  * stored mesh under the composed map, following the child's own arcs) moved by the arc's map;
@@ -159,6 +162,7 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
   size_t nc = 0, cap = 0;
   tsr_status st = TSR_OK;
   uint32_t *cover_head = NULL, *cover_next = NULL, *cover_cand = NULL, *edges = NULL, *group = NULL, *child_of = NULL;
+  uint32_t *kept_child = NULL;
   double *npoly = NULL, *gcost = NULL;
   uint8_t *chosen = NULL, *keep = NULL;
   size_t n_cover = 0, cover_cap = 0, ne = 0, ecap = 0;
@@ -189,7 +193,8 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
         break;
       }
       candidate *cd = &c[nc++];
-      cd->child = y, cd->instance = r, cd->n_poly = Y->n_poly;
+      cd->child = y, cd->instance = r, cd->n_poly = 0;
+      for (size_t q = 0; q < P->n_tiles; ++q) cd->n_poly += w->tiles->info[it[q]].n_triangles; /* n_i: its own triangles */
       cd->slots = tsr_alloc_array(P->n_tiles, sizeof(uint32_t));
       if (!cd->slots) {
         st = oom(err);
@@ -203,12 +208,13 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
   tmp = tsr_alloc_array(nc + 1, sizeof *tmp);
   cover_head = tsr_alloc_array(X->n_tiles + 1, sizeof *cover_head);
   keep = calloc(nc + 1, 1);
-  if (!tmp || !cover_head || !keep) {
+  kept_child = tsr_alloc_array(nc + 1, sizeof *kept_child);
+  if (!tmp || !cover_head || !keep || !kept_child) {
     st = oom(err);
     goto done;
   }
   sort_candidates(c, nc, w, tmp);
-  /* 2. used sub-instances: inside (or equal to) one listed before */
+  /* 2. one candidate per tile set: a symmetric pattern lists one instance per self-map */
   for (size_t p = 0; p < X->n_tiles; ++p) cover_head[p] = NONE;
   size_t nk = 0;
   for (size_t i = 0; i < nc; ++i) {
@@ -216,6 +222,7 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
     int used = 0;
     for (uint32_t e = cover_head[c[i].slots[0]]; e != NONE && !used; e = cover_next[e]) {
       uint32_t d = cover_cand[e];
+      if (kept_child[d] != c[i].child) continue; /* same child, same size: contained = equal */
       int all = 1;
       for (size_t q = 1; q < m && all; ++q) {
         int found = 0;
@@ -226,6 +233,7 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
     }
     if (used) continue;
     keep[i] = 1;
+    kept_child[nk] = c[i].child;
     if (tsr_grow((void **)&cover_next, &cover_cap, n_cover + m, sizeof *cover_next) ||
         !(cover_cand = realloc(cover_cand, cover_cap * sizeof *cover_cand))) {
       st = oom(err);
@@ -317,7 +325,7 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
 done:
   for (size_t i = 0; i < nc; ++i) free(c[i].slots);
   free(c), free(tmp), free(cover_head), free(cover_next), free(cover_cand), free(edges), free(group), free(child_of);
-  free(npoly), free(gcost), free(chosen), free(keep);
+  free(npoly), free(gcost), free(chosen), free(keep), free(kept_child);
   return st;
 }
 
