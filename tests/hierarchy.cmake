@@ -5,3 +5,6 @@
 if(TARGET tessera_gen)
   tsr_add_test(test_hierarchy test_hierarchy.c LIBS tessera_gen)
 endif()
+if(TARGET tessera-gen)
+  tsr_add_script_test(test_hierarchy_cli test_hierarchy_cli.sh)
+endif()
