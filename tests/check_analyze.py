@@ -543,6 +543,66 @@ def surface_check(label, groups, source, claimed, tol, tiles, diag):
     return worst
 
 
+def order_by_tile(label, groups, tiles, tol):
+    """The drawn instances of a hierarchical file come in the order of the expansion: give each
+    the tile whose centroid and area it has (nearest centroid among the unassigned tiles)."""
+    cell = max(8 * tol, 1e-300)
+    grid = {}
+    for k, t in enumerate(tiles):
+        grid.setdefault(tuple(int(math.floor(c / cell)) for c in t["centroid"]), []).append(k)
+    out, taken = [None] * len(tiles), set()
+    for g in groups:
+        a, c = area_centroid(g)
+        key = tuple(int(math.floor(x / cell)) for x in c)
+        best, best_d = None, None
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for dz in (-1, 0, 1):
+                    for k in grid.get((key[0] + dx, key[1] + dy, key[2] + dz), ()):
+                        if k in taken:
+                            continue
+                        d = math.dist(c, tiles[k]["centroid"]) + abs(a - tiles[k]["area"])
+                        if best_d is None or d < best_d:
+                            best, best_d = k, d
+        if best is None:
+            fail("%s: a drawn instance (centroid %r) stands for no tile" % (label, c))
+        taken.add(best)
+        out[best] = g
+    return out
+
+
+def hierarchical_x3d(path, fig, rep):
+    """scene.x3d written through the hierarchy: every stored mesh once in the document (Shape DEF
+    or a plain Shape), every non-root HAG node one Group DEF, the drawn shapes (expanded by
+    check_x3d_client's own expander) one per tile."""
+    import check_x3d_client as cx
+    doc = ET.parse(path).getroot()
+    stored = [s for s in doc.iter("Shape") if not s.get("USE")]
+    n_def = sum(1 for s in stored if s.get("DEF"))
+    tris = sum(len(s.find("IndexedTriangleSet").get("index").split()) // 3 for s in stored)
+    if len(stored) != fig["stored_meshes"] or tris != fig["stored_triangles"]:
+        fail("%s: %d stored shapes (%d DEF) with %d triangles; report %d meshes, %d triangles" %
+             (path, len(stored), n_def, tris, fig["stored_meshes"], fig["stored_triangles"]))
+    group_defs = [g.get("DEF") for g in doc.iter("Group") if g.get("DEF")]
+    if len(group_defs) != len(set(group_defs)) or len(group_defs) != rep["hierarchy"]["nodes"] - 1:
+        fail("%s: %d pattern groups defined for %d hierarchy nodes below the root" % (path, len(group_defs), rep["hierarchy"]["nodes"] - 1))
+    drawn = cx.x3d_shapes(path)
+    if len(drawn) != fig["tiles"]:
+        fail("%s: %d shapes drawn, %d tiles" % (path, len(drawn), fig["tiles"]))
+    return [t for w, _, _ in drawn for t in w], [w for w, _, _ in drawn]
+
+
+def hierarchical_glb(path, fig):
+    import check_x3d_client as cx
+    drawn = cx.glb_shapes(path)
+    data = open(path, "rb").read()
+    jlen = struct.unpack_from("<I", data, 12)[0]
+    n_meshes = len(json.loads(data[20:20 + jlen])["meshes"])
+    if len(drawn) != fig["tiles"] or n_meshes != fig["stored_meshes"]:
+        fail("%s: %d drawn, %d meshes; report %d tiles, %d stored meshes" % (path, len(drawn), n_meshes, fig["tiles"], fig["stored_meshes"]))
+    return [t for w, _, _ in drawn for t in w], [w for w, _, _ in drawn]
+
+
 def validate(value, schema, root, where="report"):
     """The subset of JSON Schema that docs/schema/report.schema.json uses: type, required,
     properties, items, const, enum, allOf with if/then (if: properties with const), $ref."""
@@ -636,11 +696,31 @@ def main():
     def claimed(key, float32=False):
         return min(tol, 1.01 * ll[key] + 1e-12 * diag + (f32 if float32 else 0))
 
-    tris, c = x3d_triangles(outdir + "/scene.x3d")
-    if c["DEF"] + c["plain"] != fig["stored_meshes"] or c["USE"] != fig["tiles"] - fig["stored_meshes"]:
+    hier = rep["options"].get("hierarchy", "none") != "none"
+    if hier != ("hierarchy" in rep) or hier != ll.get("through_hierarchy", False):
+        fail("report: options.hierarchy %s, hierarchy object %s, check through the hierarchy %s" %
+             (rep["options"].get("hierarchy"), "hierarchy" in rep, ll.get("through_hierarchy")))
+    if hier:
+        hf = rep["hierarchy"]
+        if ll["tiles_drawn"] != fig["tiles"] or hf["cost_flat"] != n_in or not hf["compression"] > 0 or \
+                abs(hf["compression"] - hf["cost_flat"] / hf["cost"]) > 1e-9 * hf["compression"]:
+            fail("report: hierarchy figures %r inconsistent" % hf)
+        for name in ("hierarchy.json", "hierarchy.dot", "hierarchy.svg"):
+            if not os.path.getsize(os.path.join(outdir, name)):
+                fail(name + " missing or empty")
+        hj = json.load(open(os.path.join(outdir, "hierarchy.json")))
+        if hj["figures"]["nodes"] != hf["nodes"] or hj["figures"]["depth"] != hf["depth"]:
+            fail("hierarchy.json and report.json disagree")
+        tris, groups = hierarchical_x3d(outdir + "/scene.x3d", fig, rep)
+        c = {"groups": order_by_tile("scene.x3d", groups, rep["tiles"], tol) if surface else groups}
+    else:
+        tris, c = x3d_triangles(outdir + "/scene.x3d")
+    if hier:
+        pass
+    elif c["DEF"] + c["plain"] != fig["stored_meshes"] or c["USE"] != fig["tiles"] - fig["stored_meshes"]:
         fail("scene.x3d: %d DEF + %d plain / %d USE, expected %d / %d" % (c["DEF"], c["plain"], c["USE"], fig["stored_meshes"],
                                                                           fig["tiles"] - fig["stored_meshes"]))
-    if c["mirrored"] != fig["mirrored_instances"] or c["stored_triangles"] != fig["stored_triangles"]:
+    if not hier and (c["mirrored"] != fig["mirrored_instances"] or c["stored_triangles"] != fig["stored_triangles"]):
         fail("scene.x3d: %d mirrored transforms, %d stored triangles; report %d, %d" %
              (c["mirrored"], c["stored_triangles"], fig["mirrored_instances"], fig["stored_triangles"]))
     measured = {}
@@ -653,8 +733,12 @@ def main():
         fail("flat.x3d: not a flat copy of the input")
     match("flat.x3d", tris, source, claimed("max_deviation_flat_x3d"), oriented=True)
 
-    tris, c = glb_triangles(outdir + "/scene.glb")
-    if c["meshes"] != fig["stored_meshes"] or c["nodes"] != fig["tiles"] or c["mirrored"] != fig["mirrored_instances"]:
+    if hier:
+        tris, groups = hierarchical_glb(outdir + "/scene.glb", fig)
+        c = {"groups": order_by_tile("scene.glb", groups, rep["tiles"], tol) if surface else groups}
+    else:
+        tris, c = glb_triangles(outdir + "/scene.glb")
+    if not hier and (c["meshes"] != fig["stored_meshes"] or c["nodes"] != fig["tiles"] or c["mirrored"] != fig["mirrored_instances"]):
         fail("scene.glb: %r disagrees with the report" % {k: v for k, v in c.items() if k != "groups"})
     if surface:
         measured["glb"] = surface_check("scene.glb", c["groups"], source, claimed("max_distance_glb", True), tol, rep["tiles"],

@@ -1,9 +1,14 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* `tessera analyze IN -o OUTDIR`: the main job. Load, tiles, moments, congruence classes,
- * symmetry groups of the class representatives, isometries, lossless instanced output:
+ * symmetry groups of the class representatives, isometries, then (unless --hierarchy none) the
+ * local symmetries, the patterns (symmetry method) and the hierarchy of instances (thesis ch. 9),
+ * and the lossless output:
  *   OUTDIR/report.json   docs/schema/report.schema.json
- *   OUTDIR/scene.x3d     instanced (DEF/USE), OUTDIR/flat.x3d   the flat reference
- *   OUTDIR/scene.glb     instanced (shared meshes), OUTDIR/flat.glb
+ *   OUTDIR/scene.x3d     hierarchical (a Group DEF per pattern, USEd by every instance) or, with
+ *                        --hierarchy none, one level of tile instances (DEF/USE)
+ *   OUTDIR/flat.x3d      the flat reference
+ *   OUTDIR/scene.glb     the same (node tree per instance, shared meshes), OUTDIR/flat.glb
+ *   OUTDIR/hierarchy.json, hierarchy.dot, hierarchy.svg   the HAG (not with --hierarchy none)
  * Every file is written to a temporary name and renamed only when all of them are complete.
  * --match mesh (default) stores one mesh per distinct triangulation and checks that the files
  * reproduce every input triangle; --match surface stores one mesh per verified class (thesis
@@ -20,14 +25,20 @@
 #include "cli.h"
 #include "json_out.h"
 #include "tessera/export.h"
+#include "tessera/hierarchy.h"
+#include "tessera/hierarchy_io.h"
 #include "tessera/instancing.h"
+#include "tessera/patterns.h"
+#include "tessera/scene.h"
 #include "tessera/surface_check.h"
 #include "util.h"
 
 static void usage(FILE *fp) {
   fprintf(fp,
           "usage: tessera analyze IN -o OUTDIR [--tolerance T] [--class-tolerance T] [--order 2P] [--digits D]\n"
-          "                       [--match mesh|surface] [options]\n"
+          "                       [--match mesh|surface] [--hierarchy ray-tracing|none] [--ref-cost C]\n"
+          "                       [--selection alpha|mwis-greedy|mwis-exact] [--keep-single] [--gpu-instancing]\n"
+          "                       [--no-colors] [--sigma S] [--neighbour-distance D] [--no-reduction] [options]\n"
           "  The whole pipeline: tiles, moments, congruence classes, symmetry groups, isometries, and the scene\n"
           "  written back instanced (X3D DEF/USE, glTF 2.0 binary) with flat references, plus report.json.\n"
           "  --tolerance T        geometric tolerance, relative to each tile's bounding-box diagonal (default 1e-6)\n"
@@ -38,8 +49,17 @@ static void usage(FILE *fp) {
           "                       default: lossless, one stored mesh per distinct triangulation) or the same\n"
           "                       surface (one stored mesh per congruence class; every instance within\n"
           "                       tolerance x the input's diagonal of its tile, two-sided surface distance d_A)\n"
+          "  --hierarchy H        ray-tracing (default): local symmetries, patterns and the hierarchy of instances\n"
+          "                       (thesis ch. 9) written as nested DEF/USE groups, plus hierarchy.json/.dot/.svg;\n"
+          "                       none: one level of tile instances\n"
+          "  --ref-cost C         cost of one reference (transform) in triangles (default %g)\n"
+          "  --selection M        sub-instance selection: alpha (default), mwis-greedy, mwis-exact\n"
+          "  --keep-single        keep single-instantiated patterns (skip Algorithm 7)\n"
+          "  --gpu-instancing     glTF: repeated leaves of one node as one EXT_mesh_gpu_instancing node\n"
+          "  --no-colors          plain grey instead of a colour per congruence class (X3D and glTF)\n"
+          "  --sigma S, --neighbour-distance D, --no-reduction   as for local-symmetries and patterns\n"
           "%s",
-          cli_common_help);
+          TSR_HIERARCHY_DEFAULT_REF_COST, cli_common_help);
 }
 
 typedef struct {
@@ -75,16 +95,18 @@ static void kvec9(tsr_json *j, const char *key, const double M[9]) {
 }
 
 typedef struct {
-  double load, tiles, moments, export_s, check, total;
+  double load, tiles, moments, local_symmetries, patterns, export_s, check, total;
   size_t x3d[2], glb[2]; /* instanced, flat */
   double dev_x3d[2], dev_glb[2], dev_exact;
   size_t rebuilt_x3d, rebuilt_glb;
+  size_t drawn_tiles; /* with a hierarchy: tiles drawn when every path is expanded */
+  int covered;        /* with a hierarchy: every input tile drawn exactly once */
   tsr_surface_distance surf[3]; /* --match surface: exact, x3d, glb */
 } figures;
 
 static tsr_status write_report(const char *path, const cli_options *o, const tsr_soup *soup, const tsr_tiles *tiles,
-                               const tsr_moments *m, const tsr_instancing *in, const tsr_device *dev, const figures *f,
-                               int digits, tsr_error *err) {
+                               const tsr_moments *m, const tsr_instancing *in, const tsr_hierarchy *h, const tsr_device *dev,
+                               const figures *f, int digits, tsr_error *err) {
   tsr_atomic_file af;
   tsr_status st = tsr_atomic_open(&af, path, err);
   if (st) return st;
@@ -106,6 +128,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_kint(&j, "x3d_digits", digits);
   tsr_json_kstring(&j, "match", in->match == TSR_MATCH_SURFACE ? "surface" : "mesh");
   tsr_json_kstring(&j, "device", tsr_device_description(dev));
+  tsr_json_kstring(&j, "hierarchy", h ? "ray-tracing" : "none");
   tsr_json_object_end(&j);
   /* the figures */
   size_t stored = in->stored_triangles;
@@ -136,6 +159,23 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_knumber(&j, "ratio", f->glb[0] ? (double)f->glb[1] / (double)f->glb[0] : 0);
   tsr_json_object_end(&j);
   tsr_json_object_end(&j);
+  if (h) { /* the hierarchy of instances (thesis ch. 9; hierarchy.json has every node and arc) */
+    size_t refs = 0;
+    for (size_t i = 0; i < h->n_nodes; ++i) refs += h->nodes[i].n_paths * h->nodes[i].n_arcs;
+    tsr_json_key(&j, "hierarchy");
+    tsr_json_object(&j);
+    tsr_json_kint(&j, "depth", (int64_t)h->depth);
+    tsr_json_kint(&j, "nodes", (int64_t)h->n_nodes);
+    tsr_json_kint(&j, "arcs", (int64_t)h->n_arcs);
+    tsr_json_kint(&j, "references", (int64_t)refs);
+    tsr_json_kint(&j, "removed_single", (int64_t)h->n_removed_single);
+    tsr_json_knumber(&j, "cost_flat", h->cost_flat);
+    tsr_json_knumber(&j, "cost", h->cost);
+    tsr_json_knumber(&j, "compression", h->compression);
+    tsr_json_knumber(&j, "ref_cost", h->ref_cost);
+    tsr_json_knumber(&j, "time_s", h->time_s);
+    tsr_json_object_end(&j);
+  }
   /* the check: lossless (mesh) or surface */
   double tol = in->tolerance * tiles->diagonal;
   double worst = fmax(fmax(f->dev_x3d[0], f->dev_glb[0]), f->dev_exact);
@@ -154,7 +194,10 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_knumber(&j, "max_deviation_flat_glb", f->dev_glb[1]);
     tsr_json_kint(&j, "tiles_checked", (int64_t)f->surf[0].tiles);
     tsr_json_kint(&j, "instances_checked", (int64_t)f->surf[0].instances);
-    tsr_json_kbool(&j, "ok", worst_s <= tol && f->dev_x3d[1] <= tol && f->dev_glb[1] <= tol && f->surf[0].tiles == in->n_tiles);
+    tsr_json_kbool(&j, "through_hierarchy", h != NULL);
+    if (h) tsr_json_kint(&j, "tiles_drawn", (int64_t)f->drawn_tiles);
+    tsr_json_kbool(&j, "ok", worst_s <= tol && f->dev_x3d[1] <= tol && f->dev_glb[1] <= tol && f->surf[0].tiles == in->n_tiles &&
+                                 (!h || (f->covered && f->drawn_tiles == in->n_tiles)));
     tsr_json_object_end(&j);
   } else {
     tsr_json_key(&j, "lossless");
@@ -167,7 +210,10 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_knumber(&j, "max_deviation_flat_glb", f->dev_glb[1]);
     tsr_json_kint(&j, "triangles_reconstructed_x3d", (int64_t)f->rebuilt_x3d);
     tsr_json_kint(&j, "triangles_reconstructed_glb", (int64_t)f->rebuilt_glb);
-    tsr_json_kbool(&j, "ok", worst <= tol && f->rebuilt_x3d == soup->n_triangles && f->rebuilt_glb == soup->n_triangles);
+    tsr_json_kbool(&j, "through_hierarchy", h != NULL);
+    if (h) tsr_json_kint(&j, "tiles_drawn", (int64_t)f->drawn_tiles);
+    tsr_json_kbool(&j, "ok", worst <= tol && f->rebuilt_x3d == soup->n_triangles && f->rebuilt_glb == soup->n_triangles &&
+                                 (!h || (f->covered && f->drawn_tiles == in->n_tiles)));
     tsr_json_object_end(&j);
   }
   tsr_json_key(&j, "timing_s");
@@ -179,6 +225,11 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_knumber(&j, "symmetry_groups", in->time_groups_s);
   tsr_json_knumber(&j, "isometries", in->time_isometries_s);
   tsr_json_knumber(&j, "variants", in->time_variants_s);
+  if (h) {
+    tsr_json_knumber(&j, "local_symmetries", f->local_symmetries);
+    tsr_json_knumber(&j, "patterns", f->patterns);
+    tsr_json_knumber(&j, "hierarchy", h->time_s);
+  }
   tsr_json_knumber(&j, "export", f->export_s);
   tsr_json_knumber(&j, in->match == TSR_MATCH_SURFACE ? "surface_check" : "lossless_check", f->check);
   tsr_json_knumber(&j, "total", tsr_now() - f->total);
@@ -239,14 +290,81 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   return tsr_atomic_commit(&af, err);
 }
 
+/* hierarchy.json, hierarchy.dot and hierarchy.svg (Graphviz) into the private directory */
+static tsr_status write_hierarchy_files(const char *dir, const tsr_hierarchy *h, const tsr_patterns *pats, const char *input,
+                                        tsr_error *err) {
+  char json[8300], dot[8300], svg[8300];
+  snprintf(json, sizeof json, "%s/hierarchy.json", dir);
+  snprintf(dot, sizeof dot, "%s/hierarchy.dot", dir);
+  snprintf(svg, sizeof svg, "%s/hierarchy.svg", dir);
+  tsr_status st = tsr_hierarchy_write_json(json, h, pats, input, 0, err);
+  if (!st) st = tsr_hierarchy_write_dot(dot, h, err);
+  if (!st) st = tsr_hierarchy_render_svg(dot, svg, err);
+  return st;
+}
+
+typedef struct {
+  size_t visits, bad, n_tiles;
+} expand_count;
+
+static int count_visit(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3], uint32_t input_tile) {
+  (void)node, (void)M, (void)t;
+  expand_count *c = user;
+  c->visits++;
+  c->bad += own_tile >= c->n_tiles || input_tile >= c->n_tiles;
+  return 0;
+}
+
+/* The check through the hierarchy (every path from the root expanded, thesis Definition 20):
+ * --match mesh: every drawn tile against its input tile corner by corner, each arc's transform
+ * as each file writes it (tsr_hierarchy_deviations); --match surface: the two-sided surface
+ * distance of every input tile's drawn copy (tsr_hierarchy_placements: the own tile's stored
+ * mesh under the composed map, every transform encoded as the file writes it). Both: every input
+ * tile drawn exactly once, and the library's expansion (tsr_hierarchy_expand) draws as many. */
+static int hierarchy_check(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, const tsr_hierarchy *h,
+                           const tsr_encoding *x3d, const tsr_encoding *glb, int surface, tsr_device *dev, figures *f,
+                           tsr_error *e) {
+  const tsr_encoding *encs[3] = {NULL, x3d, glb};
+  double devs[3];
+  size_t rebuilt = 0;
+  if (tsr_hierarchy_deviations(soup, tiles, in, h, encs, 3, devs, &rebuilt, &f->drawn_tiles, &f->covered, e)) return cli_fail(e);
+  expand_count ec = {.n_tiles = in->n_tiles};
+  size_t n = tsr_hierarchy_expand(h, count_visit, &ec);
+  if (n != f->drawn_tiles || ec.visits != n || ec.bad) f->covered = 0; /* the two expansions disagree: not covering */
+  if (!surface) {
+    f->dev_exact = devs[0], f->dev_x3d[0] = devs[1], f->dev_glb[0] = devs[2];
+    f->rebuilt_x3d = f->rebuilt_glb = rebuilt;
+    return 0;
+  }
+  if (!f->covered) return 0; /* reported by the caller */
+  tsr_instancing placed = *in;
+  placed.tiles = tsr_alloc_array(in->n_tiles + 1, sizeof(tsr_tile_instance));
+  if (!placed.tiles) return tsr_error_set(e, TSR_ERR_MEMORY, "hierarchy check: out of memory"), cli_fail(e);
+  int rc = 0;
+  for (int k = 0; k < 3 && !rc; ++k) {
+    tsr_encoding positions = {0};
+    if (encs[k]) positions.position = encs[k]->position, positions.user = encs[k]->user;
+    const tsr_encoding *pe[1] = {encs[k] ? &positions : NULL};
+    if (tsr_hierarchy_placements(in, h, encs[k], placed.tiles, e) ||
+        tsr_instancing_surface_distances(soup, tiles, &placed, pe, 1, dev, &f->surf[k], e))
+      rc = cli_fail(e);
+  }
+  free(placed.tiles);
+  return rc;
+}
+
 int cmd_analyze(int argc, char **argv) {
   cli_options o = {0};
   const char *outdir = NULL;
   tsr_instancing_options io = {0};
-  int order = 8, digits = 9;
+  tsr_local_symmetry_options lo = {0};
+  tsr_pattern_options po = {0};
+  tsr_hierarchy_options ho = {0};
+  int order = 8, digits = 9, use_hierarchy = 1, gpu_instancing = 0, no_colors = 0;
   for (int i = 0; i < argc; ++i) {
     const char *a = argv[i];
     int r = cli_common_option(argc, argv, &i, &o);
+    if (r == 0) r = cli_scene_option(argc, argv, &i, &lo, &io); /* --tolerance, --sigma, --neighbour-distance, --no-reduction */
     if (r < 0) return CLI_USAGE;
     if (r) continue;
     char *end = NULL;
@@ -255,9 +373,6 @@ int cmd_analyze(int argc, char **argv) {
       return CLI_OK;
     } else if ((!strcmp(a, "-o") || !strcmp(a, "--output")) && i + 1 < argc) {
       outdir = argv[++i];
-    } else if (!strcmp(a, "--tolerance") && i + 1 < argc) {
-      io.tolerance = strtod(argv[++i], &end);
-      if (*end || !(io.tolerance > 0 && io.tolerance < 1)) return cli_error("--tolerance expects a number in (0, 1)"), CLI_USAGE;
     } else if (!strcmp(a, "--class-tolerance") && i + 1 < argc) {
       io.class_tolerance = strtod(argv[++i], &end);
       if (*end || !(io.class_tolerance > 0 && io.class_tolerance < 1))
@@ -273,6 +388,29 @@ int cmd_analyze(int argc, char **argv) {
       if (!strcmp(v, "mesh")) io.match = TSR_MATCH_MESH;
       else if (!strcmp(v, "surface")) io.match = TSR_MATCH_SURFACE;
       else return cli_error("--match expects mesh or surface, got '%s'", v), CLI_USAGE;
+    } else if (!strcmp(a, "--hierarchy") && i + 1 < argc) {
+      const char *v = argv[++i];
+      if (!strcmp(v, "ray-tracing")) use_hierarchy = 1;
+      else if (!strcmp(v, "none")) use_hierarchy = 0;
+      else return cli_error("--hierarchy expects ray-tracing or none, got '%s'", v), CLI_USAGE;
+    } else if (!strcmp(a, "--ref-cost") && i + 1 < argc) {
+      ho.ref_cost = strtod(argv[++i], &end);
+      if (*end || end == argv[i] || !(ho.ref_cost > 0 && ho.ref_cost < 1e12))
+        return cli_error("--ref-cost expects a number of triangles > 0, got '%s'", argv[i]), CLI_USAGE;
+    } else if (!strcmp(a, "--selection") && i + 1 < argc) {
+      const char *v = argv[++i];
+      if (!strcmp(v, "alpha")) ho.selection = TSR_HIERARCHY_ALPHA_GREEDY;
+      else if (!strcmp(v, "mwis-greedy")) ho.selection = TSR_HIERARCHY_MWIS_GREEDY;
+      else if (!strcmp(v, "mwis-exact")) ho.selection = TSR_HIERARCHY_MWIS_EXACT;
+      else return cli_error("--selection expects alpha, mwis-greedy or mwis-exact, got '%s'", v), CLI_USAGE;
+    } else if (!strcmp(a, "--keep-single")) {
+      ho.keep_single = 1;
+    } else if (!strcmp(a, "--closed-only")) {
+      po.closed_only = 1;
+    } else if (!strcmp(a, "--gpu-instancing")) {
+      gpu_instancing = 1;
+    } else if (!strcmp(a, "--no-colors")) {
+      no_colors = 1;
     } else if (cli_positional("analyze", a, &o, usage)) {
       return CLI_USAGE;
     }
@@ -282,12 +420,17 @@ int cmd_analyze(int argc, char **argv) {
     usage(stderr);
     return CLI_USAGE;
   }
+  po.sigma = lo.sigma; /* one σ for the edge labels and the patterns */
   progress pg = {.o = &o, .tty = isatty(2), .t0 = tsr_now()};
   figures f = {.total = tsr_now()};
   tsr_soup soup = {0};
   tsr_tiles tiles = {0};
   tsr_moments m = {0};
   tsr_instancing in = {0};
+  tsr_local_symmetries ls = {0};
+  tsr_patterns pats = {0};
+  tsr_hierarchy hier = {0};
+  const tsr_hierarchy *h = NULL;
   tsr_device *dev = NULL;
   tsr_error e;
   int rc = cli_open_device(&o, &dev);
@@ -324,13 +467,36 @@ int cmd_analyze(int argc, char **argv) {
           io.tolerance > 0 ? io.tolerance : 1e-6, io.floor);
     if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
   }
+  if (!rc && use_hierarchy) { /* thesis ch. 8-9: local symmetries -> patterns -> the hierarchy of instances */
+    stage(&pg, "%zu classes, %zu stored meshes; local symmetries", in.n_classes, in.n_meshes);
+    double t = tsr_now();
+    lo.threads = o.device.threads;
+    if (tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
+    f.local_symmetries = tsr_now() - t;
+    if (!rc) {
+      stage(&pg, "%zu local symmetries; patterns", ls.n);
+      t = tsr_now();
+      if (tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e)) rc = cli_fail(&e);
+      f.patterns = tsr_now() - t;
+    }
+    if (!rc) {
+      stage(&pg, "%zu patterns; hierarchy of instances", pats.n);
+      ho.threads = o.device.threads;
+      if (tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &hier, &e)) rc = cli_fail(&e);
+      else h = &hier;
+    }
+  }
   if (!rc) {
-    stage(&pg, "%zu classes, %zu stored meshes; writing", in.n_classes, in.n_meshes);
+    if (h)
+      stage(&pg, "hierarchy of %zu nodes, depth %zu, compression 1 : %.3f; writing", h->n_nodes, h->depth, h->compression);
+    else
+      stage(&pg, "%zu classes, %zu stored meshes; writing", in.n_classes, in.n_meshes);
     double t = tsr_now();
     char path[4][8300];
     const char *names[4] = {"scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
     for (int i = 0; i < 4; ++i) snprintf(path[i], sizeof path[i], "%s/%s", tmpdir, names[i]);
-    tsr_export_options xo = {.digits = digits}, xf = {.digits = digits, .flat = 1};
+    tsr_export_options xo = {.digits = digits, .hierarchy = h, .no_colors = no_colors, .gpu_instancing = gpu_instancing};
+    tsr_export_options xf = {.digits = digits, .flat = 1, .no_colors = no_colors};
     /* the four files at once (the writers share only read-only inputs); the flat X3D, the
      * largest, first. An error is reported for the first file in the order above. */
     static const int job_order[4] = {1, 0, 3, 2};
@@ -364,14 +530,17 @@ int cmd_analyze(int argc, char **argv) {
     tsr_instancing_deviations(&soup, &tiles, &in, encs, 2, devs, &f.rebuilt_x3d);
     f.rebuilt_glb = f.rebuilt_x3d; /* one correspondence serves both files */
     f.dev_x3d[0] = devs[0], f.dev_x3d[1] = devs[1], f.dev_glb[0] = devs[2], f.dev_glb[1] = devs[3];
+    if (h) rc = hierarchy_check(&soup, &tiles, &in, h, &x3d, &glb, surface, dev, &f, &e);
     /* surface instancing: the flat files are still checked triangle by triangle (above); the
      * instanced ones by the two-sided surface distance of every instance to its tile */
     const tsr_encoding *surf_encs[3] = {NULL, &x3d, &glb};
-    if (surface && tsr_instancing_surface_distances(&soup, &tiles, &in, surf_encs, 3, dev, f.surf, &e)) rc = cli_fail(&e);
+    if (!rc && surface && !h && tsr_instancing_surface_distances(&soup, &tiles, &in, surf_encs, 3, dev, f.surf, &e))
+      rc = cli_fail(&e);
     f.check = tsr_now() - t;
     char rpath[8300];
     snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);
-    if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, dev, &f, digits, &e)) rc = cli_fail(&e);
+    if (!rc && h && write_hierarchy_files(tmpdir, h, &pats, o.input, &e)) rc = cli_fail(&e);
+    if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, h, dev, &f, digits, &e)) rc = cli_fail(&e);
     /* the output is lossless by construction; a failed check is a bug, and then nothing is
      * written rather than a scene that silently differs from the input */
     double tol = in.tolerance * tiles.diagonal, worst = fmax(fmax(f.dev_x3d[0], f.dev_glb[0]), f.dev_exact);
@@ -388,19 +557,26 @@ int cmd_analyze(int argc, char **argv) {
         rc = CLI_FAIL;
       }
     } else if (!rc && !(worst <= tol && f.rebuilt_x3d == soup.n_triangles && f.rebuilt_glb == soup.n_triangles)) {
-      cli_error("%s: lossless check failed (max deviation %.3g > tolerance %.3g, or %zu/%zu of %zu triangles rebuilt); "
+      cli_error("%s: lossless check failed (max deviation %.3g > tolerance %.3g, or %zu/%zu of %zu triangles rebuilt%s); "
                 "no output written",
-                o.input, worst, tol, f.rebuilt_x3d, f.rebuilt_glb, soup.n_triangles);
+                o.input, worst, tol, f.rebuilt_x3d, f.rebuilt_glb, soup.n_triangles, h ? " through the hierarchy" : "");
+      rc = CLI_FAIL;
+    }
+    if (!rc && h && !(f.covered && f.drawn_tiles == in.n_tiles)) {
+      cli_error("%s: the hierarchy does not draw every tile once (%zu drawn for %zu tiles); no output written", o.input,
+                f.drawn_tiles, in.n_tiles);
       rc = CLI_FAIL;
     }
   }
   {
-    static const char *const all[5] = {"report.json", "scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
-    for (int i = 0; i < 5; ++i) {
+    static const char *const all[8] = {"report.json", "scene.x3d",      "flat.x3d",      "scene.glb",
+                                       "flat.glb",    "hierarchy.json", "hierarchy.dot", "hierarchy.svg"};
+    int n_files = h ? 8 : 5;
+    for (int i = 0; i < 8; ++i) {
       char from[8300], to[8300];
       snprintf(from, sizeof from, "%s/%s", tmpdir, all[i]);
       snprintf(to, sizeof to, "%s/%s", outdir, all[i]);
-      if (!rc && rename(from, to) != 0) {
+      if (!rc && i < n_files && rename(from, to) != 0) {
         cli_error("%s: cannot move into place: %s", to, strerror(errno));
         rc = CLI_FAIL;
       }
@@ -411,14 +587,21 @@ int cmd_analyze(int argc, char **argv) {
   if (!rc && !o.quiet) {
     double tc = in.stored_triangles ? (double)in.input_triangles / (double)in.stored_triangles : 0;
     int surface = in.match == TSR_MATCH_SURFACE;
+    char hier_summary[160] = "";
+    if (h)
+      snprintf(hier_summary, sizeof hier_summary, "hierarchy of %zu nodes (depth %zu, cost 1 : %.2f), ", h->n_nodes, h->depth,
+               h->compression);
     printf("%s: %zu triangles, %zu tiles, %zu classes, %zu stored meshes (%zu instances, %zu mirrored), "
-           "triangles %.2f:1, X3D %.2f:1, GLB %.2f:1, max %s %.3g, %.2f s -> %s/\n",
+           "triangles %.2f:1, X3D %.2f:1, GLB %.2f:1, max %s %.3g, %s%.2f s -> %s/\n",
            o.input, soup.n_triangles, tiles.n_tiles, in.n_classes, in.n_meshes, in.n_tiles - in.n_meshes, in.n_mirrored, tc,
            f.x3d[0] ? (double)f.x3d[1] / (double)f.x3d[0] : 0, f.glb[0] ? (double)f.glb[1] / (double)f.glb[0] : 0,
            surface ? "surface distance" : "deviation",
-           surface ? fmax(f.surf[1].max_distance, f.surf[2].max_distance) : fmax(f.dev_x3d[0], f.dev_glb[0]), tsr_now() - f.total,
-           outdir);
+           surface ? fmax(f.surf[1].max_distance, f.surf[2].max_distance) : fmax(f.dev_x3d[0], f.dev_glb[0]), hier_summary,
+           tsr_now() - f.total, outdir);
   }
+  tsr_hierarchy_free(&hier);
+  tsr_patterns_free(&pats);
+  tsr_local_symmetries_free(&ls);
   tsr_instancing_free(&in);
   tsr_moments_free(&m);
   tsr_tiles_free(&tiles);

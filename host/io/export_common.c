@@ -250,3 +250,78 @@ tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles
   if (covered) *covered = once;
   return TSR_OK;
 }
+
+/* ---- placements: each input tile's drawn copy as one encoded map ------------------------- */
+
+typedef struct {
+  const tsr_instancing *in;
+  const tsr_hierarchy *h;
+  const tsr_encoding *enc;
+  tsr_tile_instance *out;
+  uint32_t *visits;
+} placer;
+
+static int place_node(placer *p, size_t ni, const uint32_t *input_of, const double A[9], const double b[3], size_t depth) {
+  const tsr_hierarchy_node *nd = &p->h->nodes[ni];
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  if (depth > p->h->n_nodes) return -1;
+  for (size_t k = 0; k < nd->n_own; ++k) {
+    if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= p->in->n_tiles) return -1;
+    uint32_t own = nd->tiles[nd->own[k]], input = input_of[nd->own[k]];
+    const tsr_tile_instance *ti = &p->in->tiles[own];
+    double M[9], t[3];
+    memcpy(M, ti->M, sizeof M), memcpy(t, ti->t, sizeof t);
+    int world = tsr_instancing_in_place(p->in, own);
+    if (!world && p->enc && p->enc->transform) p->enc->transform(M, t, p->enc->user);
+    tsr_tile_instance *o = &p->out[input];
+    *o = p->in->tiles[input];
+    o->mesh = ti->mesh;
+    compose(A, b, M, t, o->M, o->t);
+    if (world && !memcmp(A, I, sizeof I) && b[0] == 0 && b[1] == 0 && b[2] == 0) memcpy(o->M, I, sizeof I);
+    o->proper = det3(o->M) > 0;
+    p->visits[input]++;
+  }
+  for (size_t a = 0; a < nd->n_arcs; ++a) {
+    const tsr_hierarchy_arc *arc = &nd->arcs[a];
+    if (arc->child >= p->h->n_nodes || arc->child == ni) return -1;
+    const tsr_hierarchy_node *ch = &p->h->nodes[arc->child];
+    uint32_t *child_input = tsr_alloc_array(ch->n_tiles + 1, sizeof(uint32_t));
+    if (!child_input) return -2;
+    int bad = 0;
+    for (size_t q = 0; q < ch->n_tiles; ++q) {
+      if (arc->slots[q] >= nd->n_tiles) bad = 1;
+      else child_input[q] = input_of[arc->slots[q]];
+    }
+    double M[9], t[3], A2[9], b2[3];
+    memcpy(M, arc->M, sizeof M), memcpy(t, arc->t, sizeof t);
+    if (p->enc && p->enc->transform) p->enc->transform(M, t, p->enc->user);
+    compose(A, b, M, t, A2, b2);
+    int r = bad ? -1 : place_node(p, arc->child, child_input, A2, b2, depth + 1);
+    free(child_input);
+    if (r) return r;
+  }
+  return 0;
+}
+
+tsr_status tsr_hierarchy_placements(const tsr_instancing *in, const tsr_hierarchy *h, const tsr_encoding *enc,
+                                    tsr_tile_instance *out, tsr_error *err) {
+  if (!h->n_nodes || h->nodes[0].n_tiles != in->n_tiles)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy placements: the root does not hold the %zu tiles", in->n_tiles);
+  placer p = {.in = in, .h = h, .enc = enc, .out = out};
+  p.visits = calloc(in->n_tiles + 1, sizeof(uint32_t));
+  uint32_t *root_input = malloc((in->n_tiles + 1) * sizeof(uint32_t));
+  if (!p.visits || !root_input) {
+    free(p.visits), free(root_input);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "hierarchy placements: out of memory");
+  }
+  for (size_t q = 0; q < in->n_tiles; ++q) root_input[q] = h->nodes[0].tiles[q] < in->n_tiles ? h->nodes[0].tiles[q] : 0;
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, zero[3] = {0, 0, 0};
+  int r = place_node(&p, 0, root_input, I, zero, 0);
+  size_t not_once = 0;
+  for (size_t k = 0; k < in->n_tiles; ++k) not_once += p.visits[k] != 1;
+  free(root_input), free(p.visits);
+  if (r == -2) return tsr_error_set(err, TSR_ERR_MEMORY, "hierarchy placements: out of memory");
+  if (r) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy placements: a node, slot or tile index out of range (or a cycle)");
+  if (not_once) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy placements: %zu input tiles not drawn exactly once", not_once);
+  return TSR_OK;
+}

@@ -107,6 +107,17 @@ tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles
                                     const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
                                     size_t *n_reconstructed, size_t *n_drawn, int *covered, tsr_error *err);
 
+/* Every input tile as the expansion of `h` draws it, in the numbers of encoding `enc` (NULL =
+ * exact): out[k] (in->n_tiles entries) is in->tiles[k] with the mesh of the own tile that stands
+ * for k and, as M and t, the map from that stored mesh to the drawn copy: the own tile's
+ * transform and every arc's, each encoded as the file writes it, composed (a tile in place
+ * keeps M = I and its centroid when the path is the identity). With it an encoding reduced to
+ * its `position` member measures exactly what the hierarchical file stores (the surface check
+ * of --match surface). Errors: TSR_ERR_ARGUMENT (an index out of range, or an input tile not
+ * drawn exactly once), TSR_ERR_MEMORY. */
+tsr_status tsr_hierarchy_placements(const tsr_instancing *in, const tsr_hierarchy *h, const tsr_encoding *enc,
+                                    tsr_tile_instance *out, tsr_error *err);
+
 #ifdef __cplusplus
 }
 #endif
