@@ -10,8 +10,9 @@
 #     EXT_mesh_gpu_instancing) through the Khronos validator with 0 errors and 0 warnings and the
 #     same expansion; the same colour for every triangle in X3D and glTF; the hierarchical X3D
 #     smaller than the one-level one; a negative control (the mirror removed) that must fail;
-#  2. `tessera analyze` outputs of generated scenes (a shape scene with mirrored and re-meshed
-#     copies, hierarchical scenes of levels 2 and 3 with mirrored groups).
+#  2. `tessera analyze` outputs (hierarchical, the default) of generated scenes (a shape scene
+#     with mirrored and re-meshed copies, hierarchical scenes of levels 2 and 3 with mirrored
+#     groups) and of the shared scrub_pine scene when present.
 # Fresh seed each run (printed; TESSERA_TEST_SEED replays).
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}" "${TESSERA_EXPORT_HIERARCHY_BIN:?}"
@@ -91,5 +92,13 @@ for levels in 2 3; do
     --mirrored-groups 0.5 --seed "$((seed + levels))" --obj --quiet
   analyzed "hier$levels" "$w/hier$levels.obj"
 done
+# a real scene when the shared data is there (the small pine; the others are covered by test_analyze)
+src="${TESSERA_SHARED_DATA:-/nonexistent}/scenes/scrub_pine.obj.xz"
+if [ -f "$src" ]; then
+  xz -dc "$src" >"$w/scrub_pine.obj"
+  analyzed scrub_pine "$w/scrub_pine.obj"
+else
+  echo "test_x3d_client: $src absent, skipped"
+fi
 rm -rf "$w"
 echo "test_x3d_client: all checks passed (seed $seed)"
