@@ -38,6 +38,13 @@ if python3 "$here/check_hierarchy.py" "$w/groups.bad.json" "$w/groups.hierarchy.
   fail "the checker accepted a hierarchy built with another C_ref"
 fi
 
+python3 - "$here/../docs/schema/hierarchy.schema.json" "$w/groups.h.json" "$w/chairs.h.json" <<'PY' || fail "hierarchy.json does not follow its schema"
+import json, sys, jsonschema
+schema = json.load(open(sys.argv[1]))
+for p in sys.argv[2:]:
+    jsonschema.validate(json.load(open(p)), schema)
+PY
+
 # --- 2. selections, drawings, threads ---------------------------------------------------------
 for sel in mwis-greedy mwis-exact; do
   "$T" hierarchy "$w/groups.ply" --json "$w/groups.$sel.json" --selection "$sel" --quiet || fail "--selection $sel failed"

@@ -12,6 +12,7 @@
 #include "atomic_file.h"
 #include "json_out.h"
 #include "tessera/hierarchy_io.h"
+#include "tessera/tessera.h"
 
 extern char **environ;
 
@@ -40,7 +41,8 @@ tsr_status tsr_hierarchy_write_json(const char *path, const tsr_hierarchy *h, co
   tsr_json_init(&j, f.fp, 3);
   tsr_json_object(&j);
   tsr_json_kstring(&j, "format", "tessera.hierarchy");
-  tsr_json_kint(&j, "version", 1);
+  tsr_json_kint(&j, "format_version", 1);
+  tsr_json_kstring(&j, "tessera_version", TESSERA_VERSION_STRING);
   if (input) tsr_json_kstring(&j, "input", input);
   size_t refs = 0;
   for (size_t i = 0; i < h->n_nodes; ++i) refs += h->nodes[i].n_paths * h->nodes[i].n_arcs;

@@ -97,8 +97,10 @@ typedef struct tsr_hierarchy {
   double time_s;
 } tsr_hierarchy;
 
-/* C_ref when options->ref_cost <= 0 (see docs for the bytes behind it). */
-#define TSR_HIERARCHY_DEFAULT_REF_COST 4.0
+/* C_ref when options->ref_cost <= 0: the bytes of one reference against the bytes of one stored
+ * triangle in what analyze writes (X3D 4.7, glTF 6.9 to 9.8 on generated scenes; docs/hierarchy.md,
+ * bench/measure_ref_cost.py). */
+#define TSR_HIERARCHY_DEFAULT_REF_COST 6.0
 
 /* Builds the hierarchy from the patterns `pats` (either method) over the tiles and their
  * instancing. Errors: TSR_ERR_ARGUMENT (sizes differ), TSR_ERR_MEMORY. On failure *out is

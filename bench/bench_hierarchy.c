@@ -1,0 +1,153 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* The hierarchy stage (tsr_hierarchy_build, thesis ch. 9) on generated hierarchical scenes of
+ * 10^5..10^7 triangles. The local-symmetry stage does not reach these sizes yet (bench/RESULTS.md,
+ * issue 10), so the closed patterns are taken from the generator's ground truth (its closed
+ * patterns that are units: chair_leg, table_leg, chair, object, ...; the table+n_chairs patterns of
+ * near misses are left out) with the truth's instances and transforms; everything else is the
+ * library's: the PLY is written and loaded, tiles, moments and the tile instancing computed
+ * (mesh mode), then the stage timed with each selection (alpha-greedy, MWIS greedy, MWIS exact).
+ *
+ *   bench_hierarchy [--sizes 1e5,1e6,1e7] [--dir DIR] [--repeat R]
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tessera/hierarchy.h"
+#include "tessera/instancing.h"
+#include "tessera/moments.h"
+#include "tessera/patterns.h"
+#include "tessera/tessera.h"
+#include "tsr_gen.h"
+#include "util.h"
+
+/* the truth's unit patterns as a tsr_patterns (instance 0 sorted, other rows in its order) */
+static int truth_patterns(const tsr_gen_hierarchy *g, tsr_patterns *out) {
+  memset(out, 0, sizeof *out);
+  out->items = calloc(g->n_patterns + 1, sizeof *out->items);
+  if (!out->items) return -1;
+  for (size_t p = 0; p < g->n_patterns; ++p) {
+    const tsr_gen_hier_pattern *gp = &g->patterns[p];
+    const tsr_gen_hier_unit *u = &g->units[gp->unit];
+    if (strcmp(u->name, gp->name) || u->tiles_per_instance != gp->n_tiles) continue; /* not a unit */
+    size_t n = u->tiles_per_instance, m = u->n_instances;
+    tsr_pattern *P = &out->items[out->n++];
+    P->n_tiles = n, P->n_instances = m, P->frequency = m, P->closed = 1, P->exact_frequency = 1;
+    P->tiles = malloc(n * m * sizeof *P->tiles);
+    P->rotation = malloc(m * sizeof *P->rotation);
+    P->translation = malloc(m * sizeof *P->translation);
+    size_t *perm = malloc(n * sizeof *perm);
+    if (!P->tiles || !P->rotation || !P->translation || !perm) return -1;
+    for (size_t q = 0; q < n; ++q) perm[q] = q;
+    for (size_t a = 1; a < n; ++a)
+      for (size_t b = a; b > 0 && u->tiles[perm[b - 1]] > u->tiles[perm[b]]; --b) {
+        size_t t = perm[b];
+        perm[b] = perm[b - 1], perm[b - 1] = t;
+      }
+    for (size_t r = 0; r < m; ++r) {
+      for (size_t q = 0; q < n; ++q) P->tiles[r * n + q] = u->tiles[r * n + perm[q]];
+      memcpy(P->rotation[r], u->instances[r].rotation, sizeof P->rotation[r]);
+      memcpy(P->translation[r], u->instances[r].translation, sizeof P->translation[r]);
+    }
+    free(perm);
+    ++out->n_closed, ++out->n_frequent;
+  }
+  return 0;
+}
+
+int main(int argc, char **argv) {
+  const char *sizes = "1e5,1e6", *dir = "/tmp";
+  int repeat = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (!strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = argv[++i];
+    else if (!strcmp(argv[i], "--dir") && i + 1 < argc) dir = argv[++i];
+    else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
+    else {
+      fprintf(stderr, "usage: bench_hierarchy [--sizes 1e5,1e6,1e7] [--dir DIR] [--repeat R]\n");
+      return 2;
+    }
+  }
+  tsr_device_options dop = {.kind = TSR_DEVICE_CPU};
+  tsr_device *dev = NULL;
+  tsr_error e;
+  if (tsr_device_open(&dop, &dev, &e)) {
+    fprintf(stderr, "%s\n", e.message);
+    return 1;
+  }
+  printf("| triangles | tiles | patterns | instancing s | stage s: alpha | mwis-greedy | mwis-exact | nodes | depth | arcs | "
+         "removed | compression alpha / greedy / exact | inexact (exact) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  char *list = strdup(sizes);
+  for (char *tok = strtok(list, ","); tok; tok = strtok(NULL, ",")) {
+    tsr_gen_hierarchy_options go;
+    tsr_gen_hierarchy_options_default(&go);
+    go.target_triangles = (size_t)strtod(tok, NULL);
+    go.seed = 12;
+    tsr_gen_hierarchy g;
+    char path[1024];
+    snprintf(path, sizeof path, "%s/bench_hierarchy_%s.ply", dir, tok);
+    if (tsr_gen_hierarchy_build(&go, &g) || tsr_gen_hierarchy_write(&g, path, 0, &e)) {
+      fprintf(stderr, "generator failed for %s\n", tok);
+      return 1;
+    }
+    tsr_patterns pats;
+    if (truth_patterns(&g, &pats)) return 1;
+    tsr_gen_hierarchy_free(&g);
+    tsr_soup soup = {0};
+    tsr_tiles tiles = {0};
+    tsr_moments m = {0};
+    tsr_instancing in = {0};
+    tsr_weld_options wo = {0};
+    tsr_moments_options mo = {.max_order = 8};
+    double t0 = tsr_now();
+    tsr_status st = tsr_soup_load(&soup, path, NULL, &e);
+    if (!st) st = tsr_tiles_build(&soup, &wo, &tiles, &e);
+    if (!st) st = tsr_tiles_measure(&soup, &tiles, dev, &e);
+    if (!st) st = tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e);
+    tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)};
+    if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e);
+    double inst_s = tsr_now() - t0;
+    if (st) {
+      fprintf(stderr, "%s: %s\n", path, e.message);
+      return 1;
+    }
+    double best[3] = {1e300, 1e300, 1e300}, comp[3] = {0};
+    tsr_hierarchy keep = {0};
+    size_t inexact = 0;
+    for (int sel = 0; sel < 3; ++sel)
+      for (int r = 0; r < repeat; ++r) {
+        tsr_hierarchy_options ho = {.selection = (tsr_hierarchy_mis)sel};
+        tsr_hierarchy h;
+        double t = tsr_now();
+        if (tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &h, &e)) {
+          fprintf(stderr, "%s: %s\n", path, e.message);
+          return 1;
+        }
+        t = tsr_now() - t;
+        if (t < best[sel]) best[sel] = t;
+        comp[sel] = h.compression;
+        if (sel == 2) inexact = h.n_inexact;
+        if (sel == 0 && r == 0) keep = h;
+        else tsr_hierarchy_free(&h);
+      }
+    printf("| %zu | %zu | %zu | %.2f | **%.3f** | %.3f | %.3f | %zu | %zu | %zu | %zu | %.4f / %.4f / %.4f | %zu |\n",
+           soup.n_triangles, tiles.n_tiles, pats.n, inst_s, best[0], best[1], best[2], keep.n_nodes, keep.depth, keep.n_arcs,
+           keep.n_removed_single, comp[0], comp[1], comp[2], inexact);
+    fflush(stdout);
+    tsr_hierarchy_free(&keep);
+    tsr_patterns_free(&pats);
+    tsr_instancing_free(&in);
+    tsr_moments_free(&m);
+    tsr_tiles_free(&tiles);
+    tsr_soup_free(&soup);
+    remove(path);
+    const char *ext[] = {".hierarchy.json", ".truth.bin", ".truth.json"};
+    for (int k = 0; k < 3; ++k) {
+      char side[1100];
+      snprintf(side, sizeof side, "%s/bench_hierarchy_%s%s", dir, tok, ext[k]);
+      remove(side);
+    }
+  }
+  free(list);
+  tsr_device_close(dev);
+  return 0;
+}
