@@ -8,6 +8,8 @@
  * (mesh mode), then the stage timed with each selection (alpha-greedy, MWIS greedy, MWIS exact).
  *
  *   bench_hierarchy [--sizes 1e5,1e6,1e7] [--dir DIR] [--repeat R]
+ *   bench_hierarchy --input FILE   a real scene through the whole pipeline (local symmetries and
+ *                                  patterns by the symmetry method), then the stage
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,6 +19,7 @@
 #include "tessera/instancing.h"
 #include "tessera/moments.h"
 #include "tessera/patterns.h"
+#include "tessera/scene.h"
 #include "tessera/tessera.h"
 #include "tsr_gen.h"
 #include "util.h"
@@ -55,15 +58,81 @@ static int truth_patterns(const tsr_gen_hierarchy *g, tsr_patterns *out) {
   return 0;
 }
 
+/* the stage with each selection, best of `repeat`; one table row */
+static int time_stage(const char *path, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                      const tsr_patterns *pats, int repeat, double inst_s) {
+  tsr_error e;
+  double best[3] = {1e300, 1e300, 1e300}, comp[3] = {0};
+  tsr_hierarchy keep = {0};
+  size_t inexact = 0;
+  for (int sel = 0; sel < 3; ++sel)
+    for (int r = 0; r < repeat; ++r) {
+      tsr_hierarchy_options ho = {.selection = (tsr_hierarchy_mis)sel};
+      tsr_hierarchy h;
+      double t = tsr_now();
+      if (tsr_hierarchy_build(soup, tiles, in, pats, &ho, &h, &e)) {
+        fprintf(stderr, "%s: %s\n", path, e.message);
+        return 1;
+      }
+      t = tsr_now() - t;
+      if (t < best[sel]) best[sel] = t;
+      comp[sel] = h.compression;
+      if (sel == 2) inexact = h.n_inexact;
+      if (sel == 0 && r == 0) keep = h;
+      else tsr_hierarchy_free(&h);
+    }
+  printf("| %s | %zu | %zu | %zu | %.2f | **%.3f** | %.3f | %.3f | %zu | %zu | %zu | %zu | %.4f / %.4f / %.4f | %zu |\n", path,
+         soup->n_triangles, tiles->n_tiles, pats->n_closed, inst_s, best[0], best[1], best[2], keep.n_nodes, keep.depth,
+         keep.n_arcs, keep.n_removed_single, comp[0], comp[1], comp[2], inexact);
+  fflush(stdout);
+  tsr_hierarchy_free(&keep);
+  return 0;
+}
+
+/* a real input through the whole pipeline (local symmetries, patterns by the symmetry method) */
+static int run_input(const char *path, tsr_device *dev, int repeat) {
+  tsr_soup soup = {0};
+  tsr_tiles tiles = {0};
+  tsr_moments m = {0};
+  tsr_instancing in = {0};
+  tsr_local_symmetries ls = {0};
+  tsr_patterns pats = {0};
+  tsr_weld_options wo = {0};
+  tsr_moments_options mo = {.max_order = 8};
+  tsr_error e;
+  double t0 = tsr_now();
+  tsr_status st = tsr_soup_load(&soup, path, NULL, &e);
+  if (!st) st = tsr_tiles_build(&soup, &wo, &tiles, &e);
+  if (!st) st = tsr_tiles_measure(&soup, &tiles, dev, &e);
+  if (!st) st = tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e);
+  tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)};
+  if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e);
+  double inst_s = tsr_now() - t0;
+  tsr_local_symmetry_options lo = {0};
+  if (!st) st = tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e);
+  tsr_pattern_options po = {0};
+  if (!st) st = tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e);
+  if (!st) st = time_stage(path, &soup, &tiles, &in, &pats, repeat, inst_s) ? TSR_ERR_ARGUMENT : TSR_OK;
+  else fprintf(stderr, "%s: %s\n", path, e.message);
+  tsr_patterns_free(&pats);
+  tsr_local_symmetries_free(&ls);
+  tsr_instancing_free(&in);
+  tsr_moments_free(&m);
+  tsr_tiles_free(&tiles);
+  tsr_soup_free(&soup);
+  return st ? 1 : 0;
+}
+
 int main(int argc, char **argv) {
-  const char *sizes = "1e5,1e6", *dir = "/tmp";
+  const char *sizes = "1e5,1e6", *dir = "/tmp", *input = NULL;
   int repeat = 1;
   for (int i = 1; i < argc; ++i) {
     if (!strcmp(argv[i], "--sizes") && i + 1 < argc) sizes = argv[++i];
     else if (!strcmp(argv[i], "--dir") && i + 1 < argc) dir = argv[++i];
     else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--input") && i + 1 < argc) input = argv[++i];
     else {
-      fprintf(stderr, "usage: bench_hierarchy [--sizes 1e5,1e6,1e7] [--dir DIR] [--repeat R]\n");
+      fprintf(stderr, "usage: bench_hierarchy [--sizes 1e5,1e6,1e7 | --input FILE] [--dir DIR] [--repeat R]\n");
       return 2;
     }
   }
@@ -74,8 +143,13 @@ int main(int argc, char **argv) {
     fprintf(stderr, "%s\n", e.message);
     return 1;
   }
-  printf("| triangles | tiles | patterns | instancing s | stage s: alpha | mwis-greedy | mwis-exact | nodes | depth | arcs | "
-         "removed | compression alpha / greedy / exact | inexact (exact) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  printf("| input | triangles | tiles | patterns | instancing s | stage s: alpha | mwis-greedy | mwis-exact | nodes | depth | arcs | "
+         "removed | compression alpha / greedy / exact | inexact (exact) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  if (input) {
+    int rc = run_input(input, dev, repeat);
+    tsr_device_close(dev);
+    return rc;
+  }
   char *list = strdup(sizes);
   for (char *tok = strtok(list, ","); tok; tok = strtok(NULL, ",")) {
     tsr_gen_hierarchy_options go;
@@ -110,30 +184,7 @@ int main(int argc, char **argv) {
       fprintf(stderr, "%s: %s\n", path, e.message);
       return 1;
     }
-    double best[3] = {1e300, 1e300, 1e300}, comp[3] = {0};
-    tsr_hierarchy keep = {0};
-    size_t inexact = 0;
-    for (int sel = 0; sel < 3; ++sel)
-      for (int r = 0; r < repeat; ++r) {
-        tsr_hierarchy_options ho = {.selection = (tsr_hierarchy_mis)sel};
-        tsr_hierarchy h;
-        double t = tsr_now();
-        if (tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &h, &e)) {
-          fprintf(stderr, "%s: %s\n", path, e.message);
-          return 1;
-        }
-        t = tsr_now() - t;
-        if (t < best[sel]) best[sel] = t;
-        comp[sel] = h.compression;
-        if (sel == 2) inexact = h.n_inexact;
-        if (sel == 0 && r == 0) keep = h;
-        else tsr_hierarchy_free(&h);
-      }
-    printf("| %zu | %zu | %zu | %.2f | **%.3f** | %.3f | %.3f | %zu | %zu | %zu | %zu | %.4f / %.4f / %.4f | %zu |\n",
-           soup.n_triangles, tiles.n_tiles, pats.n, inst_s, best[0], best[1], best[2], keep.n_nodes, keep.depth, keep.n_arcs,
-           keep.n_removed_single, comp[0], comp[1], comp[2], inexact);
-    fflush(stdout);
-    tsr_hierarchy_free(&keep);
+    if (time_stage(path, &soup, &tiles, &in, &pats, repeat, inst_s)) return 1;
     tsr_patterns_free(&pats);
     tsr_instancing_free(&in);
     tsr_moments_free(&m);

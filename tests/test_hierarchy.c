@@ -15,7 +15,9 @@
  *    near misses, soups): the expansion visits every input tile exactly once, and every drawn
  *    tile, rebuilt here from its stored mesh and the composed maps, lands on the input tile's
  *    triangles corner by corner with their orientation (a brute-force matching, not the
- *    library's check). Seed: TESSERA_TEST_SEED replays. */
+ *    library's check); in surface mode the rebuilt surfaces lie within each tile's tolerance of
+ *    the input surfaces, both ways (brute-force point-triangle distances). Seed:
+ *    TESSERA_TEST_SEED replays. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -23,6 +25,7 @@
 
 #include "check.h"
 #include "hierarchy_internal.h"
+#include "tessera/distance.h"
 #include "tessera/hierarchy.h"
 #include "tessera/hierarchy_io.h"
 #include "tessera/instancing.h"
@@ -33,6 +36,8 @@
 #include "tsr_gen.h"
 
 static uint64_t g_seed;
+
+static double tsr_sq_(double x) { return x * x; }
 
 /* ---- 1. selection against a brute force ------------------------------------------------ */
 static double cost_here(size_t n, const double *np, const uint32_t *grp, const double *gc, double ref, double total,
@@ -140,10 +145,12 @@ static void fake_init(fake_scene *f, size_t n_tiles, const uint32_t *triangles) 
   f->soup.n_triangles = total;
   f->in.n_tiles = n_tiles;
   f->in.tiles = calloc(n_tiles, sizeof *f->in.tiles);
-  for (size_t k = 0; k < n_tiles; ++k) {
-    f->in.tiles[k].mesh = (uint32_t)k;
+  for (size_t k = 0; k < n_tiles; ++k) { /* one (empty) stored surface, each tile placed by the identity */
+    f->in.tiles[k].mesh = 0;
     f->in.tiles[k].M[0] = f->in.tiles[k].M[4] = f->in.tiles[k].M[8] = 1;
   }
+  f->in.n_meshes = 1;
+  f->in.shapes = calloc(1, sizeof *f->in.shapes);
   f->in.match = TSR_MATCH_SURFACE;
   f->in.tolerance = 1e-6;
 }
@@ -168,6 +175,7 @@ static void fake_pattern(fake_scene *f, size_t n_tiles, size_t n_inst, const uin
 static void fake_free(fake_scene *f) {
   free(f->tiles.info);
   free(f->in.tiles);
+  free(f->in.shapes);
   tsr_patterns_free(&f->pats);
 }
 
@@ -449,6 +457,59 @@ static int rebuild_visit(void *user, size_t node, uint32_t own_tile, const doubl
   return 0;
 }
 
+/* surface mode: every rebuilt vertex within the tile's tolerance of the input tile's surface and
+ * every input vertex within it of the rebuilt surface (brute force over the triangles) */
+static double point_surface(const double *p, const double *tri_corners, size_t n) {
+  double best = INFINITY;
+  for (size_t i = 0; i < n; ++i) {
+    double d = tsr_point_triangle_distance(p, tri_corners + 9 * i, tri_corners + 9 * i + 3, tri_corners + 9 * i + 6, NULL);
+    if (d < best) best = d;
+  }
+  return best;
+}
+
+static int surface_visit(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3], uint32_t input) {
+  rebuild *r = user;
+  (void)node;
+  if (input >= r->n_tiles) {
+    ++r->bad;
+    return 0;
+  }
+  ++r->seen[input];
+  const tsr_tile_instance *ti = &r->in->tiles[own_tile];
+  const tsr_mesh_shape *S = &r->in->shapes[ti->mesh];
+  double A[9], b[3];
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) A[3 * i + j] = M[3 * i] * ti->M[j] + M[3 * i + 1] * ti->M[3 + j] + M[3 * i + 2] * ti->M[6 + j];
+    b[i] = M[3 * i] * ti->t[0] + M[3 * i + 1] * ti->t[1] + M[3 * i + 2] * ti->t[2] + t[i];
+  }
+  size_t lo = r->tiles->tile_offsets[input], hi = r->tiles->tile_offsets[input + 1];
+  double *in_c = malloc(9 * (hi - lo) * sizeof *in_c), *re_c = malloc(9 * (S->n_triangles + 1) * sizeof *re_c);
+  double *re_v = malloc(3 * (S->n_vertices + 1) * sizeof *re_v);
+  for (size_t x = lo; x < hi; ++x)
+    for (int c = 0; c < 3; ++c)
+      memcpy(in_c + 9 * (x - lo) + 3 * c,
+             r->soup->positions + 3 * (size_t)r->soup->triangles[3 * (size_t)r->tiles->tile_triangles[x] + c], 3 * sizeof(double));
+  for (size_t v = 0; v < S->n_vertices; ++v) {
+    const double *p = S->positions + 3 * v;
+    for (int k = 0; k < 3; ++k) re_v[3 * v + k] = A[3 * k] * p[0] + A[3 * k + 1] * p[1] + A[3 * k + 2] * p[2] + b[k];
+  }
+  for (size_t i = 0; i < S->n_triangles; ++i)
+    for (int c = 0; c < 3; ++c) memcpy(re_c + 9 * i + 3 * c, re_v + 3 * (size_t)S->triangles[3 * i + c], 3 * sizeof(double));
+  const tsr_tile_info *inf = &r->tiles->info[input];
+  double diag = sqrt(tsr_sq_(inf->bbox_max[0] - inf->bbox_min[0]) + tsr_sq_(inf->bbox_max[1] - inf->bbox_min[1]) +
+                     tsr_sq_(inf->bbox_max[2] - inf->bbox_min[2]));
+  double tol = fmax(r->in->tolerance * diag, r->in->floor) * (1 + 1e-9) + 1e-12;
+  double worst = 0;
+  for (size_t v = 0; v < S->n_vertices; ++v) worst = fmax(worst, point_surface(re_v + 3 * v, in_c, hi - lo));
+  for (size_t x = lo; x < hi; ++x)
+    for (int c = 0; c < 3; ++c) worst = fmax(worst, point_surface(in_c + 9 * (x - lo) + 3 * c, re_c, S->n_triangles));
+  if (worst > tol) ++r->bad;
+  if (worst > r->worst) r->worst = worst;
+  free(in_c), free(re_c), free(re_v);
+  return 0;
+}
+
 static void test_end_to_end(uint64_t seed) {
   struct {
     const char *name;
@@ -537,6 +598,31 @@ static void test_end_to_end(uint64_t seed) {
         }
         tsr_hierarchy_free(&h);
       }
+    /* surface mode: one stored mesh per class, re-meshed copies instanced; the surfaces agree */
+    tsr_instancing ins = {0};
+    tsr_instancing_options ios = io;
+    ios.match = TSR_MATCH_SURFACE;
+    if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &ios, dev, &ins, &e);
+    CHECK(st == TSR_OK, "%s: surface instancing: %s", cases[c].name, e.message);
+    if (!st) {
+      tsr_hierarchy h;
+      tsr_status hs = tsr_hierarchy_build(&soup, &tiles, &ins, &pats, NULL, &h, &e);
+      CHECK(hs == TSR_OK, "%s: surface hierarchy: %s", cases[c].name, e.message);
+      if (!hs) {
+        char what[128];
+        snprintf(what, sizeof what, "%s (seed %llu) surface", cases[c].name, (unsigned long long)(seed + c));
+        check_invariants(what, &h, &tiles, &pats, 0);
+        rebuild r = {&soup, &tiles, &ins, 0, 0, tiles.n_tiles, 0, calloc(tiles.n_tiles + 1, sizeof(uint32_t))};
+        size_t visits = tsr_hierarchy_expand(&h, surface_visit, &r);
+        CHECK(visits == tiles.n_tiles && !r.bad, "%s: %zu visits, %zu tiles off their input surface (worst %g)", what, visits,
+              r.bad, r.worst);
+        printf("%s: %zu nodes, depth %zu, %zu arcs, compression %.3f, surfaces within %.3g\n", what, h.n_nodes, h.depth,
+               h.n_arcs, h.compression, r.worst);
+        free(r.seen);
+        tsr_hierarchy_free(&h);
+      }
+    }
+    tsr_instancing_free(&ins);
     tsr_patterns_free(&pats);
     tsr_local_symmetries_free(&ls);
     tsr_instancing_free(&in);

@@ -24,9 +24,11 @@
  * onto itself as a mesh (tsr_mesh_match; the identity within the tolerance is the fast path)
  * with deviation(G) + |t' - t_b| + deviation(b) <= the tile's tolerance (max(ε x diagonal,
  * floor)), which bounds the distance of every rebuilt corner from the input corner. With
- * TSR_MATCH_SURFACE the pattern stage's surface verification of every tile (centroid and orbit
- * of a generic point within the tolerance) is the check; the output's d_A check runs on the
- * expanded hierarchy (analyze).
+ * TSR_MATCH_SURFACE (one stored mesh per class) G must instead be a symmetry of the stored
+ * surface (tsr_symmetry_fits at its vertices, both ways, within the budget left by the tile's
+ * own d_A), or else the moved stored surface and the input tile are measured against each
+ * other directly (every vertex of each within the tile's tolerance of the other's surface), so
+ * the rebuilt surface lies within the tile's tolerance of the input surface (d_A at vertices).
  *
  * Nodes are computed children first (increasing size, the root last): candidates, their overlap
  * graph, the selection (hierarchy_cost.c), the cost C(P). Algorithm 7 then removes, in reverse
@@ -38,6 +40,7 @@
 #include <string.h>
 
 #include "hierarchy_internal.h"
+#include "tessera/distance.h"
 #include "tessera/hierarchy.h"
 #include "util.h"
 
@@ -77,7 +80,8 @@ typedef struct hag_work {
   anchor_entry *anchors;
   uint32_t *pos;          /* per tile: position in the node being computed, NONE elsewhere */
   double *tile_tol, *tile_radius;
-  tsr_mesh_index **mesh_index; /* per stored mesh, built on demand */
+  tsr_mesh_index **mesh_index; /* per stored mesh, built on demand (mesh mode) */
+  tsr_bvh *mesh_bvh;           /* per stored mesh, built on demand (surface mode) */
 } hag_work;
 
 static void mat_mul(const double A[9], const double B[9], double C[9]) {
@@ -89,14 +93,44 @@ static void mat_vec(const double A[9], const double v[3], double out[3]) {
   for (int i = 0; i < 3; ++i) out[i] = A[3 * i] * v[0] + A[3 * i + 1] * v[1] + A[3 * i + 2] * v[2];
 }
 
+/* Surface mode, measured directly: every vertex of the stored mesh under (M, t) within tol of
+ * the input tile's surface and every input vertex within tol of the moved stored surface (the
+ * tile's own map and the composed one may each sit up to the tolerance off a faceted tile's
+ * continuous symmetry, which the bound through G counts twice). */
+static int surface_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3], double tol) {
+  const tsr_tiles *T = w->tiles;
+  const tsr_soup *soup = w->soup;
+  const tsr_mesh_shape *S = &w->in->shapes[mesh];
+  size_t lo = T->tile_offsets[b], n = T->tile_offsets[b + 1] - lo;
+  tsr_bvh tb = {0};
+  double *pts = tsr_alloc_array(9 * n + 3, sizeof *pts);
+  int ok = 0;
+  if (pts && !tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, T->tile_triangles + lo, n,
+                            NULL, NULL, &tb, NULL)) {
+    double A[12], inv[12];
+    memcpy(A, M, 9 * sizeof *A);
+    memcpy(A + 9, t, 3 * sizeof *A);
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < 3; ++c)
+        memcpy(pts + 9 * i + 3 * c, soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)T->tile_triangles[lo + i] + c],
+               3 * sizeof *pts);
+    ok = tsr_transform_fits(&tb, S->positions, S->n_vertices, A, tol, 0) && !tsr_isometry_inverse(A, inv) &&
+         tsr_transform_fits(&w->mesh_bvh[mesh], pts, 3 * n, inv, tol, 0);
+  }
+  tsr_bvh_free(&tb);
+  free(pts);
+  return ok;
+}
+
 /* Whether the tile b, drawn from stored mesh `mesh` by q = M p + t, lands on the input tile. */
 static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3]) {
   const tsr_tile_instance *ti = &w->in->tiles[b];
-  if (w->in->match == TSR_MATCH_SURFACE) return 1;
+  int surface = w->in->match == TSR_MATCH_SURFACE;
   if (mesh != ti->mesh) return 0;
   double tol = w->tile_tol[b];
   double dt = sqrt(tsr_sq(t[0] - ti->t[0]) + tsr_sq(t[1] - ti->t[1]) + tsr_sq(t[2] - ti->t[2]));
-  double budget = tol - dt - ti->deviation;
+  /* what the tile's own map already spends: its mesh deviation, or (surface mode) its d_A */
+  double budget = tol - dt - (surface ? fmax(ti->deviation, ti->distance) : ti->deviation);
   if (!(budget >= 0)) return 0;
   /* G = M_b^T M: the composed map relative to the tile's own one */
   double Mbt[9], G[9];
@@ -107,6 +141,14 @@ static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9],
   double off = 0;
   for (int k = 0; k < 9; ++k) off += tsr_sq(G[k] - (k % 4 == 0 ? 1.0 : 0.0));
   if (sqrt(off) * S->radius <= budget) return 1; /* every vertex moves by at most |G - I| r */
+  if (surface) { /* G must be a symmetry of the stored surface (two-sided, at its vertices) */
+    if (!w->mesh_bvh[mesh].n_triangles &&
+        tsr_bvh_build(S->positions, S->n_vertices, S->triangles, S->n_triangles, NULL, 0, NULL, NULL, &w->mesh_bvh[mesh], NULL))
+      return 0;
+    double A[12] = {G[0], G[1], G[2], G[3], G[4], G[5], G[6], G[7], G[8], 0, 0, 0};
+    if (tsr_symmetry_fits(&w->mesh_bvh[mesh], S->positions, S->n_vertices, A, budget, 0)) return 1;
+    return surface_lands(w, b, mesh, M, t, tol);
+  }
   /* a symmetry of the stored mesh (a box placed by a different element of its group) */
   if (!w->mesh_index[mesh]) {
     if (tsr_mesh_index_build(S, fmax(tol, 1e-300), &w->mesh_index[mesh], NULL)) return 0;
@@ -364,6 +406,9 @@ static void work_free(hag_work *w) {
   if (w->mesh_index)
     for (size_t m = 0; m < w->in->n_meshes; ++m) tsr_mesh_index_free(w->mesh_index[m]);
   free(w->mesh_index);
+  if (w->mesh_bvh)
+    for (size_t m = 0; m < w->in->n_meshes; ++m) tsr_bvh_free(&w->mesh_bvh[m]);
+  free(w->mesh_bvh);
 }
 
 static int node_size_order(const void *a, const void *b, void *ctx) {
@@ -483,7 +528,8 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
   w.tile_radius = tsr_alloc_array(nt + 1, sizeof *w.tile_radius);
   w.anchor_off = calloc(nt + 2, sizeof *w.anchor_off);
   w.mesh_index = calloc(in->n_meshes + 1, sizeof *w.mesh_index);
-  if (!w.nodes || !w.pos || !w.tile_tol || !w.tile_radius || !w.anchor_off || !w.mesh_index) {
+  w.mesh_bvh = calloc(in->n_meshes + 1, sizeof *w.mesh_bvh);
+  if (!w.nodes || !w.pos || !w.tile_tol || !w.tile_radius || !w.anchor_off || !w.mesh_index || !w.mesh_bvh) {
     st = oom(err);
     goto fail;
   }
