@@ -13,6 +13,7 @@ option(TESSERA_OPENCL   "build the OpenCL device path (the C reference path is a
 option(TESSERA_TESTS    "build the tests" ON)
 option(TESSERA_BENCH    "build the benchmark drivers" ON)
 option(TESSERA_FUZZ     "build the libFuzzer harnesses (needs clang)" OFF)
+# TESSERA_MPI (below, by the tessera executable): auto-detected, off when MPI is absent
 set(TESSERA_SANITIZE "" CACHE STRING "sanitizers to build with, e.g. address,undefined")
 set(TESSERA_NATIVE ON CACHE BOOL "tune the host code for this CPU (-march=native)")
 
@@ -85,6 +86,20 @@ file(GLOB TESSERA_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host
 add_executable(tessera ${TESSERA_CLI_SOURCES})
 target_include_directories(tessera PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})
 target_link_libraries(tessera PRIVATE tessera_core)
+# MPI for `tessera batch` under mpirun/srun (Debian libopenmpi-dev): on when found, unless
+# -DTESSERA_MPI=OFF; -DTESSERA_MPI=ON without MPI is an error. Only the executable links it.
+if(NOT DEFINED TESSERA_MPI)
+  find_package(MPI QUIET COMPONENTS C)
+  set(TESSERA_MPI ${MPI_C_FOUND} CACHE BOOL "spread `tessera batch` over MPI ranks (auto-detected)")
+endif()
+if(TESSERA_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)
+  target_compile_definitions(tessera PRIVATE TESSERA_HAVE_MPI=1)
+  target_link_libraries(tessera PRIVATE MPI::MPI_C)
+  message(STATUS "tessera batch: MPI ${MPI_C_VERSION} (${MPIEXEC_EXECUTABLE})")
+else()
+  message(STATUS "tessera batch: built without MPI")
+endif()
 
 # ---- tests, benchmarks, fuzzing ---------------------------------------------------------
 if((TESSERA_TESTS OR TESSERA_BENCH) AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/gen/CMakeLists.txt)

@@ -1,0 +1,309 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* `tessera batch INPUTS... -o OUTDIR [--jobs N] [analyze options]` (issue 13, points 2 and 3):
+ * `tessera analyze` over many inputs, each in its own child process and its own output folder,
+ * resumable, summarised in OUTDIR/batch.json and OUTDIR/batch.csv, and spread over MPI ranks
+ * when run under mpirun or srun (built with -DTESSERA_MPI=ON). The pieces: batch_inputs.c (which
+ * files, folder names, checksums), batch_run.c (one input), batch_schedule.c (slots and ranks),
+ * batch_summary.c (the summaries). */
+#include <errno.h>
+#include <fcntl.h>
+#include <sched.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "batch.h"
+#include "cli.h"
+#include "util.h"
+
+extern char **environ;
+
+static void usage(FILE *fp) {
+  fprintf(fp,
+          "usage: tessera batch INPUTS... -o OUTDIR [--jobs N] [--quiet] [--verbose] [--no-mpi] [analyze options]\n"
+          "  Runs `tessera analyze` on every input, each in a child process, into OUTDIR/NAME/ (NAME: the input's\n"
+          "  canonical path with '/' as '+'), and summarises them in OUTDIR/batch.json and OUTDIR/batch.csv.\n"
+          "  INPUTS       files, directories (recursively: .obj .ply .stl .off .glb .gltf .fbx .dae .3ds .3mf), or\n"
+          "               @LIST (one path per line; relative paths from the list's folder; '#' comments)\n"
+          "  --jobs N     inputs at once on this process (default 1; per rank under MPI)\n"
+          "  --quiet      no progress and no summary line\n"
+          "  --verbose    print every child's command line\n"
+          "  --no-mpi     run as a plain batch even when launched by mpirun or srun\n"
+          "  An input is skipped when OUTDIR/NAME/.tessera-batch.json records the same path, size, checksum,\n"
+          "  tessera version and result-changing options. Exit code 1 when any input failed.\n"
+          "  Every other option goes to `tessera analyze` (tessera analyze --help).\n");
+}
+
+/* analyze options that take a value (the value must travel with its option) */
+static int takes_value(const char *a) {
+  static const char *const with_value[] = {"--tolerance", "--class-tolerance", "--order", "--digits", "--match",
+                                           "--device", "--cl-device", "--threads", "--weld-tolerance",
+                                           "--weld-absolute", "--loader", "--sigma", "--neighbour-distance",
+                                           "--method", "--time-limit"};
+  for (size_t i = 0; i < sizeof with_value / sizeof *with_value; ++i)
+    if (!strcmp(a, with_value[i])) return 1;
+  return 0;
+}
+
+/* forwarded options that never change a result: resume ignores them */
+static int result_neutral(const char *a) { return !strcmp(a, "--threads") || !strcmp(a, "--no-cl-cache"); }
+
+/* Checks the forwarded options by letting analyze parse them (`analyze OPTIONS --help`): 0, or
+ * CLI_USAGE after printing analyze's own message. */
+static int check_analyze_options(const char *exe, char **forward, int n) {
+  char **argv = malloc((size_t)(n + 4) * sizeof *argv);
+  if (!argv) return CLI_FAIL;
+  int k = 0;
+  argv[k++] = (char *)exe;
+  argv[k++] = "analyze";
+  for (int i = 0; i < n; ++i) argv[k++] = forward[i];
+  argv[k++] = "--help";
+  argv[k] = NULL;
+  int fd = memfd_create("tessera-batch-check", MFD_CLOEXEC);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  if (fd >= 0) posix_spawn_file_actions_adddup2(&fa, fd, 2);
+  pid_t pid;
+  int se = posix_spawn(&pid, exe, &fa, NULL, argv, environ);
+  posix_spawn_file_actions_destroy(&fa);
+  free(argv);
+  if (se) {
+    cli_error("batch: cannot run %s: %s", exe, strerror(se));
+    if (fd >= 0) close(fd);
+    return CLI_FAIL;
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  int ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  if (!ok) {
+    char buf[2048] = "";
+    ssize_t r = fd >= 0 ? pread(fd, buf, sizeof buf - 1, 0) : 0;
+    if (r > 0) buf[r] = 0;
+    char *nl = strchr(buf, '\n');
+    if (nl) *nl = 0;
+    cli_error("batch: analyze options refused: %s", buf[0] ? (strncmp(buf, "tessera: ", 9) ? buf : buf + 9) : "?");
+  }
+  if (fd >= 0) close(fd);
+  return ok ? CLI_OK : CLI_USAGE;
+}
+
+static int make_dirs(const char *dir) {
+  char *p = strdup(dir);
+  if (!p) return -1;
+  for (char *s = p + 1; *s; ++s)
+    if (*s == '/') {
+      *s = 0;
+      if (mkdir(p, 0755) != 0 && errno != EEXIST) return free(p), -1;
+      *s = '/';
+    }
+  int rc = (mkdir(p, 0755) == 0 || errno == EEXIST) ? 0 : -1;
+  struct stat st;
+  if (rc == 0 && (stat(p, &st) != 0 || !S_ISDIR(st.st_mode))) rc = -1, errno = ENOTDIR;
+  free(p);
+  return rc;
+}
+
+/* The inputs as JSON text for the other ranks, and back. */
+static char *inputs_to_text(const batch_inputs *in) {
+  cJSON *a = cJSON_CreateArray();
+  for (size_t i = 0; i < in->n; ++i) {
+    cJSON *e = cJSON_CreateArray();
+    cJSON_AddItemToArray(e, cJSON_CreateString(in->v[i].given));
+    cJSON_AddItemToArray(e, cJSON_CreateString(in->v[i].path));
+    cJSON_AddItemToArray(e, cJSON_CreateString(in->v[i].name));
+    cJSON_AddItemToArray(e, in->v[i].error ? cJSON_CreateString(in->v[i].error) : cJSON_CreateNull());
+    cJSON_AddItemToArray(e, cJSON_CreateNumber((double)in->v[i].bytes));
+    cJSON_AddItemToArray(a, e);
+  }
+  char *t = cJSON_PrintUnformatted(a);
+  cJSON_Delete(a);
+  return t;
+}
+
+static int inputs_from_text(const char *text, batch_inputs *in) {
+  cJSON *a = cJSON_Parse(text);
+  int n = cJSON_GetArraySize(a);
+  in->v = calloc(n > 0 ? (size_t)n : 1, sizeof *in->v);
+  if (!a || !in->v) return cJSON_Delete(a), -1;
+  in->cap = (size_t)n;
+  for (int i = 0; i < n; ++i) {
+    const cJSON *e = cJSON_GetArrayItem(a, i);
+    batch_input *b = &in->v[in->n++];
+    b->given = strdup(cJSON_GetArrayItem(e, 0)->valuestring);
+    b->path = strdup(cJSON_GetArrayItem(e, 1)->valuestring);
+    b->name = strdup(cJSON_GetArrayItem(e, 2)->valuestring);
+    const cJSON *err = cJSON_GetArrayItem(e, 3);
+    b->error = cJSON_IsString(err) ? strdup(err->valuestring) : NULL;
+    b->bytes = (int64_t)cJSON_GetArrayItem(e, 4)->valuedouble;
+  }
+  cJSON_Delete(a);
+  return 0;
+}
+
+/* Threads per child: the cores this process may use, shared by its slots (and, when the MPI
+ * starter did not bind ranks to cores, by the ranks on this node). */
+static int threads_per_child(int jobs, int local_ranks) {
+  cpu_set_t set;
+  long online = sysconf(_SC_NPROCESSORS_ONLN);
+  int cpus = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : (int)online;
+  if (cpus < 1) cpus = 1;
+  int share = jobs * ((online > 0 && cpus < online) ? 1 : local_ranks);
+  int t = cpus / (share > 0 ? share : 1);
+  return t > 0 ? t : 1;
+}
+
+int cmd_batch(int argc, char **argv) {
+  const char *outdir = NULL;
+  int jobs = 1, quiet = 0, verbose = 0, no_mpi = 0, user_threads = 0;
+  char **inputs = calloc((size_t)argc + 1, sizeof *inputs), **forward = calloc((size_t)argc + 1, sizeof *forward);
+  int n_inputs = 0, n_forward = 0;
+  cJSON *record_options = cJSON_CreateArray();
+  int rc = (!inputs || !forward || !record_options) ? CLI_FAIL : CLI_OK;
+  for (int i = 0; i < argc && rc == CLI_OK; ++i) {
+    const char *a = argv[i];
+    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+      usage(stdout);
+      free(inputs), free(forward), cJSON_Delete(record_options);
+      return CLI_OK;
+    } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
+      if (i + 1 >= argc) cli_error("batch: %s needs a folder", a), rc = CLI_USAGE;
+      else outdir = argv[++i];
+    } else if (!strcmp(a, "--jobs") || !strcmp(a, "-j")) {
+      char *end = NULL;
+      long v = i + 1 < argc ? strtol(argv[i + 1], &end, 10) : 0;
+      if (i + 1 >= argc || *end || v < 1 || v > 1024)
+        cli_error("batch: --jobs expects a count from 1 to 1024, got '%s'", i + 1 < argc ? argv[i + 1] : ""), rc = CLI_USAGE;
+      else jobs = (int)v, ++i;
+    } else if (!strcmp(a, "--quiet")) {
+      quiet = 1, verbose = 0;
+    } else if (!strcmp(a, "--verbose")) {
+      verbose = 1, quiet = 0;
+    } else if (!strcmp(a, "--no-mpi")) {
+      no_mpi = 1;
+    } else if (a[0] == '-' && a[1]) {
+      int value = takes_value(a);
+      if (value && i + 1 >= argc) {
+        cli_error("batch: option %s needs a value", a);
+        rc = CLI_USAGE;
+        break;
+      }
+      if (!strcmp(a, "--threads")) user_threads = 1;
+      forward[n_forward++] = argv[i];
+      if (value) forward[n_forward++] = argv[++i];
+      if (!result_neutral(a)) {
+        cJSON_AddItemToArray(record_options, cJSON_CreateString(a));
+        if (value) cJSON_AddItemToArray(record_options, cJSON_CreateString(argv[i]));
+      }
+    } else {
+      inputs[n_inputs++] = argv[i];
+    }
+  }
+  if (rc == CLI_OK && (!n_inputs || !outdir)) {
+    cli_error(!n_inputs ? "batch: no inputs" : "batch: -o OUTDIR is required");
+    usage(stderr);
+    rc = CLI_USAGE;
+  }
+  if (rc != CLI_OK) {
+    free(inputs), free(forward), cJSON_Delete(record_options);
+    return rc;
+  }
+
+  int rank = 0, ranks = 1, local_ranks = 1;
+  int mpi = !no_mpi && batch_mpi_launched();
+  if (mpi && batch_mpi_init(&argc, &argv, &rank, &ranks, &local_ranks)) {
+    cli_error("batch: MPI_Init failed");
+    free(inputs), free(forward), cJSON_Delete(record_options);
+    return CLI_FAIL;
+  }
+  double t0 = tsr_now();
+  char exe[4096];
+  ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  if (len <= 0) strcpy(exe, "/proc/self/exe");
+  else exe[len] = 0;
+
+  batch_inputs in = {0};
+  char *text = NULL;
+  size_t text_len = 0;
+  if (rank == 0) {
+    rc = check_analyze_options(exe, forward, n_forward);
+    if (rc == CLI_OK && make_dirs(outdir)) {
+      cli_error("%s: cannot create the output folder: %s", outdir, strerror(errno));
+      rc = CLI_FAIL;
+    }
+    for (int i = 0; i < n_inputs && rc == CLI_OK; ++i)
+      if (batch_inputs_add(&in, inputs[i], outdir)) cli_error("batch: out of memory"), rc = CLI_FAIL;
+    if (rc == CLI_OK && in.n == 0) {
+      cli_error("batch: no input files found in %s%s", inputs[0], n_inputs > 1 ? " and the other arguments" : "");
+      rc = CLI_FAIL;
+    }
+    if (rc == CLI_OK && mpi) {
+      text = inputs_to_text(&in);
+      if (!text) rc = CLI_FAIL;
+      else text_len = strlen(text);
+    }
+  }
+  /* every rank learns whether the batch goes on, then the inputs */
+  if (mpi && batch_mpi_bcast_int(&rc)) rc = CLI_FAIL;
+  if (rc == CLI_OK && mpi) {
+    if (batch_mpi_bcast_text(&text, &text_len)) rc = CLI_FAIL;
+    else if (rank != 0 && inputs_from_text(text, &in)) rc = CLI_FAIL;
+  }
+  free(text);
+
+  cJSON **records = NULL;
+  if (rc == CLI_OK) {
+    batch_context ctx = {.exe = exe,
+                         .outdir = outdir,
+                         .forward = forward,
+                         .n_forward = n_forward,
+                         .record_options = record_options,
+                         .child_threads = user_threads ? 0 : threads_per_child(jobs, local_ranks),
+                         .rank = rank,
+                         .verbose = verbose};
+    batch_progress_options po = {.quiet = quiet, .tty = isatty(2)};
+    records = calloc(in.n ? in.n : 1, sizeof *records);
+    if (!records || batch_schedule(&ctx, &in, jobs, &po, records)) {
+      cli_error("batch: scheduling failed%s", mpi ? " (MPI)" : "");
+      rc = CLI_FAIL;
+    }
+  }
+  if (rank == 0 && records && rc == CLI_OK) {
+    size_t failed = 0, skipped = 0;
+    for (size_t i = 0; i < in.n; ++i) {
+      if (!records[i]) { /* cannot happen: every input ends with a record */
+        records[i] = cJSON_CreateObject();
+        batch_record_status(records[i], "failed", "no result");
+      }
+      const cJSON *s = cJSON_GetObjectItemCaseSensitive(records[i], "status");
+      if (!cJSON_IsString(s) || !strcmp(s->valuestring, "failed")) ++failed;
+      else if (!strcmp(s->valuestring, "skipped")) ++skipped;
+    }
+    double wall = tsr_now() - t0;
+    if (batch_write_summaries(outdir, &in, records, record_options, jobs, ranks, wall)) rc = CLI_FAIL;
+    else if (failed) rc = CLI_FAIL;
+    char where[64] = "";
+    if (ranks > 1) snprintf(where, sizeof where, " on %d ranks", ranks);
+    if (!quiet)
+      printf("tessera batch: %zu inputs: %zu ok, %zu skipped, %zu failed, %.2f s%s -> %s/batch.json\n", in.n,
+             in.n - failed - skipped, skipped, failed, wall, where, outdir);
+  }
+  if (mpi) {
+    fflush(stdout);
+    if (batch_mpi_bcast_int(&rc)) rc = CLI_FAIL; /* every rank exits as rank 0 does */
+    batch_mpi_finish();
+  }
+  if (records)
+    for (size_t i = 0; i < in.n; ++i) cJSON_Delete(records[i]);
+  free(records);
+  batch_inputs_free(&in);
+  free(inputs), free(forward);
+  cJSON_Delete(record_options);
+  return rc;
+}
