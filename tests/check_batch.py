@@ -71,8 +71,25 @@ def load(outdir):
         return json.load(f)
 
 
+def validate(doc, what, definition=None):
+    """Validates against docs/schema/batch.schema.json when python3-jsonschema is installed."""
+    try:
+        import jsonschema
+    except ImportError:
+        return
+    path = os.path.join(os.environ.get("TESSERA_SOURCE_DIR", "."), "docs", "schema", "batch.schema.json")
+    with open(path) as f:
+        schema = json.load(f)
+    if definition:
+        schema = {"$ref": "#/$defs/" + definition, "$defs": schema["$defs"]}
+    errors = list(jsonschema.Draft202012Validator(schema).iter_errors(doc))
+    if errors:
+        fail("%s does not follow batch.schema.json: %s at %s" % (what, errors[0].message, list(errors[0].path)))
+
+
 def summary(outdir, expect):
     b = load(outdir)
+    validate(b, os.path.join(outdir, "batch.json"))
     if b.get("format") != "tessera.batch" or b.get("format_version") != 1:
         fail("batch.json: wrong format")
     recs = b["records"]
@@ -131,6 +148,7 @@ def summary(outdir, expect):
             fail("%s: peak memory %s, wall %s" % (r["path"], r["peak_memory_bytes"], r["wall_s"]))
         with open(os.path.join(folder, ".tessera-batch.json")) as f:
             saved = json.load(f)
+        validate(saved, os.path.join(folder, ".tessera-batch.json"), "resume_record")
         if saved["checksum"] != r["checksum"] or saved["bytes"] != r["bytes"] or saved["path"] != r["path"]:
             fail("%s: the resume record disagrees with batch.json" % r["path"])
         if saved["options"] != b["options"]:
