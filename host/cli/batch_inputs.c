@@ -343,6 +343,11 @@ static int add_list(batch_inputs *in, const char *list, const char *outdir) {
       free(p);
     }
   }
+  if (rc == 0 && ferror(fp)) { /* e.g. the list is a folder */
+    char msg[4200];
+    snprintf(msg, sizeof msg, "%s: cannot read the list of inputs: %s", list, strerror(errno));
+    rc = push(in, list, msg);
+  }
   free(line);
   free(dir);
   fclose(fp);
