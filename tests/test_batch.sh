@@ -134,10 +134,13 @@ mkdir -p in/kill && gen in/kill/big.ply --triangles 400000 --shapes 40 --seed "$
 cp in/listed/d.ply in/kill/small.ply
 "$TESSERA_BIN" batch in/kill -o killed --device cpu --threads 1 --quiet & bpid=$!
 child=""
-for _ in $(seq 1 400); do child=$(ps -o pid=,args= --ppid "$bpid" | awk '/analyze .*big\.ply/ {print $1; exit}'); [ -n "$child" ] && break; sleep 0.05; done
+trap 'kill "$bpid" 2>/dev/null || true' EXIT   # never leave the batch running when a check fails
+# (awk reads all of ps's output: an early exit would end ps by SIGPIPE, a failure under pipefail)
+for _ in $(seq 1 600); do child=$(ps -o pid=,args= --ppid "$bpid" | awk '/analyze .*big\.ply/ {print $1}' || true); child="${child%%$'\n'*}"; [ -n "$child" ] && break; sleep 0.05; done
 [ -n "$child" ] || fail "no analyze child appeared"
 sleep 0.3; kill -KILL "$child"
 rc=0; wait "$bpid" || rc=$?
+trap - EXIT
 [ "$rc" = 1 ] || fail "a killed child: exit $rc, expected 1"
 $check summary killed in/kill/big.ply=failed in/kill/small.ply=ok
 grep -q 'killed by signal 9' killed/batch.json || fail "the record does not say the child was killed: $(grep error killed/batch.json)"
