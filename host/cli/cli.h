@@ -69,5 +69,6 @@ int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *
 int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);
 int cmd_hierarchy(int argc, char **argv);
+int cmd_batch(int argc, char **argv); /* host/cli/cmd_batch.c */
 
 #endif
