@@ -79,7 +79,7 @@ typedef struct hag_work {
   size_t *anchor_off;     /* per tile: instances whose first tile it is */
   anchor_entry *anchors;
   uint32_t *pos;          /* per tile: position in the node being computed, NONE elsewhere */
-  double *tile_tol, *tile_radius;
+  double *tile_tol;               /* per tile: max(ε x its diagonal, floor) */
   tsr_mesh_index **mesh_index; /* per stored mesh, built on demand (mesh mode) */
   tsr_bvh *mesh_bvh;           /* per stored mesh, built on demand (surface mode) */
 } hag_work;
@@ -402,7 +402,7 @@ static void work_free(hag_work *w) {
     free(w->nodes[i].tiles), free(w->nodes[i].dM), free(w->nodes[i].dt), free(w->nodes[i].dmesh);
   }
   free(w->nodes);
-  free(w->anchor_off), free(w->anchors), free(w->pos), free(w->tile_tol), free(w->tile_radius);
+  free(w->anchor_off), free(w->anchors), free(w->pos), free(w->tile_tol);
   if (w->mesh_index)
     for (size_t m = 0; m < w->in->n_meshes; ++m) tsr_mesh_index_free(w->mesh_index[m]);
   free(w->mesh_index);
@@ -525,11 +525,10 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
   w.nodes = calloc(n_closed + 1, sizeof *w.nodes);
   w.pos = tsr_alloc_array(nt + 1, sizeof *w.pos);
   w.tile_tol = tsr_alloc_array(nt + 1, sizeof *w.tile_tol);
-  w.tile_radius = tsr_alloc_array(nt + 1, sizeof *w.tile_radius);
   w.anchor_off = calloc(nt + 2, sizeof *w.anchor_off);
   w.mesh_index = calloc(in->n_meshes + 1, sizeof *w.mesh_index);
   w.mesh_bvh = calloc(in->n_meshes + 1, sizeof *w.mesh_bvh);
-  if (!w.nodes || !w.pos || !w.tile_tol || !w.tile_radius || !w.anchor_off || !w.mesh_index || !w.mesh_bvh) {
+  if (!w.nodes || !w.pos || !w.tile_tol || !w.anchor_off || !w.mesh_index || !w.mesh_bvh) {
     st = oom(err);
     goto fail;
   }
