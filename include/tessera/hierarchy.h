@@ -103,8 +103,11 @@ typedef struct tsr_hierarchy {
 #define TSR_HIERARCHY_DEFAULT_REF_COST 6.0
 
 /* Builds the hierarchy from the patterns `pats` (either method) over the tiles and their
- * instancing. Errors: TSR_ERR_ARGUMENT (sizes differ), TSR_ERR_MEMORY. On failure *out is
- * zeroed. */
+ * instancing. Nodes: the root and the patterns flagged closed (the thesis builds its HAG from
+ * the frequent closed patterns); `tiles->info` must be measured. One thread, deterministic; the
+ * choices are documented in docs/hierarchy.md. n_inexact counts every node whose selection was
+ * greedy (the α-greedy always is, beyond single candidates). Errors: TSR_ERR_ARGUMENT (sizes
+ * differ, a pattern names a tile out of range), TSR_ERR_MEMORY. On failure *out is zeroed. */
 tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                                const tsr_patterns *pats, const tsr_hierarchy_options *options, tsr_hierarchy *out,
                                tsr_error *err);
