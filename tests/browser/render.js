@@ -166,8 +166,11 @@ const fail = msg => { throw new CaseFailure(msg); };
 async function openPage(browser, base, kind, timeoutS, width, height) {
   const page = await browser.newPage();
   await page.setViewport({width, height, deviceScaleFactor: 1});
-  const problems = [];
-  page.on('console', m => { if (m.type() === 'error') problems.push(`console error: ${m.text()}`); });
+  const problems = [], warnings = [];
+  page.on('console', m => {
+    if (m.type() === 'error') problems.push(`console error: ${m.text()}`);
+    else if (m.type() === 'warn' || m.type() === 'warning') warnings.push(m.text());
+  });
   page.on('pageerror', e => problems.push(`page error: ${e.message}`));
   // net::ERR_ABORTED is Chromium cancelling a duplicate or superseded fetch (seen on a file that
   // loaded fine); a real failure to load then shows as the loader's error and a failed result.
@@ -183,25 +186,28 @@ async function openPage(browser, base, kind, timeoutS, width, height) {
     throw new Error(`render_${kind}.html: ${problems[0] || e.message.split('\n')[0]}`);
   }
   if (problems.length) throw new Error(`render_${kind}.html: ${problems[0]}`);
-  return {page, problems, kind, timeoutS};
+  return {page, problems, warnings, kind, timeoutS};
 }
 
 // Loads (and with view draws) /files/CASE/FILE on page p; fails the case on any problem.
 async function draw(p, caseName, file, view) {
-  const before = p.problems.length, t0 = Date.now();
+  const before = p.problems.length, warned = p.warnings.length, t0 = Date.now();
   const url = `/files/${caseName}/${file}`;
   await p.page.bringToFront(); // a background tab gets no animation frames
-  let result;
+  let result, timer;
   try {
     result = await Promise.race([
       p.page.evaluate((u, v) => window.tesseraRender(u, v), url, view || null),
-      new Promise((_, reject) => setTimeout(() => reject(new Error(`no picture within ${p.timeoutS} s`)), p.timeoutS * 1000))]);
+      new Promise((_, reject) => { timer = setTimeout(() => reject(new Error(`no picture within ${p.timeoutS} s`)), p.timeoutS * 1000); })]);
   } catch (e) {
     fail(`${file}: ${p.problems[before] || e.message.split('\n')[0]}`);
+  } finally {
+    clearTimeout(timer);
   }
   if (process.env.TESSERA_RENDER_VERBOSE) console.log(`render: ${caseName}/${file} (${p.kind}${view ? '' : ', measure'}): ${Date.now() - t0} ms`);
   if (p.problems.length > before) fail(`${file}: ${p.problems[before]}`);
   if (!result || !result.ok) fail(`${file}: ${(result && result.error) || 'the page gave no result'}`);
+  result.console_warnings = p.warnings.slice(warned); // reported, not failed on
   return result;
 }
 
@@ -352,6 +358,7 @@ async function main() {
     DARK_LUMA, MAX_DARK, PIXEL_THRESHOLD, MAX_DIFFERING, MAX_SILHOUETTE_MISMATCH, BBOX_TOLERANCE}, cases: ctx.summary}, null, 1));
   if (failures.length) { console.log(`render: FAILED: ${failures[0]}`); process.exit(1); }
   console.log(`render: ${o.cases.length} case(s) as expected; pictures in ${ctx.out}`);
+  process.exit(0);
 }
 
 main().catch(e => { console.log(`render: FAILED: ${e && e.message ? e.message.split('\n')[0] : e}`); process.exit(1); });
