@@ -6,7 +6,8 @@ each must make tests/browser/render.js fail, and for the reason the test names.
     make_bad_cases.py SRC_DIR WORK_DIR      creates WORK_DIR/<case>/ for each case below
 
   moved_gltf      every mesh node of scene.glb moved by a tenth of the scene's diagonal along x
-  winding_gltf    every triangle of scene.glb's index buffers reversed (front faces culled)
+  winding_gltf    every triangle of scene.glb's index buffers reversed and every material made
+                  single-sided (the outside faces culled: the insides show)
   moved_x3d       every Transform of scene.x3d moved by a tenth of the diagonal along x
   blank_x3d       scene.x3d with an empty Scene
   truncated_glb   scene.glb cut to half its length
@@ -80,6 +81,9 @@ def winding_gltf(d):
                 o = base + 3 * t * size
                 a, b, c = struct.unpack_from('<3' + fmt, binary, o)
                 struct.pack_into('<3' + fmt, binary, o, a, c, b)
+    # a doubleSided material draws both sides and hides the winding: single-sided it shows
+    for material in doc.get('materials', []):
+        material['doubleSided'] = False
     write_glb(os.path.join(d, 'scene.glb'), doc, binary)
 
 
