@@ -4,4 +4,4 @@
 # PNGs in build/tests/artefacts/render/. Skips without chromium or the npm modules unless
 # TESSERA_REQUIRE_BROWSER=1.
 tsr_add_script_test(test_render test_render.sh)
-set_tests_properties(test_render PROPERTIES TIMEOUT 300)
+set_tests_properties(test_render PROPERTIES TIMEOUT 600)

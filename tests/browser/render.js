@@ -80,6 +80,9 @@ function parseArgs(argv) {
   if (!o.out) usage('--out is required');
   if (!o.cases.length) usage('no CASE=DIR given');
   if (!(o.width >= 64 && o.height >= 64 && o.width <= 4096 && o.height <= 4096)) usage('bad --width/--height');
+  // X3D's fieldOfView is the angle of the smaller side, three.js's fov the vertical one: they
+  // agree only in landscape
+  if (o.width < o.height) usage('--width must be at least --height (landscape)');
   for (const k of Object.keys(o.expect)) if (!o.cases.some(c => c.name === k)) usage(`--expect ${k}: no such case`);
   return o;
 }
