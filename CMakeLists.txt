@@ -60,6 +60,53 @@ foreach(kfile ${TESSERA_KERNEL_FILES})
   list(APPEND embedded_sources ${out})
 endforeach()
 
+# ---- report.html: three.js and the viewer embedded at build time ------------------------
+# tessera analyze writes a self-contained report.html (host/io/report_html.c) holding three.js
+# (npm three@0.149.0, build/three.min.js) and its viewer (host/io/report_view.js) inline. Without
+# three.min.js the build says so and the report is written without its 3D view.
+set(TESSERA_NODE_MODULES "${PROJECT_SOURCE_DIR}/build-node/node_modules" CACHE PATH
+  "node_modules holding three, puppeteer-core and gltf-validator")
+set(TESSERA_THREE_JS "" CACHE FILEPATH
+  "three.min.js embedded in report.html (empty: TESSERA_NODE_MODULES/three/build/three.min.js)")
+set(tsr_three_js "${TESSERA_THREE_JS}")
+if(NOT tsr_three_js)
+  set(tsr_three_js "${TESSERA_NODE_MODULES}/three/build/three.min.js")
+endif()
+if(EXISTS "${tsr_three_js}" AND NOT IS_DIRECTORY "${tsr_three_js}")
+  file(READ "${tsr_three_js}" tsr_three_text)
+  string(TOLOWER "${tsr_three_text}" tsr_three_text)
+  string(FIND "${tsr_three_text}" "</script" tsr_three_close)
+  unset(tsr_three_text)
+  if(NOT tsr_three_close EQUAL -1)
+    message(WARNING "report.html: ${tsr_three_js} contains '</script' and cannot be inlined: "
+                    "analyze writes report.html without the 3D view")
+    set(tsr_three_js "")
+  else()
+    message(STATUS "report.html: 3D view with ${tsr_three_js}")
+  endif()
+else()
+  message(WARNING "report.html: three.min.js not found at '${tsr_three_js}' (set TESSERA_THREE_JS, or "
+                  "TESSERA_NODE_MODULES to a node_modules holding three@0.149.0): analyze writes report.html "
+                  "without the 3D view")
+  set(tsr_three_js "")
+endif()
+foreach(pair "tsr_three_js|${tsr_three_js}" "tsr_report_view_js|${CMAKE_CURRENT_SOURCE_DIR}/host/io/report_view.js")
+  string(REPLACE "|" ";" pair "${pair}")
+  list(GET pair 0 esym)
+  list(LENGTH pair plen)
+  set(efile "")
+  if(plen GREATER 1)
+    list(GET pair 1 efile)
+  endif()
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/embedded/${esym}.c)
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/embedded
+    COMMAND ${CMAKE_COMMAND} "-DINPUT=${efile}" -DOUTPUT=${out} -DSYMBOL=${esym} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_file.cmake
+    DEPENDS ${efile} cmake/embed_file.cmake
+    COMMENT "embedding ${esym} for report.html")
+  list(APPEND embedded_sources ${out})
+endforeach()
+
 # ---- the library ------------------------------------------------------------------------
 # host/ is grouped by pipeline stage, one folder each (host/cli holds the command-line program).
 set(TESSERA_HOST_STAGES common io tiles moments symmetry instancing scene cl)

@@ -2,6 +2,7 @@
 /* `tessera analyze IN -o OUTDIR`: the main job. Load, tiles, moments, congruence classes,
  * symmetry groups of the class representatives, isometries, lossless instanced output:
  *   OUTDIR/report.json   docs/schema/report.schema.json
+ *   OUTDIR/report.html   the same, to look at: 3D view, charts (tessera/report_html.h)
  *   OUTDIR/scene.x3d     instanced (DEF/USE), OUTDIR/flat.x3d   the flat reference
  *   OUTDIR/scene.glb     instanced (shared meshes), OUTDIR/flat.glb
  * Every file is written to a temporary name and renamed only when all of them are complete.
@@ -21,6 +22,7 @@
 #include "json_out.h"
 #include "tessera/export.h"
 #include "tessera/instancing.h"
+#include "tessera/report_html.h"
 #include "tessera/surface_check.h"
 #include "util.h"
 
@@ -372,6 +374,40 @@ int cmd_analyze(int argc, char **argv) {
     char rpath[8300];
     snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);
     if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, dev, &f, digits, &e)) rc = cli_fail(&e);
+    /* report.html beside report.json: the scene in 3D, charts, tolerances (tessera/report_html.h) */
+    if (!rc) {
+      char hpath[8300], check[256];
+      snprintf(hpath, sizeof hpath, "%s/report.html", tmpdir);
+      double bound = in.tolerance * tiles.diagonal;
+      if (surface)
+        snprintf(check, sizeof check, "surface: max d_A %.3g (X3D), %.3g (GLB); bound %.3g", f.surf[1].max_distance,
+                 f.surf[2].max_distance, bound);
+      else
+        snprintf(check, sizeof check, "lossless: max deviation %.3g (X3D), %.3g (GLB); bound %.3g", f.dev_x3d[0], f.dev_glb[0], bound);
+      const tsr_report_timing timings[] = {
+          {"load", f.load}, {"tiles", f.tiles}, {"moments", f.moments}, {"classes", in.time_classes_s},
+          {"symmetry groups", in.time_groups_s}, {"isometries", in.time_isometries_s}, {"variants", in.time_variants_s},
+          {"export", f.export_s}, {surface ? "surface check" : "lossless check", f.check}};
+      const tsr_report_compression compression[] = {{"triangles", (double)in.input_triangles, (double)in.stored_triangles},
+                                                    {"X3D bytes", (double)f.x3d[1], (double)f.x3d[0]},
+                                                    {"GLB bytes", (double)f.glb[1], (double)f.glb[0]}};
+      const tsr_report_tolerance tolerances[] = {{"ε, relative to each tile's diagonal", in.tolerance},
+                                                 {"tolerance floor (absolute)", in.floor},
+                                                 {"descriptor class tolerance", in.descriptor.tolerance},
+                                                 {"weld tolerance (absolute)", tiles.weld_tolerance},
+                                                 {"check bound ε × diagonal (absolute)", bound},
+                                                 {"moment order 2P", 2.0 * m.P}};
+      char *command_line = tsr_report_command_line("tessera analyze", argc, argv);
+      tsr_report_html_input report = {
+          .title = o.input, .soup = &soup, .tiles = &tiles, .instancing = &in,
+          .patterns = NULL, .hierarchy = NULL, /* patterns and hierarchy: when analyze computes them */
+          .timings = timings, .n_timings = sizeof timings / sizeof timings[0],
+          .compression = compression, .n_compression = sizeof compression / sizeof compression[0],
+          .tolerances = tolerances, .n_tolerances = sizeof tolerances / sizeof tolerances[0],
+          .command_line = command_line, .check = check};
+      if (tsr_write_report_html(hpath, &report, &e)) rc = cli_fail(&e);
+      free(command_line);
+    }
     /* the output is lossless by construction; a failed check is a bug, and then nothing is
      * written rather than a scene that silently differs from the input */
     double tol = in.tolerance * tiles.diagonal, worst = fmax(fmax(f.dev_x3d[0], f.dev_glb[0]), f.dev_exact);
@@ -395,8 +431,8 @@ int cmd_analyze(int argc, char **argv) {
     }
   }
   {
-    static const char *const all[5] = {"report.json", "scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
-    for (int i = 0; i < 5; ++i) {
+    static const char *const all[] = {"report.json", "report.html", "scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
+    for (int i = 0; i < (int)(sizeof all / sizeof all[0]); ++i) {
       char from[8300], to[8300];
       snprintf(from, sizeof from, "%s/%s", tmpdir, all[i]);
       snprintf(to, sizeof to, "%s/%s", outdir, all[i]);

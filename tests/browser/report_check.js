@@ -1,0 +1,304 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Opens an analyze output's report.html in headless Chromium (puppeteer-core, Debian chromium)
+ * from a file:// URL and checks it (run by tests/test_report.sh):
+ *   node report_check.js OUTDIR ARTEFACT_DIR
+ * - no request other than file:// (every other one is aborted and fails the test), no console
+ *   error, no page error;
+ * - the data block agrees with report.json (tile classes, stored meshes, mirror flags, the
+ *   transforms' centroids and matrices within float32);
+ * - the canvas is not blank (pixels read back from the WebGL canvas differ from the background);
+ * - the colouring switch works: "mirrored" colouring changes the picture, and at a tile's
+ *   visible point the colour says mirrored (red) or proper (blue) as report.json does;
+ * - clicks select tiles: for points chosen on tiles near the camera, this script casts its own
+ *   ray through the clicked pixel against every triangle (decoded from the page's data by this
+ *   script, brute force) and the panel must show the nearest hit tile and its class from report.json;
+ * - "boxes only" and the large-scene rule (?box_threshold=N): the tiles drawn with their mesh are
+ *   the nearest ones within N triangles, the others boxes, and clicks still select.
+ * Screenshots go to ARTEFACT_DIR. Prints one JSON line of figures (page size, load time). */
+'use strict';
+const fs = require('fs');
+const path = require('path');
+const puppeteer = require('puppeteer-core');
+
+const [outdir, artefacts] = process.argv.slice(2);
+if (!outdir || !artefacts) {
+  console.error('usage: node report_check.js OUTDIR ARTEFACT_DIR');
+  process.exit(2);
+}
+fs.mkdirSync(artefacts, { recursive: true });
+const failures = [];
+function check(ok, what) {
+  if (!ok) failures.push(what);
+  return ok;
+}
+function fail(what) {
+  console.error('report_check: FAIL: ' + what);
+  process.exit(1);
+}
+
+const htmlPath = path.resolve(outdir, 'report.html');
+const html = fs.readFileSync(htmlPath, 'utf8');
+const report = JSON.parse(fs.readFileSync(path.resolve(outdir, 'report.json'), 'utf8'));
+const m = html.match(/<script type="application\/json" id="tessera-data">([\s\S]*?)<\/script>/);
+if (!m) fail('report.html has no data block');
+const data = JSON.parse(m[1]);
+
+// ---- the data block against report.json (decoded here, independently of the page) -------
+const b64 = (s) => Buffer.from(s, 'base64');
+const u32 = (s) => { const b = b64(s); return Array.from({ length: b.length / 4 }, (_, i) => b.readUInt32LE(4 * i)); };
+const f32 = (s) => { const b = b64(s); return Array.from({ length: b.length / 4 }, (_, i) => b.readFloatLE(4 * i)); };
+const nTiles = data.tiles.n;
+if (nTiles !== report.tiles.length) fail(`data block has ${nTiles} tiles, report.json ${report.tiles.length}`);
+const tileMesh = u32(data.tiles.mesh), tileClass = u32(data.tiles.class), xf = f32(data.tiles.transform);
+const flags = b64(data.tiles.flags);
+const diag = report.input.diagonal;
+for (let k = 0; k < nTiles; ++k) {
+  const t = report.tiles[k];
+  check(tileClass[k] === t.class && tileMesh[k] === t.mesh, `tile ${k}: class/mesh ${tileClass[k]}/${tileMesh[k]} vs ${t.class}/${t.mesh}`);
+  check(Boolean(flags[k] & 1) === t.mirrored, `tile ${k}: mirrored flag`);
+  for (let a = 0; a < 3; ++a)
+    check(Math.abs(xf[12 * k + 9 + a] + data.origin[a] - t.centroid[a]) <= 1e-6 * diag + 1e-6 * Math.abs(t.centroid[a]), `tile ${k}: centroid`);
+  for (let e = 0; e < 9; ++e) check(Math.abs(xf[12 * k + e] - t.mesh_transform[Math.floor(e / 3)][e % 3]) <= 1e-6, `tile ${k}: transform`);
+}
+check(data.meshes.length === report.meshes.length, 'stored mesh count');
+
+// world triangles of every tile, from the stored meshes and the transforms
+const tris = []; // [tile, ax, ay, az, bx, ...]
+const meshGeom = data.meshes.map((mm) => {
+  const p = f32(mm.positions), ib = b64(mm.indices);
+  const idx = mm.index_bits === 32 ? Array.from({ length: ib.length / 4 }, (_, i) => ib.readUInt32LE(4 * i))
+                                   : Array.from({ length: ib.length / 2 }, (_, i) => ib.readUInt16LE(2 * i));
+  return { p, idx };
+});
+for (let k = 0; k < nTiles; ++k) {
+  const g = meshGeom[tileMesh[k]], M = xf.slice(12 * k, 12 * k + 12);
+  const w = (v) => [0, 1, 2].map((r) => M[3 * r] * g.p[3 * v] + M[3 * r + 1] * g.p[3 * v + 1] + M[3 * r + 2] * g.p[3 * v + 2] + M[9 + r]);
+  for (let t = 0; t < g.idx.length; t += 3) tris.push({ tile: k, v: [w(g.idx[t]), w(g.idx[t + 1]), w(g.idx[t + 2])] });
+}
+const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const norm = (a) => { const l = Math.hypot(...a); return [a[0] / l, a[1] / l, a[2] / l]; };
+// Möller–Trumbore against every triangle: the two nearest hits with their tiles
+function castRay(o, d) {
+  let best = { t: Infinity, tile: -1, bary: 0 }, second = Infinity;
+  for (const tr of tris) {
+    const e1 = sub(tr.v[1], tr.v[0]), e2 = sub(tr.v[2], tr.v[0]), p = cross(d, e2), det = dot(e1, p);
+    if (Math.abs(det) < 1e-18) continue;
+    const s = sub(o, tr.v[0]), u = dot(s, p) / det;
+    if (u < 0 || u > 1) continue;
+    const q = cross(s, e1), v = dot(d, q) / det;
+    if (v < 0 || u + v > 1) continue;
+    const t = dot(e2, q) / det;
+    if (t <= 0) continue;
+    if (t < best.t) {
+      if (best.tile !== tr.tile) second = Math.min(second, best.t);
+      best = { t, tile: tr.tile, bary: Math.min(u, v, 1 - u - v) };
+    } else if (tr.tile !== best.tile) second = Math.min(second, t);
+  }
+  return { ...best, second };
+}
+// the camera's view of a world point: CSS pixel position (and the ray back through a pixel)
+function cameraBasis(cam) {
+  const f = norm(sub(cam.target, cam.position)), r = norm(cross(f, cam.up)), u = cross(r, f);
+  return { f, r, u, th: Math.tan((cam.fov * Math.PI) / 360), aspect: cam.width / cam.height };
+}
+function project(cam, p) {
+  const B = cameraBasis(cam), q = sub(p, cam.position), z = dot(q, B.f);
+  if (z <= 0) return null;
+  const nx = dot(q, B.r) / (z * B.th * B.aspect), ny = dot(q, B.u) / (z * B.th);
+  return [cam.left + ((nx + 1) / 2) * cam.width, cam.top + ((1 - ny) / 2) * cam.height];
+}
+function rayThrough(cam, x, y) {
+  const B = cameraBasis(cam), nx = ((x - cam.left) / cam.width) * 2 - 1, ny = 1 - ((y - cam.top) / cam.height) * 2;
+  const d = [0, 1, 2].map((a) => B.f[a] + nx * B.th * B.aspect * B.r[a] + ny * B.th * B.u[a]);
+  return norm(d);
+}
+// click targets: the centre of the largest triangle of tiles near the camera, where our own
+// ray says which tile is hit without ambiguity (well inside a triangle, the next tile farther)
+function clickTargets(cam, want, only) {
+  const byTile = new Map();
+  for (const tr of tris) {
+    if (only && !only(tr.tile)) continue;
+    const a = Math.hypot(...cross(sub(tr.v[1], tr.v[0]), sub(tr.v[2], tr.v[0])));
+    const cur = byTile.get(tr.tile);
+    if (!cur || a > cur.a) byTile.set(tr.tile, { a, tr });
+  }
+  const cands = [...byTile.entries()].map(([tile, { tr }]) => {
+    const c = [0, 1, 2].map((i) => (tr.v[0][i] + tr.v[1][i] + tr.v[2][i]) / 3);
+    return { tile, c, dist: Math.hypot(...sub(c, cam.position)) };
+  }).sort((a, b) => a.dist - b.dist);
+  const out = [];
+  for (const cd of cands) {
+    if (out.length >= want) break;
+    const px = project(cam, cd.c);
+    if (!px || px[0] < cam.left + 20 || px[1] < cam.top + 20 || px[0] > cam.left + cam.width - 20 || px[1] > cam.top + cam.height - 20)
+      continue;
+    const hit = castRay(cam.position, rayThrough(cam, px[0], px[1]));
+    if (hit.tile < 0 || hit.bary < 0.02 || hit.second - hit.t < 1e-4 * diag) continue;
+    if (out.some((o) => o.expect === hit.tile)) continue;
+    out.push({ x: px[0], y: px[1], expect: hit.tile });
+  }
+  return out;
+}
+
+(async () => {
+  const browser = await puppeteer.launch({
+    executablePath: process.env.TESSERA_CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist',
+           '--disable-extensions', '--no-first-run', '--window-size=1400,1100'],
+  });
+  const consoleErrors = [], requests = [];
+  let page;
+  try {
+    page = await browser.newPage();
+    await page.setViewport({ width: 1400, height: 1100, deviceScaleFactor: 1 });
+    await page.setRequestInterception(true);
+    page.on('request', (r) => {
+      if (r.url().startsWith('file://')) r.continue();
+      else {
+        requests.push(r.url());
+        r.abort();
+      }
+    });
+    page.on('console', (msg) => { if (msg.type() === 'error') consoleErrors.push(msg.text()); });
+    page.on('pageerror', (e) => consoleErrors.push('page error: ' + e.message));
+    const url = 'file://' + htmlPath;
+    const t0 = Date.now();
+    await page.goto(url, { waitUntil: 'load', timeout: 120000 });
+    await page.waitForFunction('window.tessera && window.tessera.ready', { timeout: 120000 });
+    const loadS = (Date.now() - t0) / 1000;
+    const nextFrame = () => page.evaluate(() => new Promise((res) => requestAnimationFrame(() => requestAnimationFrame(res))));
+    await nextFrame();
+    // pixels of the canvas as drawn, read back through a 2D canvas (not through three.js)
+    const pixels = () => page.evaluate(() => {
+      const c = document.getElementById('view-canvas'), o = document.createElement('canvas');
+      o.width = c.width, o.height = c.height;
+      const g = o.getContext('2d');
+      g.drawImage(c, 0, 0);
+      return { w: o.width, h: o.height, css: c.getBoundingClientRect().width, d: Array.from(g.getImageData(0, 0, o.width, o.height).data) };
+    });
+    const bg = [0x20, 0x24, 0x2b];
+    const nonBackground = (px) => {
+      let n = 0;
+      for (let i = 0; i < px.d.length; i += 4) if (Math.abs(px.d[i] - bg[0]) + Math.abs(px.d[i + 1] - bg[1]) + Math.abs(px.d[i + 2] - bg[2]) > 30) n++;
+      return n;
+    };
+    const shot = (name) => page.screenshot({ path: path.join(artefacts, name) });
+    const classPx = await pixels();
+    const drawnPx = nonBackground(classPx);
+    await shot('report-class.png');
+    check(drawnPx > 0.01 * classPx.w * classPx.h, `canvas nearly blank: ${drawnPx} of ${classPx.w * classPx.h} pixels drawn`);
+
+    // the colouring switch, through the page's own <select>
+    await page.click('#mark-mirrored'); // unmarked: the wireframe would cover the sampled pixels
+    await page.select('#colour-by', 'mirrored');
+    await nextFrame();
+    const mirPx = await pixels();
+    await shot('report-mirrored.png');
+    let changed = 0;
+    for (let i = 0; i < mirPx.d.length; i += 4)
+      if (Math.abs(mirPx.d[i] - classPx.d[i]) + Math.abs(mirPx.d[i + 1] - classPx.d[i + 1]) + Math.abs(mirPx.d[i + 2] - classPx.d[i + 2]) > 40) changed++;
+    check(changed > 0.3 * drawnPx, `colour switch: only ${changed} of ${drawnPx} drawn pixels changed`);
+    const cam = await page.evaluate(() => window.tessera.camera());
+    const targets = clickTargets(cam, 4);
+    check(targets.length >= 2, `only ${targets.length} unambiguous click targets found`);
+    const scale = mirPx.w / mirPx.css;
+    for (const t of targets) {
+      const i = 4 * (Math.round((t.y - cam.top) * scale - 0.5) * mirPx.w + Math.round((t.x - cam.left) * scale - 0.5));
+      const [r, , b] = mirPx.d.slice(i, i + 3), mirrored = report.tiles[t.expect].mirrored;
+      check(mirrored ? r > b + 20 : b > r + 20, `mirrored colouring at tile ${t.expect} (mirrored ${mirrored}): rgb ${mirPx.d.slice(i, i + 3)}`);
+    }
+    await page.select('#colour-by', 'class');
+
+    // clicks select the tile under the pointer
+    const clicked = [];
+    for (const t of targets) {
+      await page.mouse.click(t.x, t.y);
+      await nextFrame();
+      const got = await page.evaluate(() => {
+        const e = document.querySelector('#panel-tile');
+        return e ? { tile: Number(e.dataset.tile), cls: Number(document.getElementById('panel-class').textContent), group: e.dataset.group } : null;
+      });
+      if (!check(got !== null, `click at (${t.x.toFixed(1)}, ${t.y.toFixed(1)}) selected nothing (expected tile ${t.expect})`)) continue;
+      check(got.tile === t.expect, `click at (${t.x.toFixed(1)}, ${t.y.toFixed(1)}) selected tile ${got.tile}, the ray hits tile ${t.expect}`);
+      check(got.cls === report.tiles[got.tile].class, `panel shows class ${got.cls} for tile ${got.tile}, report.json ${report.tiles[got.tile].class}`);
+      check(got.group === report.tiles[got.tile].group, `panel shows group ${got.group} for tile ${got.tile}, report.json ${report.tiles[got.tile].group}`);
+      clicked.push(got.tile);
+    }
+    await shot('report-selected.png');
+    // a click on the background clears the selection
+    const corner = [cam.left + 3, cam.top + cam.height - 3];
+    check(castRay(cam.position, rayThrough(cam, corner[0], corner[1])).tile < 0, 'the corner of the view is not background');
+    await page.mouse.click(corner[0], corner[1]);
+    await nextFrame();
+    check(await page.evaluate(() => window.tessera.selected === -1 && !!document.getElementById('panel-none')), 'a click on the background keeps a selection');
+
+    // boxes only: every tile a box, and a click on a box selects its tile
+    await page.click('#show-boxes');
+    await nextFrame();
+    const boxState = await page.evaluate(() => [window.tessera.fullTiles, window.tessera.boxTiles]);
+    check(boxState[0] === 0 && boxState[1] === nTiles, `boxes only: ${boxState} (full, boxes)`);
+    const boxPx = await pixels();
+    check(nonBackground(boxPx) > 0.01 * boxPx.w * boxPx.h, 'boxes only: canvas blank');
+    await shot('report-boxes.png');
+    await page.click('#show-boxes');
+
+    // the large-scene rule at a threshold of half the input: the nearest tiles, in order, get
+    // their meshes up to that many triangles
+    const threshold = Math.max(1, Math.floor(report.input.triangles / 2));
+    await page.goto(url + '?box_threshold=' + threshold, { waitUntil: 'load', timeout: 120000 });
+    await page.waitForFunction('window.tessera && window.tessera.ready', { timeout: 120000 });
+    await nextFrame();
+    const lod = await page.evaluate((n) => ({ large: window.tessera.large, full: Array.from({ length: n }, (_, k) => window.tessera.isFull(k)),
+                                              cam: window.tessera.camera() }), nTiles);
+    check(lod.large, 'box_threshold below the input does not switch to boxes');
+    {
+      const centre = (k) => { // the centre of the tile's stored-mesh bounds, in the page's frame
+        const b = data.meshes[tileMesh[k]], c = [0, 1, 2].map((a) => 0.5 * (b.bmin[a] + b.bmax[a]));
+        return [0, 1, 2].map((r) => xf[12 * k + 3 * r] * c[0] + xf[12 * k + 3 * r + 1] * c[1] + xf[12 * k + 3 * r + 2] * c[2] + xf[12 * k + 9 + r]);
+      };
+      const radius = (k) => { const b = data.meshes[tileMesh[k]]; return 0.5 * Math.hypot(...[0, 1, 2].map((a) => Math.max(b.bmax[a] - b.bmin[a], 1e-6 * data.diagonal))); };
+      const order = [...Array(nTiles).keys()].map((k) => [k, Math.max(0, Math.hypot(...sub(centre(k), lod.cam.position)) - radius(k))])
+        .sort((a, b) => a[1] - b[1] || a[0] - b[0]);
+      let budget = threshold, expectFull = new Array(nTiles).fill(false);
+      for (const [k, dist] of order) {
+        const t = data.meshes[tileMesh[k]].triangles;
+        if (t > budget) break;
+        budget -= t;
+        expectFull[k] = true;
+      }
+      // float32 (page) against float64 (here) may order two tiles at equal distance differently
+      const differ = expectFull.filter((v, k) => v !== lod.full[k]).length;
+      check(differ <= 2, `large-scene rule: ${differ} tiles drawn otherwise than nearest-first within ${threshold} triangles`);
+      check(lod.full.some((v) => v) && lod.full.some((v) => !v), 'large-scene rule: expected both meshes and boxes');
+    }
+    await shot('report-large.png');
+    const boxTargets = clickTargets(lod.cam, 2, (k) => lod.full[k]);
+    for (const t of boxTargets) {
+      await page.mouse.click(t.x, t.y);
+      await nextFrame();
+      const got = await page.evaluate(() => window.tessera.selected);
+      // a box in front of the mesh may take the click: then it must be a box tile
+      check(got === t.expect || (got >= 0 && !lod.full[got]), `large scene: click selected ${got}, expected ${t.expect} or a box`);
+    }
+    const errs = await page.evaluate(() => window.tessera.errors);
+    consoleErrors.push(...errs);
+    const info = { page_bytes: fs.statSync(htmlPath).size, load_s: loadS, tiles: nTiles, drawn_pixels: drawnPx, colour_changed: changed,
+                   clicked, requests: requests.length, console_errors: consoleErrors.length };
+    console.log('report_check: ' + JSON.stringify(info));
+  } finally {
+    await browser.close();
+  }
+  check(requests.length === 0, 'network requests: ' + requests.join(' '));
+  check(consoleErrors.length === 0, 'console errors: ' + consoleErrors.join(' | '));
+  if (failures.length) {
+    for (const f of failures.slice(0, 30)) console.error('report_check: FAIL: ' + f);
+    process.exit(1);
+  }
+  console.log('report_check: ok');
+})().catch((e) => {
+  console.error('report_check: FAIL: ' + (e && e.stack ? e.stack : e));
+  process.exit(1);
+});
