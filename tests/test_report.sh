@@ -5,7 +5,10 @@
 # then tests/browser/report_check.js opens its report.html in headless Chromium and checks the
 # page (no network, no console error, canvas drawn, colour switch, clicks select the tile its own
 # ray hits, boxes and the large-scene rule). Static parts are checked here: one file, beside the
-# others, with the charts, the tolerances and the command line, no external reference.
+# others, with the charts, the tolerances and the command line, no external reference. Then
+# tests/report_html_probe.c writes a report with patterns and a hierarchy of a generated
+# hierarchical scene (and checks the argument errors), and the browser check runs on it too,
+# against the probe's truth.json (pattern and level colourings, the panel's patterns and node).
 # Skips (77) without chromium or node modules unless TESSERA_REQUIRE_BROWSER=1.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
@@ -38,6 +41,15 @@ printf 'not a mesh\n' >"$w/bad.obj"
 if "$TESSERA_BIN" analyze "$w/bad.obj" -o "$w/bad" --quiet 2>/dev/null; then fail "bad input accepted"; fi
 [ ! -e "$w/bad/report.html" ] || fail "report.html written for a bad input"
 
+# patterns, hierarchy and the HAG's SVG (not fed by analyze yet) through the library, and the
+# argument errors (tests/report_html_probe.c)
+: "${REPORT_HTML_PROBE:?}"
+"$TESSERA_GEN_BIN" scene "$w/h.ply" --hierarchy --levels 2 --chairs "$((2 + seed % 3))" --triangles 4000 --near-miss 0 \
+  --seed "$seed" --quiet
+mkdir -p "$w/probe"
+"$REPORT_HTML_PROBE" "$w/h.ply" "$w/probe" || fail "report_html_probe"
+grep -q 'id="hag-probe"' "$w/probe/report.html" || fail "the HAG's SVG is not in the page"
+
 if ! grep -q 'id="tessera-data"' "$h"; then
   [ "${TESSERA_REQUIRE_BROWSER:-0}" = 1 ] && fail "this build has no three.js (report without its 3D view)"
   echo "test_report: this build embeds no three.js; the browser part skipped"
@@ -53,4 +65,6 @@ fi
 export HOME="$w/home" && mkdir -p "$HOME" # chromium's profile and crash dumps stay in the build tree
 NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOURCE_DIR/tests/browser/report_check.js" "$w/out" "$artefacts" \
   || fail "browser check (screenshots in $artefacts)"
+NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOURCE_DIR/tests/browser/report_check.js" "$w/probe" "$artefacts/probe" \
+  || fail "browser check of the patterns and hierarchy (screenshots in $artefacts/probe)"
 echo "test_report: ok"

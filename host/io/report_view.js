@@ -225,7 +225,7 @@
 
   // ---- the orbit camera (ours: three r149 ships OrbitControls only as an ES module) -----------
   const diag = data.diagonal > 0 ? data.diagonal : 1;
-  const orbit = { target: new THREE.Vector3(0, 0, 0), radius: 0.95 * diag, theta: 0.75, phi: 1.05 };
+  const orbit = { target: new THREE.Vector3(0, 0, 0), radius: 1.15 * diag, theta: 0.75, phi: 1.05 };
   function placeCamera() {
     const o = orbit, s = Math.sin(o.phi);
     camera.position.set(o.target.x + o.radius * s * Math.sin(o.theta), o.target.y + o.radius * Math.cos(o.phi),

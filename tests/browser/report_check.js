@@ -62,6 +62,27 @@ for (let k = 0; k < nTiles; ++k) {
 }
 check(data.meshes.length === report.meshes.length, 'stored mesh count');
 
+// with OUTDIR/truth.json (tests/report_html_probe.c): the patterns and the hierarchy
+const truthPath = path.resolve(outdir, 'truth.json');
+const truth = fs.existsSync(truthPath) ? JSON.parse(fs.readFileSync(truthPath, 'utf8')) : null;
+const tilePatternCount = new Array(nTiles).fill(0);
+if (truth) {
+  check(data.patterns && data.patterns.n === truth.patterns && data.patterns.items.length === Math.min(truth.patterns, 4096),
+        'pattern count in the data block');
+  for (const p of data.patterns ? data.patterns.items : []) {
+    const mem = u32(p.members);
+    check(mem.length === p.tiles * p.instances && mem.every((k) => k < nTiles), `pattern ${p.id}: members`);
+    for (const k of mem) tilePatternCount[k]++;
+  }
+  check(data.hierarchy !== null, 'no hierarchy in the data block');
+  if (data.hierarchy) {
+    const node = u32(data.hierarchy.tile_node), depth = b64(data.hierarchy.tile_depth);
+    for (let k = 0; k < nTiles; ++k)
+      check(node[k] === truth.tile_node[k] && depth[k] === truth.tile_depth[k], `tile ${k}: hierarchy node/depth ${node[k]}/${depth[k]}, expected ${truth.tile_node[k]}/${truth.tile_depth[k]}`);
+  }
+  check(/<div id="hierarchy-svg"><svg[^>]*id="hag-probe"/.test(html) && !html.includes('<?xml'), 'the HAG SVG is not inline (or kept its prolog)');
+}
+
 // world triangles of every tile, from the stored meshes and the transforms
 const tris = []; // [tile, ax, ay, az, bx, ...]
 const meshGeom = data.meshes.map((mm) => {
@@ -210,6 +231,27 @@ function clickTargets(cam, want, only) {
       const [r, , b] = mirPx.d.slice(i, i + 3), mirrored = report.tiles[t.expect].mirrored;
       check(mirrored ? r > b + 20 : b > r + 20, `mirrored colouring at tile ${t.expect} (mirrored ${mirrored}): rgb ${mirPx.d.slice(i, i + 3)}`);
     }
+    if (truth) {
+      // hierarchy level (grey: the root draws it, blue: one arc below) and the pattern colouring
+      check(await page.evaluate(() => !document.querySelector('#colour-by option[value="level"]').disabled &&
+                                      !document.querySelector('#colour-by option[value="pattern"]').disabled), 'pattern/level colouring disabled');
+      await page.select('#colour-by', 'level');
+      await nextFrame();
+      const levelPx = await pixels();
+      await shot('report-level.png');
+      for (const t of targets) {
+        const i = 4 * (Math.round((t.y - cam.top) * scale - 0.5) * levelPx.w + Math.round((t.x - cam.left) * scale - 0.5));
+        const [r, , b] = levelPx.d.slice(i, i + 3), d = truth.tile_depth[t.expect];
+        check(d === 1 ? b > 1.8 * r : b < 1.3 * r && r < 1.3 * b, `level colouring at tile ${t.expect} (depth ${d}): rgb ${levelPx.d.slice(i, i + 3)}`);
+      }
+      await page.select('#colour-by', 'pattern');
+      await nextFrame();
+      const patPx = await pixels();
+      await shot('report-pattern.png');
+      let differ = 0;
+      for (let i = 0; i < patPx.d.length; i += 4) if (Math.abs(patPx.d[i] - classPx.d[i]) + Math.abs(patPx.d[i + 2] - classPx.d[i + 2]) > 40) differ++;
+      check(differ > 0.1 * drawnPx, `pattern colouring: only ${differ} of ${drawnPx} drawn pixels differ from the class colouring`);
+    }
     await page.select('#colour-by', 'class');
 
     // clicks select the tile under the pointer
@@ -225,6 +267,11 @@ function clickTargets(cam, want, only) {
       check(got.tile === t.expect, `click at (${t.x.toFixed(1)}, ${t.y.toFixed(1)}) selected tile ${got.tile}, the ray hits tile ${t.expect}`);
       check(got.cls === report.tiles[got.tile].class, `panel shows class ${got.cls} for tile ${got.tile}, report.json ${report.tiles[got.tile].class}`);
       check(got.group === report.tiles[got.tile].group, `panel shows group ${got.group} for tile ${got.tile}, report.json ${report.tiles[got.tile].group}`);
+      if (truth && got.tile === t.expect) {
+        const text = await page.evaluate(() => document.getElementById('panel').textContent);
+        check(text.includes(`Patterns (${tilePatternCount[got.tile]} instance(s) hold this tile)`), `panel of tile ${got.tile}: pattern count ${tilePatternCount[got.tile]} not shown`);
+        check(text.includes(`drawn by node ${truth.tile_node[got.tile]}`), `panel of tile ${got.tile}: not drawn by node ${truth.tile_node[got.tile]}`);
+      }
       clicked.push(got.tile);
     }
     await shot('report-selected.png');
