@@ -9,3 +9,13 @@ add_executable(report_html_probe report_html_probe.c)
 target_include_directories(report_html_probe PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})
 target_link_libraries(report_html_probe PRIVATE tessera_core)
 set_property(TEST test_report APPEND PROPERTY ENVIRONMENT "REPORT_HTML_PROBE=$<TARGET_FILE:report_html_probe>")
+# the same probe linked against an empty three.js (the member of tessera_core that holds it is
+# then not pulled from the archive): the report without its 3D view, as a build without three.min.js
+set(tsr_no_three ${CMAKE_CURRENT_BINARY_DIR}/tsr_no_three_js.c)
+add_custom_command(OUTPUT ${tsr_no_three}
+  COMMAND ${CMAKE_COMMAND} -DINPUT= -DOUTPUT=${tsr_no_three} -DSYMBOL=tsr_three_js -P ${PROJECT_SOURCE_DIR}/cmake/embed_file.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/cmake/embed_file.cmake)
+add_executable(report_html_probe_no3d report_html_probe.c ${tsr_no_three})
+target_include_directories(report_html_probe_no3d PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})
+target_link_libraries(report_html_probe_no3d PRIVATE tessera_core)
+set_property(TEST test_report APPEND PROPERTY ENVIRONMENT "REPORT_HTML_PROBE_NO3D=$<TARGET_FILE:report_html_probe_no3d>")

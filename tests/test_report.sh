@@ -49,6 +49,14 @@ if "$TESSERA_BIN" analyze "$w/bad.obj" -o "$w/bad" --quiet 2>/dev/null; then fai
 mkdir -p "$w/probe"
 "$REPORT_HTML_PROBE" "$w/h.ply" "$w/probe" || fail "report_html_probe"
 grep -q 'id="hag-probe"' "$w/probe/report.html" || fail "the HAG's SVG is not in the page"
+# a build without three.min.js: the page says so and keeps everything but the 3D view
+: "${REPORT_HTML_PROBE_NO3D:?}"
+mkdir -p "$w/probe_no3d"
+"$REPORT_HTML_PROBE_NO3D" "$w/h.ply" "$w/probe_no3d" >/dev/null || fail "report_html_probe_no3d"
+n3="$w/probe_no3d/report.html"
+grep -q 'id="no-3d"' "$n3" || fail "no-3D report does not say it has no 3D view"
+grep -q '<script' "$n3" && fail "no-3D report still holds a script"
+grep -q 'id="chart-timings"' "$n3" && grep -q 'id="hag-probe"' "$n3" || fail "no-3D report lost its charts or SVG"
 
 if ! grep -q 'id="tessera-data"' "$h"; then
   [ "${TESSERA_REQUIRE_BROWSER:-0}" = 1 ] && fail "this build has no three.js (report without its 3D view)"

@@ -260,9 +260,30 @@ static void hag_visit(hag_walk *w, size_t node, const uint32_t *map, size_t dept
   }
 }
 
+/* Expands in->hierarchy into w (tile_node, tile_depth; freed by the caller) and checks every
+ * index on the way; w is zeroed when there is no hierarchy. */
+static tsr_status hag_expand(const tsr_report_html_input *in, const char *path, hag_walk *w, tsr_error *err) {
+  memset(w, 0, sizeof *w);
+  const tsr_hierarchy *h = in->hierarchy;
+  if (!h || !h->n_nodes) return TSR_OK;
+  size_t nt = in->instancing->n_tiles;
+  w->h = h, w->n_tiles = nt;
+  w->tile_node = malloc(4 * nt + 4);
+  w->tile_depth = malloc(nt + 1);
+  if (!w->tile_node || !w->tile_depth) w->bad = 2;
+  for (size_t k = 0; !w->bad && k < nt; ++k) w->tile_node[k] = UINT32_MAX, w->tile_depth[k] = 255;
+  if (!h->nodes) w->bad = 1;
+  if (!w->bad) hag_visit(w, 0, h->nodes[0].tiles, 0);
+  if (!w->bad) return TSR_OK;
+  free(w->tile_node), free(w->tile_depth);
+  w->tile_node = NULL, w->tile_depth = NULL;
+  return w->bad == 2 ? tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path)
+                     : tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy names a node, slot or tile out of range", path);
+}
+
 /* ---- the JSON data block ----------------------------------------------------------------- */
 
-static tsr_status write_data(FILE *fp, const tsr_report_html_input *in, const char *path, tsr_error *err) {
+static tsr_status write_data(FILE *fp, const tsr_report_html_input *in, const hag_walk *walk, const char *path, tsr_error *err) {
   const tsr_instancing *ins = in->instancing;
   const tsr_tiles *tiles = in->tiles;
   size_t nt = ins->n_tiles;
@@ -441,23 +462,12 @@ static tsr_status write_data(FILE *fp, const tsr_report_html_input *in, const ch
     tsr_json_null(&j);
   } else {
     const tsr_hierarchy *h = in->hierarchy;
-    hag_walk w = {.h = h, .n_tiles = nt};
-    w.tile_node = malloc(4 * nt + 4);
-    w.tile_depth = malloc(nt + 1);
-    const tsr_hierarchy_node *root = &h->nodes[0];
-    if (!w.tile_node || !w.tile_depth) w.bad = 2;
-    for (size_t k = 0; !w.bad && k < nt; ++k) w.tile_node[k] = UINT32_MAX, w.tile_depth[k] = 255;
-    if (!w.bad) hag_visit(&w, 0, root->tiles, 0);
-    if (w.bad) {
-      free(w.tile_node), free(w.tile_depth);
-      return w.bad == 2 ? tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path)
-                        : tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy names a node, slot or tile out of range", path);
-    }
+    const hag_walk *w = walk;
     tsr_json_object(&j);
     tsr_json_kint(&j, "depth", (int64_t)h->depth);
     tsr_json_knumber(&j, "compression", h->compression);
     tsr_json_knumber(&j, "ref_cost", h->ref_cost);
-    tsr_json_kint(&j, "tiles_drawn", (int64_t)w.visits);
+    tsr_json_kint(&j, "tiles_drawn", (int64_t)w->visits);
     tsr_json_key(&j, "nodes");
     tsr_json_array(&j);
     for (size_t i = 0; i < h->n_nodes; ++i) {
@@ -476,14 +486,12 @@ static tsr_status write_data(FILE *fp, const tsr_report_html_input *in, const ch
     tsr_json_array_end(&j);
     unsigned char *hb = calloc(1, 4 * nt + 4);
     if (!hb) {
-      free(w.tile_node), free(w.tile_depth);
       return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
     }
-    for (size_t k = 0; k < nt; ++k) put_u32(hb + 4 * k, w.tile_node[k]);
+    for (size_t k = 0; k < nt; ++k) put_u32(hb + 4 * k, w->tile_node[k]);
     json_kbase64(&j, "tile_node", hb, 4 * nt);
-    json_kbase64(&j, "tile_depth", w.tile_depth, nt);
+    json_kbase64(&j, "tile_depth", w->tile_depth, nt);
     free(hb);
-    free(w.tile_node), free(w.tile_depth);
     tsr_json_object_end(&j);
   }
   tsr_json_object_end(&j);
@@ -546,10 +554,24 @@ tsr_status tsr_write_report_html(const char *path, const tsr_report_html_input *
   for (size_t k = 0; k < in->instancing->n_tiles; ++k)
     if (in->instancing->tiles[k].cls >= in->instancing->n_classes || in->instancing->tiles[k].mesh >= in->instancing->n_meshes)
       return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: tile %zu names a class or stored mesh out of range", path, k);
+  if (in->patterns)
+    for (size_t i = 0; i < in->patterns->n; ++i) {
+      const tsr_pattern *pt = &in->patterns->items[i];
+      for (size_t e = 0; e < pt->n_tiles * pt->n_instances; ++e)
+        if (pt->tiles[e] >= in->instancing->n_tiles)
+          return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: pattern %zu names tile %u of %zu", path, i, pt->tiles[e],
+                               in->instancing->n_tiles);
+    }
+  hag_walk walk;
+  tsr_status st = hag_expand(in, path, &walk, err);
+  if (st) return st;
   int with_3d = tsr_report_html_has_3d();
   tsr_atomic_file af;
-  tsr_status st = tsr_atomic_open(&af, path, err);
-  if (st) return st;
+  st = tsr_atomic_open(&af, path, err);
+  if (st) {
+    free(walk.tile_node), free(walk.tile_depth);
+    return st;
+  }
   FILE *fp = af.fp;
   const char *title = in->title ? in->title : "tessera report";
   fputs("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>tessera report — ", fp);
@@ -615,11 +637,14 @@ tsr_status tsr_write_report_html(const char *path, const tsr_report_html_input *
     static cookie_io_functions_t escape_io = {.write = lt_escape_write};
     FILE *jf = fopencookie(fp, "w", escape_io);
     if (!jf) {
+      free(walk.tile_node), free(walk.tile_depth);
       tsr_atomic_abort(&af);
       return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
     }
-    st = write_data(jf, in, path, err);
+    st = write_data(jf, in, &walk, path, err);
     if (fclose(jf) != 0 && !st) st = tsr_error_set(err, TSR_ERR_IO, "%s: write failed", path);
+    free(walk.tile_node), free(walk.tile_depth);
+    walk.tile_node = NULL, walk.tile_depth = NULL;
     if (st) {
       tsr_atomic_abort(&af);
       return st;
@@ -631,5 +656,6 @@ tsr_status tsr_write_report_html(const char *path, const tsr_report_html_input *
     fputs("\n</script>\n", fp);
   }
   fputs("</body>\n</html>\n", fp);
+  free(walk.tile_node), free(walk.tile_depth);
   return tsr_atomic_commit(&af, err);
 }
