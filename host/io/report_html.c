@@ -591,7 +591,7 @@ tsr_status tsr_write_report_html(const char *path, const tsr_report_html_input *
           "<option value=\"mirrored\">mirrored / proper</option></select> "
           "<label><input type=\"checkbox\" id=\"mark-mirrored\" checked> mark mirrored</label> "
           "<label><input type=\"checkbox\" id=\"show-boxes\"> boxes only</label></div>"
-          "<div id=\"view-note\">drag: orbit · shift/right drag: pan · wheel: zoom · click: select a tile</div></div>\n"
+          "<div id=\"view-note\">drag: orbit · shift/right drag: pan · wheel: zoom · click: select a tile · double click: zoom to it</div></div>\n"
           "<aside id=\"panel\"><p>Click a tile to see its class, group, instances and patterns.</p></aside>\n",
           fp);
   } else {

@@ -449,6 +449,15 @@
     return { position: camera.position.toArray(), target: orbit.target.toArray(), up: [0, 1, 0], fov: camera.fov,
              left: r.left, top: r.top, width: r.width, height: r.height };
   };
+  // double click: centre the orbit on the tile under the pointer (the selection) and zoom to it
+  function frame(k) {
+    if (k < 0 || k >= nTiles) return;
+    orbit.target.set(tileCentre[3 * k], tileCentre[3 * k + 1], tileCentre[3 * k + 2]);
+    orbit.radius = Math.max(6 * tileRadius[k], 1e-5 * diag);
+    cameraMoved();
+  }
+  canvas.addEventListener('dblclick', () => frame(api.selected));
+  api.frame = frame;
   api.select = select;
   api.isFull = (k) => fullTile[k] === 1;
   api.large = large;
