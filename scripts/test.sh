@@ -27,6 +27,7 @@ if [ "$need_npm" = 1 ]; then
   PUPPETEER_SKIP_DOWNLOAD=1 npm install --prefix build-node --no-audit --no-fund --silent $NODE_PACKAGES
 fi
 export TESSERA_REQUIRE_GLTF_VALIDATOR=1
+export TESSERA_REQUIRE_BROWSER=1 # test_report: chromium + puppeteer-core must be there
 echo "== release build and tests"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DTESSERA_TESTS=ON -DTESSERA_BENCH=ON >/dev/null
 cmake --build build -j"$jobs"

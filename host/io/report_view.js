@@ -14,6 +14,7 @@
   const canvas = document.getElementById('view-canvas');
   const dataNode = document.getElementById('tessera-data');
   if (!THREE || !canvas || !dataNode) return;
+  const tStart = performance.now();
   const data = JSON.parse(dataNode.textContent);
   api.data = data;
 
@@ -59,6 +60,8 @@
   const hier = data.hierarchy;
   const tileNode = hier ? typed(hier.tile_node, Uint32Array) : null;
   const tileDepth = hier ? typed(hier.tile_depth, Uint8Array) : null;
+
+  const tDecoded = performance.now();
 
   // ---- colours ----------------------------------------------------------------------------
   function hashColour(i, sat, light) {
@@ -467,7 +470,13 @@
   placeCamera();
   resize();
   layout();
+  const tBuilt = performance.now();
   renderer.render(scene, camera);
+  renderer.getContext().finish();
+  const tRendered = performance.now();
+  // where the load time goes: JSON + base64 of tiles and patterns, meshes and layout, first frame
+  api.timings = { since_navigation_ms: tRendered, decode_ms: tDecoded - tStart, build_ms: tBuilt - tDecoded,
+                  first_frame_ms: tRendered - tBuilt };
   api.frames = 1;
   api.ready = true;
 })();

@@ -190,6 +190,7 @@ function clickTargets(cam, want, only) {
     await page.goto(url, { waitUntil: 'load', timeout: 120000 });
     await page.waitForFunction('window.tessera && window.tessera.ready', { timeout: 120000 });
     const loadS = (Date.now() - t0) / 1000;
+    const pageTimings = await page.evaluate(() => window.tessera.timings);
     const nextFrame = () => page.evaluate(() => new Promise((res) => requestAnimationFrame(() => requestAnimationFrame(res))));
     await nextFrame();
     // pixels of the canvas as drawn, read back through a 2D canvas (not through three.js)
@@ -332,7 +333,7 @@ function clickTargets(cam, want, only) {
     }
     const errs = await page.evaluate(() => window.tessera.errors);
     consoleErrors.push(...errs);
-    const info = { page_bytes: fs.statSync(htmlPath).size, load_s: loadS, tiles: nTiles, drawn_pixels: drawnPx, colour_changed: changed,
+    const info = { page_bytes: fs.statSync(htmlPath).size, load_s: loadS, page_timings: pageTimings, tiles: nTiles, drawn_pixels: drawnPx, colour_changed: changed,
                    clicked, requests: requests.length, console_errors: consoleErrors.length };
     console.log('report_check: ' + JSON.stringify(info));
   } finally {
