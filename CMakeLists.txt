@@ -90,6 +90,8 @@ else()
                   "without the 3D view")
   set(tsr_three_js "")
 endif()
+# the chosen path in a file rewritten only when it changes, so that the embedding reruns then
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded/tsr_three_js.path CONTENT "${tsr_three_js}\n")
 foreach(pair "tsr_three_js|${tsr_three_js}" "tsr_report_view_js|${CMAKE_CURRENT_SOURCE_DIR}/host/io/report_view.js")
   string(REPLACE "|" ";" pair "${pair}")
   list(GET pair 0 esym)
@@ -102,7 +104,7 @@ foreach(pair "tsr_three_js|${tsr_three_js}" "tsr_report_view_js|${CMAKE_CURRENT_
   add_custom_command(OUTPUT ${out}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/embedded
     COMMAND ${CMAKE_COMMAND} "-DINPUT=${efile}" -DOUTPUT=${out} -DSYMBOL=${esym} -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_file.cmake
-    DEPENDS ${efile} cmake/embed_file.cmake
+    DEPENDS ${efile} cmake/embed_file.cmake ${CMAKE_CURRENT_BINARY_DIR}/embedded/tsr_three_js.path
     COMMENT "embedding ${esym} for report.html")
   list(APPEND embedded_sources ${out})
 endforeach()
