@@ -7,6 +7,7 @@
  *   OUTDIR/scene.x3d     hierarchical (a Group DEF per pattern, USEd by every instance) or, with
  *                        --hierarchy none, one level of tile instances (DEF/USE)
  *   OUTDIR/flat.x3d      the flat reference
+ *   OUTDIR/report.html   the same, to look at: 3D view, charts (tessera/report_html.h)
  *   OUTDIR/scene.glb     the same (node tree per instance, shared meshes), OUTDIR/flat.glb
  *   OUTDIR/hierarchy.json, hierarchy.dot, hierarchy.svg   the HAG (not with --hierarchy none)
  * Every file is written to a temporary name and renamed only when all of them are complete.
@@ -30,6 +31,7 @@
 #include "tessera/instancing.h"
 #include "tessera/patterns.h"
 #include "tessera/scene.h"
+#include "tessera/report_html.h"
 #include "tessera/surface_check.h"
 #include "util.h"
 
@@ -541,6 +543,59 @@ int cmd_analyze(int argc, char **argv) {
     snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);
     if (!rc && h && write_hierarchy_files(tmpdir, h, &pats, o.input, &e)) rc = cli_fail(&e);
     if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, h, dev, &f, digits, &e)) rc = cli_fail(&e);
+    /* report.html beside report.json: the scene in 3D, charts, tolerances (tessera/report_html.h) */
+    if (!rc) {
+      char hpath[8300], check[256];
+      snprintf(hpath, sizeof hpath, "%s/report.html", tmpdir);
+      double bound = in.tolerance * tiles.diagonal;
+      if (surface)
+        snprintf(check, sizeof check, "surface: max d_A %.3g (X3D), %.3g (GLB); bound %.3g", f.surf[1].max_distance,
+                 f.surf[2].max_distance, bound);
+      else
+        snprintf(check, sizeof check, "lossless: max deviation %.3g (X3D), %.3g (GLB); bound %.3g", f.dev_x3d[0], f.dev_glb[0], bound);
+      const tsr_report_timing timings[] = {
+          {"load", f.load}, {"tiles", f.tiles}, {"moments", f.moments}, {"classes", in.time_classes_s},
+          {"symmetry groups", in.time_groups_s}, {"isometries", in.time_isometries_s}, {"variants", in.time_variants_s},
+          {"local symmetries", f.local_symmetries}, {"patterns", f.patterns}, {"hierarchy", h ? h->time_s : 0.0},
+          {"export", f.export_s}, {surface ? "surface check" : "lossless check", f.check}};
+      const tsr_report_compression compression[] = {{"triangles", (double)in.input_triangles, (double)in.stored_triangles},
+                                                    {"X3D bytes", (double)f.x3d[1], (double)f.x3d[0]},
+                                                    {"GLB bytes", (double)f.glb[1], (double)f.glb[0]},
+                                                    {"hierarchy storage cost (Fig. 9.10)", h ? h->cost_flat : 0.0,
+                                                     h ? h->cost : 0.0}};
+      /* the HAG as drawn by Graphviz, inlined (hierarchy.svg was written just above) */
+      char *svg_text = NULL;
+      if (h) {
+        char spath[8300];
+        snprintf(spath, sizeof spath, "%s/hierarchy.svg", tmpdir);
+        FILE *sf = fopen(spath, "rb");
+        if (sf && fseek(sf, 0, SEEK_END) == 0) {
+          long n = ftell(sf);
+          if (n > 0 && fseek(sf, 0, SEEK_SET) == 0 && (svg_text = malloc((size_t)n + 1)) != NULL) {
+            size_t got = fread(svg_text, 1, (size_t)n, sf);
+            svg_text[got] = 0;
+          }
+        }
+        if (sf) fclose(sf);
+      }
+      const tsr_report_tolerance tolerances[] = {{"ε, relative to each tile's diagonal", in.tolerance},
+                                                 {"tolerance floor (absolute)", in.floor},
+                                                 {"descriptor class tolerance", in.descriptor.tolerance},
+                                                 {"weld tolerance (absolute)", tiles.weld_tolerance},
+                                                 {"check bound ε × diagonal (absolute)", bound},
+                                                 {"moment order 2P", 2.0 * m.P}};
+      char *command_line = tsr_report_command_line("tessera analyze", argc, argv);
+      tsr_report_html_input report = {
+          .title = o.input, .soup = &soup, .tiles = &tiles, .instancing = &in,
+          .patterns = h ? &pats : NULL, .hierarchy = h, .hierarchy_svg = svg_text,
+          .timings = timings, .n_timings = sizeof timings / sizeof timings[0],
+          .compression = compression, .n_compression = sizeof compression / sizeof compression[0] - (h ? 0 : 1),
+          .tolerances = tolerances, .n_tolerances = sizeof tolerances / sizeof tolerances[0],
+          .command_line = command_line, .check = check};
+      if (tsr_write_report_html(hpath, &report, &e)) rc = cli_fail(&e);
+      free(command_line);
+      free(svg_text);
+    }
     /* the output is lossless by construction; a failed check is a bug, and then nothing is
      * written rather than a scene that silently differs from the input */
     double tol = in.tolerance * tiles.diagonal, worst = fmax(fmax(f.dev_x3d[0], f.dev_glb[0]), f.dev_exact);
@@ -569,10 +624,10 @@ int cmd_analyze(int argc, char **argv) {
     }
   }
   {
-    static const char *const all[8] = {"report.json", "scene.x3d",      "flat.x3d",      "scene.glb",
+    static const char *const all[9] = {"report.json", "report.html",    "scene.x3d",     "flat.x3d",     "scene.glb",
                                        "flat.glb",    "hierarchy.json", "hierarchy.dot", "hierarchy.svg"};
-    int n_files = h ? 8 : 5;
-    for (int i = 0; i < 8; ++i) {
+    int n_files = h ? 9 : 6;
+    for (int i = 0; i < 9; ++i) {
       char from[8300], to[8300];
       snprintf(from, sizeof from, "%s/%s", tmpdir, all[i]);
       snprintf(to, sizeof to, "%s/%s", outdir, all[i]);
