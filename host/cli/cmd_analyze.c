@@ -174,6 +174,8 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_knumber(&j, "cost_flat", h->cost_flat);
     tsr_json_knumber(&j, "cost", h->cost);
     tsr_json_knumber(&j, "compression", h->compression);
+    tsr_json_knumber(&j, "stored_cost", h->stored_cost);
+    tsr_json_knumber(&j, "stored_compression", h->stored_compression);
     tsr_json_knumber(&j, "ref_cost", h->ref_cost);
     tsr_json_knumber(&j, "time_s", h->time_s);
     tsr_json_object_end(&j);
@@ -561,7 +563,9 @@ int cmd_analyze(int argc, char **argv) {
       const tsr_report_compression compression[] = {{"triangles", (double)in.input_triangles, (double)in.stored_triangles},
                                                     {"X3D bytes", (double)f.x3d[1], (double)f.x3d[0]},
                                                     {"GLB bytes", (double)f.glb[1], (double)f.glb[0]},
-                                                    {"hierarchy storage cost (Fig. 9.10)", h ? h->cost_flat : 0.0,
+                                                    {"hierarchy: stored (each node once, meshes shared)", h ? h->cost_flat : 0.0,
+                                                     h ? h->stored_cost : 0.0},
+                                                    {"hierarchy: thesis C(P) (Fig. 9.10)", h ? h->cost_flat : 0.0,
                                                      h ? h->cost : 0.0}};
       /* the HAG as drawn by Graphviz, inlined (hierarchy.svg was written just above) */
       char *svg_text = NULL;
@@ -589,7 +593,7 @@ int cmd_analyze(int argc, char **argv) {
           .title = o.input, .soup = &soup, .tiles = &tiles, .instancing = &in,
           .patterns = h ? &pats : NULL, .hierarchy = h, .hierarchy_svg = svg_text,
           .timings = timings, .n_timings = sizeof timings / sizeof timings[0],
-          .compression = compression, .n_compression = sizeof compression / sizeof compression[0] - (h ? 0 : 1),
+          .compression = compression, .n_compression = sizeof compression / sizeof compression[0] - (h ? 0 : 2),
           .tolerances = tolerances, .n_tolerances = sizeof tolerances / sizeof tolerances[0],
           .command_line = command_line, .check = check};
       if (tsr_write_report_html(hpath, &report, &e)) rc = cli_fail(&e);

@@ -59,6 +59,8 @@ tsr_status tsr_hierarchy_write_json(const char *path, const tsr_hierarchy *h, co
   tsr_json_knumber(&j, "cost_flat", h->cost_flat);
   tsr_json_knumber(&j, "cost", h->cost);
   tsr_json_knumber(&j, "compression", h->compression);
+  tsr_json_knumber(&j, "stored_cost", h->stored_cost);
+  tsr_json_knumber(&j, "stored_compression", h->stored_compression);
   tsr_json_knumber(&j, "time_s", h->time_s);
   tsr_json_object_end(&j);
   tsr_json_key(&j, "nodes");

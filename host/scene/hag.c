@@ -492,6 +492,25 @@ static tsr_status export_result(hag_work *w, tsr_hierarchy *out, tsr_error *err)
   out->cost = out->nodes[0].cost;
   out->cost_flat = (double)w->soup->n_triangles;
   out->compression = out->cost > 0 ? out->cost_flat / out->cost : 0;
+  { /* the storage of the written files: every node once, own tiles as references to the
+     * tile-level stored meshes, each distinct mesh's triangles once */
+    uint8_t *mesh_used = calloc(w->in->n_meshes + 1, 1);
+    if (!mesh_used) return oom(err);
+    double stored = 0;
+    for (size_t k = 0; k < n_out; ++k) {
+      const tsr_hierarchy_node *N = &out->nodes[k];
+      stored += out->ref_cost * (double)(N->n_arcs + N->n_own);
+      for (size_t q = 0; q < N->n_own; ++q) {
+        uint32_t mesh = w->in->tiles[N->tiles[N->own[q]]].mesh;
+        if (mesh_used[mesh]) continue;
+        mesh_used[mesh] = 1;
+        stored += (double)w->tiles->info[w->in->meshes[mesh].tile].n_triangles;
+      }
+    }
+    free(mesh_used);
+    out->stored_cost = stored;
+    out->stored_compression = stored > 0 ? out->cost_flat / stored : 0;
+  }
   return TSR_OK;
 }
 

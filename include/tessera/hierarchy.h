@@ -95,6 +95,12 @@ typedef struct tsr_hierarchy {
   double cost;                /* the root's C(P) */
   double compression;         /* cost_flat / cost (Fig. 9.10) */
   double time_s;
+  /* What the written files store (each node once, every own tile a reference to its tile-level
+   * stored mesh, tessera/instancing.h): C_ref per arc and per own tile of every node, plus the
+   * triangles of every distinct stored mesh the own tiles use. C(P) above follows the thesis
+   * (an own tile costs its triangles); this counts the tile-level sharing the writers add. */
+  double stored_cost;
+  double stored_compression;  /* cost_flat / stored_cost */
 } tsr_hierarchy;
 
 /* C_ref when options->ref_cost <= 0: the bytes of one reference against the bytes of one stored
