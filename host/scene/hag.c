@@ -501,7 +501,11 @@ static tsr_status export_result(hag_work *w, tsr_hierarchy *out, tsr_error *err)
       const tsr_hierarchy_node *N = &out->nodes[k];
       stored += out->ref_cost * (double)(N->n_arcs + N->n_own);
       for (size_t q = 0; q < N->n_own; ++q) {
-        uint32_t mesh = w->in->tiles[N->tiles[N->own[q]]].mesh;
+        uint32_t tile = N->tiles[N->own[q]], mesh = w->in->tiles[tile].mesh;
+        if (!w->in->meshes || mesh >= w->in->n_meshes) { /* no stored mesh recorded: the tile itself */
+          stored += (double)w->tiles->info[tile].n_triangles;
+          continue;
+        }
         if (mesh_used[mesh]) continue;
         mesh_used[mesh] = 1;
         stored += (double)w->tiles->info[w->in->meshes[mesh].tile].n_triangles;
