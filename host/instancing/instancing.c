@@ -39,7 +39,18 @@ typedef struct {
   int n_labels[8];
   tsr_bvh bvh;          /* built on demand (surface checks) */
   int have_bvh;
+  double *surface_points; /* the BVH's query points without bitwise repeats (see distinct_points) */
+  size_t n_surface_points;
+  double *sorted_radii;   /* |p| of every mesh vertex, ascending (see radii_compatible) */
 } class_data;
+
+/* A member's side of the surface checks: its BVH and distinct query points, built on demand. */
+typedef struct {
+  tsr_bvh bvh;
+  int have_bvh;
+  double *points;
+  size_t n_points;
+} member_surface;
 
 static double det3(const double M[9]) {
   return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
@@ -52,6 +63,75 @@ static void apply3(const double M[9], const double v[3], double w[3]) {
 static void transpose3(const double *A, double *T) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) T[3 * i + j] = A[3 * j + i];
+}
+
+/* The points of a BVH without bitwise repeats, first occurrences in order. A soup stores every
+ * corner of every triangle as its own vertex, so the same position comes about six times; d_A
+ * is a maximum over points, which repeats cannot change, and every test on a sample of the
+ * points is a necessary condition that any subset of them may decide (tsr_transform_fits: no
+ * false rejection). So the answers are those of the full list, at a sixth of the queries.
+ * NULL when out of memory (the caller then uses the full list). */
+static double *distinct_points(const double *pts, size_t n, size_t *n_out) {
+  size_t cap = 16;
+  while (cap < 2 * n) cap <<= 1;
+  uint32_t *slot = tsr_alloc_array(cap, sizeof(uint32_t));
+  double *out = tsr_alloc_array(3 * n + 3, sizeof(double));
+  if (!slot || !out || n >= UINT32_MAX) {
+    free(slot), free(out);
+    return NULL;
+  }
+  memset(slot, 0xff, cap * sizeof(uint32_t));
+  size_t m = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double *p = pts + 3 * i;
+    uint64_t bits[3], h = 0x9e3779b97f4a7c15ull;
+    memcpy(bits, p, sizeof bits);
+    for (int k = 0; k < 3; ++k) h = (h ^ bits[k]) * 0xff51afd7ed558ccdull, h ^= h >> 29;
+    size_t s = h & (cap - 1);
+    while (slot[s] != UINT32_MAX && memcmp(out + 3 * (size_t)slot[s], p, 3 * sizeof(double))) s = (s + 1) & (cap - 1);
+    if (slot[s] != UINT32_MAX) continue;
+    slot[s] = (uint32_t)m;
+    memcpy(out + 3 * m, p, 3 * sizeof(double));
+    ++m;
+  }
+  free(slot);
+  *n_out = m;
+  return out;
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+/* |p| of every vertex of a (centred) mesh, ascending; NULL when out of memory. */
+static double *sorted_radii(const tsr_mesh_shape *S) {
+  double *r = tsr_alloc_array(S->n_vertices + 1, sizeof(double));
+  if (!r) return NULL;
+  for (size_t i = 0; i < S->n_vertices; ++i) {
+    const double *p = S->positions + 3 * i;
+    r[i] = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+  }
+  qsort(r, S->n_vertices, sizeof(double), cmp_double);
+  return r;
+}
+
+/* A necessary condition for tsr_mesh_match(A, B, M, tol) to succeed under ANY orthogonal M:
+ * the match pairs every vertex p of A with a distinct vertex b of B at |M p - b| <= tol, so
+ * ||p| - |b|| <= tol for every pair, and a one-to-one pairing of two sets of numbers within a
+ * bound exists exactly when pairing them in sorted order stays within it (the bottleneck
+ * matching on a line). The slack covers the rounding of |M p| and M's departure from
+ * orthogonality (products of a few orthonormal matrices: ~1e-15; 1e-8 allowed). A re-meshed
+ * copy whose extra vertices sit at other radii is told apart in O(V) instead of trying every
+ * seed times every element of the group (members x seeds x |G|, what made the 12.7 M soup
+ * quadratic). Returns 1 when compatible (or when a list is missing). */
+static int radii_compatible(const double *ra, const double *rb, size_t n, double tol) {
+  if (!ra || !rb) return 1;
+  for (size_t i = 0; i < n; ++i) {
+    double r = fmax(ra[i], rb[i]);
+    if (fabs(ra[i] - rb[i]) > tol * (1 + 1e-6) + 1e-8 * r) return 0;
+  }
+  return 1;
 }
 
 void tsr_instancing_free(tsr_instancing *in) {
@@ -245,22 +325,26 @@ static int mesh_try(const class_data *cd, const tsr_mesh_shape *B, const tsr_mes
 
 /* Surface check of M (rep -> member) with d_A, building the member's BVH on demand. */
 static int surface_try(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, uint32_t member, const double gB[3],
-                       tsr_bvh *bB, int *have_bB, const double M[9], tsr_device *dev, double *d_out) {
-  if (!*have_bB) {
+                       member_surface *ms, const double M[9], tsr_device *dev, double *d_out) {
+  if (!ms->have_bvh) {
     size_t b = tiles->tile_offsets[member], e = tiles->tile_offsets[member + 1];
     if (tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, tiles->tile_triangles + b, e - b,
-                      gB, NULL, bB, NULL))
+                      gB, NULL, &ms->bvh, NULL))
       return 0;
-    *have_bB = 1;
+    ms->have_bvh = 1;
+    ms->points = distinct_points(ms->bvh.points, ms->bvh.n_points, &ms->n_points);
+    if (!ms->points) ms->n_points = 0;
   }
+  const tsr_bvh *bB = &ms->bvh;
+  const double *pB = ms->points ? ms->points : bB->points, *pA = cd->surface_points ? cd->surface_points : cd->bvh.points;
+  size_t nB = ms->points ? ms->n_points : bB->n_points, nA = cd->surface_points ? cd->n_surface_points : cd->bvh.n_points;
   double J[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
   /* cheap rejection first, both ways */
-  if (!tsr_transform_fits(bB, cd->bvh.points, cd->bvh.n_points, J, cd->tol, 64)) return 0;
+  if (!tsr_transform_fits(bB, pA, nA, J, cd->tol, 64)) return 0;
   double inv[12];
-  if (tsr_isometry_inverse(J, inv) || !tsr_transform_fits(&cd->bvh, bB->points, bB->n_points, inv, cd->tol, 64)) return 0;
+  if (tsr_isometry_inverse(J, inv) || !tsr_transform_fits(&cd->bvh, pB, nB, inv, cd->tol, 64)) return 0;
   double d;
-  if (tsr_isometry_distances(dev, &cd->bvh, cd->bvh.points, cd->bvh.n_points, bB, bB->points, bB->n_points, J, 1, &d, NULL))
-    return 0;
+  if (tsr_isometry_distances(dev, &cd->bvh, pA, nA, bB, pB, nB, J, 1, &d, NULL)) return 0;
   *d_out = d;
   return d <= cd->tol;
 }
@@ -290,6 +374,11 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
   double (*tries)[9] = malloc(sizeof(double[9]) * TRIES);
   int n_tries = 0;
   int same_counts = cd->mesh.n_vertices == B.n_vertices && cd->mesh.n_triangles == B.n_triangles;
+  if (same_counts) { /* no map can make the meshes coincide when their radii differ */
+    double *rB = sorted_radii(&B);
+    same_counts = radii_compatible(cd->sorted_radii, rB, B.n_vertices, cd->tol);
+    free(rB);
+  }
   /* every candidate map rep -> member: seeds from the labels of each informative order (turned
    * about a lone axis by the vertices), then from the farthest vertices. Each order's seeds are
    * tried on the meshes as soon as they exist, and the later orders are not derived once a map
@@ -346,11 +435,10 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
   }
   /* 2. otherwise a map verified on the surfaces: a congruent copy with another mesh */
   if (r->kind != REL_MESH) {
-    tsr_bvh bB;
-    int have_bB = 0;
+    member_surface ms = {0};
     for (int k = 0; k < n_tries; ++k) {
       double d;
-      if (surface_try(cd, soup, tiles, member, gB, &bB, &have_bB, tries[k], dev, &d)) {
+      if (surface_try(cd, soup, tiles, member, gB, &ms, tries[k], dev, &d)) {
         r->kind = REL_SURFACE;
         memcpy(r->M, tries[k], sizeof r->M);
         r->value = d;
@@ -358,12 +446,13 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
           double K[9];
           if (det3(cd->elements[g]) > 0) continue;
           tsr_sym_mul(tries[k], cd->elements[g], K);
-          if (surface_try(cd, soup, tiles, member, gB, &bB, &have_bB, K, dev, &d)) memcpy(r->M, K, sizeof r->M), r->value = d;
+          if (surface_try(cd, soup, tiles, member, gB, &ms, K, dev, &d)) memcpy(r->M, K, sizeof r->M), r->value = d;
         }
         break;
       }
     }
-    if (have_bB) tsr_bvh_free(&bB);
+    if (ms.have_bvh) tsr_bvh_free(&ms.bvh);
+    free(ms.points);
   }
   free(cand), free(tries);
   tsr_mesh_index_free(Bi);
@@ -377,6 +466,8 @@ static void class_data_free(class_data *cd) {
   free(cd->elements);
   for (int i = 0; i < 8; ++i) free(cd->labels[i]);
   if (cd->have_bvh) tsr_bvh_free(&cd->bvh);
+  free(cd->surface_points);
+  free(cd->sorted_radii);
   memset(cd, 0, sizeof *cd);
 }
 
@@ -420,7 +511,11 @@ static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const ts
   }
   st = tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, tiles->tile_triangles + b, e - b, g,
                      NULL, &cd->bvh, err);
-  if (!st) cd->have_bvh = 1;
+  if (!st) {
+    cd->have_bvh = 1;
+    cd->surface_points = distinct_points(cd->bvh.points, cd->bvh.n_points, &cd->n_surface_points);
+    cd->sorted_radii = sorted_radii(&cd->mesh);
+  }
   return st;
 }
 
@@ -573,6 +668,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
        * move under the tolerance is no instance of that variant (most are rejected so) */
       tsr_mesh_shape *var_shape = calloc(256, sizeof *var_shape);
       double var_norm2[256];
+      double *var_radii[256] = {0}; /* each variant's sorted vertex radii (radii_compatible) */
       int n_var = 0;
       if (!var_shape) {
         st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
@@ -623,10 +719,13 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
             break;
           }
           double norm2_B = mesh_norm2(&B), slack = (double)B.n_vertices * (2 * B.radius + cd->tol) * cd->tol * (1 + 1e-9) + 1e-12 * norm2_B + 1e-300;
+          double *radii_B = NULL;
           for (int v = 1; v < n_var && found < 0; ++v) {
             const tsr_mesh_shape *V = &var_shape[v];
             if (V->n_vertices != B.n_vertices || V->n_triangles != B.n_triangles || fabs(var_norm2[v] - norm2_B) > slack)
               continue;
+            if (!radii_B) radii_B = sorted_radii(&B);
+            if (!radii_compatible(var_radii[v], radii_B, B.n_vertices, cd->tol)) continue; /* no map can match them */
             double Mvt[9];
             transpose3(var_M[v], Mvt);
             size_t ne = cd->n_elements ? cd->n_elements : 1;
@@ -643,6 +742,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
               if (d >= 0) found = v, memcpy(mesh_M, K, sizeof mesh_M), dev = d;
             }
           }
+          free(radii_B);
           tsr_mesh_index_free(Bi);
           tsr_mesh_shape_free(&B);
           if (found < 0 && n_var < 256) { /* a new mesh variant, stored as it is */
@@ -668,6 +768,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
               break;
             }
             var_norm2[n_var] = n_var > 0 ? mesh_norm2(&var_shape[n_var]) : 0;
+            var_radii[n_var] = n_var > 0 ? sorted_radii(&var_shape[n_var]) : NULL;
             memcpy(var_M[n_var], r->M, sizeof var_M[n_var]);
             var_mesh[n_var] = out->n_meshes;
             ++n_var;
@@ -683,7 +784,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
         if (!ti->proper) out->n_mirrored++;
         if (det3(ti->class_M) < 0) out->n_mirror_copies++;
       }
-      for (int v = 0; v < n_var; ++v) tsr_mesh_shape_free(&var_shape[v]);
+      for (int v = 0; v < n_var; ++v) tsr_mesh_shape_free(&var_shape[v]), free(var_radii[v]);
       free(var_shape);
       if (st) break;
       if (n_gmem > split_start) { /* the split-off tiles form a group of their own */
