@@ -168,11 +168,13 @@ runs=()
 for n in $scaling_sizes; do
   f="$work/soup_$n.ply"
   [ -s "$f" ] || "$gen" scene "$f" --triangles "$n" --soup --shapes 16 --quiet
+  load=$(cut -d' ' -f1 /proc/loadavg) # the machine is shared: the load next to every figure
   timed wall "$bin" analyze "$f" -o "$work/scale_$n" --quiet || continue
-  runs+=("$n:$wall:$work/scale_$n/report.json")
+  runs+=("$n:$wall:$load:$work/scale_$n/report.json")
   if [ -n "$baseline" ]; then
+    load=$(cut -d' ' -f1 /proc/loadavg)
     timed wall_old "$baseline" analyze "$f" -o "$work/scale_old_$n" --quiet || continue
-    runs+=("old$n:$wall_old:$work/scale_old_$n/report.json")
+    runs+=("old$n:$wall_old:$load:$work/scale_old_$n/report.json")
     same=1
     for o in scene.x3d scene.glb flat.x3d flat.glb; do cmp -s "$work/scale_$n/$o" "$work/scale_old_$n/$o" || { same=0; echo "outputs differ at $n: $o"; }; done
     python3 - "$work/scale_$n/report.json" "$work/scale_old_$n/report.json" <<'EOF2' || same=0
@@ -190,10 +192,10 @@ import json, math, sys
 stages = ["load", "tiles", "moments", "classes", "symmetry_groups", "isometries", "variants", "export", "lossless_check"]
 rows = {"new": [], "old": []}
 for spec in sys.argv[1:]:
-    label, wall, path = spec.split(":", 2)
+    label, wall, load, path = spec.split(":", 3)
     r = json.load(open(path)); t = r["timing_s"]
     which = "old" if label.startswith("old") else "new"
-    rows[which].append((r["input"]["triangles"], float(wall), [t.get(s, 0.0) for s in stages], r.get("peak_memory_bytes", 0)))
+    rows[which].append((r["input"]["triangles"], float(wall), [t.get(s, 0.0) for s in stages], r.get("peak_memory_bytes", 0), float(load)))
 def fit(xs, ys):
     pts = [(math.log(x), math.log(y)) for x, y in zip(xs, ys) if y > 0]
     if len(pts) < 2: return float("nan")
@@ -205,12 +207,12 @@ for which in ("new", "old"):
     if not rs: continue
     print("%s binary:" % ("this" if which == "new" else "baseline"))
     print()
-    print("| triangles | " + " | ".join(stages) + " | wall s | peak RSS |")
-    print("|---:|" + "---:|" * (len(stages) + 2))
-    for n, wall, ts, mem in rs:
-        print("| %d | " % n + " | ".join("%.2f" % x for x in ts) + " | **%.1f** | %.2f GB |" % (wall, mem / 1e9))
+    print("| triangles | load (1 min, at the start) | " + " | ".join(stages) + " | wall s | peak RSS |")
+    print("|---:|---:|" + "---:|" * (len(stages) + 2))
+    for n, wall, ts, mem, load in rs:
+        print("| %d | %.2f | " % (n, load) + " | ".join("%.2f" % x for x in ts) + " | **%.1f** | %.2f GB |" % (wall, mem / 1e9))
     ns = [r[0] for r in rs]
-    print("| exponent k (t ~ n^k) | " + " | ".join("%.2f" % fit(ns, [r[2][i] for r in rs]) for i in range(len(stages))) +
+    print("| exponent k (t ~ n^k) | | " + " | ".join("%.2f" % fit(ns, [r[2][i] for r in rs]) for i in range(len(stages))) +
           " | %.2f | |" % fit(ns, [r[1] for r in rs]))
     print()
 EOF2

@@ -13,7 +13,8 @@
 #include "tessera/instancing.h"
 #include "tsr_gen.h"
 
-static void scene_soup(const tsr_gen_scene *sc, tsr_soup *s) {
+/* The scene as a soup; soup triangle t is the scene's triangle order[t] (NULL: t). */
+static void scene_soup(const tsr_gen_scene *sc, const uint32_t *order, tsr_soup *s) {
   memset(s, 0, sizeof *s);
   s->n_triangles = sc->n_triangles;
   s->n_vertices = 3 * sc->n_triangles;
@@ -21,7 +22,7 @@ static void scene_soup(const tsr_gen_scene *sc, tsr_soup *s) {
   s->triangles = malloc(3 * sc->n_triangles * sizeof(uint32_t));
   s->face_index = calloc(sc->n_triangles, sizeof(uint32_t));
   for (size_t t = 0; t < sc->n_triangles; ++t) {
-    tsr_gen_scene_triangle(sc, t, NULL, s->positions + 9 * t);
+    tsr_gen_scene_triangle(sc, order ? order[t] : t, NULL, s->positions + 9 * t);
     for (int k = 0; k < 3; ++k) s->triangles[3 * t + k] = (uint32_t)(3 * t + k);
   }
 }
@@ -42,7 +43,11 @@ static int chiral(const char *group) { /* no improper element */
           group[strlen(group) - 1] <= '9');
 }
 
-static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, double remeshed, int near_miss, tsr_device *dev) {
+/* shuffle: the triangles in random order, so that a class's representative (its first tile) is
+ * as often a re-meshed copy as the scene's fraction says, with the same vertex and triangle
+ * counts as the other re-meshed copies of its shape but no mesh match with them */
+static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, double remeshed, int near_miss, int shuffle,
+                tsr_device *dev) {
   tsr_gen_scene_options o;
   tsr_gen_scene_options_default(&o);
   o.target_triangles = target;
@@ -53,8 +58,19 @@ static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, doub
   o.seed = tsr_rng_next(rng);
   tsr_gen_scene sc;
   CHECK(tsr_gen_scene_build(&o, &sc) == TSR_GEN_OK, "scene");
+  uint32_t *order = NULL;
+  if (shuffle) {
+    order = malloc(sc.n_triangles * sizeof(uint32_t));
+    CHECK(order != NULL, "memory");
+    for (size_t t = 0; t < sc.n_triangles; ++t) order[t] = (uint32_t)t;
+    for (size_t t = sc.n_triangles; t > 1; --t) {
+      size_t j = tsr_rng_next(rng) % t;
+      uint32_t x = order[t - 1];
+      order[t - 1] = order[j], order[j] = x;
+    }
+  }
   tsr_soup s;
-  scene_soup(&sc, &s);
+  scene_soup(&sc, order, &s);
   tsr_tiles tiles;
   tsr_error e;
   CHECK(tsr_tiles_build(&s, NULL, &tiles, &e) == TSR_OK, "tiles: %s", e.message);
@@ -67,7 +83,12 @@ static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, doub
   tsr_instancing_options io = {0};
   CHECK(tsr_instancing_compute(&s, &tiles, &m, &io, dev, &in, &e) == TSR_OK, "instancing: %s", e.message);
   uint32_t *copy_of = malloc(tiles.n_tiles * sizeof(uint32_t));
-  for (size_t k = 0; k < tiles.n_tiles; ++k) copy_of[k] = sc.triangle_copy[tiles.tile_triangles[tiles.tile_offsets[k]]];
+  for (size_t k = 0; k < tiles.n_tiles; ++k) {
+    uint32_t t = tiles.tile_triangles[tiles.tile_offsets[k]];
+    copy_of[k] = sc.triangle_copy[order ? order[t] : t];
+  }
+  size_t remeshed_reps = 0;
+  for (size_t c = 0; c < in.n_classes; ++c) remeshed_reps += sc.copies[copy_of[in.class_rep[c]]].variant == TSR_GEN_REMESHED;
   /* classes against the truth, pair by pair */
   size_t fp = 0, fn = 0;
   for (size_t a = 0; a < tiles.n_tiles; ++a)
@@ -111,13 +132,14 @@ static void run(tsr_rng *rng, size_t target, int n_shapes, double mirrored, doub
   size_t remeshed_in_class = 0;
   for (size_t k = 0; k < tiles.n_tiles; ++k)
     if (sc.copies[copy_of[k]].variant == TSR_GEN_REMESHED) remeshed_in_class += in.meshes[in.tiles[k].mesh].tile == k;
-  printf("scene %zu triangles, %zu tiles (%zu mirrored, %zu re-meshed, %zu near misses): %zu classes, %zu stored meshes "
-         "(optimum %zu), %zu -> %zu triangles, max deviation %.3g, %zu chiral improper checks\n",
-         s.n_triangles, tiles.n_tiles, sc.n_mirrored, sc.n_remeshed, sc.n_near_miss, in.n_classes, in.n_meshes,
-         sc.n_distinct_meshes, in.input_triangles, in.stored_triangles, dev_max, checked);
+  printf("scene %zu triangles%s, %zu tiles (%zu mirrored, %zu re-meshed, %zu near misses): %zu classes (%zu with a re-meshed "
+         "representative), %zu stored meshes (optimum %zu), %zu -> %zu triangles, max deviation %.3g, %zu chiral improper checks\n",
+         s.n_triangles, shuffle ? " (shuffled)" : "", tiles.n_tiles, sc.n_mirrored, sc.n_remeshed, sc.n_near_miss, in.n_classes,
+         remeshed_reps, in.n_meshes, sc.n_distinct_meshes, in.input_triangles, in.stored_triangles, dev_max, checked);
   CHECK(remeshed_in_class == sc.n_remeshed, "%zu re-meshed copies stored as their own mesh, %zu in the scene", remeshed_in_class,
         sc.n_remeshed);
-  free(copy_of);
+  if (shuffle) CHECK(remeshed_reps > 0, "no class has a re-meshed representative: the case this run is for was not made");
+  free(copy_of), free(order);
   tsr_instancing_free(&in);
   tsr_moments_free(&m);
   tsr_tiles_free(&tiles);
@@ -132,8 +154,11 @@ int main(void) {
   tsr_error e;
   tsr_device_options o = {.kind = TSR_DEVICE_AUTO};
   CHECK(tsr_device_open(&o, &dev, &e) == TSR_OK, "device: %s", e.message);
-  run(&rng, 20000, 8, 0.3, 0.2, 4, dev);
-  run(&rng, 60000, 24, 0.5, 0.1, 10, dev);
+  run(&rng, 20000, 8, 0.3, 0.2, 4, 0, dev);
+  run(&rng, 60000, 24, 0.5, 0.1, 10, 0, dev);
+  /* re-meshed representatives, the 200-segment cylinder's D200h among them (the case that made
+   * the isometry stage quadratic: every same-count member tried under seeds x group) */
+  run(&rng, 40000, 16, 0.3, 0.5, 2, 1, dev);
   tsr_device_close(dev);
   return tsr_test_finish();
 }
