@@ -68,5 +68,6 @@ void cli_instancing_tolerances(const tsr_soup *soup, tsr_instancing_options *io)
 int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io);
 int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);
+int cmd_crosscheck(int argc, char **argv);
 
 #endif

@@ -15,6 +15,7 @@ static void usage(FILE *fp) {
           "  symmetry IN --json OUT.json the complete symmetry group of the input (and of each tile)\n"
           "  local-symmetries IN --json OUT.json  local symmetries of the scene (thesis 8.3)\n"
           "  patterns IN --json OUT.json          frequent and closed patterns (thesis 8.1-8.3)\n"
+          "  crosscheck IN [--json OUT]           every kernel stage on the OpenCL device vs the C reference\n"
           "  devices                    list OpenCL devices\n"
           "  version                    print the version\n",
           TESSERA_VERSION_STRING);
@@ -33,6 +34,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "symmetry")) return cmd_symmetry(argc - 2, argv + 2);
   if (!strcmp(cmd, "local-symmetries")) return cmd_local_symmetries(argc - 2, argv + 2);
   if (!strcmp(cmd, "patterns")) return cmd_patterns(argc - 2, argv + 2);
+  if (!strcmp(cmd, "crosscheck")) return cmd_crosscheck(argc - 2, argv + 2);
   if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
     printf("tessera %s\n", TESSERA_VERSION_STRING);
     return CLI_OK;

@@ -736,10 +736,11 @@ tsr_status tsr_instancing_tile_group(const tsr_instancing *in, size_t k, tsr_sym
     tsr_sym_element *e = &out->elements[i];
     *e = G->elements[i];
     if (e->kind <= TSR_SYM_ROTOREFLECTION) {
-      double T[9];
+      double T[9], MGMt[9];
       tsr_sym_mul(ti->class_M, G->elements[i].matrix, T);
-      tsr_sym_mul(T, Mt, e->matrix);
-      tsr_sym_classify(e->matrix, e); /* axis sign canonical in the new frame */
+      tsr_sym_mul(T, Mt, MGMt);
+      /* not in place: classify clears *e before it copies the matrix in */
+      tsr_sym_classify(MGMt, e); /* axis sign canonical in the new frame */
       e->distance = G->elements[i].distance;
     } else {
       apply3(ti->class_M, G->elements[i].axis, e->axis);
