@@ -44,6 +44,7 @@ typedef struct sym_ctx {
   int kd_ready;
   int inexact;           /* some element verified with d_A above the resolution (rounded input) */
   size_t n_refined;      /* refinements so far (at most MAX_REFINEMENTS) */
+  int faceted;           /* a faceted round shape: verified at half the tolerance (verify_continuous) */
 } sym_ctx;
 
 static int verify(const double M[9], double *dist, void *user) {
@@ -83,6 +84,50 @@ static int verify(const double M[9], double *dist, void *user) {
     c->n_cache++;
   }
   return ok;
+}
+
+/* Faceted round shapes. A sample element of a continuous family (a rotation by an irrational
+ * angle, or by half the step of the finest vertex ring) counts only when its d_A is within HALF
+ * the tolerance. A faceted round shape (a 99-gon tube, a geodesic sphere) passes every such
+ * rotation up to its facet error f (the sagitta R (1 - cos(π/n)) of an n-gon ring), while its
+ * finite group verifies with d_A of the order of the input's rounding r. Issue 9.1's rule
+ * grants the exact group whenever r < ε/4: a vertex and its image then each move by less than
+ * ε/4, so rounding alone leaves d_A < ε/2, and a deviation above ε/2 is geometry, not rounding:
+ * the tolerance tells the facets apart, and the shape keeps its finite group (D99h, Ih). Only
+ * f <= ε/2 makes it a revolution (D∞h) or a sphere (Kh).
+ *
+ * When the samples pass at ε but not at ε/2, every member of the continuous family (a half-turn
+ * at any azimuth, a rotation by any angle) has d_A up to f, within ε: at ε the search would keep
+ * such near misses, and their products fill the closure with rotations by arbitrary angles
+ * (thousands of elements, D198h for a 99-gon). The shape is then verified at ε/2 from here on
+ * (enter_faceted): the bound that separates its exact elements (below ε/2 under the issue's
+ * premise) from the family we refused (above it). Elements and cached results above ε/2 are
+ * dropped. */
+static void enter_faceted(sym_ctx *c) {
+  if (c->faceted) return;
+  c->faceted = 1;
+  c->tol *= 0.5;
+  for (size_t i = 0; i < c->n_cache; ++i)
+    if (c->cache[i].ok && c->cache[i].dist > c->tol) c->cache[i].ok = 0, c->cache[i].dist = INFINITY;
+  size_t k = c->n_el ? 1 : 0; /* the identity stays first */
+  for (size_t i = 1; i < c->n_el; ++i)
+    if (c->el[i].distance <= c->tol) c->el[k++] = c->el[i];
+  c->n_el = k;
+}
+
+/* The samples of a continuous family, each at the tolerance: 1 when all pass within half of it
+ * (the family holds), 0 otherwise; when all pass at the tolerance but not within half of it, the
+ * shape is a faceted round shape (enter_faceted). */
+static int verify_continuous(sym_ctx *c, const double (*M)[9], int n) {
+  double worst = 0;
+  for (int i = 0; i < n; ++i) {
+    double d;
+    if (!verify(M[i], &d, c)) return 0;
+    worst = fmax(worst, d);
+  }
+  if (worst <= 0.5 * c->tol) return 1;
+  enter_faceted(c);
+  return 0;
 }
 
 /* A candidate "nearly fits" when 64 sample vertices lie within NEAR tolerances of the surface
@@ -343,16 +388,15 @@ static int axis_elements(sym_ctx *c, int P, const double a_in[3], int max_fold) 
      * angle for a polygonal ring: half the step of the finest ring fold (a vertex then lands
      * mid-chord, where a facet is farthest from the round surface; a 100-gon tube at a
      * tolerance between the two passes at 1 rad and √2 rad but is no revolution) */
-    double R1[9], R2[9], d;
-    tsr_sym_rotation(a, 1.0, R1);
-    tsr_sym_rotation(a, M_SQRT2, R2);
-    if (verify(R1, &d, c) && verify(R2, &d, c)) {
+    double R[3][9], d;
+    tsr_sym_rotation(a, 1.0, R[0]);
+    tsr_sym_rotation(a, M_SQRT2, R[1]);
+    if (!c->faceted && verify(R[0], &d, c) && verify(R[1], &d, c)) {
       int ring[256], nr = ring_folds(c, a, ring, 256), finest = 0;
       for (int i = 0; i < nr; ++i)
         if (ring[i] > finest) finest = ring[i];
-      double H[9];
-      tsr_sym_rotation(a, M_PI / finest, H);
-      if (finest < 2 || verify(H, &d, c)) return 1;
+      if (finest >= 2) tsr_sym_rotation(a, M_PI / finest, R[2]);
+      if (verify_continuous(c, (const double(*)[9])R, finest >= 2 ? 3 : 2)) return 1;
     }
   }
   enum { MAX_FOLDS = 300 };
@@ -694,12 +738,9 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
   if (isotropic) {
     static const double axes[3][3] = {{0.36, 0.48, 0.8}, {-0.6, 0.0, 0.8}, {0.48, -0.8, 0.36}};
     static const double angles[3] = {1.0, M_SQRT2, 2.718281828459045};
-    spherical = 1;
-    for (int i = 0; i < 3 && spherical; ++i) {
-      double R[9], d;
-      tsr_sym_rotation(axes[i], angles[i], R);
-      spherical = verify(R, &d, &c);
-    }
+    double R[3][9];
+    for (int i = 0; i < 3; ++i) tsr_sym_rotation(axes[i], angles[i], R[i]);
+    spherical = verify_continuous(&c, (const double(*)[9])R, 3);
   }
   /* 2. candidate axes from the moment functions */
   tsr_critical_dir *cand = NULL;
