@@ -54,8 +54,19 @@ int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_device *devi
   snprintf(c->expected, sizeof c->expected, "%s", g.name);
   c->expected_order = g.order;
   c->expected_closed = g.closed;
-  c->asserted = c->rounding < c->tolerance / 4 && g.closed;
+  /* the issue's premise (rounding below a quarter of the tolerance: every exact symmetry holds
+   * within the tolerance); or, above it (4 digits at 1e-4), the brute force shows that it still
+   * holds on the rounded vertices: each element of the exact group moves every vertex onto a
+   * vertex within the tolerance, so d_A (vertex to surface, never more than vertex to vertex)
+   * passes it too, and the exact group is the answer */
+  c->asserted = g.closed && (c->rounding < c->tolerance / 4 || (!strcmp(g.name, c->exact) && g.order == c->exact_order));
   brute_group_free(&g);
+  brute_group half = {0};
+  if (brute_group_find(moved.positions, moved.n_vertices, moved.triangles, moved.n_triangles, 0.5 * c->tolerance * diag, &half)) {
+    snprintf(c->error, sizeof c->error, "%s: brute force failed on the rounded mesh at half the tolerance", c->name);
+    goto done;
+  }
+  c->half_order = half.order;
 
   /* the library, as `tessera symmetry` runs it */
   tsr_soup soup;
@@ -73,11 +84,22 @@ int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_device *devi
     snprintf(c->got, sizeof c->got, "%s", sym.group);
     c->got_order = sym.order;
     c->pass = !strcmp(c->got, c->expected) && c->got_order == c->expected_order;
+    c->contained = sym.continuous ? -1 : 1;
+    for (int k = 0; k < half.order && c->contained == 1; ++k) {
+      int found = 0;
+      for (size_t i = 0; i < sym.n_elements && !found; ++i) {
+        double worst = 0;
+        for (int q = 0; q < 9; ++q) worst = fmax(worst, fabs(sym.elements[i].matrix[q] - half.elements[k][q]));
+        found = worst < 0.02;
+      }
+      c->contained = found;
+    }
     rc = 0;
   }
   tsr_symmetry_free(&sym);
   tsr_tiles_free(&tiles);
   tsr_soup_free(&soup);
+  brute_group_free(&half);
 done:
   tsr_gen_mesh_free(&exact);
   tsr_gen_mesh_free(&moved);

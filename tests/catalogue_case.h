@@ -30,11 +30,18 @@ typedef struct catalogue_case {
   char got[16];           /* tessera */
   int got_order;
   int expected_closed;    /* brute_group.closed: the maps within tolerance formed a group */
-  int asserted;           /* the issue's premise holds: rounding < tolerance / 4 (and the
-                             expectation is a group); otherwise the case sits at the edge of
-                             the tolerance, where the group depends on how distances are
-                             measured, and it is reported but not asserted */
+  int asserted;           /* the expectation is a group and either the issue's premise holds
+                             (rounding < tolerance / 4) or the rounded mesh still has the exact
+                             group on its vertices (expected == exact; 4 digits at 1e-4, where the
+                             rounding is above a quarter of the tolerance); otherwise the rounding
+                             broke the symmetry at this tolerance, the group depends on how
+                             distances are measured, and the case is reported but not asserted */
   int pass;               /* got == expected (name and order) */
+  int half_order;         /* elements the brute force finds on the rounded mesh at tolerance / 2 */
+  int contained;          /* every one of them is an element of tessera's group (entries within
+                             0.02): what a case that is not asserted must still satisfy, since
+                             each moves every vertex onto a vertex within half the tolerance and
+                             so has d_A within it too; -1 when tessera's group is continuous */
   double brute_s, library_s;
   char error[160];        /* non-empty when the case could not be run */
 } catalogue_case;

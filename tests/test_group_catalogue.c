@@ -4,21 +4,26 @@
  * must equal the group the independent brute force (brute_group.c) finds at the issue's
  * tolerance (see catalogue_case.h). Fails on any mismatch.
  *
- * To stay near a minute in Release, each entry runs at one digit count (5 + (index + seed) % 3,
- * so 5, 6 and 7 digits are covered and a new seed moves the pairing; 4 digits are never asserted,
- * see below) and the n-gonal families
- * are sampled: n in {3, 4, 5, 6, 7, 8, 12, 17, 31, 64} for prisms, antiprisms and pyramids,
- * {3, 4, 5, 6, 7, 8, 12, 31, 40, 100} for tubes; every Platonic, Archimedean and geodesic entry
- * runs. TESSERA_GROUP_CATALOGUE_FULL=1 runs every entry at all four digit counts (what
- * bench_group_catalogue measures). Also checked: the brute force's group on the rounded mesh
- * equals its group on the exact mesh whenever 4 x rounding < tolerance (each exact symmetry then
- * still holds within the tolerance), so the expectation itself is sound.
+ * To stay under a minute in Release, each entry runs at one digit count (4 + (index + seed) % 4,
+ * so every digit count is covered and a new seed moves the pairing) and the n-gonal families are
+ * sampled: n in {3, 4, 5, 6, 7, 8, 12, 17, 31, 64} for prisms, antiprisms and pyramids,
+ * {3, 4, 5, 6, 7, 8, 12, 31, 40} for tubes; every Platonic, Archimedean and geodesic entry runs.
+ * TESSERA_GROUP_CATALOGUE_FULL=1 (CMake option TESSERA_GROUP_CATALOGUE_FULL) runs every entry at
+ * all four digit counts (what bench_group_catalogue measures; tube99 and tube100 there: the
+ * faceted-tube rule of host/symmetry/symmetry.c, enter_faceted). Also checked: the brute force's
+ * group on the rounded mesh equals its group on the exact mesh whenever 4 x rounding <
+ * tolerance (each exact symmetry then still holds within the tolerance), so the expectation
+ * itself is sound.
  *
- * Only cases within the issue's rule are asserted: rounding below a quarter of the tolerance.
- * With 4 significant digits the rounding (1.2e-4 .. 2.8e-4 of the diagonal) exceeds even 1e-4,
- * so the rounded mesh has lost its symmetry at that tolerance and its group depends on how
- * distances are measured (vertex displacement here, d_A in tessera): those cases are counted
- * and reported by bench_group_catalogue but not asserted. */
+ * Asserted (catalogue_case.h): rounding below a quarter of the tolerance (the issue's rule), and,
+ * with 4 significant digits (rounding 1.2e-4 .. 2.8e-4 of the diagonal, above even 1e-4 / 4),
+ * every case whose rounded mesh still has the exact group on its vertices within 1e-4 (the brute
+ * force says so; d_A, vertex to surface, then passes every exact element too). The other 4-digit
+ * cases lost their symmetry to the rounding at that tolerance: their group depends on how
+ * distances are measured (vertex displacement in the brute force, d_A in tessera), so their group
+ * is not asserted; what is asserted for them is that tessera's group holds every element the
+ * brute force finds at HALF the tolerance (each moves every vertex onto a vertex within ε/2, so
+ * its d_A is within ε/2 too: tessera must not miss it). */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -30,13 +35,13 @@
 static int sampled(const char *name) {
   static const char *const families[] = {"prism", "antiprism", "pyramid", "tube"};
   static const int polygon[] = {3, 4, 5, 6, 7, 8, 12, 17, 31, 64};
-  static const int tube[] = {3, 4, 5, 6, 7, 8, 12, 31, 40, 100};
+  static const int tube[] = {3, 4, 5, 6, 7, 8, 12, 31, 40};
   for (int f = 0; f < 4; ++f) {
     size_t l = strlen(families[f]);
     if (strncmp(name, families[f], l) || name[l] < '0' || name[l] > '9') continue;
     int n = atoi(name + l);
-    const int *list = f == 3 ? tube : polygon;
-    for (int k = 0; k < 10; ++k)
+    const int *list = f == 3 ? tube : polygon, len = f == 3 ? 9 : 10;
+    for (int k = 0; k < len; ++k)
       if (list[k] == n) return 1;
     return 0;
   }
@@ -59,14 +64,17 @@ int main(void) {
     tsr_gen_mesh_free(&m);
     if (!full && !sampled(info.name)) continue;
     for (int digits = 4; digits <= 7; ++digits) {
-      if (!full && digits != 5 + (int)((idx + seed) % 3)) continue; /* 4 digits: never asserted */
+      if (!full && digits != 4 + (int)((idx + seed) % 4)) continue;
       catalogue_case c;
       int rc = catalogue_case_run(idx, digits, seed, dev, &c);
       ++cases;
       CHECK(rc == 0, "%s", c.error);
       if (rc) continue;
-      if (!c.asserted) { /* rounding above a quarter of the tolerance: outside the rule */
+      if (!c.asserted) { /* the rounding broke the exact symmetry at this tolerance */
         ++edge;
+        /* still: every element that survives on the vertices within half the tolerance */
+        CHECK(c.contained == 1, "%s with %d digits (rounding %.2e, tolerance %.0e): tessera %s (%d) lacks an element of the brute force's %d at half the tolerance%s",
+              c.name, digits, c.rounding, c.tolerance, c.got, c.got_order, c.half_order, c.contained < 0 ? " (tessera: continuous)" : "");
         continue;
       }
       passes += c.pass;
@@ -77,8 +85,8 @@ int main(void) {
             c.expected, c.expected_order, c.exact, c.exact_order);
     }
   }
-  printf("test_group_catalogue: %d / %d asserted cases pass (%s); %d more cases have a rounding above a quarter of\n"
-         "  the tolerance (4 significant digits: always above 1e-4 / 4) and are not asserted\n",
+  printf("test_group_catalogue: %d / %d asserted cases pass (%s); %d more cases (4 significant digits) lost their\n"
+         "  exact group to the rounding at the tolerance: only their elements at half the tolerance are asserted\n",
          passes, cases - edge, full ? "full catalogue" : "sampled", edge);
   tsr_device_close(dev);
   return tsr_test_finish();
