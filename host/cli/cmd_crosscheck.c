@@ -47,7 +47,7 @@ _Static_assert(TSR_MOMENT_MAX_P == 5, "the warm-up buffer holds the monomials of
 #define SHIFT_ABS 1e-12     /* translations × (diagonal + max |t|); quaternion components × 1 */
 #define SHIFT_REL 1e-12
 enum { DIST_TILES = 8, DIST_RANDOM = 4, DIST_MAX_POINTS = 20000, DIST_MAX_GROUP = 48, SHIFT_MAX_POINTS = 50000,
-       CLOUD_POINTS = 4000 };
+       CLOUD_POINTS = 4000, SPACE_MAX_POINTS = 1 << 22 };
 
 static void usage(FILE *fp) {
   fprintf(fp,
@@ -380,7 +380,11 @@ static tsr_status check_meanshift(tsr_device *cl, tsr_device *cpu, const tsr_til
   tsr_status st = tsr_meanshift_options_from_scene(in->tolerance > 0 ? in->tolerance : 1e-6, D, &mo, err);
   if (st) return st;
   tsr_transform_space ts;
-  st = tsr_transform_space_fill(tiles, in, NULL, 0, &ts, err);
+  /* every ordered pair of congruent tiles (no edge-label reduction): quadratic in the class
+   * sizes, so capped; above the cap the cloud below stands in (the note says so) */
+  st = tsr_transform_space_fill(tiles, in, NULL, SPACE_MAX_POINTS, &ts, err);
+  int too_large = st == TSR_ERR_RANGE;
+  if (too_large) st = TSR_OK, memset(&ts, 0, sizeof ts);
   if (st) return st;
   size_t n_space = ts.n_proper + ts.n_improper;
   tsr_gamma_point *buf = NULL;
@@ -428,8 +432,8 @@ static tsr_status check_meanshift(tsr_device *cl, tsr_device *cpu, const tsr_til
       st = meanshift_side(cl, cpu, buf, CLOUD_POINTS, &mo, D, scale, s, err);
     }
     snprintf(source, source_size, "random cloud");
-    snprintf(s->note, sizeof s->note, "the transformation space is empty: a cloud of %d points in 40 clusters, seed %016llx",
-             CLOUD_POINTS, (unsigned long long)seed);
+    snprintf(s->note, sizeof s->note, "the transformation space is %s: a cloud of %d points in 40 clusters, seed %016llx",
+             too_large ? "above 2^22 points" : "empty", CLOUD_POINTS, (unsigned long long)seed);
   }
   free(buf);
   tsr_transform_space_free(&ts);
