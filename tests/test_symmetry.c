@@ -136,6 +136,12 @@ static void round_shapes(tsr_rng *rng) {
   tsr_gen_mesh_free(&m);
   CHECK(tsr_gen_cylinder(200, &m, &sym, &facet) == TSR_GEN_OK, "cylinder");
   check_shape("cylinder 200 below its facet error", &m, &sym, NULL, 0.3 * facet, 0, rng, g_cl);
+  /* just above its facet error: every rotation about the axis passes d_A, but the facets lie
+   * above half the tolerance, which rounding alone cannot reach: D200h (symmetry.c,
+   * enter_faceted), with exactly the 800 elements of the truth. The tolerance is relative to the
+   * diagonal of the MOVED shape's box, up to ~1.7 times the unmoved one (`facet`'s), so the
+   * facet error lands between 0.53 and 0.91 of the tolerance whatever the motion */
+  check_shape("cylinder 200 within its facet error, above half of it", &m, &sym, NULL, 1.1 * facet, 0, rng, g_cpu);
   check_shape("cylinder 200 above its facet error", &m, &sym, "Dinfh", 3 * facet, 0, rng, g_cpu);
   check_shape("cylinder 200 above its facet error", &m, &sym, "Dinfh", 3 * facet, 100, rng, g_cpu);
   tsr_gen_mesh_free(&m);

@@ -47,7 +47,7 @@ _Static_assert(TSR_MOMENT_MAX_P == 5, "the warm-up buffer holds the monomials of
 #define SHIFT_ABS 1e-12     /* translations × (diagonal + max |t|); quaternion components × 1 */
 #define SHIFT_REL 1e-12
 enum { DIST_TILES = 8, DIST_RANDOM = 4, DIST_MAX_POINTS = 20000, DIST_MAX_GROUP = 48, SHIFT_MAX_POINTS = 50000,
-       CLOUD_POINTS = 4000, SPACE_MAX_POINTS = 1 << 22 };
+       CLOUD_POINTS = 4000, SPACE_MAX_POINTS = 1 << 24 };
 
 static void usage(FILE *fp) {
   fprintf(fp,
@@ -433,7 +433,7 @@ static tsr_status check_meanshift(tsr_device *cl, tsr_device *cpu, const tsr_til
     }
     snprintf(source, source_size, "random cloud");
     snprintf(s->note, sizeof s->note, "the transformation space is %s: a cloud of %d points in 40 clusters, seed %016llx",
-             too_large ? "above 2^22 points" : "empty", CLOUD_POINTS, (unsigned long long)seed);
+             too_large ? "above 2^24 points" : "empty", CLOUD_POINTS, (unsigned long long)seed);
   }
   free(buf);
   tsr_transform_space_free(&ts);
