@@ -70,5 +70,6 @@ int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);
 int cmd_hierarchy(int argc, char **argv);
 int cmd_batch(int argc, char **argv); /* host/cli/cmd_batch.c */
+int cmd_crosscheck(int argc, char **argv);
 
 #endif

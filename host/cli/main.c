@@ -17,6 +17,7 @@ static void usage(FILE *fp) {
           "  patterns IN --json OUT.json          frequent and closed patterns (thesis 8.1-8.3)\n"
           "  hierarchy IN --json OUT.json         the hierarchy of instances (thesis ch. 9)\n"
           "  batch INPUTS... -o OUTDIR  analyze many inputs (--jobs N, resumable, MPI), batch.json + batch.csv\n"
+          "  crosscheck IN [--json OUT]           every kernel stage on the OpenCL device vs the C reference\n"
           "  devices                    list OpenCL devices\n"
           "  version                    print the version\n",
           TESSERA_VERSION_STRING);
@@ -37,6 +38,7 @@ int main(int argc, char **argv) {
   if (!strcmp(cmd, "patterns")) return cmd_patterns(argc - 2, argv + 2);
   if (!strcmp(cmd, "hierarchy")) return cmd_hierarchy(argc - 2, argv + 2);
   if (!strcmp(cmd, "batch")) return cmd_batch(argc - 2, argv + 2);
+  if (!strcmp(cmd, "crosscheck")) return cmd_crosscheck(argc - 2, argv + 2);
   if (!strcmp(cmd, "version") || !strcmp(cmd, "--version")) {
     printf("tessera %s\n", TESSERA_VERSION_STRING);
     return CLI_OK;
