@@ -47,3 +47,22 @@ file(GLOB tsr_test_lists RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SO
 foreach(f ${tsr_test_lists})
   include(${CMAKE_CURRENT_SOURCE_DIR}/${f})
 endforeach()
+
+# Timeouts guard against hangs, not speed: a sanitizer build runs several times slower, so its
+# timeouts are scaled (TESSERA_TEST_TIMEOUT_SCALE, default 3 with TESSERA_SANITIZE, else 1).
+if(TESSERA_SANITIZE)
+  set(tsr_timeout_default_scale 3)
+else()
+  set(tsr_timeout_default_scale 1)
+endif()
+set(TESSERA_TEST_TIMEOUT_SCALE ${tsr_timeout_default_scale} CACHE STRING "multiplier of every test's timeout")
+if(NOT TESSERA_TEST_TIMEOUT_SCALE EQUAL 1)
+  get_property(tsr_all_tests DIRECTORY PROPERTY TESTS)
+  foreach(t ${tsr_all_tests})
+    get_test_property(${t} TIMEOUT tsr_timeout)
+    if(tsr_timeout)
+      math(EXPR tsr_timeout "${tsr_timeout} * ${TESSERA_TEST_TIMEOUT_SCALE}")
+      set_tests_properties(${t} PROPERTIES TIMEOUT ${tsr_timeout})
+    endif()
+  endforeach()
+endif()
