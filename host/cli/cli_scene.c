@@ -23,6 +23,15 @@ int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *
       return -1;
     }
     lo->neighbour_distance = d;
+  } else if (!strcmp(a, "--mapping")) {
+    if (!strcmp(v, "reference"))
+      lo->mapping = TSR_MAPPING_REFERENCE;
+    else if (!strcmp(v, "all-pairs"))
+      lo->mapping = TSR_MAPPING_ALL_PAIRS;
+    else {
+      cli_error("--mapping expects reference or all-pairs, got '%s'", v);
+      return -1;
+    }
   } else if (!strcmp(a, "--sigma")) {
     long s = strtol(v, &end, 10);
     if (*end || end == v || s < 2 || s > 1000000) {

@@ -19,7 +19,7 @@
 static void usage(FILE *fp) {
   fprintf(fp,
           "usage: tessera local-symmetries IN --json OUT.json [--full] [--neighbour-distance D] [--sigma S]\n"
-          "                                [--tolerance T] [--no-reduction] [options]\n"
+          "                                [--tolerance T] [--no-reduction] [--mapping reference|all-pairs] [options]\n"
           "  Local symmetries of the scene (thesis 8.3): maps x -> R x + t that carry at least S tile pairs\n"
           "  of congruent tiles onto each other, from the neighbourhood graph, the reduced mappings and a\n"
           "  mean shift in the transformation space.\n"
@@ -28,6 +28,9 @@ static void usage(FILE *fp) {
           "  --sigma S               frequency threshold, integer >= 2 (default 2)\n"
           "  --tolerance T           symmetry tolerance, relative, in (0, 1) (default 1e-6)\n"
           "  --no-reduction          map every pair of congruent tiles (the basic mappings of 8.3.5)\n"
+          "  --mapping M             reference (default): map the reference of each class of congruent\n"
+          "                          components, its second copy and its copy maps; all-pairs: every pair\n"
+          "                          of congruent tiles of components CC_i ~> CC_j, j >= i (8.3.5)\n"
           "%s",
           cli_common_help);
 }
@@ -117,6 +120,7 @@ int cmd_local_symmetries(int argc, char **argv) {
       tsr_json_knumber(&j, "diagonal", tiles.diagonal);
       tsr_json_kint(&j, "sigma", lo.sigma ? lo.sigma : 2);
       tsr_json_kbool(&j, "reduction", !lo.no_reduction);
+      tsr_json_kstring(&j, "mapping", ls.mapping == TSR_MAPPING_REFERENCE ? "reference" : "all-pairs");
       tsr_json_kstring(&j, "device", tsr_device_description(dev));
       tsr_json_key(&j, "graph");
       tsr_json_object(&j);
@@ -154,6 +158,38 @@ int cmd_local_symmetries(int argc, char **argv) {
       tsr_json_kint(&j, "modes_improper", (int64_t)ls.n_modes_improper);
       tsr_json_knumber(&j, "construction_s", ls.time_labels_s + ls.time_points_s);
       tsr_json_object_end(&j);
+      if (ls.mapping == TSR_MAPPING_REFERENCE) {
+        const tsr_component_classes *cc = &ls.classes;
+        tsr_json_key(&j, "reference_mapping");
+        tsr_json_object(&j);
+        tsr_json_kint(&j, "components", (int64_t)cc->n_components);
+        tsr_json_kint(&j, "component_classes", (int64_t)cc->n_classes);
+        tsr_json_kint(&j, "map_tests", (int64_t)cc->n_map_tests);
+        tsr_json_knumber(&j, "time_s", ls.time_classes_s);
+        if (full) { /* per tile: [component, the reference tile it is the image of] */
+          tsr_json_key(&j, "tiles");
+          tsr_json_array(&j);
+          for (size_t k = 0; k < cc->n_tiles; ++k) {
+            tsr_json_array(&j);
+            tsr_json_int(&j, cc->comp[k]);
+            tsr_json_int(&j, cc->corr[k]);
+            tsr_json_array_end(&j);
+          }
+          tsr_json_array_end(&j);
+          /* per component: [reference component, R (9, row-major), t (3)] of S: reference -> it */
+          tsr_json_key(&j, "component_maps");
+          tsr_json_array(&j);
+          for (size_t c = 0; c < cc->n_components; ++c) {
+            tsr_json_array(&j);
+            tsr_json_int(&j, cc->ref[c]);
+            for (int q = 0; q < 9; ++q) tsr_json_number(&j, cc->rot[c][q]);
+            for (int q = 0; q < 3; ++q) tsr_json_number(&j, cc->trans[c][q]);
+            tsr_json_array_end(&j);
+          }
+          tsr_json_array_end(&j);
+        }
+        tsr_json_object_end(&j);
+      }
       tsr_json_key(&j, "meanshift");
       tsr_json_object(&j);
       tsr_json_knumber(&j, "mu_t", ls.mu_t);
@@ -186,6 +222,7 @@ int cmd_local_symmetries(int argc, char **argv) {
       tsr_json_knumber(&j, "instancing", inst_s);
       tsr_json_knumber(&j, "graph", ls.time_graph_s);
       tsr_json_knumber(&j, "labels", ls.time_labels_s);
+      tsr_json_knumber(&j, "component_classes", ls.time_classes_s);
       tsr_json_knumber(&j, "points", ls.time_points_s);
       tsr_json_knumber(&j, "meanshift", ls.time_meanshift_s);
       tsr_json_knumber(&j, "join", ls.time_join_s);

@@ -23,7 +23,8 @@ static void usage(FILE *fp) {
   fprintf(fp,
           "usage: tessera patterns IN --json OUT.json [--sigma S] [--method symmetry|agglomerative]\n"
           "                        [--export-patterns OUT.ply] [--time-limit S] [--closed-only] [--full]\n"
-          "                        [--neighbour-distance D] [--tolerance T] [--no-reduction] [options]\n"
+          "                        [--neighbour-distance D] [--tolerance T] [--no-reduction]\n"
+          "                        [--mapping reference|all-pairs] [options]\n"
           "  Frequent and closed patterns of the scene (thesis 8.1-8.3): connected tile sets occurring at\n"
           "  least S times disjointly, their instances and transforms, and the pattern graph.\n"
           "  --sigma S               frequency threshold, integer >= 2 (default 2)\n"
@@ -36,6 +37,7 @@ static void usage(FILE *fp) {
           "  --neighbour-distance D  tiles closer than D x bounding-box diagonal are neighbours (default 1e-4)\n"
           "  --tolerance T           symmetry tolerance, relative, in (0, 1) (default 1e-6)\n"
           "  --no-reduction          map every pair of congruent tiles (the basic mappings of 8.3.5)\n"
+          "  --mapping M             reference (default) or all-pairs: see tessera local-symmetries --help\n"
           "%s",
           cli_common_help);
 }

@@ -41,6 +41,7 @@ void tsr_local_symmetries_free(tsr_local_symmetries *s) {
   if (!s) return;
   tsr_neighbour_graph_free(&s->graph);
   tsr_edge_labels_free(&s->labels);
+  tsr_component_classes_free(&s->classes);
   for (size_t k = 0; k < s->n; ++k) free(s->items[k].pairs), free(s->items[k].joined);
   free(s->items);
   memset(s, 0, sizeof *s);
@@ -172,6 +173,11 @@ static int item_cmp(const void *x, const void *y) {
   for (int k = 0; k < 3; ++k)
     if (a->translation[k] != b->translation[k]) return a->translation[k] < b->translation[k] ? -1 : 1;
   return 0;
+}
+
+static int u32_cmp(const void *x, const void *y) {
+  uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
+  return a < b ? -1 : a > b;
 }
 
 /* grid of tile centroids of one class, for the continuous join */
@@ -381,7 +387,8 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
 }
 
 static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_transform_space *ts,
-                                  double cell, tsr_local_symmetries *out, tsr_error *err) {
+                                  double cell, const tsr_component_classes *cc, tsr_local_symmetries *out,
+                                  tsr_error *err) {
   if (!ts->n_continuous || !out->n) return TSR_OK;
   /* the tiles that take part, and a grid of their centroids (keyed with their class) */
   size_t nt = tiles->n_tiles, ne = 0;
@@ -403,12 +410,48 @@ static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *
       ++m;
     }
   qsort(grid, m, sizeof *grid, cell_cmp);
+  /* reference mapping: a local symmetry's candidates are the continuous tiles of the components
+     its pairs start from (its maps are between references and copies, not the whole scene's) */
+  size_t *cont_off = NULL;
+  uint32_t *cont_tiles = NULL, *cand = NULL, *comp_mark = NULL;
+  if (cc) {
+    cont_off = tsr_calloc_array(cc->n_components + 2, sizeof(size_t));
+    cont_tiles = tsr_alloc_array(m + 1, sizeof(uint32_t));
+    cand = tsr_alloc_array(m + 1, sizeof(uint32_t));
+    comp_mark = tsr_calloc_array(cc->n_components + 1, sizeof(uint32_t));
+    if (!cont_off || !cont_tiles || !cand || !comp_mark) {
+      free(cont), free(grid), free(list), free(cont_off), free(cont_tiles), free(cand), free(comp_mark);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous join");
+    }
+    for (size_t a = 0; a < m; ++a) cont_off[cc->comp[list[a]] + 1]++;
+    for (size_t c = 0; c < cc->n_components; ++c) cont_off[c + 1] += cont_off[c];
+    size_t *fill = tsr_alloc_array(cc->n_components + 1, sizeof(size_t));
+    if (!fill) {
+      free(cont), free(grid), free(list), free(cont_off), free(cont_tiles), free(cand), free(comp_mark);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous join");
+    }
+    memcpy(fill, cont_off, cc->n_components * sizeof(size_t));
+    for (size_t a = 0; a < m; ++a) cont_tiles[fill[cc->comp[list[a]]]++] = list[a];
+    free(fill);
+  }
   tsr_status st = TSR_OK;
   for (size_t s = 0; s < out->n && !st; ++s) {
     tsr_local_symmetry *ls = &out->items[s];
-    size_t cap = 0;
-    for (size_t a = 0; a < m && !st; ++a) {
-      uint32_t i = list[a];
+    size_t cap = 0, n_cand = m;
+    const uint32_t *candidates = list;
+    if (cc) {
+      n_cand = 0;
+      for (size_t p = 0; p < ls->n_pairs; ++p) {
+        uint32_t c = cc->comp[ls->pairs[p][0]];
+        if (comp_mark[c] == s + 1) continue;
+        comp_mark[c] = (uint32_t)(s + 1);
+        for (size_t q = cont_off[c]; q < cont_off[c + 1]; ++q) cand[n_cand++] = cont_tiles[q];
+      }
+      qsort(cand, n_cand, sizeof *cand, u32_cmp);
+      candidates = cand;
+    }
+    for (size_t a = 0; a < n_cand && !st; ++a) {
+      uint32_t i = candidates[a];
       const tsr_symmetry *G = &in->class_group[in->tiles[i].cls];
       int improper_ok = 0;
       for (size_t g = 0; g < G->n_elements; ++g) {
@@ -474,7 +517,7 @@ static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *
     }
     if (ls->n_joined) qsort(ls->joined, ls->n_joined, sizeof *ls->joined, pair_cmp2);
   }
-  free(cont), free(grid), free(list);
+  free(cont), free(grid), free(list), free(cont_off), free(cont_tiles), free(cand), free(comp_mark);
   return st;
 }
 
@@ -508,7 +551,16 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
   out->time_labels_s = tsr_now() - t;
   t = tsr_now();
   tsr_transform_space ts;
-  st = tsr_transform_space_fill(tiles, in, o.no_reduction ? NULL : &out->labels, 0, &ts, err);
+  int reference = !o.no_reduction && o.mapping == TSR_MAPPING_REFERENCE;
+  out->mapping = reference ? TSR_MAPPING_REFERENCE : TSR_MAPPING_ALL_PAIRS;
+  if (reference) {
+    st = tsr_component_classes_compute(tiles, in, &out->graph, &out->labels, &out->classes, err);
+    out->time_classes_s = tsr_now() - t;
+    if (st) goto fail;
+    st = tsr_transform_space_fill_reference(tiles, in, &out->classes, 0, &ts, err);
+  } else {
+    st = tsr_transform_space_fill(tiles, in, o.no_reduction ? NULL : &out->labels, 0, &ts, err);
+  }
   out->time_points_s = tsr_now() - t;
   if (st) goto fail;
   out->basic_pairs = ts.basic_pairs, out->basic_mappings = ts.basic_mappings;
@@ -530,7 +582,7 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
   if (!st) qsort(out->items, out->n, sizeof *out->items, item_cmp);
   if (!st) {
     double cell = 1 / sqrt(mo.mu_t); /* eps_t */
-    st = join_continuous(tiles, in, &ts, cell, out, err);
+    st = join_continuous(tiles, in, &ts, cell, reference ? &out->classes : NULL, out, err);
   }
   out->time_join_s = tsr_now() - t;
   tsr_transform_space_free(&ts);

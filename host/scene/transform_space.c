@@ -114,20 +114,97 @@ static int push_point(tsr_gamma_point **pts, uint32_t (**pairs)[2], size_t *n, s
   return 0;
 }
 
-tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
-                                    size_t max_points, tsr_transform_space *out, tsr_error *err) {
-  double t0 = tsr_now();
-  memset(out, 0, sizeof *out);
-  if (!max_points) max_points = (size_t)1 << 25; /* 2 GiB of points and pairs */
+/* growing arrays of one fill */
+typedef struct {
+  tsr_transform_space *out;
+  size_t cap_p, cap_i, cap_c, max_points;
+} fill_state;
+
+/* The maps of the ordered pair i -> j of congruent tiles (class group G): every M_j G M_i^T
+ * (Property 4), or only the one closest to the rotation `near` (when not NULL), plus the
+ * reverse maps j -> i when `reverse`; a continuous group gives tsr_continuous_pair entries. */
+static tsr_status add_pair(fill_state *fs, const tsr_instancing *in, const tsr_symmetry *G, uint32_t i, uint32_t j,
+                           int reverse, const double *near, tsr_error *err) {
+  tsr_transform_space *out = fs->out;
+  size_t order = G->continuous ? 1 : (G->n_elements ? G->n_elements : 1);
+  ++out->reduced_pairs;
+  out->reduced_mappings += near ? 1 : order;
+  const tsr_tile_instance *ti = &in->tiles[i], *tj = &in->tiles[j];
+  double pi[3], pj[3];
+  for (int d = 0; d < 3; ++d) pi[d] = ti->t[d] - out->origin[d], pj[d] = tj->t[d] - out->origin[d];
+  if (G->continuous) {
+    for (int rev = 0; rev <= reverse; ++rev) {
+      if (tsr_grow((void **)&out->continuous, &fs->cap_c, out->n_continuous + 1, sizeof *out->continuous))
+        return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous pairs");
+      tsr_continuous_pair *c = &out->continuous[out->n_continuous++];
+      c->i = rev ? j : i, c->j = rev ? i : j;
+      c->kind = G->continuous == 2 ? TSR_CONTINUOUS_SPHERICAL : TSR_CONTINUOUS_REVOLUTION;
+      c->both_signs = G->continuous == 1 && has_kind(G, TSR_SYM_HALF_TURN_FAN);
+      c->proper = 1;
+      c->improper = has_improper(G);
+    }
+    return TSR_OK;
+  }
+  if (out->n_proper + out->n_improper + 2 * order > fs->max_points)
+    return tsr_error_set(err, TSR_ERR_RANGE, "the transformation space would hold more than %zu points (%zu tile pairs so far)",
+                         fs->max_points, out->reduced_pairs);
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  size_t best = SIZE_MAX;
+  double best_d = INFINITY, Kbest[9];
+  for (size_t g = 0; g < order; ++g) {
+    const double *Gm = G->n_elements ? G->elements[g].matrix : I;
+    double MG[9], K[9];
+    /* K = M_j G M_i^T */
+    for (int r = 0; r < 3; ++r)
+      for (int c2 = 0; c2 < 3; ++c2)
+        MG[3 * r + c2] = tj->class_M[3 * r] * Gm[c2] + tj->class_M[3 * r + 1] * Gm[3 + c2] + tj->class_M[3 * r + 2] * Gm[6 + c2];
+    for (int r = 0; r < 3; ++r)
+      for (int c2 = 0; c2 < 3; ++c2)
+        K[3 * r + c2] = MG[3 * r] * ti->class_M[3 * c2] + MG[3 * r + 1] * ti->class_M[3 * c2 + 1] +
+                        MG[3 * r + 2] * ti->class_M[3 * c2 + 2];
+    if (near) { /* keep the element closest to the given map */
+      double d = 0;
+      for (int q = 0; q < 9; ++q) d += (K[q] - near[q]) * (K[q] - near[q]);
+      if (d < best_d) best_d = d, best = g, memcpy(Kbest, K, sizeof K);
+      if (g + 1 < order) continue;
+      memcpy(K, Kbest, sizeof K);
+    }
+    (void)best;
+    int improper = det3(K) < 0;
+    int rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &fs->cap_i, K, pi, pj, i, j, 1)
+                      : push_point(&out->proper, &out->proper_pair, &out->n_proper, &fs->cap_p, K, pi, pj, i, j, 0);
+    if (!rc && reverse) { /* K^-1 = K^T, t~ = p_i - K^T p_j = -K^T t */
+      double KT[9];
+      for (int r = 0; r < 3; ++r)
+        for (int c2 = 0; c2 < 3; ++c2) KT[3 * r + c2] = K[3 * c2 + r];
+      rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &fs->cap_i, KT, pj, pi, j, i, 1)
+                    : push_point(&out->proper, &out->proper_pair, &out->n_proper, &fs->cap_p, KT, pj, pi, j, i, 0);
+    }
+    if (rc)
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for %zu points of the transformation space",
+                           out->n_proper + out->n_improper);
+  }
+  return TSR_OK;
+}
+
+static void scene_origin(const tsr_tiles *tiles, double origin[3]) {
   size_t nt = tiles->n_tiles;
-  /* the scene's box centre from the tiles' boxes */
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (size_t k = 0; k < nt; ++k)
     for (int d = 0; d < 3; ++d) {
       if (tiles->info[k].bbox_min[d] < lo[d]) lo[d] = tiles->info[k].bbox_min[d];
       if (tiles->info[k].bbox_max[d] > hi[d]) hi[d] = tiles->info[k].bbox_max[d];
     }
-  for (int d = 0; d < 3; ++d) out->origin[d] = nt ? 0.5 * (lo[d] + hi[d]) : 0;
+  for (int d = 0; d < 3; ++d) origin[d] = nt ? 0.5 * (lo[d] + hi[d]) : 0;
+}
+
+tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
+                                    size_t max_points, tsr_transform_space *out, tsr_error *err) {
+  double t0 = tsr_now();
+  memset(out, 0, sizeof *out);
+  if (!max_points) max_points = (size_t)1 << 25; /* 2 GiB of points and pairs */
+  size_t nt = tiles->n_tiles;
+  scene_origin(tiles, out->origin);
   member *mem = tsr_alloc_array(nt + 1, sizeof *mem);
   if (!mem) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the transformation space");
   size_t nm = 0;
@@ -137,7 +214,7 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
     ++nm;
   }
   qsort(mem, nm, sizeof *mem, member_cmp);
-  size_t cap_p = 0, cap_i = 0, cap_c = 0;
+  fill_state fs = {out, 0, 0, 0, max_points};
   tsr_status st = TSR_OK;
   for (size_t s = 0; s < nm && !st;) {
     size_t e = s;
@@ -153,70 +230,91 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
            added from the forward ones (Algorithm 3, lines 7-9 and 12-14) */
         int reverse = labels && mem[b].comp > mem[a].comp;
         if (labels && mem[b].comp < mem[a].comp) continue;
-        uint32_t i = mem[a].tile, j = mem[b].tile;
-        ++out->reduced_pairs;
-        out->reduced_mappings += order;
-        const tsr_tile_instance *ti = &in->tiles[i], *tj = &in->tiles[j];
-        double pi[3], pj[3];
-        for (int d = 0; d < 3; ++d) pi[d] = ti->t[d] - out->origin[d], pj[d] = tj->t[d] - out->origin[d];
-        if (G->continuous) {
-          if (tsr_grow((void **)&out->continuous, &cap_c, out->n_continuous + 1, sizeof *out->continuous)) {
-            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous pairs");
-            break;
-          }
-          tsr_continuous_pair *c = &out->continuous[out->n_continuous++];
-          c->i = i, c->j = j;
-          c->kind = G->continuous == 2 ? TSR_CONTINUOUS_SPHERICAL : TSR_CONTINUOUS_REVOLUTION;
-          c->both_signs = G->continuous == 1 && has_kind(G, TSR_SYM_HALF_TURN_FAN);
-          c->proper = 1;
-          c->improper = has_improper(G);
-          if (reverse) {
-            if (tsr_grow((void **)&out->continuous, &cap_c, out->n_continuous + 1, sizeof *out->continuous)) {
-              st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous pairs");
-              break;
-            }
-            out->continuous[out->n_continuous] = out->continuous[out->n_continuous - 1];
-            out->continuous[out->n_continuous].i = j, out->continuous[out->n_continuous].j = i;
-            ++out->n_continuous;
-          }
-          continue;
-        }
-        if (out->n_proper + out->n_improper + 2 * order > max_points) {
-          st = tsr_error_set(err, TSR_ERR_RANGE,
-                             "the transformation space would hold more than %zu points (%zu tile pairs so far)", max_points,
-                             out->reduced_pairs);
-          break;
-        }
-        for (size_t g = 0; g < order; ++g) {
-          static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-          const double *Gm = G->n_elements ? G->elements[g].matrix : I;
-          double MG[9], K[9];
-          /* K = M_j G M_i^T */
-          for (int r = 0; r < 3; ++r)
-            for (int c2 = 0; c2 < 3; ++c2)
-              MG[3 * r + c2] = tj->class_M[3 * r] * Gm[c2] + tj->class_M[3 * r + 1] * Gm[3 + c2] + tj->class_M[3 * r + 2] * Gm[6 + c2];
-          for (int r = 0; r < 3; ++r)
-            for (int c2 = 0; c2 < 3; ++c2)
-              K[3 * r + c2] = MG[3 * r] * ti->class_M[3 * c2] + MG[3 * r + 1] * ti->class_M[3 * c2 + 1] +
-                              MG[3 * r + 2] * ti->class_M[3 * c2 + 2];
-          int improper = det3(K) < 0;
-          int rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &cap_i, K, pi, pj, i, j, 1)
-                            : push_point(&out->proper, &out->proper_pair, &out->n_proper, &cap_p, K, pi, pj, i, j, 0);
-          if (!rc && reverse) { /* K^-1 = K^T, t~ = p_i - K^T p_j = -K^T t */
-            double KT[9];
-            for (int r = 0; r < 3; ++r)
-              for (int c2 = 0; c2 < 3; ++c2) KT[3 * r + c2] = K[3 * c2 + r];
-            rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &cap_i, KT, pj, pi, j, i, 1)
-                          : push_point(&out->proper, &out->proper_pair, &out->n_proper, &cap_p, KT, pj, pi, j, i, 0);
-          }
-          if (rc) {
-            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for %zu points of the transformation space",
-                               out->n_proper + out->n_improper);
-            break;
-          }
-        }
+        st = add_pair(&fs, in, G, mem[a].tile, mem[b].tile, reverse, NULL, err);
       }
     s = e;
+  }
+  free(mem);
+  if (st)
+    tsr_transform_space_free(out);
+  else
+    out->time_s = tsr_now() - t0;
+  return st;
+}
+
+typedef struct {
+  uint32_t cls, comp, tile, role; /* role 0: a tile of a reference component, 1: of its second copy */
+} ref_member;
+
+static int ref_member_cmp(const void *x, const void *y) {
+  const ref_member *a = x, *b = y;
+  if (a->cls != b->cls) return a->cls < b->cls ? -1 : 1;
+  if (a->role != b->role) return a->role < b->role ? -1 : 1;
+  if (a->comp != b->comp) return a->comp < b->comp ? -1 : 1;
+  return a->tile < b->tile ? -1 : a->tile > b->tile;
+}
+
+tsr_status tsr_transform_space_fill_reference(const tsr_tiles *tiles, const tsr_instancing *in,
+                                              const tsr_component_classes *cc, size_t max_points,
+                                              tsr_transform_space *out, tsr_error *err) {
+  double t0 = tsr_now();
+  memset(out, 0, sizeof *out);
+  if (!max_points) max_points = (size_t)1 << 25;
+  size_t nt = tiles->n_tiles;
+  scene_origin(tiles, out->origin);
+  /* basic counts, as the all-pairs fill reports them */
+  {
+    size_t *count = tsr_calloc_array(in->n_classes + 1, sizeof(size_t));
+    if (!count) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the transformation space");
+    for (size_t k = 0; k < nt; ++k)
+      if (tiles->info[k].area > 0) ++count[in->tiles[k].cls];
+    for (size_t c = 0; c < in->n_classes; ++c) {
+      const tsr_symmetry *G = &in->class_group[c];
+      size_t n = count[c], order = G->continuous ? 1 : (G->n_elements ? G->n_elements : 1);
+      if (n < 2) continue;
+      out->basic_pairs += n * (n - 1);
+      out->basic_mappings += n * (n - 1) * order;
+    }
+    free(count);
+  }
+  ref_member *mem = tsr_alloc_array(nt + 1, sizeof *mem);
+  if (!mem) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the transformation space");
+  size_t nm = 0;
+  for (size_t k = 0; k < nt; ++k) {
+    if (!(tiles->info[k].area > 0)) continue;
+    uint32_t c = cc->comp[k], r = cc->ref[c];
+    if (r != c && cc->second[r] != c) continue;
+    mem[nm++] = (ref_member){in->tiles[k].cls, c, (uint32_t)k, r == c ? 0u : 1u};
+  }
+  qsort(mem, nm, sizeof *mem, ref_member_cmp);
+  fill_state fs = {out, 0, 0, 0, max_points};
+  tsr_status st = TSR_OK;
+  for (size_t s = 0; s < nm && !st;) {
+    size_t e = s, e0 = s; /* [s, e0): reference tiles of the class, [e0, e): second copies */
+    while (e < nm && mem[e].cls == mem[s].cls) ++e;
+    while (e0 < e && mem[e0].role == 0) ++e0;
+    const tsr_symmetry *G = &in->class_group[mem[s].cls];
+    for (size_t a = s; a < e0 && !st; ++a) {
+      for (size_t b = s; b < e0 && !st; ++b) {
+        if (a == b) continue;
+        if (mem[a].comp == mem[b].comp) /* inside a reference: every ordered pair */
+          st = add_pair(&fs, in, G, mem[a].tile, mem[b].tile, 0, NULL, err);
+        else if (mem[a].comp < mem[b].comp) /* two classes: forward and reverse (Algorithm 3) */
+          st = add_pair(&fs, in, G, mem[a].tile, mem[b].tile, 1, NULL, err);
+      }
+      /* a reference onto its class's second copy (stands for every two copies of the class) */
+      for (size_t b = e0; b < e && !st; ++b)
+        if (cc->ref[mem[b].comp] == mem[a].comp) st = add_pair(&fs, in, G, mem[a].tile, mem[b].tile, 0, NULL, err);
+    }
+    s = e;
+  }
+  /* every other copy: its copy map S_c from the reference, one point per tile */
+  for (size_t k = 0; k < nt && !st; ++k) {
+    if (!(tiles->info[k].area > 0)) continue;
+    uint32_t c = cc->comp[k], r = cc->ref[c];
+    if (r == c || cc->second[r] == c || cc->comp_off[r + 1] - cc->comp_off[r] < 2) continue;
+    uint32_t x = cc->corr[k];
+    st = add_pair(&fs, in, &in->class_group[in->tiles[x].cls], x, (uint32_t)k, 0, cc->rot[c], err);
   }
   free(mem);
   if (st)

@@ -120,6 +120,34 @@ tsr_status tsr_edge_labels_compute(const tsr_tiles *tiles, const tsr_instancing 
                                    const tsr_edge_label_options *options, tsr_edge_labels *out, tsr_error *err);
 void tsr_edge_labels_free(tsr_edge_labels *l);
 
+/* ---- congruence classes of the components (reference mapping) --------------------------- */
+
+/* The components CC_i of the reduced graph grouped by congruence (host/scene/reference_components.c):
+ * two components are in one class when an isometry S (proper or mirrored) carries every tile of
+ * the lowest of them (the class's reference component) onto a distinct congruent tile of the
+ * other, within the matching tolerance of the patterns (tessera/patterns.h, factor 4). */
+typedef struct tsr_component_classes {
+  size_t n_tiles, n_components, n_classes;
+  const uint32_t *comp;      /* n_tiles: component of each tile (labels->component, borrowed) */
+  size_t *comp_off;          /* n_components+1: members of component c are comp_tiles[comp_off[c] ..) */
+  uint32_t *comp_tiles;      /* sorted by tile within each component */
+  uint32_t *ref;             /* n_components: the reference component of c's class (c for a reference) */
+  uint32_t *second;          /* n_components: for a reference, the lowest other member of its class
+                                (UINT32_MAX when none, and for non-references) */
+  uint32_t *corr;            /* n_tiles: the tile of the reference component that S_c maps onto this
+                                tile (the tile itself in a reference component) */
+  double (*rot)[9];          /* n_components: S_c, reference -> c: x ↦ R x + t (identity for a reference) */
+  double (*trans)[3];
+  size_t n_map_tests;        /* candidate maps tried */
+} tsr_component_classes;
+
+/* Computes the classes from the kept edges and components of labels (borrowed: labels must
+ * outlive out). Errors: TSR_ERR_MEMORY. */
+tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_neighbour_graph *g,
+                                         const tsr_edge_labels *labels, tsr_component_classes *out, tsr_error *err);
+void tsr_component_classes_free(tsr_component_classes *c);
+
+
 /* ---- the transformation space Γ (§8.3.2–8.3.3) ------------------------------------------- */
 
 enum { TSR_CONTINUOUS_REVOLUTION = 1, TSR_CONTINUOUS_SPHERICAL = 2 };
@@ -163,6 +191,18 @@ typedef struct tsr_transform_space {
  * 2 GiB with their pairs). */
 tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
                                     size_t max_points, tsr_transform_space *out, tsr_error *err);
+/* The reference mapping (tsr_local_symmetry_options.mapping = TSR_MAPPING_REFERENCE): with the
+ * congruence classes of the components (cc), only the reference component R_a of each class and
+ * its second copy R'_a are mapped: every ordered pair inside R_a, R_a onto R'_a, and R_a onto
+ * R_b for two classes a < b (forward and reverse); each other copy c of a class whose reference
+ * has two or more tiles adds one point per tile: the map of its reference tile onto it closest
+ * to the copy map S_c. A map between tiles of any two components is the map between their
+ * images in the references conjugated by the copy maps (local_symmetries.c says why the
+ * clusters and the patterns are the same). "basic" counts as in tsr_transform_space_fill,
+ * "reduced" the maps computed. Errors: as tsr_transform_space_fill. */
+tsr_status tsr_transform_space_fill_reference(const tsr_tiles *tiles, const tsr_instancing *in,
+                                              const tsr_component_classes *cc, size_t max_points,
+                                              tsr_transform_space *out, tsr_error *err);
 void tsr_transform_space_free(tsr_transform_space *s);
 
 /* Rotation matrix <-> unit quaternion (w, x, y, z) with the sign convention above. */
@@ -181,12 +221,16 @@ typedef struct tsr_local_symmetry {
   uint32_t (*joined)[2];     /* sorted */
 } tsr_local_symmetry;
 
+enum { TSR_MAPPING_REFERENCE = 0, TSR_MAPPING_ALL_PAIRS = 1 };
+
 typedef struct tsr_local_symmetry_options {
   double neighbour_distance; /* δ relative to the scene's bounding-box diagonal; 0 = 1e-4 */
   int sigma;                 /* 0 = 2 */
   double tolerance;          /* ε relative (as tessera/instancing.h); 0 = the instancing's */
   int reduce;                /* 1 (default when 0 is not forced by no_reduction): §8.3.5 */
   int no_reduction;          /* every pair of congruent tiles (the "basic" mappings) */
+  int mapping;               /* TSR_MAPPING_REFERENCE (0, the default) or TSR_MAPPING_ALL_PAIRS
+                                (§8.3.5 as the thesis has it); ignored with no_reduction */
   int threads;
 } tsr_local_symmetry_options;
 
@@ -201,6 +245,10 @@ typedef struct tsr_local_symmetries {
   size_t n;                  /* local symmetries, proper ones first, then by decreasing pairs */
   tsr_local_symmetry *items;
   double time_graph_s, time_labels_s, time_points_s, time_meanshift_s, time_join_s;
+  /* the reference mapping (mapping = TSR_MAPPING_REFERENCE, else all zero / NULL) */
+  int mapping;               /* the mapping used */
+  tsr_component_classes classes; /* comp points into labels.component */
+  double time_classes_s;
 } tsr_local_symmetries;
 
 /* The whole stage on instanced tiles (tiles->info and `in` computed). device: for the mean
