@@ -15,7 +15,10 @@
     T_j^-1 T T_i is an element of the tile's own symmetry (so a near miss, a chair moved by
     10 x the tolerance, never supports the map of its unmoved original: its displacement is
     above the 1e-7 D the maps are compared at).
-Usage: check_local_symmetries.py OUT.json SCENE.hierarchy.json [--max-checked N]
+With --reference-mapping (the default mapping of tessera, whose maps are those between reference
+components and onto their copies: tests/check_reference_mapping.py compares it with all-pairs),
+check 1 is skipped and 0, 2, 3 are run.
+Usage: check_local_symmetries.py OUT.json SCENE.hierarchy.json [--max-checked N] [--reference-mapping]
 """
 import json
 import os
@@ -124,8 +127,11 @@ def main():
             print("note: %d edge labels merge poses that the truth tells apart" % len(merged_labels))
     # 1. completeness
     n_truth = 0
+    reference_mapping = "--reference-mapping" in sys.argv
+    if out.get("mapping", "all-pairs") != ("reference" if reference_mapping else "all-pairs"):
+        failures.append("the output's mapping is %s" % out.get("mapping"))
     for u in units:
-        if u["level"] == "tile" or len(u["instances"]) < 2:
+        if reference_mapping or u["level"] == "tile" or len(u["instances"]) < 2:
             continue
         for a in u["instances"]:
             for b in u["instances"]:

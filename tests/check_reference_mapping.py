@@ -61,11 +61,12 @@ def main():
 
     def index(ls):
         maps = [(s["rotation"], s["translation"]) for s in ls]
-        sets = [set(map(tuple, s["tile_pairs"])) for s in ls]
+        # a tile with a continuous group joins a local symmetry as a continuous pair
+        sets = [set(map(tuple, s["tile_pairs"])) | set(map(tuple, s["continuous_pairs"])) for s in ls]
         by_pair = {}
-        for k, s in enumerate(ls):
-            for p in s["tile_pairs"]:
-                by_pair.setdefault(tuple(p), []).append(k)
+        for k in range(len(ls)):
+            for p in sets[k]:
+                by_pair.setdefault(p, []).append(k)
         return maps, sets, by_pair
 
     fm, fs, fb = index(full["local_symmetries"])
@@ -73,12 +74,12 @@ def main():
     failures = []
 
     def found(maps, sets, by_pair, T, want):
-        first = next(iter(want))
+        first = min(want)
         return any(close(maps[k], T, rot_tol, t_tol) and want <= sets[k] for k in by_pair.get(first, []))
 
     # 1.
     for k, s in enumerate(red["local_symmetries"]):
-        if not found(fm, fs, fb, rmaps[k], rs[k]):
+        if not found(fm, fs, fb, rmaps[k], set(map(tuple, s["tile_pairs"]))):
             failures.append("reference local symmetry %d (%d pairs, first %s) is no all-pairs local symmetry" %
                             (k, len(rs[k]), s["tile_pairs"][0]))
     # 2.

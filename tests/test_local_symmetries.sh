@@ -9,8 +9,13 @@
 #     the truth, every supporting pair is mapped exactly (near misses are not merged);
 #  2. revolution and spherical tiles (64 segments at tolerance 1e-3): they join the discrete
 #     clusters as continuous pairs, checked the same way;
+#     All of this with --mapping all-pairs (the thesis's §8.3.5 mapping); the default reference
+#     mapping is checked the same way but for completeness (its maps are those between reference
+#     components and onto their copies), and tests/check_reference_mapping.py shows it equivalent
+#     to all-pairs on every scene: each of its clusters is an all-pairs cluster, every all-pairs
+#     cluster's pairs between two components are one of its clusters conjugated by the copy maps;
 #  3. determinism: --device cpu, --device opencl and --threads 1 give the same JSON (timings and
-#     the device name aside); with --no-reduction the same local symmetries come out;
+#     the device name aside); with --no-reduction the same local symmetries as all-pairs come out;
 #  4. bad input: a missing file, bad option values: one line on stderr, non-zero exit, no output.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
@@ -18,6 +23,7 @@ seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
 echo "test_local_symmetries: seed $seed (TESSERA_TEST_SEED=$seed replays)"
 trap 'echo "test_local_symmetries: FAILED at line $LINENO (seed $seed)"' ERR
 check="python3 $TESSERA_SOURCE_DIR/tests/check_local_symmetries.py"
+equiv="python3 $TESSERA_SOURCE_DIR/tests/check_reference_mapping.py"
 w="$PWD/local_symmetries_work"
 rm -rf "$w" && mkdir -p "$w"
 fail() { echo "test_local_symmetries: FAIL: $*"; echo "test_local_symmetries: seed $seed"; exit 1; }
@@ -26,17 +32,26 @@ fail() { echo "test_local_symmetries: FAIL: $*"; echo "test_local_symmetries: se
 "$TESSERA_GEN_BIN" scene "$w/a.ply" --hierarchy --levels 3 --rows 1 --cols 2 --chairs 2 --triangles 3000 \
   --mirrored-groups 0.5 --seed "$seed" --quiet
 "$TESSERA_BIN" local-symmetries "$w/a.ply" --json "$w/a.json" --full --quiet
-$check "$w/a.json" "$w/a.hierarchy.json"
+"$TESSERA_BIN" local-symmetries "$w/a.ply" --json "$w/a_all.json" --full --mapping all-pairs --quiet
+$check "$w/a_all.json" "$w/a.hierarchy.json"
+$check "$w/a.json" "$w/a.hierarchy.json" --reference-mapping
+$equiv "$w/a_all.json" "$w/a.json"
 "$TESSERA_GEN_BIN" scene "$w/b.ply" --hierarchy --levels 2 --chairs 3 --triangles 4000 --soup --shuffle \
   --seed "$((seed + 1))" --quiet
 "$TESSERA_BIN" local-symmetries "$w/b.ply" --json "$w/b.json" --full --quiet
-$check "$w/b.json" "$w/b.hierarchy.json"
+"$TESSERA_BIN" local-symmetries "$w/b.ply" --json "$w/b_all.json" --full --mapping all-pairs --quiet
+$check "$w/b_all.json" "$w/b.hierarchy.json"
+$check "$w/b.json" "$w/b.hierarchy.json" --reference-mapping
+$equiv "$w/b_all.json" "$w/b.json"
 
 # ---- 2. revolution and spherical tiles
 "$TESSERA_GEN_BIN" scene "$w/c.ply" --hierarchy --levels 2 --chairs 2 --triangles 6000 --segments 64 --tolerance 1e-3 \
   --seed "$((seed + 2))" --quiet
 "$TESSERA_BIN" local-symmetries "$w/c.ply" --json "$w/c.json" --full --tolerance 1e-3 --quiet
-$check "$w/c.json" "$w/c.hierarchy.json"
+"$TESSERA_BIN" local-symmetries "$w/c.ply" --json "$w/c_all.json" --full --tolerance 1e-3 --mapping all-pairs --quiet
+$check "$w/c_all.json" "$w/c.hierarchy.json"
+$check "$w/c.json" "$w/c.hierarchy.json" --reference-mapping
+$equiv "$w/c_all.json" "$w/c.json"
 python3 - "$w/c.json" <<'PY' || fail "no continuous tile joined a local symmetry"
 import json, sys
 d = json.load(open(sys.argv[1]))
@@ -53,6 +68,11 @@ for d in (a, b):
     for k in ("timing_s", "device", "input"):
         d.pop(k)
     d["mappings"].pop("construction_s")
+    d.get("reference_mapping", {}).pop("time_s", None)
+ca, cb = (d.get("reference_mapping", {}).pop("component_maps", []) for d in (a, b))
+assert len(ca) == len(cb) and all(x[0] == y[0] for x, y in zip(ca, cb)), "component classes differ"
+assert all(abs(u - v) <= 1e-7 for x, y in zip(ca, cb) for u, v in zip(x[1:10], y[1:10])), "copy maps differ"
+assert all(abs(u - v) <= 1e-7 * a["diagonal"] for x, y in zip(ca, cb) for u, v in zip(x[10:], y[10:])), "copy maps differ"
 la, lb = a.pop("local_symmetries"), b.pop("local_symmetries")
 assert a == b, "statistics differ"
 assert len(la) == len(lb), "%d vs %d local symmetries" % (len(la), len(lb))
@@ -76,7 +96,7 @@ cmp -s <(python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(json
   <(python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(json.dumps(d['local_symmetries']))" "$w/a_t1.json") \
   || fail "the C path with 1 thread and with all threads differ"
 "$TESSERA_BIN" local-symmetries "$w/a.ply" --json "$w/a_basic.json" --full --no-reduction --quiet
-python3 - "$w/a.json" "$w/a_basic.json" <<'PY' || fail "--no-reduction gives other local symmetries"
+python3 - "$w/a_all.json" "$w/a_basic.json" <<'PY' || fail "--no-reduction gives other local symmetries"
 import json, sys
 a, b = (json.load(open(p)) for p in sys.argv[1:3])
 key = lambda s: (s["proper"], tuple(map(tuple, s["tile_pairs"])))
@@ -104,6 +124,7 @@ bad 2 "$w/a.ply" --json "$w/bad.json" --neighbour-distance -1
 bad 2 "$w/a.ply" --json "$w/bad.json" --neighbour-distance 2
 bad 2 "$w/a.ply" --json "$w/bad.json" --tolerance 0
 bad 2 "$w/a.ply" --json "$w/bad.json" --frobnicate
+bad 2 "$w/a.ply" --json "$w/bad.json" --mapping some
 bad 2 "$w/a.ply"
 printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1 2\n' >"$w/broken.ply"
 bad 1 "$w/broken.ply" --json "$w/bad.json"

@@ -4,8 +4,9 @@
 # 1. Hierarchical scenes (random seed, TESSERA_TEST_SEED replays) with mirrored groups, re-meshed
 #    tiles, near misses and round (revolution, spherical) tiles: the closed patterns of the
 #    symmetry method equal the generator's ground truth (tests/check_patterns.py: every truth
-#    pattern found with its frequency, tile and instance counts, nothing extra); on the small
-#    ones the agglomerative method too, and both list the same closed patterns.
+#    pattern found with its frequency, tile and instance counts, nothing extra); the reference
+#    and all-pairs mappings give the same patterns; on the small ones the agglomerative method
+#    too, and both list the same closed patterns.
 # 2. The plane seat of Fig. 8.3 (two seats of 16 tiles, each with two mirrored 7-tile armrests,
 #    built here): exactly 2 closed patterns, the armrest (frequency 4) and the seat (2).
 # 3. Same output on --device cpu and opencl, 1 thread and all; bad input and the time limit:
@@ -29,6 +30,21 @@ gen tables --levels 2 --chairs 1 --near-miss 0 --triangles 600 --mirrored-groups
 for s in big obj chairs tables; do
   "$T" patterns "$w/$s.ply" --json "$w/$s.sym.json" --quiet || fail "$s: symmetry method failed"
   python3 "$here/check_patterns.py" "$w/$s.sym.json" "$w/$s.hierarchy.json" || fail "$s: symmetry method != truth"
+done
+# the default reference mapping and the thesis's all-pairs mapping (§8.3.5) give the same patterns:
+# every pattern (closed or not) with the same instances, frequency, closed and maximal flags
+for s in big obj chairs tables; do
+  "$T" patterns "$w/$s.ply" --json "$w/$s.all.json" --mapping all-pairs --quiet || fail "$s: --mapping all-pairs failed"
+  python3 - "$w/$s.all.json" "$w/$s.sym.json" <<'PY' || fail "$s: all-pairs and reference mappings give other patterns"
+import json, sys
+def pats(path):
+    d = json.load(open(path))
+    return {frozenset(frozenset(i) for i in p["instances"]): (p["tiles"], p["frequency"], p["closed"], p["maximal"])
+            for p in d["patterns"]}
+a, b = pats(sys.argv[1]), pats(sys.argv[2])
+assert a == b, "all-pairs %s vs reference %s" % (sorted(a.values()), sorted(b.values()))
+print("mappings agree: %d patterns, %d closed" % (len(a), sum(v[2] for v in a.values())))
+PY
 done
 for s in chairs tables; do
   "$T" patterns "$w/$s.ply" --json "$w/$s.agg.json" --method agglomerative --time-limit 300 --quiet ||
