@@ -3,6 +3,31 @@
  * -> points of Γ± -> mean shift -> clusters with at least σ supporting tile pairs -> tiles with
  * continuous groups joined (§8.3.4).
  *
+ * Mappings. The thesis (§8.3.5) maps CC_i ⇝ CC_j, j >= i, for the components CC_i of the reduced
+ * graph: every pair of congruent tiles is still mapped once, so Γ grows as the square of the
+ * class sizes (1.8 M maps for the 462 tiles of a 2·10^4-triangle hierarchical scene; 13.5 M for
+ * the thesis's LBXStudio). That is kept as TSR_MAPPING_ALL_PAIRS. The default,
+ * TSR_MAPPING_REFERENCE, first groups the components into congruence classes
+ * (reference_components.c: S_c carries the class's reference R onto component c) and maps only
+ * inside each reference R, from R onto its class's second copy R', from R_a onto R_b for two
+ * classes, and R onto each other copy c by S_c (one point per tile; transform_space.c).
+ * Why nothing is lost. Take a map T and its pairs (i, j) from a component C onto a component C'
+ * (i in C, j in C'). S_C and the matching copy map U of C' (U = S_C^-1 when C' = C, S_R' S_C'^-1
+ * when C' is another copy of C's class, S_C'^-1 otherwise) are isometries that carry C onto R
+ * and C' onto R, R' or R_b tile by tile, so U T S_C maps the images of those tiles exactly as T
+ * maps the tiles: the same pairs, conjugated, are a cluster of the reference mapping. What the
+ * patterns need from a cluster is its pairs from one component onto one other: an instance
+ * pair grown from (i, j) stays inside comp(i) and comp(j) (an edge x–y it crosses and its
+ * image are two edges of one label, so both are kept for σ = 2), and growing it from (S_C^-1 i,
+ * U j) under U T S_C gives the conjugated instance pair, which is congruent: the same pattern.
+ * So the clusters of the reference mapping are clusters of all-pairs, and every all-pairs
+ * cluster restricted to the pairs between two components (with at least σ of them) is one of
+ * them conjugated (tests/check_reference_mapping.py checks both, test_patterns that the
+ * patterns are identical). Not kept: clusters whose support only reaches σ by adding pairs of
+ * unrelated components (a translation that happens to map one tile of each of several chairs
+ * onto another), which no pattern can use, and the reverse copy maps c -> R (the inverses of
+ * S_c). The cost is that of the distinct components, not of their copies.
+ *
  * Parameters. Γ is measured in the units of the mean shift's helper
  * (tsr_meanshift_options_from_scene: translations in eps_t = 10 ε D, rotations in eps_q = eps_t / D,
  * h = 1; docs/tolerances.md), ε the symmetry tolerance, D the scene's diagonal.
