@@ -160,6 +160,25 @@ typedef struct {
   uint32_t *perm;       /* soup triangle ids in leaf order, at tile_offsets */
 } tile_trees;
 
+/* 1 when every corner of b lies farther than delta (with a rounding margin) on one side of the
+   plane of a; 0 when not, or when a has no plane (zero area) */
+static int beyond_plane(const double a[9], const double b[9], double delta) {
+  double u[3], v[3], n[3];
+  for (int d = 0; d < 3; ++d) u[d] = a[3 + d] - a[d], v[d] = a[6 + d] - a[d];
+  n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+  double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  if (!(len > 0)) return 0;
+  double scale = 0;
+  for (int k = 0; k < 9; ++k) scale = fmax(scale, fabs(a[k])), scale = fmax(scale, fabs(b[k]));
+  double lim = delta * (1 + 1e-9) + 1e-12 * scale;
+  int above = 0, below = 0;
+  for (int k = 0; k < 3; ++k) {
+    double h = (n[0] * (b[3 * k] - a[0]) + n[1] * (b[3 * k + 1] - a[1]) + n[2] * (b[3 * k + 2] - a[2])) / len;
+    above += h > lim, below += h < -lim;
+  }
+  return above == 3 || below == 3;
+}
+
 static int within(const tsr_soup *soup, uint32_t ta, uint32_t tb, double delta, size_t *tests) {
   double a[9], b[9];
   triangle_corners(soup, ta, a);
@@ -173,6 +192,10 @@ static int within(const tsr_soup *soup, uint32_t ta, uint32_t tb, double delta, 
     if (gap > 0) g2 += gap * gap;
   }
   if (g2 > delta * delta) return 0;
+  /* then the planes of both: a triangle whose corners all lie farther than delta on one side of
+     the other's plane is farther than delta from it (the half-space beyond is convex). A margin
+     of 1e-12 of the coordinates' size covers the rounding of the normal and the dot products. */
+  if (beyond_plane(a, b, delta) || beyond_plane(b, a, delta)) return 0;
   ++*tests;
   return tsr_triangle_triangle_distance(a, b, NULL, NULL) <= delta;
 }
