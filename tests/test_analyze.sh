@@ -9,12 +9,7 @@
 #  4. progress lines only with --verbose (stderr is not a terminal here), nothing with --quiet;
 #  5. bad input: one line on stderr naming the file, non-zero exit, no output file;
 #  6. the scenes of ../shared/data/scenes when present: lossless, checked the same way;
-#  7. the hierarchy of instances (default --hierarchy ray-tracing) on generated hierarchical
-#     scenes (levels 2 and 3, mirrored groups): lossless through the hierarchy (check_analyze
-#     expands the nested DEF/USE groups and node trees itself), hierarchy.json/.dot/.svg
-#     written with the rest, the hierarchical scene.x3d smaller than the one-level one
-#     (--hierarchy none, which writes no hierarchy files), --gpu-instancing and --no-colors
-#     through the validator (0 errors, 0 warnings) and check_x3d_client.py.
+# The hierarchy of instances on generated hierarchical scenes: tests/test_analyze_hierarchy.sh.
 # --match surface is tested by tests/test_analyze_surface.sh.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
@@ -106,42 +101,6 @@ ok = ok and len(r["tiles"]) >= 3
 if not ok: sys.exit("symmetry %s: %s (%d) by %s, expected %s (%s)" % (sys.argv[1], g["group"], g["order"], r["method"], sys.argv[2], sys.argv[3]))'       "$w/$name.json" "$group" "$order" "$method" || fail "symmetry $method on $name"
   done
 done
-
-# ---- 7. the hierarchy of instances
-validator_strict() {
-  if [ -f "${TESSERA_NODE_MODULES:-}/gltf-validator/package.json" ] && command -v node >/dev/null; then
-    NODE_PATH="$TESSERA_NODE_MODULES" node "$TESSERA_SOURCE_DIR/tests/gltf_validate.js" --strict "$@" || fail "the glTF validator reports errors or warnings"
-  fi
-}
-xcheck="python3 $TESSERA_SOURCE_DIR/tests/check_x3d_client.py"
-for levels in 2 3; do
-  n="h$levels"
-  "$TESSERA_GEN_BIN" scene "$w/$n.ply" --hierarchy --levels "$levels" --rows 2 --cols 3 --chairs 3 --triangles 9000 \
-    --mirrored-groups 0.5 --seed "$((seed + 10 + levels))" --obj --quiet
-  "$TESSERA_BIN" analyze "$w/$n.obj" -o "$w/$n" --quiet
-  $check "$w/$n" "$w/$n.obj"
-  python3 -c '
-import json, sys
-r = json.load(open(sys.argv[1]))
-h = r["hierarchy"]
-if not (h["depth"] >= 2 and h["nodes"] >= 2 and h["arcs"] >= 2 and h["compression"] > 1):
-    sys.exit("hierarchy of a scene of repeated groups: %r" % h)' "$w/$n/report.json" || fail "$n: no hierarchy found"
-  "$TESSERA_BIN" analyze "$w/$n.obj" -o "$w/${n}_none" --quiet --hierarchy none
-  $check "$w/${n}_none" "$w/$n.obj"
-  [ ! -e "$w/${n}_none/hierarchy.json" ] || fail "--hierarchy none wrote hierarchy.json"
-  hb=$(stat -c %s "$w/$n/scene.x3d") ob=$(stat -c %s "$w/${n}_none/scene.x3d")
-  [ "$hb" -lt "$ob" ] || fail "$n: hierarchical scene.x3d $hb bytes, one-level $ob: not smaller"
-  echo "test_analyze: $n: scene.x3d hierarchical $hb bytes, one-level $ob bytes"
-  "$TESSERA_BIN" analyze "$w/$n.obj" -o "$w/${n}_gpu" --quiet --gpu-instancing --no-colors
-  $check "$w/${n}_gpu" "$w/$n.obj"
-  t=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["lossless"]["tolerance"])' "$w/$n/report.json")
-  $xcheck grey "$w/$n.obj" "$t" "$w/${n}_gpu/scene.x3d" "$w/${n}_gpu/scene.glb" "$w/${n}_gpu/flat.x3d" "$w/${n}_gpu/flat.glb"
-  $xcheck colours "$w/$n.obj" "$t" "$w/$n/scene.x3d" "$w/$n/scene.glb"
-  validator_strict "$w/$n/scene.glb" "$w/${n}_gpu/scene.glb" "$w/${n}_none/scene.glb"
-done
-grep -q EXT_mesh_gpu_instancing "$w/h3_gpu/scene.glb" || fail "--gpu-instancing: no EXT_mesh_gpu_instancing in scene.glb"
-if "$TESSERA_BIN" analyze "$w/h2.obj" -o "$w/badopt" --hierarchy flat 2>"$w/bad.stderr"; then fail "--hierarchy flat accepted"; fi
-[ "$(wc -l <"$w/bad.stderr")" = 1 ] || fail "--hierarchy flat: $(cat "$w/bad.stderr")"
 
 # ---- 6. the shared scenes
 if [ -d "${TESSERA_SHARED_DATA:-/nonexistent}/scenes" ]; then

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+# `tessera analyze` with the hierarchy of instances (default --hierarchy ray-tracing, thesis
+# ch. 9) on generated hierarchical scenes (levels 2 and 3, mirrored groups; fresh seed each run,
+# printed; TESSERA_TEST_SEED replays): lossless through the hierarchy (tests/check_analyze.py
+# expands the nested DEF/USE groups and node trees itself), hierarchy.json/.dot/.svg written with
+# the rest, the hierarchical scene.x3d smaller than the one-level one (--hierarchy none, which
+# writes no hierarchy files), --gpu-instancing and --no-colors through the Khronos validator
+# (0 errors, 0 warnings) and tests/check_x3d_client.py (grey, the same colour per triangle in
+# X3D and glTF), and a bad --hierarchy value refused with one line.
+set -euo pipefail
+: "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
+seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
+echo "test_analyze_hierarchy: seed $seed (TESSERA_TEST_SEED=$seed replays)"
+trap 'echo "test_analyze_hierarchy: FAILED at line $LINENO (seed $seed)"' ERR
+check="python3 $TESSERA_SOURCE_DIR/tests/check_analyze.py"
+w="$PWD/analyze_hierarchy_work"
+rm -rf "$w" && mkdir -p "$w"
+fail() { echo "test_analyze_hierarchy: FAIL: $*"; echo "test_analyze_hierarchy: seed $seed"; exit 1; }
+
+validator_strict() {
+  if [ -f "${TESSERA_NODE_MODULES:-}/gltf-validator/package.json" ] && command -v node >/dev/null; then
+    NODE_PATH="$TESSERA_NODE_MODULES" node "$TESSERA_SOURCE_DIR/tests/gltf_validate.js" --strict "$@" || fail "the glTF validator reports errors or warnings"
+  fi
+}
+xcheck="python3 $TESSERA_SOURCE_DIR/tests/check_x3d_client.py"
+for levels in 2 3; do
+  n="h$levels"
+  "$TESSERA_GEN_BIN" scene "$w/$n.ply" --hierarchy --levels "$levels" --rows 2 --cols 3 --chairs 3 --triangles 9000 \
+    --mirrored-groups 0.5 --seed "$((seed + 10 + levels))" --obj --quiet
+  "$TESSERA_BIN" analyze "$w/$n.obj" -o "$w/$n" --quiet
+  $check "$w/$n" "$w/$n.obj"
+  python3 -c '
+import json, sys
+r = json.load(open(sys.argv[1]))
+h = r["hierarchy"]
+if not (h["depth"] >= 2 and h["nodes"] >= 2 and h["arcs"] >= 2 and h["compression"] > 1):
+    sys.exit("hierarchy of a scene of repeated groups: %r" % h)' "$w/$n/report.json" || fail "$n: no hierarchy found"
+  "$TESSERA_BIN" analyze "$w/$n.obj" -o "$w/${n}_none" --quiet --hierarchy none
+  $check "$w/${n}_none" "$w/$n.obj"
+  [ ! -e "$w/${n}_none/hierarchy.json" ] || fail "--hierarchy none wrote hierarchy.json"
+  hb=$(stat -c %s "$w/$n/scene.x3d") ob=$(stat -c %s "$w/${n}_none/scene.x3d")
+  [ "$hb" -lt "$ob" ] || fail "$n: hierarchical scene.x3d $hb bytes, one-level $ob: not smaller"
+  echo "test_analyze_hierarchy: $n: scene.x3d hierarchical $hb bytes, one-level $ob bytes"
+  "$TESSERA_BIN" analyze "$w/$n.obj" -o "$w/${n}_gpu" --quiet --gpu-instancing --no-colors
+  $check "$w/${n}_gpu" "$w/$n.obj"
+  t=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["lossless"]["tolerance"])' "$w/$n/report.json")
+  $xcheck grey "$w/$n.obj" "$t" "$w/${n}_gpu/scene.x3d" "$w/${n}_gpu/scene.glb" "$w/${n}_gpu/flat.x3d" "$w/${n}_gpu/flat.glb"
+  $xcheck colours "$w/$n.obj" "$t" "$w/$n/scene.x3d" "$w/$n/scene.glb"
+  validator_strict "$w/$n/scene.glb" "$w/${n}_gpu/scene.glb" "$w/${n}_none/scene.glb"
+done
+grep -q EXT_mesh_gpu_instancing "$w/h3_gpu/scene.glb" || fail "--gpu-instancing: no EXT_mesh_gpu_instancing in scene.glb"
+if "$TESSERA_BIN" analyze "$w/h2.obj" -o "$w/badopt" --hierarchy flat 2>"$w/bad.stderr"; then fail "--hierarchy flat accepted"; fi
+[ "$(wc -l <"$w/bad.stderr")" = 1 ] || fail "--hierarchy flat: $(cat "$w/bad.stderr")"
+
+rm -rf "$w"
+echo "test_analyze_hierarchy: all checks passed (seed $seed)"
