@@ -9,4 +9,5 @@ set_property(TEST test_x3d_client APPEND PROPERTY ENVIRONMENT "TESSERA_EXPORT_HI
 tsr_add_script_test(test_analyze_hierarchy test_analyze_hierarchy.sh)
 # test_analyze now runs local symmetries, patterns and the hierarchy on every scene (the
 # Conference included): on the shared, heavily loaded 2-core machine it ran past 900 s
-set_tests_properties(test_analyze PROPERTIES TIMEOUT 1800)
+# (test_analyze_surface: 690 s)
+set_tests_properties(test_analyze test_analyze_surface PROPERTIES TIMEOUT 1800)
