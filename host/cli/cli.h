@@ -66,6 +66,13 @@ int cmd_analyze(int argc, char **argv);
  * are rigid only to δ (instanced glTF). io->tolerance 0 stands for the default 1e-6. */
 void cli_instancing_tolerances(const tsr_soup *soup, tsr_instancing_options *io);
 int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io);
+/* The object level the scene commands stand on (local-symmetries, patterns, hierarchy): load,
+ * tiles (measured), moments up to order 8, and the instancing with the tolerances above
+ * (io->threads set from the options). seconds[4] (may be NULL) gets each stage's wall time: load,
+ * tiles, moments, instancing. The outputs are the caller's to free, also on failure. Returns
+ * CLI_OK, or the failing stage's exit code after printing its error. */
+int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_options *io, tsr_soup *soup, tsr_tiles *tiles,
+                     tsr_moments *m, tsr_instancing *in, double seconds[4]);
 int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);
 int cmd_hierarchy(int argc, char **argv);

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "util.h"
 
 int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io) {
   const char *a = argv[*i];
@@ -51,4 +52,32 @@ int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *
   }
   ++*i;
   return 1;
+}
+
+int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_options *io, tsr_soup *soup, tsr_tiles *tiles,
+                     tsr_moments *m, tsr_instancing *in, double seconds[4]) {
+  double local[4] = {0, 0, 0, 0}, *s = seconds ? seconds : local;
+  tsr_error e;
+  int rc = cli_load(o, soup, &s[0]);
+  if (!rc) {
+    double t = tsr_now();
+    cli_memory_keep();
+    if (tsr_tiles_build(soup, &o->weld, tiles, &e) || tsr_tiles_measure(soup, tiles, dev, &e)) rc = cli_fail(&e);
+    cli_memory_release();
+    s[1] = tsr_now() - t;
+  }
+  if (!rc) {
+    double t = tsr_now();
+    tsr_moments_options mo = {.max_order = 8};
+    if (tsr_moments_of_tiles(soup, tiles, &mo, dev, m, &e)) rc = cli_fail(&e);
+    s[2] = tsr_now() - t;
+  }
+  if (!rc) {
+    double t = tsr_now();
+    cli_instancing_tolerances(soup, io);
+    io->threads = o->device.threads;
+    if (tsr_instancing_compute(soup, tiles, m, io, dev, in, &e)) rc = cli_fail(&e);
+    s[3] = tsr_now() - t;
+  }
+  return rc;
 }

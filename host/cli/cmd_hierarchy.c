@@ -99,23 +99,8 @@ int cmd_hierarchy(int argc, char **argv) {
   tsr_hierarchy h = {0};
   tsr_device *dev = NULL;
   tsr_error e;
-  double load_s = 0;
   int rc = cli_open_device(&o, &dev);
-  if (!rc) rc = cli_load(&o, &soup, &load_s);
-  if (!rc) {
-    cli_memory_keep();
-    if (tsr_tiles_build(&soup, &o.weld, &tiles, &e) || tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
-    cli_memory_release();
-  }
-  if (!rc) {
-    tsr_moments_options mo = {.max_order = 8};
-    if (tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
-  }
-  if (!rc) {
-    cli_instancing_tolerances(&soup, &io);
-    io.threads = o.device.threads;
-    if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
-  }
+  if (!rc) rc = cli_object_level(&o, dev, &io, &soup, &tiles, &m, &in, NULL);
   lo.threads = o.device.threads;
   if (!rc) {
     double t = tsr_now();

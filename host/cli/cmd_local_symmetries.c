@@ -84,26 +84,10 @@ int cmd_local_symmetries(int argc, char **argv) {
   tsr_device *dev = NULL;
   tsr_error e;
   int rc = cli_open_device(&o, &dev);
-  if (!rc) rc = cli_load(&o, &soup, &load_s);
   if (!rc) {
-    double t = tsr_now();
-    cli_memory_keep();
-    if (tsr_tiles_build(&soup, &o.weld, &tiles, &e) || tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
-    cli_memory_release();
-    tiles_s = tsr_now() - t;
-  }
-  if (!rc) {
-    double t = tsr_now();
-    tsr_moments_options mo = {.max_order = 8};
-    if (tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
-    moments_s = tsr_now() - t;
-  }
-  if (!rc) {
-    double t = tsr_now();
-    cli_instancing_tolerances(&soup, &io);
-    io.threads = o.device.threads;
-    if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
-    inst_s = tsr_now() - t;
+    double stage_s[4] = {0, 0, 0, 0};
+    rc = cli_object_level(&o, dev, &io, &soup, &tiles, &m, &in, stage_s);
+    load_s = stage_s[0], tiles_s = stage_s[1], moments_s = stage_s[2], inst_s = stage_s[3];
   }
   lo.threads = o.device.threads;
   if (!rc && tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
