@@ -25,7 +25,7 @@ import sys
 MASK = (1 << 64) - 1
 FNV_OFFSET, FNV_PRIME = 0xCBF29CE484222325, 0x100000001B3
 OUTPUTS = ["report.json", "scene.x3d", "flat.x3d", "scene.glb", "flat.glb"]
-VOLATILE = {"timing_s", "wall_s", "peak_memory_bytes", "rank"}
+VOLATILE = {"timing_s", "wall_s", "peak_memory_bytes", "rank", "time_s"}  # time_s: hierarchy.json's stage time
 
 
 def fail(msg):
@@ -210,7 +210,12 @@ def same(a, b):
             fail("%s: files %s vs %s" % (r["name"], la, lb))
         for f in la:
             pa, pb = os.path.join(fa, f), os.path.join(fb, f)
-            if f.endswith(".json"):
+            if f == "report.html":
+                # the page embeds the stage times and the command line (whose -o differs between
+                # the two batches); its data is checked by test_report, here only its presence
+                if os.path.getsize(pa) == 0 or os.path.getsize(pb) == 0:
+                    fail("%s/%s is empty" % (r["name"], f))
+            elif f.endswith(".json"):
                 with open(pa) as x, open(pb) as y:
                     xa, yb = json.load(x), json.load(y)
                 if f == ".tessera-batch.json":
