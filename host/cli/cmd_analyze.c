@@ -107,8 +107,8 @@ typedef struct {
 } figures;
 
 static tsr_status write_report(const char *path, const cli_options *o, const tsr_soup *soup, const tsr_tiles *tiles,
-                               const tsr_moments *m, const tsr_instancing *in, const tsr_hierarchy *h, const tsr_device *dev,
-                               const figures *f, int digits, tsr_error *err) {
+                               const tsr_moments *m, const tsr_instancing *in, const tsr_patterns *pats,
+                               const tsr_hierarchy *h, const tsr_device *dev, const figures *f, int digits, tsr_error *err) {
   tsr_atomic_file af;
   tsr_status st = tsr_atomic_open(&af, path, err);
   if (st) return st;
@@ -148,6 +148,10 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_kint(&j, "input_triangles", (int64_t)in->input_triangles);
   tsr_json_kint(&j, "stored_triangles", (int64_t)stored);
   tsr_json_knumber(&j, "triangle_compression", stored ? (double)in->input_triangles / (double)stored : 0);
+  if (pats) { /* the patterns the hierarchy was built from (patterns.json's counts, thesis Fig. 8.23) */
+    tsr_json_kint(&j, "patterns", (int64_t)pats->n_frequent);
+    tsr_json_kint(&j, "closed_patterns", (int64_t)pats->n_closed);
+  }
   tsr_json_key(&j, "x3d");
   tsr_json_object(&j);
   tsr_json_kint(&j, "flat_bytes", (int64_t)f->x3d[1]);
@@ -544,7 +548,7 @@ int cmd_analyze(int argc, char **argv) {
     char rpath[8300];
     snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);
     if (!rc && h && write_hierarchy_files(tmpdir, h, &pats, o.input, &e)) rc = cli_fail(&e);
-    if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, h, dev, &f, digits, &e)) rc = cli_fail(&e);
+    if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, h ? &pats : NULL, h, dev, &f, digits, &e)) rc = cli_fail(&e);
     /* report.html beside report.json: the scene in 3D, charts, tolerances (tessera/report_html.h) */
     if (!rc) {
       char hpath[8300], check[256];
