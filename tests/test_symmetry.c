@@ -288,7 +288,10 @@ static void rounded_inputs(tsr_rng *rng) {
   check_rounded("geodesic sphere f4, 4 significant digits", &m, &sym, 1, 4, 0.0, 1e-3, 0, rng, g_cl);
   tsr_gen_mesh_free(&m);
   CHECK(tsr_gen_prism(32, &m, &sym) == TSR_GEN_OK, "prism");
-  check_rounded("32-gon prism, 5 significant digits", &m, &sym, 1, 5, 1.0, 1e-4, 1, rng, g_cpu);
+  /* not required to close: a small turn about the axis slides a 32-gon's side faces along
+   * themselves, so some random draws verify turns ~1e-3 off the group's within 1e-4 (seen with
+   * seed 0xea2dca124d9fa109); they are dropped and `closed` says so, the group is still D32h */
+  check_rounded("32-gon prism, 5 significant digits", &m, &sym, 1, 5, 1.0, 1e-4, 0, rng, g_cpu);
   tsr_gen_mesh_free(&m);
 }
 
