@@ -604,7 +604,7 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
   if (!st) st = cluster_side(tiles, in, &ts, 0, device, &mo, sigma, out, &cap, err);
   out->time_meanshift_s = tsr_now() - t;
   t = tsr_now();
-  if (!st) qsort(out->items, out->n, sizeof *out->items, item_cmp);
+  if (!st && out->n) qsort(out->items, out->n, sizeof *out->items, item_cmp); /* items is NULL when none */
   if (!st) {
     double cell = 1 / sqrt(mo.mu_t); /* eps_t */
     st = join_continuous(tiles, in, &ts, cell, reference ? &out->classes : NULL, out, err);
