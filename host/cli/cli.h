@@ -73,6 +73,10 @@ int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *
  * CLI_OK, or the failing stage's exit code after printing its error. */
 int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_options *io, tsr_soup *soup, tsr_tiles *tiles,
                      tsr_moments *m, tsr_instancing *in, double seconds[4]);
+/* --ref-cost C, --selection alpha|mwis-greedy|mwis-exact and --keep-single of analyze and
+ * hierarchy into ho; same return convention as cli_scene_option. */
+struct tsr_hierarchy_options;
+int cli_hierarchy_option(int argc, char **argv, int *i, struct tsr_hierarchy_options *ho);
 int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);
 int cmd_hierarchy(int argc, char **argv);

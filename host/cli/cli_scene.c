@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "tessera/hierarchy.h"
 #include "util.h"
 
 int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io) {
@@ -80,4 +81,34 @@ int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_optio
     s[3] = tsr_now() - t;
   }
   return rc;
+}
+
+int cli_hierarchy_option(int argc, char **argv, int *i, tsr_hierarchy_options *ho) {
+  const char *a = argv[*i];
+  if (!strcmp(a, "--keep-single")) {
+    ho->keep_single = 1;
+    return 1;
+  }
+  if (*i + 1 >= argc) return 0;
+  const char *v = argv[*i + 1];
+  char *end = NULL;
+  if (!strcmp(a, "--ref-cost")) {
+    ho->ref_cost = strtod(v, &end);
+    if (*end || end == v || !(ho->ref_cost > 0 && ho->ref_cost < 1e12)) {
+      cli_error("--ref-cost expects a number of triangles > 0, got '%s'", v);
+      return -1;
+    }
+  } else if (!strcmp(a, "--selection")) {
+    if (!strcmp(v, "alpha")) ho->selection = TSR_HIERARCHY_ALPHA_GREEDY;
+    else if (!strcmp(v, "mwis-greedy")) ho->selection = TSR_HIERARCHY_MWIS_GREEDY;
+    else if (!strcmp(v, "mwis-exact")) ho->selection = TSR_HIERARCHY_MWIS_EXACT;
+    else {
+      cli_error("--selection expects alpha, mwis-greedy or mwis-exact, got '%s'", v);
+      return -1;
+    }
+  } else {
+    return 0;
+  }
+  ++*i;
+  return 1;
 }

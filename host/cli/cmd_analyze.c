@@ -373,6 +373,7 @@ int cmd_analyze(int argc, char **argv) {
     const char *a = argv[i];
     int r = cli_common_option(argc, argv, &i, &o);
     if (r == 0) r = cli_scene_option(argc, argv, &i, &lo, &io); /* --tolerance, --sigma, --neighbour-distance, --no-reduction */
+    if (r == 0) r = cli_hierarchy_option(argc, argv, &i, &ho); /* --ref-cost, --selection, --keep-single */
     if (r < 0) return CLI_USAGE;
     if (r) continue;
     char *end = NULL;
@@ -401,18 +402,6 @@ int cmd_analyze(int argc, char **argv) {
       if (!strcmp(v, "ray-tracing")) use_hierarchy = 1;
       else if (!strcmp(v, "none")) use_hierarchy = 0;
       else return cli_error("--hierarchy expects ray-tracing or none, got '%s'", v), CLI_USAGE;
-    } else if (!strcmp(a, "--ref-cost") && i + 1 < argc) {
-      ho.ref_cost = strtod(argv[++i], &end);
-      if (*end || end == argv[i] || !(ho.ref_cost > 0 && ho.ref_cost < 1e12))
-        return cli_error("--ref-cost expects a number of triangles > 0, got '%s'", argv[i]), CLI_USAGE;
-    } else if (!strcmp(a, "--selection") && i + 1 < argc) {
-      const char *v = argv[++i];
-      if (!strcmp(v, "alpha")) ho.selection = TSR_HIERARCHY_ALPHA_GREEDY;
-      else if (!strcmp(v, "mwis-greedy")) ho.selection = TSR_HIERARCHY_MWIS_GREEDY;
-      else if (!strcmp(v, "mwis-exact")) ho.selection = TSR_HIERARCHY_MWIS_EXACT;
-      else return cli_error("--selection expects alpha, mwis-greedy or mwis-exact, got '%s'", v), CLI_USAGE;
-    } else if (!strcmp(a, "--keep-single")) {
-      ho.keep_single = 1;
     } else if (!strcmp(a, "--closed-only")) {
       po.closed_only = 1;
     } else if (!strcmp(a, "--gpu-instancing")) {

@@ -48,9 +48,9 @@ int cmd_hierarchy(int argc, char **argv) {
     const char *a = argv[i];
     int r = cli_common_option(argc, argv, &i, &o);
     if (r == 0) r = cli_scene_option(argc, argv, &i, &lo, &io);
+    if (r == 0) r = cli_hierarchy_option(argc, argv, &i, &ho);
     if (r < 0) return CLI_USAGE;
     if (r) continue;
-    char *end = NULL;
     if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
       usage(stdout);
       return CLI_OK;
@@ -62,23 +62,6 @@ int cmd_hierarchy(int argc, char **argv) {
       svg = argv[++i];
     } else if (!strcmp(a, "--with-tiles")) {
       with_tiles = 1;
-    } else if (!strcmp(a, "--keep-single")) {
-      ho.keep_single = 1;
-    } else if (!strcmp(a, "--ref-cost") && i + 1 < argc) {
-      ho.ref_cost = strtod(argv[++i], &end);
-      if (*end || end == argv[i] || !(ho.ref_cost > 0 && ho.ref_cost < 1e12)) {
-        cli_error("--ref-cost expects a number of triangles > 0, got '%s'", argv[i]);
-        return CLI_USAGE;
-      }
-    } else if (!strcmp(a, "--selection") && i + 1 < argc) {
-      ++i;
-      if (!strcmp(argv[i], "alpha")) ho.selection = TSR_HIERARCHY_ALPHA_GREEDY;
-      else if (!strcmp(argv[i], "mwis-greedy")) ho.selection = TSR_HIERARCHY_MWIS_GREEDY;
-      else if (!strcmp(argv[i], "mwis-exact")) ho.selection = TSR_HIERARCHY_MWIS_EXACT;
-      else {
-        cli_error("--selection expects alpha, mwis-greedy or mwis-exact, got '%s'", argv[i]);
-        return CLI_USAGE;
-      }
     } else if (cli_positional("hierarchy", a, &o, usage)) {
       return CLI_USAGE;
     }
