@@ -30,4 +30,13 @@ size_t tsr_peak_rss(void);
 
 static inline double tsr_sq(double x) { return x * x; }
 
+/* Writes x as printf("%.*g", digits, x) does, byte for byte, with its terminating NUL, into buf
+ * (size >= 32 bytes), and returns the length; digits < 1 counts as 1. Fast and exact for the
+ * usual magnitudes, snprintf otherwise (format_number.c). */
+size_t tsr_format_g(char *buf, size_t size, double x, int digits);
+/* The double that strtod reads back from tsr_format_g's text for x. */
+double tsr_round_digits(double x, int digits);
+/* Decimal digits of v with a NUL (buf of 11 bytes or more); returns the length. */
+size_t tsr_format_u32(char *buf, uint32_t v);
+
 #endif

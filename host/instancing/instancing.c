@@ -155,49 +155,71 @@ tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, siz
   size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1], nt = e - b;
   out->triangles = tsr_alloc_array(3 * nt, sizeof(uint32_t));
   out->soup_triangle = tsr_alloc_array(nt, sizeof(uint32_t));
-  uint32_t *wid = tsr_alloc_array(3 * nt, sizeof(uint32_t)), *first_vertex = tsr_alloc_array(3 * nt, sizeof(uint32_t));
-  out->positions = tsr_alloc_array(9 * nt, sizeof(double));
-  if (!out->triangles || !out->soup_triangle || !wid || !first_vertex || !out->positions) {
-    free(wid), free(first_vertex);
+  /* corner -> soup vertex, then corner -> welded vertex: gathered in separate passes */
+  uint32_t *corner_vertex = tsr_alloc_array(3 * nt, sizeof(uint32_t)), *corner_weld = tsr_alloc_array(3 * nt, sizeof(uint32_t));
+  /* an edge-connected tile of nt triangles has at most nt + 2 welded vertices */
+  size_t max_vertices = nt + 2 < 3 * nt ? nt + 2 : 3 * nt;
+  out->positions = tsr_alloc_array(3 * max_vertices, sizeof(double));
+  if (!out->triangles || !out->soup_triangle || !corner_vertex || !corner_weld || !out->positions) {
+    free(corner_vertex), free(corner_weld);
     tsr_mesh_shape_free(out);
     return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the mesh of tile %zu", k);
   }
+  /* The tile's triangles lie anywhere in the soup (a shuffled soup scatters them), so nearly
+   * every read below misses the cache. Each pass reads addresses that are already known, so the
+   * processor overlaps the misses; one loop that hashes as it reads would wait for each. */
+  for (size_t i = 0; i < nt; ++i) out->soup_triangle[i] = tiles->tile_triangles[b + i];
+  for (size_t i = 0; i < nt; ++i) {
+    const uint32_t *tri = soup->triangles + 3 * (size_t)out->soup_triangle[i];
+    corner_vertex[3 * i] = tri[0], corner_vertex[3 * i + 1] = tri[1], corner_vertex[3 * i + 2] = tri[2];
+  }
+  for (size_t c = 0; c < 3 * nt; ++c) corner_weld[c] = tiles->weld_of_vertex[corner_vertex[c]];
   /* local ids of the welded vertices, in order of first use (a small open-addressing map) */
   size_t cap = 16;
-  while (cap < 6 * nt) cap <<= 1;
+  while (cap <= 3 * nt) cap <<= 1; /* more slots than corners: a free one always exists */
   uint32_t *keys = tsr_alloc_array(cap, sizeof(uint32_t)), *vals = tsr_alloc_array(cap, sizeof(uint32_t));
   if (!keys || !vals) {
-    free(keys), free(vals), free(wid), free(first_vertex);
+    free(keys), free(vals), free(corner_vertex), free(corner_weld);
     tsr_mesh_shape_free(out);
     return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the mesh of tile %zu", k);
   }
   memset(keys, 0xff, cap * sizeof(uint32_t));
   size_t nv = 0;
-  double radius = 0;
-  for (size_t i = 0; i < nt; ++i) {
-    uint32_t t = tiles->tile_triangles[b + i];
-    out->soup_triangle[i] = t;
-    for (int c = 0; c < 3; ++c) {
-      uint32_t sv = soup->triangles[3 * (size_t)t + c], w = tiles->weld_of_vertex[sv];
-      size_t s = (w * 2654435761u) & (cap - 1);
-      while (keys[s] != UINT32_MAX && keys[s] != w) s = (s + 1) & (cap - 1);
-      if (keys[s] == UINT32_MAX) {
-        keys[s] = w, vals[s] = (uint32_t)nv;
-        const double *p = soup->positions + 3 * (size_t)sv;
-        for (int d = 0; d < 3; ++d) out->positions[3 * nv + d] = p[d] - g[d];
-        double r = sqrt(tsr_sq(p[0] - g[0]) + tsr_sq(p[1] - g[1]) + tsr_sq(p[2] - g[2]));
-        if (r > radius) radius = r;
-        ++nv;
+  for (size_t c = 0; c < 3 * nt; ++c) {
+    uint32_t w = corner_weld[c];
+    size_t s = (w * 2654435761u) & (cap - 1);
+    while (keys[s] != UINT32_MAX && keys[s] != w) s = (s + 1) & (cap - 1);
+    if (keys[s] == UINT32_MAX) {
+      if (nv == max_vertices) { /* not edge-connected after all: room for every corner */
+        double *grown = realloc(out->positions, 9 * nt * sizeof(double));
+        if (!grown) goto nomem;
+        out->positions = grown;
+        max_vertices = 3 * nt;
       }
-      out->triangles[3 * i + c] = vals[s];
+      keys[s] = w, vals[s] = (uint32_t)nv;
+      corner_vertex[nv] = corner_vertex[c]; /* reused: the first soup vertex of local vertex nv (nv <= c) */
+      ++nv;
     }
+    out->triangles[c] = vals[s];
   }
-  free(keys), free(vals), free(wid), free(first_vertex);
+  free(keys), free(vals), free(corner_weld);
+  double radius = 0;
+  for (size_t v = 0; v < nv; ++v) {
+    const double *p = soup->positions + 3 * (size_t)corner_vertex[v];
+    for (int d = 0; d < 3; ++d) out->positions[3 * v + d] = p[d] - g[d];
+    double r = sqrt(tsr_sq(p[0] - g[0]) + tsr_sq(p[1] - g[1]) + tsr_sq(p[2] - g[2]));
+    if (r > radius) radius = r;
+  }
+  free(corner_vertex);
   out->n_vertices = nv;
   out->n_triangles = nt;
   memcpy(out->centroid, g, sizeof out->centroid);
   out->radius = radius;
   return TSR_OK;
+nomem:
+  free(keys), free(vals), free(corner_vertex), free(corner_weld);
+  tsr_mesh_shape_free(out);
+  return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the mesh of tile %zu", k);
 }
 
 /* Rotation about unit axis a by angle. */

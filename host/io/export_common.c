@@ -46,11 +46,8 @@ void tsr_isometry_decompose(const double M[9], double R[9], int *mirrored, doubl
   }
 }
 
-static double round_digits(double x, int digits) {
-  char buf[64];
-  snprintf(buf, sizeof buf, "%.*g", digits, x);
-  return strtod(buf, NULL);
-}
+/* what a reader gets back from the X3D text (format_number.c: strtod of printf's %.*g) */
+static double round_digits(double x, int digits) { return tsr_round_digits(x, digits); }
 
 static void quat_matrix(double x, double y, double z, double w, double R[9]) {
   double n = sqrt(x * x + y * y + z * z + w * w);

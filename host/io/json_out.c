@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "json_out.h"
+#include "util.h"
 
 void tsr_json_init(tsr_json *j, FILE *fp, int pretty_depth) {
   memset(j, 0, sizeof *j);
@@ -83,8 +84,10 @@ void tsr_json_number(tsr_json *j, double v) {
     fputs("null", j->fp);
   else if (v == 0)
     fputs("0", j->fp);
-  else
-    fprintf(j->fp, "%.17g", v);
+  else {
+    char t[40];
+    fwrite(t, 1, tsr_format_g(t, sizeof t, v, 17), j->fp);
+  }
 }
 void tsr_json_int(tsr_json *j, int64_t v) {
   before_value(j);

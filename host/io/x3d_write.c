@@ -25,16 +25,42 @@ typedef struct {
   unsigned char *pattern_defined; /* hierarchy nodes */
 } x3d_writer;
 
+/* The numbers of a mesh go through a local buffer (fprintf per number took most of the write). */
+typedef struct {
+  FILE *fp;
+  size_t used;
+  char buf[1 << 16];
+} number_sink;
+static void sink_flush(number_sink *k) {
+  if (k->used) fwrite(k->buf, 1, k->used, k->fp); /* a short write shows as ferror(fp) at close */
+  k->used = 0;
+}
+static void sink_reserve(number_sink *k, size_t n) {
+  if (k->used + n > sizeof k->buf) sink_flush(k);
+}
+
 static void shape_geometry(FILE *fp, const tsr_mesh_shape *s, const double offset[3], int digits) {
+  static _Thread_local number_sink sink;
+  number_sink *k = &sink;
+  k->fp = fp, k->used = 0;
   fputs("<IndexedTriangleSet solid='false' index='", fp);
-  for (size_t t = 0; t < s->n_triangles; ++t)
-    fprintf(fp, t ? " %u %u %u" : "%u %u %u", s->triangles[3 * t], s->triangles[3 * t + 1], s->triangles[3 * t + 2]);
+  for (size_t c = 0; c < 3 * s->n_triangles; ++c) {
+    sink_reserve(k, 12);
+    if (c) k->buf[k->used++] = ' ';
+    k->used += tsr_format_u32(k->buf + k->used, s->triangles[c]);
+  }
+  sink_flush(k);
   fputs("'><Coordinate point='", fp);
   for (size_t v = 0; v < s->n_vertices; ++v) {
     const double *p = s->positions + 3 * v;
     double q[3] = {p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]};
-    fprintf(fp, v ? " %.*g %.*g %.*g" : "%.*g %.*g %.*g", digits, q[0], digits, q[1], digits, q[2]);
+    for (int d = 0; d < 3; ++d) {
+      sink_reserve(k, 40);
+      if (v || d) k->buf[k->used++] = ' ';
+      k->used += tsr_format_g(k->buf + k->used, 40, q[d], digits);
+    }
   }
+  sink_flush(k);
   fputs("'/></IndexedTriangleSet>", fp);
 }
 
