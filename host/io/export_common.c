@@ -155,6 +155,13 @@ double tsr_export_viewpoint(const tsr_soup *soup, double fov, double centre[3], 
 
 enum { MAX_ENC = 8 };
 
+/* one drawn copy: the own tile `own` of a node, standing for input tile `input`, placed by the
+ * path's composed maps as each encoding writes them */
+typedef struct {
+  uint32_t own, input;
+  double A[MAX_ENC][9], b[MAX_ENC][3];
+} placed_job;
+
 typedef struct {
   const tsr_soup *soup;
   const tsr_tiles *tiles;
@@ -162,10 +169,11 @@ typedef struct {
   const tsr_hierarchy *h;
   const tsr_encoding *const *encs;
   size_t n_enc;
-  double dev[MAX_ENC];
-  size_t rebuilt, drawn;
+  size_t drawn;
   uint32_t *visits; /* per input tile */
   int bad_index;
+  placed_job *jobs; /* every drawn copy, measured afterwards in parallel */
+  size_t n_jobs, cap_jobs;
 } hwalk;
 
 static void compose(const double A[9], const double b[3], const double M[9], const double t[3], double AM[9], double c[3]) {
@@ -182,10 +190,10 @@ static int walk_node(hwalk *w, size_t ni, const uint32_t *input_of, const double
   for (size_t k = 0; k < nd->n_own; ++k) {
     if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= w->in->n_tiles) return w->bad_index = 1, -1;
     uint32_t own = nd->tiles[nd->own[k]], input = input_of[nd->own[k]];
-    double dev[MAX_ENC];
-    size_t got = tsr_instancing_placed_deviations(w->soup, w->tiles, w->in, own, input, A, b, w->encs, w->n_enc, dev);
-    for (size_t e = 0; e < w->n_enc; ++e) w->dev[e] = fmax(w->dev[e], dev[e]);
-    w->rebuilt += got;
+    if (tsr_grow((void **)&w->jobs, &w->cap_jobs, w->n_jobs + 1, sizeof *w->jobs)) return -2;
+    placed_job *job = &w->jobs[w->n_jobs++];
+    job->own = own, job->input = input;
+    memcpy(job->A, A, w->n_enc * sizeof *A), memcpy(job->b, b, w->n_enc * sizeof *b);
     w->drawn++;
     w->visits[input]++;
   }
@@ -236,13 +244,32 @@ tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles
   for (size_t e = 0; e < n_enc; ++e) memcpy(A[e], I, sizeof I), b[e][0] = b[e][1] = b[e][2] = 0;
   int r = walk_node(&w, 0, root_input, (const double (*)[9])A, (const double (*)[3])b, 0);
   free(root_input);
+  /* the measurements are independent: in parallel, reduced in job order (max and sum: the
+   * result does not depend on the thread count) */
+  double *job_dev = r ? NULL : tsr_alloc_array(w.n_jobs * MAX_ENC + 1, sizeof(double));
+  size_t *job_rebuilt = r ? NULL : tsr_alloc_array(w.n_jobs + 1, sizeof(size_t));
+  if (!r && (!job_dev || !job_rebuilt)) r = -2;
+  if (!r) {
+    #pragma omp parallel for schedule(dynamic, 4)
+    for (size_t j = 0; j < w.n_jobs; ++j)
+      job_rebuilt[j] = tsr_instancing_placed_deviations(soup, tiles, in, w.jobs[j].own, w.jobs[j].input,
+                                                        (const double (*)[9])w.jobs[j].A, (const double (*)[3])w.jobs[j].b,
+                                                        encs, n_enc, job_dev + MAX_ENC * j);
+  }
+  double worst[MAX_ENC] = {0};
+  size_t rebuilt = 0;
+  for (size_t j = 0; !r && j < w.n_jobs; ++j) {
+    for (size_t e = 0; e < n_enc; ++e) worst[e] = fmax(worst[e], job_dev[MAX_ENC * j + e]);
+    rebuilt += job_rebuilt[j];
+  }
+  free(job_dev), free(job_rebuilt), free(w.jobs);
   int once = 1;
   for (size_t k = 0; k < in->n_tiles; ++k) once &= w.visits[k] == 1;
   free(w.visits);
   if (r == -2) return tsr_error_set(err, TSR_ERR_MEMORY, "hierarchy check: out of memory");
   if (r) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy check: a node, slot or tile index out of range (or a cycle)");
-  for (size_t e = 0; e < n_enc; ++e) dev[e] = w.dev[e];
-  if (n_reconstructed) *n_reconstructed = w.rebuilt;
+  for (size_t e = 0; e < n_enc; ++e) dev[e] = worst[e];
+  if (n_reconstructed) *n_reconstructed = rebuilt;
   if (n_drawn) *n_drawn = w.drawn;
   if (covered) *covered = once;
   return TSR_OK;
