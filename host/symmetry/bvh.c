@@ -207,9 +207,22 @@ void tsr_bvh_free(tsr_bvh *b) {
   memset(b, 0, sizeof *b);
 }
 
-static int cmp_u32(const void *pa, const void *pb) {
-  uint32_t a = *(const uint32_t *)pa, b = *(const uint32_t *)pb;
-  return (a > b) - (a < b);
+/* Ascending order of n 32-bit values: LSD radix sort, four passes of 8 bits (a comparison sort
+ * of the 3n corner ids was a tenth of a tile's BVH build). 0, or -1 without memory. */
+static int sort_u32(uint32_t *v, size_t n) {
+  uint32_t *tmp = tsr_alloc_array(n + 1, sizeof *tmp);
+  if (!tmp) return -1;
+  uint32_t *src = v, *dst = tmp;
+  for (int shift = 0; shift < 32; shift += 8) {
+    size_t count[257] = {0};
+    for (size_t i = 0; i < n; ++i) count[((src[i] >> shift) & 0xff) + 1]++;
+    for (int d = 1; d <= 256; ++d) count[d] += count[d - 1];
+    for (size_t i = 0; i < n; ++i) dst[count[(src[i] >> shift) & 0xff]++] = src[i];
+    uint32_t *t = src;
+    src = dst, dst = t;
+  }
+  free(tmp); /* an even number of passes: the result is back in v */
+  return 0;
 }
 
 /* ---- the probe grid (see tsr_bvh in tessera/distance.h) ------------------------------------ */
@@ -400,20 +413,6 @@ tsr_status tsr_bvh_build(const double *positions, size_t n_vertices, const uint3
     if (!isfinite(org[0]) || !isfinite(org[1]) || !isfinite(org[2]))
       return tsr_error_set(err, TSR_ERR_NONFINITE, "tsr_bvh_build: the origin is not finite");
   }
-  for (size_t i = 0; i < n_ids; ++i) {
-    size_t t = ids ? ids[i] : i;
-    if (t >= n_triangles)
-      return tsr_error_set(err, TSR_ERR_RANGE, "tsr_bvh_build: triangle id %zu (entry %zu) >= %zu triangles", t, i, n_triangles);
-    for (int k = 0; k < 3; ++k) {
-      uint32_t v = triangles[3 * t + k];
-      if (v >= n_vertices)
-        return tsr_error_set(err, TSR_ERR_RANGE, "tsr_bvh_build: triangle %zu uses vertex %u >= %zu vertices", t, v, n_vertices);
-      const double *p = positions + 3 * (size_t)v;
-      if (!isfinite(p[0]) || !isfinite(p[1]) || !isfinite(p[2]))
-        return tsr_error_set(err, TSR_ERR_NONFINITE, "tsr_bvh_build: vertex %u of triangle %zu is not finite", v, t);
-    }
-  }
-
   size_t n = n_ids;
   double *corners = tsr_alloc_array(9 * n, sizeof(double)); /* input order first, leaf order at the end */
   double *lo = tsr_alloc_array(3 * n, sizeof(double)), *hi = tsr_alloc_array(3 * n, sizeof(double));
@@ -434,13 +433,33 @@ tsr_status tsr_bvh_build(const double *positions, size_t n_vertices, const uint3
     st = tsr_error_set(err, TSR_ERR_MEMORY, "tsr_bvh_build: out of memory for %zu triangles", n);
     goto done;
   }
+  /* the corners' vertex ids first, then their positions: two passes of independent reads (the
+   * triangles of a tile lie anywhere in a shuffled soup, so both miss the cache; a pass whose
+   * addresses are known lets the misses overlap). Indices and values are checked as read. */
   for (size_t i = 0; i < n; ++i) {
     size_t t = ids ? ids[i] : i;
+    if (t >= n_triangles) {
+      st = tsr_error_set(err, TSR_ERR_RANGE, "tsr_bvh_build: triangle id %zu (entry %zu) >= %zu triangles", t, i, n_triangles);
+      goto done;
+    }
+    for (int k = 0; k < 3; ++k) verts[3 * i + k] = triangles[3 * t + k];
+  }
+  for (size_t i = 0; i < n; ++i) {
     double *q = corners + 9 * i;
     for (int k = 0; k < 3; ++k) {
-      uint32_t v = triangles[3 * t + k];
-      verts[3 * i + k] = v;
-      for (int d = 0; d < 3; ++d) q[3 * k + d] = positions[3 * (size_t)v + d] - org[d];
+      uint32_t v = verts[3 * i + k];
+      if (v >= n_vertices) {
+        st = tsr_error_set(err, TSR_ERR_RANGE, "tsr_bvh_build: triangle %zu uses vertex %u >= %zu vertices",
+                           (size_t)(ids ? ids[i] : i), v, n_vertices);
+        goto done;
+      }
+      const double *p = positions + 3 * (size_t)v;
+      if (!isfinite(p[0]) || !isfinite(p[1]) || !isfinite(p[2])) {
+        st = tsr_error_set(err, TSR_ERR_NONFINITE, "tsr_bvh_build: vertex %u of triangle %zu is not finite", v,
+                           (size_t)(ids ? ids[i] : i));
+        goto done;
+      }
+      for (int d = 0; d < 3; ++d) q[3 * k + d] = p[d] - org[d];
     }
     for (int d = 0; d < 3; ++d) {
       double a = q[d], bb = q[3 + d], cc = q[6 + d];
@@ -464,7 +483,10 @@ tsr_status tsr_bvh_build(const double *positions, size_t n_vertices, const uint3
     b.triangle_ids[i] = ids ? ids[perm[i]] : perm[i];
   }
   /* query points: distinct vertex indices, ascending */
-  qsort(verts, 3 * n, sizeof *verts, cmp_u32);
+  if (sort_u32(verts, 3 * n)) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "tsr_bvh_build: out of memory for %zu points", 3 * n);
+    goto done;
+  }
   size_t np = 0;
   for (size_t i = 0; i < 3 * n; ++i)
     if (i == 0 || verts[i] != verts[i - 1]) verts[np++] = verts[i];
