@@ -180,8 +180,13 @@ for n in $scaling_sizes; do
     python3 - "$work/scale_$n/report.json" "$work/scale_old_$n/report.json" <<'EOF2' || same=0
 import json, sys
 def strip(p):
-    r = json.load(open(p)); r.pop("timing_s", None); r.pop("peak_memory_bytes", None); return r
-sys.exit(0 if strip(sys.argv[1]) == strip(sys.argv[2]) else 1)
+    r = json.load(open(p)); r.pop("timing_s", None); r.pop("peak_memory_bytes", None)
+    if isinstance(r.get("hierarchy"), dict): r["hierarchy"].pop("time_s", None)  # the stage's own clock
+    return r
+a, b = strip(sys.argv[1]), strip(sys.argv[2])
+for k in sorted(set(a) | set(b)):
+    if a.get(k) != b.get(k): print("report.json differs in", k)
+sys.exit(0 if a == b else 1)
 EOF2
     [ "$same" = 1 ] && echo "outputs at $n: identical to the baseline's (report.json without timings)" || echo "outputs at $n: DIFFER from the baseline's"
   fi
@@ -189,7 +194,8 @@ done
 echo
 python3 - "${runs[@]}" <<'EOF2'
 import json, math, sys
-stages = ["load", "tiles", "moments", "classes", "symmetry_groups", "isometries", "variants", "export", "lossless_check"]
+stages = ["load", "tiles", "moments", "classes", "symmetry_groups", "isometries", "variants", "local_symmetries", "patterns",
+          "hierarchy", "export", "lossless_check"]
 rows = {"new": [], "old": []}
 for spec in sys.argv[1:]:
     label, wall, load, path = spec.split(":", 3)

@@ -6,7 +6,7 @@
  * levels of axis-aligned box trees do the same job:
  *  1. a tree over the tiles' boxes: each tile's box enlarged by δ is queried against it, which
  *     gives the candidate pairs whose boxes come within δ (O(n log n + k));
- *  2. a tree over the triangles of each tile (built once per tile, bounds in float rounded
+ *  2. a tree over the triangles of each tile in a candidate pair (built once, bounds in float rounded
  *     outward so pruning stays conservative, 16 bytes a triangle instead of the ~100 of
  *     tessera/distance.h's tsr_bvh, which also stores corners, points and a grid): each
  *     candidate pair is decided by a dual traversal of its two trees, node pairs farther than δ
@@ -337,6 +337,8 @@ tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tile
   uint32_t *tile_perm = tsr_alloc_array(nt, sizeof(uint32_t));
   double *scratch = tsr_alloc_array(3 * nt, sizeof(double));
   edge_list *lists = tsr_calloc_array((size_t)nthreads, sizeof(edge_list));
+  uint32_t (*cand)[2] = NULL; /* candidate tile pairs (a < b): boxes within delta */
+  uint8_t *cand_within = NULL, *needs_tree = NULL;
   if (!tlo || !thi || !klo || !khi || !tt.node_offset || !tt.perm || !tile_nodes || !tile_perm || !scratch || !lists) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the neighbourhood graph of %zu tiles", nt);
     goto done;
@@ -351,45 +353,31 @@ tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tile
     st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees of %zu triangles", ntri);
     goto done;
   }
-  /* the tiles' boxes from their triangles (tiles->info may be absent) and the per-tile trees */
+  /* 1. the tiles' boxes: tiles->info's (the min and max of the same corners, so the same
+     numbers) or, when it is absent, from their triangles */
   size_t max_tile = 0;
   for (size_t k = 0; k < nt; ++k)
     if (tiles->tile_offsets[k + 1] - tiles->tile_offsets[k] > max_tile) max_tile = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
-  int fail = 0;
-#pragma omp parallel num_threads(nthreads)
-  {
-    double *sc = tsr_alloc_array(3 * max_tile + 3, sizeof(double));
-    if (!sc) {
-#pragma omp atomic write
-      fail = 1;
+#pragma omp parallel for num_threads(nthreads) schedule(dynamic, 64)
+  for (size_t k = 0; k < nt; ++k) {
+    size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    if (tiles->info) {
+      memcpy(lo, tiles->info[k].bbox_min, sizeof lo), memcpy(hi, tiles->info[k].bbox_max, sizeof hi);
+      b = e;
     }
-#pragma omp for schedule(dynamic, 64)
-    for (size_t k = 0; k < nt; ++k) {
-      if (!sc) continue;
-      size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
-      double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-      for (size_t i = b; i < e; ++i) {
-        uint32_t t = tiles->tile_triangles[i];
-        double c[9];
-        triangle_corners(soup, t, c);
-        for (int d = 0; d < 3; ++d) {
-          double l = fmin(c[d], fmin(c[3 + d], c[6 + d])), h = fmax(c[d], fmax(c[3 + d], c[6 + d]));
-          tlo[3 * (size_t)t + d] = l, thi[3 * (size_t)t + d] = h;
-          if (l < lo[d]) lo[d] = l;
-          if (h > hi[d]) hi[d] = h;
-        }
+    for (size_t i = b; i < e; ++i) {
+      double c[9];
+      triangle_corners(soup, tiles->tile_triangles[i], c);
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = fmin(lo[d], fmin(c[d], fmin(c[3 + d], c[6 + d])));
+        hi[d] = fmax(hi[d], fmax(c[d], fmax(c[3 + d], c[6 + d])));
       }
-      for (int d = 0; d < 3; ++d) klo[3 * k + d] = lo[d] - delta, khi[3 * k + d] = hi[d];
-      if (e > b) build_tree(tlo, thi, tiles->tile_triangles + b, e - b, tt.nodes + tt.node_offset[k], tt.perm + b, sc);
     }
-    free(sc);
+    for (int d = 0; d < 3; ++d) klo[3 * k + d] = lo[d] - delta, khi[3 * k + d] = hi[d];
   }
-  if (fail) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees");
-    goto done;
-  }
-  /* the tile tree over boxes enlarged by delta on the low side only: two enlarged boxes overlap
-     iff the original boxes are within delta on every axis */
+  /* 2. the candidate pairs: the tile tree over boxes enlarged by delta on the low side only (two
+     enlarged boxes overlap iff the original boxes are within delta on every axis) */
   build_tree(klo, khi, NULL, nt, tile_nodes, tile_perm, scratch);
 #pragma omp parallel num_threads(nthreads)
   {
@@ -402,7 +390,7 @@ tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tile
       uint32_t stack[128];
       int sp = 0;
       stack[sp++] = 0;
-      while (sp) {
+      while (sp && !L->failed) {
         const box_node *nd = &tile_nodes[stack[--sp]];
         int overlap = 1;
         for (int d = 0; d < 3; ++d)
@@ -419,8 +407,6 @@ tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tile
           for (int d = 0; d < 3; ++d)
             if (klo[3 * (size_t)b + d] > khi[3 * a + d] || khi[3 * (size_t)b + d] < klo[3 * a + d]) ov = 0;
           if (!ov) continue;
-          ++L->candidates;
-          if (!tiles_within(soup, &tt, tiles->tile_offsets, (uint32_t)a, b, delta, &L->tests)) continue;
           if (tsr_grow((void **)&L->edges, &L->cap, L->n + 1, sizeof *L->edges)) {
             L->failed = 1;
             break;
@@ -431,6 +417,77 @@ tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tile
       }
     }
   }
+  size_t n_cand = 0;
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].failed) {
+      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the candidate pairs of the neighbourhood graph");
+      goto done;
+    }
+    n_cand += lists[t].n;
+  }
+  cand = tsr_alloc_array(n_cand + 1, sizeof *cand);
+  cand_within = tsr_alloc_array(n_cand + 1, 1);
+  needs_tree = tsr_calloc_array(nt + 1, 1);
+  if (!cand || !cand_within || !needs_tree) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the candidate pairs of the neighbourhood graph");
+    goto done;
+  }
+  n_cand = 0;
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].n) memcpy(cand + n_cand, lists[t].edges, lists[t].n * sizeof *cand);
+    n_cand += lists[t].n;
+    free(lists[t].edges), lists[t].edges = NULL, lists[t].n = lists[t].cap = 0;
+  }
+  out->n_candidate_pairs = n_cand;
+  /* 3. the triangle trees of the tiles in some candidate pair only: in a scene of separate
+     objects most tiles have none, and building every tree cost more than the rest */
+  for (size_t c = 0; c < n_cand; ++c) needs_tree[cand[c][0]] = needs_tree[cand[c][1]] = 1;
+  int fail = 0;
+#pragma omp parallel num_threads(nthreads)
+  {
+    double *sc = tsr_alloc_array(3 * max_tile + 3, sizeof(double));
+    if (!sc) {
+#pragma omp atomic write
+      fail = 1;
+    }
+#pragma omp for schedule(dynamic, 16)
+    for (size_t k = 0; k < nt; ++k) {
+      if (!sc || !needs_tree[k]) continue;
+      size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+      for (size_t i = b; i < e; ++i) {
+        uint32_t t = tiles->tile_triangles[i];
+        double c[9];
+        triangle_corners(soup, t, c);
+        for (int d = 0; d < 3; ++d) {
+          tlo[3 * (size_t)t + d] = fmin(c[d], fmin(c[3 + d], c[6 + d]));
+          thi[3 * (size_t)t + d] = fmax(c[d], fmax(c[3 + d], c[6 + d]));
+        }
+      }
+      if (e > b) build_tree(tlo, thi, tiles->tile_triangles + b, e - b, tt.nodes + tt.node_offset[k], tt.perm + b, sc);
+    }
+    free(sc);
+  }
+  if (fail) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees");
+    goto done;
+  }
+  /* 4. every candidate pair decided exactly, in parallel; the edges in candidate order, sorted below */
+#pragma omp parallel num_threads(nthreads)
+  {
+    edge_list *L = &lists[omp_get_thread_num()];
+#pragma omp for schedule(dynamic, 16)
+    for (size_t c = 0; c < n_cand; ++c)
+      cand_within[c] = (uint8_t)tiles_within(soup, &tt, tiles->tile_offsets, cand[c][0], cand[c][1], delta, &L->tests);
+  }
+  for (size_t c = 0; c < n_cand; ++c)
+    if (cand_within[c]) {
+      if (tsr_grow((void **)&lists[0].edges, &lists[0].cap, lists[0].n + 1, sizeof *lists[0].edges)) {
+        lists[0].failed = 1;
+        break;
+      }
+      lists[0].edges[lists[0].n][0] = cand[c][0], lists[0].edges[lists[0].n][1] = cand[c][1];
+      ++lists[0].n;
+    }
   size_t total = 0;
   for (int t = 0; t < nthreads; ++t) {
     if (lists[t].failed) {
@@ -438,7 +495,6 @@ tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tile
       goto done;
     }
     total += lists[t].n;
-    out->n_candidate_pairs += lists[t].candidates;
     out->n_triangle_tests += lists[t].tests;
   }
   out->edges = tsr_alloc_array(total + 1, sizeof *out->edges);
@@ -455,6 +511,7 @@ done:
   if (lists)
     for (int t = 0; t < nthreads; ++t) free(lists[t].edges);
   free(lists), free(scratch), free(tile_perm), free(tile_nodes), free(tt.nodes), free(tt.perm), free(tt.node_offset);
+  free(cand), free(cand_within), free(needs_tree);
   free(khi), free(klo), free(thi), free(tlo);
   if (st)
     tsr_neighbour_graph_free(out);
