@@ -7,7 +7,9 @@
  * group (expected) and tessera's (got). One line per case, then passes per family.
  *
  *   bench_group_catalogue [--seed S] [--digits D] [--only SUBSTRING] [--device cpu|auto]
- *                         [--failures]   (print only the failing cases)
+ *                         [--near] [--failures]   (print only the failing cases)
+ * --near: the shapes stay centred near the origin (TSR_GEN_MOTION_NEAR, bench/gen/tsr_gen.h)
+ * instead of being translated by up to a diagonal per axis.
  * The seed is printed; --seed replays a run. Exit status 0 (a benchmark measures, it does not
  * assert; tests/test_group_catalogue.c asserts). */
 #include <stdio.h>
@@ -24,6 +26,7 @@
 int main(int argc, char **argv) {
   uint64_t seed = ((uint64_t)time(NULL) << 20) ^ (uint64_t)getpid();
   int only_digits = 0, failures_only = 0;
+  tsr_gen_motion motion = TSR_GEN_MOTION_FAR;
   const char *only = NULL;
   tsr_device_options dopt = {.kind = TSR_DEVICE_CPU};
   for (int i = 1; i < argc; ++i) {
@@ -31,6 +34,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "--digits") && i + 1 < argc) only_digits = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
     else if (!strcmp(argv[i], "--failures")) failures_only = 1;
+    else if (!strcmp(argv[i], "--near")) motion = TSR_GEN_MOTION_NEAR;
     else if (!strcmp(argv[i], "--device") && i + 1 < argc) {
       ++i;
       if (!strcmp(argv[i], "auto")) dopt.kind = TSR_DEVICE_AUTO;
@@ -39,7 +43,7 @@ int main(int argc, char **argv) {
         return 2;
       }
     } else {
-      fprintf(stderr, "usage: bench_group_catalogue [--seed S] [--digits D] [--only SUBSTRING] [--device cpu|auto] [--failures]\n");
+      fprintf(stderr, "usage: bench_group_catalogue [--seed S] [--digits D] [--only SUBSTRING] [--device cpu|auto] [--near] [--failures]\n");
       return 2;
     }
   }
@@ -49,7 +53,8 @@ int main(int argc, char **argv) {
     fprintf(stderr, "bench_group_catalogue: %s\n", e.message);
     return 1;
   }
-  printf("# bench_group_catalogue --seed %llu   device: %s\n", (unsigned long long)seed, tsr_device_description(dev));
+  printf("# bench_group_catalogue --seed %llu%s   device: %s\n", (unsigned long long)seed,
+         motion == TSR_GEN_MOTION_NEAR ? " --near" : "", tsr_device_description(dev));
   printf("# %-28s %-11s %6s %9s %9s %-7s %-11s %-11s %-4s %8s %8s\n", "name", "family", "digits", "rounding", "tolerance",
          "exact", "expected", "got", "ok", "brute_s", "tessera_s");
   char families[MAX_FAMILIES][16];
@@ -57,6 +62,7 @@ int main(int argc, char **argv) {
    * the exact group at the chosen tolerance, and passes among those */
   int fam_total[MAX_FAMILIES] = {0}, fam_pass[MAX_FAMILIES] = {0}, fam_exact[MAX_FAMILIES] = {0}, n_fam = 0;
   int fam_exact_pass[MAX_FAMILIES] = {0}, dig_total[8] = {0}, dig_pass[8] = {0}, dig_exact[8] = {0}, dig_exact_pass[8] = {0};
+  int got_exact = 0, dig_got_exact[8] = {0};
   int total = 0, passed = 0, errors = 0, edge = 0, fam_asserted[MAX_FAMILIES] = {0}, dig_asserted[8] = {0};
   double brute_s = 0, lib_s = 0;
   for (size_t idx = 0; idx < tsr_gen_solids_count(); ++idx) {
@@ -72,7 +78,7 @@ int main(int argc, char **argv) {
     for (int digits = 4; digits <= 7; ++digits) {
       if (only_digits && digits != only_digits) continue;
       catalogue_case c;
-            int rc = catalogue_case_run(idx, digits, seed, dev, &c);
+      int rc = catalogue_case_run(idx, digits, seed, motion, dev, &c);
       int f = 0;
       while (f < n_fam && strcmp(families[f], c.family)) ++f;
       if (f == n_fam && n_fam < MAX_FAMILIES) snprintf(families[n_fam++], 16, "%s", c.family);
@@ -90,6 +96,7 @@ int main(int argc, char **argv) {
       ++dig_total[digits], dig_pass[digits] += c.pass && c.asserted, dig_exact[digits] += kept;
       dig_exact_pass[digits] += kept && c.pass, dig_asserted[digits] += c.asserted;
       brute_s += c.brute_s, lib_s += c.library_s;
+      got_exact += c.got_exact, dig_got_exact[digits] += c.got_exact;
       if (failures_only && c.pass) continue;
       char ex[24], got[24];
       snprintf(ex, sizeof ex, "%s(%d)", c.expected, c.expected_order);
@@ -103,6 +110,9 @@ int main(int argc, char **argv) {
   printf("# summary (seed %llu): %d / %d asserted cases pass; %d edge cases (rounding >= tolerance / 4: not asserted;\n"
          "#   'edge=' tessera agrees with the brute force, 'edge!' it does not); %d errors; brute force %.1f s, tessera %.1f s\n",
          (unsigned long long)seed, passed, total - edge - errors, edge, errors, brute_s, lib_s);
+  printf("# tessera gives the exact (unrounded) group in %d / %d cases (4 digits: %d / %d, 5: %d / %d, 6: %d / %d, 7: %d / %d)\n",
+         got_exact, total - errors, dig_got_exact[4], dig_total[4], dig_got_exact[5], dig_total[5], dig_got_exact[6],
+         dig_total[6], dig_got_exact[7], dig_total[7]);
   printf("# kept = the brute force finds the exact (unrounded) group on the rounded mesh at the chosen tolerance\n");
   printf("# %-12s %6s %9s %6s %6s %10s\n", "family", "cases", "asserted", "pass", "kept", "pass&kept");
   for (int f = 0; f < n_fam; ++f)

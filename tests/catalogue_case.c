@@ -14,9 +14,10 @@
 #include "tsr_gen.h"
 #include "util.h"
 
-int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_device *device, catalogue_case *c) {
+int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_gen_motion motion, tsr_device *device,
+                       catalogue_case *c) {
   memset(c, 0, sizeof *c);
-  c->digits = digits, c->seed = seed;
+  c->digits = digits, c->seed = seed, c->motion = motion;
   tsr_gen_mesh exact = {0}, moved = {0};
   tsr_gen_solid_info info;
   if (tsr_gen_solids_entry(index, &exact, &info)) {
@@ -38,7 +39,7 @@ int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_device *devi
   brute_group_free(&g);
 
   /* random rigid motion, then rounding */
-  if (tsr_gen_solids_rounded(index, digits, seed, &moved, NULL, &c->rounding)) {
+  if (tsr_gen_solids_moved(index, digits, seed, motion, &moved, NULL, &c->rounding)) {
     snprintf(c->error, sizeof c->error, "%s: the rounded case does not build", c->name);
     goto done;
   }
@@ -84,6 +85,7 @@ int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_device *devi
     snprintf(c->got, sizeof c->got, "%s", sym.group);
     c->got_order = sym.order;
     c->pass = !strcmp(c->got, c->expected) && c->got_order == c->expected_order;
+    c->got_exact = !strcmp(c->got, c->exact) && c->got_order == c->exact_order;
     c->contained = sym.continuous ? -1 : 1;
     for (int k = 0; k < half.order && c->contained == 1; ++k) {
       int found = 0;

@@ -15,11 +15,13 @@
 #include <stdint.h>
 
 #include "tessera/device.h"
+#include "tsr_gen.h"
 
 typedef struct catalogue_case {
   char name[32], family[16];
   int digits;
-  uint64_t seed;          /* run seed: the motion is tsr_gen_solids_rounded(index, digits, seed) */
+  uint64_t seed;          /* run seed: the mesh is tsr_gen_solids_moved(index, digits, seed, motion) */
+  tsr_gen_motion motion;  /* FAR (translation up to a diagonal per axis) or NEAR (centred) */
   size_t n_vertices, n_triangles;
   double rounding;        /* largest |rounded - exact| over vertices, / diagonal */
   double tolerance;       /* relative to the diagonal: 1e-6 or 1e-4 */
@@ -37,6 +39,7 @@ typedef struct catalogue_case {
                              broke the symmetry at this tolerance, the group depends on how
                              distances are measured, and the case is reported but not asserted */
   int pass;               /* got == expected (name and order) */
+  int got_exact;          /* got == exact (name and order) */
   int half_order;         /* elements the brute force finds on the rounded mesh at tolerance / 2 */
   int contained;          /* every one of them is an element of tessera's group (entries within
                              0.02): what a case that is not asserted must still satisfy, since
@@ -47,8 +50,9 @@ typedef struct catalogue_case {
 } catalogue_case;
 
 /* Runs the case (device may be NULL: the C path); returns 0, or -1 with c->error set (then
- * c->pass = 0). The rounded mesh is tsr_gen_solids_rounded(index, digits, seed): the file
- * `tessera-gen catalogue OUT --digits D --seed S` writes for it. */
-int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_device *device, catalogue_case *c);
+ * c->pass = 0). The rounded mesh is tsr_gen_solids_moved(index, digits, seed, motion): the file
+ * `tessera-gen catalogue OUT --digits D --seed S [--near]` writes for it. */
+int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_gen_motion motion, tsr_device *device,
+                       catalogue_case *c);
 
 #endif

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# `tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--ply]` (run by ctest): one file per
+# `tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--near] [--ply]` (run by ctest): one file per
 # catalogue solid, coordinates with at most D significant digits, indices in range, the same
 # files for the same seed and different ones for another, PLY on request, readable by
 # `tessera symmetry`; bad usage and an unusable OUTDIR give one line on stderr and a non-zero exit.
@@ -30,6 +30,14 @@ head -1 "$w/d7/snub_dodecahedron.obj" | grep -q "7 significant digits, seed $see
 for f in "$w/d7"/*.obj; do cmp -s "$f" "$w/again/$(basename "$f")" || fail "$(basename "$f") differs for the same seed"; done
 "$TESSERA_GEN_BIN" catalogue "$w/other" --digits 7 --seed "$((seed + 1))" >/dev/null
 ! cmp -s "$w/d7/cube.obj" "$w/other/cube.obj" || fail "another seed gives the same motion"
+# --near: written about the shape's centre, every coordinate in [-1, 1] (far: some beyond 1)
+"$TESSERA_GEN_BIN" catalogue "$w/near" --digits 4 --seed "$seed" --near >/dev/null
+[ "$(ls "$w/near"/*.obj | wc -l)" -ge 122 ] || fail "--near: files missing"
+head -1 "$w/near/prism5.obj" | grep -q "seed $seed near," || fail "--near: header line"
+awk '/^v / { for (i = 2; i <= 4; ++i) if ($i + 0 > 1 || $i + 0 < -1) { print FILENAME ": " $i; bad = 1 } } END { exit bad }' \
+  "$w/near"/*.obj || fail "--near: a coordinate outside [-1, 1]"
+awk '/^v / { for (i = 2; i <= 4; ++i) if ($i + 0 > 1 || $i + 0 < -1) far = 1 } END { exit !far }' "$w/d4"/*.obj ||
+  fail "the far motion keeps every coordinate in [-1, 1]"
 "$TESSERA_GEN_BIN" catalogue "$w/ply" --digits 6 --seed "$seed" --ply >/dev/null
 [ "$(ls "$w/ply"/*.ply | wc -l)" -ge 122 ] || fail "PLY files missing"
 "$TESSERA_BIN" symmetry "$w/d7/tube40.obj" --json "$w/tube40.json" --device cpu --quiet || fail "tessera symmetry on tube40.obj"

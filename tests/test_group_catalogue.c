@@ -23,7 +23,14 @@
  * distances are measured (vertex displacement in the brute force, d_A in tessera), so their group
  * is not asserted; what is asserted for them is that tessera's group holds every element the
  * brute force finds at HALF the tolerance (each moves every vertex onto a vertex within ε/2, so
- * its d_A is within ε/2 too: tessera must not miss it). */
+ * its d_A is within ε/2 too: tessera must not miss it).
+ *
+ * Near the origin (TSR_GEN_MOTION_NEAR, bench/gen/tsr_gen.h: the shape written about its own
+ * centre, every coordinate in [-1, 1], like the issue's 4-digit sphere `0.4472 0.2236 0`): every
+ * sampled entry (FULL: every entry) also runs with 4 significant digits, where the rounding is
+ * 1.6-3.2e-5 of the diagonal, about a quarter of 1e-4, and tessera must give the EXACT group
+ * (the brute force's on the unrounded mesh) at 1e-4, whatever the brute force finds on the
+ * rounded vertices. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -56,17 +63,29 @@ int main(void) {
   tsr_device *dev = NULL;
   tsr_error e;
   CHECK(tsr_device_open(&o, &dev, &e) == TSR_OK, "device: %s", e.message);
-  int cases = 0, passes = 0, edge = 0;
+  int cases = 0, passes = 0, edge = 0, near_cases = 0, near_exact = 0;
   for (size_t idx = 0; dev && idx < tsr_gen_solids_count(); ++idx) {
     tsr_gen_mesh m;
     tsr_gen_solid_info info;
     CHECK(tsr_gen_solids_entry(idx, &m, &info) == TSR_GEN_OK, "catalogue entry %zu does not build", idx);
     tsr_gen_mesh_free(&m);
     if (!full && !sampled(info.name)) continue;
+    /* near the origin, 4 digits: the exact group */
+    catalogue_case n;
+    int rc_near = catalogue_case_run(idx, 4, seed, TSR_GEN_MOTION_NEAR, dev, &n);
+    ++near_cases;
+    CHECK(rc_near == 0, "%s", n.error);
+    if (!rc_near) {
+      near_exact += n.got_exact;
+      CHECK(n.tolerance == 1e-4, "%s near the origin with 4 digits: tolerance %.0e, expected 1e-4 (rounding %.2e)", n.name,
+            n.tolerance, n.rounding);
+      CHECK(n.got_exact, "%s near the origin with 4 digits (rounding %.2e, tolerance %.0e): tessera %s (%d), exact group %s (%d); the brute force on the rounded mesh: %s (%d)",
+            n.name, n.rounding, n.tolerance, n.got, n.got_order, n.exact, n.exact_order, n.expected, n.expected_order);
+    }
     for (int digits = 4; digits <= 7; ++digits) {
       if (!full && digits != 4 + (int)((idx + seed) % 4)) continue;
       catalogue_case c;
-      int rc = catalogue_case_run(idx, digits, seed, dev, &c);
+      int rc = catalogue_case_run(idx, digits, seed, TSR_GEN_MOTION_FAR, dev, &c);
       ++cases;
       CHECK(rc == 0, "%s", c.error);
       if (rc) continue;
@@ -88,6 +107,8 @@ int main(void) {
   printf("test_group_catalogue: %d / %d asserted cases pass (%s); %d more cases (4 significant digits) lost their\n"
          "  exact group to the rounding at the tolerance: only their elements at half the tolerance are asserted\n",
          passes, cases - edge, full ? "full catalogue" : "sampled", edge);
+  printf("test_group_catalogue: near the origin with 4 significant digits, the exact group in %d / %d cases\n", near_exact,
+         near_cases);
   tsr_device_close(dev);
   return tsr_test_finish();
 }

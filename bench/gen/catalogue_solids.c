@@ -361,21 +361,47 @@ uint64_t tsr_gen_solids_case_seed(uint64_t seed, size_t index, int digits) {
   return tsr_gen_mix_seed(seed, 32 * (uint64_t)index + (uint64_t)(digits & 31));
 }
 
-int tsr_gen_solids_rounded(size_t index, int digits, uint64_t seed, tsr_gen_mesh *out, tsr_gen_solid_info *info,
-                           double *rounding) {
+/* The two motions of a catalogue case (tsr_gen.h, tsr_gen_solids_moved). FAR: translation with
+ * coordinates uniform in [-diagonal, diagonal] (the coordinates then reach a few times the shape's
+ * size, so each significant digit of a file costs more relative to the shape). NEAR: the shape
+ * written about its own centre: scaled to circumradius 1 - TSR_GEN_NEAR_TRANSLATION about its
+ * area centroid (where the entries are centred), rotated, translated by at most
+ * TSR_GEN_NEAR_TRANSLATION: every coordinate lies in [-1, 1]. */
+static void solids_motion(tsr_gen_rng *rng, tsr_gen_motion motion, tsr_gen_mesh *m) {
+  double R[9], t[3];
+  if (motion != TSR_GEN_MOTION_NEAR) {
+    tsr_gen_random_motion(rng, tsr_gen_mesh_diagonal(m), R, t);
+    tsr_gen_mesh_transform(m, R, t);
+    return;
+  }
+  double r = tsr_gen_mesh_radius(m), scale = r > 0 ? (1.0 - TSR_GEN_NEAR_TRANSLATION) / r : 1.0;
+  for (size_t i = 0; i < 3 * m->n_vertices; ++i) m->positions[i] *= scale;
+  tsr_gen_rng_rotation(rng, R);
+  double u[3], len2;
+  do { /* uniform in the unit ball by rejection */
+    len2 = 0;
+    for (int k = 0; k < 3; ++k) u[k] = tsr_gen_rng_range(rng, -1, 1), len2 += u[k] * u[k];
+  } while (len2 > 1);
+  for (int k = 0; k < 3; ++k) t[k] = TSR_GEN_NEAR_TRANSLATION * u[k];
+  tsr_gen_mesh_transform(m, R, t);
+}
+
+int tsr_gen_solids_moved(size_t index, int digits, uint64_t seed, tsr_gen_motion motion, tsr_gen_mesh *out,
+                         tsr_gen_solid_info *info, double *rounding) {
   if (out) memset(out, 0, sizeof *out);
   if (rounding) *rounding = 0;
-  if (!out || digits < 1 || digits > 17) {
+  if (!out || digits < 1 || digits > 17 || (motion != TSR_GEN_MOTION_FAR && motion != TSR_GEN_MOTION_NEAR)) {
     if (info) memset(info, 0, sizeof *info);
     return TSR_GEN_EARG;
   }
   int rc = tsr_gen_solids_entry(index, out, info);
   if (rc) return rc;
   tsr_gen_rng rng;
-  tsr_gen_rng_seed(&rng, tsr_gen_solids_case_seed(seed, index, digits));
-  double R[9], t[3];
-  tsr_gen_random_motion(&rng, tsr_gen_mesh_diagonal(out), R, t);
-  tsr_gen_mesh_transform(out, R, t);
+  uint64_t case_seed = tsr_gen_solids_case_seed(seed, index, digits);
+  /* the far motion keeps the seeds it always had (runs and files replay); the near one draws
+   * from another stream of the same case seed */
+  tsr_gen_rng_seed(&rng, motion == TSR_GEN_MOTION_NEAR ? tsr_gen_mix_seed(case_seed, 0x6e656172u) : case_seed);
+  solids_motion(&rng, motion, out);
   double worst = 0;
   for (size_t v = 0; v < out->n_vertices; ++v) {
     double d2 = 0;
@@ -389,4 +415,9 @@ int tsr_gen_solids_rounded(size_t index, int digits, uint64_t seed, tsr_gen_mesh
   double diag = tsr_gen_mesh_diagonal(out);
   if (rounding) *rounding = diag > 0 ? worst / diag : 0;
   return TSR_GEN_OK;
+}
+
+int tsr_gen_solids_rounded(size_t index, int digits, uint64_t seed, tsr_gen_mesh *out, tsr_gen_solid_info *info,
+                           double *rounding) {
+  return tsr_gen_solids_moved(index, digits, seed, TSR_GEN_MOTION_FAR, out, info, rounding);
 }

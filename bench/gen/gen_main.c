@@ -11,7 +11,7 @@
  *                             [--remesh K] [--bump F] [--scale F]
  *   tessera-gen assembly NAME OUT.ply
  *   tessera-gen cad OUT.ply [--copies N] [--triangulations T] [--mirrored K] [--seed S] [--obj] [--soup] [--quiet]
- *   tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--ply]
+ *   tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--near] [--ply]
  *   tessera-gen gltf-instanced OUT.gltf|OUT.glb [--meshes K] [--levels L] [--branching B]
  *                             [--blob-level V] [--offset D] [--scale F] [--spread S] [--matrix-digits D]
  *                             [--seed S] [--quiet]
@@ -63,10 +63,11 @@ static void print_usage(FILE *fp) {
           "  tessera-gen cad OUT.ply [--copies N] [--triangulations T] [--mirrored K] [--seed S] [--obj] [--soup] [--quiet]\n"
           "      one chiral CAD-like part, N copies (default 10) with T triangulations (default 6), K mirrored\n"
           "      (default 3). Also writes OUT.truth.bin and OUT.truth.json.\n"
-          "  tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--ply]\n"
+          "  tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--near] [--ply]\n"
           "      the solids catalogue of issue 9.1 (Platonic, Archimedean, prisms, antiprisms, pyramids,\n"
           "      tubes, geodesic spheres), each moved randomly and written with D significant digits\n"
-          "      (default 6, 1..17; seed 1) as OUTDIR/NAME.obj (or .ply, float64 holding the rounded values)\n"
+          "      (default 6, 1..17; seed 1) as OUTDIR/NAME.obj (or .ply, float64 holding the rounded values);\n"
+          "      --near: rotated about its centre and kept near the origin instead of translated up to a diagonal\n"
           "  tessera-gen gltf-instanced OUT.gltf|OUT.glb [--meshes K] [--levels L] [--branching B]\n"
           "                            [--blob-level V] [--offset D] [--scale F] [--spread S] [--matrix-digits D]\n"
           "                            [--seed S] [--quiet]\n"
@@ -415,12 +416,13 @@ static int cmd_cad(int argc, char **argv) {
 }
 
 /* The issue 9.1 catalogue as files: every entry moved and rounded exactly as
- * bench_group_catalogue's case with the same seed and digits (tsr_gen_solids_rounded), so that
+ * bench_group_catalogue's case with the same seed, digits and motion (tsr_gen_solids_moved), so that
  * `tessera symmetry OUTDIR/NAME.obj` reproduces a case of the benchmark. */
 static int cmd_catalogue(int argc, char **argv) {
   if (argc < 1 || argv[0][0] == '-') return usage_error("%s", "catalogue: expected OUTDIR");
   const char *dir = argv[0];
   int digits = 6, ply = 0;
+  tsr_gen_motion motion = TSR_GEN_MOTION_FAR;
   uint64_t seed = 1;
   for (int i = 1; i < argc; ++i) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -433,6 +435,8 @@ static int cmd_catalogue(int argc, char **argv) {
       ++i;
     } else if (!strcmp(a, "--ply")) {
       ply = 1;
+    } else if (!strcmp(a, "--near")) {
+      motion = TSR_GEN_MOTION_NEAR;
     } else
       return usage_error("catalogue: unknown option '%s'", a);
   }
@@ -445,15 +449,15 @@ static int cmd_catalogue(int argc, char **argv) {
     tsr_gen_mesh m;
     tsr_gen_solid_info info;
     double rounding;
-    int rc = tsr_gen_solids_rounded(idx, digits, seed, &m, &info, &rounding);
+    int rc = tsr_gen_solids_moved(idx, digits, seed, motion, &m, &info, &rounding);
     if (rc) {
       fprintf(stderr, "tessera-gen: catalogue entry %zu: %s\n", idx, tsr_gen_strerror(rc));
       return 1;
     }
     char path[4096], comment[200];
     snprintf(path, sizeof path, "%s/%s.%s", dir, info.name, ply ? "ply" : "obj");
-    snprintf(comment, sizeof comment, "tessera-gen catalogue %s (%s), %d significant digits, seed %llu, rounding %.3g of the diagonal",
-             info.name, info.family, digits, (unsigned long long)seed, rounding);
+    snprintf(comment, sizeof comment, "tessera-gen catalogue %s (%s), %d significant digits, seed %llu%s, rounding %.3g of the diagonal",
+             info.name, info.family, digits, (unsigned long long)seed, motion == TSR_GEN_MOTION_NEAR ? " near" : "", rounding);
     tsr_error err;
     tsr_error_clear(&err);
     tsr_status st = TSR_OK;

@@ -341,6 +341,23 @@ void tsr_gen_random_motion(tsr_gen_rng *rng, double scale, double R[9], double t
 uint64_t tsr_gen_solids_case_seed(uint64_t seed, size_t index, int digits);
 int tsr_gen_solids_rounded(size_t index, int digits, uint64_t seed, tsr_gen_mesh *out, tsr_gen_solid_info *info,
                            double *rounding);
+/* The motion of a catalogue case. FAR (tsr_gen_solids_rounded): tsr_gen_random_motion with
+ * translation scale = the diagonal, so coordinates reach about 2.5 diagonals and a file with D
+ * significant digits rounds them at 1.2-2.9e-4 of the diagonal for D = 4. NEAR: the shape written
+ * about its own centre, like the issue's `0.4472 0.2236 0` sphere: scaled about its area centroid
+ * (where every entry is centred) to circumradius 1 - TSR_GEN_NEAR_TRANSLATION, a uniformly random
+ * rotation, then a translation uniform in the ball of radius TSR_GEN_NEAR_TRANSLATION, so that
+ * every coordinate lies in [-1, 1]. Why the scale: the absolute rounding of a coordinate is set by
+ * its decade (4 digits: 5e-5 below 1, 5e-4 from 1 to 10), so a shape whose coordinates cross 1
+ * while its diagonal is about 3 (a prism of circumradius 1.28) is rounded at 1.2e-4 of its
+ * diagonal whatever the translation; inside [-1, 1] 4 digits give 1.9-3.1e-5 (the Platonic and
+ * Archimedean entries already have circumradius 1: only 1 % smaller here). */
+typedef enum tsr_gen_motion { TSR_GEN_MOTION_FAR = 0, TSR_GEN_MOTION_NEAR = 1 } tsr_gen_motion;
+#define TSR_GEN_NEAR_TRANSLATION 0.01
+/* tsr_gen_solids_rounded with the given motion (FAR gives the same mesh as it; NEAR draws from
+ * another stream of the same case seed). TSR_GEN_EARG for an unknown motion. */
+int tsr_gen_solids_moved(size_t index, int digits, uint64_t seed, tsr_gen_motion motion, tsr_gen_mesh *out,
+                         tsr_gen_solid_info *info, double *rounding);
 
 /* ---- assemblies for the constructive algorithm (assemblies.c) --------------------------------
  * Separate part meshes (distinct tiles: no shared vertex, positive gaps between parts), each
