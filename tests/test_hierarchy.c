@@ -563,6 +563,20 @@ static void test_end_to_end(uint64_t seed) {
     tsr_pattern_options po = {0};
     if (!st) st = tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e);
     CHECK(st == TSR_OK, "%s (seed %llu): pipeline: %s", cases[c].name, (unsigned long long)(seed + c), e.message);
+    int shareable = 0; /* two instances of a closed multi-tile pattern with the same stored meshes */
+    for (size_t p = 0; !st && p < pats.n && !shareable; ++p) {
+      const tsr_pattern *P = &pats.items[p];
+      if (!P->closed || P->n_tiles < 2) continue;
+      for (size_t i = 0; i < P->n_instances && !shareable; ++i)
+        for (size_t j = i + 1; j < P->n_instances && !shareable; ++j) {
+          int same = 1;
+          for (size_t q = 0; q < P->n_tiles && same; ++q)
+            same = in.tiles[P->tiles[i * P->n_tiles + q]].mesh == in.tiles[P->tiles[j * P->n_tiles + q]].mesh;
+          shareable = same;
+        }
+    }
+    printf("%s (seed %llu): %s\n", cases[c].name, (unsigned long long)(seed + c),
+           shareable ? "two instances of a closed pattern share their meshes" : "no two instances share their meshes");
     for (int method = 0; method < 3 && !st; ++method)
       for (int keep = 0; keep < 2; ++keep) {
         tsr_hierarchy_options ho = {.selection = (tsr_hierarchy_mis)method, .keep_single = keep};
@@ -574,8 +588,14 @@ static void test_end_to_end(uint64_t seed) {
         snprintf(what, sizeof what, "%s (seed %llu) method %d keep %d", cases[c].name, (unsigned long long)(seed + c),
                  method, keep);
         check_invariants(what, &h, &tiles, &pats, keep);
-        CHECK(h.depth >= 2 && h.compression > 1, "%s: depth %zu, compression %g: no hierarchy found", what, h.depth,
-              h.compression);
+        /* lossless (mesh) instancing shares a pattern's node between instances only where their
+           tiles are stored as the same meshes; with two instances of a closed pattern equal slot
+           by slot a hierarchy must be found. Re-meshed tiles (30 % of the chairs' scene) often
+           leave no such pair; the node may still serve part of the scene (own tiles per
+           instance), which the invariants and the rebuild above check either way. */
+        if (shareable)
+          CHECK(h.depth >= 2 && h.compression > 1, "%s: depth %zu, compression %g: no hierarchy found", what, h.depth,
+                h.compression);
         rebuild r = {&soup, &tiles, &in, in.tolerance * tiles.diagonal, 0, tiles.n_tiles, 0,
                      calloc(tiles.n_tiles + 1, sizeof(uint32_t))};
         size_t visits = tsr_hierarchy_expand(&h, rebuild_visit, &r);
@@ -616,6 +636,9 @@ static void test_end_to_end(uint64_t seed) {
         size_t visits = tsr_hierarchy_expand(&h, surface_visit, &r);
         CHECK(visits == tiles.n_tiles && !r.bad, "%s: %zu visits, %zu tiles off their input surface (worst %g)", what, visits,
               r.bad, r.worst);
+        /* one stored mesh per class: every repeated closed pattern can share its node */
+        CHECK(h.depth >= 2 && h.compression > 1, "%s: depth %zu, compression %g: no hierarchy found", what, h.depth,
+              h.compression);
         printf("%s: %zu nodes, depth %zu, %zu arcs, compression %.3f, surfaces within %.3g\n", what, h.n_nodes, h.depth,
                h.n_arcs, h.compression, r.worst);
         free(r.seen);
