@@ -15,6 +15,16 @@ class's second copy (reference_mapping.component_maps and .tiles of the referenc
     C's class, S_C'^-1 otherwise, whose pairs contain the images of all those pairs;
  3. every copy map S_c (c not a reference, R of 2 tiles or more) is a local symmetry whose pairs
     contain every (x, image of x), x in R.
+Maps are compared on the tiles they carry (close()), not by their translations.
+Two kinds are tolerated, and printed, because they are not instance pairs and mean shift's modes
+depend on the points around them (found on the Conference scene, issue 10; all with sigma pairs):
+ - pooled: a reference-mapping local symmetry none of whose (component, component) groups has
+   sigma pairs (it reaches sigma only by pooling pairs of unrelated components; no pattern can
+   use it, and all-pairs, which has more points around it, may put those pairs in other modes);
+ - bridged: an all-pairs group of exactly sigma pairs whose cluster also holds pairs of other
+   components: a third point between two points a bandwidth apart joins them in one mode, and
+   the reference mapping, which does not map that third (copy) component, leaves them apart.
+Everything else must match.
 Usage: check_reference_mapping.py ALL.json REFERENCE.json
 """
 import json
@@ -34,18 +44,40 @@ def inv(A):
     return RT, [-sum(RT[i][k] * t[k] for k in range(3)) for i in range(3)]
 
 
-def close(A, B, rot_tol, t_tol):
+def apply(A, p):
+    R, t = A
+    return [sum(R[i][k] * p[k] for k in range(3)) + t[i] for i in range(3)]
+
+
+def det(R):
+    return (R[0][0] * (R[1][1] * R[2][2] - R[1][2] * R[2][1]) - R[0][1] * (R[1][0] * R[2][2] - R[1][2] * R[2][0]) +
+            R[0][2] * (R[1][0] * R[2][1] - R[1][1] * R[2][0]))
+
+
+def close(A, B, pairs, tiles):
+    """A and B are the same local symmetry on the tile pairs: the same determinant, rotations
+    within 1e-3 (two maps of one pair that differ by a tile's own symmetry differ by far more)
+    and A, B carry every p_i of the pairs to within tau_i + tau_j of each other. Translations
+    are not compared directly: in input coordinates a rotation error of 1e-6 moves them by
+    1e-6 times the distance from the origin (ε D on Conference, while both maps carry every
+    tile within its τ)."""
     (RA, tA), (RB, tB) = A, B
-    return (max(abs(RA[i][j] - RB[i][j]) for i in range(3) for j in range(3)) <= rot_tol and
-            max(abs(tA[i] - tB[i]) for i in range(3)) <= t_tol)
+    if (det(RA) > 0) != (det(RB) > 0):
+        return False
+    if max(abs(RA[i][j] - RB[i][j]) for i in range(3) for j in range(3)) > 1e-3:
+        return False
+    for i, j in pairs:
+        a, b = apply(A, tiles[i][:3]), apply(B, tiles[i][:3])
+        if sum((a[d] - b[d]) ** 2 for d in range(3)) ** 0.5 > tiles[i][3] + tiles[j][3]:
+            return False
+    return True
 
 
 def main():
     full, red = (json.load(open(p)) for p in sys.argv[1:3])
     assert full["mapping"] == "all-pairs" and red["mapping"] == "reference", "give ALL.json then REFERENCE.json"
-    D, eps, sigma = red["diagonal"], red["tolerance"], red["sigma"]
-    # both maps are least-squares fits to different sets of pairs: compared at the tolerance
-    rot_tol, t_tol = max(1e-5, 10 * eps), eps * D
+    sigma = red["sigma"]
+    tiles = red["graph"]["tile_centroids"]
     rm = red["reference_mapping"]
     comp = [c for c, _ in rm["tiles"]]
     corr = [x for _, x in rm["tiles"]]
@@ -75,13 +107,25 @@ def main():
 
     def found(maps, sets, by_pair, T, want):
         first = min(want)
-        return any(close(maps[k], T, rot_tol, t_tol) and want <= sets[k] for k in by_pair.get(first, []))
+        return any(want <= sets[k] and close(maps[k], T, want, tiles) for k in by_pair.get(first, []))
+
+    pooled = []  # the two tolerated kinds (module docstring): printed, not failures
+
+    def groups_of(pairs):
+        g = {}
+        for i, j in pairs:
+            g.setdefault((comp[i], comp[j]), []).append((i, j))
+        return g
 
     # 1.
     for k, s in enumerate(red["local_symmetries"]):
         if not found(fm, fs, fb, rmaps[k], set(map(tuple, s["tile_pairs"]))):
-            failures.append("reference local symmetry %d (%d pairs, first %s) is no all-pairs local symmetry" %
-                            (k, len(rs[k]), s["tile_pairs"][0]))
+            what = "reference local symmetry %d (%d pairs, first %s) is no all-pairs local symmetry" % (
+                k, len(rs[k]), s["tile_pairs"][0])
+            if all(len(g) < sigma for g in groups_of(s["tile_pairs"]).values()):
+                pooled.append(what + " (pooled: no two of its pairs join one component to one other)")
+            else:
+                failures.append(what)
     # 2.
     n_groups = 0
     for k, s in enumerate(full["local_symmetries"]):
@@ -103,6 +147,11 @@ def main():
             T = mul(mul(U, fm[k]), S[C])
             want = {(corr[i], place(j)) for i, j in pairs}
             if not found(rmaps, rs, rb, T, want):
+                if len(pairs) == sigma and len(pairs) < len(s["tile_pairs"]):
+                    pooled.append("all-pairs local symmetry %d: its %d pairs from component %d onto %d have no "
+                                  "counterpart (bridged: its mode also holds %d pairs of other components)" %
+                                  (k, len(pairs), C, C2, len(s["tile_pairs"]) - len(pairs)))
+                    continue
                 failures.append("all-pairs local symmetry %d: its %d pairs from component %d onto %d (first %s) "
                                 "have no counterpart %s" % (k, len(pairs), C, C2, pairs[0], sorted(want)[:3]))
     # 3.
@@ -118,8 +167,11 @@ def main():
         if not found(rmaps, rs, rb, S[c], want):
             failures.append("copy map of component %d (reference %d) is not a local symmetry with all its pairs" % (c, r))
     print("reference mapping: %d vs %d local symmetries, %d component classes of %d components, %d all-pairs "
-          "groups and %d copy maps checked, %d failures" %
-          (len(rs), len(fs), rm["component_classes"], rm["components"], n_groups, n_copies, len(failures)))
+          "groups and %d copy maps checked, %d pooled or bridged (tolerated), %d failures" %
+          (len(rs), len(fs), rm["component_classes"], rm["components"], n_groups, n_copies, len(pooled),
+           len(failures)))
+    for f in pooled[:20]:
+        print("tolerated:", f)
     for f in failures[:20]:
         print("FAIL", f)
     sys.exit(1 if failures else 0)

@@ -73,6 +73,9 @@ ca, cb = (d.get("reference_mapping", {}).pop("component_maps", []) for d in (a, 
 assert len(ca) == len(cb) and all(x[0] == y[0] for x, y in zip(ca, cb)), "component classes differ"
 assert all(abs(u - v) <= 1e-7 for x, y in zip(ca, cb) for u, v in zip(x[1:10], y[1:10])), "copy maps differ"
 assert all(abs(u - v) <= 1e-7 * a["diagonal"] for x, y in zip(ca, cb) for u, v in zip(x[10:], y[10:])), "copy maps differ"
+ta, tb = (d["graph"].pop("tile_centroids", []) for d in (a, b))
+assert len(ta) == len(tb) and all(abs(u - v) <= 1e-7 * a["diagonal"] for x, y in zip(ta, tb) for u, v in zip(x, y)), \
+    "tile centroids differ"
 la, lb = a.pop("local_symmetries"), b.pop("local_symmetries")
 assert a == b, "statistics differ"
 assert len(la) == len(lb), "%d vs %d local symmetries" % (len(la), len(lb))

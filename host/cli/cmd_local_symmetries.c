@@ -11,6 +11,7 @@
 #include "atomic_file.h"
 #include "cli.h"
 #include "json_out.h"
+#include "local_symmetries_internal.h"
 #include "tessera/instancing.h"
 #include "tessera/moments.h"
 #include "tessera/scene.h"
@@ -124,6 +125,16 @@ int cmd_local_symmetries(int argc, char **argv) {
           tsr_json_int(&j, ls.graph.edges[k][0]);
           tsr_json_int(&j, ls.graph.edges[k][1]);
           tsr_json_int(&j, lo.no_reduction ? -1 : (int64_t)ls.labels.label[k]);
+          tsr_json_array_end(&j);
+        }
+        tsr_json_array_end(&j);
+        /* per tile: [centroid x, y, z, tolerance τ] (the tile-level test of the pairs) */
+        tsr_json_key(&j, "tile_centroids");
+        tsr_json_array(&j);
+        for (size_t k = 0; k < tiles.n_tiles; ++k) {
+          tsr_json_array(&j);
+          for (int d = 0; d < 3; ++d) tsr_json_number(&j, in.tiles[k].t[d]);
+          tsr_json_number(&j, tsr_ls_tile_tolerance(&tiles, &in, (uint32_t)k));
           tsr_json_array_end(&j);
         }
         tsr_json_array_end(&j);

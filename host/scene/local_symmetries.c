@@ -50,6 +50,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "local_symmetries_internal.h"
 #include "tessera/scene.h"
 #include "util.h"
 
@@ -72,12 +73,19 @@ void tsr_local_symmetries_free(tsr_local_symmetries *s) {
   memset(s, 0, sizeof *s);
 }
 
-static double tile_tol(const tsr_tiles *tiles, const tsr_instancing *in, uint32_t k) {
+double tsr_ls_tile_tolerance(const tsr_tiles *tiles, const tsr_instancing *in, uint32_t k) {
   const tsr_tile_info *ti = &tiles->info[k];
   double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
                   tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
   double t = in->tolerance * d;
   return t > in->floor ? t : in->floor;
+}
+#define tile_tol tsr_ls_tile_tolerance
+
+double tsr_ls_tile_radius(const tsr_tiles *tiles, uint32_t k) {
+  const tsr_tile_info *tf = &tiles->info[k];
+  return 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
+                    tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
 }
 
 /* Jacobi eigen-decomposition of a symmetric 4x4 matrix: eigenvalues in w, vectors in V's columns */
@@ -115,7 +123,7 @@ static void jacobi4(double A[4][4], double w[4], double V[4][4]) {
 /* Least-squares map x -> sgn R x + t (R a rotation, sgn = +1 proper, −1 improper) taking the
  * points a[k] onto b[k] for the k with use[k]; R kept (only t fitted) when the a[k] are nearly
  * collinear. Horn 1987 on the targets sgn·b. */
-static void fit_map(const double (*a)[3], const double (*b)[3], const uint8_t *use, size_t n, int sgn, double K[9],
+void tsr_ls_fit_map(const double (*a)[3], const double (*b)[3], const uint8_t *use, size_t n, int sgn, double K[9],
                     double t[3]) {
   double ca[3] = {0, 0, 0}, cb[3] = {0, 0, 0};
   size_t m = 0;
@@ -166,6 +174,51 @@ static void fit_map(const double (*a)[3], const double (*b)[3], const uint8_t *u
   double Ka[3];
   apply3(K, ca, Ka);
   for (int d = 0; d < 3; ++d) t[d] = sgn * cb[d] - Ka[d];
+}
+
+double tsr_ls_pair_rotation_gap(const tsr_instancing *in, const double K[9], uint32_t i, uint32_t j) {
+  const tsr_tile_instance *ti = &in->tiles[i], *tj = &in->tiles[j];
+  const tsr_symmetry *G = &in->class_group[ti->cls];
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  size_t order = G->n_elements ? G->n_elements : 1;
+  double best = INFINITY;
+  for (size_t g = 0; g < order; ++g) {
+    const double *Gm = G->n_elements ? G->elements[g].matrix : I;
+    double MG[9], Kg[9], d = 0;
+    for (int r = 0; r < 3; ++r) /* M_j G */
+      for (int c = 0; c < 3; ++c)
+        MG[3 * r + c] = tj->class_M[3 * r] * Gm[c] + tj->class_M[3 * r + 1] * Gm[3 + c] + tj->class_M[3 * r + 2] * Gm[6 + c];
+    for (int r = 0; r < 3; ++r) /* (M_j G) M_i^T */
+      for (int c = 0; c < 3; ++c)
+        Kg[3 * r + c] = MG[3 * r] * ti->class_M[3 * c] + MG[3 * r + 1] * ti->class_M[3 * c + 1] + MG[3 * r + 2] * ti->class_M[3 * c + 2];
+    for (int q = 0; q < 9; ++q) d += tsr_sq(K[q] - Kg[q]);
+    if (d < best) best = d;
+  }
+  return sqrt(best);
+}
+
+int tsr_ls_pair_supported(const tsr_tiles *tiles, const tsr_instancing *in, const double K[9], const double t[3],
+                          uint32_t i, uint32_t j) {
+  const tsr_tile_instance *ti = &in->tiles[i], *tj = &in->tiles[j];
+  if (ti->cls != tj->cls) return 0;
+  double tol = tile_tol(tiles, in, i) + tile_tol(tiles, in, j), x[3];
+  apply3(K, ti->t, x);
+  if (sqrt(tsr_sq(x[0] + t[0] - tj->t[0]) + tsr_sq(x[1] + t[1] - tj->t[1]) + tsr_sq(x[2] + t[2] - tj->t[2])) > tol)
+    return 0;
+  const tsr_symmetry *G = &in->class_group[ti->cls];
+  double rad = tsr_ls_tile_radius(tiles, i);
+  if (G->continuous == 2) return 1; /* a sphere: any rotation (join_continuous's test) */
+  if (G->continuous == 1) {         /* revolution: the axes, as join_continuous tests them */
+    double vi[3], vj[3], dm = 0, dp = 0;
+    apply3(ti->class_M, G->principal_axis, vi), apply3(K, vi, vi);
+    apply3(tj->class_M, G->principal_axis, vj);
+    for (int d = 0; d < 3; ++d) dm += tsr_sq(vi[d] - vj[d]), dp += tsr_sq(vi[d] + vj[d]);
+    double ang_tol = rad > 0 ? tol / rad : 1e-6;
+    int both = 0;
+    for (size_t e = 0; e < G->n_elements; ++e) both |= G->elements[e].kind == TSR_SYM_HALF_TURN_FAN;
+    return sqrt(dm) <= ang_tol || (both && sqrt(dp) <= ang_tol);
+  }
+  return 0.25 * tsr_ls_pair_rotation_gap(in, K, i, j) * rad <= tol;
 }
 
 typedef struct {
@@ -359,7 +412,7 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
       }
       /* drop the largest residual among those beyond their tolerance, refit, until none is */
       for (size_t round = 0; round < np; ++round) {
-        fit_map((const double(*)[3])pa, (const double(*)[3])pb, use, np, proper ? 1 : -1, K, t);
+        tsr_ls_fit_map((const double(*)[3])pa, (const double(*)[3])pb, use, np, proper ? 1 : -1, K, t);
         size_t worst = SIZE_MAX;
         double worst_res = 0;
         for (size_t k = 0; k < np; ++k) {

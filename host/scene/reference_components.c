@@ -15,7 +15,9 @@
  * it: an anchor tile of the reference with the smallest finite group, each tile b of its class
  * in the candidate and each element G of the group give S = M_b G M_a^T (Property 4), accepted
  * when S carries every tile of the reference onto a distinct congruent tile of the candidate
- * (tsr_pattern_map_tile: centroid and pose points within the tolerance). A one-tile component
+ * (tsr_pattern_map_tile: centroid and pose points within the tolerance) and, refitted to the
+ * centroids, every pair passes the tile-level test of a local symmetry's supporting pairs
+ * (copy_map_exact; else the conjugation of local_symmetries.c does not hold). A one-tile component
  * with a continuous group matches any other one-tile component of its class (its class map);
  * larger components made only of continuous tiles are left as their own references (correct,
  * only less reduced). The cost is linear in the tiles for copies that match their bucket's
@@ -24,6 +26,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "local_symmetries_internal.h"
 #include "patterns_internal.h"
 #include "util.h"
 
@@ -81,6 +84,44 @@ static int try_component_map(const tsr_pattern_context *pc, const tsr_component_
   return q == k;
 }
 
+/* The copy map as the local-symmetry stage sees it: (R, t) refitted to the k centroid pairs
+ * (x, img x) and accepted only when every pair passes the clusters' tile-level test
+ * (tsr_ls_pair_supported) and the pair's own maps in Γ (M_y G M_x^T, from the tiles' frames)
+ * are within max_gap of R (tsr_ls_pair_rotation_gap). The conjugation argument of
+ * local_symmetries.c needs S_c to carry the tiles' frames, not only their centroids: the
+ * points of C ⇝ C' in Γ are those of R ⇝ R' conjugated only up to that gap, and mean shift
+ * splits what differs by its bandwidth. tsr_pattern_map_tile alone accepts more (its tolerance
+ * grows with the lever from the anchor): on Conference (issue 10) four copies whose tiles'
+ * frames are off by 4e-5 to 1e-3 (nearly symmetric tiles, or halves of a part turned against
+ * each other) while the others are within 1.5e-5; those copies are not one local symmetry of
+ * the all-pairs mapping either. Rejected copies become references of their own: correct, only
+ * less reduced. 1 and (R, t) replaced on success. */
+static int copy_map_exact(const tsr_tiles *tiles, const tsr_instancing *in, const uint32_t *mem, const uint32_t *img,
+                          size_t k, double max_gap, double R[9], double t[3], double (*a)[3], double (*b)[3],
+                          uint8_t *use) {
+  for (size_t q = 0; q < k; ++q) {
+    memcpy(a[q], in->tiles[mem[q]].t, sizeof a[q]);
+    memcpy(b[q], in->tiles[img[q]].t, sizeof b[q]);
+    use[q] = 1;
+  }
+  double det = R[0] * (R[4] * R[8] - R[5] * R[7]) - R[1] * (R[3] * R[8] - R[5] * R[6]) + R[2] * (R[3] * R[7] - R[4] * R[6]);
+  double K[9], u[3];
+  memcpy(K, R, sizeof K), memcpy(u, t, sizeof u);
+  if (k > 1) tsr_ls_fit_map((const double(*)[3])a, (const double(*)[3])b, use, k, det > 0 ? 1 : -1, K, u);
+  for (int pass = 0; pass < 2; ++pass) { /* the refit, else the anchor's map */
+    const double *Kp = pass ? R : K, *up = pass ? t : u;
+    size_t q = 0;
+    while (q < k && tsr_ls_pair_supported(tiles, in, Kp, up, mem[q], img[q]) &&
+           (in->class_group[in->tiles[mem[q]].cls].continuous || tsr_ls_pair_rotation_gap(in, Kp, mem[q], img[q]) <= max_gap))
+      ++q;
+    if (q == k) {
+      if (!pass) memcpy(R, K, sizeof K), memcpy(t, u, sizeof u);
+      return 1;
+    }
+  }
+  return 0;
+}
+
 tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_neighbour_graph *g,
                                          const tsr_edge_labels *labels, tsr_component_classes *out, tsr_error *err) {
   memset(out, 0, sizeof *out);
@@ -99,8 +140,10 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
   signature *sig = tsr_calloc_array(nc + 1, sizeof *sig);
   uint8_t *used = tsr_calloc_array(nt + 1, 1);
   uint32_t *img = tsr_alloc_array(nt + 1, sizeof(uint32_t));
+  double(*fa)[3] = tsr_alloc_array(nt + 1, sizeof *fa), (*fb)[3] = tsr_alloc_array(nt + 1, sizeof *fb);
+  uint8_t *fuse = tsr_alloc_array(nt + 1, 1);
   if (!out->comp_off || !out->comp_tiles || !out->ref || !out->second || !out->corr || !out->rot || !out->trans || !sig ||
-      !used || !img) {
+      !used || !img || !fa || !fb || !fuse) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the classes of %zu components", nc);
     goto done;
   }
@@ -115,6 +158,14 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
     memcpy(fill, out->comp_off, nc * sizeof(size_t));
     for (size_t x = 0; x < nt; ++x) out->comp_tiles[fill[labels->component[x]]++] = (uint32_t)x; /* tile order */
     free(fill);
+  }
+  /* a quarter of the mean shift's rotation bandwidth eps_q (as a Frobenius distance, √2 θ) */
+  double max_gap = 0;
+  {
+    tsr_meanshift_options mo;
+    st = tsr_meanshift_options_from_scene(in->tolerance, tiles->diagonal > 0 ? tiles->diagonal : 1, &mo, err);
+    if (st) goto done;
+    max_gap = 0.25 * sqrt(2.0) * mo.bandwidth / sqrt(mo.mu_q);
   }
   static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   for (size_t c = 0; c < nc; ++c) {
@@ -178,7 +229,8 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
                        R[3 * d + 2] * in->tiles[anchor].t[2];
               for (int d = 0; d < 3; ++d) t[d] = in->tiles[bt].t[d] - v[d];
               ++out->n_map_tests;
-              found = try_component_map(&pc, out, r, c, anchor, R, t, used, img);
+              found = try_component_map(&pc, out, r, c, anchor, R, t, used, img) &&
+                      copy_map_exact(tiles, in, mem, img, k, max_gap, R, t, fa, fb, fuse);
             }
           }
         }
@@ -193,7 +245,7 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
     s = e;
   }
 done:
-  free(sig), free(used), free(img);
+  free(sig), free(used), free(img), free(fa), free(fb), free(fuse);
   tsr_pattern_context_free(&pc);
   if (st) tsr_component_classes_free(out);
   return st;

@@ -1,0 +1,33 @@
+/* SPDX-License-Identifier: GPL-3.0-or-later */
+/* Shared by local_symmetries.c and reference_components.c (not a public API): the tile-level
+ * test every supporting pair of a local symmetry passes, so that a component's copy map is
+ * accepted only when the local-symmetry stage would accept it as one cluster (issue 10). */
+#ifndef TESSERA_LOCAL_SYMMETRIES_INTERNAL_H
+#define TESSERA_LOCAL_SYMMETRIES_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "tessera/scene.h"
+
+/* τ_k: the tolerance of tile k, max(in->tolerance × its bounding-box diagonal, in->floor). */
+double tsr_ls_tile_tolerance(const tsr_tiles *tiles, const tsr_instancing *in, uint32_t k);
+/* Half the bounding-box diagonal of tile k (the lever of a rotation error on its points). */
+double tsr_ls_tile_radius(const tsr_tiles *tiles, uint32_t k);
+/* Least-squares map x -> K x + t, K = sgn R (R a rotation, sgn = +1 proper, -1 improper),
+ * taking a[k] onto b[k] for the k with use[k] (n entries; Horn 1987). When the used a[k] are
+ * (nearly) collinear the rotation is not fixed by them: K is left as given and only t fitted.
+ * K and t are in/out; nothing is written when no k is used. */
+void tsr_ls_fit_map(const double (*a)[3], const double (*b)[3], const uint8_t *use, size_t n, int sgn, double K[9],
+                    double t[3]);
+/* min over G in the class group of |K - M_j G M_i^T|_F (√2 × the angle for small angles): how
+ * far K is from the pair's own maps, i.e. from its points in Γ. Finite groups only. */
+double tsr_ls_pair_rotation_gap(const tsr_instancing *in, const double K[9], uint32_t i, uint32_t j);
+/* 1 when the pair (i, j) of congruent tiles is supported by x -> K x + t exactly as a cluster's
+ * pair is: |K p_i + t - p_j| <= τ_i + τ_j, and some isometry M_j G M_i^T of the pair (G in
+ * the class group; the class map alone for a continuous group) is within the same bound of K
+ * on the tile's points (0.25 |K - M_j G M_i^T|_F × radius_i). p are the tiles' centroids. */
+int tsr_ls_pair_supported(const tsr_tiles *tiles, const tsr_instancing *in, const double K[9], const double t[3],
+                          uint32_t i, uint32_t j);
+
+#endif
