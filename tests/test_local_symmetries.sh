@@ -13,7 +13,8 @@
 #     mapping is checked the same way but for completeness (its maps are those between reference
 #     components and onto their copies), and tests/check_reference_mapping.py shows it equivalent
 #     to all-pairs on every scene: each of its clusters is an all-pairs cluster, every all-pairs
-#     cluster's pairs between two components are one of its clusters conjugated by the copy maps;
+#     cluster's pairs between two components are one of its clusters conjugated by the copy maps
+#     (also on a mirrored, re-meshed soup with near misses; Conference: test_local_symmetries_conference);
 #  3. determinism: --device cpu, --device opencl and --threads 1 give the same JSON (timings and
 #     the device name aside); with --no-reduction the same local symmetries as all-pairs come out;
 #  4. bad input: a missing file, bad option values: one line on stderr, non-zero exit, no output.
@@ -43,6 +44,14 @@ $equiv "$w/a_all.json" "$w/a.json"
 $check "$w/b_all.json" "$w/b.hierarchy.json"
 $check "$w/b.json" "$w/b.hierarchy.json" --reference-mapping
 $equiv "$w/b_all.json" "$w/b.json"
+# mirrored groups, re-meshed copies and near misses, as a shuffled soup (issue 10: the copy maps
+# of the reference mapping must carry the tiles' frames, re-meshed ones included)
+"$TESSERA_GEN_BIN" scene "$w/d.ply" --hierarchy --levels 3 --rows 1 --cols 2 --chairs 2 --triangles 4000 \
+  --mirrored-groups 0.5 --remeshed 0.3 --near-miss 1 --soup --shuffle --seed "$((seed + 3))" --quiet
+"$TESSERA_BIN" local-symmetries "$w/d.ply" --json "$w/d.json" --full --quiet
+"$TESSERA_BIN" local-symmetries "$w/d.ply" --json "$w/d_all.json" --full --mapping all-pairs --quiet
+$check "$w/d_all.json" "$w/d.hierarchy.json"
+$equiv "$w/d_all.json" "$w/d.json"
 
 # ---- 2. revolution and spherical tiles
 "$TESSERA_GEN_BIN" scene "$w/c.ply" --hierarchy --levels 2 --chairs 2 --triangles 6000 --segments 64 --tolerance 1e-3 \

@@ -15,7 +15,11 @@
  * (i in C, j in C'). S_C and the matching copy map U of C' (U = S_C^-1 when C' = C, S_R' S_C'^-1
  * when C' is another copy of C's class, S_C'^-1 otherwise) are isometries that carry C onto R
  * and C' onto R, R' or R_b tile by tile, so U T S_C maps the images of those tiles exactly as T
- * maps the tiles: the same pairs, conjugated, are a cluster of the reference mapping. What the
+ * maps the tiles: the same pairs, conjugated, are a cluster of the reference mapping. That
+ * needs S_c to carry the tiles' frames too (the points of Γ are the pairs' own maps
+ * M_j G M_i^T, not the fitted T): reference_components.c accepts a copy only when every tile's
+ * own map is within a quarter of the rotation bandwidth of S_c (issue 10: on Conference four
+ * copies were off by 4e-5 to 1e-3 and split the clusters that crossed them). What the
  * patterns need from a cluster is its pairs from one component onto one other: an instance
  * pair grown from (i, j) stays inside comp(i) and comp(j) (an edge x–y it crosses and its
  * image are two edges of one label, so both are kept for σ = 2), and growing it from (S_C^-1 i,
@@ -25,8 +29,15 @@
  * them conjugated (tests/check_reference_mapping.py checks both, test_patterns that the
  * patterns are identical). Not kept: clusters whose support only reaches σ by adding pairs of
  * unrelated components (a translation that happens to map one tile of each of several chairs
- * onto another), which no pattern can use, and the reverse copy maps c -> R (the inverses of
- * S_c). The cost is that of the distinct components, not of their copies.
+ * onto another), and the reverse copy maps c -> R (the inverses of S_c). Mean shift's modes
+ * depend on the points around them, so where the two mappings hold other points a mode of
+ * exactly σ pairs can differ: "pooled" clusters (no two pairs join one component to one other)
+ * of either mapping, and "bridged" ones (σ pairs of C onto C' joined in one mode by a pair of a
+ * third component that the reference mapping does not map); tests/check_reference_mapping.py
+ * prints them and asserts everything else (issue 10, Conference: 4 pooled reference clusters,
+ * 2 bridged all-pairs groups of its 3959 clusters; none on the generated scenes). The
+ * patterns that all-pairs grows from a pooled cluster's single pairs can then differ too (on
+ * Conference 2 of 519). The cost is that of the distinct components, not of their copies.
  *
  * Parameters. Γ is measured in the units of the mean shift's helper
  * (tsr_meanshift_options_from_scene: translations in eps_t = 10 ε D, rotations in eps_q = eps_t / D,
