@@ -21,9 +21,10 @@ depend on the points around them (found on the Conference scene, issue 10; all w
  - pooled: a reference-mapping local symmetry none of whose (component, component) groups has
    sigma pairs (it reaches sigma only by pooling pairs of unrelated components; no pattern can
    use it, and all-pairs, which has more points around it, may put those pairs in other modes);
- - bridged: an all-pairs group of exactly sigma pairs whose cluster also holds pairs of other
-   components: a third point between two points a bandwidth apart joins them in one mode, and
-   the reference mapping, which does not map that third (copy) component, leaves them apart.
+ - bridged: an all-pairs group of exactly sigma pairs whose cluster also holds a pair that the
+   reference mapping does not map (a tile in a copy other than its class's reference and second
+   copy): a third point between two points a bandwidth apart joins them in one mode, and the
+   reference mapping, without that point, leaves them apart.
 Everything else must match.
 Usage: check_reference_mapping.py ALL.json REFERENCE.json
 """
@@ -147,10 +148,14 @@ def main():
             T = mul(mul(U, fm[k]), S[C])
             want = {(corr[i], place(j)) for i, j in pairs}
             if not found(rmaps, rs, rb, T, want):
-                if len(pairs) == sigma and len(pairs) < len(s["tile_pairs"]):
+                # a pair of the same mode that the reference mapping does not map: one of its
+                # tiles is in a copy that is neither its class's reference nor the second copy
+                unmapped = [(i, j) for i, j in s["tile_pairs"] if (comp[i], comp[j]) != (C, C2) and
+                            any(ref[comp[x]] != comp[x] and second.get(ref[comp[x]]) != comp[x] for x in (i, j))]
+                if len(pairs) == sigma and unmapped:
                     pooled.append("all-pairs local symmetry %d: its %d pairs from component %d onto %d have no "
-                                  "counterpart (bridged: its mode also holds %d pairs of other components)" %
-                                  (k, len(pairs), C, C2, len(s["tile_pairs"]) - len(pairs)))
+                                  "counterpart (bridged: its mode also holds %d pairs the reference mapping does not map, first %s)" %
+                                  (k, len(pairs), C, C2, len(unmapped), unmapped[0]))
                     continue
                 failures.append("all-pairs local symmetry %d: its %d pairs from component %d onto %d (first %s) "
                                 "have no counterpart %s" % (k, len(pairs), C, C2, pairs[0], sorted(want)[:3]))

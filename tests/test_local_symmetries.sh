@@ -37,6 +37,15 @@ fail() { echo "test_local_symmetries: FAIL: $*"; echo "test_local_symmetries: se
 $check "$w/a_all.json" "$w/a.hierarchy.json"
 $check "$w/a.json" "$w/a.hierarchy.json" --reference-mapping
 $equiv "$w/a_all.json" "$w/a.json"
+# the checker must notice a lost cluster: drop the reference mapping's largest one
+python3 - "$w/a.json" "$w/a_lost.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+ls = d["local_symmetries"]
+del ls[max(range(len(ls)), key=lambda k: len(ls[k]["tile_pairs"]))]
+json.dump(d, open(sys.argv[2], "w"))
+PY
+if $equiv "$w/a_all.json" "$w/a_lost.json" >/dev/null; then fail "check_reference_mapping.py accepts a lost cluster"; fi
 "$TESSERA_GEN_BIN" scene "$w/b.ply" --hierarchy --levels 2 --chairs 3 --triangles 4000 --soup --shuffle \
   --seed "$((seed + 1))" --quiet
 "$TESSERA_BIN" local-symmetries "$w/b.ply" --json "$w/b.json" --full --quiet
