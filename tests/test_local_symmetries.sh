@@ -13,7 +13,8 @@
 #     mapping is checked the same way but for completeness (its maps are those between reference
 #     components and onto their copies), and tests/check_reference_mapping.py shows it equivalent
 #     to all-pairs on every scene: each of its clusters is an all-pairs cluster, every all-pairs
-#     cluster's pairs between two components are one of its clusters conjugated by the copy maps;
+#     cluster's pairs between two components are one of its clusters conjugated by the copy maps
+#     (also on a mirrored, re-meshed soup with near misses; Conference: test_local_symmetries_conference);
 #  3. determinism: --device cpu, --device opencl and --threads 1 give the same JSON (timings and
 #     the device name aside); with --no-reduction the same local symmetries as all-pairs come out;
 #  4. bad input: a missing file, bad option values: one line on stderr, non-zero exit, no output.
@@ -36,6 +37,15 @@ fail() { echo "test_local_symmetries: FAIL: $*"; echo "test_local_symmetries: se
 $check "$w/a_all.json" "$w/a.hierarchy.json"
 $check "$w/a.json" "$w/a.hierarchy.json" --reference-mapping
 $equiv "$w/a_all.json" "$w/a.json"
+# the checker must notice a lost cluster: drop the reference mapping's largest one
+python3 - "$w/a.json" "$w/a_lost.json" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+ls = d["local_symmetries"]
+del ls[max(range(len(ls)), key=lambda k: len(ls[k]["tile_pairs"]))]
+json.dump(d, open(sys.argv[2], "w"))
+PY
+if $equiv "$w/a_all.json" "$w/a_lost.json" >/dev/null; then fail "check_reference_mapping.py accepts a lost cluster"; fi
 "$TESSERA_GEN_BIN" scene "$w/b.ply" --hierarchy --levels 2 --chairs 3 --triangles 4000 --soup --shuffle \
   --seed "$((seed + 1))" --quiet
 "$TESSERA_BIN" local-symmetries "$w/b.ply" --json "$w/b.json" --full --quiet
@@ -43,6 +53,14 @@ $equiv "$w/a_all.json" "$w/a.json"
 $check "$w/b_all.json" "$w/b.hierarchy.json"
 $check "$w/b.json" "$w/b.hierarchy.json" --reference-mapping
 $equiv "$w/b_all.json" "$w/b.json"
+# mirrored groups, re-meshed copies and near misses, as a shuffled soup (issue 10: the copy maps
+# of the reference mapping must carry the tiles' frames, re-meshed ones included)
+"$TESSERA_GEN_BIN" scene "$w/d.ply" --hierarchy --levels 3 --rows 1 --cols 2 --chairs 2 --triangles 4000 \
+  --mirrored-groups 0.5 --remeshed 0.3 --near-miss 1 --soup --shuffle --seed "$((seed + 3))" --quiet
+"$TESSERA_BIN" local-symmetries "$w/d.ply" --json "$w/d.json" --full --quiet
+"$TESSERA_BIN" local-symmetries "$w/d.ply" --json "$w/d_all.json" --full --mapping all-pairs --quiet
+$check "$w/d_all.json" "$w/d.hierarchy.json"
+$equiv "$w/d_all.json" "$w/d.json"
 
 # ---- 2. revolution and spherical tiles
 "$TESSERA_GEN_BIN" scene "$w/c.ply" --hierarchy --levels 2 --chairs 2 --triangles 6000 --segments 64 --tolerance 1e-3 \
@@ -73,6 +91,9 @@ ca, cb = (d.get("reference_mapping", {}).pop("component_maps", []) for d in (a, 
 assert len(ca) == len(cb) and all(x[0] == y[0] for x, y in zip(ca, cb)), "component classes differ"
 assert all(abs(u - v) <= 1e-7 for x, y in zip(ca, cb) for u, v in zip(x[1:10], y[1:10])), "copy maps differ"
 assert all(abs(u - v) <= 1e-7 * a["diagonal"] for x, y in zip(ca, cb) for u, v in zip(x[10:], y[10:])), "copy maps differ"
+ta, tb = (d["graph"].pop("tile_centroids", []) for d in (a, b))
+assert len(ta) == len(tb) and all(abs(u - v) <= 1e-7 * a["diagonal"] for x, y in zip(ta, tb) for u, v in zip(x, y)), \
+    "tile centroids differ"
 la, lb = a.pop("local_symmetries"), b.pop("local_symmetries")
 assert a == b, "statistics differ"
 assert len(la) == len(lb), "%d vs %d local symmetries" % (len(la), len(lb))
