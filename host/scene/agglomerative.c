@@ -19,6 +19,26 @@
 #include "patterns_internal.h"
 #include "util.h"
 
+/* Patterns already searched, keyed by every instance (sorted tile set): a pattern Q of k + 1 tiles
+ * is met once from each of its frequent k-tile sub-patterns, and its lowest instance, the set a
+ * search starts from, is the same each time, so the search would give the same instances (and
+ * the overlap graph the same frequency). Q's instances are kept in the search's order. */
+typedef struct searched {
+  size_t off;          /* sets[off .. off + m k) */
+  uint32_t m, k;
+  size_t frequency;
+  uint8_t known, exact;
+} searched;
+
+typedef struct search_cache {
+  tsr_set_table owner; /* instance set -> index into q */
+  uint32_t *sets;
+  size_t n_sets, cap_sets;
+  searched *q;
+  size_t n, cap;
+  size_t bytes, max_bytes; /* beyond max_bytes new patterns are searched without being kept */
+} search_cache;
+
 typedef struct agg {
   tsr_pattern_context c;
   tsr_pattern_options o;
@@ -28,7 +48,8 @@ typedef struct agg {
   uint8_t *direct_closed;
   size_t n, cap;
   double t0;
-  size_t evaluated;
+  size_t evaluated, searches;
+  search_cache cache;
   tsr_error *err;
 } agg;
 
@@ -89,12 +110,99 @@ static int span_cmp(const void *x, const void *y) {
   return 0;
 }
 
+static void cache_free(search_cache *C) {
+  tsr_set_table_free(&C->owner);
+  free(C->sets);
+  free(C->q);
+  memset(C, 0, sizeof *C);
+}
+
+/* Keeps Q's instances (sorted sets, in Q's order); returns Q's index, UINT32_MAX when the cache
+ * is full, UINT32_MAX - 1 when out of memory. */
+static uint32_t cache_put(search_cache *C, const tsr_pattern *Q, uint32_t *scratch) {
+  size_t k = Q->n_tiles, m = Q->n_instances;
+  size_t need = m * (8 * k + 40) + sizeof(searched); /* the sets twice, the table's entry and slots */
+  if (C->bytes + need > C->max_bytes || C->n >= UINT32_MAX - 2) return UINT32_MAX;
+  if (C->n == C->cap) {
+    size_t cap = C->cap ? 2 * C->cap : 256;
+    searched *nq = realloc(C->q, cap * sizeof *nq);
+    if (!nq) return UINT32_MAX - 1;
+    C->q = nq;
+    C->cap = cap;
+  }
+  if (C->n_sets + m * k > C->cap_sets) {
+    size_t cap = C->cap_sets ? C->cap_sets : 4096;
+    while (cap < C->n_sets + m * k) cap *= 2;
+    uint32_t *ns = realloc(C->sets, cap * sizeof *ns);
+    if (!ns) return UINT32_MAX - 1;
+    C->sets = ns;
+    C->cap_sets = cap;
+  }
+  uint32_t id = (uint32_t)C->n;
+  searched *e = &C->q[C->n++];
+  *e = (searched){C->n_sets, (uint32_t)m, (uint32_t)k, 0, 0, 0};
+  for (size_t r = 0; r < m; ++r) {
+    memcpy(scratch, Q->tiles + r * k, k * sizeof *scratch);
+    qsort(scratch, k, sizeof *scratch, cmp_u32);
+    memcpy(C->sets + C->n_sets, scratch, k * sizeof *scratch);
+    C->n_sets += k;
+    if (tsr_set_table_put(&C->owner, scratch, k, id) < 0) return UINT32_MAX - 1;
+  }
+  C->bytes += need;
+  return id;
+}
+
+/* An upper bound of the frequency: pairwise disjoint instances of k tiles each cover k tiles
+ * each, so at most (tiles covered) / k of them; and at most the number of instances. */
+static size_t frequency_bound(tsr_pattern_context *c, const uint32_t *sets, size_t m, size_t k) {
+  uint32_t mark = ++c->stamp_value;
+  size_t covered = 0;
+  for (size_t i = 0; i < m * k; ++i)
+    if (c->stamp[sets[i]] != mark) {
+      c->stamp[sets[i]] = mark;
+      ++covered;
+    }
+  size_t b = covered / k;
+  return b < m ? b : m;
+}
+
+/* Q's frequency when it may reach need (else a value < need, not computed: the bound says so).
+ * The overlap graph is built from the instances in Q's order, as from Q itself. */
+static tsr_status cached_frequency(agg *A, uint32_t id, size_t need, size_t *freq) {
+  searched *e = &A->cache.q[id];
+  if (e->known) {
+    *freq = e->frequency;
+    return TSR_OK;
+  }
+  const uint32_t *sets = A->cache.sets + e->off;
+  size_t bound = frequency_bound(&A->c, sets, e->m, e->k);
+  if (bound < need) {
+    *freq = bound; /* below need: the exact value is never used */
+    return TSR_OK;
+  }
+  tsr_pattern P = {0};
+  P.n_tiles = e->k;
+  P.n_instances = e->m;
+  P.tiles = (uint32_t *)sets;
+  tsr_status st = tsr_pattern_frequency(&P, A->c.n_tiles, &A->mis, A->err);
+  if (st) return st;
+  e = &A->cache.q[id];
+  e->frequency = P.frequency;
+  e->exact = (uint8_t)P.exact_frequency;
+  e->known = 1;
+  *freq = e->frequency;
+  return TSR_OK;
+}
+
+static tsr_status stopped(agg *A) {
+  return tsr_error_set(A->err, TSR_ERR_RANGE,
+                       "patterns: agglomerative method stopped at the time limit of %g s after %zu frequent patterns "
+                       "(%zu evaluated); raise --time-limit or --sigma, or use --method symmetry",
+                       A->o.time_limit_s, A->n, A->evaluated);
+}
+
 static tsr_status extend(agg *A, size_t pi) {
-  if (A->o.time_limit_s > 0 && tsr_now() - A->t0 > A->o.time_limit_s)
-    return tsr_error_set(A->err, TSR_ERR_RANGE,
-                         "patterns: agglomerative method stopped at the time limit of %g s after %zu frequent patterns "
-                         "(%zu evaluated); raise --time-limit or --sigma, or use --method symmetry",
-                         A->o.time_limit_s, A->n, A->evaluated);
+  if (A->o.time_limit_s > 0 && tsr_now() - A->t0 > A->o.time_limit_s) return stopped(A);
   tsr_pattern_context *c = &A->c;
   size_t k = A->pat[pi].n_tiles, m = A->pat[pi].n_instances, freq = A->pat[pi].frequency;
   tsr_set_table pset = {0}, ext = {0}, owner = {0};
@@ -133,44 +241,76 @@ static tsr_status extend(agg *A, size_t pi) {
     const uint32_t *S = ext.arena + order[e].off;
     if (tsr_set_table_get(&owner, S, k + 1) != UINT32_MAX) continue;
     if (A->o.time_limit_s > 0 && tsr_now() - A->t0 > A->o.time_limit_s) {
-      st = tsr_error_set(A->err, TSR_ERR_RANGE,
-                         "patterns: agglomerative method stopped at the time limit of %g s after %zu frequent patterns "
-                         "(%zu evaluated); raise --time-limit or --sigma, or use --method symmetry",
-                         A->o.time_limit_s, A->n, A->evaluated);
+      st = stopped(A);
       break;
     }
-    tsr_pattern Q;
-    st = tsr_pattern_search(c, S, k + 1, A->o.max_instances, &Q, A->err);
-    if (st) break;
-    A->evaluated++;
-    for (size_t r = 0; r < Q.n_instances; ++r) {
-      memcpy(t, Q.tiles + r * (k + 1), (k + 1) * sizeof *t);
-      qsort(t, k + 1, sizeof *t, cmp_u32);
-      if (tsr_set_table_put(&owner, t, k + 1, 0) < 0) {
+    /* Q: the pattern of S (its lowest instance), searched once over the whole traversal */
+    tsr_pattern Q = {0};
+    int have_Q = 0;
+    uint32_t id = tsr_set_table_get(&A->cache.owner, S, k + 1);
+    if (id == UINT32_MAX) {
+      st = tsr_pattern_search(c, S, k + 1, A->o.max_instances, &Q, A->err);
+      if (st) break;
+      A->searches++;
+      have_Q = 1;
+      id = cache_put(&A->cache, &Q, t);
+      if (id == UINT32_MAX - 1) {
         tsr_pattern_free_one(&Q);
         goto nomem;
       }
     }
-    /* S is Q's lowest instance: every instance of Q is a generated set, and sets come in order */
+    A->evaluated++;
+    /* Q's instances as sorted sets (every one is a generated set, and sets come in order) */
+    if (id != UINT32_MAX) {
+      const searched *q = &A->cache.q[id];
+      for (size_t r = 0; r < q->m; ++r)
+        if (tsr_set_table_put(&owner, A->cache.sets + q->off + r * (k + 1), k + 1, 0) < 0) {
+          tsr_pattern_free_one(&Q);
+          goto nomem;
+        }
+    } else {
+      for (size_t r = 0; r < Q.n_instances; ++r) {
+        memcpy(t, Q.tiles + r * (k + 1), (k + 1) * sizeof *t);
+        qsort(t, k + 1, sizeof *t, cmp_u32);
+        if (tsr_set_table_put(&owner, t, k + 1, 0) < 0) {
+          tsr_pattern_free_one(&Q);
+          goto nomem;
+        }
+      }
+    }
+    /* S is Q's lowest instance */
     generating_rest(c, S, k + 1, rest, queue);
     int parent = tsr_set_table_get(&pset, rest, k) != UINT32_MAX;
-    int counted = 0;
-    if (A->o.closed_only) {
-      st = tsr_pattern_frequency(&Q, c->n_tiles, &A->mis, A->err);
-      counted = 1;
-      if (!st && Q.frequency == freq) A->direct_closed[pi] = 0;
-    }
-    if (!st && parent) {
-      if (!counted) st = tsr_pattern_frequency(&Q, c->n_tiles, &A->mis, A->err);
-      if (!st && Q.frequency >= (size_t)A->sigma) {
-        st = push(A, &Q);
-        if (st) {
-          tsr_pattern_free_one(&Q);
-          break;
-        }
-        st = extend(A, A->n - 1);
-        continue;
+    /* Q's frequency where it matters: whether it equals P's (closed_only) and reaches σ (the
+       generating parent). Skipped when an upper bound says it can reach neither. */
+    size_t need = parent ? (size_t)A->sigma : SIZE_MAX;
+    if (A->o.closed_only && freq < need) need = freq;
+    size_t qf = 0;
+    if (need != SIZE_MAX) {
+      if (id != UINT32_MAX) st = cached_frequency(A, id, need, &qf);
+      else {
+        st = tsr_pattern_frequency(&Q, c->n_tiles, &A->mis, A->err);
+        qf = Q.frequency;
       }
+    }
+    if (!st && A->o.closed_only && qf == freq) A->direct_closed[pi] = 0;
+    if (!st && parent && qf >= (size_t)A->sigma) {
+      if (!have_Q) {
+        st = tsr_pattern_search(c, S, k + 1, A->o.max_instances, &Q, A->err);
+        if (st) break;
+        A->searches++;
+      }
+      if (id != UINT32_MAX) {
+        Q.frequency = A->cache.q[id].frequency;
+        Q.exact_frequency = A->cache.q[id].exact;
+      }
+      st = push(A, &Q);
+      if (st) {
+        tsr_pattern_free_one(&Q);
+        break;
+      }
+      st = extend(A, A->n - 1);
+      continue;
     }
     tsr_pattern_free_one(&Q);
   }
@@ -204,6 +344,7 @@ tsr_status tsr_patterns_agglomerative(const tsr_tiles *tiles, const tsr_instanci
     A.mis.exact_time_budget_s = 2;
   }
   A.err = err;
+  A.cache.max_bytes = (size_t)1 << 30;
   A.t0 = tsr_now();
   tsr_status st = tsr_pattern_context_init(&A.c, tiles, in, g, A.o.tolerance_factor, err);
   if (st) return st;
@@ -236,6 +377,7 @@ tsr_status tsr_patterns_agglomerative(const tsr_tiles *tiles, const tsr_instanci
     A.n = w;
   }
   tsr_pattern_context_free(&A.c);
+  cache_free(&A.cache);
   free(A.direct_closed);
   if (st) {
     for (size_t i = 0; i < A.n; ++i) tsr_pattern_free_one(&A.pat[i]);

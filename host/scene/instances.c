@@ -156,6 +156,8 @@ void tsr_pattern_context_free(tsr_pattern_context *c) {
   free(c->axis_point2);
   free(c->finite_anchor);
   free(c->class_order);
+  free(c->mult_off);
+  free(c->mult);
   free(c->class_off);
   free(c->class_tiles);
   free(c->adj_off);
@@ -245,6 +247,32 @@ tsr_status tsr_pattern_context_init(tsr_pattern_context *c, const tsr_tiles *til
       c->finite_anchor[k] = 1;
       c->class_order[k] = (int)gr->n_elements;
     }
+  }
+  /* multiplication tables of the finite groups: pose_match's fast path predicts which pose point
+     of y each pose point of x lands on */
+  c->mult_off = calloc(c->n_classes + 1, sizeof *c->mult_off);
+  if (!c->mult_off) goto nomem;
+  for (size_t k = 0; k < c->n_classes; ++k)
+    c->mult_off[k + 1] = c->mult_off[k] + (c->finite_anchor[k] ? (size_t)c->class_order[k] * (size_t)c->class_order[k] : 0);
+  c->mult = malloc(c->mult_off[c->n_classes] + 1);
+  if (!c->mult) goto nomem;
+  for (size_t k = 0; k < c->n_classes; ++k) {
+    if (!c->finite_anchor[k]) continue;
+    const tsr_symmetry *gr = &in->class_group[k];
+    size_t m = (size_t)c->class_order[k];
+    int8_t *tab = c->mult + c->mult_off[k];
+    for (size_t a = 0; a < m; ++a)
+      for (size_t b = 0; b < m; ++b) {
+        double P[9];
+        mat_mul(gr->elements[a].matrix, gr->elements[b].matrix, P);
+        int found = -1;
+        for (size_t e = 0; e < m && found < 0; ++e) {
+          double d = 0;
+          for (int i = 0; i < 9; ++i) d = fmax(d, fabs(P[i] - gr->elements[e].matrix[i]));
+          if (d < 1e-6) found = (int)e;
+        }
+        tab[a * m + b] = (int8_t)found;
+      }
   }
   for (size_t x = 0; x < n; ++x) {
     uint32_t k = cls[x];
@@ -338,17 +366,39 @@ nomem:
 
 /* ---- matching ---------------------------------------------------------------------------- */
 
+/* |a - b| <= tol, as dist3(a, b) <= tol computes it (the same sum, the square root taken only
+   where the squares are too close to decide) */
+static int within(const double a[3], const double b[3], double tol) {
+  double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
+  double d2 = x * x + y * y + z * z, t2 = tol * tol;
+  if (d2 > t2 * (1 + 1e-9)) return 0;
+  if (d2 < t2 * (1 - 1e-9)) return 1;
+  return sqrt(d2) <= tol;
+}
+
+/* Every pose point of x, mapped, lies within tol of one of y's. For a finite group the point of
+   element e lands on y's point of h G_e when T carries x onto y (h found from the identity's
+   point, the tables give the index): that point is tried first, the full scan follows only
+   when it misses, so the answer is the scan's. */
 static int pose_match(const tsr_pattern_context *c, const double R[9], const double t[3], uint32_t x, uint32_t y,
                       double tol) {
   size_t nx = c->pose_off[x + 1] - c->pose_off[x], ny = c->pose_off[y + 1] - c->pose_off[y];
   if (nx != ny) return 0;
   const double *PX = c->pose + 3 * c->pose_off[x], *PY = c->pose + 3 * c->pose_off[y];
+  uint32_t k = c->cls[x];
+  const int8_t *tab = c->finite_anchor[k] && (size_t)c->class_order[k] == nx ? c->mult + c->mult_off[k] : NULL;
+  size_t h = SIZE_MAX;
   for (size_t i = 0; i < nx; ++i) {
     double q[3];
     apply(R, t, PX + 3 * i, q);
-    int ok = 0;
-    for (size_t j = 0; j < ny && !ok; ++j) ok = dist3(q, PY + 3 * j) <= tol;
-    if (!ok) return 0;
+    if (tab && h != SIZE_MAX) {
+      int j = tab[h * nx + i];
+      if (j >= 0 && within(q, PY + 3 * (size_t)j, tol)) continue;
+    }
+    size_t j = 0;
+    while (j < ny && !within(q, PY + 3 * j, tol)) ++j;
+    if (j == ny) return 0;
+    if (i == 0) h = j; /* element 0 is the identity: h = G_j */
   }
   return 1;
 }
@@ -384,7 +434,7 @@ uint32_t tsr_pattern_map_tile(const tsr_pattern_context *c, const double R[9], c
         for (size_t i = c->cell_start[ci]; i < c->cell_start[ci + 1]; ++i) {
           uint32_t y = c->cell_tiles[i];
           if (y >= best || c->cls[y] != c->cls[x] || (used && used[y])) continue;
-          if (dist3(p, c->centroid + 3 * (size_t)y) > tol) continue;
+          if (!within(p, c->centroid + 3 * (size_t)y, tol)) continue;
           if (!pose_match(c, R, t, x, y, tol)) continue;
           best = y;
         }

@@ -41,6 +41,8 @@ typedef struct tsr_pattern_context {
   double *axis_point2;       /* 3 n: c - r u when the axis may flip (else axis_point) */
   uint8_t *finite_anchor;    /* per class: the group is finite and small enough to anchor on */
   int *class_order;          /* per class: elements of the finite group used (0 otherwise) */
+  size_t *mult_off;          /* n_classes+1: per finite-anchor class, its order^2 entries of mult */
+  int8_t *mult;              /* index of G_a G_b (row a, column b), -1 when no element matches */
   size_t *class_off;         /* n_classes+1 */
   uint32_t *class_tiles;
   size_t *adj_off;           /* n+1, G_N adjacency */
