@@ -5,7 +5,7 @@
  *                             [--near-miss N] [--seed S] [--obj] [--stl] [--soup] [--quiet]
  *   tessera-gen scene OUT.ply --hierarchy [--levels L] [--rows R] [--cols C] [--chairs K]
  *                             [--mirrored-groups F] [--remeshed F] [--near-miss N] [--triangles N]
- *                             [--segments S] [--tolerance T] [--soup] [--shuffle] [--seed S]
+ *                             [--top N] [--segments S] [--tolerance T] [--soup] [--shuffle] [--seed S]
  *                             [--obj] [--stl] [--quiet]
  *   tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]
  *                             [--remesh K] [--bump F] [--scale F]
@@ -51,7 +51,7 @@ static void print_usage(FILE *fp) {
           "      seed 1, indexed vertices. Also writes OUT.truth.bin and OUT.truth.json.\n"
           "  tessera-gen scene OUT.ply --hierarchy [--levels L] [--rows R] [--cols C] [--chairs K]\n"
           "                            [--mirrored-groups F] [--remeshed F] [--near-miss N] [--triangles N]\n"
-          "                            [--segments S] [--tolerance T] [--soup] [--shuffle] [--seed S]\n"
+          "                            [--top N] [--segments S] [--tolerance T] [--soup] [--shuffle] [--seed S]\n"
           "      chairs (seat, back, knob, 4 legs) -> tables with K chairs -> R x C groups -> the scene;\n"
           "      defaults: levels 3, 2 x 3, 4 chairs, 0.25 mirrored groups, 0.1 re-meshed tiles, 2 near\n"
           "      misses (a chair moved by 10 x T x its diagonal), 100000 triangles, tolerance 1e-6.\n"
@@ -154,6 +154,9 @@ static int cmd_hierarchy_scene(int argc, char **argv) {
     } else if (!strcmp(a, "--triangles")) {
       if (parse_count(v, 1, 7e8, &d)) return usage_error("--triangles: expected an integer in [1, 7e8], got '%s'", v ? v : "");
       o.target_triangles = (size_t)d, ++i;
+    } else if (!strcmp(a, "--top")) {
+      if (parse_count(v, 2, 100000, &d)) return usage_error("--top: expected an integer in [2, 100000], got '%s'", v ? v : "");
+      o.n_top = (size_t)d, ++i;
     } else if (!strcmp(a, "--segments")) {
       if (parse_count(v, 8, 256, &d) || (int)d % 4) return usage_error("--segments: expected a multiple of 4 in [8, 256], got '%s'", v ? v : "");
       o.segments = (int)d, ++i;

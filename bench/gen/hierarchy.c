@@ -1241,7 +1241,7 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
   if (o.levels < 1 || o.levels > 3 || o.rows < 1 || o.rows > 64 || o.cols < 1 || o.cols > 64 || o.chairs < 1 ||
       o.chairs > 12 || !(o.mirrored_fraction >= 0 && o.mirrored_fraction <= 1) ||
       !(o.remeshed_fraction >= 0 && o.remeshed_fraction <= 1) || o.n_near_miss < 0 || o.n_near_miss > 1000 ||
-      (o.n_near_miss > 0 && o.levels < 2) || o.target_triangles > MAX_TARGET_TRIANGLES || o.segments < 8 ||
+      (o.n_near_miss > 0 && o.levels < 2) || o.target_triangles > MAX_TARGET_TRIANGLES || (o.n_top != 0 && (o.n_top < 2 || o.n_top > 100000)) || o.segments < 8 ||
       o.segments > 256 || o.segments % 4 || !(o.tolerance > 0 && o.tolerance <= 1e-2))
     return TSR_GEN_EARG;
 
@@ -1285,6 +1285,7 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
   size_t per_top = B.types[top_type].triangles;
   size_t n_top = o.target_triangles > nm_triangles ? (o.target_triangles - nm_triangles + per_top - 1) / per_top : 0;
   if (n_top < 2) n_top = 2;
+  if (o.n_top) n_top = o.n_top;
   size_t n_place = n_top + (size_t)o.n_near_miss;
   h->n_top = n_place;
 

@@ -499,6 +499,8 @@ typedef struct tsr_gen_hierarchy_options {
   double remeshed_fraction; /* probability that a tile (not in the first top-level instance) is re-meshed */
   int n_near_miss;          /* standalone near-miss objects, 0..1000; needs levels >= 2 */
   size_t target_triangles;  /* at least this many triangles (and at least 2 top-level instances); 0 = 100000; <= 7e8 */
+  size_t n_top;             /* exactly this many top-level instances (2..100000), near misses apart,
+                               instead of target_triangles; 0 = from target_triangles */
   int segments;             /* segments of the round tiles, a multiple of 4 in [8, 256]; 0 = 8 below a
                                target of 1e5 triangles, 16 from there on */
   double tolerance;         /* relative, in (0, 1e-2]; 0 = 1e-6 */
