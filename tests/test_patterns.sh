@@ -78,6 +78,39 @@ print(f"methods agree: {len(a)} closed patterns, {db['counts']['frequent']} freq
 PY
 done
 
+# σ = 4 and 8 where σ prunes the lattice: two objects (a table with two chairs) and two near-miss
+# objects (one chair moved each): the table with its legs and one chair (12 tiles) occurs 4 times,
+# with both chairs only twice, so at σ = 4 the lattice is the ~10^3 sub-sets of a table with one
+# chair, at σ = 8 those of a chair. Both methods give the same closed patterns and frequencies, and
+# every pattern the symmetry method lists is in the agglomerative lattice with the same instances
+# and frequency.
+gen prune --levels 2 --chairs 2 --top 2 --near-miss 2 --triangles 1000 --mirrored-groups 0.5 --remeshed 0.2
+for sg in 4 8; do
+  "$T" patterns "$w/prune.ply" --json "$w/prune.$sg.sym.json" --sigma $sg --quiet || fail "prune sigma $sg: symmetry failed"
+  "$T" patterns "$w/prune.ply" --json "$w/prune.$sg.agg.json" --sigma $sg --method agglomerative --time-limit 300 --quiet ||
+    fail "prune sigma $sg: agglomerative failed"
+  python3 - "$w/prune.$sg.sym.json" "$w/prune.$sg.agg.json" $sg <<'PY' || fail "prune sigma $sg: the methods disagree"
+import json, sys
+sg = int(sys.argv[3])
+def pats(path):
+    d = json.load(open(path))
+    return {frozenset(frozenset(i) for i in p["instances"]): (p["tiles"], p["frequency"], p["closed"]) for p in d["patterns"]}, d
+a, da = pats(sys.argv[1]); b, db = pats(sys.argv[2])
+ca = {k: v for k, v in a.items() if v[2]}
+cb = {k: v for k, v in b.items() if v[2]}
+assert ca == cb, f"closed: symmetry {sorted(ca.values())} vs agglomerative {sorted(cb.values())}"
+missing = [v for k, v in a.items() if b.get(k, (0, 0, 0))[:2] != v[:2]]
+assert not missing, f"symmetry patterns not in the lattice: {sorted(missing)}"
+assert all(p["frequency"] >= sg and p["exact_frequency"] for p in db["patterns"])
+big = max(v[0] for v in cb.values())
+# σ = 4: the table, its legs and one chair (12 tiles, frequency 4) is the largest closed pattern;
+# σ = 8: the chair (7 tiles, 8 instances)
+assert (big, sg) in ((12, 4), (7, 8)), (big, sg, sorted(cb.values()))
+assert (db["counts"]["frequent"] > 500) == (sg == 4), db["counts"]
+print(f"sigma {sg}: {len(ca)} closed patterns agree; lattice {db['counts']['frequent']} frequent, symmetry {len(a)}")
+PY
+done
+
 # --- 2. the plane seat (Fig. 8.3) ------------------------------------------------------------
 python3 - "$w/seat.obj" <<'PY'
 import sys

@@ -192,34 +192,71 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
     n_sub = calloc(m + 1, sizeof *n_sub);
     if (!sub || !n_sub) st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
   }
-  /* inclusions: P (position a) inside P' (position b > a, larger) */
+  /* inclusions: P (position a) inside P' (position b > a, larger): some instance of P lies inside
+     the reference of P'. Such an instance has its lowest tile in the reference, so the instances
+     are indexed by their lowest tile and only those under the reference's tiles are tried. */
+  size_t *low_off = NULL;
+  uint32_t (*low)[2] = NULL; /* (position, instance) */
+  uint32_t *amark = NULL;
+  if (!st) {
+    low_off = calloc(n_tiles + 2, sizeof *low_off);
+    size_t n_inst = 0;
+    for (size_t a = 0; a < m; ++a) n_inst += cand[keep[a]].n_instances;
+    low = malloc((n_inst + 1) * sizeof *low);
+    amark = calloc(m + 1, sizeof *amark);
+    if (!low_off || !low || !amark) st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
+  }
+  if (!st) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (size_t a = 0; a < m; ++a) {
+        const tsr_pattern *P1 = &cand[keep[a]];
+        for (size_t r = 0; r < P1->n_instances; ++r) {
+          uint32_t lo = UINT32_MAX;
+          for (size_t q = 0; q < P1->n_tiles; ++q)
+            if (P1->tiles[r * P1->n_tiles + q] < lo) lo = P1->tiles[r * P1->n_tiles + q];
+          if (lo == UINT32_MAX) continue;
+          if (!pass) low_off[lo + 2]++;
+          else {
+            low[low_off[lo + 1]][0] = (uint32_t)a;
+            low[low_off[lo + 1]++][1] = (uint32_t)r;
+          }
+        }
+      }
+      if (!pass)
+        for (size_t x = 0; x < n_tiles; ++x) low_off[x + 2] += low_off[x + 1];
+    }
+  }
   for (size_t b = 0; b < m && !st; ++b) {
     const tsr_pattern *P2 = &cand[keep[b]];
     uint32_t mark = (uint32_t)b + 1;
     for (size_t q = 0; q < P2->n_tiles; ++q) stamp[P2->tiles[q]] = mark;
     size_t cap = 0;
-    for (size_t a = 0; a < b; ++a) {
-      const tsr_pattern *P1 = &cand[keep[a]];
-      if (P1->n_tiles >= P2->n_tiles) continue;
-      int inside = 0;
-      for (size_t r = 0; r < P1->n_instances && !inside; ++r) {
-        size_t q = 0;
-        while (q < P1->n_tiles && stamp[P1->tiles[r * P1->n_tiles + q]] == mark) ++q;
-        inside = q == P1->n_tiles;
-      }
-      if (!inside) continue;
-      if (n_sub[b] == cap) {
-        cap = cap ? 2 * cap : 8;
-        uint32_t *s = realloc(sub[b], cap * sizeof *s);
-        if (!s) {
-          st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
-          break;
+    for (size_t q = 0; q < P2->n_tiles && !st; ++q) {
+      uint32_t x = P2->tiles[q];
+      for (size_t e = low_off[x]; e < low_off[x + 1]; ++e) {
+        uint32_t a = low[e][0], r = low[e][1];
+        const tsr_pattern *P1 = &cand[keep[a]];
+        if (P1->n_tiles >= P2->n_tiles || amark[a] == mark) continue;
+        size_t t = 0;
+        while (t < P1->n_tiles && stamp[P1->tiles[(size_t)r * P1->n_tiles + t]] == mark) ++t;
+        if (t < P1->n_tiles) continue;
+        amark[a] = mark;
+        if (n_sub[b] == cap) {
+          cap = cap ? 2 * cap : 8;
+          uint32_t *sb = realloc(sub[b], cap * sizeof *sb);
+          if (!sb) {
+            st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
+            break;
+          }
+          sub[b] = sb;
         }
-        sub[b] = s;
+        sub[b][n_sub[b]++] = a;
       }
-      sub[b][n_sub[b]++] = (uint32_t)a; /* increasing */
     }
+    if (n_sub[b]) qsort(sub[b], n_sub[b], sizeof *sub[b], cmp_u32); /* increasing */
   }
+  free(low_off);
+  free(low);
   /* closed, maximal, direct inclusions */
   uint8_t *closed = NULL, *maximal = NULL;
   if (!st) {
@@ -267,18 +304,17 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
         st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
         break;
       }
+      /* a is not direct when a listed c of b's holds it: mark what every listed c holds */
+      uint32_t dm = (uint32_t)(m + b + 1); /* above every mark of the inclusions */
+      for (size_t s = 0; s < n_sub[b]; ++s) {
+        uint32_t c2 = sub[b][s];
+        if (pos[c2] == UINT32_MAX) continue;
+        for (size_t u = 0; u < n_sub[c2]; ++u) amark[sub[c2][u]] = dm;
+      }
       size_t ni = 0;
       for (size_t s = 0; s < n_sub[b]; ++s) {
         uint32_t a = sub[b][s];
-        if (pos[a] == UINT32_MAX) continue;
-        int direct = 1;
-        for (size_t u = 0; u < n_sub[b] && direct; ++u) {
-          uint32_t c2 = sub[b][u];
-          if (c2 == a || pos[c2] == UINT32_MAX) continue;
-          /* a pattern without sub-patterns has no array (bsearch must not get NULL) */
-          if (n_sub[c2] && bsearch(&a, sub[c2], n_sub[c2], sizeof a, cmp_u32)) direct = 0;
-        }
-        if (direct) inc[ni++] = pos[a];
+        if (pos[a] != UINT32_MAX && amark[a] != dm) inc[ni++] = pos[a];
       }
       P->includes = inc;
       P->n_includes = ni;
@@ -305,6 +341,7 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
   free(closed);
   free(maximal);
   free(pos);
+  free(amark);
   free(keep);
   free(ref_off);
   free(sref);
