@@ -6,7 +6,8 @@
 #    symmetry method equal the generator's ground truth (tests/check_patterns.py: every truth
 #    pattern found with its frequency, tile and instance counts, nothing extra); the reference
 #    and all-pairs mappings give the same patterns; on the small ones the agglomerative method
-#    too, and both list the same closed patterns.
+#    too, and both list the same closed patterns; at σ = 4 and 8 on a scene where σ prunes the
+#    lattice, the same closed patterns and every symmetry pattern in the agglomerative lattice.
 # 2. The plane seat of Fig. 8.3 (two seats of 16 tiles, each with two mirrored 7-tile armrests,
 #    built here): exactly 2 closed patterns, the armrest (frequency 4) and the seat (2).
 # 3. Same output on --device cpu and opencl, 1 thread and all; bad input and the time limit:

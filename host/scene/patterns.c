@@ -150,6 +150,19 @@ static int pattern_cmp(const void *x, const void *y) {
   return a < b ? -1 : a > b;
 }
 
+/* An instance of the index of tsr_patterns_finish: pattern position, instance, size and a 64-bit
+   signature of its tiles (a set inside another has its bits among the other's). */
+typedef struct low_entry {
+  uint32_t a, r, k;
+  uint64_t sig;
+} low_entry;
+
+static uint64_t tile_signature(const uint32_t *t, size_t k) {
+  uint64_t s = 0;
+  for (size_t i = 0; i < k; ++i) s |= (uint64_t)1 << ((t[i] * 2654435761u) >> 26);
+  return s;
+}
+
 tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_options *o, int frequencies_known,
                                tsr_patterns *out, tsr_error *err) {
   tsr_status st = TSR_OK;
@@ -196,7 +209,7 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
      the reference of P'. Such an instance has its lowest tile in the reference, so the instances
      are indexed by their lowest tile and only those under the reference's tiles are tried. */
   size_t *low_off = NULL;
-  uint32_t (*low)[2] = NULL; /* (position, instance) */
+  low_entry *low = NULL;
   uint32_t *amark = NULL;
   if (!st) {
     low_off = calloc(n_tiles + 2, sizeof *low_off);
@@ -217,8 +230,11 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
           if (lo == UINT32_MAX) continue;
           if (!pass) low_off[lo + 2]++;
           else {
-            low[low_off[lo + 1]][0] = (uint32_t)a;
-            low[low_off[lo + 1]++][1] = (uint32_t)r;
+            low_entry *le = &low[low_off[lo + 1]++];
+            le->a = (uint32_t)a;
+            le->r = (uint32_t)r;
+            le->k = (uint32_t)P1->n_tiles;
+            le->sig = tile_signature(P1->tiles + r * P1->n_tiles, P1->n_tiles);
           }
         }
       }
@@ -231,12 +247,14 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
     uint32_t mark = (uint32_t)b + 1;
     for (size_t q = 0; q < P2->n_tiles; ++q) stamp[P2->tiles[q]] = mark;
     size_t cap = 0;
+    uint64_t sig = tile_signature(P2->tiles, P2->n_tiles);
     for (size_t q = 0; q < P2->n_tiles && !st; ++q) {
       uint32_t x = P2->tiles[q];
       for (size_t e = low_off[x]; e < low_off[x + 1]; ++e) {
-        uint32_t a = low[e][0], r = low[e][1];
+        const low_entry *le = &low[e];
+        if (le->k >= P2->n_tiles || (le->sig & ~sig) || amark[le->a] == mark) continue;
+        uint32_t a = le->a, r = le->r;
         const tsr_pattern *P1 = &cand[keep[a]];
-        if (P1->n_tiles >= P2->n_tiles || amark[a] == mark) continue;
         size_t t = 0;
         while (t < P1->n_tiles && stamp[P1->tiles[(size_t)r * P1->n_tiles + t]] == mark) ++t;
         if (t < P1->n_tiles) continue;
@@ -304,17 +322,20 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
         st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
         break;
       }
-      /* a is not direct when a listed c of b's holds it: mark what every listed c holds */
-      uint32_t dm = (uint32_t)(m + b + 1); /* above every mark of the inclusions */
-      for (size_t s = 0; s < n_sub[b]; ++s) {
-        uint32_t c2 = sub[b][s];
-        if (pos[c2] == UINT32_MAX) continue;
-        for (size_t u = 0; u < n_sub[c2]; ++u) amark[sub[c2][u]] = dm;
-      }
+      /* a is not direct when a listed c of b's holds it; the largest c are tried first (they
+         hold most), and only those larger than a can */
       size_t ni = 0;
       for (size_t s = 0; s < n_sub[b]; ++s) {
         uint32_t a = sub[b][s];
-        if (pos[a] != UINT32_MAX && amark[a] != dm) inc[ni++] = pos[a];
+        if (pos[a] == UINT32_MAX) continue;
+        int direct = 1;
+        for (size_t u = n_sub[b]; u-- > 0 && direct;) {
+          uint32_t c2 = sub[b][u];
+          if (cand[keep[c2]].n_tiles <= cand[keep[a]].n_tiles) break; /* positions follow sizes */
+          if (pos[c2] == UINT32_MAX || !n_sub[c2]) continue;
+          if (bsearch(&a, sub[c2], n_sub[c2], sizeof a, cmp_u32)) direct = 0;
+        }
+        if (direct) inc[ni++] = pos[a];
       }
       P->includes = inc;
       P->n_includes = ni;
