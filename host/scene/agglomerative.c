@@ -12,7 +12,14 @@
  * Q's frequency computed (tessera/independent_set.h, exact within 300 vertices and 2 s per graph) and Q extended when frequent.
  * closed_only swaps lines 6 and 8 (§8.2.4): the frequency of every one-tile extension Q is
  * computed, and P is closed iff none has P's frequency (frequencies never grow with inclusion,
- * and a connected superset is reached by one-tile steps, so this is Definition 18). */
+ * and a connected superset is reached by one-tile steps, so this is Definition 18).
+ *
+ * Cost. Q is met once from each of its frequent k-tile sub-patterns; its search and its
+ * frequency are done once (a cache keyed by Q's instances: the search always starts from Q's
+ * lowest instance, so it would give the same instances again). A frequency is computed only
+ * where it is used (Q's generating parent, or closed_only) and only when an upper bound (the
+ * instance count, the tiles the instances cover divided by k + 1) reaches what is needed.
+ * The output is the same as without these shortcuts. */
 #include <stdlib.h>
 #include <string.h>
 
