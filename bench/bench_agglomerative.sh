@@ -48,7 +48,7 @@ print(f"| {sys.argv[2]} | {d['tiles']} | {sys.argv[3]} | {sys.argv[4]} | {c['fre
 PY
       else
         t1=$(date +%s.%N)
-        echo "| $name | | $s | $m | $(sed -n 's/.*after \([0-9]*\) frequent patterns (\([0-9]*\) evaluated).*/stopped at the ${LIMIT} s budget: \1 frequent (\2 evaluated)/p' "$W/err" | head -1) | | | $(python3 -c "print(f'{$t1-$t0:.1f}')") |"
+        echo "| $name | | $s | $m | $(sed -n "s/.*after \([0-9]*\) frequent patterns (\([0-9]*\) evaluated).*/stopped at the ${LIMIT} s budget: \1 frequent (\2 evaluated)/p" "$W/err" | head -1) | | | $(python3 -c "print(f'{$t1-$t0:.1f}')") |"
       fi
     done
   done
