@@ -150,6 +150,19 @@ static int pattern_cmp(const void *x, const void *y) {
   return a < b ? -1 : a > b;
 }
 
+/* An instance of the index of tsr_patterns_finish: pattern position, instance, size and a 64-bit
+   signature of its tiles (a set inside another has its bits among the other's). */
+typedef struct low_entry {
+  uint32_t a, r, k;
+  uint64_t sig;
+} low_entry;
+
+static uint64_t tile_signature(const uint32_t *t, size_t k) {
+  uint64_t s = 0;
+  for (size_t i = 0; i < k; ++i) s |= (uint64_t)1 << ((t[i] * 2654435761u) >> 26);
+  return s;
+}
+
 tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_options *o, int frequencies_known,
                                tsr_patterns *out, tsr_error *err) {
   tsr_status st = TSR_OK;
@@ -192,34 +205,76 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
     n_sub = calloc(m + 1, sizeof *n_sub);
     if (!sub || !n_sub) st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
   }
-  /* inclusions: P (position a) inside P' (position b > a, larger) */
+  /* inclusions: P (position a) inside P' (position b > a, larger): some instance of P lies inside
+     the reference of P'. Such an instance has its lowest tile in the reference, so the instances
+     are indexed by their lowest tile and only those under the reference's tiles are tried. */
+  size_t *low_off = NULL;
+  low_entry *low = NULL;
+  uint32_t *amark = NULL;
+  if (!st) {
+    low_off = calloc(n_tiles + 2, sizeof *low_off);
+    size_t n_inst = 0;
+    for (size_t a = 0; a < m; ++a) n_inst += cand[keep[a]].n_instances;
+    low = malloc((n_inst + 1) * sizeof *low);
+    amark = calloc(m + 1, sizeof *amark);
+    if (!low_off || !low || !amark) st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
+  }
+  if (!st) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (size_t a = 0; a < m; ++a) {
+        const tsr_pattern *P1 = &cand[keep[a]];
+        for (size_t r = 0; r < P1->n_instances; ++r) {
+          uint32_t lo = UINT32_MAX;
+          for (size_t q = 0; q < P1->n_tiles; ++q)
+            if (P1->tiles[r * P1->n_tiles + q] < lo) lo = P1->tiles[r * P1->n_tiles + q];
+          if (lo == UINT32_MAX) continue;
+          if (!pass) low_off[lo + 2]++;
+          else {
+            low_entry *le = &low[low_off[lo + 1]++];
+            le->a = (uint32_t)a;
+            le->r = (uint32_t)r;
+            le->k = (uint32_t)P1->n_tiles;
+            le->sig = tile_signature(P1->tiles + r * P1->n_tiles, P1->n_tiles);
+          }
+        }
+      }
+      if (!pass)
+        for (size_t x = 0; x < n_tiles; ++x) low_off[x + 2] += low_off[x + 1];
+    }
+  }
   for (size_t b = 0; b < m && !st; ++b) {
     const tsr_pattern *P2 = &cand[keep[b]];
     uint32_t mark = (uint32_t)b + 1;
     for (size_t q = 0; q < P2->n_tiles; ++q) stamp[P2->tiles[q]] = mark;
     size_t cap = 0;
-    for (size_t a = 0; a < b; ++a) {
-      const tsr_pattern *P1 = &cand[keep[a]];
-      if (P1->n_tiles >= P2->n_tiles) continue;
-      int inside = 0;
-      for (size_t r = 0; r < P1->n_instances && !inside; ++r) {
-        size_t q = 0;
-        while (q < P1->n_tiles && stamp[P1->tiles[r * P1->n_tiles + q]] == mark) ++q;
-        inside = q == P1->n_tiles;
-      }
-      if (!inside) continue;
-      if (n_sub[b] == cap) {
-        cap = cap ? 2 * cap : 8;
-        uint32_t *s = realloc(sub[b], cap * sizeof *s);
-        if (!s) {
-          st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
-          break;
+    uint64_t sig = tile_signature(P2->tiles, P2->n_tiles);
+    for (size_t q = 0; q < P2->n_tiles && !st; ++q) {
+      uint32_t x = P2->tiles[q];
+      for (size_t e = low_off[x]; e < low_off[x + 1]; ++e) {
+        const low_entry *le = &low[e];
+        if (le->k >= P2->n_tiles || (le->sig & ~sig) || amark[le->a] == mark) continue;
+        uint32_t a = le->a, r = le->r;
+        const tsr_pattern *P1 = &cand[keep[a]];
+        size_t t = 0;
+        while (t < P1->n_tiles && stamp[P1->tiles[(size_t)r * P1->n_tiles + t]] == mark) ++t;
+        if (t < P1->n_tiles) continue;
+        amark[a] = mark;
+        if (n_sub[b] == cap) {
+          cap = cap ? 2 * cap : 8;
+          uint32_t *sb = realloc(sub[b], cap * sizeof *sb);
+          if (!sb) {
+            st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
+            break;
+          }
+          sub[b] = sb;
         }
-        sub[b] = s;
+        sub[b][n_sub[b]++] = a;
       }
-      sub[b][n_sub[b]++] = (uint32_t)a; /* increasing */
     }
+    if (n_sub[b]) qsort(sub[b], n_sub[b], sizeof *sub[b], cmp_u32); /* increasing */
   }
+  free(low_off);
+  free(low);
   /* closed, maximal, direct inclusions */
   uint8_t *closed = NULL, *maximal = NULL;
   if (!st) {
@@ -267,16 +322,18 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
         st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");
         break;
       }
+      /* a is not direct when a listed c of b's holds it; the largest c are tried first (they
+         hold most), and only those larger than a can */
       size_t ni = 0;
       for (size_t s = 0; s < n_sub[b]; ++s) {
         uint32_t a = sub[b][s];
         if (pos[a] == UINT32_MAX) continue;
         int direct = 1;
-        for (size_t u = 0; u < n_sub[b] && direct; ++u) {
+        for (size_t u = n_sub[b]; u-- > 0 && direct;) {
           uint32_t c2 = sub[b][u];
-          if (c2 == a || pos[c2] == UINT32_MAX) continue;
-          /* a pattern without sub-patterns has no array (bsearch must not get NULL) */
-          if (n_sub[c2] && bsearch(&a, sub[c2], n_sub[c2], sizeof a, cmp_u32)) direct = 0;
+          if (cand[keep[c2]].n_tiles <= cand[keep[a]].n_tiles) break; /* positions follow sizes */
+          if (pos[c2] == UINT32_MAX || !n_sub[c2]) continue;
+          if (bsearch(&a, sub[c2], n_sub[c2], sizeof a, cmp_u32)) direct = 0;
         }
         if (direct) inc[ni++] = pos[a];
       }
@@ -305,6 +362,7 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
   free(closed);
   free(maximal);
   free(pos);
+  free(amark);
   free(keep);
   free(ref_off);
   free(sref);
