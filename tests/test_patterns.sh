@@ -112,6 +112,25 @@ print(f"sigma {sg}: {len(ca)} closed patterns agree; lattice {db['counts']['freq
 PY
 done
 
+# σ above a pattern's tile count: 12 separate chairs (7 tiles each) at σ = 10. The map between two
+# chairs is supported by 7 tile pairs only, so clusters must not need σ pairs (tessera/scene.h,
+# min_pairs): the chair is a closed pattern of frequency 12 for both methods.
+gen field --levels 1 --top 12 --near-miss 0 --triangles 1000 --remeshed 0.2
+for m in symmetry agglomerative; do
+  "$T" patterns "$w/field.ply" --json "$w/field.$m.json" --sigma 10 --method $m --time-limit 300 --quiet ||
+    fail "field sigma 10: $m failed"
+done
+python3 - "$w/field.symmetry.json" "$w/field.agglomerative.json" <<'PY' || fail "field sigma 10: the chair is missed or the methods disagree"
+import json, sys
+def closed(path):
+    d = json.load(open(path))
+    return {frozenset(frozenset(i) for i in p["instances"]): (p["tiles"], p["frequency"]) for p in d["patterns"] if p["closed"]}
+a, b = closed(sys.argv[1]), closed(sys.argv[2])
+assert a == b, f"symmetry {sorted(a.values())} vs agglomerative {sorted(b.values())}"
+assert (7, 12) in a.values(), sorted(a.values())
+print(f"sigma 10 above the chair's 7 tiles: {sorted(a.values())} for both methods")
+PY
+
 # --- 2. the plane seat (Fig. 8.3) ------------------------------------------------------------
 python3 - "$w/seat.obj" <<'PY'
 import sys

@@ -292,7 +292,7 @@ static uint64_t cell_key(const double p[3], double cell) {
 
 /* Clusters of one side of Γ into local symmetries appended to out->items. */
 static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_transform_space *ts,
-                               int proper, tsr_device *dev, const tsr_meanshift_options *mo, int sigma,
+                               int proper, tsr_device *dev, const tsr_meanshift_options *mo, int min_pairs,
                                tsr_local_symmetries *out, size_t *cap, tsr_error *err) {
   size_t n = proper ? ts->n_proper : ts->n_improper;
   const tsr_gamma_point *pts = proper ? ts->proper : ts->improper;
@@ -328,7 +328,7 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
   }
   for (size_t m = 0; m < r.n_modes && !st; ++m) {
     size_t b = start[m], e = start[m + 1];
-    if (e - b < (size_t)sigma) continue;
+    if (e - b < (size_t)min_pairs) continue;
     pair_t *pairs = tsr_alloc_array(e - b, sizeof *pairs);
     double(*pa)[3] = tsr_alloc_array(e - b, sizeof *pa), (*pb)[3] = tsr_alloc_array(e - b, sizeof *pb);
     double *res = tsr_alloc_array(e - b, sizeof(double)), *tol = tsr_alloc_array(e - b, sizeof(double));
@@ -374,7 +374,7 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
       memcpy(t, r.modes[m].t, sizeof t);
       size_t left = 0;
       for (size_t k = 0; k < np; ++k) use[k] = !done[k], left += use[k];
-      if (left < (size_t)sigma) break;
+      if (left < (size_t)min_pairs) break;
       /* consensus start: each remaining pair's own map, placed on the pair (x ↦ K_ij (x − p_i)
          + p_j), is a hypothesis; the one with most pairs within 4x their tolerance wins (at most
          64 hypotheses, evenly spaced, lowest index on ties), and its inliers start the fit */
@@ -446,7 +446,7 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
       if (!kept) break;
       for (size_t k = 0; k < np; ++k)
         if (use[k]) done[k] = 1;
-      if (kept < (size_t)sigma) continue;
+      if (kept < (size_t)min_pairs) continue;
       uint32_t(*sel)[2] = tsr_alloc_array(kept, sizeof *sel);
       if (!sel || tsr_grow((void **)&out->items, cap, out->n + 1, sizeof *out->items)) {
         free(sel);
@@ -619,6 +619,7 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "neighbour distance must be >= 0, got %g", o.neighbour_distance);
   double rel = o.neighbour_distance > 0 ? o.neighbour_distance : 1e-4;
   int sigma = o.sigma > 0 ? o.sigma : 2;
+  int min_pairs = o.min_pairs > 0 ? o.min_pairs : sigma; /* cluster support (tessera/scene.h) */
   double eps = o.tolerance > 0 ? o.tolerance : in->tolerance;
   double D = tiles->diagonal > 0 ? tiles->diagonal : 1;
   out->n_tiles = tiles->n_tiles;
@@ -664,8 +665,8 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
   out->mu_t = mo.mu_t, out->mu_q = mo.mu_q, out->bandwidth = mo.bandwidth;
   t = tsr_now();
   size_t cap = 0;
-  st = cluster_side(tiles, in, &ts, 1, device, &mo, sigma, out, &cap, err);
-  if (!st) st = cluster_side(tiles, in, &ts, 0, device, &mo, sigma, out, &cap, err);
+  st = cluster_side(tiles, in, &ts, 1, device, &mo, min_pairs, out, &cap, err);
+  if (!st) st = cluster_side(tiles, in, &ts, 0, device, &mo, min_pairs, out, &cap, err);
   out->time_meanshift_s = tsr_now() - t;
   t = tsr_now();
   if (!st && out->n) qsort(out->items, out->n, sizeof *out->items, item_cmp); /* items is NULL when none */

@@ -226,6 +226,12 @@ enum { TSR_MAPPING_REFERENCE = 0, TSR_MAPPING_ALL_PAIRS = 1 };
 typedef struct tsr_local_symmetry_options {
   double neighbour_distance; /* δ relative to the scene's bounding-box diagonal; 0 = 1e-4 */
   int sigma;                 /* 0 = 2 */
+  int min_pairs;             /* supporting tile pairs a cluster needs to be kept; 0 = sigma (what
+                                `tessera local-symmetries` lists). The pattern stages set 2: a
+                                σ-frequent pattern of k >= 2 tiles may have k < σ, and the map
+                                between two of its instances is then supported by k pairs only
+                                (the edge labels still drop what occurs fewer than σ times: every
+                                instance holds each of the pattern's edges) */
   double tolerance;          /* ε relative (as tessera/instancing.h); 0 = the instancing's */
   int reduce;                /* 1 (default when 0 is not forced by no_reduction): §8.3.5 */
   int no_reduction;          /* every pair of congruent tiles (the "basic" mappings) */
