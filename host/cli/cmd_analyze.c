@@ -418,7 +418,6 @@ int cmd_analyze(int argc, char **argv) {
     return CLI_USAGE;
   }
   po.sigma = lo.sigma; /* one σ for the edge labels and the patterns */
-  lo.min_pairs = 2;    /* clusters of any pattern of two tiles or more (tessera/scene.h) */
   progress pg = {.o = &o, .tty = isatty(2), .t0 = tsr_now()};
   figures f = {.total = tsr_now()};
   tsr_soup soup = {0};

@@ -67,7 +67,6 @@ int cmd_hierarchy(int argc, char **argv) {
     }
   }
   po.sigma = lo.sigma;
-  lo.min_pairs = 2; /* clusters of any pattern of two tiles or more (tessera/scene.h) */
   if (!o.input || !json) {
     cli_error(!o.input ? "hierarchy: no input file" : "hierarchy: --json OUT.json is required");
     usage(stderr);

@@ -91,6 +91,7 @@ int cmd_local_symmetries(int argc, char **argv) {
     load_s = stage_s[0], tiles_s = stage_s[1], moments_s = stage_s[2], inst_s = stage_s[3];
   }
   lo.threads = o.device.threads;
+  lo.min_pairs = lo.sigma > 0 ? lo.sigma : 2; /* the listing: clusters of at least σ supporting pairs (issue 10) */
   if (!rc && tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
   if (!rc) {
     tsr_atomic_file f;

@@ -142,7 +142,6 @@ int cmd_patterns(int argc, char **argv) {
     }
   }
   po.sigma = lo.sigma; /* one σ for the edge labels and the patterns */
-  lo.min_pairs = 2;    /* clusters of any pattern of two tiles or more (tessera/scene.h) */
   if (!o.input || !json) {
     cli_error(!o.input ? "patterns: no input file" : "patterns: --json OUT.json is required");
     usage(stderr);

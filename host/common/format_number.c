@@ -128,7 +128,7 @@ size_t tsr_format_g(char *buf, size_t size, double x, int digits) {
   return (size_t)(w - buf);
 }
 
-/* Powers of ten exact in a double (10^22 < 2^53 5^22... every 10^k, k <= 22, is exact). */
+/* Powers of ten exact in a double: 10^k = 5^k 2^k, and 5^k < 2^53 for k <= 22. */
 static const double pow10_exact[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 

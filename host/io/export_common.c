@@ -46,8 +46,6 @@ void tsr_isometry_decompose(const double M[9], double R[9], int *mirrored, doubl
   }
 }
 
-/* what a reader gets back from the X3D text (format_number.c: strtod of printf's %.*g) */
-static double round_digits(double x, int digits) { return tsr_round_digits(x, digits); }
 
 static void quat_matrix(double x, double y, double z, double w, double R[9]) {
   double n = sqrt(x * x + y * y + z * z + w * w);
@@ -59,14 +57,14 @@ static void quat_matrix(double x, double y, double z, double w, double R[9]) {
 
 static void x3d_position(double p[3], void *user) {
   int d = *(const int *)user;
-  for (int k = 0; k < 3; ++k) p[k] = round_digits(p[k], d);
+  for (int k = 0; k < 3; ++k) p[k] = tsr_round_digits(p[k], d);
 }
 static void x3d_transform(double M[9], double t[3], void *user) {
   int d = *(const int *)user, mirrored;
   double R[9], aa[4];
   tsr_isometry_decompose(M, R, &mirrored, aa, NULL);
-  for (int k = 0; k < 4; ++k) aa[k] = round_digits(aa[k], d);
-  for (int k = 0; k < 3; ++k) t[k] = round_digits(t[k], d);
+  for (int k = 0; k < 4; ++k) aa[k] = tsr_round_digits(aa[k], d);
+  for (int k = 0; k < 3; ++k) t[k] = tsr_round_digits(t[k], d);
   double s = sin(aa[3] / 2), n = sqrt(aa[0] * aa[0] + aa[1] * aa[1] + aa[2] * aa[2]);
   if (n > 0) quat_matrix(aa[0] / n * s, aa[1] / n * s, aa[2] / n * s, cos(aa[3] / 2), R);
   else quat_matrix(0, 0, 0, 1, R);

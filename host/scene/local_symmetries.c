@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Local symmetries of a scene (thesis §8.3, Property 7): G_N -> edge labels -> reduced mappings
- * -> points of Γ± -> mean shift -> clusters with at least σ supporting tile pairs -> tiles with
- * continuous groups joined (§8.3.4).
+ * -> points of Γ± -> mean shift -> clusters with at least min_pairs supporting tile pairs (2 for
+ * the patterns; σ for the listing of `tessera local-symmetries`) -> tiles with continuous groups
+ * joined (§8.3.4).
  *
  * Mappings. The thesis (§8.3.5) maps CC_i ⇝ CC_j, j >= i, for the components CC_i of the reduced
  * graph: every pair of congruent tiles is still mapped once, so Γ grows as the square of the
@@ -619,7 +620,7 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "neighbour distance must be >= 0, got %g", o.neighbour_distance);
   double rel = o.neighbour_distance > 0 ? o.neighbour_distance : 1e-4;
   int sigma = o.sigma > 0 ? o.sigma : 2;
-  int min_pairs = o.min_pairs > 0 ? o.min_pairs : sigma; /* cluster support (tessera/scene.h) */
+  int min_pairs = o.min_pairs > 0 ? o.min_pairs : 2; /* cluster support (tessera/scene.h) */
   double eps = o.tolerance > 0 ? o.tolerance : in->tolerance;
   double D = tiles->diagonal > 0 ? tiles->diagonal : 1;
   out->n_tiles = tiles->n_tiles;

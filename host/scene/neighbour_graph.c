@@ -311,10 +311,10 @@ tsr_status tsr_neighbour_graph_brute_force(const tsr_soup *soup, const tsr_tiles
   return TSR_OK;
 }
 
-typedef struct {
+typedef struct { /* per thread: tile pairs (the candidates, then the edges) and triangle tests */
   uint32_t (*edges)[2];
   size_t n, cap;
-  size_t candidates, tests;
+  size_t tests;
   int failed;
 } edge_list;
 

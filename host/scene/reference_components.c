@@ -28,6 +28,7 @@
 
 #include "local_symmetries_internal.h"
 #include "patterns_internal.h"
+#include "sym_group.h"
 #include "util.h"
 
 static uint64_t mix64(uint64_t x) {
@@ -56,10 +57,6 @@ void tsr_component_classes_free(tsr_component_classes *c) {
   memset(c, 0, sizeof *c);
 }
 
-static void mat_mul(const double A[9], const double B[9], double C[9]) {
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-}
 static void mat_mul_bt(const double A[9], const double B[9], double C[9]) { /* A B^T */
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
@@ -222,7 +219,7 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
             if (pc.cls[bt] != pc.cls[anchor]) continue;
             for (size_t el = 0; el < gr->n_elements && !found; ++el) {
               double MG[9], v[3];
-              mat_mul(in->tiles[bt].class_M, gr->elements[el].matrix, MG);
+              tsr_sym_mul(in->tiles[bt].class_M, gr->elements[el].matrix, MG);
               mat_mul_bt(MG, Ma, R);
               for (int d = 0; d < 3; ++d)
                 v[d] = R[3 * d] * in->tiles[anchor].t[0] + R[3 * d + 1] * in->tiles[anchor].t[1] +

@@ -14,7 +14,7 @@
  *                       Γ⁺ or Γ⁻ (Algorithm 3, forward and reverse); continuous tiles kept
  *                       analytic
  *   local_symmetries.c  the whole stage: mean shift (tessera/meanshift.h) over Γ±, clusters with
- *                       at least σ supporting tile pairs, continuous tiles joined (§8.3.4)
+ *                       at least min_pairs supporting tile pairs, continuous tiles joined (§8.3.4)
  *
  * Conventions: matrices are 3x3 row-major; a map is x ↦ R x + t in the input's coordinates;
  * tile indices are those of tessera/tiles.h. Every result is a pure function of the input and
@@ -226,12 +226,13 @@ enum { TSR_MAPPING_REFERENCE = 0, TSR_MAPPING_ALL_PAIRS = 1 };
 typedef struct tsr_local_symmetry_options {
   double neighbour_distance; /* δ relative to the scene's bounding-box diagonal; 0 = 1e-4 */
   int sigma;                 /* 0 = 2 */
-  int min_pairs;             /* supporting tile pairs a cluster needs to be kept; 0 = sigma (what
-                                `tessera local-symmetries` lists). The pattern stages set 2: a
-                                σ-frequent pattern of k >= 2 tiles may have k < σ, and the map
-                                between two of its instances is then supported by k pairs only
-                                (the edge labels still drop what occurs fewer than σ times: every
-                                instance holds each of the pattern's edges) */
+  int min_pairs;             /* supporting tile pairs a cluster needs to be kept; 0 = 2, what the
+                                pattern stages need: a σ-frequent pattern of k >= 2 tiles may have
+                                k < σ, and the map between two of its instances is then supported
+                                by k pairs only (the edge labels still drop what occurs fewer than
+                                σ times: every instance holds each of the pattern's edges).
+                                `tessera local-symmetries` sets σ: its listing keeps clusters of σ
+                                pairs or more */
   double tolerance;          /* ε relative (as tessera/instancing.h); 0 = the instancing's */
   int reduce;                /* 1 (default when 0 is not forced by no_reduction): §8.3.5 */
   int no_reduction;          /* every pair of congruent tiles (the "basic" mappings) */
