@@ -56,7 +56,7 @@ if cmd == "local-symmetries":
     nls = len(d["local_symmetries"])
     fc = "–"
     graph = t["graph"]
-    ms = t["labels"] + t.get("component_classes", 0) + t["points"] + t["meanshift"] + t["join"]
+    ms = t["labels"] + t.get("component_classes", 0) + t["points"] + t["meanshift"] + t.get("merge", 0) + t["join"]
     pat = 0
     tiles = g["tiles"]
 else:

@@ -9,7 +9,7 @@ run() { # label bin input mapping
   python3 - "$1" "${TMPDIR:-/tmp}/issue10_bench.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[2])); t = d["timing_s"]
-stage = sum(t[k] for k in ("graph", "labels", "component_classes", "points", "meanshift", "join"))
+stage = sum(t[k] for k in ("graph", "labels", "component_classes", "points", "meanshift", "merge", "join") if k in t)
 print("%-28s stage %.3f s (graph %.3f classes %.3f points %.3f meanshift %.3f) total %.2f s, %d local symmetries, %d points, %s classes"
       % (sys.argv[1], stage, t["graph"], t["component_classes"], t["points"], t["meanshift"], t["total"], len(d["local_symmetries"]),
          d["mappings"]["proper_points"] + d["mappings"]["improper_points"], d.get("reference_mapping", {}).get("component_classes", "-")))

@@ -5,27 +5,21 @@ reference) gives the clusters of the all-pairs mapping (--mapping all-pairs, the
 the equivalence documented in host/scene/local_symmetries.c. Both files written with --full.
 
 Let S_c be the copy map of component c from the reference component R of its class, and R' the
-class's second copy (reference_mapping.component_maps and .tiles of the reference run).
- 1. every local symmetry of the reference mapping is a local symmetry of the all-pairs mapping:
-    a map within the tolerance whose supporting pairs contain all of its own;
- 2. every all-pairs local symmetry T, restricted to its pairs (i, j) from one component C onto
-    one component C' (when there are at least sigma of them: the pairs of one instance pair that
-    the patterns grow), is a reference-mapping local symmetry once conjugated into the
-    references: U T S_C with U = S_C^-1 when C' = C, S_R' S_C'^-1 when C' is another copy of
-    C's class, S_C'^-1 otherwise, whose pairs contain the images of all those pairs;
+class's second copy (reference_mapping.component_maps and .tiles of the reference run). A local
+symmetry's pairs (i, j) fall in groups by the components (C, C') of i and j; a group of at least
+sigma pairs is what the patterns grow an instance pair from, and is what is compared, both ways:
+ 1. every group of a reference-mapping local symmetry is, with the same map, inside an all-pairs
+    local symmetry (its pairs among the other's);
+ 2. every group of an all-pairs local symmetry is a reference-mapping one once conjugated into the
+    references: U T S_C with U = S_C^-1 when C' = C, S_R' S_C'^-1 when C' is another copy of C's
+    class, S_C'^-1 otherwise, whose pairs contain the images of all the group's pairs;
  3. every copy map S_c (c not a reference, R of 2 tiles or more) is a local symmetry whose pairs
     contain every (x, image of x), x in R.
+Groups of fewer than sigma pairs are not compared, either way: a cluster made only of such groups
+(one tile of each of several unrelated objects carried onto another) holds, in the reference
+mapping, only the pairs between the references it maps, so it is a piece of an all-pairs cluster
+at best, and no pattern grows from it. Nothing is tolerated: any difference is a failure.
 Maps are compared on the tiles they carry (close()), not by their translations.
-Two kinds are tolerated, and printed, because they are not instance pairs and mean shift's modes
-depend on the points around them (found on the Conference scene, issue 10; all with sigma pairs):
- - pooled: a reference-mapping local symmetry none of whose (component, component) groups has
-   sigma pairs (it reaches sigma only by pooling pairs of unrelated components; no pattern can
-   use it, and all-pairs, which has more points around it, may put those pairs in other modes);
- - bridged: an all-pairs group of exactly sigma pairs whose cluster also holds a pair that the
-   reference mapping does not map (a tile in a copy other than its class's reference and second
-   copy): a third point between two points a bandwidth apart joins them in one mode, and the
-   reference mapping, without that point, leaves them apart.
-Everything else must match.
 Usage: check_reference_mapping.py ALL.json REFERENCE.json
 """
 import json
@@ -110,8 +104,6 @@ def main():
         first = min(want)
         return any(want <= sets[k] and close(maps[k], T, want, tiles) for k in by_pair.get(first, []))
 
-    pooled = []  # the two tolerated kinds (module docstring): printed, not failures
-
     def groups_of(pairs):
         g = {}
         for i, j in pairs:
@@ -119,14 +111,15 @@ def main():
         return g
 
     # 1.
+    n_ref_groups = 0
     for k, s in enumerate(red["local_symmetries"]):
-        if not found(fm, fs, fb, rmaps[k], set(map(tuple, s["tile_pairs"]))):
-            what = "reference local symmetry %d (%d pairs, first %s) is no all-pairs local symmetry" % (
-                k, len(rs[k]), s["tile_pairs"][0])
-            if all(len(g) < sigma for g in groups_of(s["tile_pairs"]).values()):
-                pooled.append(what + " (pooled: no two of its pairs join one component to one other)")
-            else:
-                failures.append(what)
+        for (C, C2), pairs in sorted(groups_of(s["tile_pairs"]).items()):
+            if len(pairs) < sigma:
+                continue
+            n_ref_groups += 1
+            if not found(fm, fs, fb, rmaps[k], set(pairs)):
+                failures.append("reference local symmetry %d: its %d pairs from component %d onto %d (first %s) "
+                                "are in no all-pairs local symmetry" % (k, len(pairs), C, C2, pairs[0]))
     # 2.
     n_groups = 0
     for k, s in enumerate(full["local_symmetries"]):
@@ -148,15 +141,6 @@ def main():
             T = mul(mul(U, fm[k]), S[C])
             want = {(corr[i], place(j)) for i, j in pairs}
             if not found(rmaps, rs, rb, T, want):
-                # a pair of the same mode that the reference mapping does not map: one of its
-                # tiles is in a copy that is neither its class's reference nor the second copy
-                unmapped = [(i, j) for i, j in s["tile_pairs"] if (comp[i], comp[j]) != (C, C2) and
-                            any(ref[comp[x]] != comp[x] and second.get(ref[comp[x]]) != comp[x] for x in (i, j))]
-                if len(pairs) == sigma and unmapped:
-                    pooled.append("all-pairs local symmetry %d: its %d pairs from component %d onto %d have no "
-                                  "counterpart (bridged: its mode also holds %d pairs the reference mapping does not map, first %s)" %
-                                  (k, len(pairs), C, C2, len(unmapped), unmapped[0]))
-                    continue
                 failures.append("all-pairs local symmetry %d: its %d pairs from component %d onto %d (first %s) "
                                 "have no counterpart %s" % (k, len(pairs), C, C2, pairs[0], sorted(want)[:3]))
     # 3.
@@ -171,12 +155,10 @@ def main():
         want = {(x, image_in[(c, x)]) for x in members}
         if not found(rmaps, rs, rb, S[c], want):
             failures.append("copy map of component %d (reference %d) is not a local symmetry with all its pairs" % (c, r))
-    print("reference mapping: %d vs %d local symmetries, %d component classes of %d components, %d all-pairs "
-          "groups and %d copy maps checked, %d pooled or bridged (tolerated), %d failures" %
-          (len(rs), len(fs), rm["component_classes"], rm["components"], n_groups, n_copies, len(pooled),
+    print("reference mapping: %d vs %d local symmetries, %d component classes of %d components, %d reference "
+          "groups, %d all-pairs groups and %d copy maps checked, %d failures" %
+          (len(rs), len(fs), rm["component_classes"], rm["components"], n_ref_groups, n_groups, n_copies,
            len(failures)))
-    for f in pooled[:20]:
-        print("tolerated:", f)
     for f in failures[:20]:
         print("FAIL", f)
     sys.exit(1 if failures else 0)

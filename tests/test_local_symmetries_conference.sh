@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Issue 10: on the shared Conference scene (331 k triangles, 2449 tiles) the default reference
 # mapping gives the clusters of the thesis's all-pairs mapping (§8.3.5), checked by
-# tests/check_reference_mapping.py (its docstring lists the two tolerated kinds, pooled and
-# bridged, and why). Skips (77) when ../shared/data/scenes/conference.obj.xz is absent.
+# tests/check_reference_mapping.py (group by group, both ways, nothing tolerated). Skips (77) when
+# ../shared/data/scenes/conference.obj.xz is absent.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
 src="${TESSERA_SHARED_DATA:-/nonexistent}/scenes/conference.obj.xz"

@@ -221,6 +221,7 @@ int cmd_local_symmetries(int argc, char **argv) {
       tsr_json_knumber(&j, "component_classes", ls.time_classes_s);
       tsr_json_knumber(&j, "points", ls.time_points_s);
       tsr_json_knumber(&j, "meanshift", ls.time_meanshift_s);
+      tsr_json_knumber(&j, "merge", ls.time_merge_s);
       tsr_json_knumber(&j, "join", ls.time_join_s);
       tsr_json_knumber(&j, "total", tsr_now() - t0);
       tsr_json_object_end(&j);

@@ -252,7 +252,7 @@ int cmd_patterns(int argc, char **argv) {
       tsr_json_knumber(&j, "instancing", inst_s);
       tsr_json_knumber(&j, "graph", method == TSR_PATTERNS_SYMMETRY ? ls.time_graph_s : graph_s);
       tsr_json_knumber(&j, "local_symmetries",
-                       ls.time_labels_s + ls.time_points_s + ls.time_meanshift_s + ls.time_join_s);
+                       ls.time_labels_s + ls.time_points_s + ls.time_meanshift_s + ls.time_merge_s + ls.time_join_s);
       tsr_json_knumber(&j, "instances", pats.time_instances_s);
       tsr_json_knumber(&j, "frequency", pats.time_frequency_s);
       tsr_json_knumber(&j, "pattern_graph", pats.time_graph_s);

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Local symmetries of a scene (thesis §8.3, Property 7): G_N -> edge labels -> reduced mappings
  * -> points of Γ± -> mean shift -> clusters with at least min_pairs supporting tile pairs (2 for
- * the patterns; σ for the listing of `tessera local-symmetries`) -> tiles with continuous groups
- * joined (§8.3.4).
+ * the patterns; σ for the listing of `tessera local-symmetries`), the rarer groups of pairs
+ * joined across modes (cluster_merge.c) -> tiles with continuous groups joined (§8.3.4).
  *
  * Mappings. The thesis (§8.3.5) maps CC_i ⇝ CC_j, j >= i, for the components CC_i of the reduced
  * graph: every pair of congruent tiles is still mapped once, so Γ grows as the square of the
@@ -25,20 +25,21 @@
  * pair grown from (i, j) stays inside comp(i) and comp(j) (an edge x–y it crosses and its
  * image are two edges of one label, so both are kept for σ = 2), and growing it from (S_C^-1 i,
  * U j) under U T S_C gives the conjugated instance pair, which is congruent: the same pattern.
- * So the clusters of the reference mapping are clusters of all-pairs, and every all-pairs
- * cluster restricted to the pairs between two components (with at least σ of them) is one of
- * them conjugated (tests/check_reference_mapping.py checks both, test_patterns that the
- * patterns are identical). Not kept: clusters whose support only reaches σ by adding pairs of
- * unrelated components (a translation that happens to map one tile of each of several chairs
- * onto another), and the reverse copy maps c -> R (the inverses of S_c). Mean shift's modes
- * depend on the points around them, so where the two mappings hold other points a mode of
- * exactly σ pairs can differ: "pooled" clusters (no two pairs join one component to one other)
- * of either mapping, and "bridged" ones (σ pairs of C onto C' joined in one mode by a pair of a
- * third component that the reference mapping does not map); tests/check_reference_mapping.py
- * prints them and asserts everything else (issue 10, Conference: 4 pooled reference clusters,
- * 2 bridged all-pairs groups of its 3959 clusters; none on the generated scenes). The
- * patterns that all-pairs grows from a pooled cluster's single pairs can then differ too (on
- * Conference 2 of 519). The cost is that of the distinct components, not of their copies.
+ * So, group by group (a cluster's pairs from one component C onto one C', at least σ of them),
+ * the clusters of the reference mapping are clusters of all-pairs, and every all-pairs group is
+ * one of them conjugated (tests/check_reference_mapping.py checks both ways, with nothing
+ * tolerated; test_patterns that the closed patterns are identical). Not compared: clusters whose
+ * support only reaches σ by adding pairs of unrelated components (a translation that happens to
+ * map one tile of each of several chairs onto another: the reference mapping holds only the
+ * pairs between references of those), and the reverse copy maps c -> R (the inverses of S_c).
+ * Mean shift's modes depend on the points around them, so the two mappings, which hold other
+ * points, cut a group's pairs into modes differently: all-pairs joined 2 pairs of C onto C'
+ * through a third pair that the reference mapping does not map, and the reference mapping put
+ * pairs in one mode that all-pairs sent to modes whose consensus rejected them (Conference,
+ * issue 10). Hence the groups of fewer than min_pairs pairs, in every cluster and among the
+ * rejected pairs, are joined where one map supports them at the tile level
+ * (tsr_ls_merge_leftovers, cluster_merge.c): on Conference the two mappings then give the same
+ * groups, all 3928 of them. The cost is that of the distinct components, not of their copies.
  *
  * Parameters. Γ is measured in the units of the mean shift's helper
  * (tsr_meanshift_options_from_scene: translations in eps_t = 10 ε D, rotations in eps_q = eps_t / D,
@@ -251,7 +252,7 @@ static int pair_cmp2(const void *x, const void *y) { /* (i, j) only */
   return a[1] < b[1] ? -1 : a[1] > b[1];
 }
 
-static int item_cmp(const void *x, const void *y) {
+int tsr_ls_item_cmp(const void *x, const void *y) {
   const tsr_local_symmetry *a = x, *b = y;
   if (a->proper != b->proper) return a->proper ? -1 : 1;
   if (a->n_pairs != b->n_pairs) return a->n_pairs > b->n_pairs ? -1 : 1;
@@ -270,17 +271,7 @@ static int u32_cmp(const void *x, const void *y) {
   return a < b ? -1 : a > b;
 }
 
-/* grid of tile centroids of one class, for the continuous join */
-typedef struct {
-  uint64_t key;
-  uint32_t tile;
-} cell_entry;
-static int cell_cmp(const void *x, const void *y) {
-  const cell_entry *a = x, *b = y;
-  if (a->key != b->key) return a->key < b->key ? -1 : 1;
-  return a->tile < b->tile ? -1 : a->tile > b->tile;
-}
-static uint64_t cell_key(const double p[3], double cell) {
+uint64_t tsr_ls_cell_key(const double p[3], double cell) {
   uint64_t k = 0;
   for (int d = 0; d < 3; ++d) {
     int64_t c = (int64_t)floor(p[d] / cell) + (1 << 20);
@@ -290,11 +281,64 @@ static uint64_t cell_key(const double p[3], double cell) {
   }
   return k;
 }
+int tsr_ls_cell_cmp(const void *x, const void *y) {
+  const tsr_ls_cell_entry *a = x, *b = y;
+  if (a->key != b->key) return a->key < b->key ? -1 : 1;
+  return a->item < b->item ? -1 : a->item > b->item;
+}
+void tsr_ls_cell_ranges(const tsr_ls_cell_entry *grid, size_t m, const double p[3], double cell, size_t begin[27],
+                        size_t end[27]) {
+  int64_t c0[3];
+  for (int d = 0; d < 3; ++d) c0[d] = (int64_t)floor(p[d] / cell);
+  int r = 0;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz, ++r) {
+        double probe[3] = {(c0[0] + dx + 0.5) * cell, (c0[1] + dy + 0.5) * cell, (c0[2] + dz + 0.5) * cell};
+        uint64_t key = tsr_ls_cell_key(probe, cell);
+        size_t lo = 0, hi = m;
+        while (lo < hi) {
+          size_t mid = (lo + hi) / 2;
+          if (grid[mid].key < key)
+            lo = mid + 1;
+          else
+            hi = mid;
+        }
+        begin[r] = lo;
+        while (lo < m && grid[lo].key == key) ++lo;
+        end[r] = lo;
+      }
+}
+#define cell_entry tsr_ls_cell_entry
+#define cell_key tsr_ls_cell_key
+#define cell_cmp tsr_ls_cell_cmp
+
+/* Appends the cluster x' ↦ K x' + t of the pairs sel (k of them; ownership passes to out) in
+   coordinates relative to origin, as x ↦ K x + (t + o − K o). */
+static tsr_status emit_cluster(tsr_local_symmetries *out, size_t *cap, int proper, const double K[9],
+                               const double t[3], const double origin[3], uint32_t (*sel)[2], size_t k,
+                               tsr_error *err) {
+  if (!sel || tsr_grow((void **)&out->items, cap, out->n + 1, sizeof *out->items)) {
+    free(sel);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the local symmetries");
+  }
+  tsr_local_symmetry *ls = &out->items[out->n++];
+  memset(ls, 0, sizeof *ls);
+  ls->proper = proper;
+  memcpy(ls->rotation, K, sizeof ls->rotation);
+  double Ko[3];
+  apply3(K, origin, Ko);
+  for (int d = 0; d < 3; ++d) ls->translation[d] = t[d] + origin[d] - Ko[d];
+  ls->n_pairs = k;
+  ls->pairs = sel;
+  return TSR_OK;
+}
 
 /* Clusters of one side of Γ into local symmetries appended to out->items. */
 static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_transform_space *ts,
                                int proper, tsr_device *dev, const tsr_meanshift_options *mo, int min_pairs,
-                               tsr_local_symmetries *out, size_t *cap, tsr_error *err) {
+                               tsr_local_symmetries *out, size_t *cap, tsr_local_symmetries *leftover, size_t *cap_left,
+                               tsr_error *err) {
   size_t n = proper ? ts->n_proper : ts->n_improper;
   const tsr_gamma_point *pts = proper ? ts->proper : ts->improper;
   const uint32_t(*pp)[2] = proper ? (const uint32_t(*)[2])ts->proper_pair : (const uint32_t(*)[2])ts->improper_pair;
@@ -329,7 +373,6 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
   }
   for (size_t m = 0; m < r.n_modes && !st; ++m) {
     size_t b = start[m], e = start[m + 1];
-    if (e - b < (size_t)min_pairs) continue;
     pair_t *pairs = tsr_alloc_array(e - b, sizeof *pairs);
     double(*pa)[3] = tsr_alloc_array(e - b, sizeof *pa), (*pb)[3] = tsr_alloc_array(e - b, sizeof *pb);
     double *res = tsr_alloc_array(e - b, sizeof(double)), *tol = tsr_alloc_array(e - b, sizeof(double));
@@ -375,7 +418,7 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
       memcpy(t, r.modes[m].t, sizeof t);
       size_t left = 0;
       for (size_t k = 0; k < np; ++k) use[k] = !done[k], left += use[k];
-      if (left < (size_t)min_pairs) break;
+      if (!left) break;
       /* consensus start: each remaining pair's own map, placed on the pair (x ↦ K_ij (x − p_i)
          + p_j), is a hypothesis; the one with most pairs within 4x their tolerance wins (at most
          64 hypotheses, evenly spaced, lowest index on ties), and its inliers start the fit */
@@ -447,26 +490,30 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
       if (!kept) break;
       for (size_t k = 0; k < np; ++k)
         if (use[k]) done[k] = 1;
-      if (kept < (size_t)min_pairs) continue;
       uint32_t(*sel)[2] = tsr_alloc_array(kept, sizeof *sel);
-      if (!sel || tsr_grow((void **)&out->items, cap, out->n + 1, sizeof *out->items)) {
-        free(sel);
-        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the local symmetries");
-        break;
-      }
       size_t u2 = 0;
-      for (size_t k = 0; k < np; ++k)
+      for (size_t k = 0; k < np && sel; ++k)
         if (use[k]) sel[u2][0] = pairs[k].i, sel[u2][1] = pairs[k].j, ++u2;
-      tsr_local_symmetry *ls = &out->items[out->n++];
-      memset(ls, 0, sizeof *ls);
-      ls->proper = proper;
-      memcpy(ls->rotation, K, sizeof K);
-      /* x' = x − o: x ↦ K (x − o) + t + o = K x + (t + o − K o) */
-      double Ko[3];
-      apply3(K, ts->origin, Ko);
-      for (int d = 0; d < 3; ++d) ls->translation[d] = t[d] + ts->origin[d] - Ko[d];
-      ls->n_pairs = kept;
-      ls->pairs = sel;
+      if (kept >= (size_t)min_pairs) { /* kept, and a copy for its pairs of rarer component pairs */
+        uint32_t(*copy)[2] = tsr_alloc_array(kept, sizeof *copy);
+        if (copy && sel) memcpy(copy, sel, kept * sizeof *copy);
+        st = emit_cluster(out, cap, proper, K, t, ts->origin, sel, kept, err);
+        if (!st) st = emit_cluster(leftover, cap_left, proper, K, t, ts->origin, copy, kept, err);
+        else free(copy);
+      } else {
+        st = emit_cluster(leftover, cap_left, proper, K, t, ts->origin, sel, kept, err);
+      }
+    }
+    /* pairs no attempt kept: each a cluster of its own map, left over with those of fewer than
+       min_pairs pairs (tsr_ls_merge_leftovers) */
+    for (size_t k = 0; k < np && !st; ++k) {
+      if (done[k]) continue;
+      double x[3], t[3];
+      apply3(Kp + 9 * k, pa[k], x);
+      for (int d = 0; d < 3; ++d) t[d] = pb[k][d] - x[d];
+      uint32_t(*sel)[2] = tsr_alloc_array(1, sizeof *sel);
+      if (sel) sel[0][0] = pairs[k].i, sel[0][1] = pairs[k].j;
+      st = emit_cluster(leftover, cap_left, proper, Kp + 9 * k, t, ts->origin, sel, 1, err);
     }
     free(done), free(Kp), free(rad);
     free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
@@ -496,7 +543,7 @@ static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *
   size_t m = 0;
   for (size_t k = 0; k < nt; ++k)
     if (cont[k]) {
-      grid[m].key = cell_key(in->tiles[k].t, cell), grid[m].tile = (uint32_t)k, list[m] = (uint32_t)k;
+      grid[m].key = cell_key(in->tiles[k].t, cell), grid[m].item = (uint32_t)k, list[m] = (uint32_t)k;
       ++m;
     }
   qsort(grid, m, sizeof *grid, cell_cmp);
@@ -557,53 +604,41 @@ static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *
       double vi[3] = {0, 0, 0};
       if (G->continuous == 1) apply3(in->tiles[i].class_M, G->principal_axis, vi), apply3(ls->rotation, vi, vi);
       double ti = tile_tol(tiles, in, i);
-      int64_t c0[3];
-      for (int d = 0; d < 3; ++d) c0[d] = (int64_t)floor(q[d] / cell);
-      for (int dx = -1; dx <= 1; ++dx)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dz = -1; dz <= 1; ++dz) {
-            double probe[3] = {(c0[0] + dx + 0.5) * cell, (c0[1] + dy + 0.5) * cell, (c0[2] + dz + 0.5) * cell};
-            cell_entry want = {cell_key(probe, cell), 0};
-            size_t lo = 0, hi = m;
-            while (lo < hi) {
-              size_t mid = (lo + hi) / 2;
-              if (cell_cmp(&grid[mid], &want) < 0)
-                lo = mid + 1;
-              else
-                hi = mid;
-            }
-            for (size_t g = lo; g < m && grid[g].key == want.key; ++g) {
-              uint32_t j = grid[g].tile;
-              if (j == i || in->tiles[j].cls != in->tiles[i].cls) continue;
-              /* the determinant of ls must be reachable: class maps differ by det, times the group */
-              int det_ij = det3(in->tiles[i].class_M) * det3(in->tiles[j].class_M) > 0 ? 1 : -1;
-              int det_ls = ls->proper ? 1 : -1;
-              if (det_ij != det_ls && !improper_ok) continue;
-              double tj = tile_tol(tiles, in, j), tol = ti + tj;
-              double dist = sqrt(tsr_sq(q[0] - in->tiles[j].t[0]) + tsr_sq(q[1] - in->tiles[j].t[1]) +
-                                 tsr_sq(q[2] - in->tiles[j].t[2]));
-              if (dist > tol) continue;
-              if (G->continuous == 1) {
-                double vj[3];
-                apply3(in->tiles[j].class_M, G->principal_axis, vj);
-                const tsr_tile_info *tf = &tiles->info[i];
-                double r = 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
-                                      tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
-                double ang_tol = r > 0 ? tol / r : 1e-6;
-                double dm = sqrt(tsr_sq(vi[0] - vj[0]) + tsr_sq(vi[1] - vj[1]) + tsr_sq(vi[2] - vj[2]));
-                double dp = sqrt(tsr_sq(vi[0] + vj[0]) + tsr_sq(vi[1] + vj[1]) + tsr_sq(vi[2] + vj[2]));
-                int both = 0;
-                for (size_t e = 0; e < G->n_elements; ++e) both |= G->elements[e].kind == TSR_SYM_HALF_TURN_FAN;
-                if (!(dm <= ang_tol || (both && dp <= ang_tol))) continue;
-              }
-              if (tsr_grow((void **)&ls->joined, &cap, ls->n_joined + 1, sizeof *ls->joined)) {
-                st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous join");
-                break;
-              }
-              ls->joined[ls->n_joined][0] = i, ls->joined[ls->n_joined][1] = j;
-              ++ls->n_joined;
-            }
+      size_t begin[27], end[27];
+      tsr_ls_cell_ranges(grid, m, q, cell, begin, end);
+      for (int rg = 0; rg < 27; ++rg) {
+        for (size_t g = begin[rg]; g < end[rg]; ++g) {
+          uint32_t j = grid[g].item;
+          if (j == i || in->tiles[j].cls != in->tiles[i].cls) continue;
+          /* the determinant of ls must be reachable: class maps differ by det, times the group */
+          int det_ij = det3(in->tiles[i].class_M) * det3(in->tiles[j].class_M) > 0 ? 1 : -1;
+          int det_ls = ls->proper ? 1 : -1;
+          if (det_ij != det_ls && !improper_ok) continue;
+          double tj = tile_tol(tiles, in, j), tol = ti + tj;
+          double dist = sqrt(tsr_sq(q[0] - in->tiles[j].t[0]) + tsr_sq(q[1] - in->tiles[j].t[1]) +
+                             tsr_sq(q[2] - in->tiles[j].t[2]));
+          if (dist > tol) continue;
+          if (G->continuous == 1) {
+            double vj[3];
+            apply3(in->tiles[j].class_M, G->principal_axis, vj);
+            const tsr_tile_info *tf = &tiles->info[i];
+            double r = 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
+                                  tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
+            double ang_tol = r > 0 ? tol / r : 1e-6;
+            double dm = sqrt(tsr_sq(vi[0] - vj[0]) + tsr_sq(vi[1] - vj[1]) + tsr_sq(vi[2] - vj[2]));
+            double dp = sqrt(tsr_sq(vi[0] + vj[0]) + tsr_sq(vi[1] + vj[1]) + tsr_sq(vi[2] + vj[2]));
+            int both = 0;
+            for (size_t e = 0; e < G->n_elements; ++e) both |= G->elements[e].kind == TSR_SYM_HALF_TURN_FAN;
+            if (!(dm <= ang_tol || (both && dp <= ang_tol))) continue;
           }
+          if (tsr_grow((void **)&ls->joined, &cap, ls->n_joined + 1, sizeof *ls->joined)) {
+            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the continuous join");
+            break;
+          }
+          ls->joined[ls->n_joined][0] = i, ls->joined[ls->n_joined][1] = j;
+          ++ls->n_joined;
+        }
+      }
     }
     if (ls->n_joined) qsort(ls->joined, ls->n_joined, sizeof *ls->joined, pair_cmp2);
   }
@@ -635,7 +670,7 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
   if (st) goto fail;
   t = tsr_now();
   tsr_edge_label_options lo = {.sigma = sigma};
-  if (!o.no_reduction) {
+  { /* with --no-reduction too: its components group the pairs in cluster_merge.c */
     st = tsr_edge_labels_compute(tiles, in, &out->graph, &lo, &out->labels, err);
     if (st) goto fail;
   }
@@ -665,12 +700,21 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
   }
   out->mu_t = mo.mu_t, out->mu_q = mo.mu_q, out->bandwidth = mo.bandwidth;
   t = tsr_now();
-  size_t cap = 0;
-  st = cluster_side(tiles, in, &ts, 1, device, &mo, min_pairs, out, &cap, err);
-  if (!st) st = cluster_side(tiles, in, &ts, 0, device, &mo, min_pairs, out, &cap, err);
+  size_t cap = 0, cap_left = 0;
+  tsr_local_symmetries left = {0};
+  st = cluster_side(tiles, in, &ts, 1, device, &mo, min_pairs, out, &cap, &left, &cap_left, err);
+  if (!st) st = cluster_side(tiles, in, &ts, 0, device, &mo, min_pairs, out, &cap, &left, &cap_left, err);
   out->time_meanshift_s = tsr_now() - t;
   t = tsr_now();
-  if (!st && out->n) qsort(out->items, out->n, sizeof *out->items, item_cmp); /* items is NULL when none */
+  if (!st) /* the components of the reduced graph */
+    st = tsr_ls_merge_leftovers(tiles, in, out->labels.component, ts.origin,
+                                mo.bandwidth / sqrt(mo.mu_t), mo.bandwidth / sqrt(mo.mu_q), min_pairs, &left, out,
+                                &cap, err);
+  for (size_t k = 0; k < left.n; ++k) free(left.items[k].pairs), free(left.items[k].joined);
+  free(left.items);
+  if (!st && out->n) qsort(out->items, out->n, sizeof *out->items, tsr_ls_item_cmp); /* items is NULL when none */
+  out->time_merge_s = tsr_now() - t;
+  t = tsr_now();
   if (!st) {
     double cell = 1 / sqrt(mo.mu_t); /* eps_t */
     st = join_continuous(tiles, in, &ts, cell, reference ? &out->classes : NULL, out, err);

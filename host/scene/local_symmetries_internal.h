@@ -30,4 +30,32 @@ double tsr_ls_pair_rotation_gap(const tsr_instancing *in, const double K[9], uin
 int tsr_ls_pair_supported(const tsr_tiles *tiles, const tsr_instancing *in, const double K[9], const double t[3],
                           uint32_t i, uint32_t j);
 
+/* A grid over points (cell edge `cell`): the key of p's cell (21 bits per axis, clamped) and
+ * entries sorted by (key, item) (tsr_ls_cell_cmp, a qsort comparator). */
+typedef struct {
+  uint64_t key;
+  uint32_t item;
+} tsr_ls_cell_entry;
+uint64_t tsr_ls_cell_key(const double p[3], double cell);
+int tsr_ls_cell_cmp(const void *x, const void *y);
+/* The entries of the 27 cells around p in the sorted grid[0..m): grid[begin[r] .. end[r]). */
+void tsr_ls_cell_ranges(const tsr_ls_cell_entry *grid, size_t m, const double p[3], double cell, size_t begin[27],
+                        size_t end[27]);
+
+/* The order of local symmetries (a qsort comparator on tsr_local_symmetry): proper first, more
+ * pairs first, then by first pair, then by translation. */
+int tsr_ls_item_cmp(const void *x, const void *y);
+
+/* The clusters of mean shift that came out with fewer than min_pairs pairs (single pairs
+ * included: left->items, any order) split by the components (component[i], component[j]) of
+ * their pairs when component is not NULL, joined where one map supports every pair of both at
+ * the tile level and their maps are within 3 bandwidths in Γ (cluster_merge.c); those that
+ * reach min_pairs are moved to out (out->items grown through *cap, unsorted). origin: the point
+ * Γ's translations are measured from; eps_t, eps_q: the mean shift's translation and rotation
+ * bandwidths. left is reordered and its moved items emptied (the caller frees left).
+ * Errors: TSR_ERR_MEMORY (both lists left valid for freeing). */
+tsr_status tsr_ls_merge_leftovers(const tsr_tiles *tiles, const tsr_instancing *in, const uint32_t *component,
+                                  const double origin[3], double eps_t, double eps_q, int min_pairs,
+                                  tsr_local_symmetries *left, tsr_local_symmetries *out, size_t *cap, tsr_error *err);
+
 #endif

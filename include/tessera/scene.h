@@ -251,7 +251,7 @@ typedef struct tsr_local_symmetries {
   double mu_t, mu_q, bandwidth; /* the mean-shift parameters used (Γ in scene units) */
   size_t n;                  /* local symmetries, proper ones first, then by decreasing pairs */
   tsr_local_symmetry *items;
-  double time_graph_s, time_labels_s, time_points_s, time_meanshift_s, time_join_s;
+  double time_graph_s, time_labels_s, time_points_s, time_meanshift_s, time_merge_s, time_join_s;
   /* the reference mapping (mapping = TSR_MAPPING_REFERENCE, else all zero / NULL) */
   int mapping;               /* the mapping used */
   tsr_component_classes classes; /* comp points into labels.component */
