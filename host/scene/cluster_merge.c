@@ -316,6 +316,7 @@ static tsr_status merge_pass(const tsr_tiles *tiles, const tsr_instancing *in, c
         if (tsr_grow((void **)&cand, &cap_cand, n_cand + 1, sizeof *cand)) goto nomem;
         cand[n_cand++] = B;
       }
+    if (!n_cand) continue;
     qsort(cand, n_cand, sizeof *cand, u32_less); /* the visiting order, whatever the cells' */
     for (int changed = 1; changed;) { /* until A takes nothing more: its map improves as it grows */
       long r = absorb_consensus(tiles, in, origin, a, out, cand, n_cand, alive, &s);

@@ -373,6 +373,20 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
   }
   for (size_t m = 0; m < r.n_modes && !st; ++m) {
     size_t b = start[m], e = start[m + 1];
+    if (e - b == 1) { /* a lone point: a cluster of its own map, left over (as below, faster) */
+      uint32_t k = order[b], i = pp[k][0], j = pp[k][1];
+      double Rp[9], K[9], x[3], t[3], a[3];
+      tsr_matrix_from_quaternion(pts[k].q, Rp);
+      for (int q = 0; q < 9; ++q) K[q] = proper ? Rp[q] : -Rp[q];
+      for (int d = 0; d < 3; ++d) a[d] = in->tiles[i].t[d] - ts->origin[d];
+      apply3(K, a, x);
+      for (int d = 0; d < 3; ++d) t[d] = in->tiles[j].t[d] - ts->origin[d] - x[d];
+      uint32_t(*sel)[2] = tsr_alloc_array(1, sizeof *sel);
+      if (sel) sel[0][0] = i, sel[0][1] = j;
+      st = min_pairs <= 1 ? emit_cluster(out, cap, proper, K, t, ts->origin, sel, 1, err)
+                          : emit_cluster(leftover, cap_left, proper, K, t, ts->origin, sel, 1, err);
+      continue;
+    }
     pair_t *pairs = tsr_alloc_array(e - b, sizeof *pairs);
     double(*pa)[3] = tsr_alloc_array(e - b, sizeof *pa), (*pb)[3] = tsr_alloc_array(e - b, sizeof *pb);
     double *res = tsr_alloc_array(e - b, sizeof(double)), *tol = tsr_alloc_array(e - b, sizeof(double));
