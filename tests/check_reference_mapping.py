@@ -7,7 +7,8 @@ the equivalence documented in host/scene/local_symmetries.c. Both files written 
 Let S_c be the copy map of component c from the reference component R of its class, and R' the
 class's second copy (reference_mapping.component_maps and .tiles of the reference run). A local
 symmetry's pairs (i, j) fall in groups by the components (C, C') of i and j; a group of at least
-sigma pairs is what the patterns grow an instance pair from, and is what is compared, both ways:
+sigma pairs carries tiles of C onto tiles of C' (an instance pair of the patterns), and the groups
+are what is compared, both ways:
  1. every group of a reference-mapping local symmetry is, with the same map, inside an all-pairs
     local symmetry (its pairs among the other's);
  2. every group of an all-pairs local symmetry is a reference-mapping one once conjugated into the
@@ -18,7 +19,8 @@ sigma pairs is what the patterns grow an instance pair from, and is what is comp
 Groups of fewer than sigma pairs are not compared, either way: a cluster made only of such groups
 (one tile of each of several unrelated objects carried onto another) holds, in the reference
 mapping, only the pairs between the references it maps, so it is a piece of an all-pairs cluster
-at best, and no pattern grows from it. Nothing is tolerated: any difference is a failure.
+at best. Such clusters are counted (and how many of the reference mapping's lie whole inside an
+all-pairs one), not asserted. Nothing else is tolerated: any difference is a failure.
 Maps are compared on the tiles they carry (close()), not by their translations.
 Usage: check_reference_mapping.py ALL.json REFERENCE.json
 """
@@ -112,7 +114,11 @@ def main():
 
     # 1.
     n_ref_groups = 0
+    pooled, pooled_inside = 0, 0  # reference clusters of small groups only: counted, not asserted
     for k, s in enumerate(red["local_symmetries"]):
+        if all(len(g) < sigma for g in groups_of(s["tile_pairs"]).values()):
+            pooled += 1
+            pooled_inside += found(fm, fs, fb, rmaps[k], set(map(tuple, s["tile_pairs"])))
         for (C, C2), pairs in sorted(groups_of(s["tile_pairs"]).items()):
             if len(pairs) < sigma:
                 continue
@@ -159,6 +165,8 @@ def main():
           "groups, %d all-pairs groups and %d copy maps checked, %d failures" %
           (len(rs), len(fs), rm["component_classes"], rm["components"], n_ref_groups, n_groups, n_copies,
            len(failures)))
+    print("not compared: %d reference local symmetries of groups of fewer than %d pairs only, %d of them whole "
+          "inside an all-pairs one" % (pooled, sigma, pooled_inside))
     for f in failures[:20]:
         print("FAIL", f)
     sys.exit(1 if failures else 0)
