@@ -21,6 +21,7 @@
 
 #include "check.h"
 #include "local_symmetries_internal.h"
+#include "object_level.h"
 #include "tessera/instancing.h"
 #include "tessera/meanshift.h"
 #include "tessera/moments.h"
@@ -253,25 +254,14 @@ int main(void) {
   tsr_gen_hierarchy_options_default(&go);
   go.levels = 2, go.chairs = 2, go.n_near_miss = 0, go.target_triangles = 1500, go.mirrored_fraction = 0.5,
   go.remeshed_fraction = 0, go.seed = seed % 1000000;
-  tsr_gen_hierarchy gh;
   char path[1024];
   snprintf(path, sizeof path, "%s/scene.ply", tsr_test_tmpdir());
-  CHECK(tsr_gen_hierarchy_build(&go, &gh) == 0, "generator failed");
-  CHECK(tsr_gen_hierarchy_write(&gh, path, 0, &e) == TSR_OK, "%s", e.message);
-  tsr_gen_hierarchy_free(&gh);
-  tsr_soup soup = {0};
-  tsr_tiles tiles = {0};
-  tsr_moments m = {0};
-  tsr_instancing in = {0};
+  tsr_soup soup;
+  tsr_tiles tiles;
+  tsr_moments m;
+  tsr_instancing in;
   tsr_local_symmetries ls = {0};
-  tsr_weld_options wo = {0};
-  tsr_moments_options mo = {.max_order = 8};
-  tsr_status st = tsr_soup_load(&soup, path, NULL, &e);
-  if (!st) st = tsr_tiles_build(&soup, &wo, &tiles, &e);
-  if (!st) st = tsr_tiles_measure(&soup, &tiles, dev, &e);
-  if (!st) st = tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e);
-  tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)};
-  if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e);
+  tsr_status st = tsr_test_object_level(&go, path, dev, &soup, &tiles, &m, &in, &e);
   tsr_local_symmetry_options lo = {0};
   if (!st) st = tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e);
   CHECK(st == TSR_OK, "pipeline: %s", e.message);

@@ -24,6 +24,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "object_level.h"
 #include "hierarchy_internal.h"
 #include "tessera/distance.h"
 #include "tessera/hierarchy.h"
@@ -538,26 +539,16 @@ static void test_end_to_end(uint64_t seed) {
     go.mirrored_fraction = cases[c].mirrored;
     go.remeshed_fraction = cases[c].remeshed;
     go.seed = seed + c;
-    tsr_gen_hierarchy gh;
     char path[1024];
     snprintf(path, sizeof path, "%s/%s.ply", tsr_test_tmpdir(), cases[c].name);
-    CHECK(tsr_gen_hierarchy_build(&go, &gh) == 0, "%s: generator failed", cases[c].name);
-    CHECK(tsr_gen_hierarchy_write(&gh, path, 0, &e) == TSR_OK, "%s: %s", cases[c].name, e.message);
-    tsr_gen_hierarchy_free(&gh);
-    tsr_soup soup = {0};
-    tsr_tiles tiles = {0};
-    tsr_moments m = {0};
-    tsr_instancing in = {0};
+    tsr_soup soup;
+    tsr_tiles tiles;
+    tsr_moments m;
+    tsr_instancing in;
     tsr_local_symmetries ls = {0};
     tsr_patterns pats = {0};
-    tsr_weld_options wo = {0};
-    tsr_moments_options mo = {.max_order = 8};
-    tsr_status st = tsr_soup_load(&soup, path, NULL, &e);
-    if (!st) st = tsr_tiles_build(&soup, &wo, &tiles, &e);
-    if (!st) st = tsr_tiles_measure(&soup, &tiles, dev, &e);
-    if (!st) st = tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e);
-    tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)};
-    if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e);
+    tsr_status st = tsr_test_object_level(&go, path, dev, &soup, &tiles, &m, &in, &e);
+    tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)}; /* the fixture's */
     tsr_local_symmetry_options lo = {0};
     if (!st) st = tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e);
     tsr_pattern_options po = {0};

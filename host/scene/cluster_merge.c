@@ -17,14 +17,16 @@
  * local symmetry's support. The pool: every cluster cut into its groups (its pairs from one C
  * onto one C', with the cluster's map) of fewer than min_pairs pairs, and every pair that no
  * consensus kept (a cluster of its own map). In order (proper first, more pairs first, then by
- * first pair), each piece absorbs the later pieces of its own (C, C') within 3h in Γ (a grid on
- * the translations, cell 3 eps_t; rotations within 3 eps_q) when its map supports every pair of
- * the later one (tsr_ls_pair_supported), or else when the map refitted to the centroids of both
- * (Horn; the rotation kept when they are collinear) supports every pair of both. The pieces
- * that reach min_pairs become local symmetries of their own; the clusters they were cut from
- * are left as they are. On Conference this makes the two mappings' groups of at least σ pairs
- * the same, all of them (tests/check_reference_mapping.py). The cost is one grid lookup per
- * piece and one test per pair of each neighbour. */
+ * first pair), each piece A looks up the later pieces of its own (C, C') within 3h of it in Γ (a
+ * grid on the translations, cell 3 eps_t; rotations within 3 eps_q) and, until it takes nothing
+ * more: refits one map to the centroids of all of them at once, dropping the pair furthest beyond
+ * its tolerance until the rest pass (tsr_ls_pair_excess, the test of tsr_ls_pair_supported), and
+ * takes every piece whose pairs all stay, provided its own do; then takes each remaining piece
+ * whose pairs its map supports as it is. The pieces that reach min_pairs become local symmetries
+ * of their own; the clusters they were cut from are left as they are. On Conference this makes
+ * the two mappings' groups of at least σ pairs the same, all of them
+ * (tests/check_reference_mapping.py). The cost is one grid lookup per piece and a refit over the
+ * pairs of its neighbours. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -65,10 +67,22 @@ static int all_supported(const tsr_tiles *tiles, const tsr_instancing *in, const
   return 1;
 }
 
+/* A takes B's pairs (the sorted union; B's map is not used) and B is emptied: 0, -1 out of memory */
+static int join_piece(tsr_local_symmetry *A, tsr_local_symmetry *B) {
+  uint32_t(*u)[2] = tsr_alloc_array(A->n_pairs + B->n_pairs, sizeof *u);
+  if (!u) return -1;
+  size_t n = pair_union((const uint32_t(*)[2])A->pairs, A->n_pairs, (const uint32_t(*)[2])B->pairs, B->n_pairs, u);
+  free(A->pairs), free(B->pairs);
+  A->pairs = u, A->n_pairs = n;
+  B->pairs = NULL, B->n_pairs = 0;
+  return 0;
+}
+
 typedef struct {
   uint32_t (*u)[2];
   double (*a)[3], (*b)[3];
-  uint8_t *use;
+  uint8_t *use, *whole; /* per pair: kept by the fit; per candidate: every pair kept */
+  uint32_t *owner;      /* per pair: its candidate (UINT32_MAX for A's own) */
   size_t cap;
 } scratch;
 
@@ -76,51 +90,25 @@ static int scratch_reserve(scratch *s, size_t n) {
   if (n <= s->cap) return 0;
   size_t cap = s->cap ? s->cap : 64;
   while (cap < n) cap *= 2;
-  void *u = realloc(s->u, cap * sizeof *s->u), *a = NULL, *b = NULL, *use = NULL;
+  void *u = realloc(s->u, cap * sizeof *s->u);
   if (u) s->u = u;
-  a = realloc(s->a, cap * sizeof *s->a);
+  void *a = realloc(s->a, cap * sizeof *s->a);
   if (a) s->a = a;
-  b = realloc(s->b, cap * sizeof *s->b);
+  void *b = realloc(s->b, cap * sizeof *s->b);
   if (b) s->b = b;
-  use = realloc(s->use, cap);
+  void *use = realloc(s->use, cap);
   if (use) s->use = use;
-  if (!u || !a || !b || !use) return -1;
+  void *whole = realloc(s->whole, cap);
+  if (whole) s->whole = whole;
+  void *owner = realloc(s->owner, cap * sizeof *s->owner);
+  if (owner) s->owner = owner;
+  if (!u || !a || !b || !use || !whole || !owner) return -1;
   s->cap = cap;
   return 0;
 }
 
-/* A absorbs B when one map supports every pair of both; 1 merged, 0 not, -1 out of memory */
-static int try_absorb(const tsr_tiles *tiles, const tsr_instancing *in, const double origin[3], tsr_local_symmetry *A,
-                      tsr_local_symmetry *B, scratch *s) {
-  if (scratch_reserve(s, A->n_pairs + B->n_pairs)) return -1;
-  size_t n = pair_union((const uint32_t(*)[2])A->pairs, A->n_pairs, (const uint32_t(*)[2])B->pairs, B->n_pairs, s->u);
-  double K[9], t[3];
-  if (!all_supported(tiles, in, A->rotation, A->translation, (const uint32_t(*)[2])B->pairs, B->n_pairs)) {
-    /* the refit to both clusters' centroids, relative to origin as in Γ (conditioning) */
-    for (size_t k = 0; k < n; ++k) {
-      for (int d = 0; d < 3; ++d)
-        s->a[k][d] = in->tiles[s->u[k][0]].t[d] - origin[d], s->b[k][d] = in->tiles[s->u[k][1]].t[d] - origin[d];
-      s->use[k] = 1;
-    }
-    memcpy(K, A->rotation, sizeof K);
-    double Ko[3], trel[3];
-    apply3(K, origin, Ko);
-    for (int d = 0; d < 3; ++d) trel[d] = A->translation[d] + Ko[d] - origin[d];
-    tsr_ls_fit_map((const double(*)[3])s->a, (const double(*)[3])s->b, s->use, n, A->proper ? 1 : -1, K, trel);
-    apply3(K, origin, Ko);
-    for (int d = 0; d < 3; ++d) t[d] = trel[d] + origin[d] - Ko[d];
-    if (!all_supported(tiles, in, K, t, (const uint32_t(*)[2])s->u, n)) return 0;
-    memcpy(A->rotation, K, sizeof K);
-    memcpy(A->translation, t, sizeof t);
-  }
-  if (n > A->n_pairs) {
-    uint32_t(*p)[2] = realloc(A->pairs, n * sizeof *p);
-    if (!p) return -1;
-    A->pairs = p;
-  }
-  memcpy(A->pairs, s->u, n * sizeof *s->u);
-  A->n_pairs = n;
-  return 1;
+static void scratch_free(scratch *s) {
+  free(s->u), free(s->a), free(s->b), free(s->use), free(s->whole), free(s->owner);
 }
 
 static int u32_less(const void *x, const void *y) {
@@ -181,13 +169,13 @@ static tsr_status split_by_components(const uint32_t *component, tsr_local_symme
   return st;
 }
 
-/* A and every candidate piece at once: the map refitted to all their centroids, the pair
-   furthest beyond its tolerance dropped and the fit repeated until every kept pair passes the
-   tile-level test (as a mode's consensus in local_symmetries.c); when all of A's pairs are kept,
-   A absorbs every piece all of whose pairs are, and takes the map. Pieces that one map supports
-   only all together (three pairs of a group cut apart, each with its own slightly turned map:
-   two of them fix no rotation) are joined so, whatever their order. Returns the pieces absorbed,
-   or -1 out of memory. */
+/* A and every live candidate piece at once: the map refitted to all their centroids (Horn,
+   relative to origin as in Γ, for conditioning; the rotation kept when they are collinear), the
+   pair furthest beyond its tolerance (tsr_ls_pair_excess) dropped and the fit repeated until every
+   kept pair passes, as a mode's consensus does in local_symmetries.c. When all of A's pairs are
+   kept, A takes every piece all of whose pairs are, and the map. Pieces that one map supports
+   only together (a group cut apart, each pair with its own slightly turned map: two centroids fix
+   no rotation) are joined so, whatever their order. Returns the pieces taken, -1 out of memory. */
 static long absorb_consensus(const tsr_tiles *tiles, const tsr_instancing *in, const double origin[3],
                              tsr_local_symmetry *A, tsr_local_symmetries *out, const uint32_t *cand, size_t n_cand,
                              uint8_t *alive, scratch *s) {
@@ -195,81 +183,50 @@ static long absorb_consensus(const tsr_tiles *tiles, const tsr_instancing *in, c
   for (size_t c = 0; c < n_cand; ++c)
     if (alive[cand[c]]) n += out->items[cand[c]].n_pairs;
   if (n == A->n_pairs) return 0;
-  if (scratch_reserve(s, n)) return -1;
-  uint32_t *owner = tsr_alloc_array(n, sizeof *owner);
-  double *tol = tsr_alloc_array(n, sizeof *tol);
-  if (!owner || !tol) {
-    free(owner), free(tol);
-    return -1;
-  }
+  if (scratch_reserve(s, n > n_cand ? n : n_cand)) return -1;
   size_t m = 0;
-  for (size_t q = 0; q < A->n_pairs; ++q) s->u[m][0] = A->pairs[q][0], s->u[m][1] = A->pairs[q][1], owner[m++] = UINT32_MAX;
+  for (size_t q = 0; q < A->n_pairs; ++q) s->u[m][0] = A->pairs[q][0], s->u[m][1] = A->pairs[q][1], s->owner[m++] = UINT32_MAX;
   for (size_t c = 0; c < n_cand; ++c) {
     if (!alive[cand[c]]) continue;
     const tsr_local_symmetry *b = &out->items[cand[c]];
-    for (size_t q = 0; q < b->n_pairs; ++q) s->u[m][0] = b->pairs[q][0], s->u[m][1] = b->pairs[q][1], owner[m++] = (uint32_t)c;
+    for (size_t q = 0; q < b->n_pairs; ++q) s->u[m][0] = b->pairs[q][0], s->u[m][1] = b->pairs[q][1], s->owner[m++] = (uint32_t)c;
   }
   for (size_t k = 0; k < m; ++k) {
-    uint32_t i = s->u[k][0], j = s->u[k][1];
-    for (int d = 0; d < 3; ++d) s->a[k][d] = in->tiles[i].t[d] - origin[d], s->b[k][d] = in->tiles[j].t[d] - origin[d];
+    for (int d = 0; d < 3; ++d)
+      s->a[k][d] = in->tiles[s->u[k][0]].t[d] - origin[d], s->b[k][d] = in->tiles[s->u[k][1]].t[d] - origin[d];
     s->use[k] = 1;
-    tol[k] = tsr_ls_tile_tolerance(tiles, in, i) + tsr_ls_tile_tolerance(tiles, in, j);
   }
-  double K[9], trel[3], Ko[3];
+  double K[9], trel[3], t[3], Ko[3];
   memcpy(K, A->rotation, sizeof K);
   apply3(K, origin, Ko);
   for (int d = 0; d < 3; ++d) trel[d] = A->translation[d] + Ko[d] - origin[d];
   for (size_t round = 0; round < m; ++round) {
     tsr_ls_fit_map((const double(*)[3])s->a, (const double(*)[3])s->b, s->use, m, A->proper ? 1 : -1, K, trel);
+    apply3(K, origin, Ko);
+    for (int d = 0; d < 3; ++d) t[d] = trel[d] + origin[d] - Ko[d]; /* in the input's coordinates */
     size_t worst = SIZE_MAX;
-    double worst_ratio = 1;
+    double worst_excess = 1;
     for (size_t k = 0; k < m; ++k) {
       if (!s->use[k]) continue;
-      double x[3];
-      apply3(K, s->a[k], x);
-      double r = sqrt(tsr_sq(x[0] + trel[0] - s->b[k][0]) + tsr_sq(x[1] + trel[1] - s->b[k][1]) + tsr_sq(x[2] + trel[2] - s->b[k][2]));
-      double g = 0.25 * tsr_ls_pair_rotation_gap(in, K, s->u[k][0], s->u[k][1]) * tsr_ls_tile_radius(tiles, s->u[k][0]);
-      double ratio = (r > g ? r : g) / tol[k];
-      if (ratio > worst_ratio) worst_ratio = ratio, worst = k;
+      double x = tsr_ls_pair_excess(tiles, in, K, t, s->u[k][0], s->u[k][1]);
+      if (x > worst_excess) worst_excess = x, worst = k;
     }
     if (worst == SIZE_MAX) break;
     s->use[worst] = 0;
   }
+  for (size_t k = 0; k < A->n_pairs; ++k)
+    if (!s->use[k]) return 0; /* A's own pairs are not all kept: not this map */
+  memset(s->whole, 1, n_cand);
+  for (size_t k = A->n_pairs; k < m; ++k) /* a piece with a pair dropped stays out */
+    if (!s->use[k]) s->whole[s->owner[k]] = 0;
   long absorbed = 0;
-  int a_kept = 1;
-  for (size_t k = 0; k < A->n_pairs; ++k) a_kept &= s->use[k];
-  if (a_kept) {
-    uint8_t *whole = tsr_alloc_array(n_cand + 1, 1);
-    if (!whole) {
-      free(owner), free(tol);
-      return -1;
-    }
-    memset(whole, 1, n_cand + 1);
-    for (size_t k = A->n_pairs; k < m; ++k)
-      if (!s->use[k]) whole[owner[k]] = 0;
-    double t[3];
-    apply3(K, origin, Ko);
-    for (int d = 0; d < 3; ++d) t[d] = trel[d] + origin[d] - Ko[d];
-    for (size_t c = 0; c < n_cand && absorbed >= 0; ++c) {
-      if (!alive[cand[c]] || !whole[c]) continue;
-      tsr_local_symmetry *b = &out->items[cand[c]];
-      uint32_t(*u)[2] = tsr_alloc_array(A->n_pairs + b->n_pairs, sizeof *u);
-      if (!u) {
-        absorbed = -1;
-        break;
-      }
-      size_t nu = pair_union((const uint32_t(*)[2])A->pairs, A->n_pairs, (const uint32_t(*)[2])b->pairs, b->n_pairs, u);
-      free(A->pairs);
-      A->pairs = u, A->n_pairs = nu;
-      alive[cand[c]] = 0;
-      free(b->pairs);
-      b->pairs = NULL, b->n_pairs = 0;
-      ++absorbed;
-    }
-    if (absorbed > 0) memcpy(A->rotation, K, sizeof K), memcpy(A->translation, t, sizeof t);
-    free(whole);
+  for (size_t c = 0; c < n_cand; ++c) {
+    if (!alive[cand[c]] || !s->whole[c]) continue;
+    if (join_piece(A, &out->items[cand[c]])) return -1;
+    alive[cand[c]] = 0;
+    ++absorbed;
   }
-  free(owner), free(tol);
+  if (absorbed) memcpy(A->rotation, K, sizeof K), memcpy(A->translation, t, sizeof t);
   return absorbed;
 }
 
@@ -322,17 +279,13 @@ static tsr_status merge_pass(const tsr_tiles *tiles, const tsr_instancing *in, c
       long r = absorb_consensus(tiles, in, origin, a, out, cand, n_cand, alive, &s);
       if (r < 0) goto nomem;
       changed = r > 0;
-      for (size_t c = 0; c < n_cand; ++c) {
-        if (!alive[cand[c]]) continue;
+      for (size_t c = 0; c < n_cand; ++c) { /* the rest, one by one, under A's map as it is */
         tsr_local_symmetry *b = &out->items[cand[c]];
-        int r2 = try_absorb(tiles, in, origin, a, b, &s);
-        if (r2 < 0) goto nomem;
-        if (r2) {
-          alive[cand[c]] = 0;
-          free(b->pairs);
-          b->pairs = NULL, b->n_pairs = 0;
-          changed = 1;
-        }
+        if (!alive[cand[c]] || !all_supported(tiles, in, a->rotation, a->translation, (const uint32_t(*)[2])b->pairs, b->n_pairs))
+          continue;
+        if (join_piece(a, b)) goto nomem;
+        alive[cand[c]] = 0;
+        changed = 1;
       }
     }
   }
@@ -341,7 +294,7 @@ nomem:
   st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory merging %zu clusters", n);
 done:
   free(grid), free(pos), free(cand);
-  free(s.u), free(s.a), free(s.b), free(s.use);
+  scratch_free(&s);
   return st;
 }
 

@@ -210,28 +210,37 @@ double tsr_ls_pair_rotation_gap(const tsr_instancing *in, const double K[9], uin
   return sqrt(best);
 }
 
+double tsr_ls_pair_excess(const tsr_tiles *tiles, const tsr_instancing *in, const double K[9], const double t[3],
+                          uint32_t i, uint32_t j) {
+  const tsr_tile_instance *ti = &in->tiles[i], *tj = &in->tiles[j];
+  double tol = tile_tol(tiles, in, i) + tile_tol(tiles, in, j), x[3];
+  apply3(K, ti->t, x);
+  double r = sqrt(tsr_sq(x[0] + t[0] - tj->t[0]) + tsr_sq(x[1] + t[1] - tj->t[1]) + tsr_sq(x[2] + t[2] - tj->t[2]));
+  double g = 0.25 * tsr_ls_pair_rotation_gap(in, K, i, j) * tsr_ls_tile_radius(tiles, i);
+  return (r > g ? r : g) / tol;
+}
+
 int tsr_ls_pair_supported(const tsr_tiles *tiles, const tsr_instancing *in, const double K[9], const double t[3],
                           uint32_t i, uint32_t j) {
   const tsr_tile_instance *ti = &in->tiles[i], *tj = &in->tiles[j];
   if (ti->cls != tj->cls) return 0;
+  const tsr_symmetry *G = &in->class_group[ti->cls];
+  if (!G->continuous) return tsr_ls_pair_excess(tiles, in, K, t, i, j) <= 1;
   double tol = tile_tol(tiles, in, i) + tile_tol(tiles, in, j), x[3];
   apply3(K, ti->t, x);
   if (sqrt(tsr_sq(x[0] + t[0] - tj->t[0]) + tsr_sq(x[1] + t[1] - tj->t[1]) + tsr_sq(x[2] + t[2] - tj->t[2])) > tol)
     return 0;
-  const tsr_symmetry *G = &in->class_group[ti->cls];
   double rad = tsr_ls_tile_radius(tiles, i);
   if (G->continuous == 2) return 1; /* a sphere: any rotation (join_continuous's test) */
-  if (G->continuous == 1) {         /* revolution: the axes, as join_continuous tests them */
-    double vi[3], vj[3], dm = 0, dp = 0;
-    apply3(ti->class_M, G->principal_axis, vi), apply3(K, vi, vi);
-    apply3(tj->class_M, G->principal_axis, vj);
-    for (int d = 0; d < 3; ++d) dm += tsr_sq(vi[d] - vj[d]), dp += tsr_sq(vi[d] + vj[d]);
-    double ang_tol = rad > 0 ? tol / rad : 1e-6;
-    int both = 0;
-    for (size_t e = 0; e < G->n_elements; ++e) both |= G->elements[e].kind == TSR_SYM_HALF_TURN_FAN;
-    return sqrt(dm) <= ang_tol || (both && sqrt(dp) <= ang_tol);
-  }
-  return 0.25 * tsr_ls_pair_rotation_gap(in, K, i, j) * rad <= tol;
+  /* revolution: the axes, as join_continuous tests them */
+  double vi[3], vj[3], dm = 0, dp = 0;
+  apply3(ti->class_M, G->principal_axis, vi), apply3(K, vi, vi);
+  apply3(tj->class_M, G->principal_axis, vj);
+  for (int d = 0; d < 3; ++d) dm += tsr_sq(vi[d] - vj[d]), dp += tsr_sq(vi[d] + vj[d]);
+  double ang_tol = rad > 0 ? tol / rad : 1e-6;
+  int both = 0;
+  for (size_t e = 0; e < G->n_elements; ++e) both |= G->elements[e].kind == TSR_SYM_HALF_TURN_FAN;
+  return sqrt(dm) <= ang_tol || (both && sqrt(dp) <= ang_tol);
 }
 
 typedef struct {
@@ -334,6 +343,19 @@ static tsr_status emit_cluster(tsr_local_symmetries *out, size_t *cap, int prope
   return TSR_OK;
 }
 
+/* Appends the one pair (i, j) with the map x ↦ K x + t that carries p_i onto p_j (a point's own
+   map, placed on its pair). */
+static tsr_status emit_own_map(tsr_local_symmetries *list, size_t *cap, int proper, const double K[9], uint32_t i,
+                               uint32_t j, const tsr_instancing *in, const double origin[3], tsr_error *err) {
+  double a[3], x[3], t[3];
+  for (int d = 0; d < 3; ++d) a[d] = in->tiles[i].t[d] - origin[d];
+  apply3(K, a, x);
+  for (int d = 0; d < 3; ++d) t[d] = in->tiles[j].t[d] - origin[d] - x[d];
+  uint32_t(*sel)[2] = tsr_alloc_array(1, sizeof *sel);
+  if (sel) sel[0][0] = i, sel[0][1] = j;
+  return emit_cluster(list, cap, proper, K, t, origin, sel, 1, err);
+}
+
 /* Clusters of one side of Γ into local symmetries appended to out->items. */
 static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_transform_space *ts,
                                int proper, tsr_device *dev, const tsr_meanshift_options *mo, int min_pairs,
@@ -374,17 +396,12 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
   for (size_t m = 0; m < r.n_modes && !st; ++m) {
     size_t b = start[m], e = start[m + 1];
     if (e - b == 1) { /* a lone point: a cluster of its own map, left over (as below, faster) */
-      uint32_t k = order[b], i = pp[k][0], j = pp[k][1];
-      double Rp[9], K[9], x[3], t[3], a[3];
+      uint32_t k = order[b];
+      double Rp[9], K[9];
       tsr_matrix_from_quaternion(pts[k].q, Rp);
       for (int q = 0; q < 9; ++q) K[q] = proper ? Rp[q] : -Rp[q];
-      for (int d = 0; d < 3; ++d) a[d] = in->tiles[i].t[d] - ts->origin[d];
-      apply3(K, a, x);
-      for (int d = 0; d < 3; ++d) t[d] = in->tiles[j].t[d] - ts->origin[d] - x[d];
-      uint32_t(*sel)[2] = tsr_alloc_array(1, sizeof *sel);
-      if (sel) sel[0][0] = i, sel[0][1] = j;
-      st = min_pairs <= 1 ? emit_cluster(out, cap, proper, K, t, ts->origin, sel, 1, err)
-                          : emit_cluster(leftover, cap_left, proper, K, t, ts->origin, sel, 1, err);
+      st = min_pairs <= 1 ? emit_own_map(out, cap, proper, K, pp[k][0], pp[k][1], in, ts->origin, err)
+                          : emit_own_map(leftover, cap_left, proper, K, pp[k][0], pp[k][1], in, ts->origin, err);
       continue;
     }
     pair_t *pairs = tsr_alloc_array(e - b, sizeof *pairs);
@@ -520,15 +537,8 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
     }
     /* pairs no attempt kept: each a cluster of its own map, left over with those of fewer than
        min_pairs pairs (tsr_ls_merge_leftovers) */
-    for (size_t k = 0; k < np && !st; ++k) {
-      if (done[k]) continue;
-      double x[3], t[3];
-      apply3(Kp + 9 * k, pa[k], x);
-      for (int d = 0; d < 3; ++d) t[d] = pb[k][d] - x[d];
-      uint32_t(*sel)[2] = tsr_alloc_array(1, sizeof *sel);
-      if (sel) sel[0][0] = pairs[k].i, sel[0][1] = pairs[k].j;
-      st = emit_cluster(leftover, cap_left, proper, Kp + 9 * k, t, ts->origin, sel, 1, err);
-    }
+    for (size_t k = 0; k < np && !st; ++k)
+      if (!done[k]) st = emit_own_map(leftover, cap_left, proper, Kp + 9 * k, pairs[k].i, pairs[k].j, in, ts->origin, err);
     free(done), free(Kp), free(rad);
     free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
   }

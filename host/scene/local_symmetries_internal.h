@@ -29,6 +29,11 @@ double tsr_ls_pair_rotation_gap(const tsr_instancing *in, const double K[9], uin
  * on the tile's points (0.25 |K - M_j G M_i^T|_F × radius_i). p are the tiles' centroids. */
 int tsr_ls_pair_supported(const tsr_tiles *tiles, const tsr_instancing *in, const double K[9], const double t[3],
                           uint32_t i, uint32_t j);
+/* For a pair of tiles with a finite group: how far x -> K x + t is from supporting (i, j), as
+ * max(|K p_i + t - p_j|, 0.25 |K - M_j G M_i^T|_F radius_i) / (τ_i + τ_j); supported iff <= 1.
+ * What a consensus drops first (cluster_merge.c). */
+double tsr_ls_pair_excess(const tsr_tiles *tiles, const tsr_instancing *in, const double K[9], const double t[3],
+                          uint32_t i, uint32_t j);
 
 /* A grid over points (cell edge `cell`): the key of p's cell (21 bits per axis, clamped) and
  * entries sorted by (key, item) (tsr_ls_cell_cmp, a qsort comparator). */
