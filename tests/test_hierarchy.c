@@ -554,20 +554,24 @@ static void test_end_to_end(uint64_t seed) {
     tsr_pattern_options po = {0};
     if (!st) st = tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e);
     CHECK(st == TSR_OK, "%s (seed %llu): pipeline: %s", cases[c].name, (unsigned long long)(seed + c), e.message);
-    int shareable = 0; /* two instances of a closed multi-tile pattern with the same stored meshes */
+    /* an instance of a closed multi-tile pattern with the stored meshes of its reference instance
+       (instance 0) slot by slot: a pattern's node draws its tiles from the reference instance
+       (host/scene/hag.c), so only such instances can use it in mesh mode; two other instances
+       that share their meshes with each other but not with the reference cannot (seed
+       0x9c1f788f65a361b5: two mirrored chairs) */
+    int shareable = 0;
     for (size_t p = 0; !st && p < pats.n && !shareable; ++p) {
       const tsr_pattern *P = &pats.items[p];
       if (!P->closed || P->n_tiles < 2) continue;
-      for (size_t i = 0; i < P->n_instances && !shareable; ++i)
-        for (size_t j = i + 1; j < P->n_instances && !shareable; ++j) {
-          int same = 1;
-          for (size_t q = 0; q < P->n_tiles && same; ++q)
-            same = in.tiles[P->tiles[i * P->n_tiles + q]].mesh == in.tiles[P->tiles[j * P->n_tiles + q]].mesh;
-          shareable = same;
-        }
+      for (size_t j = 1; j < P->n_instances && !shareable; ++j) {
+        int same = 1;
+        for (size_t q = 0; q < P->n_tiles && same; ++q)
+          same = in.tiles[P->tiles[q]].mesh == in.tiles[P->tiles[j * P->n_tiles + q]].mesh;
+        shareable = same;
+      }
     }
     printf("%s (seed %llu): %s\n", cases[c].name, (unsigned long long)(seed + c),
-           shareable ? "two instances of a closed pattern share their meshes" : "no two instances share their meshes");
+           shareable ? "an instance of a closed pattern has its reference's meshes" : "no instance has its reference's meshes");
     for (int method = 0; method < 3 && !st; ++method)
       for (int keep = 0; keep < 2; ++keep) {
         tsr_hierarchy_options ho = {.selection = (tsr_hierarchy_mis)method, .keep_single = keep};
@@ -580,8 +584,8 @@ static void test_end_to_end(uint64_t seed) {
                  method, keep);
         check_invariants(what, &h, &tiles, &pats, keep);
         /* lossless (mesh) instancing shares a pattern's node between instances only where their
-           tiles are stored as the same meshes; with two instances of a closed pattern equal slot
-           by slot a hierarchy must be found. Re-meshed tiles (30 % of the chairs' scene) often
+           tiles are stored as the reference instance's meshes; with an instance of a closed
+           pattern equal to its reference slot by slot a hierarchy must be found. Re-meshed tiles (30 % of the chairs' scene) often
            leave no such pair; the node may still serve part of the scene (own tiles per
            instance), which the invariants and the rebuild above check either way. */
         if (shareable)
