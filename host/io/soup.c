@@ -229,7 +229,49 @@ void tsr_unmap_file(tsr_mapped_file *file) {
   file->fd = -1;
 }
 
-double tsr_soup_quantum(const tsr_soup *soup) {
+/* Whether |v| is a multiple of 10^(floor(log10|v|) - D + 1), i.e. has at most D significant
+ * digits; *step gets that power of ten. log10 may round across a power of ten, so the exponent
+ * above is tried too. r < 10^D <= 10^8: the division's rounding is below 1e-7, a digit more is
+ * >= 0.1. */
+static int has_digits(double v, int D, double *step) {
+  double st = pow(10.0, floor(log10(v)) - D + 1), r = v / st;
+  if (fabs(r - nearbyint(r)) <= 1e-6 + 1e-12 * r) return *step = st, 1;
+  st *= 10, r = v / st;
+  if (r >= 1 && fabs(r - nearbyint(r)) <= 1e-6 + 1e-12 * r) return *step = st, 1;
+  return 0;
+}
+
+/* The step of a file written with a fixed number D of significant digits (printf's %.Dg, what
+ * many exporters and C++ streams write): x is then a multiple of 10^(floor(log10|x|) - D + 1),
+ * so values below 1 carry more decimals than the large ones and no single decimal step fits
+ * them all but the finest. The smallest D (1..8) for which every sample is such a multiple
+ * gives the step of the largest sample, the precision of the file's coarsest numbers, where
+ * copies of one object differ most. A rounding to D digits leaves about nine numbers in ten
+ * with all D of them (the last is 0 one time in ten); numbers that are short because they are
+ * exact (1.6, 0.25, a hand-written or shortest-round-trip file) mostly need fewer, so D is
+ * taken for a rounding only when at least half the samples need all D digits. 0 when no D up
+ * to 8 fits, or they are not a rounding (full precision). */
+static double significant_digits_step(const double *x, size_t samples, size_t stride) {
+  for (int D = 1; D <= 8; ++D) {
+    double coarsest = 0, step;
+    size_t nonzero = 0, full = 0;
+    int fits = 1;
+    for (size_t s = 0; s < samples && fits; ++s) {
+      double v = fabs(x[s * stride]);
+      if (v == 0 || !isfinite(v)) continue;
+      ++nonzero;
+      if (!has_digits(v, D, &step)) fits = 0;
+      else if (step > coarsest) coarsest = step;
+      if (fits && (D == 1 || !has_digits(v, D - 1, &step))) ++full;
+    }
+    if (fits) return 2 * full >= nonzero ? coarsest : 0;
+  }
+  return 0;
+}
+
+/* The quantum (tsr_soup_quantum) and, in *decimal_out, the decimal step when that is what sets it. */
+static double soup_precision(const tsr_soup *soup, double *decimal_out) {
+  *decimal_out = 0;
   size_t n = 3 * soup->n_vertices;
   if (n == 0) return 0;
   size_t samples = n < 30000 ? n : 30000, stride = n / samples;
@@ -253,6 +295,9 @@ double tsr_soup_quantum(const tsr_soup *soup) {
   /* a step that is coarse next to the coordinates is a lattice the data lies on (a grid-aligned
    * model written at full precision), not a rounding of the file */
   if (decimal > 1e-3 * maxabs) decimal = 0;
+  double significant = significant_digits_step(soup->positions, samples, stride);
+  if (significant > 1e-3 * maxabs) significant = 0;
+  if (significant > decimal) decimal = significant;
   /* float32: every sample within half a decimal step (or exactly) of a float32 value */
   int is_float = 1;
   for (size_t s = 0; s < samples && is_float; ++s) {
@@ -268,5 +313,17 @@ double tsr_soup_quantum(const tsr_soup *soup) {
     fspacing = ldexp(1.0, e - 24);
   }
   double q = fmax(fmax(decimal, fspacing), soup->source_quantum);
+  if (decimal > 0 && decimal >= q) *decimal_out = decimal;
   return q > 0 ? q : 1e-16 * maxabs;
+}
+
+double tsr_soup_quantum(const tsr_soup *soup) {
+  double decimal;
+  return soup_precision(soup, &decimal);
+}
+
+double tsr_soup_decimal_quantum(const tsr_soup *soup) {
+  double decimal;
+  soup_precision(soup, &decimal);
+  return decimal;
 }

@@ -88,13 +88,19 @@ void tsr_soup_free(tsr_soup *soup);
 void tsr_soup_bounds(const tsr_soup *soup, double min[3], double max[3]);
 
 /* The precision of the input coordinates, as an absolute length, estimated from a sample of
- * them: the decimal step when they were written with a fixed number of decimals (10^-k), or the
+ * them: the decimal step when they were written with a fixed number of decimals (10^-k) or of
+ * significant digits (the step of the coarsest numbers: tsr_soup_decimal_quantum), or the
  * float32 spacing at the largest coordinate when they are float32 values (directly, or printed
  * in decimal from float32 — then the float spacing is the real precision), whichever is larger;
  * ~1e-16 of the largest coordinate for full double precision; never less than
  * soup->source_quantum (the loader's own knowledge). Copies of one object in such a file
  * differ by up to a few quanta, whatever the object's size. */
 double tsr_soup_quantum(const tsr_soup *soup);
+/* The quantum when it is the step of a decimal rounding of the file (a fixed number of
+ * decimals, or of significant digits: printf's %.Dg, read as the step of the coarsest numbers;
+ * taken for a rounding only when most numbers use all D digits), else 0 (float32 spacing, the
+ * loader's own quantum, or full precision). */
+double tsr_soup_decimal_quantum(const tsr_soup *soup);
 
 /* Index of the mesh triangle t came from (binary search in soup->meshes). */
 size_t tsr_soup_mesh_of_triangle(const tsr_soup *soup, size_t t);
