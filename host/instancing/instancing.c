@@ -9,6 +9,7 @@
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "sym_axes.h"
@@ -333,6 +334,33 @@ static int vertex_pair_candidates(const tsr_mesh_shape *A, const tsr_mesh_shape 
   return n;
 }
 
+/* Whether K = T·G for a seed T = tries[coset_of[c]] whose coset T·G was tried whole: the
+ * elements of a finite tsr_symmetry form a group (tessera/symmetry.h: the closure of the kept
+ * generators), so K·G' = T·G·G' is in T·G, and K offers no map that was not tried. "=" is
+ * tight: no vertex of the representative moves by more than a twentieth of the tolerance
+ * between K·G' and the tried T·G·G' (an entry of the difference moves a point at radius r by
+ * at most √3 r times it), so a map that matches within the tolerance has a tried twin that
+ * matches within it too unless the match is that close to the edge. Seeds of an exact input
+ * agree that well; those of a rounded one (from vertices moved by the rounding) may not, and
+ * are then tried as before. */
+static int in_tried_coset(const class_data *cd, double (*tries)[9], const int *coset_of, int n_cosets, const double K[9]) {
+  if (!cd->n_elements || !(cd->mesh.radius > 0)) return 0;
+  double same = 0.05 * cd->tol / (sqrt(3.0) * cd->mesh.radius);
+  for (int c = 0; c < n_cosets; ++c) {
+    const double *T = tries[coset_of[c]];
+    double D[9]; /* T^T K: the element K would be T times */
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) D[3 * i + j] = T[i] * K[j] + T[3 + i] * K[3 + j] + T[6 + i] * K[6 + j];
+    for (size_t g = 0; g < cd->n_elements; ++g) {
+      const double *E = cd->elements[g];
+      int close = 1;
+      for (int e = 0; e < 9 && close; ++e) close = fabs(D[e] - E[e]) <= same;
+      if (close) return 1;
+    }
+  }
+  return 0;
+}
+
 /* All maps to try for representative -> member, most likely first: the seeds from the moment
  * labels (and their turns about a lone axis), then each seed times each group element. */
 static int mesh_try(const class_data *cd, const tsr_mesh_shape *B, const tsr_mesh_index *Bi, const double M[9],
@@ -395,6 +423,7 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
   double (*cand)[9] = malloc(sizeof(double[9]) * CAP);
   double (*tries)[9] = malloc(sizeof(double[9]) * TRIES);
   int n_tries = 0;
+  int *coset_of = malloc(sizeof(int) * TRIES), n_cosets = 0; /* the seeds whose cosets were tried whole */
   int same_counts = cd->mesh.n_vertices == B.n_vertices && cd->mesh.n_triangles == B.n_triangles;
   if (same_counts) { /* no map can make the meshes coincide when their radii differ */
     double *rB = sorted_radii(&B);
@@ -406,7 +435,7 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
    * tried on the meshes as soon as they exist, and the later orders are not derived once a map
    * under which the meshes coincide is found (the tries run in the same order either way). */
   int tried = 0;
-  for (int oi = 0; oi <= cd->n_informative && cand && tries && r->kind != REL_MESH; ++oi) {
+  for (int oi = 0; oi <= cd->n_informative && cand && tries && coset_of && r->kind != REL_MESH; ++oi) {
     int n_axes = 0, n;
     if (oi < cd->n_informative) {
       n = tsr_isometry_candidates_labelled(cA, cd->labels[oi], cd->n_labels[oi], cB, cd->informative[oi], label_tol, angle_tol,
@@ -429,9 +458,15 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
       }
       if (n_tries < TRIES) memcpy(tries[n_tries++], cand[i], sizeof cand[i]);
     }
-    /* 1. a map under which the meshes coincide: a seed, or a seed times a symmetry of the rep */
+    /* 1. a map under which the meshes coincide: a seed, or a seed times a symmetry of the rep.
+     * A seed already of the form T·G for a seed T tried before (G in the group) offers the
+     * same maps, T·G·G' = T·G'', so it is skipped: the turns about a lone axis that the
+     * vertices propose are such multiples of each other, and without this the work would be
+     * seeds x |G| ~ |G|^2 for a high-order tube instead of |G|. */
     for (; tried < n_tries && same_counts && r->kind != REL_MESH; ++tried) {
       int k = tried;
+      if (in_tried_coset(cd, tries, coset_of, n_cosets, tries[k])) continue;
+      if (cd->n_elements && n_cosets < TRIES) coset_of[n_cosets++] = k;
       if (mesh_try(cd, &B, Bi, tries[k], cd->tol, r)) break;
       for (size_t g = 1; g < cd->n_elements && r->kind != REL_MESH; ++g) {
         double K[9];
@@ -476,7 +511,7 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
     if (ms.have_bvh) tsr_bvh_free(&ms.bvh);
     free(ms.points);
   }
-  free(cand), free(tries);
+  free(cand), free(tries), free(coset_of);
   tsr_mesh_index_free(Bi);
   tsr_mesh_shape_free(&B);
 }
@@ -541,6 +576,28 @@ static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const ts
   return st;
 }
 
+/* The descriptor tolerance of each tile of a file rounded to a few decimals or digits
+ * (frame_floor > 0): 10 x max(ε, frame_floor / d), d its bounding-box diagonal. The
+ * descriptor's features (log area, log radial moments, harmonic energies) are relative
+ * measures, moved by about frame_floor / d by that rounding; a class tolerance below it splits
+ * copies at the descriptor that the isometry stage would have verified. A looser descriptor
+ * only costs verification (every descriptor class is verified), never a wrong instance. NULL
+ * otherwise (or out of memory: the uniform tolerance then). Float32 and full-precision inputs
+ * keep the uniform 10 ε: on the Conference room a per-tile tolerance from float32's spacing
+ * finds nine times fewer classes, and the scene level's Γ is then twenty times larger. */
+static double *descriptor_tolerances(const tsr_tiles *tiles, double eps, double frame_floor) {
+  if (!(frame_floor > 0) || !tiles->n_tiles) return NULL;
+  double *tol = tsr_alloc_array(tiles->n_tiles, sizeof(double));
+  if (!tol) return NULL;
+  for (size_t k = 0; k < tiles->n_tiles; ++k) {
+    const tsr_tile_info *t = &tiles->info[k];
+    double d = sqrt(tsr_sq(t->bbox_max[0] - t->bbox_min[0]) + tsr_sq(t->bbox_max[1] - t->bbox_min[1]) +
+                    tsr_sq(t->bbox_max[2] - t->bbox_min[2]));
+    tol[k] = 10 * (d > 0 ? fmax(eps, frame_floor / d) : eps);
+  }
+  return tol;
+}
+
 tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
                                   const tsr_instancing_options *options, tsr_device *device, tsr_instancing *out,
                                   tsr_error *err) {
@@ -553,12 +610,15 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
   size_t nt = tiles->n_tiles;
   out->tolerance = eps;
   out->floor = o.floor;
+  out->frame_floor = o.frame_floor;
   out->match = o.match;
   out->n_tiles = nt;
   out->input_triangles = soup->n_triangles;
   double t0 = tsr_now();
-  tsr_class_options co = {.max_order = m->P < 4 ? 2 * m->P : 8, .tolerance = tau};
+  double *shape_tol = o.class_tolerance > 0 ? NULL : descriptor_tolerances(tiles, eps, o.frame_floor);
+  tsr_class_options co = {.max_order = m->P < 4 ? 2 * m->P : 8, .tolerance = tau, .shape_tolerance = shape_tol};
   tsr_status st = tsr_classes_build(m, &co, &out->descriptor, err);
+  free(shape_tol);
   if (st) return st;
   out->time_classes_s = tsr_now() - t0;
   out->tiles = tsr_calloc_array(nt, sizeof *out->tiles);

@@ -322,6 +322,13 @@ static uint32_t nearest_vertex(const tsr_mesh_index *v, const double q[3], doubl
   return best;
 }
 
+/* Whether B's index holds a triangle with this key (used or not). */
+static int triangle_present(const tsr_mesh_index *bi, uint64_t key) {
+  size_t s = mix(key) & (bi->cap_t - 1);
+  while (bi->tri_keys[s] != UINT64_MAX && bi->tri_keys[s] != key) s = (s + 1) & (bi->cap_t - 1);
+  return bi->tri_keys[s] == key;
+}
+
 double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *bi, const double M[9],
                       double tol, uint32_t *tri_map, uint8_t *corner_map) {
   if (a->n_vertices != b->n_vertices || a->n_triangles != b->n_triangles) return -1;
@@ -335,6 +342,23 @@ double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const ts
                    M[6] * p[0] + M[7] * p[1] + M[8] * p[2]};
     double d;
     if (nearest_vertex(bi, q, tol, &d) == UINT32_MAX) return -1;
+  }
+  /* A shape whose vertex set maps onto itself under its whole group (a tube, a prism) passes
+   * the vertex probes under every element, and only its triangles tell the elements apart:
+   * two triangles of A looked up as B's triangles (the full pass's own test at those triangles:
+   * the same nearest vertices, the same key) reject a wrong element in O(1) as well. */
+  int improper = M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]) < 0;
+  for (size_t i = 0, n_probe = a->n_triangles < 2 ? a->n_triangles : 2; i < n_probe; ++i) {
+    const uint32_t *c = a->triangles + 3 * (a->n_triangles * i / n_probe);
+    uint32_t m[3];
+    for (int k = 0; k < 3; ++k) {
+      const double *p = a->positions + 3 * (size_t)c[k];
+      double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2], M[3] * p[0] + M[4] * p[1] + M[5] * p[2],
+                     M[6] * p[0] + M[7] * p[1] + M[8] * p[2]};
+      double d;
+      if ((m[k] = nearest_vertex(bi, q, tol, &d)) == UINT32_MAX) return -1;
+    }
+    if (!triangle_present(bi, tri_key(m[0], improper ? m[2] : m[1], improper ? m[1] : m[2]))) return -1;
   }
   uint32_t *vmap = tsr_alloc_array(a->n_vertices + 1, sizeof(uint32_t));
   uint8_t *used_v = calloc(b->n_vertices + 1, 1), *used_t = calloc(b->n_triangles + 1, 1);
@@ -357,7 +381,6 @@ double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const ts
   /* an improper M reverses the geometric orientation of every image triangle; the renderers'
    * rule (glTF: a negative determinant flips the winding) restores it, so the corners must land
    * in reversed cyclic order */
-  int improper = M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]) < 0;
   for (size_t t = 0; t < a->n_triangles && ok; ++t) {
     const uint32_t *c = a->triangles + 3 * t;
     uint32_t m0 = vmap[c[0]], m1 = improper ? vmap[c[2]] : vmap[c[1]], m2 = improper ? vmap[c[1]] : vmap[c[2]];

@@ -135,8 +135,9 @@ tsr_status tsr_classes_build(const tsr_moments *m, const tsr_class_options *opti
     out->class_of[s] = cls;
     if (!(m->area[s] > 0)) continue;
     int found;
+    double tol_s = o.shape_tolerance && o.shape_tolerance[s] > tol ? o.shape_tolerance[s] : tol;
     for (;;) { /* grow the result arrays until the radius search is complete */
-      found = flann_radius_search_double(index, out->features + s * nf, nn, dist, cap, (float)(tol * tol), &fp);
+      found = flann_radius_search_double(index, out->features + s * nf, nn, dist, cap, (float)(tol_s * tol_s), &fp);
       if (found < cap) break;
       cap *= 2;
       int *nn2 = realloc(nn, (size_t)cap * sizeof(int));
@@ -154,7 +155,7 @@ tsr_status tsr_classes_build(const tsr_moments *m, const tsr_class_options *opti
       /* FLANN's radius is a float: confirm in double */
       double d2 = 0;
       for (size_t f = 0; f < nf; ++f) d2 += tsr_sq(out->features[(size_t)other * nf + f] - out->features[s * nf + f]);
-      if (out->class_of[other] == UINT32_MAX && d2 <= tol * tol) out->class_of[other] = cls;
+      if (out->class_of[other] == UINT32_MAX && d2 <= tol_s * tol_s) out->class_of[other] = cls;
     }
   }
   free(nn), free(dist), free(index_to_shape), free(data);

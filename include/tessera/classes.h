@@ -49,6 +49,9 @@ void tsr_descriptor_features(const double *coeffs, double area, int P, double *o
 typedef struct tsr_class_options {
   int max_order;    /* 2P used by the descriptor: even, 2..m->P*2; 0 = min(8, 2 m->P) */
   double tolerance; /* τ, relative; 0 = 1e-5 (= 10 x the default geometric tolerance 1e-6) */
+  const double *shape_tolerance; /* NULL, or m->n_shapes values: shape s looks for the shapes within
+                                    max(τ, shape_tolerance[s]) of its features (a file rounded to a
+                                    few digits moves the features of small shapes more; borrowed) */
 } tsr_class_options;
 
 typedef struct tsr_classes {

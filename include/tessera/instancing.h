@@ -48,9 +48,12 @@ typedef enum tsr_match_mode {
 
 typedef struct tsr_instancing_options {
   double tolerance;        /* ε, relative to each tile's bounding-box diagonal; 0 = 1e-6 */
-  double class_tolerance;  /* descriptor τ; 0 = 10 ε */
+  double class_tolerance;  /* descriptor τ; 0 = 10 ε, and 10 max(ε, frame_floor / d) for a tile of diagonal d */
   double floor;            /* absolute tolerance floor (the input's precision, e.g. 4 x tsr_soup_quantum);
                               each tile's tolerance is max(ε x its diagonal, floor) */
+  double frame_floor;      /* the floor when it comes from a decimal rounding of the file (4 x
+                              tsr_soup_decimal_quantum), else 0: the scene level then measures the
+                              tiles' frames to that precision (tsr_ls_frame_epsilon) */
   int threads;             /* 0 = the device's */
   tsr_match_mode match;    /* 0 = TSR_MATCH_MESH */
 } tsr_instancing_options;
@@ -94,6 +97,7 @@ typedef struct tsr_instancing {
   tsr_match_mode match;       /* the mode the instancing was computed with */
   double tolerance;           /* ε used */
   double floor;               /* absolute tolerance floor used */
+  double frame_floor;         /* the options' frame_floor */
   tsr_classes descriptor;     /* the descriptor classes before verification */
   double time_classes_s, time_groups_s, time_isometries_s, time_variants_s;
 } tsr_instancing;
