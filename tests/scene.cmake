@@ -9,3 +9,4 @@ tsr_add_script_test(test_local_symmetries_conference test_local_symmetries_confe
 if(TARGET tessera_gen)
   tsr_add_test(test_cluster_merge test_cluster_merge.c object_level.c LIBS tessera_gen)
 endif()
+tsr_add_test(test_large_groups test_large_groups.c)

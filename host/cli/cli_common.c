@@ -215,6 +215,7 @@ void cli_memory_release(void) {
 void cli_instancing_tolerances(const tsr_soup *soup, tsr_instancing_options *io) {
   /* copies in a file written at limited precision differ by a few quanta whatever their size */
   io->floor = 4 * tsr_soup_quantum(soup);
+  io->frame_floor = 4 * tsr_soup_decimal_quantum(soup); /* a decimal rounding: the frames' precision (tsr_ls_frame_epsilon) */
   /* copies placed by transforms that are rigid only to δ differ from rigid copies by up to δ
    * times their extent: ε is never taken below 4 δ (as the floor is 4 quanta) */
   double eps = io->tolerance > 0 ? io->tolerance : 1e-6;

@@ -41,6 +41,13 @@ int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *
       return -1;
     }
     lo->sigma = (int)s;
+  } else if (!strcmp(a, "--max-transform-points")) {
+    long long n = strtoll(v, &end, 10);
+    if (end == v || *end || n < 1) {
+      cli_error("--max-transform-points expects an integer >= 1, got '%s'", v);
+      return -1;
+    }
+    lo->max_points = (size_t)n;
   } else if (!strcmp(a, "--tolerance")) {
     double t = strtod(v, &end);
     if (end == v || *end || !(t > 0 && t < 1)) {

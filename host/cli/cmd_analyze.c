@@ -59,7 +59,8 @@ static void usage(FILE *fp) {
           "  --keep-single        keep single-instantiated patterns (skip Algorithm 7)\n"
           "  --gpu-instancing     glTF: repeated leaves of one node as one EXT_mesh_gpu_instancing node\n"
           "  --no-colors          plain grey instead of a colour per congruence class (X3D and glTF)\n"
-          "  --sigma S, --neighbour-distance D, --no-reduction   as for local-symmetries and patterns\n"
+          "  --sigma S, --neighbour-distance D, --no-reduction, --max-transform-points N\n"
+          "                       as for local-symmetries and patterns\n"
           "%s",
           TSR_HIERARCHY_DEFAULT_REF_COST, cli_common_help);
 }
@@ -104,6 +105,7 @@ typedef struct {
   size_t drawn_tiles; /* with a hierarchy: tiles drawn when every path is expanded */
   int covered;        /* with a hierarchy: every input tile drawn exactly once */
   tsr_surface_distance surf[3]; /* --match surface: exact, x3d, glb */
+  const tsr_local_symmetries *ls; /* with a hierarchy: what the scene level left out */
 } figures;
 
 static tsr_status write_report(const char *path, const cli_options *o, const tsr_soup *soup, const tsr_tiles *tiles,
@@ -182,6 +184,16 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_knumber(&j, "stored_compression", h->stored_compression);
     tsr_json_knumber(&j, "ref_cost", h->ref_cost);
     tsr_json_knumber(&j, "time_s", h->time_s);
+    /* what the transformation space left out: classes over its bound (their tiles are in no
+     * local symmetry, pattern or hierarchy node above the tiles), large-group maps it filtered */
+    if (f->ls) {
+      tsr_json_kint(&j, "filtered_mappings", (int64_t)f->ls->filtered_mappings);
+      tsr_json_kint(&j, "left_out_tiles", (int64_t)f->ls->excluded_tiles);
+      tsr_json_key(&j, "left_out_classes");
+      tsr_json_array(&j);
+      for (size_t k = 0; k < f->ls->n_excluded_classes; ++k) tsr_json_int(&j, (int64_t)f->ls->excluded_classes[k]);
+      tsr_json_array_end(&j);
+    }
     tsr_json_object_end(&j);
   }
   /* the check: lossless (mesh) or surface */
@@ -470,6 +482,11 @@ int cmd_analyze(int argc, char **argv) {
     lo.threads = o.device.threads;
     if (tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
     f.local_symmetries = tsr_now() - t;
+    f.ls = &ls;
+    if (!rc && ls.n_excluded_classes)
+      cli_error("%s: %zu classes (%zu tiles) left out of the scene level: their maps would pass the transformation "
+               "space's bound of %zu points; they are instanced as tiles, in no pattern",
+               o.input, ls.n_excluded_classes, ls.excluded_tiles, lo.max_points ? lo.max_points : (size_t)1 << 25);
     if (!rc) {
       stage(&pg, "%zu local symmetries; patterns", ls.n);
       t = tsr_now();

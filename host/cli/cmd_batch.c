@@ -44,7 +44,7 @@ static int takes_value(const char *a) {
   static const char *const with_value[] = {"--tolerance", "--class-tolerance", "--order", "--digits", "--match",
                                            "--device", "--cl-device", "--threads", "--weld-tolerance",
                                            "--weld-absolute", "--loader", "--sigma", "--neighbour-distance",
-                                           "--method", "--time-limit"};
+                                           "--method", "--time-limit", "--max-transform-points"};
   for (size_t i = 0; i < sizeof with_value / sizeof *with_value; ++i)
     if (!strcmp(a, with_value[i])) return 1;
   return 0;

@@ -382,10 +382,9 @@ static tsr_status check_meanshift(tsr_device *cl, tsr_device *cpu, const tsr_til
   tsr_transform_space ts;
   /* every ordered pair of congruent tiles (no edge-label reduction): quadratic in the class
    * sizes, so capped; above the cap the cloud below stands in (the note says so) */
-  st = tsr_transform_space_fill(tiles, in, NULL, SPACE_MAX_POINTS, &ts, err);
-  int too_large = st == TSR_ERR_RANGE;
-  if (too_large) st = TSR_OK, memset(&ts, 0, sizeof ts);
+  st = tsr_transform_space_fill(tiles, in, NULL, NULL, SPACE_MAX_POINTS, &ts, err);
   if (st) return st;
+  int too_large = ts.n_excluded_classes > 0 && ts.n_proper + ts.n_improper == 0; /* every class over the cap */
   size_t n_space = ts.n_proper + ts.n_improper;
   tsr_gamma_point *buf = NULL;
   if (n_space > 0) {

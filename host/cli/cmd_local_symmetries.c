@@ -32,6 +32,8 @@ static void usage(FILE *fp) {
           "  --mapping M             reference (default): map the reference of each class of congruent\n"
           "                          components, its second copy and its copy maps; all-pairs: every pair\n"
           "                          of congruent tiles of components CC_i ~> CC_j, j >= i (8.3.5)\n"
+          "  --max-transform-points N  bound of the transformation space (default 2^25): classes whose\n"
+          "                          maps would pass it are left out of the scene level (said on stderr)\n"
           "%s",
           cli_common_help);
 }
@@ -93,6 +95,10 @@ int cmd_local_symmetries(int argc, char **argv) {
   lo.threads = o.device.threads;
   lo.min_pairs = lo.sigma > 0 ? lo.sigma : 2; /* the listing: clusters of at least σ supporting pairs (issue 10) */
   if (!rc && tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
+  if (!rc && ls.n_excluded_classes)
+    cli_error("%s: %zu classes (%zu tiles) left out of the local symmetries: their maps would pass the transformation "
+              "space's bound of %zu points",
+              o.input, ls.n_excluded_classes, ls.excluded_tiles, lo.max_points ? lo.max_points : (size_t)1 << 25);
   if (!rc) {
     tsr_atomic_file f;
     if (tsr_atomic_open(&f, json, &e)) {
@@ -152,6 +158,12 @@ int cmd_local_symmetries(int argc, char **argv) {
       tsr_json_kint(&j, "continuous_pairs", (int64_t)ls.n_continuous_pairs);
       tsr_json_kint(&j, "modes_proper", (int64_t)ls.n_modes_proper);
       tsr_json_kint(&j, "modes_improper", (int64_t)ls.n_modes_improper);
+      tsr_json_kint(&j, "filtered", (int64_t)ls.filtered_mappings);
+      tsr_json_kint(&j, "left_out_tiles", (int64_t)ls.excluded_tiles);
+      tsr_json_key(&j, "left_out_classes");
+      tsr_json_array(&j);
+      for (size_t k = 0; k < ls.n_excluded_classes; ++k) tsr_json_int(&j, (int64_t)ls.excluded_classes[k]);
+      tsr_json_array_end(&j);
       tsr_json_knumber(&j, "construction_s", ls.time_labels_s + ls.time_points_s);
       tsr_json_object_end(&j);
       if (ls.mapping == TSR_MAPPING_REFERENCE) {

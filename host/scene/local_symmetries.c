@@ -61,6 +61,7 @@
  * other side, each local symmetry's image of each continuous tile looked up in a grid of the
  * class's centroids (cell = the tolerance): O(local symmetries × continuous tiles) lookups. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "local_symmetries_internal.h"
@@ -81,6 +82,7 @@ void tsr_local_symmetries_free(tsr_local_symmetries *s) {
   tsr_neighbour_graph_free(&s->graph);
   tsr_edge_labels_free(&s->labels);
   tsr_component_classes_free(&s->classes);
+  free(s->excluded_classes);
   for (size_t k = 0; k < s->n; ++k) free(s->items[k].pairs), free(s->items[k].joined);
   free(s->items);
   memset(s, 0, sizeof *s);
@@ -99,6 +101,31 @@ double tsr_ls_tile_radius(const tsr_tiles *tiles, uint32_t k) {
   const tsr_tile_info *tf = &tiles->info[k];
   return 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
                     tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
+}
+
+static int cmp_double_asc(const void *x, const void *y) {
+  double a = *(const double *)x, b = *(const double *)y;
+  return (a > b) - (a < b);
+}
+
+double tsr_ls_frame_epsilon(const tsr_tiles *tiles, const tsr_instancing *in, double eps) {
+  if (!(in->frame_floor > 0) || !tiles->n_tiles) return eps;
+  size_t *members = tsr_calloc_array(in->n_classes + 1, sizeof(size_t));
+  double *diag = tsr_alloc_array(tiles->n_tiles, sizeof(double));
+  size_t n = 0;
+  if (members && diag) {
+    for (size_t k = 0; k < tiles->n_tiles; ++k) ++members[in->tiles[k].cls];
+    for (size_t k = 0; k < tiles->n_tiles; ++k)
+      if (tiles->info[k].area > 0 && members[in->tiles[k].cls] > 1) diag[n++] = 2 * tsr_ls_tile_radius(tiles, (uint32_t)k);
+  }
+  double out = eps;
+  if (n) {
+    qsort(diag, n, sizeof *diag, cmp_double_asc);
+    double d = diag[n / 10]; /* nine tiles in ten are at least this large */
+    if (d > 0 && in->frame_floor / d > out) out = in->frame_floor / d;
+  }
+  free(members), free(diag);
+  return out;
 }
 
 /* Jacobi eigen-decomposition of a symmetric 4x4 matrix: eigenvalues in w, vectors in V's columns */
@@ -707,17 +734,20 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
     st = tsr_component_classes_compute(tiles, in, &out->graph, &out->labels, &out->classes, err);
     out->time_classes_s = tsr_now() - t;
     if (st) goto fail;
-    st = tsr_transform_space_fill_reference(tiles, in, &out->classes, 0, &ts, err);
+    st = tsr_transform_space_fill_reference(tiles, in, &out->classes, o.all_maps ? NULL : &out->graph, o.max_points, &ts, err);
   } else {
-    st = tsr_transform_space_fill(tiles, in, o.no_reduction ? NULL : &out->labels, 0, &ts, err);
+    st = tsr_transform_space_fill(tiles, in, o.no_reduction ? NULL : &out->labels, o.all_maps ? NULL : &out->graph, o.max_points, &ts, err);
   }
   out->time_points_s = tsr_now() - t;
   if (st) goto fail;
   out->basic_pairs = ts.basic_pairs, out->basic_mappings = ts.basic_mappings;
   out->reduced_pairs = ts.reduced_pairs, out->reduced_mappings = ts.reduced_mappings;
   out->n_proper_points = ts.n_proper, out->n_improper_points = ts.n_improper, out->n_continuous_pairs = ts.n_continuous;
+  out->filtered_mappings = ts.filtered_mappings;
+  out->n_excluded_classes = ts.n_excluded_classes, out->excluded_tiles = ts.excluded_tiles;
+  out->excluded_classes = ts.excluded_classes, ts.excluded_classes = NULL; /* moved */
   tsr_meanshift_options mo;
-  st = tsr_meanshift_options_from_scene(eps, D, &mo, err);
+  st = tsr_meanshift_options_from_scene(tsr_ls_frame_epsilon(tiles, in, eps), D, &mo, err);
   if (st) {
     tsr_transform_space_free(&ts);
     goto fail;
@@ -736,6 +766,8 @@ tsr_status tsr_local_symmetries_compute(const tsr_soup *soup, const tsr_tiles *t
                                 &cap, err);
   for (size_t k = 0; k < left.n; ++k) free(left.items[k].pairs), free(left.items[k].joined);
   free(left.items);
+  if (!st && ts.filtered_mappings) /* the pairs whose maps Γ did not hold (transform_space.c) */
+    st = tsr_ls_join_large_groups(tiles, in, reference ? &out->classes : NULL, out->labels.component, out, err);
   if (!st && out->n) qsort(out->items, out->n, sizeof *out->items, tsr_ls_item_cmp); /* items is NULL when none */
   out->time_merge_s = tsr_now() - t;
   t = tsr_now();

@@ -12,6 +12,19 @@
 
 /* τ_k: the tolerance of tile k, max(in->tolerance × its bounding-box diagonal, in->floor). */
 double tsr_ls_tile_tolerance(const tsr_tiles *tiles, const tsr_instancing *in, uint32_t k);
+/* The relative precision the tiles' frames are known to, which sets Γ's units
+ * (tsr_meanshift_options_from_scene): eps itself for an input at full precision or in float32;
+ * for a file written with a few decimals or significant digits (in->frame_floor > 0) the tile
+ * tolerance relative to the tile's size, max(eps, frame_floor / d), d the bounding-box diagonal
+ * that nine in ten of the tiles with a congruent partner reach. A tile's frame, fitted to its
+ * rounded vertices, is off by about its tolerance over its size in angle, and a bandwidth below
+ * that leaves every pair of such tiles in a mode of its own (a furniture scene written with 6
+ * or 7 digits: every copy map rejected, Γ 300 times larger). The smallest tenth is left out so
+ * that a few tiny tiles cannot widen the bandwidth for the whole scene. Float32 inputs keep eps:
+ * on the Conference room, whose tiles reach down to 1e-5 of the scene, any wider bandwidth made
+ * the reference and all-pairs mappings cut some groups of pairs differently
+ * (tests/check_reference_mapping.py), so there the frames keep the thesis's units. */
+double tsr_ls_frame_epsilon(const tsr_tiles *tiles, const tsr_instancing *in, double eps);
 /* Half the bounding-box diagonal of tile k (the lever of a rotation error on its points). */
 double tsr_ls_tile_radius(const tsr_tiles *tiles, uint32_t k);
 /* Least-squares map x -> K x + t, K = sgn R (R a rotation, sgn = +1 proper, -1 improper),
@@ -46,6 +59,13 @@ int tsr_ls_cell_cmp(const void *x, const void *y);
 /* The entries of the 27 cells around p in the sorted grid[0..m): grid[begin[r] .. end[r]). */
 void tsr_ls_cell_ranges(const tsr_ls_cell_entry *grid, size_t m, const double p[3], double cell, size_t begin[27],
                         size_t end[27]);
+
+/* Joins to every local symmetry of out the pairs (i, j) of tiles with a large finite group
+ * (TSR_LARGE_GROUP_ORDER) that it supports as a cluster's pair and that the mapping generates
+ * (cc: the reference mapping's component classes, NULL for all-pairs; component: each tile's
+ * component of the reduced graph); pairs stay sorted (large_group_join.c). */
+tsr_status tsr_ls_join_large_groups(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_component_classes *cc,
+                                    const uint32_t *component, tsr_local_symmetries *out, tsr_error *err);
 
 /* The order of local symmetries (a qsort comparator on tsr_local_symmetry): proper first, more
  * pairs first, then by first pair, then by translation. */

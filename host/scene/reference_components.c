@@ -160,7 +160,8 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
   double max_gap = 0;
   {
     tsr_meanshift_options mo;
-    st = tsr_meanshift_options_from_scene(in->tolerance, tiles->diagonal > 0 ? tiles->diagonal : 1, &mo, err);
+    st = tsr_meanshift_options_from_scene(tsr_ls_frame_epsilon(tiles, in, in->tolerance), tiles->diagonal > 0 ? tiles->diagonal : 1,
+                                          &mo, err);
     if (st) goto done;
     max_gap = 0.25 * sqrt(2.0) * mo.bandwidth / sqrt(mo.mu_q);
   }

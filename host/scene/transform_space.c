@@ -21,6 +21,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "local_symmetries_internal.h"
 #include "tessera/scene.h"
 #include "util.h"
 
@@ -67,6 +68,7 @@ void tsr_matrix_from_quaternion(const double q[4], double R[9]) {
 void tsr_transform_space_free(tsr_transform_space *s) {
   if (!s) return;
   free(s->proper), free(s->improper), free(s->proper_pair), free(s->improper_pair), free(s->continuous);
+  free(s->excluded_classes);
   memset(s, 0, sizeof *s);
 }
 
@@ -118,7 +120,29 @@ static int push_point(tsr_gamma_point **pts, uint32_t (**pairs)[2], size_t *n, s
 typedef struct {
   tsr_transform_space *out;
   size_t cap_p, cap_i, cap_c, max_points;
+  /* the neighbours' test for large groups (NULL: every map of every pair) */
+  const tsr_tiles *tiles;
+  const size_t *adj_off;  /* CSR of G_N: the neighbours of tile k are adj[adj_off[k] .. adj_off[k + 1]) */
+  const uint32_t *adj;
+  const uint8_t *excluded; /* per class: left out of Γ (the bound was reached with it) */
+  uint32_t over_class;     /* the class whose pair reached the bound (TSR_ERR_RANGE) */
 } fill_state;
+
+/* Whether x -> K x + t (world coordinates) maps some neighbour c of i onto a neighbour d of j
+ * of c's class, as a cluster's pair (tsr_ls_pair_supported); -1 when i and j have no pair of
+ * congruent neighbours at all (nothing to test). */
+static int neighbours_agree(const fill_state *fs, const tsr_instancing *in, uint32_t i, uint32_t j, const double K[9],
+                            const double t[3]) {
+  int tested = 0;
+  for (size_t a = fs->adj_off[i]; a < fs->adj_off[i + 1]; ++a)
+    for (size_t b = fs->adj_off[j]; b < fs->adj_off[j + 1]; ++b) {
+      uint32_t c = fs->adj[a], d = fs->adj[b];
+      if (in->tiles[c].cls != in->tiles[d].cls) continue;
+      tested = 1;
+      if (tsr_ls_pair_supported(fs->tiles, in, K, t, c, d)) return 1;
+    }
+  return tested ? 0 : -1;
+}
 
 /* The maps of the ordered pair i -> j of congruent tiles (class group G): every M_j G M_i^T
  * (Property 4), or only the one closest to the rotation `near` (when not NULL), plus the
@@ -126,6 +150,7 @@ typedef struct {
 static tsr_status add_pair(fill_state *fs, const tsr_instancing *in, const tsr_symmetry *G, uint32_t i, uint32_t j,
                            int reverse, const double *near, tsr_error *err) {
   tsr_transform_space *out = fs->out;
+  if (fs->excluded && fs->excluded[in->tiles[i].cls]) return TSR_OK;
   size_t order = G->continuous ? 1 : (G->n_elements ? G->n_elements : 1);
   ++out->reduced_pairs;
   out->reduced_mappings += near ? 1 : order;
@@ -145,10 +170,13 @@ static tsr_status add_pair(fill_state *fs, const tsr_instancing *in, const tsr_s
     }
     return TSR_OK;
   }
-  if (out->n_proper + out->n_improper + 2 * order > fs->max_points)
+  if (out->n_proper + out->n_improper + 2 * order > fs->max_points) {
+    fs->over_class = ti->cls; /* the caller leaves the class out and fills again */
     return tsr_error_set(err, TSR_ERR_RANGE, "the transformation space would hold more than %zu points (%zu tile pairs so far)",
                          fs->max_points, out->reduced_pairs);
+  }
   static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  int filtered = fs->adj_off && order > TSR_LARGE_GROUP_ORDER;
   size_t best = SIZE_MAX;
   double best_d = INFINITY, Kbest[9];
   for (size_t g = 0; g < order; ++g) {
@@ -170,6 +198,16 @@ static tsr_status add_pair(fill_state *fs, const tsr_instancing *in, const tsr_s
       memcpy(K, Kbest, sizeof K);
     }
     (void)best;
+    if (!near && filtered) { /* a large group: only the maps some neighbour pair agrees with */
+      double tw[3];
+      for (int r = 0; r < 3; ++r) tw[r] = tj->t[r] - (K[3 * r] * ti->t[0] + K[3 * r + 1] * ti->t[1] + K[3 * r + 2] * ti->t[2]);
+      int agree = neighbours_agree(fs, in, i, j, K, tw);
+      if (agree < 0) filtered = 0; /* no congruent neighbours: every map, as for a small group */
+      else if (!agree) {
+        ++out->filtered_mappings;
+        continue;
+      }
+    }
     int improper = det3(K) < 0;
     int rc = improper ? push_point(&out->improper, &out->improper_pair, &out->n_improper, &fs->cap_i, K, pi, pj, i, j, 1)
                       : push_point(&out->proper, &out->proper_pair, &out->n_proper, &fs->cap_p, K, pi, pj, i, j, 0);
@@ -198,11 +236,9 @@ static void scene_origin(const tsr_tiles *tiles, double origin[3]) {
   for (int d = 0; d < 3; ++d) origin[d] = nt ? 0.5 * (lo[d] + hi[d]) : 0;
 }
 
-tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
-                                    size_t max_points, tsr_transform_space *out, tsr_error *err) {
-  double t0 = tsr_now();
-  memset(out, 0, sizeof *out);
-  if (!max_points) max_points = (size_t)1 << 25; /* 2 GiB of points and pairs */
+static tsr_status fill_all_pairs(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
+                                 fill_state *fsp, tsr_error *err) {
+  tsr_transform_space *out = fsp->out;
   size_t nt = tiles->n_tiles;
   scene_origin(tiles, out->origin);
   member *mem = tsr_alloc_array(nt + 1, sizeof *mem);
@@ -214,7 +250,7 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
     ++nm;
   }
   qsort(mem, nm, sizeof *mem, member_cmp);
-  fill_state fs = {out, 0, 0, 0, max_points};
+  fill_state fs = *fsp;
   tsr_status st = TSR_OK;
   for (size_t s = 0; s < nm && !st;) {
     size_t e = s;
@@ -235,10 +271,7 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
     s = e;
   }
   free(mem);
-  if (st)
-    tsr_transform_space_free(out);
-  else
-    out->time_s = tsr_now() - t0;
+  *fsp = fs;
   return st;
 }
 
@@ -254,12 +287,9 @@ static int ref_member_cmp(const void *x, const void *y) {
   return a->tile < b->tile ? -1 : a->tile > b->tile;
 }
 
-tsr_status tsr_transform_space_fill_reference(const tsr_tiles *tiles, const tsr_instancing *in,
-                                              const tsr_component_classes *cc, size_t max_points,
-                                              tsr_transform_space *out, tsr_error *err) {
-  double t0 = tsr_now();
-  memset(out, 0, sizeof *out);
-  if (!max_points) max_points = (size_t)1 << 25;
+static tsr_status fill_reference(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_component_classes *cc,
+                                 fill_state *fsp, tsr_error *err) {
+  tsr_transform_space *out = fsp->out;
   size_t nt = tiles->n_tiles;
   scene_origin(tiles, out->origin);
   /* basic counts, as the all-pairs fill reports them */
@@ -287,7 +317,7 @@ tsr_status tsr_transform_space_fill_reference(const tsr_tiles *tiles, const tsr_
     mem[nm++] = (ref_member){in->tiles[k].cls, c, (uint32_t)k, r == c ? 0u : 1u};
   }
   qsort(mem, nm, sizeof *mem, ref_member_cmp);
-  fill_state fs = {out, 0, 0, 0, max_points};
+  fill_state fs = *fsp;
   tsr_status st = TSR_OK;
   for (size_t s = 0; s < nm && !st;) {
     size_t e = s, e0 = s; /* [s, e0): reference tiles of the class, [e0, e): second copies */
@@ -317,9 +347,79 @@ tsr_status tsr_transform_space_fill_reference(const tsr_tiles *tiles, const tsr_
     st = add_pair(&fs, in, &in->class_group[in->tiles[x].cls], x, (uint32_t)k, 0, cc->rot[c], err);
   }
   free(mem);
+  *fsp = fs;
+  return st;
+}
+
+/* G_N as adjacency lists (CSR), both directions of every edge. */
+static tsr_status neighbour_lists(const tsr_neighbour_graph *g, size_t nt, size_t **off_out, uint32_t **adj_out, tsr_error *err) {
+  size_t *off = tsr_calloc_array(nt + 2, sizeof(size_t));
+  uint32_t *adj = tsr_alloc_array(2 * g->n_edges + 1, sizeof(uint32_t));
+  if (!off || !adj) {
+    free(off), free(adj);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the neighbour lists of %zu tiles", nt);
+  }
+  for (size_t e = 0; e < g->n_edges; ++e) ++off[g->edges[e][0] + 2], ++off[g->edges[e][1] + 2];
+  for (size_t k = 0; k < nt; ++k) off[k + 2] += off[k + 1];
+  for (size_t e = 0; e < g->n_edges; ++e) adj[off[g->edges[e][0] + 1]++] = g->edges[e][1], adj[off[g->edges[e][1] + 1]++] = g->edges[e][0];
+  *off_out = off, *adj_out = adj;
+  return TSR_OK;
+}
+
+/* One fill of either kind under the bound; when a class's pairs reach it, that class is left
+ * out and Γ filled again without it, until the rest fits (each round leaves out one more
+ * class, so this ends). */
+static tsr_status fill_within_bound(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
+                                    const tsr_component_classes *cc, const tsr_neighbour_graph *graph, size_t max_points,
+                                    tsr_transform_space *out, tsr_error *err) {
+  double t0 = tsr_now();
+  memset(out, 0, sizeof *out);
+  if (!max_points) max_points = (size_t)1 << 25; /* 2 GiB of points and pairs */
+  size_t *adj_off = NULL;
+  uint32_t *adj = NULL;
+  uint8_t *excluded = tsr_calloc_array(in->n_classes + 1, 1);
+  if (!excluded) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the transformation space");
+  tsr_status st = graph ? neighbour_lists(graph, tiles->n_tiles, &adj_off, &adj, err) : TSR_OK;
+  while (!st) {
+    fill_state fs = {.out = out, .max_points = max_points, .tiles = tiles, .adj_off = adj_off, .adj = adj,
+                     .excluded = excluded, .over_class = UINT32_MAX};
+    st = cc ? fill_reference(tiles, in, cc, &fs, err) : fill_all_pairs(tiles, in, labels, &fs, err);
+    if (st != TSR_ERR_RANGE || fs.over_class == UINT32_MAX || excluded[fs.over_class]) break;
+    excluded[fs.over_class] = 1;
+    double origin[3];
+    memcpy(origin, out->origin, sizeof origin);
+    tsr_transform_space_free(out);
+    memcpy(out->origin, origin, sizeof origin);
+    st = TSR_OK;
+    if (err) memset(err, 0, sizeof *err);
+  }
+  if (!st) {
+    for (size_t c = 0; c < in->n_classes; ++c) out->n_excluded_classes += excluded[c];
+    if (out->n_excluded_classes) {
+      out->excluded_classes = tsr_alloc_array(out->n_excluded_classes, sizeof(uint32_t));
+      if (!out->excluded_classes) st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the transformation space");
+      size_t n = 0;
+      for (size_t c = 0; c < in->n_classes && !st; ++c)
+        if (excluded[c]) out->excluded_classes[n++] = (uint32_t)c;
+      for (size_t k = 0; k < tiles->n_tiles; ++k) out->excluded_tiles += excluded[in->tiles[k].cls];
+    }
+  }
+  free(excluded), free(adj_off), free(adj);
   if (st)
     tsr_transform_space_free(out);
   else
     out->time_s = tsr_now() - t0;
   return st;
+}
+
+tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
+                                    const tsr_neighbour_graph *graph, size_t max_points, tsr_transform_space *out,
+                                    tsr_error *err) {
+  return fill_within_bound(tiles, in, labels, NULL, graph, max_points, out, err);
+}
+
+tsr_status tsr_transform_space_fill_reference(const tsr_tiles *tiles, const tsr_instancing *in,
+                                              const tsr_component_classes *cc, const tsr_neighbour_graph *graph,
+                                              size_t max_points, tsr_transform_space *out, tsr_error *err) {
+  return fill_within_bound(tiles, in, NULL, cc, graph, max_points, out, err);
 }

@@ -176,8 +176,26 @@ typedef struct tsr_transform_space {
   /* Fig. 8.21: "basic" every ordered pair of distinct congruent tiles, "reduced" the pairs
    * computed (CC_a ⇝ CC_b, b >= a), and the maps they give (1 per continuous pair) */
   size_t basic_pairs, basic_mappings, reduced_pairs, reduced_mappings;
+  size_t filtered_mappings;  /* maps of large-group pairs no neighbour pair agrees with (not in Γ) */
+  /* classes left out of Γ because their maps would exceed the bound (max_points): none of
+   * their tiles is in a local symmetry (they are still instanced at the tile level) */
+  size_t n_excluded_classes;
+  uint32_t *excluded_classes; /* class ids, ascending */
+  size_t excluded_tiles;      /* tiles of those classes */
   double time_s;
 } tsr_transform_space;
+
+/* A class whose finite group has more elements than this (the cube's 48) is a "large group"
+ * for the transformation space: the |G| maps of one of its tile pairs (i, j) are kept only
+ * where they map some G_N-neighbour c of i onto a neighbour d of j of c's class as a cluster's
+ * pair would (tsr_ls_pair_supported); a pair without such congruent neighbours keeps all
+ * |G|. Why: a tube of 40 sides (D40h, 160 elements) otherwise puts 160 points per pair into Γ,
+ * almost all of them maps that carry that one tile and nothing around it. The maps a pattern
+ * needs survive: an instance pair of two or more tiles is connected, so T maps a neighbour of
+ * each of its tiles onto a neighbour of that tile's image. What is lost are local symmetries
+ * made only of such pairs that carry none of their neighbours (local_symmetries.c joins the
+ * pairs of large groups to the clusters the other pairs make, so no cluster loses them). */
+#define TSR_LARGE_GROUP_ORDER 48
 
 /* Fills Γ± with the maps between every pair of congruent tiles (same verified class, both of
  * non-zero area) i in CC_a and j in CC_b, b >= a: across components the forward maps are
@@ -187,10 +205,13 @@ typedef struct tsr_transform_space {
  * M_j G M_i^T for every element G of the representative's finite group (Property 4); tiles
  * with continuous groups give tsr_continuous_pair entries instead. Quaternions have w > 0 (or
  * the first non-zero component positive). Points are listed by class, then by pair, then by
- * group element. Errors: TSR_ERR_MEMORY, TSR_ERR_RANGE (more than max_points points; 0 = 2^25,
- * 2 GiB with their pairs). */
+ * group element. graph: G_N, for the maps of large groups (TSR_LARGE_GROUP_ORDER; NULL: every
+ * map of every pair). Γ never holds more than max_points points (0 = 2^25, 2 GiB with their
+ * pairs): when a class's maps would pass the bound, that class is left out
+ * (excluded_classes) and Γ filled again without it. Errors: TSR_ERR_MEMORY. */
 tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_edge_labels *labels,
-                                    size_t max_points, tsr_transform_space *out, tsr_error *err);
+                                    const tsr_neighbour_graph *graph, size_t max_points, tsr_transform_space *out,
+                                    tsr_error *err);
 /* The reference mapping (tsr_local_symmetry_options.mapping = TSR_MAPPING_REFERENCE): with the
  * congruence classes of the components (cc), only the reference component R_a of each class and
  * its second copy R'_a are mapped: every ordered pair inside R_a, R_a onto R'_a, and R_a onto
@@ -201,8 +222,8 @@ tsr_status tsr_transform_space_fill(const tsr_tiles *tiles, const tsr_instancing
  * clusters and the patterns are the same). "basic" counts as in tsr_transform_space_fill,
  * "reduced" the maps computed. Errors: as tsr_transform_space_fill. */
 tsr_status tsr_transform_space_fill_reference(const tsr_tiles *tiles, const tsr_instancing *in,
-                                              const tsr_component_classes *cc, size_t max_points,
-                                              tsr_transform_space *out, tsr_error *err);
+                                              const tsr_component_classes *cc, const tsr_neighbour_graph *graph,
+                                              size_t max_points, tsr_transform_space *out, tsr_error *err);
 void tsr_transform_space_free(tsr_transform_space *s);
 
 /* Rotation matrix <-> unit quaternion (w, x, y, z) with the sign convention above. */
@@ -239,6 +260,9 @@ typedef struct tsr_local_symmetry_options {
   int mapping;               /* TSR_MAPPING_REFERENCE (0, the default) or TSR_MAPPING_ALL_PAIRS
                                 (§8.3.5 as the thesis has it); ignored with no_reduction */
   int threads;
+  int all_maps;              /* nonzero: every map of every pair into Γ, large groups too (the
+                                thesis's Algorithm 3; |G| points per pair: for tests and benches) */
+  size_t max_points;         /* Γ's bound (tsr_transform_space_fill); 0 = 2^25 */
 } tsr_local_symmetry_options;
 
 typedef struct tsr_local_symmetries {
@@ -248,6 +272,9 @@ typedef struct tsr_local_symmetries {
   size_t basic_pairs, basic_mappings, reduced_pairs, reduced_mappings;
   size_t n_proper_points, n_improper_points, n_continuous_pairs;
   size_t n_modes_proper, n_modes_improper;
+  size_t filtered_mappings;  /* maps of large-group pairs left out of Γ (TSR_LARGE_GROUP_ORDER) */
+  size_t n_excluded_classes, excluded_tiles; /* classes (and their tiles) left out of Γ by its bound */
+  uint32_t *excluded_classes; /* n_excluded_classes class ids, ascending (owned) */
   double mu_t, mu_q, bandwidth; /* the mean-shift parameters used (Γ in scene units) */
   size_t n;                  /* local symmetries, proper ones first, then by decreasing pairs */
   tsr_local_symmetry *items;
