@@ -86,6 +86,9 @@ int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_gen_motion m
     c->got_order = sym.order;
     c->pass = !strcmp(c->got, c->expected) && c->got_order == c->expected_order;
     c->got_exact = !strcmp(c->got, c->exact) && c->got_order == c->exact_order;
+    c->group_ok = sym.continuous || (sym.closed && sym.order == (int)sym.n_elements &&
+                                     !tsr_symmetry_check_group(sym.elements, sym.n_elements, 2 * fmax(1e-6, 2 * c->tolerance),
+                                                               sym.group, c->group_why, sizeof c->group_why));
     c->contained = sym.continuous ? -1 : 1;
     for (int k = 0; k < half.order && c->contained == 1; ++k) {
       int found = 0;

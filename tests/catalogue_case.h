@@ -45,6 +45,9 @@ typedef struct catalogue_case {
                              0.02): what a case that is not asserted must still satisfy, since
                              each moves every vertex onto a vertex within half the tolerance and
                              so has d_A within it too; -1 when tessera's group is continuous */
+  int group_ok;           /* tessera's group is a group its name and order describe (closed, census
+                             of the name: tsr_symmetry_check_group); 1 for continuous groups */
+  char group_why[160];    /* why not */
   double brute_s, library_s;
   char error[160];        /* non-empty when the case could not be run */
 } catalogue_case;

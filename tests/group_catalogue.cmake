@@ -12,6 +12,12 @@ if(TARGET tessera_gen AND TESSERA_GROUP_CATALOGUE_TEST)
     set_tests_properties(test_group_catalogue PROPERTIES ENVIRONMENT "${TSR_TEST_ENV};TESSERA_GROUP_CATALOGUE_FULL=1" TIMEOUT 7200)
   endif()
 endif()
+# Near the tolerance: the reported group is a group (closed, named by its elements, every element
+# verified, no smaller than the brute force's group at half the tolerance).
+if(TARGET tessera_gen)
+  tsr_add_test(test_group_near_threshold test_group_near_threshold.c brute_group.c LIBS tessera_gen TIMEOUT 900)
+  target_include_directories(test_group_near_threshold PRIVATE ${PROJECT_SOURCE_DIR}/bench/gen)
+endif()
 # `tessera-gen catalogue`: the files of the catalogue (always on: it does not depend on the fix).
 if(TARGET tessera-gen)
   tsr_add_script_test(test_gen_catalogue test_gen_catalogue.sh)

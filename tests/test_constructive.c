@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "group_check.h"
 #include "mesh_soup.h"
 #include "tessera/constructive.h"
 #include "tessera/tessera.h"
@@ -99,6 +100,7 @@ static void check_assembly(const char *name, tsr_rng *rng, int mirrored, tsr_dev
     pipeline_free(&p);
     goto out;
   }
+  tsr_test_check_group(&s, 1e-6, name);
   CHECK(!strcmp(s.group, a.symmetry.name) && s.order == a.symmetry.order, "%s%s: group %s (%d), expected %s (%d) [%s]", name,
         mirrored ? " mirrored" : "", s.group, s.order, a.symmetry.name, a.symmetry.order, st.method);
   /* every element equals one of the truth's, turned into world axes: R G R^T */
@@ -138,6 +140,7 @@ static void check_assembly(const char *name, tsr_rng *rng, int mirrored, tsr_dev
   tsr_symmetry single;
   tsr_symmetry_options so = {0};
   if (tsr_symmetry_detect(&p.soup, NULL, 0, NULL, NULL, 0, &so, dev, &single, &e) == TSR_OK) {
+    tsr_test_check_group(&single, 1e-6, name);
     CHECK(!strcmp(single.group, s.group), "%s: single-shape path %s, constructive %s", name, single.group, s.group);
     tsr_symmetry_free(&single);
   } else {
@@ -199,6 +202,7 @@ static void check_round(tsr_rng *rng, tsr_device *dev) {
       tsr_constructive_stats st;
       tsr_constructive_options co = {.tolerance = 2e-3};
       if (tsr_constructive_symmetry(&p.tiles, &p.in, NULL, 0, &co, &s, &st, &e) == TSR_OK) {
+        tsr_test_check_group(&s, co.tolerance, cases[c].label);
         CHECK(!strcmp(s.group, cases[c].expect), "%s: %s, expected %s (tile groups %s, %s) [%s]", cases[c].label, s.group,
               cases[c].expect, p.in.class_group[p.in.tiles[0].cls].group, p.in.class_group[p.in.tiles[1].cls].group, st.method);
         if (s.continuous == 1) { /* the axis is the cylinder's: R e_z */
@@ -237,6 +241,7 @@ static void check_perturbed(const char *name, size_t part, double radial, const 
     tsr_constructive_stats st;
     tsr_error e;
     if (tsr_constructive_symmetry(&p.tiles, &p.in, NULL, 0, NULL, &s, &st, &e) == TSR_OK) {
+      tsr_test_check_group(&s, 1e-6, name);
       CHECK(!strcmp(s.group, expect) && s.order == expect_order, "%s with part %zu moved: %s (%d), expected %s (%d)", name, part,
             s.group, s.order, expect, expect_order);
       printf("%s, part %zu moved by %g: %s (%d elements), %zu candidates\n", name, part, radial, s.group, s.order, st.n_candidates);

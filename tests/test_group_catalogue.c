@@ -76,6 +76,7 @@ int main(void) {
     ++near_cases;
     CHECK(rc_near == 0, "%s", n.error);
     if (!rc_near) {
+      CHECK(n.group_ok, "%s near the origin with 4 digits: %s (%d): %s", n.name, n.got, n.got_order, n.group_why);
       near_exact += n.got_exact;
       CHECK(n.tolerance == 1e-4, "%s near the origin with 4 digits: tolerance %.0e, expected 1e-4 (rounding %.2e)", n.name,
             n.tolerance, n.rounding);
@@ -89,6 +90,8 @@ int main(void) {
       ++cases;
       CHECK(rc == 0, "%s", c.error);
       if (rc) continue;
+      CHECK(c.group_ok, "%s with %d digits (tolerance %.0e): %s (%d): %s", c.name, digits, c.tolerance, c.got, c.got_order,
+            c.group_why);
       if (!c.asserted) { /* the rounding broke the exact symmetry at this tolerance */
         ++edge;
         /* still: every element that survives on the vertices within half the tolerance */

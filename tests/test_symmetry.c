@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "group_check.h"
 #include "mesh_soup.h"
 #include "tessera/distance.h"
 #include "tessera/symmetry.h"
@@ -46,6 +47,7 @@ static void check_shape(const char *name, const tsr_gen_mesh *mesh, const tsr_ge
     tsr_soup_free(&s), tsr_gen_mesh_free(&m);
     return;
   }
+  tsr_test_check_group(&sym, tolerance, name);
   const char *want = expect_group ? expect_group : truth->name;
   CHECK(!strcmp(sym.group, want), "%s%s: group %s, expected %s", name, remesh ? " (re-meshed)" : "", sym.group, want);
   CHECK(sym.closed, "%s: the group did not close", name);
@@ -195,6 +197,7 @@ static void check_rounded(const char *name, const tsr_gen_mesh *mesh, const tsr_
       tsr_soup_free(&s), tsr_gen_mesh_free(&m);
       return;
     }
+    tsr_test_check_group(&sym, tolerance, name);
     /* the reference: d_A of every true element on the rounded mesh, about its centroid */
     tsr_bvh bvh;
     CHECK(tsr_bvh_build(s.positions, s.n_vertices, s.triangles, s.n_triangles, NULL, 0, sym.centroid, NULL, &bvh, &e) == TSR_OK,
@@ -318,6 +321,7 @@ static void real_models(void) {
     tsr_symmetry sym;
     CHECK(tsr_symmetry_detect(&s, NULL, 0, t.degenerate, NULL, 0, &o, g_cl, &sym, &e) == TSR_OK, "%s", e.message);
     printf("%s: %s (%zu elements)\n", models[i].file, sym.group, sym.n_elements);
+    tsr_test_check_group(&sym, o.tolerance, models[i].file);
     CHECK(!strcmp(sym.group, models[i].group), "%s: group %s, expected %s", models[i].file, sym.group, models[i].group);
     tsr_symmetry_free(&sym);
     tsr_tiles_free(&t);

@@ -51,6 +51,8 @@ void cli_write_symmetry(tsr_json *j, const tsr_symmetry *s) {
   tsr_json_kint(j, "order", s->order);
   tsr_json_kstring(j, "continuous", s->continuous == 2 ? "spherical" : (s->continuous == 1 ? "axial" : "no"));
   tsr_json_kbool(j, "closed", s->closed);
+  tsr_json_kbool(j, "complete", s->complete);
+  tsr_json_kint(j, "dropped", (int64_t)s->n_dropped);
   tsr_json_kvec3(j, "centroid", s->centroid);
   tsr_json_knumber(j, "diagonal", s->diagonal);
   tsr_json_knumber(j, "tolerance", s->tolerance);

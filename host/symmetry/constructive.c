@@ -485,16 +485,21 @@ tsr_status tsr_constructive_symmetry(const tsr_tiles *tiles, const tsr_instancin
   out->elements = es.el;
   out->n_elements = es.n;
   es.el = NULL;
-  out->closed = 1;
+  out->closed = 1, out->complete = 1;
   out->continuous = n_extra ? (extra[0].kind == TSR_SYM_ALL_ROTATIONS ? 2 : 1) : 0;
   if (out->continuous) {
     snprintf(out->group, sizeof out->group, "%s", cont_name);
     if (out->continuous == 1) memcpy(out->principal_axis, extra[0].axis, sizeof out->principal_axis);
     out->order = 0;
   } else {
-    int implied = tsr_symmetry_name_tol(out->elements, out->n_elements, fmax(1e-6, 4 * eps), out->group, out->principal_axis);
+    /* named from the census (element orders, mirrors) as tsr_symmetry_detect does; the axis-based
+     * name only when the census is no point group's, which a complete search cannot give */
+    int implied = tsr_sym_group_name(out->elements, out->n_elements, out->group, out->principal_axis);
     out->order = (int)out->n_elements;
-    if (implied != out->order) out->closed = 0; /* cannot happen for a complete search; say so if it does */
+    if (implied != out->order) {
+      tsr_symmetry_name_tol(out->elements, out->n_elements, fmax(1e-6, 4 * eps), out->group, out->principal_axis);
+      out->closed = 0;
+    }
   }
   memcpy(out->centroid, g, sizeof g);
   out->diagonal = diag;

@@ -11,7 +11,7 @@
 #include "sym_group.h"
 #include "util.h"
 
-static double det3(const double M[9]) {
+double tsr_sym_det(const double M[9]) {
   return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
 }
 
@@ -85,7 +85,7 @@ void tsr_sym_classify(const double M[9], tsr_sym_element *e) { tsr_sym_classify_
 void tsr_sym_classify_tol(const double M[9], double tol, tsr_sym_element *e) {
   memset(e, 0, sizeof *e);
   memcpy(e->matrix, M, 9 * sizeof(double));
-  int improper = det3(M) < 0;
+  int improper = tsr_sym_det(M) < 0;
   double Q[9];
   for (int i = 0; i < 9; ++i) Q[i] = improper ? -M[i] : M[i];
   double c = 0.5 * (Q[0] + Q[4] + Q[8] - 1);
@@ -162,9 +162,8 @@ int tsr_sym_equal(const double A[9], const double B[9], double tol) {
   return 1;
 }
 
-/* Re-orthonormalise (one Newton step towards the polar factor: M <- (M + M^-T)/2). */
-static void reorthonormalize(double M[9]) {
-  double d = det3(M);
+void tsr_sym_reorthonormalize(double M[9]) {
+  double d = tsr_sym_det(M);
   double inv_t[9] = {(M[4] * M[8] - M[5] * M[7]) / d, (M[5] * M[6] - M[3] * M[8]) / d, (M[3] * M[7] - M[4] * M[6]) / d,
                      (M[2] * M[7] - M[1] * M[8]) / d, (M[0] * M[8] - M[2] * M[6]) / d, (M[1] * M[6] - M[0] * M[7]) / d,
                      (M[1] * M[5] - M[2] * M[4]) / d, (M[2] * M[3] - M[0] * M[5]) / d, (M[0] * M[4] - M[1] * M[3]) / d};
@@ -182,7 +181,7 @@ tsr_status tsr_sym_close(tsr_sym_element **elements, size_t *n, size_t *cap, siz
     for (size_t g = 0; g < ng; ++g) {
       double P[9];
       tsr_sym_mul((*elements)[i].matrix, G[g], P);
-      reorthonormalize(P);
+      tsr_sym_reorthonormalize(P);
       int known = 0;
       for (size_t k = 0; k < *n && !known; ++k) known = tsr_sym_equal((*elements)[k].matrix, P, same_tol);
       if (known) continue;
