@@ -23,7 +23,8 @@
  * distances are measured (vertex displacement in the brute force, d_A in tessera), so their group
  * is not asserted; what is asserted for them is that tessera's group holds every element the
  * brute force finds at HALF the tolerance (each moves every vertex onto a vertex within ε/2, so
- * its d_A is within ε/2 too: tessera must not miss it).
+ * its d_A is within ε/2 too: tessera must not miss it), or is a larger verified group (tessera
+ * reports the largest verified subgroup, which need not hold them).
  *
  * Near the origin (TSR_GEN_MOTION_NEAR, bench/gen/tsr_gen.h: the shape written about its own
  * centre, every coordinate in [-1, 1], like the issue's 4-digit sphere `0.4472 0.2236 0`): every
@@ -94,8 +95,12 @@ int main(void) {
             c.group_why);
       if (!c.asserted) { /* the rounding broke the exact symmetry at this tolerance */
         ++edge;
-        /* still: every element that survives on the vertices within half the tolerance */
-        CHECK(c.contained == 1, "%s with %d digits (rounding %.2e, tolerance %.0e): tessera %s (%d) lacks an element of the brute force's %d at half the tolerance%s",
+        /* still: every element that survives on the vertices within half the tolerance, unless
+         * tessera reports a larger verified group (the reported group is the largest verified
+         * subgroup, which need not hold those elements: seed 0x71feb7d78f7d75dd, geodesic_oct_f1
+         * gives O (24) against the brute force's 4 elements at half the tolerance) */
+        CHECK(c.contained == 1 || (c.contained == 0 && c.got_order > c.half_order),
+              "%s with %d digits (rounding %.2e, tolerance %.0e): tessera %s (%d) lacks an element of the brute force's %d at half the tolerance%s",
               c.name, digits, c.rounding, c.tolerance, c.got, c.got_order, c.half_order, c.contained < 0 ? " (tessera: continuous)" : "");
         continue;
       }

@@ -346,7 +346,7 @@ static int close_with(search *s, const found_group *g, int v, found_group *out) 
   memset(s->mark, 0, s->max_pool);
   memcpy(el, g->el, n * sizeof *el);
   for (size_t i = 0; i < n; ++i) s->mark[el[i]] = 1;
-  memcpy(gens, g->gens, g->n_gens * sizeof *gens);
+  if (g->n_gens) memcpy(gens, g->gens, g->n_gens * sizeof *gens);
   gens[g->n_gens] = v;
   size_t ng = g->n_gens + 1;
   int ok = 1;
