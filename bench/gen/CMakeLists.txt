@@ -2,7 +2,7 @@
 # tessera-gen: exact test shapes with known symmetry groups and large instanced scenes with
 # ground truth (see tsr_gen.h). A static library for the tests and benchmarks, and a CLI.
 set(TSR_GEN_SOURCES
-  mesh.c hull.c polyhedra.c revolution.c propeller.c remesh.c assemblies.c catalog.c scene.c hierarchy.c cad_part.c catalogue_solids.c gltf_instanced.c)
+  mesh.c hull.c polyhedra.c revolution.c propeller.c remesh.c assemblies.c catalog.c scene.c hierarchy.c cad_part.c catalogue_solids.c gltf_instanced.c cad_shapes.c)
 list(TRANSFORM TSR_GEN_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
 
 add_library(tessera_gen STATIC ${TSR_GEN_SOURCES})

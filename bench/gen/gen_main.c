@@ -6,7 +6,11 @@
  *   tessera-gen scene OUT.ply --hierarchy [--levels L] [--rows R] [--cols C] [--chairs K]
  *                             [--mirrored-groups F] [--remeshed F] [--near-miss N] [--triangles N]
  *                             [--top N] [--segments S] [--tolerance T] [--soup] [--shuffle] [--seed S]
- *                             [--obj] [--stl] [--quiet]
+ *                             [--obj] [--stl] [--quiet] [--furniture] [--layout facing|pinwheel]
+ *                             [--leg-sides N] [--leg-shape tube|prism] [--leg-triangulation chiral|symmetric]
+ *                             [--strip-caps] [--box-divisions K] [--no-knob] [--part-gap G]
+ *                             [--seat-clearance C] [--object-gap G] [--row-gap G] [--mirrored-last M]
+ *                             [--neighbour-distance D] [--digits D] [--indexed]
  *   tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]
  *                             [--remesh K] [--bump F] [--scale F]
  *   tessera-gen assembly NAME OUT.ply
@@ -24,6 +28,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include <sys/stat.h>
 
@@ -57,6 +62,12 @@ static void print_usage(FILE *fp) {
           "      misses (a chair moved by 10 x T x its diagonal), 100000 triangles, tolerance 1e-6.\n"
           "      Also writes OUT.hierarchy.json (docs/generator.md), OUT.truth.bin (tile of every\n"
           "      triangle) and OUT.truth.json.\n"
+          "      Real-scene parts: [--furniture] [--layout facing|pinwheel] [--leg-sides N] [--leg-shape tube|prism]\n"
+          "      [--leg-triangulation chiral|symmetric] [--strip-caps] [--box-divisions K] [--no-knob] [--part-gap G]\n"
+          "      [--seat-clearance C] [--object-gap G] [--row-gap G] [--mirrored-last M] [--neighbour-distance D]\n"
+          "      [--digits D] [--indexed]; --furniture (options after it override): 3 rows of 4 pinwheel\n"
+          "      table groups, the last row mirrored, 40-gon chiral tube legs, boxes 3 x 3 a face, a soup\n"
+          "      with 6 digits: 88464 triangles, 348 tiles (docs/generator.md).\n"
           "  tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]\n"
           "                            [--remesh K] [--bump F] [--scale F]\n"
           "  tessera-gen assembly NAME OUT.ply      (pliers, three_spheres, icosahedral)\n"
@@ -122,10 +133,59 @@ static int cmd_hierarchy_scene(int argc, char **argv) {
   tsr_gen_hierarchy_options_default(&o);
   unsigned flags = 0;
   int quiet = 0;
+  /* the preset first, wherever it stands: the other options then change it */
+  for (int i = 1; i < argc; ++i)
+    if (!strcmp(argv[i], "--furniture")) tsr_gen_hierarchy_options_furniture(&o), flags |= TSR_GEN_WRITE_OBJ;
   for (int i = 1; i < argc; ++i) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
     double d;
-    if (!strcmp(a, "--hierarchy")) continue;
+    if (!strcmp(a, "--hierarchy") || !strcmp(a, "--furniture")) continue;
+    else if (!strcmp(a, "--indexed")) o.soup = 0;
+    else if (!strcmp(a, "--no-knob")) o.no_knob = 1;
+    else if (!strcmp(a, "--strip-caps")) o.leg_strip_caps = 1;
+    else if (!strcmp(a, "--layout")) {
+      if (v && !strcmp(v, "facing")) o.layout = TSR_GEN_LAYOUT_FACING;
+      else if (v && !strcmp(v, "pinwheel")) o.layout = TSR_GEN_LAYOUT_PINWHEEL;
+      else return usage_error("--layout: expected facing or pinwheel, got '%s'", v ? v : "");
+      ++i;
+    } else if (!strcmp(a, "--leg-shape")) {
+      if (v && !strcmp(v, "tube")) o.leg_shape = TSR_GEN_LEG_TUBE;
+      else if (v && !strcmp(v, "prism")) o.leg_shape = TSR_GEN_LEG_PRISM;
+      else return usage_error("--leg-shape: expected tube or prism, got '%s'", v ? v : "");
+      ++i;
+    } else if (!strcmp(a, "--leg-triangulation")) {
+      if (v && !strcmp(v, "chiral")) o.leg_triangulation = TSR_GEN_TRI_CHIRAL;
+      else if (v && !strcmp(v, "symmetric")) o.leg_triangulation = TSR_GEN_TRI_SYMMETRIC;
+      else return usage_error("--leg-triangulation: expected chiral or symmetric, got '%s'", v ? v : "");
+      ++i;
+    } else if (!strcmp(a, "--leg-sides")) {
+      if (parse_count(v, 12, 100, &d) || (int)d % 4) return usage_error("--leg-sides: expected a multiple of 4 in [12, 100], got '%s'", v ? v : "");
+      o.leg_sides = (int)d, ++i;
+    } else if (!strcmp(a, "--box-divisions")) {
+      if (parse_count(v, 0, 16, &d)) return usage_error("--box-divisions: expected an integer in [0, 16], got '%s'", v ? v : "");
+      o.box_divisions = (int)d, ++i;
+    } else if (!strcmp(a, "--part-gap")) {
+      if (parse_double(v, 0, 0.05, &d)) return usage_error("--part-gap: expected a distance in [0, 0.05], got '%s'", v ? v : "");
+      o.part_gap = d, ++i;
+    } else if (!strcmp(a, "--seat-clearance")) {
+      if (parse_double(v, 0, 0.5, &d)) return usage_error("--seat-clearance: expected a distance in [0, 0.5], got '%s'", v ? v : "");
+      o.seat_clearance = d, ++i;
+    } else if (!strcmp(a, "--object-gap")) {
+      if (parse_double(v, 0, 10, &d)) return usage_error("--object-gap: expected a distance in [0, 10], got '%s'", v ? v : "");
+      o.object_gap = d, ++i;
+    } else if (!strcmp(a, "--row-gap")) {
+      if (parse_double(v, 0, 100, &d)) return usage_error("--row-gap: expected a distance in [0, 100], got '%s'", v ? v : "");
+      o.row_gap = d, ++i;
+    } else if (!strcmp(a, "--mirrored-last")) {
+      if (parse_count(v, 0, 100000, &d)) return usage_error("--mirrored-last: expected an integer in [0, 100000], got '%s'", v ? v : "");
+      o.mirrored_last = (int)d, ++i;
+    } else if (!strcmp(a, "--neighbour-distance")) {
+      if (parse_double(v, 0, 1, &d)) return usage_error("--neighbour-distance: expected a distance in [0, 1], got '%s'", v ? v : "");
+      o.neighbour_distance = d, ++i;
+    } else if (!strcmp(a, "--digits")) {
+      if (parse_count(v, 3, 17, &d)) return usage_error("--digits: expected an integer in [3, 17], got '%s'", v ? v : "");
+      o.digits = (int)d, ++i;
+    }
     else if (!strcmp(a, "--obj")) flags |= TSR_GEN_WRITE_OBJ;
     else if (!strcmp(a, "--stl")) flags |= TSR_GEN_WRITE_STL;
     else if (!strcmp(a, "--soup")) o.soup = 1;
@@ -172,6 +232,18 @@ static int cmd_hierarchy_scene(int argc, char **argv) {
   }
   if (o.n_near_miss > 0 && o.levels < 2)
     return usage_error("%s", "scene --hierarchy: near misses move a chair inside an object: they need --levels 2 or 3 (or --near-miss 0)");
+  if (o.layout == TSR_GEN_LAYOUT_PINWHEEL && o.chairs != 4)
+    return usage_error("scene --hierarchy: --layout pinwheel puts one chair on each side of the table: it needs --chairs 4, got %d", o.chairs);
+  if (o.leg_sides && o.layout != TSR_GEN_LAYOUT_PINWHEEL)
+    return usage_error("%s", "scene --hierarchy: --leg-sides makes the chair and table legs one shape, which needs --layout pinwheel");
+  if (o.leg_strip_caps && (o.leg_shape != TSR_GEN_LEG_PRISM || !o.leg_sides))
+    return usage_error("%s", "scene --hierarchy: --strip-caps is for --leg-shape prism with --leg-sides");
+  if ((o.layout == TSR_GEN_LAYOUT_PINWHEEL || o.part_gap > 0) && !(o.neighbour_distance > 0))
+    return usage_error("%s", "scene --hierarchy: --layout pinwheel and --part-gap need --neighbour-distance D (the contacts are then computed for D)");
+  if (o.neighbour_distance > 0 && o.row_gap > 0 && !(o.row_gap > o.neighbour_distance))
+    return usage_error("scene --hierarchy: --row-gap %g must exceed --neighbour-distance %g (the rows would join in G_N)", o.row_gap, o.neighbour_distance);
+  if (o.mirrored_last > 0 && o.n_top && (size_t)o.mirrored_last >= o.n_top)
+    return usage_error("scene --hierarchy: --mirrored-last %d must be below the number of top-level instances (--top %zu)", o.mirrored_last, o.n_top);
   double t0 = tsr_now();
   tsr_gen_hierarchy h;
   int rc = tsr_gen_hierarchy_build(&o, &h);
@@ -182,7 +254,22 @@ static int cmd_hierarchy_scene(int argc, char **argv) {
   double t1 = tsr_now();
   tsr_error err;
   tsr_error_clear(&err);
-  tsr_status st = tsr_gen_hierarchy_write(&h, out, flags, &err);
+  /* OUT.obj: the OBJ is the output asked for; the PLY and the truth files take its base name */
+  char *ply_path = NULL;
+  size_t out_len = strlen(out);
+  if (out_len > 4 && !strcasecmp(out + out_len - 4, ".obj")) {
+    ply_path = malloc(out_len + 1);
+    if (!ply_path) {
+      tsr_gen_hierarchy_free(&h);
+      fprintf(stderr, "tessera-gen: %s: out of memory\n", out);
+      return 1;
+    }
+    memcpy(ply_path, out, out_len - 4);
+    memcpy(ply_path + out_len - 4, ".ply", 5);
+    flags |= TSR_GEN_WRITE_OBJ;
+  }
+  tsr_status st = tsr_gen_hierarchy_write(&h, ply_path ? ply_path : out, flags, &err);
+  free(ply_path);
   double t2 = tsr_now();
   if (st) {
     fprintf(stderr, "tessera-gen: %s\n", err.message);

@@ -131,37 +131,75 @@ static void scale_axes(tsr_gen_mesh *m, double sx, double sy, double sz) {
 /* Geometry of one object (all lengths in scene units; z up, floor z = 0). */
 typedef struct layout {
   int segments, rings;
+  int pinwheel;                              /* TSR_GEN_LAYOUT_PINWHEEL */
+  int leg_sides, leg_shape, leg_triangulation, leg_strip_caps, box_divisions, knob;
   double g;                                  /* contact gap */
-  double leg_r, leg_h, leg_at;               /* chair legs: radius, height, |x| = |y| of their axes */
+  double part_gap;                           /* seat - back */
+  double leg_r, leg_r_in, leg_h, leg_at;     /* chair legs: radius (inner: tubes), height, |x| = |y| of their axes */
   double seat_w, seat_h, seat_z;             /* seat: width (square), thickness, centre height */
   double back_w, back_d, back_h, back_y, back_z;
   double knob_r, knob_z;
   double table_w, table_d, table_t, table_z; /* top: width (x), depth (y), thickness, centre height */
-  double tleg_w, tleg_h;                     /* table legs: square width, height */
-  double pitch, offset;                      /* chairs along a table side */
+  double tleg_w, tleg_h, tleg_at_x, tleg_at_y; /* table legs: square width (classic), height, axes */
+  double pitch, offset;                      /* chairs along a table side (facing); sideways offset (pinwheel) */
   int chairs, plus_side, minus_side;
   double chair_y;                            /* |y| of a chair frame's origin */
+  double clearance;                          /* pinwheel: seat to the table top's edge */
+  double half_extent;                        /* pinwheel: half the object's (square) bounding box */
 } layout;
 
-static void make_layout(int chairs, int segments, layout *L) {
+static void make_layout(const tsr_gen_hierarchy_options *o, layout *L) {
   memset(L, 0, sizeof *L);
-  L->segments = segments;
-  L->rings = segments / 2 + 1; /* odd: no equator ring, so the knob has no vertex right above the back */
+  L->segments = o->segments;
+  L->rings = o->segments / 2 + 1; /* odd: no equator ring, so the knob has no vertex right above the back */
   L->g = CONTACT_GAP;
+  L->part_gap = o->part_gap > 0 ? o->part_gap : CONTACT_GAP;
+  L->knob = !o->no_knob;
+  L->box_divisions = o->box_divisions;
+  L->leg_sides = o->leg_sides, L->leg_shape = o->leg_shape, L->leg_triangulation = o->leg_triangulation;
+  L->leg_strip_caps = o->leg_strip_caps;
+  L->chairs = o->chairs;
+  L->knob_r = 0.07;
+  if (o->layout == TSR_GEN_LAYOUT_PINWHEEL) {
+    /* One leg shape for chairs and table (so the seat and the table top lie at the same height),
+     * chairs beside the table rather than under it. */
+    L->pinwheel = 1;
+    L->leg_r = 0.03, L->leg_r_in = 0.022, L->leg_h = 0.45;
+    L->seat_w = 0.5, L->seat_h = 0.05, L->seat_z = L->leg_h + L->g + 0.5 * L->seat_h;
+    L->leg_at = 0.5 * L->seat_w - 0.05;
+    double seat_top = L->leg_h + L->g + L->seat_h;
+    L->back_w = L->seat_w, L->back_d = 0.05, L->back_h = 0.45;
+    L->back_y = -0.5 * L->seat_w + 0.5 * L->back_d; /* flush with the seat's rear edge (-y) */
+    L->back_z = seat_top + L->part_gap + 0.5 * L->back_h;
+    L->table_w = L->table_d = 1.0, L->table_t = 0.05;
+    L->table_z = L->leg_h + L->g + 0.5 * L->table_t;
+    L->tleg_h = L->leg_h;
+    /* legs flush with the top's edges: an N-gon with a corner on +x and N % 4 == 0 (a cylinder's
+     * segments likewise) reaches exactly leg_r along the axes */
+    L->tleg_at_x = L->tleg_at_y = 0.5 * L->table_w - L->leg_r;
+    L->clearance = o->seat_clearance > 0 ? o->seat_clearance : 0.09;
+    /* sideways offset: the seat reaches past the table leg at its corner (so it comes within the
+     * clearance of it) and stays short of the seat's own half width (so that the backs of the
+     * chairs of neighbouring objects face each other across the object gap) */
+    L->offset = 0.46 * L->seat_w;
+    L->chair_y = 0.5 * L->table_d + L->clearance + 0.5 * L->seat_w;
+    L->half_extent = L->chair_y + 0.5 * L->seat_w;
+    L->plus_side = L->minus_side = 0;
+    return;
+  }
   L->leg_r = 0.05, L->leg_h = 0.5, L->leg_at = 0.38;
   L->seat_w = 1.0, L->seat_h = 0.12, L->seat_z = L->leg_h + L->g + 0.5 * L->seat_h;
   double seat_top = L->leg_h + L->g + L->seat_h;
   L->back_w = 0.9, L->back_d = 0.08, L->back_h = 0.8, L->back_y = 0.42;
-  L->back_z = seat_top + L->g + 0.5 * L->back_h;
-  L->knob_r = 0.07;
-  L->chairs = chairs;
-  L->plus_side = (chairs + 1) / 2, L->minus_side = chairs / 2;
+  L->back_z = seat_top + L->part_gap + 0.5 * L->back_h;
+  L->plus_side = (L->chairs + 1) / 2, L->minus_side = L->chairs / 2;
   L->pitch = 1.3, L->offset = 0.15 * L->pitch;
   double xmax = 0.5 * (L->plus_side - 1) * L->pitch + L->offset;
   L->table_w = 2.0 * (xmax + 0.5 * L->seat_w + 0.4);
   L->table_d = 1.6, L->table_t = 0.08;
   L->table_z = seat_top + L->g + 0.5 * L->table_t;
   L->tleg_w = 0.1, L->tleg_h = seat_top; /* top face 1 gap below the table top */
+  L->tleg_at_x = 0.5 * L->table_w - 0.1, L->tleg_at_y = 0.5 * L->table_d - 0.1;
   L->chair_y = 0.5 * L->table_d + 0.5 * L->seat_w - 0.3; /* the seat reaches 0.3 under the table */
 }
 
@@ -169,16 +207,35 @@ static void make_layout(int chairs, int segments, layout *L) {
  * the layout chiral: no mirror maps the chair positions onto themselves. */
 static double chair_x(const layout *L, int j) { return (j - 0.5 * (L->plus_side - 1)) * L->pitch + L->offset; }
 
-static int make_shape(int shape, const layout *L, tsr_gen_mesh *mesh, tsr_gen_shape_info *info) {
+static int box_shape(const layout *L, double ax, double ay, double az, tsr_gen_mesh *mesh, tsr_gen_symmetry *surface,
+                     tsr_gen_symmetry *mesh_group) {
+  if (L->box_divisions > 0) return tsr_gen_grid_box(ax, ay, az, L->box_divisions, mesh, mesh_group, surface);
+  int rc = make_box(ax, ay, az, mesh, surface);
+  if (!rc) *mesh_group = *surface;
+  return rc;
+}
+
+/* Base mesh of a tile shape, its surface group (info->symmetry) and its mesh group. */
+static int make_shape(int shape, const layout *L, tsr_gen_mesh *mesh, tsr_gen_shape_info *info, tsr_gen_symmetry *mesh_group) {
   memset(info, 0, sizeof *info);
-  int rc = TSR_GEN_OK;
+  int rc = TSR_GEN_OK, same_groups = 1;
   tsr_gen_symmetry *sym = &info->symmetry;
+  const char *name = SHAPE_NAMES[shape];
   switch (shape) {
-  case SHAPE_SEAT: rc = make_box(L->seat_w, L->seat_w, L->seat_h, mesh, sym); break;
-  case SHAPE_BACK: rc = make_box(L->back_w, L->back_d, L->back_h, mesh, sym); break;
-  case SHAPE_TABLE_TOP: rc = make_box(L->table_w, L->table_d, L->table_t, mesh, sym); break;
-  case SHAPE_TABLE_LEG: rc = make_box(L->tleg_w, L->tleg_w, L->tleg_h, mesh, sym); break;
+  case SHAPE_SEAT: rc = box_shape(L, L->seat_w, L->seat_w, L->seat_h, mesh, sym, mesh_group), same_groups = 0; break;
+  case SHAPE_BACK: rc = box_shape(L, L->back_w, L->back_d, L->back_h, mesh, sym, mesh_group), same_groups = 0; break;
+  case SHAPE_TABLE_TOP: rc = box_shape(L, L->table_w, L->table_d, L->table_t, mesh, sym, mesh_group), same_groups = 0; break;
+  case SHAPE_TABLE_LEG: rc = box_shape(L, L->tleg_w, L->tleg_w, L->tleg_h, mesh, sym, mesh_group), same_groups = 0; break;
   case SHAPE_CHAIR_LEG:
+    if (L->pinwheel) name = "leg"; /* chairs and table share it */
+    if (L->leg_sides > 0) {
+      same_groups = 0;
+      if (L->leg_shape == TSR_GEN_LEG_PRISM)
+        rc = tsr_gen_sided_prism(L->leg_sides, L->leg_r, L->leg_h, L->leg_triangulation, L->leg_strip_caps, mesh,
+                                 mesh_group, sym);
+      else rc = tsr_gen_walled_tube(L->leg_sides, L->leg_r, L->leg_r_in, L->leg_h, L->leg_triangulation, mesh, mesh_group, sym);
+      break;
+    }
     rc = tsr_gen_cylinder(L->segments, mesh, sym, NULL);
     if (!rc) scale_axes(mesh, L->leg_r, L->leg_r, L->leg_h / 2.5);
     snprintf(info->round_group, sizeof info->round_group, "Dinfh");
@@ -203,7 +260,8 @@ static int make_shape(int shape, const layout *L, tsr_gen_mesh *mesh, tsr_gen_sh
   default: return TSR_GEN_EARG;
   }
   if (rc) return rc;
-  snprintf(info->name, sizeof info->name, "%s", SHAPE_NAMES[shape]);
+  if (same_groups) *mesh_group = *sym;
+  snprintf(info->name, sizeof info->name, "%s", name);
   return TSR_GEN_OK;
 }
 
@@ -300,6 +358,8 @@ typedef struct builder {
   int remesh_allowed;
   int near_miss_tile;
   uint32_t top;
+  int shape_of[N_SHAPES];  /* scene shape of each tile kind (-1: not in the scene) */
+  double object_gap;
 } builder;
 
 static int grow(void **p, size_t *cap, size_t need, size_t elem) {
@@ -426,27 +486,31 @@ static int build_types(builder *B) {
   B->types = calloc(B->n_types, sizeof *B->types);
   if (!B->types) return TSR_GEN_ENOMEM;
   xform x;
-  /* chair: seat, back, knob, 4 legs; contacts seat-back, back-knob, seat-leg */
+  const int *sh = B->shape_of;
+  /* chair: seat, back, knob (unless dropped), 4 legs; contacts seat-back, back-knob, seat-leg */
   unit_type *chair = &B->types[T_CHAIR];
   snprintf(chair->name, sizeof chair->name, "chair");
   chair->level = TSR_GEN_HIER_PART;
   xf_translation(&x, 0, 0, L->seat_z);
-  if ((rc = type_add_child(chair, 1, SHAPE_SEAT, &x))) return rc;
+  if ((rc = type_add_child(chair, 1, sh[SHAPE_SEAT], &x))) return rc;
   xf_translation(&x, 0, L->back_y, L->back_z);
-  if ((rc = type_add_child(chair, 1, SHAPE_BACK, &x))) return rc;
-  double knob_low = 0.0; /* lowest vertex of the knob mesh (centred) */
-  const tsr_gen_mesh *knob = &B->s->meshes[SHAPE_KNOB].mesh;
-  for (size_t v = 0; v < knob->n_vertices; ++v) knob_low = fmin(knob_low, knob->positions[3 * v + 2]);
-  double back_top = L->back_z + 0.5 * L->back_h;
-  xf_translation(&x, 0, L->back_y, back_top + L->g - knob_low);
-  if ((rc = type_add_child(chair, 1, SHAPE_KNOB, &x))) return rc;
+  if ((rc = type_add_child(chair, 1, sh[SHAPE_BACK], &x))) return rc;
+  if (L->knob) {
+    double knob_low = 0.0; /* lowest vertex of the knob mesh (centred) */
+    const tsr_gen_mesh *knob = &B->s->meshes[sh[SHAPE_KNOB]].mesh;
+    for (size_t v = 0; v < knob->n_vertices; ++v) knob_low = fmin(knob_low, knob->positions[3 * v + 2]);
+    double back_top = L->back_z + 0.5 * L->back_h;
+    xf_translation(&x, 0, L->back_y, back_top + L->g - knob_low);
+    if ((rc = type_add_child(chair, 1, sh[SHAPE_KNOB], &x))) return rc;
+  }
+  const size_t first_leg = L->knob ? 3 : 2;
   for (int i = 0; i < 4; ++i) {
     xf_translation(&x, (i & 1 ? 1 : -1) * L->leg_at, (i & 2 ? 1 : -1) * L->leg_at, 0.5 * L->leg_h);
-    if ((rc = type_add_child(chair, 1, SHAPE_CHAIR_LEG, &x))) return rc;
+    if ((rc = type_add_child(chair, 1, sh[SHAPE_CHAIR_LEG], &x))) return rc;
   }
-  if ((rc = type_add_contact(chair, 0, 1)) || (rc = type_add_contact(chair, 1, 2))) return rc;
+  if ((rc = type_add_contact(chair, 0, 1)) || (L->knob && (rc = type_add_contact(chair, 1, 2)))) return rc;
   for (int i = 0; i < 4; ++i)
-    if ((rc = type_add_contact(chair, 0, 3 + (size_t)i))) return rc;
+    if ((rc = type_add_contact(chair, 0, first_leg + (size_t)i))) return rc;
   {
     const double g[2][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, 1, 0, 0, 0, 1}};
     const double o[3] = {0, 0, 0};
@@ -454,48 +518,60 @@ static int build_types(builder *B) {
   }
   type_count(B, chair);
 
-  /* table: top, 4 legs */
+  /* table: top, 4 legs (pinwheel: the chairs' leg shape, under a square top) */
   unit_type *table = &B->types[T_TABLE];
   snprintf(table->name, sizeof table->name, "table");
   table->level = TSR_GEN_HIER_PART;
   xf_translation(&x, 0, 0, L->table_z);
-  if ((rc = type_add_child(table, 1, SHAPE_TABLE_TOP, &x))) return rc;
+  if ((rc = type_add_child(table, 1, sh[SHAPE_TABLE_TOP], &x))) return rc;
   for (int i = 0; i < 4; ++i) {
-    xf_translation(&x, (i & 1 ? 1 : -1) * (0.5 * L->table_w - 0.1), (i & 2 ? 1 : -1) * (0.5 * L->table_d - 0.1),
-                   0.5 * L->tleg_h);
-    if ((rc = type_add_child(table, 1, SHAPE_TABLE_LEG, &x))) return rc;
+    xf_translation(&x, (i & 1 ? 1 : -1) * L->tleg_at_x, (i & 2 ? 1 : -1) * L->tleg_at_y, 0.5 * L->tleg_h);
+    if ((rc = type_add_child(table, 1, sh[SHAPE_TABLE_LEG], &x))) return rc;
     if ((rc = type_add_contact(table, 0, 1 + (size_t)i))) return rc;
   }
   {
-    const double g[4][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 0, 0, 0, -1, 0, 0, 0, 1},
-                            {-1, 0, 0, 0, -1, 0, 0, 0, 1}};
+    /* facing: C2v of the rectangular table; pinwheel: C4v of the square one (legs N-gons with
+     * N % 4 == 0 and a corner on +x, so each leg is mapped onto a leg) */
+    const double g[8][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1},  {-1, 0, 0, 0, 1, 0, 0, 0, 1}, {1, 0, 0, 0, -1, 0, 0, 0, 1},
+                            {-1, 0, 0, 0, -1, 0, 0, 0, 1}, {0, -1, 0, 1, 0, 0, 0, 0, 1}, {0, 1, 0, -1, 0, 0, 0, 0, 1},
+                            {0, 1, 0, 1, 0, 0, 0, 0, 1},   {0, -1, 0, -1, 0, 0, 0, 0, 1}};
     const double o[3] = {0, 0, 0};
-    if ((rc = type_set_group(table, 4, g, o))) return rc;
+    if ((rc = type_set_group(table, L->pinwheel ? 8 : 4, g, o))) return rc;
   }
   type_count(B, table);
 
-  /* object: the table, then the chairs (+y side left to right, then the -y side), each seat
-   * touching the underside of the table top */
+  /* object: the table, then the chairs, each seat touching the underside of the table top
+   * (facing: +y side left to right, then the -y side) or beside the table (pinwheel: chair k at
+   * Rz(k pi/2) of the chair on the -y side, which is shifted by `offset` along +x) */
   unit_type *object = &B->types[T_OBJECT];
   snprintf(object->name, sizeof object->name, "object");
   object->level = TSR_GEN_HIER_OBJECT;
   xf_identity(&x);
   if ((rc = type_add_child(object, 0, T_TABLE, &x))) return rc;
+  const double rz[4][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, -1, 0, 1, 0, 0, 0, 0, 1}, {-1, 0, 0, 0, -1, 0, 0, 0, 1},
+                           {0, 1, 0, -1, 0, 0, 0, 0, 1}};
   for (int j = 0; j < L->chairs; ++j) {
-    if (j < L->plus_side) xf_translation(&x, chair_x(L, j), L->chair_y, 0);
-    else {
+    if (L->pinwheel) {
+      const double at[3] = {L->offset, -L->chair_y, 0};
+      memcpy(x.R, rz[j], sizeof x.R);
+      tsr_gen_mat_vec(rz[j], at, x.t);
+    } else if (j < L->plus_side) {
+      xf_translation(&x, chair_x(L, j), L->chair_y, 0);
+    } else {
       memcpy(x.R, ROT_Z_PI, sizeof x.R);
       x.t[0] = -chair_x(L, j - L->plus_side), x.t[1] = -L->chair_y, x.t[2] = 0;
     }
     if ((rc = type_add_child(object, 0, T_CHAIR, &x))) return rc;
-    if ((rc = type_add_contact(object, 0, table->tiles + (size_t)j * chair->tiles))) return rc;
+    if (!L->pinwheel && (rc = type_add_contact(object, 0, table->tiles + (size_t)j * chair->tiles))) return rc;
   }
   {
     const double g[2][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, -1, 0, 0, 0, 1}};
     const double o[3] = {0, 0, 0};
     /* the half-turn maps chair j of the +y side onto chair j of the -y side: a symmetry when both
-     * sides hold the same number of chairs */
-    if ((rc = type_set_group(object, L->plus_side == L->minus_side ? 2 : 1, g, o))) return rc;
+     * sides hold the same number of chairs; the pinwheel has the four quarter turns */
+    if (L->pinwheel) rc = type_set_group(object, 4, rz, o);
+    else rc = type_set_group(object, L->plus_side == L->minus_side ? 2 : 1, g, o);
+    if (rc) return rc;
   }
   type_count(B, object);
 
@@ -503,16 +579,21 @@ static int build_types(builder *B) {
   unit_type *group = &B->types[T_GROUP];
   snprintf(group->name, sizeof group->name, "group");
   group->level = TSR_GEN_HIER_GROUP;
-  double sx = L->table_w + OBJECT_GAP, sy = 2.0 * (L->chair_y + 0.5 * L->seat_w) + OBJECT_GAP;
+  double sx = L->table_w + B->object_gap, sy = 2.0 * (L->chair_y + 0.5 * L->seat_w) + B->object_gap;
+  if (L->pinwheel) sx = sy = 2.0 * L->half_extent + B->object_gap; /* square cells: a square grid keeps C4 */
   for (int r = 0; r < B->o.rows; ++r)
     for (int c = 0; c < B->o.cols; ++c) {
       xf_translation(&x, (c - 0.5 * (B->o.cols - 1)) * sx, (r - 0.5 * (B->o.rows - 1)) * sy, 0);
       if ((rc = type_add_child(group, 0, T_OBJECT, &x))) return rc;
     }
   {
-    const double g[2][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, -1, 0, 0, 0, 1}};
     const double o[3] = {0, 0, 0};
-    if ((rc = type_set_group(group, object->n_local, g, o))) return rc;
+    /* the object's rotations that map the grid of cells onto itself: the half-turn always (when the
+     * object has it), the quarter turns on a square grid of square cells */
+    int n = object->n_local >= 4 && B->o.rows == B->o.cols ? 4 : object->n_local >= 2 ? 2 : 1;
+    const double g[4][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {-1, 0, 0, 0, -1, 0, 0, 0, 1}, {0, -1, 0, 1, 0, 0, 0, 0, 1},
+                            {0, 1, 0, -1, 0, 0, 0, 0, 1}};
+    if ((rc = type_set_group(group, n, g, o))) return rc;
   }
   type_count(B, group);
 
@@ -530,7 +611,7 @@ static int build_types(builder *B) {
       if (j != moved && (rc = type_add_child(nm, 0, T_CHAIR, &object->children[1 + j].xf))) return rc;
     if ((rc = type_add_child(nm, 0, T_CHAIR, &moved_xf))) return rc;
     for (int j = 0; j < L->chairs; ++j)
-      if ((rc = type_add_contact(nm, 0, table->tiles + (size_t)j * chair->tiles))) return rc;
+      if (!L->pinwheel && (rc = type_add_contact(nm, 0, table->tiles + (size_t)j * chair->tiles))) return rc;
     const double g[1][9] = {{1, 0, 0, 0, 1, 0, 0, 0, 1}};
     const double o[3] = {0, 0, 0};
     if ((rc = type_set_group(nm, 1, g, o))) return rc;
@@ -568,6 +649,20 @@ void tsr_gen_hierarchy_options_default(tsr_gen_hierarchy_options *o) {
   o->seed = 1;
 }
 
+void tsr_gen_hierarchy_options_furniture(tsr_gen_hierarchy_options *o) {
+  if (!o) return;
+  tsr_gen_hierarchy_options_default(o);
+  o->levels = 3, o->rows = 1, o->cols = 4, o->n_top = 3, o->chairs = 4;
+  o->layout = TSR_GEN_LAYOUT_PINWHEEL;
+  o->leg_sides = 40, o->leg_shape = TSR_GEN_LEG_TUBE, o->leg_triangulation = TSR_GEN_TRI_CHIRAL;
+  o->box_divisions = 3, o->no_knob = 1;
+  o->part_gap = 0.001, o->seat_clearance = 0.09, o->object_gap = 0.05, o->row_gap = 0.5;
+  o->mirrored_fraction = 0, o->mirrored_last = 1;
+  o->remeshed_fraction = 0, o->n_near_miss = 0;
+  o->neighbour_distance = 0.1;
+  o->soup = 1, o->digits = 6;
+}
+
 void tsr_gen_hierarchy_free(tsr_gen_hierarchy *h) {
   if (!h) return;
   tsr_gen_scene_free(&h->scene);
@@ -593,6 +688,7 @@ void tsr_gen_hierarchy_free(tsr_gen_hierarchy *h) {
   }
   free(h->nodes);
   free(h->patterns);
+  free(h->mesh_groups);
   memset(h, 0, sizeof *h);
 }
 
@@ -678,37 +774,90 @@ static double box_distance(const double *alo, const double *ahi, const double *b
   return sqrt(d2);
 }
 
-/* Smallest bounding-box distance between two tiles of one instance of `type` that do not touch,
- * the instance placed at identity (the boxes are taken in that frame). */
-static int min_separation(builder *B, int type, double *out) {
-  builder local = *B;
-  /* emit into a scratch tile list; the instance records of the types are restored afterwards */
-  local.tiles = NULL, local.n_tiles = 0, local.cap_tiles = 0;
-  local.contacts = NULL, local.n_contacts = 0, local.cap_contacts = 0;
-  local.remesh_allowed = 0;
+/* One instance of `type` emitted at identity into a scratch tile and contact list (`local`, to be
+ * freed with scratch_free); the types' instance records are left as they were, nothing re-meshed. */
+static int emit_scratch(builder *B, int type, builder *local) {
+  *local = *B;
+  local->tiles = NULL, local->n_tiles = 0, local->cap_tiles = 0;
+  local->contacts = NULL, local->n_contacts = 0, local->cap_contacts = 0;
+  local->remesh_allowed = 0;
   size_t *saved = malloc(B->n_types * sizeof *saved);
   if (!saved) return TSR_GEN_ENOMEM;
   for (size_t t = 0; t < B->n_types; ++t) saved[t] = B->types[t].n_inst;
   xform id;
   xf_identity(&id);
   ids none = {UINT32_MAX, UINT32_MAX, UINT32_MAX, UINT32_MAX};
-  int rc = emit(&local, type, &id, none);
+  int rc = emit(local, type, &id, none);
   for (size_t t = 0; t < B->n_types; ++t) B->types[t].n_inst = saved[t];
   free(saved);
+  return rc;
+}
+
+static void scratch_free(builder *local) {
+  free(local->tiles);
+  free(local->contacts);
+}
+
+/* Bounding boxes (lo, hi: 3 n each, caller frees) of the scratch tiles. */
+static int scratch_boxes(const builder *B, const builder *local, double **lo_out, double **hi_out) {
+  size_t n = local->n_tiles;
+  double *lo = malloc((n ? n : 1) * 3 * sizeof *lo), *hi = malloc((n ? n : 1) * 3 * sizeof *hi);
+  *lo_out = lo, *hi_out = hi;
+  if (!lo || !hi) return TSR_GEN_ENOMEM;
+  for (size_t i = 0; i < n; ++i) {
+    const tsr_gen_mesh *m = &B->s->meshes[local->tiles[i].mesh].mesh;
+    for (int k = 0; k < 3; ++k) lo[3 * i + k] = INFINITY, hi[3 * i + k] = -INFINITY;
+    for (size_t v = 0; v < m->n_vertices; ++v) {
+      double p[3];
+      xf_point(&local->tiles[i].world, m->positions + 3 * v, p);
+      for (int k = 0; k < 3; ++k) lo[3 * i + k] = fmin(lo[3 * i + k], p[k]), hi[3 * i + k] = fmax(hi[3 * i + k], p[k]);
+    }
+  }
+  return TSR_GEN_OK;
+}
+
+/* The contacts of `type` for neighbour distance nd: every pair of its tiles whose surfaces come
+ * within nd (exact triangle-triangle distances where the bounding boxes come within 2 nd), as the
+ * type's own contact list. *separation is lowered to the smallest distance of an unlisted pair
+ * (exact up to 2 nd, the bound 2 nd or the boxes' distance beyond). */
+static int geometric_contacts(builder *B, int type, double nd, double *separation, double *max_listed) {
+  builder local;
+  int rc = emit_scratch(B, type, &local);
+  double *lo = NULL, *hi = NULL;
+  if (!rc) rc = scratch_boxes(B, &local, &lo, &hi);
+  unit_type *T = &B->types[type];
+  for (size_t i = 0; !rc && i < local.n_tiles; ++i)
+    for (size_t j = i + 1; !rc && j < local.n_tiles; ++j) {
+      double d = box_distance(lo + 3 * i, hi + 3 * i, lo + 3 * j, hi + 3 * j);
+      if (d <= 2 * nd) {
+        const build_tile *a = &local.tiles[i], *b = &local.tiles[j];
+        rc = tsr_gen_placed_mesh_distance(&B->s->meshes[a->mesh].mesh, a->world.R, a->world.t, &B->s->meshes[b->mesh].mesh,
+                                          b->world.R, b->world.t, 2 * nd, &d);
+        if (rc) break;
+        if (d <= nd) {
+          *max_listed = fmax(*max_listed, d);
+          rc = type_add_contact(T, i, j);
+          continue;
+        }
+        d = fmin(d, 2 * nd);
+      }
+      *separation = fmin(*separation, d);
+    }
+  free(lo), free(hi);
+  scratch_free(&local);
+  return rc;
+}
+
+/* Smallest bounding-box distance between two tiles of one instance of `type` that do not touch,
+ * the instance placed at identity (the boxes are taken in that frame). */
+static int min_separation(builder *B, int type, double *out) {
+  builder local;
+  int rc = emit_scratch(B, type, &local);
   double best = INFINITY;
   if (!rc) {
     size_t n = local.n_tiles;
-    double *lo = malloc((n ? n : 1) * 3 * sizeof *lo), *hi = malloc((n ? n : 1) * 3 * sizeof *hi);
-    if (!lo || !hi) rc = TSR_GEN_ENOMEM;
-    for (size_t i = 0; !rc && i < n; ++i) {
-      const tsr_gen_mesh *m = &B->s->meshes[local.tiles[i].mesh].mesh;
-      for (int k = 0; k < 3; ++k) lo[3 * i + k] = INFINITY, hi[3 * i + k] = -INFINITY;
-      for (size_t v = 0; v < m->n_vertices; ++v) {
-        double p[3];
-        xf_point(&local.tiles[i].world, m->positions + 3 * v, p);
-        for (int k = 0; k < 3; ++k) lo[3 * i + k] = fmin(lo[3 * i + k], p[k]), hi[3 * i + k] = fmax(hi[3 * i + k], p[k]);
-      }
-    }
+    double *lo = NULL, *hi = NULL;
+    rc = scratch_boxes(B, &local, &lo, &hi);
     for (size_t i = 0; !rc && i < n; ++i)
       for (size_t j = i + 1; j < n; ++j) {
         int touching = 0;
@@ -719,8 +868,7 @@ static int min_separation(builder *B, int type, double *out) {
       }
     free(lo), free(hi);
   }
-  free(local.tiles);
-  free(local.contacts);
+  scratch_free(&local);
   *out = best;
   return rc;
 }
@@ -1244,6 +1392,25 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
       (o.n_near_miss > 0 && o.levels < 2) || o.target_triangles > MAX_TARGET_TRIANGLES || (o.n_top != 0 && (o.n_top < 2 || o.n_top > 100000)) || o.segments < 8 ||
       o.segments > 256 || o.segments % 4 || !(o.tolerance > 0 && o.tolerance <= 1e-2))
     return TSR_GEN_EARG;
+  const int pinwheel = o.layout == TSR_GEN_LAYOUT_PINWHEEL;
+  if ((o.layout != TSR_GEN_LAYOUT_FACING && !pinwheel) || (pinwheel && o.chairs != 4) ||
+      (o.leg_sides != 0 && (!pinwheel || o.leg_sides < 12 || o.leg_sides > 100 || o.leg_sides % 4)) ||
+      (o.leg_shape != TSR_GEN_LEG_TUBE && o.leg_shape != TSR_GEN_LEG_PRISM) ||
+      (o.leg_triangulation != TSR_GEN_TRI_SYMMETRIC && o.leg_triangulation != TSR_GEN_TRI_CHIRAL) ||
+      (o.leg_strip_caps && (o.leg_shape != TSR_GEN_LEG_PRISM || !o.leg_sides)) || o.box_divisions < 0 ||
+      o.box_divisions > 16 || !(o.part_gap >= 0 && o.part_gap <= 0.05) ||
+      !(o.seat_clearance >= 0 && o.seat_clearance <= 0.5) || !(o.object_gap >= 0 && o.object_gap <= 10) ||
+      !(o.row_gap >= 0 && o.row_gap <= 100) || o.mirrored_last < 0 || !(o.neighbour_distance >= 0 && o.neighbour_distance <= 1) ||
+      (o.digits != 0 && (o.digits < 3 || o.digits > 17)))
+    return TSR_GEN_EARG;
+  /* the computed contacts are those inside one top-level instance: the instances must lie farther
+   * apart than the neighbour distance (the grid keeps them TOP_GAP apart) */
+  if (o.neighbour_distance > 0 && o.row_gap > 0 && !(o.row_gap > o.neighbour_distance)) return TSR_GEN_EARG;
+  /* the pinwheel's chairs do not touch the table and a seat-back gap is no contact: contacts then
+   * come from the geometry */
+  if ((pinwheel || o.part_gap > 0) && !(o.neighbour_distance > 0)) return TSR_GEN_EARG;
+  if (o.object_gap == 0) o.object_gap = OBJECT_GAP;
+  if (pinwheel && o.seat_clearance == 0) o.seat_clearance = 0.09;
 
   tsr_gen_hierarchy *h = out;
   h->options = o;
@@ -1254,31 +1421,53 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
   memset(&B, 0, sizeof B);
   B.o = o;
   B.s = s;
-  make_layout(o.chairs, o.segments, &B.L);
+  make_layout(&o, &B.L);
+  B.object_gap = o.object_gap;
   tsr_gen_rng_seed(&B.rng, tsr_gen_mix_seed(o.seed, 0x41E2A2C4ull));
   int rc = TSR_GEN_OK;
   uint64_t *packed = NULL;
   uint32_t *tile_id = NULL, *cells = NULL;
   size_t *rows = NULL;
   xform *frames = NULL;
+  double *row_lo = NULL, *row_hi = NULL; /* rows layout, per placement: y extent of its type at identity */
 
-  /* shapes */
-  s->n_shapes = N_SHAPES;
-  s->shapes = calloc(N_SHAPES, sizeof *s->shapes);
-  if (!s->shapes) {
+  /* shapes: the tile kinds in the scene, in kind order; the pinwheel's table legs are the chair
+   * legs' shape, a dropped knob has none */
+  size_t n_shapes = 0;
+  for (int k = 0; k < N_SHAPES; ++k) {
+    if (k == SHAPE_KNOB && !B.L.knob) B.shape_of[k] = -1;
+    else if (k == SHAPE_TABLE_LEG && pinwheel) B.shape_of[k] = B.shape_of[SHAPE_CHAIR_LEG];
+    else B.shape_of[k] = (int)n_shapes++;
+  }
+  s->n_shapes = n_shapes;
+  s->shapes = calloc(n_shapes, sizeof *s->shapes);
+  h->mesh_groups = calloc(n_shapes, sizeof *h->mesh_groups);
+  if (!s->shapes || !h->mesh_groups) {
     rc = TSR_GEN_ENOMEM;
     goto fail;
   }
   for (int k = 0; k < N_SHAPES; ++k) {
+    int sk = B.shape_of[k];
+    if (sk < 0 || (k == SHAPE_TABLE_LEG && pinwheel)) continue;
     tsr_gen_mesh mesh;
-    if ((rc = make_shape(k, &B.L, &mesh, &s->shapes[k].info))) goto fail;
-    s->shapes[k].scale = 1.0;
-    if ((rc = add_scene_mesh(&B, (uint32_t)k, TSR_GEN_ORIGINAL, &mesh))) {
+    if ((rc = make_shape(k, &B.L, &mesh, &s->shapes[sk].info, &h->mesh_groups[sk]))) goto fail;
+    s->shapes[sk].scale = 1.0;
+    if ((rc = add_scene_mesh(&B, (uint32_t)sk, TSR_GEN_ORIGINAL, &mesh))) {
       tsr_gen_mesh_free(&mesh);
       goto fail;
     }
   }
   if ((rc = build_types(&B))) goto fail;
+  h->patterns_given = !pinwheel && !(o.neighbour_distance > 0) && B.L.knob;
+  h->neighbour_distance = o.neighbour_distance;
+  double computed_separation = INFINITY;
+  if (o.neighbour_distance > 0) {
+    /* contacts from the geometry: every pair of tiles of one top-level instance within the
+     * neighbour distance (the designed ones are among them) */
+    for (size_t ty = 0; ty < B.n_types; ++ty) free(B.types[ty].contacts), B.types[ty].contacts = NULL, B.types[ty].n_contacts = 0;
+    int top = o.levels == 1 ? T_CHAIR : o.levels == 2 ? T_OBJECT : T_GROUP;
+    if ((rc = geometric_contacts(&B, top, o.neighbour_distance, &computed_separation, &h->max_contact_distance))) goto fail;
+  }
   h->chairs_per_object = o.chairs;
   int top_type = o.levels == 1 ? T_CHAIR : o.levels == 2 ? T_OBJECT : T_GROUP;
   size_t nm_triangles = (size_t)o.n_near_miss * B.types[T_OBJECT].triangles;
@@ -1311,6 +1500,48 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
     rc = TSR_GEN_ENOMEM;
     goto fail;
   }
+  if (o.mirrored_last > 0 && (size_t)o.mirrored_last >= n_top) {
+    rc = TSR_GEN_EARG; /* the first top-level instance stays proper */
+    goto fail;
+  }
+  /* rows: the top-level instances side by side along y, row_gap apart (bounding boxes), then one
+   * random rigid motion of the whole scene */
+  xform motion;
+  xf_identity(&motion);
+  double row_y = 0.0;
+  if (o.row_gap > 0) {
+    row_lo = malloc(n_place * sizeof *row_lo);
+    row_hi = malloc(n_place * sizeof *row_hi);
+    if (!row_lo || !row_hi) {
+      rc = TSR_GEN_ENOMEM;
+      goto fail;
+    }
+    double total = 0.0;
+    for (size_t p = 0; p < n_place && !rc; ++p) {
+      int type = p < n_top ? top_type : T_FIXED + (int)(p - n_top);
+      if (p > 0 && type == top_type) {
+        row_lo[p] = row_lo[0], row_hi[p] = row_hi[0];
+      } else {
+        builder local;
+        double *lo = NULL, *hi = NULL;
+        rc = emit_scratch(&B, type, &local);
+        if (!rc) rc = scratch_boxes(&B, &local, &lo, &hi);
+        row_lo[p] = INFINITY, row_hi[p] = -INFINITY;
+        for (size_t i = 0; !rc && i < local.n_tiles; ++i) row_lo[p] = fmin(row_lo[p], lo[3 * i + 1]), row_hi[p] = fmax(row_hi[p], hi[3 * i + 1]);
+        free(lo), free(hi);
+        scratch_free(&local);
+      }
+      total += row_hi[p] - row_lo[p] + (p ? o.row_gap : 0.0);
+    }
+    if (rc) goto fail;
+    row_y = -0.5 * total;
+    tsr_gen_rng mrng;
+    tsr_gen_rng_seed(&mrng, tsr_gen_mix_seed(o.seed, 0x5CE4E3071ull));
+    tsr_gen_rng_rotation(&mrng, motion.R);
+    for (int k = 0; k < 3; ++k) motion.t[k] = tsr_gen_rng_range(&mrng, -1.0, 1.0);
+  }
+  memcpy(h->motion, motion.R, sizeof motion.R);
+  memcpy(h->motion + 9, motion.t, sizeof motion.t);
   for (size_t p = 0; p < n_place; ++p) {
     size_t j = p + (size_t)tsr_gen_rng_below(&B.rng, n_cells - p);
     uint32_t c = cells[j];
@@ -1323,6 +1554,20 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
       for (int i = 0; i < 3; ++i) w.R[3 * i] = -w.R[3 * i];
     for (int k = 0; k < 3; ++k)
       w.t[k] = cell * ((double)idx[k] - 0.5 * (double)(grid - 1)) + tsr_gen_rng_range(&B.rng, -0.5, 0.5);
+    if (o.mirrored_last > 0) { /* exactly the last M (the draws above are kept: the same scene otherwise) */
+      int want = p < n_top && p >= n_top - (size_t)o.mirrored_last;
+      if (want != mirrored)
+        for (int i = 0; i < 3; ++i) w.R[3 * i] = -w.R[3 * i];
+      mirrored = want;
+    }
+    if (o.row_gap > 0) {
+      /* unrotated, mirrored across its own x = 0, bottom edge at row_y; then the scene motion */
+      xform place;
+      xf_translation(&place, 0, row_y - row_lo[p], 0);
+      if (mirrored) place.R[0] = -1;
+      row_y += row_hi[p] - row_lo[p] + o.row_gap;
+      xf_compose(&motion, &place, &w);
+    }
     int type = p < n_top ? top_type : T_FIXED + (int)(p - n_top);
     B.top = (uint32_t)p;
     B.remesh_allowed = p > 0;
@@ -1344,9 +1589,14 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
       rec->unit = (uint32_t)type; /* a type index for now; replaced by the unit index below */
       rec->object = B.n_objects;
       rec->part = B.n_parts + 1 + (uint32_t)(o.chairs - 1); /* the table, then chairs: the moved chair is last */
+      if (o.neighbour_distance > 0 &&
+          (rc = geometric_contacts(&B, type, o.neighbour_distance, &computed_separation, &h->max_contact_distance))) /* with the chair moved */
+        goto fail;
     }
     if ((rc = emit(&B, type, &w, none))) goto fail;
   }
+  free(row_lo), free(row_hi);
+  row_lo = row_hi = NULL;
   free(cells);
   cells = NULL;
   h->n_parts = B.n_parts, h->n_objects = B.n_objects, h->n_groups = B.n_groups;
@@ -1454,7 +1704,7 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
     rc = TSR_GEN_ENOMEM;
     goto fail;
   }
-  for (int k = 0; k < N_SHAPES; ++k) {
+  for (int k = 0; k < (int)s->n_shapes; ++k) {
     size_t m = 0;
     for (size_t i = 0; i < n; ++i)
       if (B.tiles[i].shape == (uint32_t)k) rows[m] = i, frames[m] = B.tiles[i].world, ++m;
@@ -1470,7 +1720,7 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
       goto fail;
     }
     for (int g = 0; g < order; ++g) memcpy(local[g].R, el[g], sizeof el[g]), local[g].t[0] = local[g].t[1] = local[g].t[2] = 0;
-    rc = make_unit(&h->units[n_units], SHAPE_NAMES[k], TSR_GEN_HIER_TILE, 0, (uint32_t)k, m, 1, frames, rows, NULL,
+    rc = make_unit(&h->units[n_units], s->shapes[k].info.name, TSR_GEN_HIER_TILE, 0, (uint32_t)k, m, 1, frames, rows, NULL,
                    tile_id, order, local);
     free(el), free(local);
     n_units++;
@@ -1530,8 +1780,13 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
 
   /* separations and the scene's diagonal */
   h->contact_gap = CONTACT_GAP;
-  if ((rc = min_separation(&B, o.levels == 1 ? T_CHAIR : T_OBJECT, &h->min_separation))) goto fail;
-  h->instance_gap = o.levels == 1 ? TOP_GAP : OBJECT_GAP;
+  if (o.neighbour_distance > 0) h->min_separation = computed_separation;
+  else if ((rc = min_separation(&B, o.levels == 1 ? T_CHAIR : T_OBJECT, &h->min_separation))) goto fail;
+  {
+    double top_gap = o.row_gap > 0 ? o.row_gap : TOP_GAP;
+    h->instance_gap = o.levels == 1 ? top_gap : fmin(o.object_gap, top_gap);
+  }
+  s->digits = o.digits;
   {
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (size_t i = 0; i < n; ++i) {
@@ -1546,9 +1801,13 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
       }
     }
     h->diagonal = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    /* D significant digits of |v| <= m: an error of at most half a unit in the D-th digit of m */
+    double m = 0;
+    for (int k = 0; k < 3; ++k) m = fmax(m, fmax(fabs(lo[k]), fabs(hi[k])));
+    h->rounding = o.digits && o.digits < 17 && m > 0 ? 0.5 * pow(10.0, floor(log10(m)) - o.digits + 1) : 0.0;
   }
 
-  if ((rc = closed_patterns(h, &B.L, 10.0 * o.tolerance * chair_diag))) goto fail;
+  if (h->patterns_given && (rc = closed_patterns(h, &B.L, 10.0 * o.tolerance * chair_diag))) goto fail;
   if ((rc = construction_hierarchy(h))) goto fail;
 
   free(tile_id);
@@ -1561,6 +1820,8 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
   return TSR_GEN_OK;
 
 fail:
+  free(row_lo);
+  free(row_hi);
   free(packed);
   free(tile_id);
   free(cells);
@@ -1606,28 +1867,41 @@ static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *p
   fprintf(fp,
           "  \"options\": {\"levels\": %d, \"rows\": %d, \"cols\": %d, \"chairs\": %d, \"mirrored_groups\": %.17g, "
           "\"remeshed\": %.17g, \"near_miss\": %d, \"triangles\": %zu, \"segments\": %d, \"tolerance\": %.17g, "
-          "\"soup\": %s, \"shuffle\": %s, \"seed\": %llu},\n",
+          "\"soup\": %s, \"shuffle\": %s, \"seed\": %llu, \"layout\": \"%s\", \"leg_sides\": %d, \"leg_shape\": \"%s\", "
+          "\"leg_triangulation\": \"%s\", \"leg_strip_caps\": %s, \"box_divisions\": %d, \"knob\": %s, \"part_gap\": %.17g, "
+          "\"seat_clearance\": %.17g, \"object_gap\": %.17g, \"row_gap\": %.17g, \"mirrored_last\": %d, "
+          "\"neighbour_distance\": %.17g, \"digits\": %d},\n",
           o->levels, o->rows, o->cols, o->chairs, o->mirrored_fraction, o->remeshed_fraction, o->n_near_miss,
           o->target_triangles, o->segments, o->tolerance, o->soup ? "true" : "false", o->shuffle ? "true" : "false",
-          (unsigned long long)o->seed);
+          (unsigned long long)o->seed, o->layout == TSR_GEN_LAYOUT_PINWHEEL ? "pinwheel" : "facing", o->leg_sides,
+          o->leg_shape == TSR_GEN_LEG_PRISM ? "prism" : "tube", o->leg_triangulation == TSR_GEN_TRI_CHIRAL ? "chiral" : "symmetric",
+          o->leg_strip_caps ? "true" : "false", o->box_divisions, o->no_knob ? "false" : "true", o->part_gap, o->seat_clearance,
+          o->object_gap, o->row_gap, o->mirrored_last, o->neighbour_distance, o->digits ? o->digits : 17);
   fprintf(fp,
           "  \"counts\": {\"triangles\": %zu, \"vertices\": %zu, \"tiles\": %zu, \"units\": %zu, \"top\": %zu, "
           "\"parts\": %zu, \"objects\": %zu, \"groups\": %zu, \"mirrored_tiles\": %zu, \"remeshed_tiles\": %zu, "
-          "\"near_misses\": %zu, \"contacts\": %zu, \"closed_patterns\": %zu},\n",
+          "\"near_misses\": %zu, \"contacts\": %zu, \"closed_patterns\": ",
           s->n_triangles, s->n_vertices, h->n_tiles, h->n_units, h->n_top, h->n_parts, h->n_objects, h->n_groups,
-          s->n_mirrored, s->n_remeshed, h->n_near_miss, h->n_contacts, h->n_patterns);
+          s->n_mirrored, s->n_remeshed, h->n_near_miss, h->n_contacts);
+  if (h->patterns_given) fprintf(fp, "%zu},\n", h->n_patterns);
+  else fputs("null},\n", fp);
   fprintf(fp,
           "  \"geometry\": {\"contact_gap\": %.17g, \"min_separation\": %.17g, \"instance_gap\": %.17g, "
-          "\"diagonal\": %.17g},\n",
-          h->contact_gap, h->min_separation, h->instance_gap, h->diagonal);
+          "\"diagonal\": %.17g, \"contacts_for\": %s, \"neighbour_distance\": %.17g, \"digits\": %d, "
+          "\"max_contact_distance\": %.17g, \"rounding\": %.17g, \"motion\": ",
+          h->contact_gap, h->min_separation, h->instance_gap, h->diagonal,
+          h->neighbour_distance > 0 ? "\"neighbour_distance\"" : "\"contact_gap\"", h->neighbour_distance,
+          o->digits ? o->digits : 17, h->max_contact_distance, h->rounding);
+  json_xf(fp, h->motion, h->motion + 9);
+  fputs("},\n", fp);
   fprintf(fp, "  \"shapes\": [\n");
   for (size_t k = 0; k < s->n_shapes; ++k) {
     const tsr_gen_shape_info *in = &s->shapes[k].info;
     fprintf(fp,
             "    {\"id\": %zu, \"name\": \"%s\", \"triangles\": %zu, \"vertices\": %zu, \"group\": \"%s\", "
-            "\"order\": %d, \"round_group\": \"%s\"}%s\n",
+            "\"order\": %d, \"mesh_group\": \"%s\", \"mesh_order\": %d, \"round_group\": \"%s\"}%s\n",
             k, in->name, s->meshes[k].mesh.n_triangles, s->meshes[k].mesh.n_vertices, in->symmetry.name,
-            in->symmetry.order, in->round_group, k + 1 < s->n_shapes ? "," : "");
+            in->symmetry.order, h->mesh_groups[k].name, h->mesh_groups[k].order, in->round_group, k + 1 < s->n_shapes ? "," : "");
   }
   fprintf(fp, "  ],\n  \"tiles\": [\n");
   for (size_t i = 0; i < h->n_tiles; ++i) {
@@ -1689,7 +1963,8 @@ static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *p
     json_xf(fp, nm->from_rotation, nm->from_translation);
     fprintf(fp, "}%s\n", k + 1 < h->n_near_miss ? "," : "");
   }
-  fprintf(fp, "  ],\n  \"closed_patterns\": [\n");
+  if (!h->patterns_given) fprintf(fp, "  ],\n  \"closed_patterns\": null,\n  \"hierarchy\": [\n");
+  else fprintf(fp, "  ],\n  \"closed_patterns\": [\n");
   for (size_t p = 0; p < h->n_patterns; ++p) {
     const tsr_gen_hier_pattern *P = &h->patterns[p];
     fprintf(fp, "    {\"id\": %zu, \"name\": \"%s\", \"unit\": %u, \"tiles\": %zu, \"frequency\": %zu, \"instances\": %zu, \"reference_tiles\": [",
@@ -1712,7 +1987,7 @@ static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *p
     }
     fprintf(fp, "]}%s\n", p + 1 < h->n_patterns ? "," : "");
   }
-  fprintf(fp, "  ],\n  \"hierarchy\": [\n");
+  if (h->patterns_given) fprintf(fp, "  ],\n  \"hierarchy\": [\n");
   for (size_t k = 0; k < h->n_nodes; ++k) {
     const tsr_gen_hier_node *N = &h->nodes[k];
     fprintf(fp, "    {\"unit\": ");

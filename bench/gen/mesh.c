@@ -366,6 +366,93 @@ double tsr_gen_point_mesh_distance(const double p[3], const tsr_gen_mesh *m) {
   return best;
 }
 
+/* Closest points of the segments p1-q1 and p2-q2 (Ericson, Real-Time Collision Detection,
+ * 5.1.9: minimise over the two parameters, clamping one and re-solving the other). */
+double tsr_gen_segment_segment_distance(const double p1[3], const double q1[3], const double p2[3], const double q2[3]) {
+  double d1[3], d2[3], r[3];
+  for (int k = 0; k < 3; ++k) d1[k] = q1[k] - p1[k], d2[k] = q2[k] - p2[k], r[k] = p1[k] - p2[k];
+  double a = dot3(d1, d1), e = dot3(d2, d2), f = dot3(d2, r);
+  double s, t;
+  if (a <= 0 && e <= 0) s = t = 0;
+  else if (a <= 0) s = 0, t = fmin(1, fmax(0, f / e));
+  else {
+    double c = dot3(d1, r);
+    if (e <= 0) t = 0, s = fmin(1, fmax(0, -c / a));
+    else {
+      double b = dot3(d1, d2), denom = a * e - b * b;
+      s = denom > 0 ? fmin(1, fmax(0, (b * f - c * e) / denom)) : 0;
+      t = (b * s + f) / e;
+      if (t < 0) t = 0, s = fmin(1, fmax(0, -c / a));
+      else if (t > 1) t = 1, s = fmin(1, fmax(0, (b - c) / a));
+    }
+  }
+  double d2sum = 0;
+  for (int k = 0; k < 3; ++k) {
+    double x = p1[k] + d1[k] * s - (p2[k] + d2[k] * t);
+    d2sum += x * x;
+  }
+  return sqrt(d2sum);
+}
+
+/* Two disjoint triangles are closest either at a corner of one and a point of the other, or at
+ * two points inside edges: the minimum of 6 point-triangle and 9 edge-edge distances. */
+double tsr_gen_triangle_triangle_distance(const double *const A[3], const double *const B[3]) {
+  double best = INFINITY;
+  for (int i = 0; i < 3; ++i) {
+    best = fmin(best, tsr_gen_point_triangle_distance(A[i], B[0], B[1], B[2]));
+    best = fmin(best, tsr_gen_point_triangle_distance(B[i], A[0], A[1], A[2]));
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      best = fmin(best, tsr_gen_segment_segment_distance(A[i], A[(i + 1) % 3], B[j], B[(j + 1) % 3]));
+  return best;
+}
+
+/* Corners of every triangle of m placed by (R, t), and their bounding boxes. */
+static int placed_triangles(const tsr_gen_mesh *m, const double R[9], const double t[3], double **corners, double **boxes) {
+  size_t n = m->n_triangles;
+  *corners = malloc((n ? n : 1) * 9 * sizeof **corners);
+  *boxes = malloc((n ? n : 1) * 6 * sizeof **boxes);
+  if (!*corners || !*boxes) return TSR_GEN_ENOMEM;
+  for (size_t i = 0; i < n; ++i) {
+    double *c = *corners + 9 * i, *bx = *boxes + 6 * i;
+    for (int k = 0; k < 3; ++k) {
+      tsr_gen_mat_vec(R, m->positions + 3 * (size_t)m->triangles[3 * i + k], c + 3 * k);
+      for (int j = 0; j < 3; ++j) c[3 * k + j] += t[j];
+    }
+    for (int j = 0; j < 3; ++j) {
+      bx[j] = fmin(c[j], fmin(c[3 + j], c[6 + j]));
+      bx[3 + j] = fmax(c[j], fmax(c[3 + j], c[6 + j]));
+    }
+  }
+  return TSR_GEN_OK;
+}
+
+int tsr_gen_placed_mesh_distance(const tsr_gen_mesh *a, const double Ra[9], const double ta[3], const tsr_gen_mesh *b,
+                                 const double Rb[9], const double tb[3], double cutoff, double *distance) {
+  if (!a || !b || !Ra || !ta || !Rb || !tb || !distance) return TSR_GEN_EARG;
+  double *ca = NULL, *ba = NULL, *cb = NULL, *bb = NULL;
+  int rc = placed_triangles(a, Ra, ta, &ca, &ba);
+  if (!rc) rc = placed_triangles(b, Rb, tb, &cb, &bb);
+  double best = INFINITY;
+  for (size_t i = 0; !rc && i < a->n_triangles; ++i)
+    for (size_t j = 0; j < b->n_triangles; ++j) {
+      const double *x = ba + 6 * i, *y = bb + 6 * j;
+      double gap2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        double g = fmax(0.0, fmax(y[k] - x[3 + k], x[k] - y[3 + k]));
+        gap2 += g * g;
+      }
+      double bound = fmin(best, cutoff);
+      if (gap2 > bound * bound) continue;
+      const double *A[3] = {ca + 9 * i, ca + 9 * i + 3, ca + 9 * i + 6}, *B[3] = {cb + 9 * j, cb + 9 * j + 3, cb + 9 * j + 6};
+      best = fmin(best, tsr_gen_triangle_triangle_distance(A, B));
+    }
+  free(ca), free(ba), free(cb), free(bb);
+  *distance = best;
+  return rc;
+}
+
 /* ---- builder ----------------------------------------------------------------------------- */
 static int grow(void **p, size_t *cap, size_t need, size_t elem) {
   if (need <= *cap) return 0;

@@ -328,6 +328,17 @@ static int little_endian_host(void) {
   return first == 1;
 }
 
+/* A position as written: rounded to the scene's significant digits (the nearest double to the
+ * decimal an OBJ would print), or exact. */
+static void written_point(const tsr_gen_scene *s, double *p, size_t n) {
+  if (!s->digits || s->digits >= 17) return;
+  char text[40];
+  for (size_t i = 0; i < n; ++i) {
+    snprintf(text, sizeof text, "%.*g", s->digits, p[i]);
+    p[i] = strtod(text, NULL);
+  }
+}
+
 static tsr_status write_ply(const tsr_gen_scene *s, const char *path, tsr_error *err) {
   tsr_atomic_file f;
   tsr_status st = tsr_atomic_open(&f, path, err);
@@ -348,6 +359,7 @@ static tsr_status write_ply(const tsr_gen_scene *s, const char *path, tsr_error 
     for (size_t t = 0; t < s->n_triangles; ++t) {
       double corners[9];
       tsr_gen_scene_triangle(s, t, NULL, corners);
+      written_point(s, corners, 9);
       put(b, corners, sizeof corners);
     }
   } else {
@@ -358,6 +370,7 @@ static tsr_status write_ply(const tsr_gen_scene *s, const char *path, tsr_error 
         double p[3];
         tsr_gen_mat_vec(cp->rotation, m->positions + 3 * v, p);
         for (int i = 0; i < 3; ++i) p[i] += cp->translation[i];
+        written_point(s, p, 3);
         put(b, p, sizeof p);
       }
     }
@@ -468,6 +481,7 @@ static tsr_status write_obj(const tsr_gen_scene *s, const char *path, tsr_error 
   }
   b->fp = f.fp, b->len = 0;
   char line[128];
+  const int digits = s->digits && s->digits < 17 ? s->digits : 17;
   int n = snprintf(line, sizeof line, "# tessera-gen scene seed %llu: %zu copies\n", (unsigned long long)s->seed, s->n_copies);
   put(b, line, (size_t)n);
   if (s->soup) {
@@ -475,7 +489,7 @@ static tsr_status write_obj(const tsr_gen_scene *s, const char *path, tsr_error 
       double c[9];
       tsr_gen_scene_triangle(s, t, NULL, c);
       for (int k = 0; k < 3; ++k) {
-        n = snprintf(line, sizeof line, "v %.17g %.17g %.17g\n", c[3 * k], c[3 * k + 1], c[3 * k + 2]);
+        n = snprintf(line, sizeof line, "v %.*g %.*g %.*g\n", digits, c[3 * k], digits, c[3 * k + 1], digits, c[3 * k + 2]);
         put(b, line, (size_t)n);
       }
     }
@@ -487,7 +501,7 @@ static tsr_status write_obj(const tsr_gen_scene *s, const char *path, tsr_error 
         double p[3];
         tsr_gen_mat_vec(cp->rotation, m->positions + 3 * v, p);
         for (int i = 0; i < 3; ++i) p[i] += cp->translation[i];
-        n = snprintf(line, sizeof line, "v %.17g %.17g %.17g\n", p[0], p[1], p[2]);
+        n = snprintf(line, sizeof line, "v %.*g %.*g %.*g\n", digits, p[0], digits, p[1], digits, p[2]);
         put(b, line, (size_t)n);
       }
     }

@@ -110,6 +110,18 @@ double tsr_gen_point_triangle_distance(const double p[3], const double a[3], con
 /* Distance from p to the surface of m, by brute force over all triangles (for small meshes and
  * tests). +INFINITY for a mesh without triangles. */
 double tsr_gen_point_mesh_distance(const double p[3], const tsr_gen_mesh *m);
+/* Distance between the segments p1-q1 and p2-q2 (Ericson 5.1.9; degenerate segments handled). */
+double tsr_gen_segment_segment_distance(const double p1[3], const double q1[3], const double p2[3], const double q2[3]);
+/* Distance between two triangles A and B (three corner pointers each) that do not intersect:
+ * the minimum of the 6 corner-to-triangle and 9 edge-to-edge distances (0 or more for
+ * intersecting ones, which the scenes never have). */
+double tsr_gen_triangle_triangle_distance(const double *const A[3], const double *const B[3]);
+/* Distance between the surfaces of mesh a placed by (Ra, ta) and mesh b placed by (Rb, tb)
+ * (x -> R x + t), by triangle pairs whose bounding boxes come within min(cutoff, best so far);
+ * *distance is exact when it is <= cutoff, and some value > cutoff (or +INFINITY) otherwise.
+ * TSR_GEN_OK, TSR_GEN_EARG (NULL) or TSR_GEN_ENOMEM. O(Ta Tb) bounding-box tests. */
+int tsr_gen_placed_mesh_distance(const tsr_gen_mesh *a, const double Ra[9], const double ta[3], const tsr_gen_mesh *b,
+                                 const double Rb[9], const double tb[3], double cutoff, double *distance);
 
 /* ---- building blocks (used by the builders; handy for tests that make their own shapes) ---- */
 typedef struct tsr_gen_builder {
@@ -243,6 +255,43 @@ int tsr_gen_geodesic_sphere(int level, tsr_gen_mesh *out, tsr_gen_symmetry *sym,
                             double *facet_error);
 int tsr_gen_blob(uint64_t seed, int level, tsr_gen_mesh *out, tsr_gen_symmetry *sym,
                  double *asymmetry);
+
+/* ---- CAD-style triangulations (cad_shapes.c) -------------------------------------------------
+ * Quads split along one diagonal, as exporters write them, so the mesh group (the maps taking
+ * the vertex set and the triangle set onto themselves) can be smaller than the surface group.
+ * Each builder fills both (either pointer may be NULL), centres the mesh (all three are symmetric
+ * about the origin before centring, so the frame stays the documented one) and checks the mesh
+ * group's generators on the mesh. N-gons have a corner on the +x axis; axis z.
+ *   walled_tube   closed thick-walled tube: outer radius r_out, inner r_in (0 < r_in < r_out),
+ *                 height h, N sides (3..9999). Surface group D_Nh (4N).
+ *                 TSR_GEN_TRI_CHIRAL: every quad split along one diagonal in one helical sense
+ *                 (side quads: bottom corner k to top corner k+1): 8N triangles, 4N vertices,
+ *                 mesh group D_N (2N: the N rotations about z and the N half-turns about
+ *                 horizontal axes; none of the 2N mirrors and rotoreflections).
+ *                 TSR_GEN_TRI_SYMMETRIC: every quad a fan around its centre: 16N triangles,
+ *                 mesh group D_Nh.
+ *   sided_prism   closed N-gon prism, circumradius r, height h. Sides as the tube's walls; caps
+ *                 fans around their centres (mesh group D_N chiral, D_Nh symmetric; 4N or 6N
+ *                 triangles) or, strip_caps != 0, zig-zag strips 0, 1, N-1, 2, N-2, ... (N-2
+ *                 triangles a cap, the bottom the half-turn-about-x image of the top): mesh group
+ *                 C2 about x whatever the sides.
+ *   grid_box      box ax x ay x az (az different from ax and ay; ax == ay allowed), every face
+ *                 K x K cells (1 <= K <= 256), each split along a diagonal that rises in the face's
+ *                 cyclic coordinates (x: (y,z), y: (z,x), z: (x,y)) on the +x/+y/+z faces and
+ *                 falls on the others: 12 K^2 triangles, 6 K^2 + 2 vertices. Surface group D2h
+ *                 (D4h when ax == ay); mesh group D2 (the half-turns about x, y, z), D2d (those
+ *                 and the mirrors across x = +-y) when ax == ay.
+ * tsr_gen_mesh_has_symmetry: 1 when M maps every vertex within `tolerance` (per coordinate) of
+ * a vertex and every triangle onto a triangle (as vertex sets), 0 when not, TSR_GEN_E* on
+ * failure. O((V + T) log). */
+enum { TSR_GEN_TRI_SYMMETRIC = 0, TSR_GEN_TRI_CHIRAL = 1 };
+int tsr_gen_walled_tube(int sides, double r_out, double r_in, double height, int triangulation, tsr_gen_mesh *out,
+                        tsr_gen_symmetry *mesh_group, tsr_gen_symmetry *surface_group);
+int tsr_gen_sided_prism(int sides, double radius, double height, int triangulation, int strip_caps,
+                        tsr_gen_mesh *out, tsr_gen_symmetry *mesh_group, tsr_gen_symmetry *surface_group);
+int tsr_gen_grid_box(double ax, double ay, double az, int divisions, tsr_gen_mesh *out, tsr_gen_symmetry *mesh_group,
+                     tsr_gen_symmetry *surface_group);
+int tsr_gen_mesh_has_symmetry(const tsr_gen_mesh *m, const double M[9], double tolerance);
 
 /* ---- chiral propellers (propeller.c) -------------------------------------------------------
  * n >= 2 blades (n <= 1000) on a hub around the z axis: a star-shaped cross-section (hub radius
@@ -457,6 +506,8 @@ typedef struct tsr_gen_scene {
   size_t n_mirrored, n_remeshed, n_near_miss;
   double spacing;              /* grid cell size of the layout */
   uint64_t seed;
+  int digits;                  /* positions written to the PLY and OBJ rounded to this many
+                                  significant digits (3..17); 0 = 17, exact */
 } tsr_gen_scene;
 
 /* Builds the scene in memory: base shapes (a fixed mix of the builders above: the sixteen
@@ -478,7 +529,7 @@ void tsr_gen_scene_free(tsr_gen_scene *s);
 void tsr_gen_scene_triangle(const tsr_gen_scene *s, size_t t, uint32_t index[3], double corners[9]);
 
 enum {
-  TSR_GEN_WRITE_OBJ = 1, /* also <base>.obj (positions with 17 significant digits) */
+  TSR_GEN_WRITE_OBJ = 1, /* also <base>.obj (positions with 17 significant digits, or scene.digits) */
   TSR_GEN_WRITE_STL = 2  /* also <base>.stl (binary, float32) */
 };
 /* Writes, each file atomically (temporary + rename), where <base> is ply_path without a trailing
@@ -524,10 +575,47 @@ typedef struct tsr_gen_hierarchy_options {
   int soup;                 /* nonzero: three vertices of its own per triangle */
   int shuffle;              /* nonzero: triangles globally shuffled (random starting corner each) */
   uint64_t seed;
+  /* Real-scene parts and layouts (docs/generator.md, "Furniture"). Zero keeps the classic scene. */
+  int layout;               /* TSR_GEN_LAYOUT_FACING: chairs face the table from two sides;
+                               TSR_GEN_LAYOUT_PINWHEEL: 4 chairs (chairs must be 4), one a side, each
+                               turned by 90 degrees about z and offset sideways (object group C4), the
+                               chair and table legs one shape "leg" of equal height */
+  int leg_sides;            /* pinwheel: 0 = legs are cylinders of `segments` (fans), else N, a multiple
+                               of 4 in [12, 100]: N-gon legs as leg_shape / leg_triangulation */
+  int leg_shape;            /* TSR_GEN_LEG_TUBE (closed thick-walled tube) or TSR_GEN_LEG_PRISM */
+  int leg_triangulation;    /* TSR_GEN_TRI_CHIRAL (8N triangles a tube, mesh group D_N) or
+                               TSR_GEN_TRI_SYMMETRIC (fans, D_Nh); surface group D_Nh either way */
+  int leg_strip_caps;       /* prism legs: zig-zag strip caps (mesh group C2) instead of fans */
+  int box_divisions;        /* 0: box faces as 4-triangle fans; K in 1..16: K x K cells split along
+                               diagonals (tsr_gen_grid_box: mesh group D2 or D2d) */
+  int no_knob;              /* nonzero: chairs without the knob (6 tiles) */
+  double part_gap;          /* gap between a chair's seat and back; 0 = the contact gap; <= 0.05 */
+  double seat_clearance;    /* pinwheel: gap between a seat and the table top's edge (and the table
+                               leg at its corner); 0 = 0.09; in (0, 0.5] */
+  double object_gap;        /* free space between neighbouring objects of a group; 0 = 2; (0, 10] */
+  double row_gap;           /* > 0: the top-level instances side by side along y with this free
+                               space, unrotated (mirrored ones across x), then the whole scene moved by
+                               one random rigid motion; 0: random rotations on a jittered grid */
+  int mirrored_last;        /* > 0: exactly the last M of the top-level instances (near misses apart)
+                               are mirrored and mirrored_fraction is ignored; M < their number */
+  double neighbour_distance;/* > 0: the contacts are every pair of tiles whose surfaces come within
+                               this distance, computed from the geometry (the top-level instances
+                               must then be farther apart: row_gap > it, or the grid); closed
+                               patterns are then not given; 0: the designed contacts */
+  int digits;               /* significant digits of the positions the PLY and OBJ hold (3..17), 0 = 17 */
 } tsr_gen_hierarchy_options;
+enum { TSR_GEN_LAYOUT_FACING = 0, TSR_GEN_LAYOUT_PINWHEEL = 1 };
+enum { TSR_GEN_LEG_TUBE = 0, TSR_GEN_LEG_PRISM = 1 };
 /* levels 3, 2 x 3 objects, 4 chairs, 25 % mirrored, 10 % re-meshed, 2 near misses, 100000
- * triangles, automatic segments, tolerance 1e-6, indexed, not shuffled, seed 1. */
+ * triangles, automatic segments, tolerance 1e-6, indexed, not shuffled, seed 1, the facing
+ * layout with the classic parts. */
 void tsr_gen_hierarchy_options_default(tsr_gen_hierarchy_options *o);
+/* The furniture scene of docs/generator.md: 3 rows (top-level instances, the last mirrored) of
+ * 1 x 4 objects, pinwheel layout, closed 40-gon tubes with the chiral triangulation as legs,
+ * boxes 3 x 3 a face, no knob, seat-back gap 0.001, seat clearance 0.09, objects 0.05 apart,
+ * rows 0.5 apart, contacts for the neighbour distance 0.1, a soup written with 6 significant
+ * digits, nothing re-meshed, no near miss, seed 1: 88464 triangles, 348 tiles. */
+void tsr_gen_hierarchy_options_furniture(tsr_gen_hierarchy_options *o);
 
 typedef struct tsr_gen_hier_instance {
   double rotation[9];      /* from the unit's reference instance (instance 0): x -> R x + t maps */
@@ -628,6 +716,15 @@ typedef struct tsr_gen_hierarchy {
                                top-level instance that do not touch */
   double instance_gap;      /* lower bound of the distance between objects (and top-level instances) */
   double diagonal;          /* bounding-box diagonal of the whole scene */
+  tsr_gen_symmetry *mesh_groups; /* per shape: the group of its base mesh (scene.shapes[k].info.symmetry
+                               is the group of its surface; they differ for diagonal-split meshes) */
+  int patterns_given;       /* 0: the closed-pattern rule does not apply (n_patterns = 0, "null") */
+  double neighbour_distance;/* the distance the contacts are for (options.neighbour_distance), or 0:
+                               the designed contacts at contact_gap */
+  double max_contact_distance; /* neighbour_distance > 0: the largest distance of a listed pair
+                               (min_separation is then the smallest of an unlisted one) */
+  double rounding;          /* bound of |written - exact| per coordinate (0 with 17 digits) */
+  double motion[12];        /* the rigid motion applied to the whole scene (identity on the grid) */
 } tsr_gen_hierarchy;
 
 /* Builds the scene and its truth in memory (deterministic for given options). TSR_GEN_EARG for
