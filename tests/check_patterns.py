@@ -12,6 +12,10 @@ import sys
 def main():
     out = json.load(open(sys.argv[1]))
     truth = json.load(open(sys.argv[2]))
+    if truth.get("closed_patterns") is None:
+        print(f"{sys.argv[2]}: the truth gives no closed patterns for this scene (pinwheel layout or contacts "
+              "for a neighbour distance, docs/generator.md): nothing to compare", file=sys.stderr)
+        return 2
     got = [p for p in out["patterns"] if p["closed"]]
     owner = {}
     for p in got:

@@ -4,5 +4,5 @@
 tsr_add_test(test_gen test_gen.c LIBS tessera_gen)
 # Hierarchical scenes (bench/gen/hierarchy.c): tiles, transforms, groups, contacts, near misses
 # and closed patterns of the ground truth, read back through the loaders and the tiles stage.
-tsr_add_test(test_gen_hierarchy test_gen_hierarchy.c LIBS tessera_gen)
+tsr_add_test(test_gen_hierarchy test_gen_hierarchy.c brute_group.c LIBS tessera_gen)
 tsr_add_script_test(test_gen_cli test_gen_cli.sh)

@@ -14,6 +14,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "brute_group.h"
 #include "check.h"
 #include "tessera/soup.h"
 #include "tessera/tiles.h"
@@ -75,6 +76,12 @@ static int read_scene(const char *ply, readback *r) {
   free(seen);
   r->ok = 1;
   return 0;
+}
+
+static int cmp_pair(const void *a, const void *b) {
+  const uint32_t *x = a, *y = b;
+  if (x[0] != y[0]) return x[0] < y[0] ? -1 : 1;
+  return (x[1] > y[1]) - (x[1] < y[1]);
 }
 
 /* Every point of the smaller of the two vertex sets, mapped by (R, t) when it belongs to tile a,
@@ -325,6 +332,105 @@ static void check_json(const char *what, const tsr_gen_hierarchy *h, const char 
   cJSON_Delete(j);
 }
 
+/* ---- contacts computed for a neighbour distance ------------------------------------------
+ * The test's own distances (not the generator's): between segments as the smallest of the four
+ * endpoint-to-segment distances and, when it lies inside both, the common perpendicular; between
+ * triangles the smallest of those over edge pairs and of the corner-to-triangle distances. */
+static double point_segment(const double p[3], const double a[3], const double b[3]) {
+  double ab[3], ap[3], L = 0, t = 0;
+  for (int k = 0; k < 3; ++k) ab[k] = b[k] - a[k], ap[k] = p[k] - a[k], L += ab[k] * ab[k], t += ab[k] * ap[k];
+  t = L > 0 ? fmin(1, fmax(0, t / L)) : 0;
+  double d2 = 0;
+  for (int k = 0; k < 3; ++k) d2 += (a[k] + t * ab[k] - p[k]) * (a[k] + t * ab[k] - p[k]);
+  return sqrt(d2);
+}
+
+static double segments(const double a[3], const double b[3], const double c[3], const double d[3]) {
+  double best = fmin(fmin(point_segment(a, c, d), point_segment(b, c, d)), fmin(point_segment(c, a, b), point_segment(d, a, b)));
+  double u[3], v[3], w[3];
+  for (int k = 0; k < 3; ++k) u[k] = b[k] - a[k], v[k] = d[k] - c[k], w[k] = a[k] - c[k];
+  double uu = 0, uv = 0, vv = 0, uw = 0, vw = 0;
+  for (int k = 0; k < 3; ++k) uu += u[k] * u[k], uv += u[k] * v[k], vv += v[k] * v[k], uw += u[k] * w[k], vw += v[k] * w[k];
+  double det = uu * vv - uv * uv;
+  if (det > 1e-14 * uu * vv) {
+    double s = (uv * vw - vv * uw) / det, t = (uu * vw - uv * uw) / det;
+    if (s > 0 && s < 1 && t > 0 && t < 1) {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) d2 += (w[k] + s * u[k] - t * v[k]) * (w[k] + s * u[k] - t * v[k]);
+      best = fmin(best, sqrt(d2));
+    }
+  }
+  return best;
+}
+
+static double tile_distance(const readback *r, uint32_t a, uint32_t b, double cutoff) {
+  double best = INFINITY;
+  const tsr_tiles *T = &r->tiles;
+  for (size_t i = T->tile_offsets[a]; i < T->tile_offsets[a + 1]; ++i) {
+    const uint32_t *ta = r->soup.triangles + 3 * (size_t)T->tile_triangles[i];
+    const double *A[3] = {r->soup.positions + 3 * (size_t)ta[0], r->soup.positions + 3 * (size_t)ta[1], r->soup.positions + 3 * (size_t)ta[2]};
+    double alo[3], ahi[3];
+    for (int k = 0; k < 3; ++k) alo[k] = fmin(A[0][k], fmin(A[1][k], A[2][k])), ahi[k] = fmax(A[0][k], fmax(A[1][k], A[2][k]));
+    for (size_t j = T->tile_offsets[b]; j < T->tile_offsets[b + 1]; ++j) {
+      const uint32_t *tb = r->soup.triangles + 3 * (size_t)T->tile_triangles[j];
+      const double *B[3] = {r->soup.positions + 3 * (size_t)tb[0], r->soup.positions + 3 * (size_t)tb[1], r->soup.positions + 3 * (size_t)tb[2]};
+      double gap2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        double lo = fmin(B[0][k], fmin(B[1][k], B[2][k])), hi = fmax(B[0][k], fmax(B[1][k], B[2][k]));
+        double g = fmax(0, fmax(lo - ahi[k], alo[k] - hi));
+        gap2 += g * g;
+      }
+      double bound = fmin(best, cutoff);
+      if (gap2 > bound * bound) continue;
+      for (int x = 0; x < 3; ++x) {
+        best = fmin(best, tsr_gen_point_triangle_distance(A[x], B[0], B[1], B[2]));
+        best = fmin(best, tsr_gen_point_triangle_distance(B[x], A[0], A[1], A[2]));
+        for (int y = 0; y < 3; ++y) best = fmin(best, segments(A[x], A[(x + 1) % 3], B[y], B[(y + 1) % 3]));
+      }
+    }
+  }
+  return best;
+}
+
+/* The truth's contacts for a neighbour distance nd are exactly the tile pairs of the file within
+ * nd: every listed pair within max_contact_distance (<= nd), every other pair at least
+ * min_separation (> nd) apart (pairs whose boxes are farther than 2 nd apart are that far). */
+static void check_geometric_contacts(const char *what, const tsr_gen_hierarchy *h, const readback *r) {
+  const double nd = h->neighbour_distance, slack = 4 * h->rounding + 1e-12 * h->diagonal;
+  CHECK(h->max_contact_distance <= nd && h->min_separation > nd, "%s: listed pairs up to %g, others from %g, nd %g", what,
+        h->max_contact_distance, h->min_separation, nd);
+  size_t n = h->n_tiles, bad_listed = 0, bad_unlisted = 0, listed_seen = 0;
+  double *lo = malloc(3 * n * sizeof *lo), *hi = malloc(3 * n * sizeof *hi);
+  for (size_t t = 0; t < n; ++t) {
+    for (int k = 0; k < 3; ++k) lo[3 * t + k] = INFINITY, hi[3 * t + k] = -INFINITY;
+    for (size_t v = r->vstart[t]; v < r->vstart[t + 1]; ++v)
+      for (int k = 0; k < 3; ++k)
+        lo[3 * t + k] = fmin(lo[3 * t + k], r->vertices[3 * v + k]), hi[3 * t + k] = fmax(hi[3 * t + k], r->vertices[3 * v + k]);
+  }
+  for (uint32_t a = 0; a < n; ++a)
+    for (uint32_t b = a + 1; b < n; ++b) {
+      double g2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        double g = fmax(0, fmax(lo[3 * b + k] - hi[3 * a + k], lo[3 * a + k] - hi[3 * b + k]));
+        g2 += g * g;
+      }
+      uint32_t key[2] = {a, b};
+      int listed = bsearch(key, h->contacts, h->n_contacts, sizeof *h->contacts, cmp_pair) != NULL;
+      if (g2 > 4 * nd * nd) {
+        bad_listed += listed;
+        continue;
+      }
+      double d = tile_distance(r, a, b, 2 * nd);
+      if (listed) listed_seen++, bad_listed += !(d <= h->max_contact_distance + slack);
+      else bad_unlisted += !(d >= fmin(h->min_separation, 2 * nd) - slack && d > nd);
+    }
+  free(lo), free(hi);
+  CHECK(bad_listed == 0 && listed_seen == h->n_contacts, "%s: %zu of %zu listed pairs farther than %g", what, bad_listed,
+        h->n_contacts, h->max_contact_distance);
+  CHECK(bad_unlisted == 0, "%s: %zu unlisted pairs within the neighbour distance %g (or below min_separation %g)", what,
+        bad_unlisted, nd, h->min_separation);
+}
+
 static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char *base) {
   char ply[600], path[640];
   snprintf(ply, sizeof ply, "%s.ply", base);
@@ -339,7 +445,9 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
     return;
   }
   const tsr_gen_scene *s = &h->scene;
-  double tol = 1e-9 * h->diagonal;
+  /* positions written with D digits differ from the exact ones by up to `rounding` a coordinate:
+   * two rounded copies of a point by up to 2 sqrt(3) of it */
+  double tol = 1e-9 * h->diagonal + 4 * h->rounding;
 
   /* tiles: exactly the truth's (count, triangles, and the tile of every triangle) */
   CHECK(r.soup.n_triangles == s->n_triangles, "%s: %zu triangles read, %zu written", what, r.soup.n_triangles, s->n_triangles);
@@ -369,6 +477,19 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
   }
   free(bin);
   if (r.tiles.n_tiles != h->n_tiles) {
+    /* say which truth tiles the tiles stage joined (a weld across a contact, typically) */
+    uint32_t *first = calloc(r.tiles.n_tiles + 1, sizeof *first);
+    int shown = 0;
+    for (size_t t = 0; first && t < s->n_triangles && shown < 3; ++t) {
+      uint32_t k = r.tiles.tile_of_triangle[t], truth = s->triangle_copy[t];
+      if (!first[k]) first[k] = truth + 1;
+      else if (first[k] != truth + 1) {
+        fprintf(stderr, "%s: truth tiles %u (shape %u) and %u (shape %u) form one tile\n", what, first[k] - 1,
+                h->tiles[first[k] - 1].shape, truth, h->tiles[truth].shape);
+        first[k] = truth + 1, ++shown;
+      }
+    }
+    free(first);
     readback_free(&r);
     return;
   }
@@ -479,9 +600,10 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
     free(count);
   }
 
+  if (h->neighbour_distance > 0) check_geometric_contacts(what, h, &r);
   /* contacts: the two tiles are the contact gap apart (closest vertex to the other's surface) */
   size_t bad_contacts = 0;
-  for (size_t c = 0; c < h->n_contacts; ++c) {
+  for (size_t c = 0; c < h->n_contacts && !(h->neighbour_distance > 0); ++c) {
     uint32_t a = h->contacts[c][0], b = h->contacts[c][1];
     double best = INFINITY;
     for (int side = 0; side < 2; ++side) {
@@ -542,9 +664,12 @@ static void check_scene(const char *what, const tsr_gen_hierarchy *h, const char
     for (size_t i = 0; object && i < object->n_instances; ++i)
       CHECK(object->instances[i].physical != nm->object, "%s: near-miss object %u listed as an exact object", what, nm->object);
   }
-  size_t flagged = 0;
+  size_t flagged = 0, per_chair = 0;
   for (size_t k = 0; k < h->n_tiles; ++k) flagged += h->tiles[k].near_miss;
-  CHECK(flagged == h->n_near_miss * 7, "%s: %zu near-miss tiles flagged, expected 7 per near miss", what, flagged);
+  for (size_t u = 0; u < h->n_units; ++u)
+    if (!strcmp(h->units[u].name, "chair")) per_chair = h->units[u].tiles_per_instance;
+  CHECK(flagged == h->n_near_miss * per_chair, "%s: %zu near-miss tiles flagged, expected %zu per near miss", what,
+        flagged, per_chair);
 
   readback_free(&r);
   snprintf(path, sizeof path, "%s.hierarchy.json", base);
@@ -1141,6 +1266,241 @@ static void test_closed_patterns(uint64_t seed) {
   }
 }
 
+/* ---- CAD-style shapes: groups by an independent brute force ------------------------------- */
+/* Every undirected edge in exactly two triangles, once in each direction (closed, oriented). */
+static int closed_oriented(const tsr_gen_mesh *m) {
+  size_t n = 3 * m->n_triangles;
+  uint64_t *e = malloc((n ? n : 1) * sizeof *e);
+  if (!e) return 0;
+  for (size_t t = 0; t < m->n_triangles; ++t)
+    for (int k = 0; k < 3; ++k) e[3 * t + k] = (uint64_t)m->triangles[3 * t + k] << 32 | m->triangles[3 * t + (k + 1) % 3];
+  int ok = 1;
+  for (size_t i = 0; i < n && ok; ++i) { /* each directed edge once, its reverse once */
+    uint64_t rev = (e[i] & 0xffffffffu) << 32 | e[i] >> 32;
+    size_t same = 0, back = 0;
+    for (size_t j = 0; j < n; ++j) same += e[j] == e[i], back += e[j] == rev;
+    ok = same == 1 && back == 1;
+  }
+  free(e);
+  return ok && tsr_gen_mesh_volume(m) > 0;
+}
+
+/* The mesh group (vertices and triangles) and the surface group (vertices alone) found by
+ * tests/brute_group.c must be the builder's, by name and order. */
+static void check_shape_groups(const char *what, const tsr_gen_mesh *m, const tsr_gen_symmetry *mesh_group,
+                               const tsr_gen_symmetry *surface_group, brute_group *mesh_found) {
+  double tol = 1e-9 * tsr_gen_mesh_diagonal(m);
+  brute_group g, v;
+  int rg = brute_group_find(m->positions, m->n_vertices, m->triangles, m->n_triangles, tol, &g);
+  int rv = brute_group_find(m->positions, m->n_vertices, NULL, 0, tol, &v);
+  CHECK(rg == 0 && rv == 0, "%s: brute force failed", what);
+  if (rg || rv) return;
+  CHECK(g.closed && g.order == mesh_group->order && !strcmp(g.name, mesh_group->name),
+        "%s: mesh group %s (%d) by brute force, %s (%d) declared", what, g.name, g.order, mesh_group->name, mesh_group->order);
+  CHECK(v.closed && v.order == surface_group->order && !strcmp(v.name, surface_group->name),
+        "%s: surface group %s (%d) by brute force, %s (%d) declared", what, v.name, v.order, surface_group->name,
+        surface_group->order);
+  if (mesh_found) *mesh_found = g;
+  else brute_group_free(&g);
+  brute_group_free(&v);
+}
+
+static void test_cad_shapes(uint64_t seed) {
+  tsr_rng rng;
+  tsr_rng_seed(&rng, seed ^ 0xCAD5);
+  char what[96];
+  for (int round = 0; round < 3; ++round) {
+    int n = round == 0 ? 40 : round == 1 ? 12 : 12 + (int)(tsr_rng_uniform(&rng) * 89); /* 12..100 */
+    double r_out = tsr_rng_range(&rng, 0.02, 2), r_in = r_out * tsr_rng_range(&rng, 0.3, 0.9), h = tsr_rng_range(&rng, 0.1, 5);
+    for (int chiral = 0; chiral < 2; ++chiral) {
+      tsr_gen_mesh m;
+      tsr_gen_symmetry mg, sg;
+      snprintf(what, sizeof what, "tube N=%d %s (seed %llu)", n, chiral ? "chiral" : "symmetric", (unsigned long long)seed);
+      int rc = tsr_gen_walled_tube(n, r_out, r_in, h, chiral ? TSR_GEN_TRI_CHIRAL : TSR_GEN_TRI_SYMMETRIC, &m, &mg, &sg);
+      CHECK(rc == TSR_GEN_OK, "%s: %s", what, tsr_gen_strerror(rc));
+      if (rc) continue;
+      CHECK(m.n_triangles == (size_t)(chiral ? 8 : 16) * n && m.n_vertices == (size_t)(chiral ? 4 : 8) * n,
+            "%s: %zu triangles, %zu vertices", what, m.n_triangles, m.n_vertices);
+      CHECK(closed_oriented(&m), "%s: not closed and outward", what);
+      brute_group g = {0};
+      check_shape_groups(what, &m, &mg, &sg, &g);
+      if (chiral && g.elements) {
+        /* the leg: all 2N rotations of D_Nh, none of its 2N improper elements */
+        CHECK(g.n_proper == 2 * n && g.order == 2 * n && g.n_mirrors == 0 && !g.inversion && g.n_rotoreflections == 0,
+              "%s: %d rotations, %d elements, %d mirrors", what, g.n_proper, g.order, g.n_mirrors);
+        double el[400][9];
+        int got = tsr_gen_group_elements(&sg, el, 400), improper = 0, kept = 0;
+        for (int e = 0; e < got; ++e) {
+          int k = tsr_gen_mesh_has_symmetry(&m, el[e], 1e-9 * tsr_gen_mesh_diagonal(&m));
+          improper += tsr_gen_mat_det(el[e]) < 0;
+          kept += k == 1;
+          CHECK(k == (tsr_gen_mat_det(el[e]) > 0), "%s: surface element %d kept %d", what, e, k);
+        }
+        CHECK(got == 4 * n && improper == 2 * n && kept == 2 * n, "%s: %d elements, %d improper, %d kept", what, got, improper, kept);
+      }
+      brute_group_free(&g);
+      tsr_gen_mesh_free(&m);
+    }
+    for (int variant = 0; variant < 4; ++variant) {
+      int chiral = variant & 1, strip = variant >> 1;
+      tsr_gen_mesh m;
+      tsr_gen_symmetry mg, sg;
+      snprintf(what, sizeof what, "prism N=%d %s %s caps (seed %llu)", n, chiral ? "chiral" : "symmetric",
+               strip ? "strip" : "fan", (unsigned long long)seed);
+      int rc = tsr_gen_sided_prism(n, r_out, h, chiral ? TSR_GEN_TRI_CHIRAL : TSR_GEN_TRI_SYMMETRIC, strip, &m, &mg, &sg);
+      CHECK(rc == TSR_GEN_OK, "%s: %s", what, tsr_gen_strerror(rc));
+      if (rc) continue;
+      size_t want = (size_t)(chiral ? 2 : 4) * n + (strip ? 2 * (size_t)(n - 2) : 2 * (size_t)n);
+      CHECK(m.n_triangles == want, "%s: %zu triangles, expected %zu", what, m.n_triangles, want);
+      CHECK(closed_oriented(&m), "%s: not closed and outward", what);
+      check_shape_groups(what, &m, &mg, &sg, NULL);
+      tsr_gen_mesh_free(&m);
+    }
+    for (int square = 0; square < 2; ++square) {
+      int K = round == 0 ? 3 : 1 + (int)(tsr_rng_uniform(&rng) * 16);
+      double ax = tsr_rng_range(&rng, 0.05, 3), ay = square ? ax : ax * tsr_rng_range(&rng, 1.1, 2), az = ax * tsr_rng_range(&rng, 0.1, 0.9);
+      tsr_gen_mesh m;
+      tsr_gen_symmetry mg, sg;
+      snprintf(what, sizeof what, "grid box %gx%gx%g K=%d (seed %llu)", ax, ay, az, K, (unsigned long long)seed);
+      int rc = tsr_gen_grid_box(ax, ay, az, K, &m, &mg, &sg);
+      CHECK(rc == TSR_GEN_OK, "%s: %s", what, tsr_gen_strerror(rc));
+      if (rc) continue;
+      CHECK(m.n_triangles == 12 * (size_t)K * K && m.n_vertices == 6 * (size_t)K * K + 2, "%s: %zu triangles, %zu vertices",
+            what, m.n_triangles, m.n_vertices);
+      CHECK(closed_oriented(&m), "%s: not closed and outward", what);
+      CHECK(!strcmp(mg.name, square ? "D2d" : "D2") && !strcmp(sg.name, square ? "D4h" : "D2h"), "%s: groups %s / %s", what,
+            mg.name, sg.name);
+      check_shape_groups(what, &m, &mg, &sg, NULL);
+      tsr_gen_mesh_free(&m);
+    }
+  }
+  tsr_gen_mesh m;
+  CHECK(tsr_gen_walled_tube(12, 1, 1, 1, TSR_GEN_TRI_CHIRAL, &m, NULL, NULL) == TSR_GEN_EARG && m.positions == NULL,
+        "a tube without a wall accepted");
+  CHECK(tsr_gen_grid_box(1, 2, 1, 3, &m, NULL, NULL) == TSR_GEN_EARG, "a box with ax == az accepted");
+  CHECK(tsr_gen_grid_box(1, 2, 3, 0, &m, NULL, NULL) == TSR_GEN_EARG, "a box with 0 divisions accepted");
+  CHECK(tsr_gen_sided_prism(12, 1, 1, 7, 0, &m, NULL, NULL) == TSR_GEN_EARG, "an unknown triangulation accepted");
+}
+
+/* ---- the furniture scene ------------------------------------------------------------------ */
+static const tsr_gen_hier_unit *find_unit(const tsr_gen_hierarchy *h, const char *name) {
+  for (size_t u = 0; u < h->n_units; ++u)
+    if (!strcmp(h->units[u].name, name)) return &h->units[u];
+  return NULL;
+}
+
+/* The preset's counts and construction: 88464 triangles, 348 tiles, 4 shapes with the stated
+ * groups (brute force on the scene's base meshes), rows x3 (the last mirrored) -> objects x12
+ * -> chairs x48, and 353856 triangles for 6 rows of 8. */
+static void test_furniture_preset(uint64_t seed) {
+  tsr_gen_hierarchy_options o;
+  tsr_gen_hierarchy_options_furniture(&o);
+  o.seed = seed;
+  tsr_gen_hierarchy h;
+  int rc = tsr_gen_hierarchy_build(&o, &h);
+  CHECK(rc == TSR_GEN_OK, "furniture: %s", tsr_gen_strerror(rc));
+  if (rc) return;
+  CHECK(h.scene.n_triangles == 88464 && h.n_tiles == 348 && h.scene.n_shapes == 4 && h.n_top == 3 && h.n_groups == 3 &&
+            h.n_objects == 12 && h.n_parts == 60,
+        "furniture: %zu triangles, %zu tiles, %zu shapes, %zu groups, %zu objects", h.scene.n_triangles, h.n_tiles,
+        h.scene.n_shapes, h.n_groups, h.n_objects);
+  const char *names[4] = {"seat", "back", "leg", "table_top"}, *mesh[4] = {"D2d", "D2", "D40", "D2d"},
+             *surface[4] = {"D4h", "D2h", "D40h", "D4h"};
+  const size_t triangles[4] = {108, 108, 320, 108};
+  for (size_t k = 0; k < 4 && h.scene.n_shapes == 4; ++k) {
+    const tsr_gen_mesh *m = &h.scene.meshes[k].mesh;
+    CHECK(!strcmp(h.scene.shapes[k].info.name, names[k]) && m->n_triangles == triangles[k] &&
+              !strcmp(h.mesh_groups[k].name, mesh[k]) && !strcmp(h.scene.shapes[k].info.symmetry.name, surface[k]),
+          "furniture: shape %zu is %s, %zu triangles, %s / %s", k, h.scene.shapes[k].info.name, m->n_triangles,
+          h.mesh_groups[k].name, h.scene.shapes[k].info.symmetry.name);
+    char what[64];
+    snprintf(what, sizeof what, "furniture shape %s", names[k]);
+    check_shape_groups(what, m, &h.mesh_groups[k], &h.scene.shapes[k].info.symmetry, NULL);
+  }
+  const tsr_gen_hier_unit *rows = find_unit(&h, "group"), *objects = find_unit(&h, "object"), *chairs = find_unit(&h, "chair");
+  const tsr_gen_hier_unit *leg = find_unit(&h, "leg"), *tables = find_unit(&h, "table");
+  CHECK(rows && objects && chairs && leg && tables && h.n_units == 8, "furniture: units missing (%zu)", h.n_units);
+  if (rows && objects && chairs && leg && tables) {
+    CHECK(rows->n_instances == 3 && !rows->instances[0].mirrored && !rows->instances[1].mirrored && rows->instances[2].mirrored &&
+              objects->n_instances == 12 && chairs->n_instances == 48 && tables->n_instances == 12 && leg->n_instances == 240,
+          "furniture: %zu rows (mirrored: %d %d %d), %zu objects, %zu chairs, %zu legs", rows->n_instances,
+          rows->instances[0].mirrored, rows->n_instances > 1 && rows->instances[1].mirrored,
+          rows->n_instances > 2 && rows->instances[2].mirrored, objects->n_instances, chairs->n_instances, leg->n_instances);
+    /* the object is chiral: its group as built is C4 (the four quarter turns), the row's C2 */
+    CHECK(objects->n_symmetries == 4 && rows->n_symmetries == 2 && chairs->n_symmetries == 2 && tables->n_symmetries == 8,
+          "furniture: groups of %d, %d, %d, %d elements", objects->n_symmetries, rows->n_symmetries, chairs->n_symmetries,
+          tables->n_symmetries);
+    for (int g = 0; g < objects->n_symmetries; ++g)
+      CHECK(tsr_gen_mat_det(objects->symmetries[g]) > 0, "furniture: an improper symmetry of the object");
+  }
+  /* the construction hierarchy: scene -> 3 rows -> 4 objects each -> a table and 4 chairs */
+  size_t bad = 0;
+  for (size_t k = 0; k < h.n_nodes; ++k) {
+    const tsr_gen_hier_node *N = &h.nodes[k];
+    const char *name = N->unit == UINT32_MAX ? "scene" : h.units[N->unit].name;
+    size_t total = 0;
+    for (size_t a = 0; a < N->n_arcs; ++a) total += N->arcs[a].count;
+    if (!strcmp(name, "scene")) bad += N->n_arcs != 1 || total != 3;
+    if (!strcmp(name, "group")) bad += N->n_arcs != 1 || total != 4;
+    if (!strcmp(name, "object")) bad += N->n_arcs != 2 || total != 5;
+    if (!strcmp(name, "chair")) bad += total != 6;
+  }
+  CHECK(bad == 0, "furniture: %zu hierarchy nodes with the wrong children", bad);
+  CHECK(!h.patterns_given && h.n_patterns == 0 && h.neighbour_distance == 0.1 && h.rounding > 0 && h.scene.digits == 6 &&
+            h.scene.soup,
+        "furniture: patterns %d, nd %g, rounding %g, digits %d", h.patterns_given, h.neighbour_distance, h.rounding,
+        h.scene.digits);
+  tsr_gen_hierarchy_free(&h);
+  o.n_top = 6, o.cols = 8;
+  if (tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_OK) {
+    CHECK(h.scene.n_triangles == 353856 && h.n_tiles == 1392 && h.n_objects == 48, "furniture 6 x 8: %zu triangles, %zu tiles",
+          h.scene.n_triangles, h.n_tiles);
+    tsr_gen_hierarchy_free(&h);
+  } else
+    CHECK(0, "furniture 6 x 8 failed");
+}
+
+/* Reduced furniture scenes through the whole truth check (tiles read back from the rounded soup,
+ * transforms, groups by search, the hierarchy, contacts for the neighbour distance by brute
+ * force), and a variant with the other parts: prism legs, strip caps, symmetric sides, a knob,
+ * a square group (C4), a near miss, re-meshed tiles, exact digits, indexed and shuffled. */
+static void test_furniture_scenes(uint64_t seed) {
+  tsr_rng rng;
+  tsr_rng_seed(&rng, seed ^ 0xF00D);
+  char base[512];
+  for (int c = 0; c < 3; ++c) {
+    tsr_gen_hierarchy_options o;
+    tsr_gen_hierarchy_options_furniture(&o);
+    o.seed = seed + 500 + (uint64_t)c;
+    o.leg_sides = 12, o.n_top = 2, o.cols = 2;
+    const char *name = "furniture-reduced";
+    if (c == 1) {
+      name = "furniture-variant";
+      o.leg_sides = 4 * (3 + (int)(tsr_rng_uniform(&rng) * 4)); /* 12..24 */
+      o.leg_shape = TSR_GEN_LEG_PRISM, o.leg_strip_caps = 1, o.leg_triangulation = TSR_GEN_TRI_SYMMETRIC;
+      o.box_divisions = 1 + (int)(tsr_rng_uniform(&rng) * 4), o.no_knob = 0;
+      o.rows = 2, o.cols = 2, o.n_top = 2, o.mirrored_last = 0, o.mirrored_fraction = 1.0;
+      o.n_near_miss = 1, o.remeshed_fraction = 0.2, o.digits = 0, o.soup = 0, o.shuffle = 1;
+      o.part_gap = 0, o.object_gap = tsr_rng_range(&rng, 0.02, 0.09);
+    } else if (c == 2) {
+      /* a small neighbour distance: G_N's components are the chairs and tables, the seat-back gap
+       * and the seat clearance lie beyond it */
+      name = "furniture-small-distance";
+      o.neighbour_distance = 5e-4, o.part_gap = 0.001, o.leg_triangulation = TSR_GEN_TRI_SYMMETRIC;
+      o.levels = 2, o.cols = 1, o.n_top = 3, o.mirrored_last = 2;
+    }
+    tsr_gen_hierarchy h;
+    int rc = tsr_gen_hierarchy_build(&o, &h);
+    CHECK(rc == TSR_GEN_OK, "%s: build: %s (seed %llu)", name, tsr_gen_strerror(rc), (unsigned long long)o.seed);
+    if (rc) continue;
+    if (c == 2) /* 3 objects: the touching pairs only (a table's 4 legs, a chair's 4 legs; the back is 1e-3 away) */
+      CHECK(h.n_contacts == 3 * (4 + 4 * 4), "%s: %zu contacts at nd 5e-4, expected %d", name, h.n_contacts, 3 * 20);
+    snprintf(base, sizeof base, "%s/%s", tsr_test_tmpdir(), name);
+    check_scene(name, &h, base);
+    tsr_gen_hierarchy_free(&h);
+  }
+}
+
 static void test_arguments(void) {
   tsr_gen_hierarchy h;
   tsr_gen_hierarchy_options o;
@@ -1156,6 +1516,27 @@ static void test_arguments(void) {
   tsr_gen_hierarchy_options_default(&o);
   o.mirrored_fraction = 1.5;
   CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG && h.tiles == NULL, "mirrored fraction 1.5 accepted");
+  tsr_gen_hierarchy_options_furniture(&o);
+  o.chairs = 3;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "pinwheel with 3 chairs accepted");
+  tsr_gen_hierarchy_options_furniture(&o);
+  o.leg_sides = 14;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "14-sided legs accepted (not a multiple of 4)");
+  tsr_gen_hierarchy_options_furniture(&o);
+  o.row_gap = 0.1;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "rows as close as the neighbour distance accepted");
+  tsr_gen_hierarchy_options_furniture(&o);
+  o.mirrored_last = 3;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "all top-level instances mirrored accepted");
+  tsr_gen_hierarchy_options_furniture(&o);
+  o.neighbour_distance = 0;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "pinwheel without a neighbour distance accepted");
+  tsr_gen_hierarchy_options_furniture(&o);
+  o.digits = 2;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "2 digits accepted");
+  tsr_gen_hierarchy_options_default(&o);
+  o.leg_sides = 12;
+  CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "N-gon legs in the facing layout accepted");
   tsr_gen_hierarchy_options_default(&o);
   o.remeshed_fraction = NAN;
   CHECK(tsr_gen_hierarchy_build(&o, &h) == TSR_GEN_EARG, "NaN fraction accepted");
@@ -1181,6 +1562,9 @@ static void test_arguments(void) {
 int main(void) {
   uint64_t seed = tsr_test_seed();
   test_arguments();
+  test_cad_shapes(seed);
+  test_furniture_preset(seed);
+  test_furniture_scenes(seed);
   test_scenes(seed);
   test_closed_patterns(seed);
   rmdir(tsr_test_tmpdir());

@@ -21,9 +21,11 @@
  *    middle cell would have to keep its diagonal); the inversion maps a face onto its opposite
  *    without turning its diagonals; and for a square cross-section (ax == ay) the mirrors across
  *    x = y and x = -y keep the rule. Mesh group D2 (order 4), or D2d (order 8) when ax == ay.
- *  - strip caps: a zig-zag strip 0, 1, N-1, 2, N-2, ... keeps no symmetry of the N-gon (its
- *    chords {k, N-k} and {N-k, k+1} are not mirrored into each other), so only the half-turn
- *    about x that maps the top strip onto the bottom one remains: C2.
+ *  - strip caps: a zig-zag strip 0, 1, N-1, 2, N-2, ... keeps no mirror of the N-gon (its
+ *    chords {k, N-k} and {N-k, k+1} are not mirrored into each other) and, for even N, the
+ *    half-turn k -> k + N/2 (it maps the chords {k, N-k} and {N-k, k+1} onto chords of the same
+ *    kinds), which turns into the half-turn about z; with the half-turn about x that maps the top
+ *    strip onto the bottom one: D2 for even N, C2 for odd N.
  * Each builder checks its mesh group's generators on the mesh (TSR_GEN_EFAIL otherwise). */
 #include <math.h>
 #include <stdio.h>
@@ -251,7 +253,12 @@ int tsr_gen_sided_prism(int sides, double radius, double height, int triangulati
   if (rc) return rc;
   tsr_gen_symmetry mg, sg;
   dihedral(n, 1, &sg);
-  if (strip_caps) {
+  if (strip_caps && n % 2 == 0) { /* the strip from corner 0 to corner n/2 is kept by the half-turn about z */
+    const double c2z[9] = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+    tsr_gen_symmetry_init(&mg, "D2", 4);
+    tsr_gen_symmetry_add(&mg, C2_X);
+    tsr_gen_symmetry_add(&mg, c2z);
+  } else if (strip_caps) {
     tsr_gen_symmetry_init(&mg, "C2", 2);
     tsr_gen_symmetry_add(&mg, C2_X);
   } else if (chiral) dihedral(n, 0, &mg);

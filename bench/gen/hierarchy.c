@@ -168,8 +168,12 @@ static void make_layout(const tsr_gen_hierarchy_options *o, layout *L) {
     L->seat_w = 0.5, L->seat_h = 0.05, L->seat_z = L->leg_h + L->g + 0.5 * L->seat_h;
     L->leg_at = 0.5 * L->seat_w - 0.05;
     double seat_top = L->leg_h + L->g + L->seat_h;
-    L->back_w = L->seat_w, L->back_d = 0.05, L->back_h = 0.45;
-    L->back_y = -0.5 * L->seat_w + 0.5 * L->back_d; /* flush with the seat's rear edge (-y) */
+    /* The back stands on the seat inside the band 0.005 .. 0.025 from its rear edge, and no grid
+     * line of a seat of K <= 16 cells lies there (the first is at 1/16 of the depth): where the
+     * back touches the seat (part gap = contact gap), its vertices stay >= 0.005 from the seat's
+     * laterally, far above any weld tolerance (the contact gap alone would not be). */
+    L->back_w = L->seat_w - 0.06, L->back_d = 0.02, L->back_h = 0.45;
+    L->back_y = -0.5 * L->seat_w + 0.005 + 0.5 * L->back_d;
     L->back_z = seat_top + L->part_gap + 0.5 * L->back_h;
     L->table_w = L->table_d = 1.0, L->table_t = 0.05;
     L->table_z = L->leg_h + L->g + 0.5 * L->table_t;
@@ -820,7 +824,23 @@ static int scratch_boxes(const builder *B, const builder *local, double **lo_out
  * within nd (exact triangle-triangle distances where the bounding boxes come within 2 nd), as the
  * type's own contact list. *separation is lowered to the smallest distance of an unlisted pair
  * (exact up to 2 nd, the bound 2 nd or the boxes' distance beyond). */
-static int geometric_contacts(builder *B, int type, double nd, double *separation, double *max_listed) {
+/* Smallest distance between a vertex of one placed tile and a vertex of the other. */
+static double vertex_distance(const builder *B, const build_tile *a, const build_tile *b) {
+  const tsr_gen_mesh *ma = &B->s->meshes[a->mesh].mesh, *mb = &B->s->meshes[b->mesh].mesh;
+  double best = INFINITY;
+  for (size_t i = 0; i < ma->n_vertices; ++i) {
+    double p[3];
+    xf_point(&a->world, ma->positions + 3 * i, p);
+    for (size_t j = 0; j < mb->n_vertices; ++j) {
+      double q[3];
+      xf_point(&b->world, mb->positions + 3 * j, q);
+      best = fmin(best, sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2])));
+    }
+  }
+  return best;
+}
+
+static int geometric_contacts(builder *B, int type, double nd, double *separation, double *max_listed, double *vertex_gap) {
   builder local;
   int rc = emit_scratch(B, type, &local);
   double *lo = NULL, *hi = NULL;
@@ -836,6 +856,7 @@ static int geometric_contacts(builder *B, int type, double nd, double *separatio
         if (rc) break;
         if (d <= nd) {
           *max_listed = fmax(*max_listed, d);
+          *vertex_gap = fmin(*vertex_gap, vertex_distance(B, a, b));
           rc = type_add_contact(T, i, j);
           continue;
         }
@@ -1461,12 +1482,13 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
   h->patterns_given = !pinwheel && !(o.neighbour_distance > 0) && B.L.knob;
   h->neighbour_distance = o.neighbour_distance;
   double computed_separation = INFINITY;
+  h->min_vertex_distance = INFINITY;
   if (o.neighbour_distance > 0) {
     /* contacts from the geometry: every pair of tiles of one top-level instance within the
      * neighbour distance (the designed ones are among them) */
     for (size_t ty = 0; ty < B.n_types; ++ty) free(B.types[ty].contacts), B.types[ty].contacts = NULL, B.types[ty].n_contacts = 0;
     int top = o.levels == 1 ? T_CHAIR : o.levels == 2 ? T_OBJECT : T_GROUP;
-    if ((rc = geometric_contacts(&B, top, o.neighbour_distance, &computed_separation, &h->max_contact_distance))) goto fail;
+    if ((rc = geometric_contacts(&B, top, o.neighbour_distance, &computed_separation, &h->max_contact_distance, &h->min_vertex_distance))) goto fail;
   }
   h->chairs_per_object = o.chairs;
   int top_type = o.levels == 1 ? T_CHAIR : o.levels == 2 ? T_OBJECT : T_GROUP;
@@ -1590,7 +1612,7 @@ int tsr_gen_hierarchy_build(const tsr_gen_hierarchy_options *options, tsr_gen_hi
       rec->object = B.n_objects;
       rec->part = B.n_parts + 1 + (uint32_t)(o.chairs - 1); /* the table, then chairs: the moved chair is last */
       if (o.neighbour_distance > 0 &&
-          (rc = geometric_contacts(&B, type, o.neighbour_distance, &computed_separation, &h->max_contact_distance))) /* with the chair moved */
+          (rc = geometric_contacts(&B, type, o.neighbour_distance, &computed_separation, &h->max_contact_distance, &h->min_vertex_distance))) /* with the chair moved */
         goto fail;
     }
     if ((rc = emit(&B, type, &w, none))) goto fail;
@@ -1888,10 +1910,11 @@ static tsr_status write_hierarchy_json(const tsr_gen_hierarchy *h, const char *p
   fprintf(fp,
           "  \"geometry\": {\"contact_gap\": %.17g, \"min_separation\": %.17g, \"instance_gap\": %.17g, "
           "\"diagonal\": %.17g, \"contacts_for\": %s, \"neighbour_distance\": %.17g, \"digits\": %d, "
-          "\"max_contact_distance\": %.17g, \"rounding\": %.17g, \"motion\": ",
+          "\"max_contact_distance\": %.17g, \"min_vertex_distance\": %.17g, \"rounding\": %.17g, \"motion\": ",
           h->contact_gap, h->min_separation, h->instance_gap, h->diagonal,
           h->neighbour_distance > 0 ? "\"neighbour_distance\"" : "\"contact_gap\"", h->neighbour_distance,
-          o->digits ? o->digits : 17, h->max_contact_distance, h->rounding);
+          o->digits ? o->digits : 17, h->max_contact_distance, isfinite(h->min_vertex_distance) ? h->min_vertex_distance : 0.0,
+          h->rounding);
   json_xf(fp, h->motion, h->motion + 9);
   fputs("},\n", fp);
   fprintf(fp, "  \"shapes\": [\n");

@@ -274,7 +274,7 @@ int tsr_gen_blob(uint64_t seed, int level, tsr_gen_mesh *out, tsr_gen_symmetry *
  *                 fans around their centres (mesh group D_N chiral, D_Nh symmetric; 4N or 6N
  *                 triangles) or, strip_caps != 0, zig-zag strips 0, 1, N-1, 2, N-2, ... (N-2
  *                 triangles a cap, the bottom the half-turn-about-x image of the top): mesh group
- *                 C2 about x whatever the sides.
+ *                 D2 (half-turns about x, y, z) for even N, C2 about x for odd N, whatever the sides.
  *   grid_box      box ax x ay x az (az different from ax and ay; ax == ay allowed), every face
  *                 K x K cells (1 <= K <= 256), each split along a diagonal that rises in the face's
  *                 cyclic coordinates (x: (y,z), y: (z,x), z: (x,y)) on the +x/+y/+z faces and
@@ -723,6 +723,8 @@ typedef struct tsr_gen_hierarchy {
                                the designed contacts at contact_gap */
   double max_contact_distance; /* neighbour_distance > 0: the largest distance of a listed pair
                                (min_separation is then the smallest of an unlisted one) */
+  double min_vertex_distance; /* neighbour_distance > 0: the smallest distance between vertices of two
+                               tiles of a listed pair (a weld tolerance must stay below it) */
   double rounding;          /* bound of |written - exact| per coordinate (0 with 17 digits) */
   double motion[12];        /* the rigid motion applied to the whole scene (identity on the grid) */
 } tsr_gen_hierarchy;
