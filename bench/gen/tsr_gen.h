@@ -556,6 +556,9 @@ tsr_status tsr_gen_scene_write(const tsr_gen_scene *s, const char *ply_path, uns
  * is moved along the table edge by 10 x tolerance x the chair's bounding-box diagonal (still
  * touching the table). Every tile instance is one copy of a tsr_gen_scene, numbered as tessera
  * numbers tiles (by lowest output triangle index), so truth.bin maps every triangle to its tile id.
+ * The pinwheel layout (layout, leg_*, box_divisions, ...: the options below) puts 4 chairs beside
+ * a square table instead (object group C4), with N-gon legs and subdivided boxes (cad_shapes.c),
+ * and `row_gap` lays the top level out in rows with one rigid motion of the whole scene.
  * docs/generator.md documents the geometry, the ground truth file and its closed-pattern rule. */
 enum { TSR_GEN_HIER_TILE = 0, TSR_GEN_HIER_PART = 1, TSR_GEN_HIER_OBJECT = 2, TSR_GEN_HIER_GROUP = 3 };
 
@@ -699,11 +702,13 @@ typedef struct tsr_gen_hierarchy {
   size_t n_units;
   tsr_gen_hier_unit *units;
   size_t n_contacts;
-  uint32_t (*contacts)[2];  /* designed touching tile pairs (a < b), sorted; no other pair of tiles
-                               comes closer than min_separation */
+  uint32_t (*contacts)[2];  /* tile pairs (a < b), sorted: the designed touching ones, or with
+                               neighbour_distance > 0 every pair within it (from the geometry); no
+                               other pair of tiles comes closer than min_separation */
   size_t n_near_miss;
   tsr_gen_hier_near_miss *near_misses;
-  size_t n_patterns;        /* closed sigma=2 patterns by the documented rule (docs/generator.md) */
+  size_t n_patterns;        /* closed sigma=2 patterns by the documented rule (docs/generator.md); 0
+                               when patterns_given is 0 */
   tsr_gen_hier_pattern *patterns;
   size_t n_nodes;           /* the construction hierarchy: the root (node 0), then every unit above
                                the tiles, each referring to the units one level down */
