@@ -65,7 +65,7 @@ static void print_usage(FILE *fp) {
           "      Real-scene parts: [--furniture] [--layout facing|pinwheel] [--leg-sides N] [--leg-shape tube|prism]\n"
           "      [--leg-triangulation chiral|symmetric] [--strip-caps] [--box-divisions K] [--no-knob] [--part-gap G]\n"
           "      [--seat-clearance C] [--object-gap G] [--row-gap G] [--mirrored-last M] [--neighbour-distance D]\n"
-          "      [--digits D] [--indexed]; --furniture (options after it override): 3 rows of 4 pinwheel\n"
+          "      [--digits D] [--indexed]; --furniture (the other options change it): 3 rows of 4 pinwheel\n"
           "      table groups, the last row mirrored, 40-gon chiral tube legs, boxes 3 x 3 a face, a soup\n"
           "      with 6 digits: 88464 triangles, 348 tiles (docs/generator.md).\n"
           "  tessera-gen shape NAME OUT.ply [--n N] [--segments S] [--rings R] [--level L] [--seed S]\n"
