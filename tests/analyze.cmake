@@ -5,3 +5,7 @@
 tsr_add_script_test(test_analyze test_analyze.sh)
 # --match surface: one stored mesh per congruence class, checked by the surface distance
 tsr_add_script_test(test_analyze_surface test_analyze_surface.sh)
+# the check tile by tile (each tile within its own tolerance, the file's rounding included) and
+# its fallback (failing tiles written flat): 4-decimal copies, a duplicated surface far from the
+# origin, an injected fault
+tsr_add_script_test(test_analyze_check test_analyze_check.sh)

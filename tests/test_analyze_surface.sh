@@ -99,12 +99,16 @@ rc=0
 [ "$rc" = 2 ] || fail "--match foo: exit status $rc, not 2"
 grep -q -- '--match' "$w/bad.stderr" || fail "--match foo: the message does not name the option: $(cat "$w/bad.stderr")"
 [ ! -e "$w/bad_match" ] || fail "--match foo: output written"
-# a bound below the float32 rounding of scene.glb: the surface check fails, exit 1, nothing written
-rc=0
-"$TESSERA_BIN" analyze "$w/cad.obj" -o "$w/too_tight" --match surface --tolerance 1e-10 2>"$w/tight.stderr" || rc=$?
-[ "$rc" = 1 ] || fail "--tolerance 1e-10: exit status $rc, not 1"
-grep -q 'surface check failed' "$w/tight.stderr" || fail "--tolerance 1e-10: $(cat "$w/tight.stderr")"
-[ -z "$(ls -A "$w/too_tight" 2>/dev/null)" ] || fail "--tolerance 1e-10: output left behind: $(ls -A "$w/too_tight")"
+# ε far below the float32 rounding of scene.glb: each tile's check tolerance includes the rounding
+# of the file's numbers (docs/tolerances.md, Tile tolerance), so the output is written, re-read and
+# found within it, and scene.glb's distance is above ε x the diagonal (what the check allowed before)
+"$TESSERA_BIN" analyze "$w/cad.obj" -o "$w/too_tight" --match surface --tolerance 1e-10 --quiet 2>"$w/tight.stderr" ||
+  fail "--tolerance 1e-10: exit $?: $(cat "$w/tight.stderr")"
+$check "$w/too_tight" "$w/cad.obj"
+python3 -c 'import json, sys
+r = json.load(open(sys.argv[1])); s = r["surface"]
+sys.exit(0 if s["max_distance_glb"] > r["options"]["tolerance"] * r["input"]["diagonal"] and s["flat_tiles"] == 0 else
+         "--tolerance 1e-10: %r" % s)' "$w/too_tight/report.json" || fail "--tolerance 1e-10: the rounding was not what the check allowed"
 
 # ---- the small shared scenes
 if [ -d "${TESSERA_SHARED_DATA:-/nonexistent}/scenes" ]; then

@@ -28,7 +28,7 @@ ls -A "$w/out" | grep -q '^\.tessera-tmp' && fail "temporary directory left in t
 grep -q 'id="chart-timings"' "$h" || fail "no timing chart"
 grep -q 'id="chart-compression"' "$h" || fail "no compression chart"
 grep -q "tessera analyze $w/s.ply -o $w/out --quiet" "$h" || fail "command line missing"
-grep -q 'check bound' "$h" || fail "tolerances missing"
+grep -q 'tile check tolerance' "$h" || fail "tolerances missing"
 # self-contained: nothing loaded from elsewhere (three.js minified code mentions URLs only in strings)
 if grep -Eo '<(script|link|img|iframe)[^>]*(src|href)=' "$h" | grep -q .; then fail "external reference in report.html"; fi
 # the timing chart has one bar per stage of report.json's timing_s (total excepted)

@@ -50,7 +50,7 @@ static void usage(FILE *fp) {
           "  --match mesh|surface what an instance shares with its stored mesh: the same triangles (mesh, the\n"
           "                       default: lossless, one stored mesh per distinct triangulation) or the same\n"
           "                       surface (one stored mesh per congruence class; every instance within\n"
-          "                       tolerance x the input's diagonal of its tile, two-sided surface distance d_A)\n"
+          "                       its own tolerance of its tile, two-sided surface distance d_A)\n"
           "  --hierarchy H        ray-tracing (default): local symmetries, patterns and the hierarchy of instances\n"
           "                       (thesis ch. 9) written as nested DEF/USE groups, plus hierarchy.json/.dot/.svg;\n"
           "                       none: one level of tile instances\n"
@@ -104,7 +104,41 @@ typedef struct {
   size_t drawn_tiles; /* with a hierarchy: tiles drawn when every path is expanded */
   int covered;        /* with a hierarchy: every input tile drawn exactly once */
   tsr_surface_distance surf[3]; /* --match surface: exact, x3d, glb */
+  /* the check tile by tile (judge_tiles): the largest tile check tolerance, the worst ratio of a
+   * deviation to its tile's tolerance and where, the tiles above it */
+  double check_tolerance, worst_ratio, worst_dev, worst_tol, max_welded;
+  size_t worst_tile, n_failed;
+  int worst_slot, check_ok;
+  /* the fallback (fall_back_flat): tiles written flat, which, why, the hierarchy's rebuild time */
+  size_t flat_tiles;
+  uint8_t *flat_mask;
+  char fallback_reason[256];
 } figures;
+
+/* whether the written files passed: every tile within its tolerance in every file, every
+ * triangle rebuilt (mesh) or every tile measured (surface), every tile drawn once */
+static int check_passed(const tsr_soup *soup, const tsr_instancing *in, const tsr_hierarchy *h, const figures *f) {
+  int covered = !h || (f->covered && f->drawn_tiles == in->n_tiles);
+  if (in->match == TSR_MATCH_SURFACE) return !f->n_failed && f->surf[0].tiles == in->n_tiles && covered;
+  return !f->n_failed && f->rebuilt_x3d == soup->n_triangles && f->rebuilt_glb == soup->n_triangles && covered;
+}
+
+/* The check's verdict and its fallback in report.json (lossless or surface object) */
+static void check_json(tsr_json *j, const tsr_instancing *in, const figures *f) {
+  tsr_json_knumber(j, "worst_tolerance_ratio", f->worst_ratio);
+  tsr_json_kint(j, "worst_tile", (int64_t)f->worst_tile);
+  tsr_json_knumber(j, "max_weld_displacement", f->max_welded);
+  tsr_json_kint(j, "flat_tiles", (int64_t)f->flat_tiles);
+  if (f->flat_tiles) {
+    tsr_json_kstring(j, "fallback_reason", f->fallback_reason);
+    tsr_json_key(j, "flat_tile_ids");
+    tsr_json_array(j);
+    for (size_t k = 0; k < in->n_tiles; ++k)
+      if (f->flat_mask && f->flat_mask[k]) tsr_json_int(j, (int64_t)k);
+    tsr_json_array_end(j);
+  }
+  tsr_json_kbool(j, "ok", f->check_ok);
+}
 
 static tsr_status write_report(const char *path, const cli_options *o, const tsr_soup *soup, const tsr_tiles *tiles,
                                const tsr_moments *m, const tsr_instancing *in, const tsr_patterns *pats,
@@ -185,11 +219,9 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_object_end(&j);
   }
   /* the check: lossless (mesh) or surface */
-  double tol = in->tolerance * tiles->diagonal;
-  double worst = fmax(fmax(f->dev_x3d[0], f->dev_glb[0]), f->dev_exact);
+  double tol = f->check_tolerance; /* the largest tile check tolerance; each tile is held to its own */
   tsr_json_kstring(&j, "check", in->match == TSR_MATCH_SURFACE ? "surface" : "lossless");
   if (in->match == TSR_MATCH_SURFACE) {
-    double worst_s = fmax(fmax(f->surf[0].max_distance, f->surf[1].max_distance), f->surf[2].max_distance);
     tsr_json_key(&j, "surface");
     tsr_json_object(&j);
     tsr_json_knumber(&j, "tolerance", tol);
@@ -204,8 +236,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_kint(&j, "instances_checked", (int64_t)f->surf[0].instances);
     tsr_json_kbool(&j, "through_hierarchy", h != NULL);
     if (h) tsr_json_kint(&j, "tiles_drawn", (int64_t)f->drawn_tiles);
-    tsr_json_kbool(&j, "ok", worst_s <= tol && f->dev_x3d[1] <= tol && f->dev_glb[1] <= tol && f->surf[0].tiles == in->n_tiles &&
-                                 (!h || (f->covered && f->drawn_tiles == in->n_tiles)));
+    check_json(&j, in, f);
     tsr_json_object_end(&j);
   } else {
     tsr_json_key(&j, "lossless");
@@ -220,8 +251,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_kint(&j, "triangles_reconstructed_glb", (int64_t)f->rebuilt_glb);
     tsr_json_kbool(&j, "through_hierarchy", h != NULL);
     if (h) tsr_json_kint(&j, "tiles_drawn", (int64_t)f->drawn_tiles);
-    tsr_json_kbool(&j, "ok", worst <= tol && f->rebuilt_x3d == soup->n_triangles && f->rebuilt_glb == soup->n_triangles &&
-                                 (!h || (f->covered && f->drawn_tiles == in->n_tiles)));
+    check_json(&j, in, f);
     tsr_json_object_end(&j);
   }
   tsr_json_key(&j, "timing_s");
@@ -290,6 +320,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     kvec9(&j, "class_transform", ti->class_M);
     tsr_json_knumber(&j, "deviation", ti->deviation);
     tsr_json_knumber(&j, "d_A", ti->distance);
+    tsr_json_knumber(&j, "tolerance", tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL));
     tsr_json_kstring(&j, "group", in->class_group[ti->cls].group[0] ? in->class_group[ti->cls].group : "C1");
     tsr_json_object_end(&j);
   }
@@ -331,11 +362,14 @@ static int count_visit(void *user, size_t node, uint32_t own_tile, const double 
  * tile drawn exactly once, and the library's expansion (tsr_hierarchy_expand) draws as many. */
 static int hierarchy_check(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, const tsr_hierarchy *h,
                            const tsr_encoding *x3d, const tsr_encoding *glb, int surface, tsr_device *dev, figures *f,
-                           tsr_error *e) {
+                           double *per_tile, tsr_error *e) {
   const tsr_encoding *encs[3] = {NULL, x3d, glb};
   double devs[3];
   size_t rebuilt = 0;
-  if (tsr_hierarchy_deviations(soup, tiles, in, h, encs, 3, devs, &rebuilt, &f->drawn_tiles, &f->covered, e)) return cli_fail(e);
+  for (size_t i = 0; i < 3 * in->n_tiles; ++i) per_tile[i] = INFINITY; /* a tile not measured fails */
+  if (tsr_hierarchy_tile_deviations(soup, tiles, in, h, encs, 3, devs, surface ? NULL : per_tile, &rebuilt, &f->drawn_tiles,
+                                    &f->covered, e))
+    return cli_fail(e);
   expand_count ec = {.n_tiles = in->n_tiles};
   size_t n = tsr_hierarchy_expand(h, count_visit, &ec);
   if (n != f->drawn_tiles || ec.visits != n || ec.bad) f->covered = 0; /* the two expansions disagree: not covering */
@@ -354,11 +388,157 @@ static int hierarchy_check(const tsr_soup *soup, const tsr_tiles *tiles, const t
     if (encs[k]) positions.position = encs[k]->position, positions.user = encs[k]->user;
     const tsr_encoding *pe[1] = {encs[k] ? &positions : NULL};
     if (tsr_hierarchy_placements(in, h, encs[k], placed.tiles, e) ||
-        tsr_instancing_surface_distances(soup, tiles, &placed, pe, 1, dev, &f->surf[k], e))
+        tsr_instancing_surface_tile_distances(soup, tiles, &placed, pe, 1, dev, &f->surf[k], per_tile + in->n_tiles * (size_t)k, e))
       rc = cli_fail(e);
   }
   free(placed.tiles);
   return rc;
+}
+
+/* ---- the check of the written files, tile by tile, and its fallback ------------------------
+ * Every tile is held to its own tolerance (tsr_tile_tolerance: what instancing accepted it at,
+ * plus the rounding of the numbers as each file stores them), in every file. Tiles that miss it
+ * are written flat (tsr_instancing_uninstance), the hierarchy is built again without sharing
+ * them, everything is written and checked again. */
+
+enum { CHECK_ENCODINGS = 3, CHECK_SLOTS = 2 * CHECK_ENCODINGS }; /* exact, X3D, GLB; instanced and flat */
+static const char *const check_file[CHECK_SLOTS] = {"double precision", "flat (double precision)", "scene.x3d", "flat.x3d",
+                                                    "scene.glb", "flat.glb"};
+
+/* The four scene files into the private directory (the writers share only read-only inputs; the
+ * flat X3D, the largest, first). An error is reported for the first file in the order below. */
+static int write_scene_files(const char *tmpdir, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                             const tsr_hierarchy *h, int digits, int no_colors, int gpu_instancing, tsr_device *dev,
+                             figures *f) {
+  char path[4][8300];
+  const char *names[4] = {"scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
+  for (int i = 0; i < 4; ++i) snprintf(path[i], sizeof path[i], "%s/%s", tmpdir, names[i]);
+  tsr_export_options xo = {.digits = digits, .hierarchy = h, .no_colors = no_colors, .gpu_instancing = gpu_instancing};
+  tsr_export_options xf = {.digits = digits, .flat = 1, .no_colors = no_colors};
+  static const int job_order[4] = {1, 0, 3, 2};
+  tsr_status job_st[4] = {TSR_OK, TSR_OK, TSR_OK, TSR_OK};
+  tsr_error job_err[4];
+  memset(job_err, 0, sizeof job_err);
+  int writers = tsr_device_threads(dev) < 4 ? tsr_device_threads(dev) : 4; /* --threads 1 writes one at a time */
+  #pragma omp parallel for num_threads(writers) schedule(dynamic, 1)
+  for (int k = 0; k < 4; ++k) {
+    int i = job_order[k];
+    const tsr_export_options *xopt = (i == 0 || i == 2) ? &xo : &xf;
+    if (i < 2)
+      job_st[i] = tsr_write_x3d(path[i], soup, tiles, in, xopt, &f->x3d[i], &job_err[i]);
+    else
+      job_st[i] = tsr_write_glb(path[i], soup, tiles, in, xopt, &f->glb[i - 2], &job_err[i]);
+  }
+  for (int i = 0; i < 4; ++i)
+    if (job_st[i]) return cli_fail(&job_err[i]);
+  return 0;
+}
+
+/* Measures every tile in every file: dev[CHECK_SLOTS k + 2e (+ 1 flat)] for e = exact, X3D, GLB;
+ * the instanced slots hold corner deviations (mesh) or the surface distance d(k) (surface), through
+ * the hierarchy when there is one. Fills the file-wide figures of f as before. */
+static int measure_tiles(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, const tsr_hierarchy *h,
+                         int *digits, tsr_device *dev, figures *f, double *dev_tile, tsr_error *e) {
+  int surface = in->match == TSR_MATCH_SURFACE;
+  size_t n = in->n_tiles;
+  tsr_encoding x3d, glb;
+  tsr_x3d_encoding(digits, &x3d);
+  tsr_glb_encoding(&glb);
+  const tsr_encoding *encs[CHECK_ENCODINGS] = {NULL, &x3d, &glb};
+  double devs[CHECK_SLOTS];
+  tsr_instancing_deviations(soup, tiles, in, encs, CHECK_ENCODINGS, devs, &f->rebuilt_x3d, dev_tile);
+  f->rebuilt_glb = f->rebuilt_x3d; /* one correspondence serves both files */
+  f->dev_exact = surface ? in->max_deviation : devs[0]; /* surface: not a corner correspondence (0) */
+  f->dev_x3d[0] = devs[2], f->dev_x3d[1] = devs[3], f->dev_glb[0] = devs[4], f->dev_glb[1] = devs[5];
+  double *per = tsr_alloc_array(n * CHECK_ENCODINGS + 1, sizeof(double));
+  if (!per) return tsr_error_set(e, TSR_ERR_MEMORY, "check: out of memory"), cli_fail(e);
+  int rc = 0;
+  if (h) rc = hierarchy_check(soup, tiles, in, h, &x3d, &glb, surface, dev, f, per, e);
+  else if (surface) {
+    if (tsr_instancing_surface_tile_distances(soup, tiles, in, encs, CHECK_ENCODINGS, dev, f->surf, per, e)) rc = cli_fail(e);
+  }
+  /* the instanced slots: through the hierarchy, or the surface distances */
+  if (!rc && (h || surface))
+    for (size_t k = 0; k < n; ++k)
+      for (int c = 0; c < CHECK_ENCODINGS; ++c)
+        dev_tile[CHECK_SLOTS * k + 2 * c] = surface && h ? per[n * (size_t)c + k] : per[CHECK_ENCODINGS * k + (size_t)c];
+  free(per);
+  return rc;
+}
+
+/* |x| of the tile's farthest bounding-box corner from the origin: a bound on its coordinates */
+static double tile_magnitude(const tsr_tile_info *ti) {
+  double s = 0;
+  for (int d = 0; d < 3; ++d) s += tsr_sq(fmax(fabs(ti->bbox_min[d]), fabs(ti->bbox_max[d])));
+  return sqrt(s);
+}
+
+/* Each tile against its own tolerance in each slot (the rounding of the slot's file: a tile in
+ * world coordinates, an instance under one map, or a copy under 1 + arcs maps whose numbers stay
+ * within twice the scene's coordinates plus the tile's size; tessera/instancing.h). */
+static void judge_tiles(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_hierarchy *h, int digits,
+                        const double *dev_tile, uint8_t *failed, figures *f) {
+  const double unit[CHECK_ENCODINGS] = {TSR_ROUNDING_DOUBLE, TSR_ROUNDING_X3D(digits), TSR_ROUNDING_FLOAT32};
+  double scene = 0;
+  for (size_t k = 0; k < in->n_tiles; ++k) scene = fmax(scene, tile_magnitude(&tiles->info[k]));
+  f->n_failed = 0, f->worst_ratio = 0, f->check_tolerance = 0, f->worst_slot = 0, f->worst_tile = 0;
+  f->worst_dev = 0, f->worst_tol = 0, f->max_welded = 0;
+  for (size_t k = 0; k < in->n_tiles; ++k) {
+    const tsr_tile_info *ti = &tiles->info[k];
+    double x = tile_magnitude(ti), d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
+                                            tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+    /* what welding moved this tile's corners: the flat file's error in double precision (it
+     * stores the welded positions in world coordinates, so nothing else is in it but ulps) */
+    double welded = dev_tile[CHECK_SLOTS * k + 1];
+    if (!isfinite(welded)) welded = 0; /* the tile could not be measured: it fails below */
+    f->max_welded = fmax(f->max_welded, welded);
+    failed[k] = 0;
+    for (int s = 0; s < CHECK_SLOTS; ++s) {
+      int flat = s & 1;
+      tsr_rounding r = {.unit = unit[s / 2], .magnitude = flat ? x : h ? 2 * scene + d : x + d,
+                        .transforms = flat ? 0u : h ? (unsigned)h->depth : 1u, .welded = welded};
+      double tol = tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, &r), dv = dev_tile[CHECK_SLOTS * k + (size_t)s];
+      double ratio = tol > 0 ? dv / tol : (dv > 0 ? INFINITY : 0);
+      f->check_tolerance = fmax(f->check_tolerance, tol);
+      if (!(dv <= tol)) failed[k] = 1, ratio = isnan(ratio) ? INFINITY : ratio;
+      if (ratio > f->worst_ratio || (k == 0 && s == 0))
+        f->worst_ratio = ratio, f->worst_tile = k, f->worst_slot = s, f->worst_dev = dv, f->worst_tol = tol;
+    }
+    f->n_failed += failed[k];
+  }
+}
+
+/* The fault a test injects (TESSERA_TEST_FAULT_TILE=N, never documented for users): the N-th tile
+ * in tile order that is written under a transform has its translation moved by a thousandth of
+ * its size, after the hierarchy is built and before the files are written, so that the check
+ * must catch it and the fallback must repair it. */
+static void inject_test_fault(const tsr_tiles *tiles, tsr_instancing *in) {
+  const char *v = getenv("TESSERA_TEST_FAULT_TILE");
+  if (!v || !*v) return;
+  long nth = strtol(v, NULL, 10);
+  for (size_t k = 0; k < in->n_tiles; ++k) {
+    if (tsr_instancing_in_place(in, k) || nth-- > 0) continue;
+    const tsr_tile_info *ti = &tiles->info[k];
+    double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
+                    tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+    in->tiles[k].t[0] += 1e-3 * d + 100 * tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL);
+    return;
+  }
+}
+
+/* The fallback: the failing tiles written flat, the hierarchy built again around them (a flat
+ * tile has a mesh of its own, so no arc can draw it from another tile). */
+static int fall_back_flat(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m, const uint8_t *failed,
+                          tsr_instancing *in, const tsr_patterns *pats, const tsr_hierarchy_options *ho, tsr_hierarchy *hier,
+                          int use_hierarchy, figures *f, tsr_error *e) {
+  size_t n_taken = 0;
+  if (tsr_instancing_uninstance(soup, tiles, m->centroid, failed, in, &n_taken, e)) return cli_fail(e);
+  f->flat_tiles += n_taken;
+  for (size_t k = 0; k < in->n_tiles; ++k) f->flat_mask[k] |= failed[k];
+  if (!use_hierarchy) return 0;
+  tsr_hierarchy_free(hier);
+  if (tsr_hierarchy_build(soup, tiles, in, pats, ho, hier, e)) return cli_fail(e);
+  return 0;
 }
 
 int cmd_analyze(int argc, char **argv) {
@@ -483,71 +663,64 @@ int cmd_analyze(int argc, char **argv) {
       else h = &hier;
     }
   }
+  if (!rc) inject_test_fault(&tiles, &in);
+  int surface = in.match == TSR_MATCH_SURFACE;
+  double *dev_tile = NULL;
+  uint8_t *failed = NULL;
   if (!rc) {
+    dev_tile = tsr_alloc_array(in.n_tiles * CHECK_SLOTS + 1, sizeof(double));
+    failed = tsr_calloc_array(in.n_tiles + 1, 1);
+    f.flat_mask = tsr_calloc_array(in.n_tiles + 1, 1);
+    if (!dev_tile || !failed || !f.flat_mask) {
+      cli_error("%s: out of memory for the check", o.input);
+      rc = CLI_FAIL;
+    }
+  }
+  /* write, check every tile; once more with the failing tiles written flat (see fall_back_flat) */
+  for (int round = 0; !rc; ++round) {
     if (h)
       stage(&pg, "hierarchy of %zu nodes, depth %zu, compression 1 : %.3f; writing", h->n_nodes, h->depth, h->compression);
     else
       stage(&pg, "%zu classes, %zu stored meshes; writing", in.n_classes, in.n_meshes);
     double t = tsr_now();
-    char path[4][8300];
-    const char *names[4] = {"scene.x3d", "flat.x3d", "scene.glb", "flat.glb"};
-    for (int i = 0; i < 4; ++i) snprintf(path[i], sizeof path[i], "%s/%s", tmpdir, names[i]);
-    tsr_export_options xo = {.digits = digits, .hierarchy = h, .no_colors = no_colors, .gpu_instancing = gpu_instancing};
-    tsr_export_options xf = {.digits = digits, .flat = 1, .no_colors = no_colors};
-    /* the four files at once (the writers share only read-only inputs); the flat X3D, the
-     * largest, first. An error is reported for the first file in the order above. */
-    static const int job_order[4] = {1, 0, 3, 2};
-    tsr_status job_st[4] = {TSR_OK, TSR_OK, TSR_OK, TSR_OK};
-    tsr_error job_err[4];
-    memset(job_err, 0, sizeof job_err);
-    int writers = tsr_device_threads(dev) < 4 ? tsr_device_threads(dev) : 4; /* --threads 1 writes one at a time */
-    #pragma omp parallel for num_threads(writers) schedule(dynamic, 1)
-    for (int k = 0; k < 4; ++k) {
-      int i = job_order[k];
-      const tsr_export_options *xopt = (i == 0 || i == 2) ? &xo : &xf;
-      if (i < 2)
-        job_st[i] = tsr_write_x3d(path[i], &soup, &tiles, &in, xopt, &f.x3d[i], &job_err[i]);
-      else
-        job_st[i] = tsr_write_glb(path[i], &soup, &tiles, &in, xopt, &f.glb[i - 2], &job_err[i]);
-    }
-    for (int i = 0; i < 4 && !rc; ++i)
-      if (job_st[i]) e = job_err[i], rc = cli_fail(&e);
-    f.export_s = tsr_now() - t;
-  }
-  if (!rc) {
-    int surface = in.match == TSR_MATCH_SURFACE;
+    rc = write_scene_files(tmpdir, &soup, &tiles, &in, h, digits, no_colors, gpu_instancing, dev, &f);
+    f.export_s += tsr_now() - t;
+    if (rc) break;
     stage(&pg, surface ? "surface check" : "lossless check");
-    double t = tsr_now();
-    tsr_encoding x3d, glb;
-    tsr_x3d_encoding(&digits, &x3d);
-    tsr_glb_encoding(&glb);
-    f.dev_exact = in.max_deviation;
-    const tsr_encoding *encs[2] = {&x3d, &glb};
-    double devs[4];
-    tsr_instancing_deviations(&soup, &tiles, &in, encs, 2, devs, &f.rebuilt_x3d);
-    f.rebuilt_glb = f.rebuilt_x3d; /* one correspondence serves both files */
-    f.dev_x3d[0] = devs[0], f.dev_x3d[1] = devs[1], f.dev_glb[0] = devs[2], f.dev_glb[1] = devs[3];
-    if (h) rc = hierarchy_check(&soup, &tiles, &in, h, &x3d, &glb, surface, dev, &f, &e);
-    /* surface instancing: the flat files are still checked triangle by triangle (above); the
-     * instanced ones by the two-sided surface distance of every instance to its tile */
-    const tsr_encoding *surf_encs[3] = {NULL, &x3d, &glb};
-    if (!rc && surface && !h && tsr_instancing_surface_distances(&soup, &tiles, &in, surf_encs, 3, dev, f.surf, &e))
-      rc = cli_fail(&e);
-    f.check = tsr_now() - t;
+    t = tsr_now();
+    rc = measure_tiles(&soup, &tiles, &in, h, &digits, dev, &f, dev_tile, &e);
+    if (!rc) judge_tiles(&tiles, &in, h, digits, dev_tile, failed, &f);
+    f.check += tsr_now() - t;
+    if (rc || !f.n_failed || round == 1) break;
+    if (!f.fallback_reason[0])
+      snprintf(f.fallback_reason, sizeof f.fallback_reason, "%s %.3g > tile tolerance %.3g at tile %zu in %s",
+               surface && !(f.worst_slot & 1) ? "surface distance" : "deviation", f.worst_dev, f.worst_tol, f.worst_tile,
+               check_file[f.worst_slot]);
+    stage(&pg, "%zu tiles miss their tolerance (%s); writing them flat", f.n_failed, f.fallback_reason);
+    rc = fall_back_flat(&soup, &tiles, &m, failed, &in, &pats, &ho, &hier, h != NULL, &f, &e);
+  }
+  free(dev_tile), free(failed);
+  if (!rc) {
+    f.check_ok = check_passed(&soup, &in, h, &f);
     char rpath[8300];
     snprintf(rpath, sizeof rpath, "%s/report.json", tmpdir);
     if (!rc && h && write_hierarchy_files(tmpdir, h, &pats, o.input, &e)) rc = cli_fail(&e);
     if (!rc && write_report(rpath, &o, &soup, &tiles, &m, &in, h ? &pats : NULL, h, dev, &f, digits, &e)) rc = cli_fail(&e);
     /* report.html beside report.json: the scene in 3D, charts, tolerances (tessera/report_html.h) */
     if (!rc) {
-      char hpath[8300], check[256];
+      char hpath[8300], check[640];
       snprintf(hpath, sizeof hpath, "%s/report.html", tmpdir);
-      double bound = in.tolerance * tiles.diagonal;
+      double bound = f.check_tolerance;
+      int at = 0;
       if (surface)
-        snprintf(check, sizeof check, "surface: max d_A %.3g (X3D), %.3g (GLB); bound %.3g", f.surf[1].max_distance,
-                 f.surf[2].max_distance, bound);
+        at = snprintf(check, sizeof check, "surface: max d_A %.3g (X3D), %.3g (GLB); each tile within its own tolerance (largest %.3g)",
+                      f.surf[1].max_distance, f.surf[2].max_distance, bound);
       else
-        snprintf(check, sizeof check, "lossless: max deviation %.3g (X3D), %.3g (GLB); bound %.3g", f.dev_x3d[0], f.dev_glb[0], bound);
+        at = snprintf(check, sizeof check, "lossless: max deviation %.3g (X3D), %.3g (GLB); each tile within its own tolerance (largest %.3g)",
+                      f.dev_x3d[0], f.dev_glb[0], bound);
+      if (f.flat_tiles && at > 0 && (size_t)at < sizeof check)
+        snprintf(check + at, sizeof check - (size_t)at, "; %zu tiles written flat (uninstanced): %s", f.flat_tiles,
+                 f.fallback_reason);
       const tsr_report_timing timings[] = {
           {"load", f.load}, {"tiles", f.tiles}, {"moments", f.moments}, {"classes", in.time_classes_s},
           {"symmetry groups", in.time_groups_s}, {"isometries", in.time_isometries_s}, {"variants", in.time_variants_s},
@@ -579,7 +752,7 @@ int cmd_analyze(int argc, char **argv) {
                                                  {"tolerance floor (absolute)", in.floor},
                                                  {"descriptor class tolerance", in.descriptor.tolerance},
                                                  {"weld tolerance (absolute)", tiles.weld_tolerance},
-                                                 {"check bound ε × diagonal (absolute)", bound},
+                                                 {"largest tile check tolerance (absolute)", bound},
                                                  {"moment order 2P", 2.0 * m.P}};
       char *command_line = tsr_report_command_line("tessera analyze", argc, argv);
       tsr_report_html_input report = {
@@ -593,30 +766,15 @@ int cmd_analyze(int argc, char **argv) {
       free(command_line);
       free(svg_text);
     }
-    /* the output is lossless by construction; a failed check is a bug, and then nothing is
-     * written rather than a scene that silently differs from the input */
-    double tol = in.tolerance * tiles.diagonal, worst = fmax(fmax(f.dev_x3d[0], f.dev_glb[0]), f.dev_exact);
-    if (surface) {
-      /* bounded like the lossless check: ε x the input's diagonal, on the numbers as written */
-      int bad = f.surf[1].max_distance > f.surf[2].max_distance ? 1 : 2;
-      if (f.surf[0].max_distance > f.surf[bad].max_distance) bad = 0;
-      double worst_s = f.surf[bad].max_distance, worst_flat = fmax(f.dev_x3d[1], f.dev_glb[1]);
-      if (!rc && !(worst_s <= tol && worst_flat <= tol)) {
-        cli_error("%s: surface check failed (max d_A %.3g at tile %zu in %s, flat deviation %.3g; tolerance %.3g); "
-                  "no output written",
-                  o.input, worst_s, f.surf[bad].worst_tile, bad == 0 ? "double precision" : bad == 1 ? "scene.x3d" : "scene.glb",
-                  worst_flat, tol);
-        rc = CLI_FAIL;
-      }
-    } else if (!rc && !(worst <= tol && f.rebuilt_x3d == soup.n_triangles && f.rebuilt_glb == soup.n_triangles)) {
-      cli_error("%s: lossless check failed (max deviation %.3g > tolerance %.3g, or %zu/%zu of %zu triangles rebuilt%s); "
-                "no output written",
-                o.input, worst, tol, f.rebuilt_x3d, f.rebuilt_glb, soup.n_triangles, h ? " through the hierarchy" : "");
-      rc = CLI_FAIL;
-    }
-    if (!rc && h && !(f.covered && f.drawn_tiles == in.n_tiles)) {
-      cli_error("%s: the hierarchy does not draw every tile once (%zu drawn for %zu tiles); no output written", o.input,
-                f.drawn_tiles, in.n_tiles);
+    /* the check held after the fallback, or this is a bug: then nothing is written rather than
+     * a scene that silently differs from the input */
+    if (!rc && !f.check_ok) {
+      cli_error("%s: %s check failed%s (%s %.3g > tile tolerance %.3g at tile %zu in %s; %zu/%zu of %zu triangles rebuilt%s; "
+                "%zu drawn for %zu tiles); no output written",
+                o.input, surface ? "surface" : "lossless", f.flat_tiles ? " with the failing tiles written flat" : "",
+                surface && !(f.worst_slot & 1) ? "surface distance" : "deviation", f.worst_dev, f.worst_tol, f.worst_tile,
+                check_file[f.worst_slot], f.rebuilt_x3d, f.rebuilt_glb, soup.n_triangles, h ? " through the hierarchy" : "",
+                h ? f.drawn_tiles : in.n_tiles, in.n_tiles);
       rc = CLI_FAIL;
     }
   }
@@ -636,9 +794,13 @@ int cmd_analyze(int argc, char **argv) {
     }
     rmdir(tmpdir);
   }
+  if (!rc && f.flat_tiles) /* said even with --quiet: the output is less compressed than it could be */
+    cli_error("%s: %zu of %zu tiles written flat (uninstanced): their instanced copies missed the tile tolerance (%s); "
+              "the output is lossless, less compressed",
+              o.input, f.flat_tiles, in.n_tiles, f.fallback_reason);
+  free(f.flat_mask);
   if (!rc && !o.quiet) {
     double tc = in.stored_triangles ? (double)in.input_triangles / (double)in.stored_triangles : 0;
-    int surface = in.match == TSR_MATCH_SURFACE;
     char hier_summary[160] = "";
     if (h)
       snprintf(hier_summary, sizeof hier_summary, "hierarchy of %zu nodes (depth %zu, cost 1 : %.2f), ", h->n_nodes, h->depth,

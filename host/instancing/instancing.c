@@ -347,7 +347,7 @@ static int mesh_try(const class_data *cd, const tsr_mesh_shape *B, const tsr_mes
 
 /* Surface check of M (rep -> member) with d_A, building the member's BVH on demand. */
 static int surface_try(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, uint32_t member, const double gB[3],
-                       member_surface *ms, const double M[9], tsr_device *dev, double *d_out) {
+                       member_surface *ms, const double M[9], double tol, tsr_device *dev, double *d_out) {
   if (!ms->have_bvh) {
     size_t b = tiles->tile_offsets[member], e = tiles->tile_offsets[member + 1];
     if (tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, tiles->tile_triangles + b, e - b,
@@ -362,13 +362,13 @@ static int surface_try(class_data *cd, const tsr_soup *soup, const tsr_tiles *ti
   size_t nB = ms->points ? ms->n_points : bB->n_points, nA = cd->surface_points ? cd->n_surface_points : cd->bvh.n_points;
   double J[12] = {M[0], M[1], M[2], M[3], M[4], M[5], M[6], M[7], M[8], 0, 0, 0};
   /* cheap rejection first, both ways */
-  if (!tsr_transform_fits(bB, pA, nA, J, cd->tol, 64)) return 0;
+  if (!tsr_transform_fits(bB, pA, nA, J, tol, 64)) return 0;
   double inv[12];
-  if (tsr_isometry_inverse(J, inv) || !tsr_transform_fits(&cd->bvh, pB, nB, inv, cd->tol, 64)) return 0;
+  if (tsr_isometry_inverse(J, inv) || !tsr_transform_fits(&cd->bvh, pB, nB, inv, tol, 64)) return 0;
   double d;
   if (tsr_isometry_distances(dev, &cd->bvh, pA, nA, bB, pB, nB, J, 1, &d, NULL)) return 0;
   *d_out = d;
-  return d <= cd->tol;
+  return d <= tol;
 }
 
 /* Sum of |p|^2 over a mesh's (centred) vertices: invariant under the maps of tsr_mesh_match. */
@@ -378,14 +378,16 @@ static double mesh_norm2(const tsr_mesh_shape *S) {
   return sum;
 }
 
+/* `tol`: the member's own tile tolerance (tsr_tile_tolerance), what a match must meet for it;
+ * the candidate maps are derived at the representative's (cd->tol), as for every member */
 static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m, uint32_t member,
-                   double eps, tsr_device *dev, relation *r) {
+                   double eps, double tol, tsr_device *dev, relation *r) {
   memset(r, 0, sizeof *r);
   const double *gB = m->centroid + 3 * (size_t)member;
   tsr_mesh_shape B;
   tsr_mesh_index *Bi = NULL;
   if (tsr_tile_mesh_shape(soup, tiles, member, gB, &B, NULL)) return;
-  if (tsr_mesh_index_build(&B, cd->tol, &Bi, NULL)) {
+  if (tsr_mesh_index_build(&B, tol, &Bi, NULL)) {
     tsr_mesh_shape_free(&B);
     return;
   }
@@ -398,7 +400,7 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
   int same_counts = cd->mesh.n_vertices == B.n_vertices && cd->mesh.n_triangles == B.n_triangles;
   if (same_counts) { /* no map can make the meshes coincide when their radii differ */
     double *rB = sorted_radii(&B);
-    same_counts = radii_compatible(cd->sorted_radii, rB, B.n_vertices, cd->tol);
+    same_counts = radii_compatible(cd->sorted_radii, rB, B.n_vertices, tol);
     free(rB);
   }
   /* every candidate map rep -> member: seeds from the labels of each informative order (turned
@@ -432,11 +434,11 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
     /* 1. a map under which the meshes coincide: a seed, or a seed times a symmetry of the rep */
     for (; tried < n_tries && same_counts && r->kind != REL_MESH; ++tried) {
       int k = tried;
-      if (mesh_try(cd, &B, Bi, tries[k], cd->tol, r)) break;
+      if (mesh_try(cd, &B, Bi, tries[k], tol, r)) break;
       for (size_t g = 1; g < cd->n_elements && r->kind != REL_MESH; ++g) {
         double K[9];
         tsr_sym_mul(tries[k], cd->elements[g], K);
-        mesh_try(cd, &B, Bi, K, cd->tol, r);
+        mesh_try(cd, &B, Bi, K, tol, r);
       }
     }
   }
@@ -449,7 +451,7 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
       double K[9];
       relation alt;
       tsr_sym_mul(r->M, cd->elements[g], K);
-      if (mesh_try(cd, &B, Bi, K, cd->tol, &alt)) {
+      if (mesh_try(cd, &B, Bi, K, tol, &alt)) {
         *r = alt;
         break;
       }
@@ -460,7 +462,7 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
     member_surface ms = {0};
     for (int k = 0; k < n_tries; ++k) {
       double d;
-      if (surface_try(cd, soup, tiles, member, gB, &ms, tries[k], dev, &d)) {
+      if (surface_try(cd, soup, tiles, member, gB, &ms, tries[k], tol, dev, &d)) {
         r->kind = REL_SURFACE;
         memcpy(r->M, tries[k], sizeof r->M);
         r->value = d;
@@ -468,7 +470,7 @@ static void relate(class_data *cd, const tsr_soup *soup, const tsr_tiles *tiles,
           double K[9];
           if (det3(cd->elements[g]) > 0) continue;
           tsr_sym_mul(tries[k], cd->elements[g], K);
-          if (surface_try(cd, soup, tiles, member, gB, &ms, K, dev, &d)) memcpy(r->M, K, sizeof r->M), r->value = d;
+          if (surface_try(cd, soup, tiles, member, gB, &ms, K, tol, dev, &d)) memcpy(r->M, K, sizeof r->M), r->value = d;
         }
         break;
       }
@@ -502,7 +504,7 @@ static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const ts
   double diag = sqrt(tsr_sq(tiles->info[rep].bbox_max[0] - tiles->info[rep].bbox_min[0]) +
                      tsr_sq(tiles->info[rep].bbox_max[1] - tiles->info[rep].bbox_min[1]) +
                      tsr_sq(tiles->info[rep].bbox_max[2] - tiles->info[rep].bbox_min[2]));
-  cd->tol = fmax(fmax(eps * diag, floor), 1e-300);
+  cd->tol = fmax(tsr_tile_tolerance(tiles, rep, eps, floor, NULL), 1e-300);
   cd->diag = diag;
   tsr_status st = tsr_tile_mesh_shape(soup, tiles, rep, g, &cd->mesh, err);
   if (!st) st = tsr_mesh_index_build(&cd->mesh, cd->tol, &cd->index, err);
@@ -655,8 +657,9 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
           /* area is an exact invariant: a cheap test before any map is sought (a vertex moved by
            * tol changes the area by at most about tol x the perimeter, < 8 tol x diagonal) */
           double aA = m->area[cd->rep], aB = m->area[gmem[pos]];
-          if (fabs(aA - aB) > 8 * cd->tol * cd->diag + 1e-12 * aA) continue;
-          relate(cd, soup, tiles, m, gmem[pos], cd->tol / fmax(cd->diag, 1e-300), cpu, &rel[i]);
+          double tol_member = fmax(tsr_tile_tolerance(tiles, gmem[pos], eps, o.floor, NULL), 1e-300);
+          if (fabs(aA - aB) > 8 * fmax(cd->tol, tol_member) * cd->diag + 1e-12 * aA) continue;
+          relate(cd, soup, tiles, m, gmem[pos], cd->tol / fmax(cd->diag, 1e-300), tol_member, cpu, &rel[i]);
         }
         tsr_device_close(cpu);
       }
@@ -731,23 +734,24 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
           ti->distance = r->value;
           out->n_remeshed_copies++;
           /* an earlier variant whose mesh this tile is an instance of? maps rep_v -> tile are
-           * r->M · G · M_v^-1 for G in the class group */
+           * r->M · G · M_v^-1 for G in the class group; matched at this tile's own tolerance */
+          double tol_tile = fmax(tsr_tile_tolerance(tiles, tile, eps, o.floor, NULL), 1e-300);
           tsr_mesh_shape B;
           tsr_mesh_index *Bi = NULL;
           if (tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &B, err) ||
-              tsr_mesh_index_build(&B, cd->tol, &Bi, err)) {
+              tsr_mesh_index_build(&B, tol_tile, &Bi, err)) {
             st = TSR_ERR_MEMORY;
             tsr_mesh_shape_free(&B);
             break;
           }
-          double norm2_B = mesh_norm2(&B), slack = (double)B.n_vertices * (2 * B.radius + cd->tol) * cd->tol * (1 + 1e-9) + 1e-12 * norm2_B + 1e-300;
+          double norm2_B = mesh_norm2(&B), slack = (double)B.n_vertices * (2 * B.radius + tol_tile) * tol_tile * (1 + 1e-9) + 1e-12 * norm2_B + 1e-300;
           double *radii_B = NULL;
           for (int v = 1; v < n_var && found < 0; ++v) {
             const tsr_mesh_shape *V = &var_shape[v];
             if (V->n_vertices != B.n_vertices || V->n_triangles != B.n_triangles || fabs(var_norm2[v] - norm2_B) > slack)
               continue;
             if (!radii_B) radii_B = sorted_radii(&B);
-            if (!radii_compatible(var_radii[v], radii_B, B.n_vertices, cd->tol)) continue; /* no map can match them */
+            if (!radii_compatible(var_radii[v], radii_B, B.n_vertices, tol_tile)) continue; /* no map can match them */
             double Mvt[9];
             transpose3(var_M[v], Mvt);
             size_t ne = cd->n_elements ? cd->n_elements : 1;
@@ -760,7 +764,7 @@ tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, 
               else
                 memcpy(T, r->M, sizeof T);
               tsr_sym_mul(T, Mvt, K);
-              double d = tsr_mesh_match(V, &B, Bi, K, cd->tol, NULL, NULL);
+              double d = tsr_mesh_match(V, &B, Bi, K, tol_tile, NULL, NULL);
               if (d >= 0) found = v, memcpy(mesh_M, K, sizeof mesh_M), dev = d;
             }
           }
@@ -887,7 +891,7 @@ double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, co
                                 const tsr_encoding *enc, size_t *n_reconstructed) {
   double dev[2];
   const tsr_encoding *encs[1] = {enc};
-  tsr_instancing_deviations(soup, tiles, in, encs, 1, dev, n_reconstructed);
+  tsr_instancing_deviations(soup, tiles, in, encs, 1, dev, n_reconstructed, NULL);
   return dev[flat ? 1 : 0];
 }
 
@@ -929,7 +933,8 @@ static double tile_error(const tsr_soup *soup, const tsr_mesh_shape *S, const ts
 }
 
 void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
-                               const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed) {
+                               const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed,
+                               double *per_tile) {
   enum { MAX_ENC = 8 };
   double worst[2 * MAX_ENC] = {0};
   if (n_enc > MAX_ENC) n_enc = MAX_ENC;
@@ -944,8 +949,11 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
       const tsr_tile_instance *ti = &in->tiles[k];
       tsr_mesh_shape B;
       static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+      double mine[2 * MAX_ENC] = {0}; /* this tile's errors */
       if (tsr_tile_mesh_shape(soup, tiles, k, ti->t, &B, NULL)) {
         for (size_t e = 0; e < 2 * n_enc; ++e) local[e] = INFINITY;
+        if (per_tile)
+          for (size_t e = 0; e < 2 * n_enc; ++e) per_tile[2 * n_enc * k + e] = INFINITY;
         continue;
       }
       /* the flat files store each tile's own mesh in order: no correspondence to find; a tile
@@ -953,8 +961,8 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
       int in_place = tsr_instancing_in_place(in, k);
       for (size_t e = 0; e < n_enc; ++e) {
         double flat_error = tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]);
-        local[2 * e + 1] = fmax(local[2 * e + 1], flat_error);
-        if (in_place) local[2 * e] = fmax(local[2 * e], flat_error);
+        mine[2 * e + 1] = flat_error;
+        if (in_place) mine[2 * e] = flat_error;
       }
       if (in_place) {
         local_count += B.n_triangles;
@@ -970,15 +978,16 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
         if (tri_map && corner_map && !tsr_mesh_index_build(&B, tol, &Bi, NULL))
           d = tsr_mesh_match(S, &B, Bi, ti->M, tol, tri_map, corner_map);
         if (d < 0) {
-          for (size_t e = 0; e < n_enc; ++e) local[2 * e] = INFINITY; /* the instance does not reproduce the tile */
+          for (size_t e = 0; e < n_enc; ++e) mine[2 * e] = INFINITY; /* the instance does not reproduce the tile */
         } else {
-          for (size_t e = 0; e < n_enc; ++e)
-            local[2 * e] = fmax(local[2 * e], tile_error(soup, S, &B, tri_map, corner_map, ti->M, ti->t, 0, encs[e]));
+          for (size_t e = 0; e < n_enc; ++e) mine[2 * e] = tile_error(soup, S, &B, tri_map, corner_map, ti->M, ti->t, 0, encs[e]);
           local_count += S->n_triangles;
         }
         free(tri_map), free(corner_map);
         tsr_mesh_index_free(Bi);
       }
+      for (size_t e = 0; e < 2 * n_enc; ++e) local[e] = fmax(local[e], mine[e]);
+      if (per_tile) memcpy(per_tile + 2 * n_enc * k, mine, 2 * n_enc * sizeof(double));
       tsr_mesh_shape_free(&B);
     }
     #pragma omp critical(tsr_deviation_reduce)
@@ -1018,11 +1027,8 @@ size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *t
     tsr_mesh_shape_free(&S_own);
     return 0;
   }
-  const tsr_tile_info *inf = &tiles->info[input_tile];
-  double diag = sqrt(tsr_sq(inf->bbox_max[0] - inf->bbox_min[0]) + tsr_sq(inf->bbox_max[1] - inf->bbox_min[1]) +
-                     tsr_sq(inf->bbox_max[2] - inf->bbox_min[2]));
   /* the correspondence only: generous (4 tile tolerances); the corner errors below are the measure */
-  double tol = fmax(1e-9 * (1 + B.radius), 4 * fmax(in->floor, in->tolerance * diag));
+  double tol = fmax(1e-9 * (1 + B.radius), 4 * tsr_tile_tolerance(tiles, input_tile, in->tolerance, in->floor, NULL));
   uint32_t *tri_map = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
   uint8_t *corner_map = tsr_alloc_array(3 * S->n_triangles + 3, 1);
   double *q_of = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
@@ -1068,4 +1074,15 @@ size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *t
   tsr_mesh_shape_free(&B);
   tsr_mesh_shape_free(&S_own);
   return rebuilt;
+}
+
+double tsr_tile_tolerance(const tsr_tiles *tiles, size_t k, double epsilon, double tolerance_floor, const tsr_rounding *rounding) {
+  const tsr_tile_info *ti = &tiles->info[k];
+  double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
+                  tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+  double tol = fmax(epsilon * d, tolerance_floor);
+  if (rounding) /* see the header: 1 for the stored positions, 8 per rounded rigid map, and what welding moved */
+    tol += fmax(rounding->unit, 0x1p-52) * rounding->magnitude * (1.0 + 8.0 * (double)rounding->transforms) +
+           (rounding->welded > 0 ? rounding->welded : 0);
+  return tol;
 }

@@ -105,6 +105,12 @@ static tsr_status tile_distance(const tsr_soup *soup, const tsr_tiles *tiles, co
 tsr_status tsr_instancing_surface_distances(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                                             const tsr_encoding *const *encs, size_t n_enc, tsr_device *device,
                                             tsr_surface_distance *out, tsr_error *err) {
+  return tsr_instancing_surface_tile_distances(soup, tiles, in, encs, n_enc, device, out, NULL, err);
+}
+
+tsr_status tsr_instancing_surface_tile_distances(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                                 const tsr_encoding *const *encs, size_t n_enc, tsr_device *device,
+                                                 tsr_surface_distance *out, double *per_tile, tsr_error *err) {
   if (!soup || !tiles || !in || !out || (n_enc && !encs) || n_enc > MAX_ENCODINGS)
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "surface check: bad arguments");
   size_t nt = in->n_tiles;
@@ -178,6 +184,7 @@ tsr_status tsr_instancing_surface_distances(const tsr_soup *soup, const tsr_tile
       double x = d[k * n_enc + c];
       if (isnan(x)) x = INFINITY; /* never hidden by a comparison */
       if (k == 0 || x > o->max_distance) o->max_distance = x, o->worst_tile = k;
+      if (per_tile) per_tile[k * n_enc + c] = x;
       if (!tsr_instancing_in_place(in, k)) o->instances++;
     }
   }

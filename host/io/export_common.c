@@ -226,6 +226,13 @@ static int walk_node(hwalk *w, size_t ni, const uint32_t *input_of, const double
 tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                                     const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
                                     size_t *n_reconstructed, size_t *n_drawn, int *covered, tsr_error *err) {
+  return tsr_hierarchy_tile_deviations(soup, tiles, in, h, encs, n_enc, dev, NULL, n_reconstructed, n_drawn, covered, err);
+}
+
+tsr_status tsr_hierarchy_tile_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                         const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
+                                         double *per_tile, size_t *n_reconstructed, size_t *n_drawn, int *covered,
+                                         tsr_error *err) {
   if (n_enc > MAX_ENC || !h->n_nodes || h->nodes[0].n_tiles != in->n_tiles)
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy check: %zu encodings, root of %zu tiles for %zu",
                          n_enc, h->n_nodes ? h->nodes[0].n_tiles : 0, in->n_tiles);
@@ -256,8 +263,17 @@ tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles
   }
   double worst[MAX_ENC] = {0};
   size_t rebuilt = 0;
+  if (per_tile) /* a tile no path draws keeps INFINITY */
+    for (size_t i = 0; i < in->n_tiles * n_enc; ++i) per_tile[i] = INFINITY;
   for (size_t j = 0; !r && j < w.n_jobs; ++j) {
-    for (size_t e = 0; e < n_enc; ++e) worst[e] = fmax(worst[e], job_dev[MAX_ENC * j + e]);
+    for (size_t e = 0; e < n_enc; ++e) {
+      double d = job_dev[MAX_ENC * j + e];
+      worst[e] = fmax(worst[e], d);
+      if (per_tile) { /* the first copy drawn for the input tile, or the worst of several */
+        double *slot = &per_tile[(size_t)w.jobs[j].input * n_enc + e];
+        *slot = w.visits[w.jobs[j].input] > 1 ? INFINITY : d;
+      }
+    }
     rebuilt += job_rebuilt[j];
   }
   free(job_dev), free(job_rebuilt), free(w.jobs);

@@ -80,13 +80,7 @@ typedef struct {
   size_t tests;
 } ctx;
 
-static double tile_tolerance(const ctx *c, uint32_t k) {
-  const tsr_tile_info *ti = &c->tiles->info[k];
-  double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                  tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
-  double t = c->in->tolerance * d;
-  return t > c->in->floor ? t : c->in->floor;
-}
+static double tile_tolerance(const ctx *c, uint32_t k) { return tsr_tile_tolerance(c->tiles, k, c->in->tolerance, c->in->floor, NULL); }
 static double tile_radius(const ctx *c, uint32_t k) {
   const tsr_tile_info *ti = &c->tiles->info[k];
   return 0.5 * sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +

@@ -556,10 +556,7 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
     goto fail;
   }
   for (size_t k = 0; k < nt; ++k) {
-    const tsr_tile_info *ti = &tiles->info[k];
-    double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                    tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
-    w.tile_tol[k] = fmax(in->tolerance * d, in->floor);
+    w.tile_tol[k] = tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL); /* as instancing accepts */
     w.pos[k] = NONE;
   }
   /* the work nodes: closed patterns, then the root; sorted children first */

@@ -212,10 +212,7 @@ tsr_status tsr_pattern_context_init(tsr_pattern_context *c, const tsr_tiles *til
   for (size_t x = 0; x < n; ++x) {
     cls[x] = in->tiles[x].cls;
     memcpy(c->centroid + 3 * x, in->tiles[x].t, 3 * sizeof(double));
-    const tsr_tile_info *ti = &tiles->info[x];
-    double d = dist3(ti->bbox_min, ti->bbox_max);
-    double base = in->tolerance * d;
-    if (base < in->floor) base = in->floor;
+    double base = tsr_tile_tolerance(tiles, x, in->tolerance, in->floor, NULL);
     if (!(base > 0)) base = 1e-12 * (tiles->diagonal > 0 ? tiles->diagonal : 1);
     c->tol[x] = factor * base;
     if (c->tol[x] > max_tol) max_tol = c->tol[x];

@@ -87,11 +87,7 @@ void tsr_local_symmetries_free(tsr_local_symmetries *s) {
 }
 
 double tsr_ls_tile_tolerance(const tsr_tiles *tiles, const tsr_instancing *in, uint32_t k) {
-  const tsr_tile_info *ti = &tiles->info[k];
-  double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                  tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
-  double t = in->tolerance * d;
-  return t > in->floor ? t : in->floor;
+  return tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL); /* the one rule (tessera/instancing.h) */
 }
 #define tile_tol tsr_ls_tile_tolerance
 

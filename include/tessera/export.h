@@ -106,6 +106,13 @@ double tsr_export_viewpoint(const tsr_soup *soup, double fov, double centre[3], 
 tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                                     const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
                                     size_t *n_reconstructed, size_t *n_drawn, int *covered, tsr_error *err);
+/* The same, and per_tile (may be NULL; in->n_tiles x n_enc, caller-owned) gets the deviation of
+ * the copy drawn for each input tile, per_tile[n_enc k + e]: INFINITY where no path draws it,
+ * or more than one does (the hierarchy does not draw every tile exactly once). */
+tsr_status tsr_hierarchy_tile_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                         const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
+                                         double *per_tile, size_t *n_reconstructed, size_t *n_drawn, int *covered,
+                                         tsr_error *err);
 
 /* Every input tile as the expansion of `h` draws it, in the numbers of encoding `enc` (NULL =
  * exact): out[k] (in->n_tiles entries) is in->tiles[k] with the mesh of the own tile that stands

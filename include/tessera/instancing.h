@@ -22,6 +22,7 @@
 #ifndef TESSERA_INSTANCING_H
 #define TESSERA_INSTANCING_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -98,6 +99,38 @@ typedef struct tsr_instancing {
   double time_classes_s, time_groups_s, time_isometries_s, time_variants_s;
 } tsr_instancing;
 
+/* How the numbers a file stores are rounded, for the tolerance a check allows a tile. `unit`: the
+ * relative rounding of every stored number (X3D with D significant digits: 0.5 x 10^(1-D); glTF
+ * float32: 2^-24; a check in double precision: 2^-53; never taken below 2^-52, the double
+ * arithmetic of the writer and of the check); `magnitude`: a bound on |x| of every position,
+ * local coordinate and translation the drawn copy's numbers hold; `transforms`: the rounded rigid
+ * maps composed on the way (0 for a tile written in world coordinates, 1 for a tile instance,
+ * 1 + the arcs of its path through a hierarchy); `welded`: the largest distance between an input
+ * corner of the tile and the position its welded vertex is stored at (tsr_tile_mesh_shape keeps
+ * one position per welded vertex, the first; a chain of near-duplicate vertices can move a corner
+ * by more than the weld tolerance), added as it is: what the stages compare is the welded mesh. */
+typedef struct tsr_rounding {
+  double unit;
+  double magnitude;
+  unsigned transforms;
+  double welded;
+} tsr_rounding;
+#define TSR_ROUNDING_X3D(digits) (0.5 * pow(10.0, 1 - (digits)))
+#define TSR_ROUNDING_FLOAT32 0x1p-24
+#define TSR_ROUNDING_DOUBLE 0x1p-53
+
+/* The one tolerance rule of a tile (docs/tolerances.md, "Tile tolerance"): what instancing
+ * accepts for tile k (the hierarchy's arcs and the local symmetries too) and what the check of
+ * the written files allows it,
+ *     tau_k = max(epsilon x d_k, tolerance_floor) + rounding + welded,
+ * d_k the tile's bounding-box diagonal (tiles->info must be measured). rounding = 0 when
+ * `rounding` is NULL (acceptance, in double precision; welded 0), else unit x magnitude x (1 + 8 transforms):
+ * a stored position is off by at most unit x |p|; a rounded rigid map moves a point x by at most
+ * 6 unit |x| through its rotation (X3D: the axis and the angle <= pi each rounded, pi + 2 + slack;
+ * glTF: a float32 quaternion, 2) plus unit |t| through its translation, and the rotations of the
+ * maps composed after it keep that error's length. */
+double tsr_tile_tolerance(const tsr_tiles *tiles, size_t k, double epsilon, double tolerance_floor, const tsr_rounding *rounding);
+
 /* Instancing of the tiles of a soup (tiles->info and per-tile moments `m` must be computed).
  * Errors: TSR_ERR_MEMORY, TSR_ERR_OPENCL, and those of the symmetry stage. */
 tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
@@ -133,9 +166,12 @@ double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, co
                                 const tsr_encoding *enc, size_t *n_reconstructed);
 /* The same for several encodings in one pass over the tiles (each correspondence is derived
  * once): dev[2e] instanced and dev[2e+1] flat for encs[e] (NULL = exact), e < n_enc <= 8.
- * *n_reconstructed (may be NULL) as above, for the instanced output. */
+ * *n_reconstructed (may be NULL) as above, for the instanced output. per_tile (may be NULL;
+ * n_tiles x 2 n_enc, caller-owned) gets each tile's own errors in the same layout:
+ * per_tile[2 n_enc k + 2e] instanced, + 1 flat (INFINITY where the tile is not reproduced). */
 void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
-                               const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed);
+                               const tsr_encoding *const *encs, size_t n_enc, double *dev, size_t *n_reconstructed,
+                               double *per_tile);
 
 /* One drawn copy of a hierarchy (tessera/hierarchy.h): tile `own_tile`'s stored mesh under its
  * isometry (or, for a tile in place, its own world positions), carried by the path map
@@ -149,6 +185,17 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
 size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                                         uint32_t own_tile, uint32_t input_tile, const double (*A)[9], const double (*b)[3],
                                         const tsr_encoding *const *encs, size_t n_enc, double *dev);
+
+/* Takes the tiles with take_out[k] != 0 (n_tiles entries) out of instancing: each gets a stored
+ * mesh of its own (its geometry centred on centroids[3k..3k+2], the identity map, in place), so
+ * the writers store it exactly as the flat files do; meshes left without instances are dropped
+ * (the others keep their order and are renumbered), a kept mesh whose stored tile was taken out
+ * is named after its first remaining instance, and n_mirrored, stored_triangles and (mesh mode)
+ * max_deviation are updated. Classes, groups and class maps are kept. *n_taken (may be NULL)
+ * gets the count. The fallback of `analyze` when a written file misses a tile's tolerance
+ * (host/instancing/uninstance.c). Errors: TSR_ERR_MEMORY; on failure `in` is unchanged. */
+tsr_status tsr_instancing_uninstance(const tsr_soup *soup, const tsr_tiles *tiles, const double *centroids,
+                                     const uint8_t *take_out, tsr_instancing *in, size_t *n_taken, tsr_error *err);
 
 /* The centred mesh of a tile (distinct welded vertices, every triangle including degenerate ones). */
 tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t tile, const double centroid[3],

@@ -52,6 +52,11 @@ typedef struct tsr_surface_distance {
 tsr_status tsr_instancing_surface_distances(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
                                             const tsr_encoding *const *encs, size_t n_enc, tsr_device *device,
                                             tsr_surface_distance *out, tsr_error *err);
+/* The same, and per_tile (may be NULL; n_tiles x n_enc, caller-owned) gets every tile's d(k):
+ * per_tile[n_enc k + e] (INFINITY where it is not finite). */
+tsr_status tsr_instancing_surface_tile_distances(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                                 const tsr_encoding *const *encs, size_t n_enc, tsr_device *device,
+                                                 tsr_surface_distance *out, double *per_tile, tsr_error *err);
 
 #ifdef __cplusplus
 }
