@@ -661,6 +661,8 @@ def main():
     n_in = rep["input"]["triangles"]
     if not ll["ok"]:
         fail("report says %s.ok = false" % rep["check"])
+    if "worst_tolerance_ratio" in ll and not ll["worst_tolerance_ratio"] <= 1:
+        fail("report: a tile %.3g times its own tolerance" % ll["worst_tolerance_ratio"])
     keys = ("max_distance_exact", "max_distance_x3d", "max_distance_glb") if surface else \
         ("max_deviation_exact", "max_deviation_x3d", "max_deviation_glb")
     for k in keys + ("max_deviation_flat_x3d", "max_deviation_flat_glb"):
@@ -669,7 +671,10 @@ def main():
     if surface:
         if ll["tiles_checked"] != fig["tiles"]:
             fail("report: %d of %d tiles checked" % (ll["tiles_checked"], fig["tiles"]))
-        if fig["stored_meshes"] != fig["classes"] or any(m["instances"] != sum(1 for t in rep["tiles"] if t["class"] == m["class"])
+        flat = ll.get("flat_tiles", 0)  # tiles the fallback wrote flat have a mesh of their own
+        if flat and fig["stored_meshes"] > fig["classes"] + flat:
+            fail("report: match = surface, %d stored meshes for %d classes and %d flat tiles" % (fig["stored_meshes"], fig["classes"], flat))
+        if not flat and fig["stored_meshes"] != fig["classes"] or not flat and any(m["instances"] != sum(1 for t in rep["tiles"] if t["class"] == m["class"])
                                                         for m in rep["meshes"]):
             fail("report: match = surface, but %d stored meshes for %d classes" % (fig["stored_meshes"], fig["classes"]))
     elif ll["triangles_reconstructed_x3d"] != n_in or ll["triangles_reconstructed_glb"] != n_in:
