@@ -10,9 +10,9 @@ being one unit of the construction hierarchy (chair_leg, table_leg, chair, objec
 pattern's instances are the unit's instances (their tile sets from the truth). Groups and the
 top level of the scene are not connected in the neighbourhood graph, so they are no patterns:
 the levels compared are the scene, the objects (levels >= 2), the chairs and the tiles (the
-table is not closed while every table holds chairs). Mesh mode: a sub-instance can be an arc
-only if none of its tiles is re-meshed (the references must hold no re-meshed tile; the
-checker says so otherwise). The selection is the α-greedy of §9.3.2 as tessera documents it
+table is not closed while every table holds chairs). Re-meshed tiles do not change the HAG in
+either mode (mesh mode draws them through variants of the nodes); the compression is compared
+on C(P) of the reference tiles, i.e. without the figures' `variant_cost`. The selection is the α-greedy of §9.3.2 as tessera documents it
 (α = n_i - C_ref - C(child)/k before the child is picked, n_i - C_ref after, a child whose
 chosen instances do not pay for it dropped), then Algorithm 7 (the first node of in-degree 1 in
 reverse topological order removed, the nodes above recomputed, until none is left).
@@ -30,7 +30,6 @@ def main():
     keep_single = "--keep-single" in sys.argv[3:]
     ref_cost = out["figures"]["ref_cost"]
     tri = [t["triangles"] for t in truth["tiles"]]
-    remeshed = [t["remeshed"] for t in truth["tiles"]]
     units = {u["name"]: u for u in truth["units"]}
     bad = []
 
@@ -73,9 +72,6 @@ def main():
         ref = out_ref.get(x.name, x.insts[0])
         x.ref_index = x.insts.index(ref) if ref in x.insts else 0
         x.tiles = x.insts[x.ref_index]
-        if any(remeshed[t] for t in x.tiles):
-            print(f"unsupported: the reference of {x.name} holds a re-meshed tile")
-            return 1
         nodes.append(x)
     root = Node()
     root.name = "scene"
@@ -94,7 +90,7 @@ def main():
                 continue
             seen = set()
             for r, s in enumerate(y.insts):
-                if s <= x.tiles and not any(remeshed[t] for t in s) and s not in seen:
+                if s <= x.tiles and s not in seen:
                     seen.add(s)
                     mirrored = y.mirrored[r] != y.mirrored[y.ref_index]
                     cands.append((len(y.tiles), yi, r, s, sum(tri[t] for t in s), mirrored))
@@ -178,8 +174,11 @@ def main():
         if n["level"] != x.level:
             bad.append(f"{name}: level {n['level']}, expected {x.level}")
     compression = len(tri) and sum(tri) / root.cost
-    if abs(out["figures"]["compression"] - compression) > 1e-9 * compression:
-        bad.append(f"compression {out['figures']['compression']}, expected {compression}")
+    # C(P) of the reference tiles: the figures' cost less what the variants add (mesh mode)
+    thesis_cost = out["figures"]["cost"] - out["figures"].get("variant_cost", 0)
+    got_compression = thesis_cost > 0 and sum(tri) / thesis_cost
+    if abs(got_compression - compression) > 1e-9 * compression:
+        bad.append(f"compression {got_compression} (without the variants), expected {compression}")
     if out["figures"]["depth"] != root.level:
         bad.append(f"depth {out['figures']['depth']}, expected {root.level}")
     for b in bad:

@@ -195,8 +195,8 @@ static int count_visit(void *user, size_t node, uint32_t own_tile, const double 
 }
 
 /* The invariants of tessera/hierarchy.h on h, recomputed from its arcs. */
-static void check_invariants(const char *what, const tsr_hierarchy *h, const tsr_tiles *tiles, const tsr_patterns *pats,
-                             int keep_single) {
+static void check_invariants(const char *what, const tsr_hierarchy *h, const tsr_tiles *tiles, const tsr_instancing *in,
+                             const tsr_patterns *pats, int keep_single) {
   CHECK(h->n_nodes >= 1 && h->nodes[0].pattern == -1 && h->nodes[0].n_tiles == tiles->n_tiles, "%s: no root", what);
   if (!h->n_nodes) return;
   size_t *indeg = calloc(h->n_nodes, sizeof *indeg), *paths = calloc(h->n_nodes, sizeof *paths);
@@ -215,7 +215,7 @@ static void check_invariants(const char *what, const tsr_hierarchy *h, const tsr
       CHECK(N->own[k] < N->n_tiles, "%s: node %zu own out of range", what, i);
       if (N->own[k] < N->n_tiles) ++cover[N->own[k]];
     }
-    double cost = N->n_poly, npoly = 0;
+    double npoly = 0;
     for (size_t p = 0; p < N->n_tiles; ++p) npoly += tiles->info[N->tiles[p]].n_triangles;
     CHECK(npoly == N->n_poly, "%s: node %zu n_poly %g, tiles hold %g", what, i, N->n_poly, npoly);
     size_t level = 1;
@@ -234,12 +234,6 @@ static void check_invariants(const char *what, const tsr_hierarchy *h, const tsr
         CHECK(N->tiles[A->slots[q]] == P->tiles[(size_t)A->instance * P->n_tiles + q], "%s: node %zu arc %zu slot %zu wrong",
               what, i, a, q);
       }
-      cost += h->ref_cost;
-      for (size_t q = 0; q < C->n_tiles; ++q)
-        if (A->slots[q] < N->n_tiles) cost -= tiles->info[N->tiles[A->slots[q]]].n_triangles;
-      int first = 1;
-      for (size_t b = 0; b < a; ++b) first &= N->arcs[b].child != A->child;
-      if (first) cost += C->cost;
       ++indeg[A->child];
       paths[A->child] += paths[i];
       if (C->level + 1 > level) level = C->level + 1;
@@ -248,11 +242,107 @@ static void check_invariants(const char *what, const tsr_hierarchy *h, const tsr
     for (size_t p = 0; p < N->n_tiles; ++p)
       CHECK(cover[p] == 1, "%s: node %zu tile %u covered %u times (own + arcs must partition it)", what, i, N->tiles[p],
             cover[p]);
-    CHECK(tsr_close(cost, N->cost, 1e-6, 1e-12), "%s: node %zu cost %g, recomputed %g", what, i, N->cost, cost);
-    CHECK(N->cost <= N->n_poly + 1e-9, "%s: node %zu C(P) %g above N_poly %g", what, i, N->cost, N->n_poly);
     CHECK(N->level == level, "%s: node %zu level %zu, recomputed %zu", what, i, N->level, level);
+    /* variants: arcs to existing child variants, replacements of own positions in order */
+    CHECK(!i ? N->n_variants <= 1 : 1, "%s: the root has %zu variants", what, N->n_variants);
+    size_t var_paths = 0;
+    for (size_t v = 0; v < N->n_variants; ++v) {
+      const tsr_hierarchy_variant *V = &N->variants[v];
+      var_paths += V->n_paths;
+      CHECK(v ? V->common < N->n_commons : V->common == UINT32_MAX, "%s: node %zu variant %zu common %u", what, i, v,
+            V->common);
+      for (size_t a = 0; a < N->n_arcs; ++a) {
+        const tsr_hierarchy_node *C = N->arcs[a].child < h->n_nodes ? &h->nodes[N->arcs[a].child] : NULL;
+        CHECK(C && V->arc_variants[a] < (C->n_variants ? C->n_variants : 1), "%s: node %zu variant %zu arc %zu: variant %u",
+              what, i, v, a, V->arc_variants[a]);
+      }
+      for (size_t r = 0; r < V->n_replaced; ++r) {
+        uint32_t p = V->replaced[r].position;
+        CHECK((!r || V->replaced[r - 1].position < p) && p < N->n_tiles && cover[p] == 1 &&
+                  V->replaced[r].tile < tiles->n_tiles,
+              "%s: node %zu variant %zu replacement %zu (position %u) not an own position in order", what, i, v, r, p);
+        int own = 0;
+        for (size_t k = 0; k < N->n_own; ++k) own |= N->own[k] == p;
+        CHECK(own, "%s: node %zu variant %zu replaces position %u, not an own tile", what, i, v, p);
+      }
+    }
+    if (N->n_variants) CHECK(var_paths == N->n_paths, "%s: node %zu: variants drawn %zu times, %zu paths", what, i, var_paths, N->n_paths);
     free(cover);
   }
+  /* C(P) (docs/hierarchy.md): the base drawing as §9.3.2 counts it (own tiles' triangles, C_ref
+   * per arc and per base replacement map, each child's base once), plus every further variant of
+   * the node or below it once: C_ref per reference (the USE of its common group, each differing
+   * own tile with its replacement map, each differing arc), each common group once (variant 0's
+   * other parts), and the triangles of each stored mesh a further variant draws where the base
+   * draws another one, once in the hierarchy (children first). */
+  double *base = calloc(h->n_nodes + 1, sizeof *base), *extra = calloc(h->n_nodes + 1, sizeof *extra);
+  uint8_t *mesh_seen = calloc(in->n_meshes + 1, 1);
+  int any_variant = 0;
+  for (size_t i = h->n_nodes; i-- > 0;) {
+    const tsr_hierarchy_node *N = &h->nodes[i];
+    const tsr_hierarchy_variant *B = N->n_variants ? &N->variants[0] : NULL;
+    double c = 0;
+    for (size_t k = 0; k < N->n_own; ++k) {
+      const tsr_hierarchy_replacement *r = tsr_hierarchy_replacement_of(N, 0, N->own[k]);
+      c += tiles->info[r ? r->tile : N->tiles[N->own[k]]].n_triangles + (r ? h->ref_cost : 0);
+    }
+    for (size_t a = 0; a < N->n_arcs; ++a) {
+      int first = 1;
+      for (size_t b = 0; b < a; ++b) first &= N->arcs[b].child != N->arcs[a].child;
+      c += h->ref_cost + (first && N->arcs[a].child < h->n_nodes ? base[N->arcs[a].child] : 0);
+    }
+    base[i] = c;
+    any_variant |= N->n_variants > 1 || (B && B->n_replaced);
+    uint8_t *common_done = calloc(N->n_commons + 1, 1);
+    for (size_t v = 1; v < N->n_variants; ++v) {
+      const tsr_hierarchy_variant *V = &N->variants[v];
+      size_t refs = 0, same = 0;
+      for (size_t k = 0; k < N->n_own; ++k) {
+        int has = tsr_hierarchy_replacement_of(N, v, N->own[k]) != NULL;
+        if (tsr_hierarchy_own_differs(N, v, k)) refs += 1 + (size_t)has;
+        else ++same;
+      }
+      for (size_t a = 0; a < N->n_arcs; ++a) {
+        if (tsr_hierarchy_arc_differs(N, v, a)) ++refs;
+        else ++same;
+      }
+      if (same) ++refs; /* the USE of the common group */
+      if (same && V->common < N->n_commons && !common_done[V->common]) {
+        common_done[V->common] = 1;
+        for (size_t k = 0; k < N->n_own; ++k)
+          if (!tsr_hierarchy_own_differs(N, v, k)) refs += 1 + (tsr_hierarchy_replacement_of(N, 0, N->own[k]) != NULL);
+        for (size_t a = 0; a < N->n_arcs; ++a) refs += !tsr_hierarchy_arc_differs(N, v, a);
+      }
+      extra[i] += h->ref_cost * (double)refs;
+      for (size_t r = 0; r < V->n_replaced; ++r) {
+        const tsr_hierarchy_replacement *R = &V->replaced[r];
+        const tsr_hierarchy_replacement *R0 = tsr_hierarchy_replacement_of(N, 0, R->position);
+        uint32_t base_tile = R0 ? R0->tile : N->tiles[R->position];
+        uint32_t m = in->tiles[R->tile].mesh, m0 = in->tiles[base_tile].mesh;
+        if (m != m0 && !mesh_seen[m]) mesh_seen[m] = 1, extra[i] += tiles->info[R->tile].n_triangles;
+      }
+    }
+    free(common_done);
+  }
+  for (size_t i = 0; i < h->n_nodes; ++i) {
+    const tsr_hierarchy_node *N = &h->nodes[i];
+    double cost = base[i];
+    if (any_variant) { /* the nodes below i, each once (children have larger indices) */
+      uint8_t *below = calloc(h->n_nodes + 1, 1);
+      below[i] = 1;
+      for (size_t k = i; k < h->n_nodes; ++k) {
+        if (!below[k]) continue;
+        cost += extra[k];
+        for (size_t a = 0; a < h->nodes[k].n_arcs; ++a)
+          if (h->nodes[k].arcs[a].child < h->n_nodes) below[h->nodes[k].arcs[a].child] = 1;
+      }
+      free(below);
+    }
+    CHECK(tsr_close(cost, N->cost, 1e-6, 1e-12), "%s: node %zu cost %g, recomputed %g", what, i, N->cost, cost);
+    /* the selection keeps C(P) <= N_poly where no variant adds to it */
+    if (!any_variant) CHECK(N->cost <= N->n_poly + 1e-9, "%s: node %zu C(P) %g above N_poly %g", what, i, N->cost, N->n_poly);
+  }
+  free(base), free(extra), free(mesh_seen);
   for (size_t i = 0; i < h->n_nodes; ++i) {
     CHECK(indeg[i] == h->nodes[i].n_parents, "%s: node %zu parents %zu, recomputed %zu", what, i, h->nodes[i].n_parents,
           indeg[i]);
@@ -300,7 +390,7 @@ static void test_seats(void) {
       if (st) continue;
       char what[64];
       snprintf(what, sizeof what, "seats method %d keep %d", method, keep);
-      check_invariants(what, &h, &f.tiles, &f.pats, keep);
+      check_invariants(what, &h, &f.tiles, &f.in, &f.pats, keep);
       if (method == TSR_HIERARCHY_ALPHA_GREEDY) {
         const tsr_hierarchy_node *rw = node_of(&h, 2), *pr = node_of(&h, 1);
         CHECK(rw && h.nodes[0].n_arcs == 2 && h.nodes[0].n_own == 1, "%s: the root must refer to the two rows", what);
@@ -369,7 +459,7 @@ static void test_random_patterns(tsr_rng *rng) {
       if (st) continue;
       char what[96];
       snprintf(what, sizeof what, "seed %llu random round %d method %d keep %d", (unsigned long long)g_seed, round, method, keep);
-      check_invariants(what, &h, &f.tiles, &f.pats, keep);
+      check_invariants(what, &h, &f.tiles, &f.in, &f.pats, keep);
       tsr_hierarchy_free(&h);
     }
     fake_free(&f);
@@ -511,6 +601,27 @@ static int surface_visit(void *user, size_t node, uint32_t own_tile, const doubl
   return 0;
 }
 
+/* which input tiles are drawn under a pattern node (any node but the root) */
+typedef struct under_arc {
+  const tsr_hierarchy *h;
+  int bad;
+  uint8_t *under;
+} under_arc;
+
+static int under_arc_visit(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3], uint32_t input) {
+  under_arc *u = user;
+  (void)own_tile, (void)M, (void)t;
+  if (input < u->h->nodes[0].n_tiles) u->under[input] = node != 0;
+  return 0;
+}
+
+/* a re-meshed copy: its stored mesh is not its class representative's (mesh mode) */
+static int remeshed_tile(const tsr_instancing *in, size_t k) {
+  uint32_t cls = in->tiles[k].cls;
+  return cls < in->n_classes && in->tiles[in->class_rep[cls]].mesh != in->tiles[k].mesh &&
+         in->meshes[in->tiles[k].mesh].cls == cls;
+}
+
 static void test_end_to_end(uint64_t seed) {
   struct {
     const char *name;
@@ -554,24 +665,9 @@ static void test_end_to_end(uint64_t seed) {
     tsr_pattern_options po = {0};
     if (!st) st = tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e);
     CHECK(st == TSR_OK, "%s (seed %llu): pipeline: %s", cases[c].name, (unsigned long long)(seed + c), e.message);
-    /* an instance of a closed multi-tile pattern with the stored meshes of its reference instance
-       (instance 0) slot by slot: a pattern's node draws its tiles from the reference instance
-       (host/scene/hag.c), so only such instances can use it in mesh mode; two other instances
-       that share their meshes with each other but not with the reference cannot (seed
-       0x9c1f788f65a361b5: two mirrored chairs) */
-    int shareable = 0;
-    for (size_t p = 0; !st && p < pats.n && !shareable; ++p) {
-      const tsr_pattern *P = &pats.items[p];
-      if (!P->closed || P->n_tiles < 2) continue;
-      for (size_t j = 1; j < P->n_instances && !shareable; ++j) {
-        int same = 1;
-        for (size_t q = 0; q < P->n_tiles && same; ++q)
-          same = in.tiles[P->tiles[q]].mesh == in.tiles[P->tiles[j * P->n_tiles + q]].mesh;
-        shareable = same;
-      }
-    }
-    printf("%s (seed %llu): %s\n", cases[c].name, (unsigned long long)(seed + c),
-           shareable ? "an instance of a closed pattern has its reference's meshes" : "no instance has its reference's meshes");
+    /* per tile: drawn under a pattern node in mesh mode (default selection) */
+    uint8_t *mesh_under_arc = calloc(tiles.n_tiles + 1, 1);
+    int mesh_built = 0;
     for (int method = 0; method < 3 && !st; ++method)
       for (int keep = 0; keep < 2; ++keep) {
         tsr_hierarchy_options ho = {.selection = (tsr_hierarchy_mis)method, .keep_single = keep};
@@ -582,15 +678,16 @@ static void test_end_to_end(uint64_t seed) {
         char what[128];
         snprintf(what, sizeof what, "%s (seed %llu) method %d keep %d", cases[c].name, (unsigned long long)(seed + c),
                  method, keep);
-        check_invariants(what, &h, &tiles, &pats, keep);
-        /* lossless (mesh) instancing shares a pattern's node between instances only where their
-           tiles are stored as the reference instance's meshes; with an instance of a closed
-           pattern equal to its reference slot by slot a hierarchy must be found. Re-meshed tiles (30 % of the chairs' scene) often
-           leave no such pair; the node may still serve part of the scene (own tiles per
-           instance), which the invariants and the rebuild above check either way. */
-        if (shareable)
-          CHECK(h.depth >= 2 && h.compression > 1, "%s: depth %zu, compression %g: no hierarchy found", what, h.depth,
-                h.compression);
+        check_invariants(what, &h, &tiles, &in, &pats, keep);
+        /* instances whose tiles are stored as other meshes (re-meshed, mirrored) share the
+           pattern's node through variants: a hierarchy is found whatever the re-meshing */
+        CHECK(h.depth >= 2 && h.compression > 1, "%s: depth %zu, compression %g: no hierarchy found", what, h.depth,
+              h.compression);
+        if (method == 0 && keep == 0) {
+          under_arc u = {&h, 0, mesh_under_arc};
+          tsr_hierarchy_expand(&h, under_arc_visit, &u);
+          mesh_built = 1;
+        }
         rebuild r = {&soup, &tiles, &in, in.tolerance * tiles.diagonal, 0, tiles.n_tiles, 0,
                      calloc(tiles.n_tiles + 1, sizeof(uint32_t))};
         size_t visits = tsr_hierarchy_expand(&h, rebuild_visit, &r);
@@ -626,7 +723,7 @@ static void test_end_to_end(uint64_t seed) {
       if (!hs) {
         char what[128];
         snprintf(what, sizeof what, "%s (seed %llu) surface", cases[c].name, (unsigned long long)(seed + c));
-        check_invariants(what, &h, &tiles, &pats, 0);
+        check_invariants(what, &h, &tiles, &ins, &pats, 0);
         rebuild r = {&soup, &tiles, &ins, 0, 0, tiles.n_tiles, 0, calloc(tiles.n_tiles + 1, sizeof(uint32_t))};
         size_t visits = tsr_hierarchy_expand(&h, surface_visit, &r);
         CHECK(visits == tiles.n_tiles && !r.bad, "%s: %zu visits, %zu tiles off their input surface (worst %g)", what, visits,
@@ -634,6 +731,26 @@ static void test_end_to_end(uint64_t seed) {
         /* one stored mesh per class: every repeated closed pattern can share its node */
         CHECK(h.depth >= 2 && h.compression > 1, "%s: depth %zu, compression %g: no hierarchy found", what, h.depth,
               h.compression);
+        /* the meshes do not separate the two modes: the re-meshed tiles (stored as meshes of
+           their own in mesh mode) are drawn under pattern nodes as the others are. The old rule
+           (an arc's tiles must use the child's reference meshes) drew almost none of them under
+           an arc; the selections may still differ by a few overlapping alternatives (the
+           variants' references change the weights), hence the margin. */
+        under_arc u = {&h, 0, calloc(tiles.n_tiles + 1, 1)};
+        tsr_hierarchy_expand(&h, under_arc_visit, &u);
+        size_t n_remeshed = 0, surf_under = 0, mesh_under = 0;
+        for (size_t k = 0; k < tiles.n_tiles; ++k) {
+          if (!remeshed_tile(&in, k)) continue;
+          ++n_remeshed;
+          surf_under += u.under[k];
+          mesh_under += mesh_under_arc[k];
+        }
+        printf("%s: %zu re-meshed tiles, drawn under a pattern node: %zu in surface mode, %zu in mesh mode\n", what, n_remeshed,
+               surf_under, mesh_under);
+        CHECK(!mesh_built || 10 * mesh_under >= 9 * surf_under,
+              "%s: %zu of %zu re-meshed tiles drawn under a pattern node in mesh mode, %zu in surface mode", what, mesh_under,
+              n_remeshed, surf_under);
+        free(u.under);
         printf("%s: %zu nodes, depth %zu, %zu arcs, compression %.3f, surfaces within %.3g\n", what, h.n_nodes, h.depth,
                h.n_arcs, h.compression, r.worst);
         free(r.seen);
@@ -641,6 +758,7 @@ static void test_end_to_end(uint64_t seed) {
       }
     }
     tsr_instancing_free(&ins);
+    free(mesh_under_arc);
     tsr_patterns_free(&pats);
     tsr_local_symmetries_free(&ls);
     tsr_instancing_free(&in);

@@ -182,16 +182,30 @@ static void compose(const double A[9], const double b[3], const double M[9], con
 }
 
 /* input_of[q]: the input tile position q of node `ni`'s reference instance stands for on this path */
-static int walk_node(hwalk *w, size_t ni, const uint32_t *input_of, const double (*A)[9], const double (*b)[3], size_t depth) {
+static int walk_node(hwalk *w, size_t ni, size_t variant, const uint32_t *input_of, const double (*A)[9], const double (*b)[3],
+                     size_t depth) {
   const tsr_hierarchy_node *nd = &w->h->nodes[ni];
   if (depth > w->h->n_nodes) return w->bad_index = 1, -1; /* a cycle: not a DAG */
+  if (variant && variant >= nd->n_variants) return w->bad_index = 1, -1;
   for (size_t k = 0; k < nd->n_own; ++k) {
     if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= w->in->n_tiles) return w->bad_index = 1, -1;
     uint32_t own = nd->tiles[nd->own[k]], input = input_of[nd->own[k]];
+    const tsr_hierarchy_replacement *rep = tsr_hierarchy_replacement_of(nd, variant, nd->own[k]);
+    if (rep && rep->tile >= w->in->n_tiles) return w->bad_index = 1, -1;
     if (tsr_grow((void **)&w->jobs, &w->cap_jobs, w->n_jobs + 1, sizeof *w->jobs)) return -2;
     placed_job *job = &w->jobs[w->n_jobs++];
-    job->own = own, job->input = input;
-    memcpy(job->A, A, w->n_enc * sizeof *A), memcpy(job->b, b, w->n_enc * sizeof *b);
+    job->own = rep ? rep->tile : own, job->input = input;
+    if (rep) { /* drawn from another stored mesh: the replacement's Transform as written, inside the path's */
+      for (size_t e = 0; e < w->n_enc; ++e) {
+        double M[9], t[3];
+        memcpy(M, rep->M, sizeof M), memcpy(t, rep->t, sizeof t);
+        const tsr_encoding *enc = w->encs ? w->encs[e] : NULL;
+        if (enc && enc->transform) enc->transform(M, t, enc->user);
+        compose(A[e], b[e], M, t, job->A[e], job->b[e]);
+      }
+    } else {
+      memcpy(job->A, A, w->n_enc * sizeof *A), memcpy(job->b, b, w->n_enc * sizeof *b);
+    }
     w->drawn++;
     w->visits[input]++;
   }
@@ -216,7 +230,8 @@ static int walk_node(hwalk *w, size_t ni, const uint32_t *input_of, const double
       if (enc && enc->transform) enc->transform(M, t, enc->user); /* the arc's Transform as written */
       compose(A[e], b[e], M, t, A2[e], b2[e]);
     }
-    int r = walk_node(w, arc->child, child_input, (const double (*)[9])A2, (const double (*)[3])b2, depth + 1);
+    int r = walk_node(w, arc->child, tsr_hierarchy_arc_variant(nd, variant, a), child_input, (const double (*)[9])A2,
+                      (const double (*)[3])b2, depth + 1);
     free(child_input);
     if (r) return r;
   }
@@ -240,7 +255,7 @@ tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles
   double A[MAX_ENC][9], b[MAX_ENC][3];
   static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   for (size_t e = 0; e < n_enc; ++e) memcpy(A[e], I, sizeof I), b[e][0] = b[e][1] = b[e][2] = 0;
-  int r = walk_node(&w, 0, root_input, (const double (*)[9])A, (const double (*)[3])b, 0);
+  int r = walk_node(&w, 0, 0, root_input, (const double (*)[9])A, (const double (*)[3])b, 0);
   free(root_input);
   /* the measurements are independent: in parallel, reduced in job order (max and sum: the
    * result does not depend on the thread count) */
@@ -283,13 +298,25 @@ typedef struct {
   uint32_t *visits;
 } placer;
 
-static int place_node(placer *p, size_t ni, const uint32_t *input_of, const double A[9], const double b[3], size_t depth) {
+static int place_node(placer *p, size_t ni, size_t variant, const uint32_t *input_of, const double A[9], const double b[3],
+                      size_t depth) {
   const tsr_hierarchy_node *nd = &p->h->nodes[ni];
   static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  if (depth > p->h->n_nodes) return -1;
+  if (depth > p->h->n_nodes || (variant && variant >= nd->n_variants)) return -1;
   for (size_t k = 0; k < nd->n_own; ++k) {
     if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= p->in->n_tiles) return -1;
     uint32_t own = nd->tiles[nd->own[k]], input = input_of[nd->own[k]];
+    double Ar[9], br[3]; /* the path's map, after the variant's replacement map where there is one */
+    memcpy(Ar, A, sizeof Ar), memcpy(br, b, sizeof br);
+    const tsr_hierarchy_replacement *rep = tsr_hierarchy_replacement_of(nd, variant, nd->own[k]);
+    if (rep) {
+      if (rep->tile >= p->in->n_tiles) return -1;
+      double S[9], s[3];
+      memcpy(S, rep->M, sizeof S), memcpy(s, rep->t, sizeof s);
+      if (p->enc && p->enc->transform) p->enc->transform(S, s, p->enc->user);
+      compose(A, b, S, s, Ar, br);
+      own = rep->tile;
+    }
     const tsr_tile_instance *ti = &p->in->tiles[own];
     double M[9], t[3];
     memcpy(M, ti->M, sizeof M), memcpy(t, ti->t, sizeof t);
@@ -298,8 +325,8 @@ static int place_node(placer *p, size_t ni, const uint32_t *input_of, const doub
     tsr_tile_instance *o = &p->out[input];
     *o = p->in->tiles[input];
     o->mesh = ti->mesh;
-    compose(A, b, M, t, o->M, o->t);
-    if (world && !memcmp(A, I, sizeof I) && b[0] == 0 && b[1] == 0 && b[2] == 0) memcpy(o->M, I, sizeof I);
+    compose(Ar, br, M, t, o->M, o->t);
+    if (world && !memcmp(Ar, I, sizeof I) && br[0] == 0 && br[1] == 0 && br[2] == 0) memcpy(o->M, I, sizeof I);
     o->proper = det3(o->M) > 0;
     p->visits[input]++;
   }
@@ -318,7 +345,7 @@ static int place_node(placer *p, size_t ni, const uint32_t *input_of, const doub
     memcpy(M, arc->M, sizeof M), memcpy(t, arc->t, sizeof t);
     if (p->enc && p->enc->transform) p->enc->transform(M, t, p->enc->user);
     compose(A, b, M, t, A2, b2);
-    int r = bad ? -1 : place_node(p, arc->child, child_input, A2, b2, depth + 1);
+    int r = bad ? -1 : place_node(p, arc->child, tsr_hierarchy_arc_variant(nd, variant, a), child_input, A2, b2, depth + 1);
     free(child_input);
     if (r) return r;
   }
@@ -338,7 +365,7 @@ tsr_status tsr_hierarchy_placements(const tsr_instancing *in, const tsr_hierarch
   }
   for (size_t q = 0; q < in->n_tiles; ++q) root_input[q] = h->nodes[0].tiles[q] < in->n_tiles ? h->nodes[0].tiles[q] : 0;
   static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, zero[3] = {0, 0, 0};
-  int r = place_node(&p, 0, root_input, I, zero, 0);
+  int r = place_node(&p, 0, 0, root_input, I, zero, 0);
   size_t not_once = 0;
   for (size_t k = 0; k < in->n_tiles; ++k) not_once += p.visits[k] != 1;
   free(root_input), free(p.visits);

@@ -108,6 +108,7 @@ typedef struct {
   size_t *n_groups;
   unsigned char *grouped_done;
   unsigned char *tile_grouped; /* scratch: n_tiles */
+  size_t *variant_first;       /* per HAG node: the group slot of its variant 0 (variants follow) */
   int used_instancing;
 } glb_writer;
 
@@ -192,10 +193,46 @@ static void make_groups(glb_writer *w, size_t slot, const uint32_t *own_tiles, s
   w->n_groups[slot] = ng;
 }
 
-/* Appends the nodes of a content (own tiles, then the arcs of HAG node `ni`, or none) and writes
- * their indices into `out` (a comma-separated list). */
+/* A node placing a tile's copy: in place, or its stored mesh under its isometry. */
+static size_t own_tile_node(glb_writer *w, uint32_t tile) {
+  const tsr_tile_instance *ti = &w->in->tiles[tile];
+  return tsr_instancing_in_place(w->in, tile) ? tile_node(w, ti->mesh, NULL, NULL) : tile_node(w, ti->mesh, ti->M, ti->t);
+}
+
+/* A transform node (TRS as float32, scale (1,1,-1) when mirrored) over the listed children. */
+static size_t transform_node(glb_writer *w, const double M[9], const double t[3], const text_buf *kids, size_t n_kids) {
+  double R[9], q[4];
+  int mirrored;
+  tsr_isometry_decompose(M, R, &mirrored, NULL, q);
+  float qf[4] = {(float)q[0], (float)q[1], (float)q[2], (float)q[3]};
+  float tf[3] = {(float)t[0], (float)t[1], (float)t[2]};
+  w->oom |= tprintf(&w->nodes, "%s{\"translation\":[%.9g,%.9g,%.9g]", w->n_nodes ? "," : "", tf[0], tf[1], tf[2]);
+  if (!(qf[0] == 0 && qf[1] == 0 && qf[2] == 0 && qf[3] == 1))
+    w->oom |= tprintf(&w->nodes, ",\"rotation\":[%.9g,%.9g,%.9g,%.9g]", qf[0], qf[1], qf[2], qf[3]);
+  if (mirrored) w->oom |= tprintf(&w->nodes, ",\"scale\":[1,1,-1]");
+  if (n_kids) w->oom |= tprintf(&w->nodes, ",\"children\":[%s]", kids->s);
+  w->oom |= tprintf(&w->nodes, "}");
+  return w->n_nodes++;
+}
+
+/* The own tiles variant `variant` of node `ni` draws as its reference tiles (its replaced
+ * positions left out) into own_tiles; -1 when an index is out of range. */
+static int variant_own_tiles(const tsr_hierarchy *h, size_t ni, size_t variant, size_t n_tiles, uint32_t *own_tiles, size_t *n_own) {
+  const tsr_hierarchy_node *nd = &h->nodes[ni];
+  *n_own = 0;
+  for (size_t k = 0; k < nd->n_own; ++k) {
+    if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= n_tiles) return -1;
+    const tsr_hierarchy_replacement *rep = tsr_hierarchy_replacement_of(nd, variant, nd->own[k]);
+    if (rep && rep->tile >= n_tiles) return -1;
+    if (!rep) own_tiles[(*n_own)++] = nd->tiles[nd->own[k]];
+  }
+  return 0;
+}
+
+/* Appends the nodes of a content (own tiles, then variant `variant`'s replaced tiles and the arcs
+ * of HAG node `ni`, or none) and writes their indices into `out` (a comma-separated list). */
 static void content_nodes(glb_writer *w, const tsr_hierarchy *h, size_t slot, const uint32_t *own_tiles, size_t n_own, size_t ni,
-                          text_buf *out, size_t *n_out, size_t depth, tsr_status *st, tsr_error *err) {
+                          size_t variant, text_buf *out, size_t *n_out, size_t depth, tsr_status *st, tsr_error *err) {
   const tsr_instancing *in = w->in;
   if (w->gpu_instancing) {
     if (!w->grouped_done[slot]) make_groups(w, slot, own_tiles, n_own);
@@ -229,6 +266,16 @@ static void content_nodes(glb_writer *w, const tsr_hierarchy *h, size_t slot, co
     *st = tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: a cycle through node %zu", ni);
     return;
   }
+  for (size_t k = 0; k < nd->n_own && !w->oom; ++k) { /* drawn from another stored mesh, then moved */
+    const tsr_hierarchy_replacement *rep = tsr_hierarchy_replacement_of(nd, variant, nd->own[k]);
+    if (!rep) continue;
+    text_buf kid = {0};
+    w->oom |= tprintf(&kid, "%zu", own_tile_node(w, rep->tile));
+    size_t idx = transform_node(w, rep->M, rep->t, &kid, 1);
+    free(kid.s);
+    w->oom |= tprintf(out, *n_out ? ",%zu" : "%zu", idx);
+    ++*n_out;
+  }
   for (size_t a = 0; a < nd->n_arcs && !w->oom && !*st; ++a) {
     const tsr_hierarchy_arc *arc = &nd->arcs[a];
     if (arc->child >= h->n_nodes || arc->child == 0) {
@@ -236,36 +283,30 @@ static void content_nodes(glb_writer *w, const tsr_hierarchy *h, size_t slot, co
       return;
     }
     const tsr_hierarchy_node *ch = &h->nodes[arc->child];
+    uint32_t cv = tsr_hierarchy_arc_variant(nd, variant, a);
+    if (cv >= (ch->n_variants ? ch->n_variants : 1)) {
+      *st = tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: arc to variant %u of node %u out of range", ni, cv, arc->child);
+      return;
+    }
     uint32_t *child_own = tsr_alloc_array(ch->n_own + 1, sizeof(uint32_t));
     if (!child_own) {
       w->oom = 1;
       return;
     }
-    for (size_t k = 0; k < ch->n_own; ++k) {
-      if (ch->own[k] >= ch->n_tiles || ch->tiles[ch->own[k]] >= in->n_tiles) {
-        free(child_own);
-        *st = tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %u: own tile out of range", arc->child);
-        return;
-      }
-      child_own[k] = ch->tiles[ch->own[k]];
+    size_t n_child_own = 0;
+    if (variant_own_tiles(h, arc->child, cv, in->n_tiles, child_own, &n_child_own)) {
+      free(child_own);
+      *st = tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %u: own tile out of range", arc->child);
+      return;
     }
     text_buf kids = {0};
     size_t n_kids = 0;
-    content_nodes(w, h, arc->child, child_own, ch->n_own, arc->child, &kids, &n_kids, depth + 1, st, err);
+    content_nodes(w, h, w->variant_first[arc->child] + cv, child_own, n_child_own, arc->child, cv, &kids, &n_kids, depth + 1, st,
+                  err);
     free(child_own);
     if (!*st && !w->oom) {
-      double R[9], q[4];
-      int mirrored;
-      tsr_isometry_decompose(arc->M, R, &mirrored, NULL, q);
-      float qf[4] = {(float)q[0], (float)q[1], (float)q[2], (float)q[3]};
-      float tf[3] = {(float)arc->t[0], (float)arc->t[1], (float)arc->t[2]};
-      w->oom |= tprintf(&w->nodes, "%s{\"translation\":[%.9g,%.9g,%.9g]", w->n_nodes ? "," : "", tf[0], tf[1], tf[2]);
-      if (!(qf[0] == 0 && qf[1] == 0 && qf[2] == 0 && qf[3] == 1))
-        w->oom |= tprintf(&w->nodes, ",\"rotation\":[%.9g,%.9g,%.9g,%.9g]", qf[0], qf[1], qf[2], qf[3]);
-      if (mirrored) w->oom |= tprintf(&w->nodes, ",\"scale\":[1,1,-1]");
-      if (n_kids) w->oom |= tprintf(&w->nodes, ",\"children\":[%s]", kids.s);
-      w->oom |= tprintf(&w->nodes, "}");
-      w->oom |= tprintf(out, *n_out ? ",%zu" : "%zu", w->n_nodes++);
+      size_t idx = transform_node(w, arc->M, arc->t, &kids, n_kids);
+      w->oom |= tprintf(out, *n_out ? ",%zu" : "%zu", idx);
       ++*n_out;
     }
     free(kids.s);
@@ -318,30 +359,29 @@ tsr_status tsr_write_glb(const char *path, const tsr_soup *soup, const tsr_tiles
         append_mesh(&w, &in->shapes[i], zero, mat);
       }
     }
-    size_t slots = (h ? h->n_nodes : 0) + 1;
+    /* a group slot per (HAG node, variant), the last one for a one-level scene's root */
+    w.variant_first = tsr_calloc_array((h ? h->n_nodes : 0) + 1, sizeof(size_t));
+    size_t slots = 1;
+    for (size_t i = 0; h && w.variant_first && i < h->n_nodes; ++i)
+      w.variant_first[i] = slots - 1, slots += h->nodes[i].n_variants ? h->nodes[i].n_variants : 1;
     w.groups = tsr_calloc_array(slots, sizeof(size_t *));
     w.n_groups = tsr_calloc_array(slots, sizeof(size_t));
     w.grouped_done = tsr_calloc_array(slots, 1);
     uint32_t *own = tsr_alloc_array(in->n_tiles + 1, sizeof(uint32_t));
-    if (!w.groups || !w.n_groups || !w.grouped_done || !own) w.oom = 1;
+    if (!w.groups || !w.n_groups || !w.grouped_done || !own || !w.variant_first) w.oom = 1;
     if (!w.oom && !st) {
       size_t n_own = 0;
       if (h) {
-        const tsr_hierarchy_node *root = &h->nodes[0];
-        for (size_t k = 0; k < root->n_own && !st; ++k) {
-          if (root->own[k] >= root->n_tiles || root->tiles[root->own[k]] >= in->n_tiles)
-            st = tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: hierarchy: root: own tile out of range", path);
-          else
-            own[n_own++] = root->tiles[root->own[k]];
-        }
+        if (variant_own_tiles(h, 0, 0, in->n_tiles, own, &n_own))
+          st = tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: hierarchy: root: own tile out of range", path);
       } else {
         for (size_t k = 0; k < in->n_tiles; ++k) own[n_own++] = (uint32_t)k;
       }
-      if (!st) content_nodes(&w, h, h ? 0 : slots - 1, own, n_own, 0, &w.roots, &w.n_roots, 0, &st, err);
+      if (!st) content_nodes(&w, h, h ? 0 : slots - 1, own, n_own, 0, 0, &w.roots, &w.n_roots, 0, &st, err);
     }
     free(own);
     for (size_t s = 0; w.groups && s < slots; ++s) free(w.groups[s]);
-    free(w.groups), free(w.n_groups), free(w.grouped_done);
+    free(w.groups), free(w.n_groups), free(w.grouped_done), free(w.variant_first);
   }
   /* a camera framing the scene (the X3D Viewpoint's) */
   double c[3], pos[3], fov = 0.785398163397448;

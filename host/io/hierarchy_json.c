@@ -62,6 +62,11 @@ tsr_status tsr_hierarchy_write_json(const char *path, const tsr_hierarchy *h, co
   tsr_json_knumber(&j, "stored_cost", h->stored_cost);
   tsr_json_knumber(&j, "stored_compression", h->stored_compression);
   tsr_json_knumber(&j, "time_s", h->time_s);
+  if (h->n_variants || h->variant_cost != 0) { /* only where some instance draws a tile from another stored mesh */
+    tsr_json_knumber(&j, "variant_cost", h->variant_cost);
+    tsr_json_kint(&j, "variants", (int64_t)h->n_variants);
+    tsr_json_kint(&j, "replaced_tiles", (int64_t)h->n_replaced);
+  }
   tsr_json_object_end(&j);
   tsr_json_key(&j, "nodes");
   tsr_json_array(&j);
@@ -112,6 +117,32 @@ tsr_status tsr_hierarchy_write_json(const char *path, const tsr_hierarchy *h, co
       tsr_json_object_end(&j);
     }
     tsr_json_array_end(&j);
+    if (N->n_variants > 1 || (N->n_variants && N->variants[0].n_replaced)) { /* variant 0: the base drawing */
+      tsr_json_key(&j, "variants");
+      tsr_json_array(&j);
+      for (size_t v = 0; v < N->n_variants; ++v) {
+        const tsr_hierarchy_variant *V = &N->variants[v];
+        tsr_json_object(&j);
+        tsr_json_kint(&j, "paths", (int64_t)V->n_paths);
+        tsr_json_key(&j, "arc_variants");
+        tsr_json_array(&j);
+        for (size_t a = 0; a < N->n_arcs; ++a) tsr_json_int(&j, tsr_hierarchy_arc_variant(N, v, a));
+        tsr_json_array_end(&j);
+        tsr_json_key(&j, "replaced");
+        tsr_json_array(&j);
+        for (size_t r = 0; r < V->n_replaced; ++r) {
+          tsr_json_object(&j);
+          tsr_json_kint(&j, "position", V->replaced[r].position);
+          tsr_json_kint(&j, "tile", V->replaced[r].tile);
+          tsr_json_key(&j, "transform");
+          write_transform(&j, V->replaced[r].M, V->replaced[r].t);
+          tsr_json_object_end(&j);
+        }
+        tsr_json_array_end(&j);
+        tsr_json_object_end(&j);
+      }
+      tsr_json_array_end(&j);
+    }
     tsr_json_object_end(&j);
   }
   tsr_json_array_end(&j);

@@ -22,7 +22,10 @@ typedef struct {
   int digits, no_colors;
   unsigned char *mesh_defined;    /* n_meshes */
   unsigned char *class_defined;   /* n_classes + 1 (the last: the grey of no_colors) */
-  unsigned char *pattern_defined; /* hierarchy nodes */
+  unsigned char *pattern_defined; /* per (hierarchy node, variant): at variant_first[node] + variant */
+  size_t *variant_first;          /* hierarchy nodes + 1 */
+  unsigned char *common_defined;  /* per (hierarchy node, common group): at common_first[node] + common */
+  size_t *common_first;           /* hierarchy nodes + 1 */
 } x3d_writer;
 
 /* The numbers of a mesh go through a local buffer (fprintf per number took most of the write). */
@@ -135,28 +138,82 @@ static tsr_status instanced_tile(x3d_writer *w, size_t k, tsr_error *err) {
   return TSR_OK;
 }
 
-/* The content of HAG node `ni`: its own tiles, then its arcs, each child defined at its first
- * occurrence (depth first: the DEF precedes every USE in document order). */
-static tsr_status pattern_content(x3d_writer *w, const tsr_hierarchy *h, size_t ni, size_t depth, tsr_error *err) {
+/* The name of a (node, variant) Group: P<node> for the base, P<node>v<variant> for the others. */
+static void group_name(char *buf, size_t size, uint32_t node, uint32_t variant) {
+  if (variant) snprintf(buf, size, "P%uv%u", node, variant);
+  else snprintf(buf, size, "P%u", node);
+}
+
+enum { ALL_PARTS, COMMON_PARTS, DIFFERING_PARTS };
+
+static tsr_status pattern_parts(x3d_writer *w, const tsr_hierarchy *h, size_t ni, size_t variant, int parts, size_t depth,
+                                tsr_error *err);
+
+/* The content of variant `variant` of HAG node `ni`. A further variant (with a common group) is
+ * the common group (DEF'd at its first use, USEd after: the parts it draws as variant 0 does)
+ * followed by its differing parts. */
+static tsr_status pattern_content(x3d_writer *w, const tsr_hierarchy *h, size_t ni, size_t variant, size_t depth,
+                                  tsr_error *err) {
+  const tsr_hierarchy_node *nd = &h->nodes[ni];
+  if (!variant || variant >= nd->n_variants || nd->variants[variant].common >= nd->n_commons)
+    return pattern_parts(w, h, ni, variant, ALL_PARTS, depth, err);
+  uint32_t c = nd->variants[variant].common;
+  size_t differing = 0;
+  for (size_t k = 0; k < nd->n_own; ++k) differing += (size_t)tsr_hierarchy_own_differs(nd, variant, k);
+  for (size_t a = 0; a < nd->n_arcs; ++a) differing += (size_t)tsr_hierarchy_arc_differs(nd, variant, a);
+  if (differing < nd->n_own + nd->n_arcs) {
+    unsigned char *defined = &w->common_defined[w->common_first[ni] + c];
+    if (*defined) {
+      fprintf(w->fp, "<Group USE='P%zuc%u'/>\n", ni, c);
+    } else {
+      *defined = 1;
+      fprintf(w->fp, "<Group DEF='P%zuc%u'>\n", ni, c);
+      tsr_status st = pattern_parts(w, h, ni, variant, COMMON_PARTS, depth, err);
+      if (st) return st;
+      fputs("</Group>\n", w->fp);
+    }
+  }
+  return pattern_parts(w, h, ni, variant, DIFFERING_PARTS, depth, err);
+}
+
+/* The parts of variant `variant` of HAG node `ni` (all, those drawn as variant 0 does, or the
+ * others): its own tiles (a replaced one as the replacement's Transform around the other stored
+ * mesh's copy), then its arcs, each child variant defined at its first occurrence (depth first:
+ * the DEF precedes every USE in document order); variants share every child Group and mesh. */
+static tsr_status pattern_parts(x3d_writer *w, const tsr_hierarchy *h, size_t ni, size_t variant, int parts, size_t depth,
+                                tsr_error *err) {
   const tsr_hierarchy_node *nd = &h->nodes[ni];
   if (depth > h->n_nodes) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: a cycle through node %zu", ni);
   for (size_t k = 0; k < nd->n_own; ++k) {
+    if (parts != ALL_PARTS && tsr_hierarchy_own_differs(nd, variant, k) != (parts == DIFFERING_PARTS)) continue;
     if (nd->own[k] >= nd->n_tiles || nd->tiles[nd->own[k]] >= w->in->n_tiles)
       return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: own tile out of range", ni);
-    tsr_status st = instanced_tile(w, nd->tiles[nd->own[k]], err);
+    const tsr_hierarchy_replacement *rep = tsr_hierarchy_replacement_of(nd, variant, nd->own[k]);
+    if (rep && rep->tile >= w->in->n_tiles)
+      return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: replacement tile out of range", ni);
+    if (rep) transform_open(w, rep->M, rep->t);
+    tsr_status st = instanced_tile(w, rep ? rep->tile : nd->tiles[nd->own[k]], err);
     if (st) return st;
+    if (rep) fputs("</Transform>\n", w->fp);
   }
   for (size_t a = 0; a < nd->n_arcs; ++a) {
+    if (parts != ALL_PARTS && tsr_hierarchy_arc_differs(nd, variant, a) != (parts == DIFFERING_PARTS)) continue;
     const tsr_hierarchy_arc *arc = &nd->arcs[a];
     if (arc->child >= h->n_nodes || arc->child == 0)
       return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: arc to node %u out of range", ni, arc->child);
+    uint32_t cv = tsr_hierarchy_arc_variant(nd, variant, a);
+    size_t nv = h->nodes[arc->child].n_variants ? h->nodes[arc->child].n_variants : 1;
+    if (cv >= nv) return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: node %zu: arc to variant %u of node %u out of range", ni, cv, arc->child);
+    char name[48];
+    group_name(name, sizeof name, arc->child, cv);
     transform_open(w, arc->M, arc->t);
-    if (w->pattern_defined[arc->child]) {
-      fprintf(w->fp, "<Group USE='P%u'/>", arc->child);
+    unsigned char *defined = &w->pattern_defined[w->variant_first[arc->child] + cv];
+    if (*defined) {
+      fprintf(w->fp, "<Group USE='%s'/>", name);
     } else {
-      w->pattern_defined[arc->child] = 1;
-      fprintf(w->fp, "<Group DEF='P%u'>\n", arc->child);
-      tsr_status st = pattern_content(w, h, arc->child, depth + 1, err);
+      *defined = 1;
+      fprintf(w->fp, "<Group DEF='%s'>\n", name);
+      tsr_status st = pattern_content(w, h, arc->child, cv, depth + 1, err);
       if (st) return st;
       fputs("</Group>", w->fp);
     }
@@ -177,15 +234,25 @@ tsr_status tsr_write_x3d(const char *path, const tsr_soup *soup, const tsr_tiles
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy's root does not hold the scene's %zu tiles", path, in->n_tiles);
   w.class_defined = tsr_calloc_array((in ? in->n_classes : 0) + 1, 1);
   w.mesh_defined = tsr_calloc_array((in ? in->n_meshes : 0) + 1, 1);
-  w.pattern_defined = tsr_calloc_array((h ? h->n_nodes : 0) + 1, 1);
-  if (!w.class_defined || !w.mesh_defined || !w.pattern_defined) {
-    free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined);
+  w.variant_first = tsr_calloc_array((h ? h->n_nodes : 0) + 1, sizeof *w.variant_first);
+  size_t n_groups = 0;
+  for (size_t i = 0; h && w.variant_first && i < h->n_nodes; ++i)
+    w.variant_first[i] = n_groups, n_groups += h->nodes[i].n_variants ? h->nodes[i].n_variants : 1;
+  w.pattern_defined = tsr_calloc_array(n_groups + 1, 1);
+  w.common_first = tsr_calloc_array((h ? h->n_nodes : 0) + 1, sizeof *w.common_first);
+  size_t n_commons = 0;
+  for (size_t i = 0; h && w.common_first && i < h->n_nodes; ++i) w.common_first[i] = n_commons, n_commons += h->nodes[i].n_commons;
+  w.common_defined = tsr_calloc_array(n_commons + 1, 1);
+  if (!w.class_defined || !w.mesh_defined || !w.pattern_defined || !w.variant_first || !w.common_first || !w.common_defined) {
+    free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined), free(w.variant_first);
+    free(w.common_first), free(w.common_defined);
     return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
   }
   tsr_atomic_file f;
   tsr_status st = tsr_atomic_open(&f, path, err);
   if (st) {
-    free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined);
+    free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined), free(w.variant_first);
+    free(w.common_first), free(w.common_defined);
     return st;
   }
   w.fp = f.fp;
@@ -196,14 +263,15 @@ tsr_status tsr_write_x3d(const char *path, const tsr_soup *soup, const tsr_tiles
   } else if (h) {
     header(&w, "hierarchical: every pattern a Group DEF, every instance of it a Transform of a Group USE; each distinct "
                "tile mesh stored once (DEF), every copy a Transform + USE; tiles without copies in world coordinates");
-    st = pattern_content(&w, h, 0, 0, err);
+    st = pattern_content(&w, h, 0, 0, 0, err);
   } else {
     header(&w, "instanced: each distinct tile mesh stored once (DEF), every copy a Transform + USE; "
                "tiles without copies in world coordinates");
     for (size_t k = 0; k < in->n_tiles && !st; ++k) st = instanced_tile(&w, k, err);
   }
   fputs("</Scene>\n</X3D>\n", w.fp);
-  free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined);
+  free(w.class_defined), free(w.mesh_defined), free(w.pattern_defined), free(w.variant_first);
+  free(w.common_first), free(w.common_defined);
   if (st) {
     tsr_atomic_abort(&f);
     return st;

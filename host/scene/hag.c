@@ -60,8 +60,21 @@ typedef struct work_node {
   double (*dM)[9];        /* per position: the map from its stored mesh to this node's frame */
   double (*dt)[3];
   uint32_t *dmesh;
+  uint32_t *cover_arc;    /* per position: the arc drawing it, NONE for an own tile */
+  uint32_t *cover_q;      /* per position under an arc: its position in the child */
+  uint32_t *base_src;     /* per own position: the tile the base drawing draws (mesh mode: the
+                             instances' most common mesh there), NONE for the reference tile */
+  double (*base_S)[12];   /* its map into this node's frame (row-major 3x3, then the translation) */
+  size_t n_own;
   size_t in_degree, n_paths, level;
   int reachable;
+  /* variants (mesh mode), built top-down once the HAG is final */
+  size_t n_var, cap_var;
+  tsr_hierarchy_variant *var;
+  uint64_t *var_hash;
+  size_t n_commons;
+  double variant_refs;    /* references of the further variants and their common groups */
+  double thesis_cost;     /* C(P) of §9.3.2 on the reference tiles (no variants), < 0: = cost */
 } work_node;
 
 typedef struct anchor_entry {
@@ -79,6 +92,7 @@ typedef struct hag_work {
   size_t *anchor_off;     /* per tile: instances whose first tile it is */
   anchor_entry *anchors;
   uint32_t *pos;          /* per tile: position in the node being computed, NONE elsewhere */
+  uint32_t *mis;          /* scratch: a candidate's positions its child's base drawing misses */
   double *tile_tol;               /* per tile: max(ε x its diagonal, floor) */
   tsr_mesh_index **mesh_index; /* per stored mesh, built on demand (mesh mode) */
   tsr_bvh *mesh_bvh;           /* per stored mesh, built on demand (surface mode) */
@@ -157,6 +171,36 @@ static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9],
   return d >= 0 && d <= budget;
 }
 
+/* What a variant of node y costs that draws the positions mis[0..n_mis) of one of its instances
+ * from other meshes or maps: one C_ref for
+ * the USE of its common group (the parts it shares with variant 0, stored once for all such
+ * variants), two for each replaced own tile (its copy and the map that places it), one for each
+ * arc the missed positions lie under plus that child's variant (the same, recursively). The
+ * replaced tiles' triangles are not charged: mesh mode stores each distinct triangulation once
+ * whether the tile is drawn under the arc or as an own tile, so they do not separate the two
+ * choices (and leave the choice as surface mode makes it). No sharing between variants is
+ * assumed; the exact cost is counted once the variants are built (variant_costs). */
+static double variant_cost(const hag_work *w, uint32_t y, const uint32_t *mis, size_t n_mis) {
+  const work_node *Y = &w->nodes[y];
+  double cost = w->opt.ref_cost;
+  for (size_t k = 0; k < n_mis; ++k)
+    if (Y->cover_arc[mis[k]] == NONE) cost += 2 * w->opt.ref_cost;
+  for (size_t a = 0; a < Y->n_arcs; ++a) {
+    const tsr_hierarchy_arc *A = &Y->arcs[a];
+    size_t m = 0;
+    for (size_t k = 0; k < n_mis; ++k) m += Y->cover_arc[mis[k]] == a;
+    if (!m) continue;
+    uint32_t *sub = tsr_alloc_array(m + 1, sizeof *sub);
+    if (!sub) return INFINITY;
+    m = 0;
+    for (size_t k = 0; k < n_mis; ++k)
+      if (Y->cover_arc[mis[k]] == a) sub[m++] = Y->cover_q[mis[k]];
+    cost += w->opt.ref_cost + variant_cost(w, A->child, sub, m);
+    free(sub);
+  }
+  return cost;
+}
+
 typedef struct candidate {
   uint32_t child, instance;
   uint32_t *slots;
@@ -185,6 +229,12 @@ static void sort_candidates(candidate *c, size_t n, hag_work *w, candidate *tmp)
   memcpy(c, tmp, n * sizeof *c);
 }
 
+static void variants_free(work_node *X) {
+  for (size_t v = 0; v < X->n_var; ++v) free(X->var[v].arc_variants), free(X->var[v].replaced);
+  free(X->var), free(X->var_hash);
+  X->var = NULL, X->var_hash = NULL, X->n_var = X->cap_var = 0;
+}
+
 static void node_clear(work_node *X) {
   for (size_t a = 0; a < X->n_arcs; ++a) free(X->arcs[a].slots);
   free(X->arcs);
@@ -193,6 +243,57 @@ static void node_clear(work_node *X) {
 }
 
 static tsr_status oom(tsr_error *err) { return tsr_error_set(err, TSR_ERR_MEMORY, "hierarchy: out of memory"); }
+
+static int mesh_order(const void *a, const void *b) {
+  uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* Mesh mode: each own position of a pattern node is drawn by the mesh most of the pattern's
+ * instances store there (ties: the reference tile's, then the lowest mesh), taken from the first
+ * instance that has it and carried into the node's frame by that instance's inverse map. A
+ * re-meshed reference tile would otherwise make every other instance a variant. */
+static void base_drawing(hag_work *w, work_node *X) {
+  for (size_t p = 0; p < X->n_tiles; ++p) X->base_src[p] = NONE;
+  if (X->pattern < 0 || w->in->match == TSR_MATCH_SURFACE) return;
+  const tsr_pattern *P = &w->pats->items[X->pattern];
+  uint32_t *m = tsr_alloc_array(P->n_instances + 1, sizeof *m);
+  if (!m) return; /* the reference tiles then: still lossless, only costlier */
+  for (size_t p = 0; p < X->n_tiles; ++p) {
+    if (X->cover_arc[p] != NONE) continue;
+    uint32_t ref_mesh = w->in->tiles[X->tiles[p]].mesh;
+    for (size_t r = 0; r < P->n_instances; ++r) m[r] = w->in->tiles[P->tiles[r * P->n_tiles + p]].mesh;
+    qsort(m, P->n_instances, sizeof *m, mesh_order);
+    uint32_t best = ref_mesh;
+    size_t best_n = 0;
+    for (size_t r = 0; r < P->n_instances; ++r)
+      if (m[r] == ref_mesh) ++best_n;
+    for (size_t r = 0, k; r < P->n_instances; r = k) {
+      for (k = r; k < P->n_instances && m[k] == m[r]; ++k) {}
+      if (k - r > best_n) best = m[r], best_n = k - r;
+    }
+    if (best == ref_mesh) continue;
+    for (size_t r = 0; r < P->n_instances; ++r) {
+      uint32_t tile = P->tiles[r * P->n_tiles + p];
+      if (w->in->tiles[tile].mesh != best) continue;
+      /* S = T_r^-1: the instance's tile, seen from the reference instance */
+      const double *R = P->rotation[r], *t = P->translation[r];
+      double *S = X->base_S[p];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) S[3 * i + j] = R[3 * j + i];
+      mat_vec(S, t, S + 9);
+      for (int i = 0; i < 3; ++i) S[9 + i] = -S[9 + i];
+      const tsr_tile_instance *ti = &w->in->tiles[tile];
+      mat_mul(S, ti->M, X->dM[p]);
+      mat_vec(S, ti->t, X->dt[p]);
+      for (int i = 0; i < 3; ++i) X->dt[p][i] += S[9 + i];
+      X->dmesh[p] = best;
+      X->base_src[p] = tile;
+      break;
+    }
+  }
+  free(m);
+}
 
 /* Candidates, selection, arcs, drawn maps and cost of node x (its children computed). */
 static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
@@ -221,15 +322,18 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
       for (size_t q = 0; q < P->n_tiles && inside; ++q) inside = w->pos[it[q]] != NONE;
       if (!inside) continue;
       const double *R = P->rotation[r], *t = P->translation[r];
-      int lands = 1;
-      for (size_t q = 0; q < P->n_tiles && lands; ++q) {
+      /* mesh mode: a tile the child's base drawing does not reproduce is drawn by a variant
+       * from the input tile's own stored mesh (lossless by construction), at a cost */
+      int mesh_mode = w->in->match != TSR_MATCH_SURFACE;
+      size_t n_mis = 0;
+      for (size_t q = 0; q < P->n_tiles && (mesh_mode || !n_mis); ++q) {
         double M2[9], t2[3];
         mat_mul(R, Y->dM[q], M2);
         mat_vec(R, Y->dt[q], t2);
         for (int i = 0; i < 3; ++i) t2[i] += t[i];
-        lands = tile_lands(w, it[q], Y->dmesh[q], M2, t2);
+        if (!tile_lands(w, it[q], Y->dmesh[q], M2, t2)) w->mis[n_mis++] = (uint32_t)q;
       }
-      if (!lands) continue;
+      if (n_mis && !mesh_mode) continue;
       if (tsr_grow((void **)&c, &cap, nc + 1, sizeof *c)) {
         st = oom(err);
         break;
@@ -237,6 +341,8 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
       candidate *cd = &c[nc++];
       cd->child = y, cd->instance = r, cd->n_poly = 0;
       for (size_t q = 0; q < P->n_tiles; ++q) cd->n_poly += w->tiles->info[it[q]].n_triangles; /* n_i: its own triangles */
+      /* what the variant stores: charged to the candidate, so C(P) of the node counts it */
+      if (n_mis) cd->n_poly -= variant_cost(w, y, w->mis, n_mis);
       cd->slots = tsr_alloc_array(P->n_tiles, sizeof(uint32_t));
       if (!cd->slots) {
         st = oom(err);
@@ -344,6 +450,8 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
     memcpy(X->dM[p], ti->M, sizeof X->dM[p]);
     memcpy(X->dt[p], ti->t, sizeof X->dt[p]);
     X->dmesh[p] = ti->mesh;
+    X->cover_arc[p] = NONE;
+    X->cover_q[p] = 0;
   }
   for (size_t i = 0; i < nc; ++i) {
     if (!chosen[i]) continue;
@@ -362,8 +470,13 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
       mat_vec(a->M, Y->dt[q], X->dt[s]);
       for (int k = 0; k < 3; ++k) X->dt[s][k] += a->t[k];
       X->dmesh[s] = Y->dmesh[q];
+      X->cover_arc[s] = (uint32_t)(X->n_arcs - 1);
+      X->cover_q[s] = (uint32_t)q;
     }
   }
+  X->n_own = 0;
+  for (size_t p = 0; p < X->n_tiles; ++p) X->n_own += X->cover_arc[p] == NONE;
+  base_drawing(w, X);
 done:
   for (size_t i = 0; i < nc; ++i) free(c[i].slots);
   free(c), free(tmp), free(cover_head), free(cover_next), free(cover_cand), free(edges), free(group), free(child_of);
@@ -396,13 +509,328 @@ static void reach(hag_work *w) {
   }
 }
 
+/* ---- variants (mesh mode): built top-down along every path once the HAG is final ---------- */
+
+static uint64_t hash_mix(uint64_t h, uint64_t x) {
+  h ^= x + 0x9E3779B97F4A7C15ull + (h << 6) + (h >> 2);
+  return h * 0xBF58476D1CE4E5B9ull;
+}
+
+/* the composition (A, a) o (M, t): x -> A (M x + t) + a */
+static void compose_map(const double A[9], const double a[3], const double M[9], const double t[3], double AM[9], double c[3]) {
+  mat_mul(A, M, AM);
+  mat_vec(A, t, c);
+  for (int i = 0; i < 3; ++i) c[i] += a[i];
+}
+
+/* the inverse of an isometry (A, a): (A^T, -A^T a) */
+static void invert_map(const double A[9], const double a[3], double Ai[9], double ai[3]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) Ai[3 * i + j] = A[3 * j + i];
+  mat_vec(Ai, a, ai);
+  for (int i = 0; i < 3; ++i) ai[i] = -ai[i];
+}
+
+/* whether the drawing of tile `src` (its stored mesh under its isometry), moved by (S, s) into the
+ * node's frame and by the path map (A, a) to world, lands on input tile b */
+static int drawing_lands(hag_work *w, uint32_t b, uint32_t src, const double S[9], const double s[3], const double A[9],
+                         const double a[3]) {
+  const tsr_tile_instance *ts = &w->in->tiles[src];
+  double AS[9], as[3], M[9], t[3];
+  compose_map(A, a, S, s, AS, as);
+  compose_map(AS, as, ts->M, ts->t, M, t);
+  return tile_lands(w, b, ts->mesh, M, t);
+}
+
+/* The variant of node x that draws the instance whose position p stands for input tile
+ * input[p], placed by the path map (A, a): found among the variants built so far, or added.
+ * A position whose reference tile lands on its input tile is drawn by it (so identical instances
+ * share the base); one that does not is drawn from the input tile's stored mesh, through that
+ * mesh's stored tile, by the map that puts it where the input tile is. Returns the variant index,
+ * or NONE when out of memory. */
+static uint32_t resolve_variant(hag_work *w, uint32_t x, const uint32_t *input, const double A[9], const double a[3], size_t depth) {
+  work_node *X = &w->nodes[x];
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, zero[3] = {0, 0, 0};
+  uint32_t *arc_var = tsr_alloc_array(X->n_arcs + 1, sizeof *arc_var);
+  tsr_hierarchy_replacement *rep = tsr_alloc_array(X->n_own + 1, sizeof *rep);
+  uint32_t result = NONE;
+  if (!arc_var || !rep || depth > w->n) goto done;
+  for (size_t k = 0; k < X->n_arcs; ++k) {
+    const tsr_hierarchy_arc *arc = &X->arcs[k];
+    const work_node *C = &w->nodes[arc->child];
+    uint32_t *child_input = tsr_alloc_array(C->n_tiles + 1, sizeof *child_input);
+    if (!child_input) goto done;
+    for (size_t q = 0; q < C->n_tiles; ++q) child_input[q] = input[arc->slots[q]];
+    double A2[9], a2[3];
+    compose_map(A, a, arc->M, arc->t, A2, a2);
+    arc_var[k] = resolve_variant(w, arc->child, child_input, A2, a2, depth + 1);
+    free(child_input);
+    if (arc_var[k] == NONE) goto done;
+  }
+  size_t n_rep = 0;
+  uint64_t hash = hash_mix(0, X->n_arcs);
+  for (size_t k = 0; k < X->n_arcs; ++k) hash = hash_mix(hash, arc_var[k]);
+  for (size_t p = 0; p < X->n_tiles; ++p) {
+    if (X->cover_arc[p] != NONE) continue;
+    uint32_t b = input[p];
+    if (X->base_src[p] != NONE) { /* the base draws another instance's tile here */
+      const double *S = X->base_S[p];
+      if (drawing_lands(w, b, X->base_src[p], S, S + 9, A, a)) {
+        tsr_hierarchy_replacement *r = &rep[n_rep++];
+        r->position = (uint32_t)p, r->tile = X->base_src[p];
+        memcpy(r->M, S, sizeof r->M), memcpy(r->t, S + 9, sizeof r->t);
+        hash = hash_mix(hash, ((uint64_t)p << 32) | w->in->tiles[r->tile].mesh);
+        continue;
+      }
+    } else if (drawing_lands(w, b, X->tiles[p], I, zero, A, a)) {
+      continue;
+    }
+    /* drawn from b's stored mesh through the tile that stores it: S = A^-1 T_b T_src^-1 */
+    uint32_t mesh = w->in->tiles[b].mesh, src = w->in->meshes[mesh].tile;
+    const tsr_tile_instance *tb = &w->in->tiles[b], *ts = &w->in->tiles[src];
+    double Ai[9], ai[3], Si[9], si[3], U[9], u[3];
+    invert_map(A, a, Ai, ai);
+    invert_map(ts->M, ts->t, Si, si);
+    compose_map(Ai, ai, tb->M, tb->t, U, u);
+    tsr_hierarchy_replacement *r = &rep[n_rep++];
+    r->position = (uint32_t)p, r->tile = src;
+    compose_map(U, u, Si, si, r->M, r->t);
+    hash = hash_mix(hash, ((uint64_t)p << 32) | mesh);
+  }
+  /* an existing variant with the same structure whose replacements land here too */
+  for (size_t v = 0; v < X->n_var && result == NONE; ++v) {
+    const tsr_hierarchy_variant *V = &X->var[v];
+    if (X->var_hash[v] != hash || V->n_replaced != n_rep) continue;
+    int same = !X->n_arcs || !memcmp(V->arc_variants, arc_var, X->n_arcs * sizeof *arc_var);
+    for (size_t j = 0; j < n_rep && same; ++j) {
+      const tsr_hierarchy_replacement *r = &V->replaced[j];
+      same = r->position == rep[j].position && w->in->tiles[r->tile].mesh == w->in->tiles[rep[j].tile].mesh &&
+             drawing_lands(w, input[r->position], r->tile, r->M, r->t, A, a);
+    }
+    if (same) result = (uint32_t)v;
+  }
+  if (result == NONE) {
+    if (tsr_grow((void **)&X->var, &X->cap_var, X->n_var + 1, sizeof *X->var) ||
+        !(X->var_hash = realloc(X->var_hash, X->cap_var * sizeof *X->var_hash)))
+      goto done;
+    tsr_hierarchy_variant *V = &X->var[X->n_var];
+    V->arc_variants = arc_var, arc_var = NULL;
+    V->n_replaced = n_rep;
+    V->replaced = rep, rep = NULL;
+    V->n_paths = 0;
+    X->var_hash[X->n_var] = hash;
+    result = (uint32_t)X->n_var++;
+  }
+  X->var[result].n_paths++;
+done:
+  free(arc_var), free(rep);
+  return result;
+}
+
+/* The variants of every reachable node: variant 0 is the base (reference tiles, children's
+ * variant 0), then whatever the paths from the root need, in depth-first order. */
+static tsr_status build_variants(hag_work *w, tsr_error *err) {
+  for (size_t i = 0; i < w->n; ++i) {
+    work_node *X = &w->nodes[i];
+    variants_free(X);
+    /* the root's single path builds its one variant (its arcs may draw any child variant) */
+    if (!X->reachable || i + 1 == w->n) continue;
+    X->var = calloc(1, sizeof *X->var);
+    X->var_hash = calloc(1, sizeof *X->var_hash);
+    if (!X->var || !X->var_hash) return oom(err);
+    X->var[0].arc_variants = calloc(X->n_arcs + 1, sizeof(uint32_t));
+    X->var[0].replaced = calloc(X->n_own + 1, sizeof *X->var[0].replaced);
+    if (!X->var[0].arc_variants || !X->var[0].replaced) return oom(err);
+    X->n_var = X->cap_var = 1;
+    uint64_t hash = hash_mix(0, X->n_arcs);
+    for (size_t k = 0; k < X->n_arcs; ++k) hash = hash_mix(hash, 0);
+    for (size_t p = 0; p < X->n_tiles; ++p) { /* the base drawing's own positions from other tiles */
+      if (X->cover_arc[p] != NONE || X->base_src[p] == NONE) continue;
+      tsr_hierarchy_replacement *r = &X->var[0].replaced[X->var[0].n_replaced++];
+      r->position = (uint32_t)p, r->tile = X->base_src[p];
+      memcpy(r->M, X->base_S[p], sizeof r->M), memcpy(r->t, X->base_S[p] + 9, sizeof r->t);
+      hash = hash_mix(hash, ((uint64_t)p << 32) | w->in->tiles[r->tile].mesh);
+    }
+    X->var_hash[0] = hash;
+  }
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, zero[3] = {0, 0, 0};
+  work_node *R = &w->nodes[w->n - 1];
+  if (w->in->match == TSR_MATCH_SURFACE) { /* no replacements: every path draws variant 0 */
+    R->var = calloc(1, sizeof *R->var);
+    if (!R->var || !(R->var[0].arc_variants = calloc(R->n_arcs + 1, sizeof(uint32_t)))) return oom(err);
+    R->n_var = R->cap_var = 1;
+    for (size_t i = 0; i < w->n; ++i)
+      if (w->nodes[i].reachable) w->nodes[i].var[0].n_paths = w->nodes[i].n_paths;
+    return TSR_OK;
+  }
+  uint32_t v = resolve_variant(w, (uint32_t)(w->n - 1), R->tiles, I, zero, 0);
+  if (v == NONE) return oom(err);
+  if (R->var[0].n_replaced) /* the root's reference is the scene: its own tiles are the input tiles */
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "hierarchy: the scene's own drawing does not land on its own tiles");
+  return TSR_OK;
+}
+
+/* The parts (own positions in increasing order, then arcs) variant v of X draws otherwise than
+ * variant 0: differs[0..n_own + n_arcs); returns how many. Replacements compare exactly. */
+static size_t variant_differs(const work_node *X, size_t v, uint8_t *differs) {
+  const tsr_hierarchy_variant *V = &X->var[v], *B = &X->var[0];
+  size_t n = 0, k = 0, i = 0, j = 0;
+  for (size_t p = 0; p < X->n_tiles; ++p) {
+    if (X->cover_arc[p] != NONE) continue;
+    const tsr_hierarchy_replacement *a = NULL, *b = NULL;
+    while (i < V->n_replaced && V->replaced[i].position < p) ++i;
+    while (j < B->n_replaced && B->replaced[j].position < p) ++j;
+    if (i < V->n_replaced && V->replaced[i].position == p) a = &V->replaced[i];
+    if (j < B->n_replaced && B->replaced[j].position == p) b = &B->replaced[j];
+    int d = (!a || !b) ? a != b : (a->tile != b->tile || memcmp(a->M, b->M, sizeof a->M) || memcmp(a->t, b->t, sizeof a->t));
+    differs[k++] = (uint8_t)d;
+    n += (size_t)d;
+  }
+  for (size_t a = 0; a < X->n_arcs; ++a) {
+    int d = V->arc_variants[a] != B->arc_variants[a];
+    differs[k++] = (uint8_t)d;
+    n += (size_t)d;
+  }
+  return n;
+}
+
+/* Variants >= 1 with the same differing parts share one common group (variant 0's other parts). */
+static tsr_status assign_commons(hag_work *w, tsr_error *err) {
+  for (size_t i = 0; i < w->n; ++i) {
+    work_node *X = &w->nodes[i];
+    X->n_commons = 0;
+    if (X->n_var) X->var[0].common = NONE;
+    if (X->n_var < 2) continue;
+    size_t m = X->n_own + X->n_arcs;
+    uint8_t *sig = tsr_alloc_array((X->n_var + 1) * (m + 1), 1);
+    uint64_t *sig_hash = tsr_alloc_array(X->n_var + 1, sizeof *sig_hash);
+    uint32_t *first = tsr_alloc_array(X->n_var + 1, sizeof *first); /* per common: its first variant */
+    if (!sig || !sig_hash || !first) {
+      free(sig), free(sig_hash), free(first);
+      return oom(err);
+    }
+    for (size_t v = 1; v < X->n_var; ++v) {
+      uint8_t *d = sig + v * (m + 1);
+      variant_differs(X, v, d);
+      uint64_t h = hash_mix(0, m);
+      for (size_t k = 0; k < m; ++k) h = hash_mix(h, d[k]);
+      sig_hash[v] = h;
+      uint32_t c = NONE;
+      for (size_t e = 0; e < X->n_commons && c == NONE; ++e) {
+        uint32_t u = first[e];
+        if (sig_hash[u] == h && !memcmp(sig + (size_t)u * (m + 1), d, m)) c = (uint32_t)e;
+      }
+      if (c == NONE) c = (uint32_t)X->n_commons, first[X->n_commons++] = (uint32_t)v;
+      X->var[v].common = c;
+    }
+    free(sig), free(sig_hash), free(first);
+  }
+  return TSR_OK;
+}
+
+/* The exact costs once the variants are known (children first). C(P) of §9.3.2 on the base
+ * drawing (own tiles' triangles, C_ref per arc, each child's C once), plus the further variants
+ * of P and of every node below it, each counted once (a variant is stored once, however many
+ * parents reach it): C_ref per reference of its group (own tiles, replacement maps, arcs) and the
+ * triangles of each stored mesh a replacement draws that is not its position's base mesh, once
+ * in the whole hierarchy (each distinct triangulation is stored once). */
+static tsr_status variant_costs(hag_work *w, tsr_error *err) {
+  int any = 0; /* without further variants the selection's costs are exact (and kept bit for bit) */
+  for (size_t i = 0; i < w->n; ++i) {
+    if (w->nodes[i].n_var) any |= w->nodes[i].var[0].n_replaced > 0;
+    for (size_t v = 1; v < w->nodes[i].n_var; ++v) any |= w->nodes[i].var[v].n_paths > 0;
+  }
+  if (!any) return TSR_OK;
+  uint8_t *mesh_seen = calloc(w->in->n_meshes + 1, 1), *child_seen = calloc(w->n + 1, 1), *below = calloc(w->n + 1, 1);
+  double *base = calloc(w->n + 1, sizeof *base), *extra = calloc(w->n + 1, sizeof *extra);
+  double *thesis = calloc(w->n + 1, sizeof *thesis);
+  tsr_status st = TSR_OK;
+  if (!mesh_seen || !child_seen || !below || !base || !extra || !thesis) {
+    st = oom(err);
+    goto done;
+  }
+  for (size_t i = 0; i < w->n; ++i) {
+    work_node *X = &w->nodes[i];
+    if (!X->reachable) continue;
+    double c = 0;
+    for (size_t p = 0; p < X->n_tiles; ++p) /* the base drawing's own tiles */
+      if (X->cover_arc[p] == NONE)
+        c += (double)w->tiles->info[X->base_src[p] != NONE ? X->base_src[p] : X->tiles[p]].n_triangles;
+    c += w->opt.ref_cost * (double)(X->n_arcs + (X->n_var ? X->var[0].n_replaced : 0)); /* arcs, base replacement maps */
+    double th = w->opt.ref_cost * (double)X->n_arcs; /* the same on the reference tiles */
+    for (size_t p = 0; p < X->n_tiles; ++p)
+      if (X->cover_arc[p] == NONE) th += (double)w->tiles->info[X->tiles[p]].n_triangles;
+    for (size_t k = 0; k < X->n_arcs; ++k)
+      if (!child_seen[X->arcs[k].child])
+        child_seen[X->arcs[k].child] = 1, c += base[X->arcs[k].child], th += thesis[X->arcs[k].child];
+    for (size_t k = 0; k < X->n_arcs; ++k) child_seen[X->arcs[k].child] = 0;
+    base[i] = c;
+    thesis[i] = th;
+    X->thesis_cost = th;
+    /* further variants: a USE of the common group, then the differing parts (an own tile, with
+     * the map of its replacement where it has one; an arc); each common group once */
+    double refs = 0, e = 0;
+    size_t m = X->n_own + X->n_arcs;
+    uint8_t *d = X->n_var > 1 ? tsr_alloc_array(m + 1, 1) : NULL, *common_done = X->n_commons ? calloc(X->n_commons, 1) : NULL;
+    if ((X->n_var > 1 && !d) || (X->n_commons && !common_done)) {
+      free(d), free(common_done);
+      st = oom(err);
+      goto done;
+    }
+    for (size_t v = 1; v < X->n_var; ++v) {
+      const tsr_hierarchy_variant *V = &X->var[v];
+      if (!V->n_paths) continue;
+      size_t nd = variant_differs(X, v, d), k = 0, own_rep = 0, own_rep0 = 0;
+      for (size_t j = 0, p = 0; p < X->n_tiles; ++p) { /* replacement maps among the own parts */
+        if (X->cover_arc[p] != NONE) continue;
+        while (j < V->n_replaced && V->replaced[j].position < p) ++j;
+        int has = j < V->n_replaced && V->replaced[j].position == p, has0 = 0;
+        for (size_t q = 0; q < X->var[0].n_replaced && !has0; ++q) has0 = X->var[0].replaced[q].position == p;
+        if (d[k]) own_rep += (size_t)has;
+        else own_rep0 += (size_t)has0;
+        ++k;
+      }
+      refs += (double)(nd + own_rep + (nd < m ? 1 : 0));
+      if (nd < m && !common_done[V->common]) common_done[V->common] = 1, refs += (double)(m - nd + own_rep0);
+      for (size_t j = 0; j < V->n_replaced; ++j) {
+        const tsr_hierarchy_replacement *r = &V->replaced[j];
+        uint32_t mesh = w->in->tiles[r->tile].mesh;
+        if (mesh != X->dmesh[r->position] && !mesh_seen[mesh])
+          mesh_seen[mesh] = 1, e += (double)w->tiles->info[r->tile].n_triangles;
+      }
+    }
+    free(d), free(common_done);
+    X->variant_refs = refs;
+    extra[i] = e + w->opt.ref_cost * refs;
+  }
+  for (size_t i = 0; i < w->n; ++i) {
+    work_node *X = &w->nodes[i];
+    if (!X->reachable) continue;
+    /* the nodes below X (children have lower indices): marked from X down */
+    memset(below, 0, w->n);
+    below[i] = 1;
+    double e = 0;
+    for (size_t k = i + 1; k-- > 0;) {
+      if (!below[k]) continue;
+      e += extra[k];
+      for (size_t a = 0; a < w->nodes[k].n_arcs; ++a) below[w->nodes[k].arcs[a].child] = 1;
+    }
+    X->cost = base[i] + e;
+  }
+done:
+  free(mesh_seen), free(child_seen), free(below), free(base), free(extra), free(thesis);
+  return st;
+}
+
 static void work_free(hag_work *w) {
   for (size_t i = 0; i < w->n; ++i) {
     node_clear(&w->nodes[i]);
     free(w->nodes[i].tiles), free(w->nodes[i].dM), free(w->nodes[i].dt), free(w->nodes[i].dmesh);
+    free(w->nodes[i].cover_arc), free(w->nodes[i].cover_q), free(w->nodes[i].base_src), free(w->nodes[i].base_S);
+    variants_free(&w->nodes[i]);
   }
   free(w->nodes);
-  free(w->anchor_off), free(w->anchors), free(w->pos), free(w->tile_tol);
+  free(w->anchor_off), free(w->anchors), free(w->pos), free(w->mis), free(w->tile_tol);
   if (w->mesh_index)
     for (size_t m = 0; m < w->in->n_meshes; ++m) tsr_mesh_index_free(w->mesh_index[m]);
   free(w->mesh_index);
@@ -464,6 +892,12 @@ static tsr_status export_result(hag_work *w, tsr_hierarchy *out, tsr_error *err)
     N->level = X->level;
     N->n_poly = X->n_poly;
     N->cost = X->cost;
+    N->n_variants = X->n_var;
+    N->n_commons = X->n_commons;
+    N->variants = X->var;
+    X->var = NULL, X->n_var = X->cap_var = 0;
+    for (size_t v = 1; v < N->n_variants; ++v)
+      if (N->variants[v].n_paths) out->n_variants++, out->n_replaced += N->variants[v].n_replaced;
     if (!X->exact) ++out->n_inexact;
     out->n_arcs += N->n_arcs;
   }
@@ -484,24 +918,40 @@ static tsr_status export_result(hag_work *w, tsr_hierarchy *out, tsr_error *err)
       if (!covered[p]) N->own[N->n_own++] = (uint32_t)p;
     free(covered);
   }
+  /* output node -> work node (for the variants' references below) */
+  uint32_t *k_work = tsr_alloc_array(n_out + 1, sizeof *k_work);
+  if (!k_work) {
+    free(index_of);
+    return oom(err);
+  }
+  for (size_t i = 0; i < w->n; ++i)
+    if (index_of[i] != NONE) k_work[index_of[i]] = (uint32_t)i;
   free(index_of);
   size_t paths = 0;
   for (size_t k = 0; k < n_out; ++k) paths += out->nodes[k].n_paths * out->nodes[k].n_own;
   out->n_paths = paths;
   out->depth = out->nodes[0].level;
   out->cost = out->nodes[0].cost;
+  { /* what the variants add to the root's C(P) */
+    const work_node *R = &w->nodes[w->n - 1];
+    out->variant_cost = R->thesis_cost >= 0 ? R->cost - R->thesis_cost : 0;
+  }
   out->cost_flat = (double)w->soup->n_triangles;
   out->compression = out->cost > 0 ? out->cost_flat / out->cost : 0;
   { /* the storage of the written files: every node once, own tiles as references to the
      * tile-level stored meshes, each distinct mesh's triangles once */
     uint8_t *mesh_used = calloc(w->in->n_meshes + 1, 1);
-    if (!mesh_used) return oom(err);
+    if (!mesh_used) {
+      free(k_work);
+      return oom(err);
+    }
     double stored = 0;
     for (size_t k = 0; k < n_out; ++k) {
       const tsr_hierarchy_node *N = &out->nodes[k];
       stored += out->ref_cost * (double)(N->n_arcs + N->n_own);
       for (size_t q = 0; q < N->n_own; ++q) {
-        uint32_t tile = N->tiles[N->own[q]], mesh = w->in->tiles[tile].mesh;
+        const tsr_hierarchy_replacement *r0 = tsr_hierarchy_replacement_of(N, 0, N->own[q]); /* the base drawing's tile */
+        uint32_t tile = r0 ? r0->tile : N->tiles[N->own[q]], mesh = w->in->tiles[tile].mesh;
         if (!w->in->meshes || mesh >= w->in->n_meshes) { /* no stored mesh recorded: the tile itself */
           stored += (double)w->tiles->info[tile].n_triangles;
           continue;
@@ -510,8 +960,20 @@ static tsr_status export_result(hag_work *w, tsr_hierarchy *out, tsr_error *err)
         mesh_used[mesh] = 1;
         stored += (double)w->tiles->info[w->in->meshes[mesh].tile].n_triangles;
       }
+      if (N->n_variants) stored += w->opt.ref_cost * (double)N->variants[0].n_replaced; /* base replacement maps */
+      stored += w->opt.ref_cost * w->nodes[k_work[k]].variant_refs; /* further variants, their common groups */
+      for (size_t v = 1; v < N->n_variants; ++v) {
+        const tsr_hierarchy_variant *V = &N->variants[v];
+        if (!V->n_paths) continue;
+        for (size_t j = 0; j < V->n_replaced; ++j) {
+          uint32_t mesh = w->in->tiles[V->replaced[j].tile].mesh;
+          if (mesh < w->in->n_meshes && !mesh_used[mesh])
+            mesh_used[mesh] = 1, stored += (double)w->tiles->info[w->in->meshes[mesh].tile].n_triangles;
+        }
+      }
     }
     free(mesh_used);
+    free(k_work);
     out->stored_cost = stored;
     out->stored_compression = stored > 0 ? out->cost_flat / stored : 0;
   }
@@ -547,11 +1009,12 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
   for (size_t p = 0; p < pats->n; ++p) n_closed += pats->items[p].closed != 0;
   w.nodes = calloc(n_closed + 1, sizeof *w.nodes);
   w.pos = tsr_alloc_array(nt + 1, sizeof *w.pos);
+  w.mis = tsr_alloc_array(nt + 1, sizeof *w.mis);
   w.tile_tol = tsr_alloc_array(nt + 1, sizeof *w.tile_tol);
   w.anchor_off = calloc(nt + 2, sizeof *w.anchor_off);
   w.mesh_index = calloc(in->n_meshes + 1, sizeof *w.mesh_index);
   w.mesh_bvh = calloc(in->n_meshes + 1, sizeof *w.mesh_bvh);
-  if (!w.nodes || !w.pos || !w.tile_tol || !w.anchor_off || !w.mesh_index || !w.mesh_bvh) {
+  if (!w.nodes || !w.pos || !w.mis || !w.tile_tol || !w.anchor_off || !w.mesh_index || !w.mesh_bvh) {
     st = oom(err);
     goto fail;
   }
@@ -591,12 +1054,17 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
   for (size_t i = 0; i < w.n; ++i) {
     work_node *X = &w.nodes[i];
     X->alive = 1;
+    X->thesis_cost = -1;
     X->n_poly = 0;
     for (size_t p = 0; p < X->n_tiles; ++p) X->n_poly += tiles->info[X->tiles[p]].n_triangles;
     X->dM = tsr_alloc_array(X->n_tiles + 1, sizeof *X->dM);
     X->dt = tsr_alloc_array(X->n_tiles + 1, sizeof *X->dt);
     X->dmesh = tsr_alloc_array(X->n_tiles + 1, sizeof *X->dmesh);
-    if (!X->dM || !X->dt || !X->dmesh) {
+    X->cover_arc = tsr_alloc_array(X->n_tiles + 1, sizeof *X->cover_arc);
+    X->cover_q = tsr_alloc_array(X->n_tiles + 1, sizeof *X->cover_q);
+    X->base_src = tsr_alloc_array(X->n_tiles + 1, sizeof *X->base_src);
+    X->base_S = tsr_alloc_array(X->n_tiles + 1, sizeof *X->base_S);
+    if (!X->dM || !X->dt || !X->dmesh || !X->cover_arc || !X->cover_q || !X->base_src || !X->base_S) {
       st = oom(err);
       goto fail;
     }
@@ -645,6 +1113,10 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
     if (st) goto fail;
     reach(&w);
   }
+  st = build_variants(&w, err);
+  if (!st) st = assign_commons(&w, err);
+  if (!st && w.in->match != TSR_MATCH_SURFACE) st = variant_costs(&w, err);
+  if (st) goto fail;
   size_t removed = out->n_removed_single;
   st = export_result(&w, out, err);
   if (st) goto fail;

@@ -22,11 +22,28 @@
  * the parent's `tiles`: following slots down a path names the input tile every drawn tile stands
  * for (tsr_hierarchy_expand).
  *
- * Losslessness. With TSR_MATCH_MESH an arc is kept only when each of its tiles, rebuilt from the
- * child's reference tile (its stored mesh under its isometry) through the arc's composed map,
- * lands on the input tile it stands for, vertex by vertex within that tile's tolerance, so the
- * expanded hierarchy reproduces the input's triangles; with TSR_MATCH_SURFACE the surfaces must
- * agree within the tolerance (d_A). Sub-instances that fail stay drawn as own tiles.
+ * Variants (TSR_MATCH_MESH). A node's instances may store some of their tiles as other meshes (a
+ * re-meshed copy, a mirrored copy whose triangulation is not mirror-symmetric). The HAG (nodes,
+ * arcs, slots, own tiles) is the same for all instances; how each own tile is drawn is a property
+ * of the path: every node has n_variants >= 1 variants, variant 0 the base (every own tile its
+ * reference tile, every arc drawing the child's variant 0). A variant lists, per arc, the child's
+ * variant drawn through it, and the own positions it draws from another stored mesh
+ * (`replaced`): tile `tile`'s stored mesh under its isometry, then x -> M x + t into the node's
+ * frame. The root draws variant 0; a path's variant at a child is its parent variant's
+ * arc_variants[a]. The writers define each used (node, variant) once (X3D Group DEF, glTF once
+ * per copy as any node) and share every sub-node and mesh between variants; in X3D a further
+ * variant is its common group (the parts it draws as variant 0 does, DEF'd once and USEd by every
+ * variant with the same differing parts) plus the parts that differ. Variant 0 may itself draw an
+ * own position from another instance's tile, where most of the node's instances store a mesh
+ * other than the reference tile's (docs/hierarchy.md).
+ *
+ * Losslessness. With TSR_MATCH_MESH every drawn tile (its stored mesh under its isometry, through
+ * the variant's replacement map where it has one, and the path's composed map) lands on the
+ * input tile it stands for, vertex by vertex within that tile's tolerance, so the expanded
+ * hierarchy reproduces the input's triangles: a drawn tile that would not is replaced in a
+ * variant by the input tile's own stored mesh. With TSR_MATCH_SURFACE the surfaces must agree
+ * within the tolerance (d_A), there are no replacements (one stored mesh per class), and
+ * sub-instances that fail stay drawn as own tiles.
  *
  * Determinism: the result depends only on the inputs, not on thread count or device. */
 #ifndef TESSERA_HIERARCHY_H
@@ -53,6 +70,24 @@ typedef struct tsr_hierarchy_arc {
   uint32_t *slots;          /* nodes[child].n_tiles entries: positions in this node's `tiles` */
 } tsr_hierarchy_arc;
 
+/* One own position a variant draws from another stored mesh (see Variants above). */
+typedef struct tsr_hierarchy_replacement {
+  uint32_t position;        /* the own position (into the node's `tiles`) replaced */
+  uint32_t tile;            /* the tile whose stored mesh under its isometry (or in place) is drawn */
+  double M[9];              /* row-major; then x -> M x + t into the node's frame (det M = +-1) */
+  double t[3];
+} tsr_hierarchy_replacement;
+
+typedef struct tsr_hierarchy_variant {
+  uint32_t *arc_variants;   /* n_arcs entries: the child's variant drawn through each arc */
+  size_t n_replaced;
+  tsr_hierarchy_replacement *replaced; /* sorted by position, each an own position */
+  size_t n_paths;           /* paths from the root that draw this variant (0: not written) */
+  uint32_t common;          /* variants >= 1: the group of the parts (own positions, arcs) it draws
+                               as variant 0 does, shared by every variant whose other parts are the
+                               same ones (< n_commons); UINT32_MAX for variant 0 */
+} tsr_hierarchy_variant;
+
 typedef struct tsr_hierarchy_node {
   int64_t pattern;          /* index into tsr_patterns.items; -1 for the root */
   size_t n_tiles;
@@ -65,7 +100,11 @@ typedef struct tsr_hierarchy_node {
   size_t n_paths;           /* instances of the node in the scene (paths from the root) */
   size_t level;             /* longest path from this node down to a leaf tile: 1 = only own tiles */
   double n_poly;            /* N_poly: triangles of the reference instance */
-  double cost;              /* C(P) of §9.3.2 in triangle units, with C_ref per arc */
+  double cost;              /* C(P) of §9.3.2 in triangle units, with C_ref per arc, plus its
+                               variants beyond the first (docs/hierarchy.md) */
+  size_t n_variants;        /* 0 (a hand-built node: variant 0 only) or >= 1 */
+  size_t n_commons;         /* groups of parts shared between variant 0 and further variants */
+  tsr_hierarchy_variant *variants; /* owned; variants[0] the base drawing, children's variant 0 */
 } tsr_hierarchy_node;
 
 typedef enum tsr_hierarchy_mis {
@@ -101,6 +140,11 @@ typedef struct tsr_hierarchy {
    * (an own tile costs its triangles); this counts the tile-level sharing the writers add. */
   double stored_cost;
   double stored_compression;  /* cost_flat / stored_cost */
+  double variant_cost;        /* the part of `cost` beyond C(P) of §9.3.2 on the reference tiles:
+                                 the further variants and the base drawings from other instances'
+                                 tiles (mesh mode; 0 without them) */
+  size_t n_variants;          /* used variants beyond each node's first */
+  size_t n_replaced;          /* replaced own positions over the used variants */
 } tsr_hierarchy;
 
 /* C_ref when options->ref_cost <= 0: the bytes of one reference against the bytes of one stored
@@ -118,10 +162,26 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
                                const tsr_patterns *pats, const tsr_hierarchy_options *options, tsr_hierarchy *out,
                                tsr_error *err);
 
-/* Visits every drawn tile of the expanded hierarchy: `own_tile` is the tile of node `node`'s
- * reference instance that is written (nodes[node].tiles[own[k]]: its stored mesh under its
- * isometry, in the node's frame), M/t the composed map of the path from the node's frame to
- * world, and `input_tile` the input tile the drawn copy stands for. Order: depth first from the root, arcs in order.
+/* The replacement of own position `position` in variant `variant` of node N, or NULL when the
+ * variant draws it as its reference tile (also for a node without variants, variant 0). */
+const tsr_hierarchy_replacement *tsr_hierarchy_replacement_of(const tsr_hierarchy_node *N, size_t variant,
+                                                               uint32_t position);
+
+/* The child variant drawn through arc `arc` of variant `variant` of node N (0 without variants). */
+uint32_t tsr_hierarchy_arc_variant(const tsr_hierarchy_node *N, size_t variant, size_t arc);
+
+/* Whether variant `variant` of N draws own tile own[k] (tsr_hierarchy_own_differs) or arc `arc`
+ * (tsr_hierarchy_arc_differs) otherwise than variant 0 does: another replacement (tile or map,
+ * compared exactly) or none where variant 0 has one, another child variant. 0 for variant 0.
+ * The parts that do not differ form the variant's common group (tsr_hierarchy_variant.common). */
+int tsr_hierarchy_own_differs(const tsr_hierarchy_node *N, size_t variant, size_t k);
+int tsr_hierarchy_arc_differs(const tsr_hierarchy_node *N, size_t variant, size_t arc);
+
+/* Visits every drawn tile of the expanded hierarchy: `own_tile` is the tile whose stored mesh
+ * under its isometry is written (nodes[node].tiles[own[k]], or a variant's replacement tile), M/t
+ * the composed map from that tile's world placement to the drawn copy (the path's maps, after
+ * the replacement's map where there is one), and `input_tile` the input tile the drawn copy
+ * stands for. Order: depth first from the root, own tiles then arcs in order.
  * Returns the number of visits, or stops early (returning it) when visit returns nonzero. */
 typedef int (*tsr_hierarchy_visit)(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3],
                                    uint32_t input_tile);
