@@ -601,19 +601,31 @@ static int surface_visit(void *user, size_t node, uint32_t own_tile, const doubl
   return 0;
 }
 
-/* which input tiles are drawn under a pattern node (any node but the root) */
+/* which input tiles are drawn under a pattern node of several tiles */
 typedef struct under_arc {
   const tsr_hierarchy *h;
   int bad;
   uint8_t *under;
 } under_arc;
 
-static int under_arc_visit(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3], uint32_t input) {
-  under_arc *u = user;
-  (void)own_tile, (void)M, (void)t;
-  if (input < u->h->nodes[0].n_tiles) u->under[input] = node != 0;
-  return 0;
+/* marks the input tiles drawn on a path through a pattern node of two tiles or more (a re-meshed
+ * tile drawn alone, at the root or by a one-tile node, shares nothing: its own mesh is cheaper) */
+static void under_multi(under_arc *u, size_t node, const uint32_t *input, int inside, size_t depth) {
+  const tsr_hierarchy_node *N = &u->h->nodes[node];
+  if (depth > u->h->n_nodes) return;
+  inside |= node != 0 && N->n_tiles >= 2;
+  for (size_t k = 0; k < N->n_own; ++k)
+    if (input[N->own[k]] < u->h->nodes[0].n_tiles) u->under[input[N->own[k]]] = (uint8_t)inside;
+  for (size_t a = 0; a < N->n_arcs; ++a) {
+    const tsr_hierarchy_node *C = &u->h->nodes[N->arcs[a].child];
+    uint32_t *in2 = calloc(C->n_tiles + 1, sizeof *in2);
+    for (size_t q = 0; q < C->n_tiles; ++q) in2[q] = input[N->arcs[a].slots[q]];
+    under_multi(u, N->arcs[a].child, in2, inside, depth + 1);
+    free(in2);
+  }
 }
+
+static void under_arc_mark(under_arc *u) { under_multi(u, 0, u->h->nodes[0].tiles, 0, 0); }
 
 /* a re-meshed copy: its stored mesh is not its class representative's (mesh mode) */
 static int remeshed_tile(const tsr_instancing *in, size_t k) {
@@ -685,7 +697,7 @@ static void test_end_to_end(uint64_t seed) {
               h.compression);
         if (method == 0 && keep == 0) {
           under_arc u = {&h, 0, mesh_under_arc};
-          tsr_hierarchy_expand(&h, under_arc_visit, &u);
+          under_arc_mark(&u);
           mesh_built = 1;
         }
         rebuild r = {&soup, &tiles, &in, in.tolerance * tiles.diagonal, 0, tiles.n_tiles, 0,
@@ -734,10 +746,11 @@ static void test_end_to_end(uint64_t seed) {
         /* the meshes do not separate the two modes: the re-meshed tiles (stored as meshes of
            their own in mesh mode) are drawn under pattern nodes as the others are. The old rule
            (an arc's tiles must use the child's reference meshes) drew almost none of them under
-           an arc; the selections may still differ by a few overlapping alternatives (the
-           variants' references change the weights), hence the margin. */
+           an arc (none on the generated scenes); the selections may still differ where a
+           variant costs more than drawing the tile as an own tile, or between overlapping
+           alternatives (the variants' references change the weights), hence the margin. */
         under_arc u = {&h, 0, calloc(tiles.n_tiles + 1, 1)};
-        tsr_hierarchy_expand(&h, under_arc_visit, &u);
+        under_arc_mark(&u);
         size_t n_remeshed = 0, surf_under = 0, mesh_under = 0;
         for (size_t k = 0; k < tiles.n_tiles; ++k) {
           if (!remeshed_tile(&in, k)) continue;
@@ -745,10 +758,10 @@ static void test_end_to_end(uint64_t seed) {
           surf_under += u.under[k];
           mesh_under += mesh_under_arc[k];
         }
-        printf("%s: %zu re-meshed tiles, drawn under a pattern node: %zu in surface mode, %zu in mesh mode\n", what, n_remeshed,
+        printf("%s: %zu re-meshed tiles, drawn under a multi-tile pattern node: %zu in surface mode, %zu in mesh mode\n", what, n_remeshed,
                surf_under, mesh_under);
-        CHECK(!mesh_built || 10 * mesh_under >= 9 * surf_under,
-              "%s: %zu of %zu re-meshed tiles drawn under a pattern node in mesh mode, %zu in surface mode", what, mesh_under,
+        CHECK(!mesh_built || 4 * mesh_under >= 3 * surf_under,
+              "%s: %zu of %zu re-meshed tiles drawn under a multi-tile pattern node in mesh mode, %zu in surface mode", what, mesh_under,
               n_remeshed, surf_under);
         free(u.under);
         printf("%s: %zu nodes, depth %zu, %zu arcs, compression %.3f, surfaces within %.3g\n", what, h.n_nodes, h.depth,

@@ -52,7 +52,12 @@ for sel in mwis-greedy mwis-exact; do
 import json, sys
 d = json.load(open(sys.argv[1])); f = d["figures"]
 assert f["compression"] > 1 and f["depth"] >= 2 and f["drawn_tiles"] > 0, f
-assert d["nodes"][0]["pattern"] is None and all(n["cost"] <= n["n_poly"] + 1e-9 for n in d["nodes"])
+assert d["nodes"][0]["pattern"] is None
+# C(P) <= N_poly as the selection keeps it; variants (mesh mode, re-meshed tiles) add to C(P) beyond it
+if "variant_cost" in f:
+    assert f["cost"] - f["variant_cost"] <= d["nodes"][0]["n_poly"] + 1e-9, f
+else:
+    assert all(n["cost"] <= n["n_poly"] + 1e-9 for n in d["nodes"])
 PY
 done
 if command -v dot > /dev/null; then

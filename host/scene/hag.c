@@ -249,6 +249,24 @@ static int mesh_order(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
+/* The stored mesh most of X's instances have at position p (ties: the reference tile's, then the
+ * lowest); the root's is its tile's own. `m`: scratch of n_instances entries. */
+static uint32_t majority_mesh(const hag_work *w, const work_node *X, size_t p, uint32_t *m) {
+  uint32_t ref_mesh = w->in->tiles[X->tiles[p]].mesh;
+  if (X->pattern < 0 || !m) return ref_mesh;
+  const tsr_pattern *P = &w->pats->items[X->pattern];
+  for (size_t r = 0; r < P->n_instances; ++r) m[r] = w->in->tiles[P->tiles[r * P->n_tiles + p]].mesh;
+  qsort(m, P->n_instances, sizeof *m, mesh_order);
+  uint32_t best = ref_mesh;
+  size_t best_n = 0;
+  for (size_t r = 0; r < P->n_instances; ++r) best_n += m[r] == ref_mesh;
+  for (size_t r = 0, k; r < P->n_instances; r = k) {
+    for (k = r; k < P->n_instances && m[k] == m[r]; ++k) {}
+    if (k - r > best_n) best = m[r], best_n = k - r;
+  }
+  return best;
+}
+
 /* Mesh mode: each own position of a pattern node is drawn by the mesh most of the pattern's
  * instances store there (ties: the reference tile's, then the lowest mesh), taken from the first
  * instance that has it and carried into the node's frame by that instance's inverse map. A
@@ -261,17 +279,7 @@ static void base_drawing(hag_work *w, work_node *X) {
   if (!m) return; /* the reference tiles then: still lossless, only costlier */
   for (size_t p = 0; p < X->n_tiles; ++p) {
     if (X->cover_arc[p] != NONE) continue;
-    uint32_t ref_mesh = w->in->tiles[X->tiles[p]].mesh;
-    for (size_t r = 0; r < P->n_instances; ++r) m[r] = w->in->tiles[P->tiles[r * P->n_tiles + p]].mesh;
-    qsort(m, P->n_instances, sizeof *m, mesh_order);
-    uint32_t best = ref_mesh;
-    size_t best_n = 0;
-    for (size_t r = 0; r < P->n_instances; ++r)
-      if (m[r] == ref_mesh) ++best_n;
-    for (size_t r = 0, k; r < P->n_instances; r = k) {
-      for (k = r; k < P->n_instances && m[k] == m[r]; ++k) {}
-      if (k - r > best_n) best = m[r], best_n = k - r;
-    }
+    uint32_t ref_mesh = w->in->tiles[X->tiles[p]].mesh, best = majority_mesh(w, X, p, m);
     if (best == ref_mesh) continue;
     for (size_t r = 0; r < P->n_instances; ++r) {
       uint32_t tile = P->tiles[r * P->n_tiles + p];
@@ -305,7 +313,7 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
   size_t nc = 0, cap = 0;
   tsr_status st = TSR_OK;
   uint32_t *cover_head = NULL, *cover_next = NULL, *cover_cand = NULL, *edges = NULL, *group = NULL, *child_of = NULL;
-  uint32_t *kept_child = NULL;
+  uint32_t *kept_child = NULL, *major = NULL; /* major: per position, X's instances' most common mesh */
   double *npoly = NULL, *gcost = NULL;
   uint8_t *chosen = NULL, *keep = NULL;
   size_t n_cover = 0, cover_cap = 0, ne = 0, ecap = 0;
@@ -343,6 +351,27 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
       for (size_t q = 0; q < P->n_tiles; ++q) cd->n_poly += w->tiles->info[it[q]].n_triangles; /* n_i: its own triangles */
       /* what the variant stores: charged to the candidate, so C(P) of the node counts it */
       if (n_mis) cd->n_poly -= variant_cost(w, y, w->mis, n_mis);
+      /* a missed tile of another triangulation saves nothing under the arc where X, drawing it
+       * as an own tile, would draw that very mesh (X's instances mostly have it there, or X is
+       * the scene and the arc would draw nothing of the child's base): it is stored in the
+       * variant instead */
+      for (size_t j = 0; j < n_mis && !st; ++j) {
+        uint32_t b = it[w->mis[j]], mesh = w->in->tiles[b].mesh;
+        if (mesh == Y->dmesh[w->mis[j]]) continue;
+        if (X->pattern >= 0 && !major) {
+          major = tsr_alloc_array(X->n_tiles + 1, sizeof *major);
+          uint32_t *scratch = tsr_alloc_array(w->pats->items[X->pattern].n_instances + 1, sizeof *scratch);
+          if (!major || !scratch) {
+            free(scratch);
+            st = oom(err);
+            break;
+          }
+          for (size_t q = 0; q < X->n_tiles; ++q) major[q] = majority_mesh(w, X, q, scratch);
+          free(scratch);
+        }
+        if (X->pattern < 0 ? n_mis == P->n_tiles : major[w->pos[b]] == mesh) cd->n_poly -= w->tiles->info[b].n_triangles;
+      }
+      if (st) break;
       cd->slots = tsr_alloc_array(P->n_tiles, sizeof(uint32_t));
       if (!cd->slots) {
         st = oom(err);
@@ -478,6 +507,7 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
   for (size_t p = 0; p < X->n_tiles; ++p) X->n_own += X->cover_arc[p] == NONE;
   base_drawing(w, X);
 done:
+  free(major);
   for (size_t i = 0; i < nc; ++i) free(c[i].slots);
   free(c), free(tmp), free(cover_head), free(cover_next), free(cover_cand), free(edges), free(group), free(child_of);
   free(npoly), free(gcost), free(chosen), free(keep), free(kept_child);
