@@ -584,13 +584,16 @@ def hierarchical_x3d(path, fig, rep):
         fail("%s: %d stored shapes (%d DEF) with %d triangles; report %d meshes, %d triangles" %
              (path, len(stored), n_def, tris, fig["stored_meshes"], fig["stored_triangles"]))
     group_defs = [g.get("DEF") for g in doc.iter("Group") if g.get("DEF")]
-    # one P<k> per node; mesh mode adds the variants P<k>v<j> and their common groups P<k>c<i>
+    # one P<k> per node drawn as the base; mesh mode adds the variants P<k>v<j> and their common
+    # groups P<k>c<i>; a node every path of which draws a variant has no P<k> of its own
     import re
     base_defs = [d for d in group_defs if re.fullmatch(r"P\d+", d)]
     others = [d for d in group_defs if not re.fullmatch(r"P\d+", d)]
-    if (len(group_defs) != len(set(group_defs)) or len(base_defs) != rep["hierarchy"]["nodes"] - 1 or
-            any(not re.fullmatch(r"P(\d+)[vc]\d+", d) or "P%s" % re.fullmatch(r"P(\d+)[vc]\d+", d).group(1) not in base_defs
-                for d in others)):
+    node_ids = set("P%d" % k for k in range(1, rep["hierarchy"]["nodes"]))
+    of_node = set(base_defs) | set("P" + re.fullmatch(r"P(\d+)[vc]\d+", d).group(1) for d in others
+                                   if re.fullmatch(r"P(\d+)[vc]\d+", d))
+    if (len(group_defs) != len(set(group_defs)) or not set(base_defs) <= node_ids or of_node != node_ids or
+            any(not re.fullmatch(r"P(\d+)[vc]\d+", d) for d in others)):
         fail("%s: %d pattern groups defined (%d variants or common groups) for %d hierarchy nodes below the root" %
              (path, len(group_defs), len(others), rep["hierarchy"]["nodes"] - 1))
     drawn = cx.x3d_shapes(path)
