@@ -137,6 +137,24 @@ static int surface_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[
 }
 
 /* Whether the tile b, drawn from stored mesh `mesh` by q = M p + t, lands on the input tile. */
+/* Mesh mode, measured directly: the stored mesh under q = M p + t matched vertex by vertex
+ * (and triangle by triangle, orientation included) with the input tile b, every corner within
+ * tol. The test above bounds the same error by deviation(G) + |t - t_b| + deviation(b), the sum
+ * of three errors that a file rounded to a few digits makes each a good part of the tolerance:
+ * on such a file most arcs failed the bound although their drawn corners lay within it. */
+static int mesh_lands(const hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3], double tol) {
+  const tsr_mesh_shape *S = &w->in->shapes[mesh];
+  tsr_mesh_shape B;
+  if (tsr_tile_mesh_shape(w->soup, w->tiles, b, t, &B, NULL)) return 0; /* centred where the copy lands */
+  tsr_mesh_index *Bi = NULL;
+  double d = -1;
+  if (S->n_triangles == B.n_triangles && !tsr_mesh_index_build(&B, fmax(tol, 1e-300), &Bi, NULL))
+    d = tsr_mesh_match(S, &B, Bi, M, tol, NULL, NULL);
+  tsr_mesh_index_free(Bi);
+  tsr_mesh_shape_free(&B);
+  return d >= 0 && d <= tol;
+}
+
 static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3]) {
   const tsr_tile_instance *ti = &w->in->tiles[b];
   int surface = w->in->match == TSR_MATCH_SURFACE;
@@ -145,7 +163,7 @@ static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9],
   double dt = sqrt(tsr_sq(t[0] - ti->t[0]) + tsr_sq(t[1] - ti->t[1]) + tsr_sq(t[2] - ti->t[2]));
   /* what the tile's own map already spends: its mesh deviation, or (surface mode) its d_A */
   double budget = tol - dt - (surface ? fmax(ti->deviation, ti->distance) : ti->deviation);
-  if (!(budget >= 0)) return 0;
+  if (!(budget >= 0)) return !surface && mesh_lands(w, b, mesh, M, t, tol);
   /* G = M_b^T M: the composed map relative to the tile's own one */
   double Mbt[9], G[9];
   for (int i = 0; i < 3; ++i)
@@ -168,7 +186,8 @@ static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9],
     if (tsr_mesh_index_build(S, fmax(tol, 1e-300), &w->mesh_index[mesh], NULL)) return 0;
   }
   double d = tsr_mesh_match(S, S, w->mesh_index[mesh], G, budget, NULL, NULL);
-  return d >= 0 && d <= budget;
+  if (d >= 0 && d <= budget) return 1;
+  return mesh_lands(w, b, mesh, M, t, tol);
 }
 
 /* What a variant of node y costs that draws the positions mis[0..n_mis) of one of its instances
