@@ -96,6 +96,10 @@ typedef struct hag_work {
   double *tile_tol;               /* per tile: max(ε x its diagonal, floor) */
   tsr_mesh_index **mesh_index; /* per stored mesh, built on demand (mesh mode) */
   tsr_bvh *mesh_bvh;           /* per stored mesh, built on demand (surface mode) */
+  /* per tile, built on demand by mesh_lands: the input tile's mesh centred on its centroid and
+   * its index (mesh mode) */
+  tsr_mesh_shape *tile_mesh;
+  tsr_mesh_index **tile_index;
 } hag_work;
 
 static void mat_mul(const double A[9], const double B[9], double C[9]) {
@@ -142,17 +146,25 @@ static int surface_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[
  * tol. The test above bounds the same error by deviation(G) + |t - t_b| + deviation(b), the sum
  * of three errors that a file rounded to a few digits makes each a good part of the tolerance:
  * on such a file most arcs failed the bound although their drawn corners lay within it. */
-static int mesh_lands(const hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3], double tol) {
+static int mesh_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3], double tol) {
   const tsr_mesh_shape *S = &w->in->shapes[mesh];
-  tsr_mesh_shape B;
-  if (tsr_tile_mesh_shape(w->soup, w->tiles, b, t, &B, NULL)) return 0; /* centred where the copy lands */
-  tsr_mesh_index *Bi = NULL;
-  double d = -1;
-  if (S->n_triangles == B.n_triangles && !tsr_mesh_index_build(&B, fmax(tol, 1e-300), &Bi, NULL))
-    d = tsr_mesh_match(S, &B, Bi, M, tol, NULL, NULL);
-  tsr_mesh_index_free(Bi);
-  tsr_mesh_shape_free(&B);
-  return d >= 0 && d <= tol;
+  const tsr_tile_instance *ti = &w->in->tiles[b];
+  tsr_mesh_shape *B = &w->tile_mesh[b];
+  if (!w->tile_index[b]) { /* B centred on the tile's centroid: the copy is matched under M, t - t_b */
+    if (tsr_tile_mesh_shape(w->soup, w->tiles, b, ti->t, B, NULL)) return 0;
+    if (tsr_mesh_index_build(B, fmax(tol, 1e-300), &w->tile_index[b], NULL)) {
+      tsr_mesh_shape_free(B);
+      return 0;
+    }
+  }
+  if (S->n_triangles != B->n_triangles) return 0;
+  /* q = M p + t against B's p_b - t_b: shift the copy by t - t_b, checked on every vertex */
+  double dt[3] = {t[0] - ti->t[0], t[1] - ti->t[1], t[2] - ti->t[2]};
+  double shift = sqrt(dt[0] * dt[0] + dt[1] * dt[1] + dt[2] * dt[2]);
+  if (!(shift <= tol)) return 0;
+  /* the match is on linear maps: the centred copy M p must lie within tol - |dt| of B's vertex */
+  double d = tsr_mesh_match(S, B, w->tile_index[b], M, tol - shift, NULL, NULL);
+  return d >= 0 && d + shift <= tol;
 }
 
 static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3]) {
@@ -883,6 +895,10 @@ static void work_free(hag_work *w) {
   if (w->mesh_index)
     for (size_t m = 0; m < w->in->n_meshes; ++m) tsr_mesh_index_free(w->mesh_index[m]);
   free(w->mesh_index);
+  if (w->tile_index)
+    for (size_t k = 0; k < w->in->n_tiles; ++k)
+      if (w->tile_index[k]) tsr_mesh_index_free(w->tile_index[k]), tsr_mesh_shape_free(&w->tile_mesh[k]);
+  free(w->tile_index), free(w->tile_mesh);
   if (w->mesh_bvh)
     for (size_t m = 0; m < w->in->n_meshes; ++m) tsr_bvh_free(&w->mesh_bvh[m]);
   free(w->mesh_bvh);
@@ -1062,8 +1078,11 @@ tsr_status tsr_hierarchy_build(const tsr_soup *soup, const tsr_tiles *tiles, con
   w.tile_tol = tsr_alloc_array(nt + 1, sizeof *w.tile_tol);
   w.anchor_off = calloc(nt + 2, sizeof *w.anchor_off);
   w.mesh_index = calloc(in->n_meshes + 1, sizeof *w.mesh_index);
+  w.tile_mesh = calloc(in->n_tiles + 1, sizeof *w.tile_mesh);
+  w.tile_index = calloc(in->n_tiles + 1, sizeof *w.tile_index);
   w.mesh_bvh = calloc(in->n_meshes + 1, sizeof *w.mesh_bvh);
-  if (!w.nodes || !w.pos || !w.mis || !w.tile_tol || !w.anchor_off || !w.mesh_index || !w.mesh_bvh) {
+  if (!w.nodes || !w.pos || !w.mis || !w.tile_tol || !w.anchor_off || !w.mesh_index || !w.mesh_bvh || !w.tile_mesh ||
+      !w.tile_index) {
     st = oom(err);
     goto fail;
   }

@@ -83,19 +83,39 @@ tsr_status tsr_ls_join_large_groups(const tsr_tiles *tiles, const tsr_instancing
   for (size_t k = 0; k < nt; ++k)
     if (large[k]) grid[n].key = tsr_ls_cell_key(in->tiles[k].t, cell), grid[n].item = (uint32_t)k, list[n++] = (uint32_t)k;
   qsort(grid, m, sizeof *grid, tsr_ls_cell_cmp);
+  /* with a reference mapping a symmetry's maps are between the references and their copies,
+   * not the whole scene's: its candidates are the large-group tiles of the components its pairs
+   * start from (per-component lists, as the continuous join has them) */
+  size_t n_comp = cc ? cc->n_components : 0;
+  size_t *comp_off = cc ? tsr_calloc_array(n_comp + 2, sizeof(size_t)) : NULL;
+  uint32_t *comp_list = cc ? tsr_alloc_array(m, sizeof(uint32_t)) : NULL, *cand = cc ? tsr_alloc_array(m, sizeof(uint32_t)) : NULL;
+  uint32_t *mark = cc ? tsr_calloc_array(n_comp + 1, sizeof(uint32_t)) : NULL;
+  if (cc && (!comp_off || !comp_list || !cand || !mark)) {
+    free(large), free(grid), free(list), free(comp_off), free(comp_list), free(cand), free(mark);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the large-group join");
+  }
+  if (cc) {
+    for (size_t a = 0; a < m; ++a) ++comp_off[component[list[a]] + 2];
+    for (size_t c = 0; c < n_comp; ++c) comp_off[c + 2] += comp_off[c + 1];
+    for (size_t a = 0; a < m; ++a) comp_list[comp_off[component[list[a]] + 1]++] = list[a]; /* tile order kept */
+  }
   tsr_status st = TSR_OK;
   for (size_t s = 0; s < out->n && !st; ++s) {
     tsr_local_symmetry *ls = &out->items[s];
-    size_t n_old = ls->n_pairs, cap = n_old;
-    for (size_t a = 0; a < m && !st; ++a) {
-      uint32_t i = list[a];
-      /* the components this symmetry's pairs start from (with a reference mapping its maps are
-       * between the references and their copies, not the whole scene's) */
-      if (cc) {
-        int starts = 0;
-        for (size_t p = 0; p < n_old && !starts; ++p) starts = component[ls->pairs[p][0]] == component[i];
-        if (!starts) continue;
+    size_t n_old = ls->n_pairs, cap = n_old, n_cand = m;
+    const uint32_t *candidates = list;
+    if (cc) {
+      n_cand = 0;
+      for (size_t p = 0; p < n_old; ++p) {
+        uint32_t c = component[ls->pairs[p][0]];
+        if (mark[c] == s + 1) continue;
+        mark[c] = (uint32_t)(s + 1);
+        for (size_t q = comp_off[c]; q < comp_off[c + 1]; ++q) cand[n_cand++] = comp_list[q];
       }
+      candidates = cand;
+    }
+    for (size_t a = 0; a < n_cand && !st; ++a) {
+      uint32_t i = candidates[a];
       double q[3];
       for (int r = 0; r < 3; ++r)
         q[r] = ls->rotation[3 * r] * in->tiles[i].t[0] + ls->rotation[3 * r + 1] * in->tiles[i].t[1] +
@@ -120,6 +140,6 @@ tsr_status tsr_ls_join_large_groups(const tsr_tiles *tiles, const tsr_instancing
     }
     if (ls->n_pairs > n_old) qsort(ls->pairs, ls->n_pairs, sizeof *ls->pairs, pair_cmp);
   }
-  free(large), free(grid), free(list);
+  free(large), free(grid), free(list), free(comp_off), free(comp_list), free(cand), free(mark);
   return st;
 }
