@@ -143,6 +143,20 @@ static int check_group(const tsr_gen_mesh *m, const tsr_gen_symmetry *sym) {
   return TSR_GEN_OK;
 }
 
+/* The end of every builder: the mesh group checked on the mesh (out freed when it fails), then
+ * both groups handed out. */
+static int deliver(tsr_gen_mesh *out, const tsr_gen_symmetry *mg, const tsr_gen_symmetry *sg, tsr_gen_symmetry *mesh_group,
+                   tsr_gen_symmetry *surface_group) {
+  int rc = check_group(out, mg);
+  if (rc) {
+    tsr_gen_mesh_free(out);
+    return rc;
+  }
+  if (mesh_group) *mesh_group = *mg;
+  if (surface_group) *surface_group = *sg;
+  return TSR_GEN_OK;
+}
+
 static uint32_t ring(tsr_gen_builder *b, int n, double radius, double z) {
   uint32_t first = (uint32_t)b->mesh.n_vertices;
   for (int j = 0; j < n; ++j) {
@@ -201,13 +215,7 @@ int tsr_gen_walled_tube(int sides, double r_out, double r_in, double height, int
   dihedral(n, 1, &sg);
   if (chiral) dihedral(n, 0, &mg);
   else mg = sg;
-  if ((rc = check_group(out, &mg))) {
-    tsr_gen_mesh_free(out);
-    return rc;
-  }
-  if (mesh_group) *mesh_group = mg;
-  if (surface_group) *surface_group = sg;
-  return TSR_GEN_OK;
+  return deliver(out, &mg, &sg, mesh_group, surface_group);
 }
 
 /* Zig-zag strip over the polygon corners c[0..n-1] (counter-clockwise seen from the side the cap
@@ -263,13 +271,7 @@ int tsr_gen_sided_prism(int sides, double radius, double height, int triangulati
     tsr_gen_symmetry_add(&mg, C2_X);
   } else if (chiral) dihedral(n, 0, &mg);
   else mg = sg;
-  if ((rc = check_group(out, &mg))) {
-    tsr_gen_mesh_free(out);
-    return rc;
-  }
-  if (mesh_group) *mesh_group = mg;
-  if (surface_group) *surface_group = sg;
-  return TSR_GEN_OK;
+  return deliver(out, &mg, &sg, mesh_group, surface_group);
 }
 
 int tsr_gen_grid_box(double ax, double ay, double az, int divisions, tsr_gen_mesh *out, tsr_gen_symmetry *mesh_group,
@@ -336,11 +338,5 @@ int tsr_gen_grid_box(double ax, double ay, double az, int divisions, tsr_gen_mes
     tsr_gen_symmetry_add(&mg, C2_X);
     tsr_gen_symmetry_add(&mg, C2_Y);
   }
-  if ((rc = check_group(out, &mg))) {
-    tsr_gen_mesh_free(out);
-    return rc;
-  }
-  if (mesh_group) *mesh_group = mg;
-  if (surface_group) *surface_group = sg;
-  return TSR_GEN_OK;
+  return deliver(out, &mg, &sg, mesh_group, surface_group);
 }
