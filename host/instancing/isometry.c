@@ -331,6 +331,12 @@ static int triangle_present(const tsr_mesh_index *bi, uint64_t key) {
 
 double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *bi, const double M[9],
                       double tol, uint32_t *tri_map, uint8_t *corner_map) {
+  static const double zero[3] = {0, 0, 0};
+  return tsr_mesh_match_placed(a, b, bi, M, zero, tol, tri_map, corner_map);
+}
+
+double tsr_mesh_match_placed(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *bi, const double M[9],
+                             const double offset[3], double tol, uint32_t *tri_map, uint8_t *corner_map) {
   if (a->n_vertices != b->n_vertices || a->n_triangles != b->n_triangles) return -1;
   /* Most maps tried are wrong (a seed times every element of a large group, against meshes of
    * another variant), and a wrong map misplaces almost every vertex: a few vertices looked up
@@ -338,8 +344,8 @@ double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const ts
    * answer is the same either way: the full pass below repeats these lookups. */
   for (size_t i = 0, n_probe = a->n_vertices < 4 ? a->n_vertices : 4; i < n_probe; ++i) {
     const double *p = a->positions + 3 * (a->n_vertices * i / n_probe);
-    double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2], M[3] * p[0] + M[4] * p[1] + M[5] * p[2],
-                   M[6] * p[0] + M[7] * p[1] + M[8] * p[2]};
+    double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2] + offset[0], M[3] * p[0] + M[4] * p[1] + M[5] * p[2] + offset[1],
+                   M[6] * p[0] + M[7] * p[1] + M[8] * p[2] + offset[2]};
     double d;
     if (nearest_vertex(bi, q, tol, &d) == UINT32_MAX) return -1;
   }
@@ -353,8 +359,8 @@ double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const ts
     uint32_t m[3];
     for (int k = 0; k < 3; ++k) {
       const double *p = a->positions + 3 * (size_t)c[k];
-      double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2], M[3] * p[0] + M[4] * p[1] + M[5] * p[2],
-                     M[6] * p[0] + M[7] * p[1] + M[8] * p[2]};
+      double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2] + offset[0], M[3] * p[0] + M[4] * p[1] + M[5] * p[2] + offset[1],
+                     M[6] * p[0] + M[7] * p[1] + M[8] * p[2] + offset[2]};
       double d;
       if ((m[k] = nearest_vertex(bi, q, tol, &d)) == UINT32_MAX) return -1;
     }
@@ -366,8 +372,8 @@ double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const ts
   int ok = vmap && used_v && used_t;
   for (size_t i = 0; i < a->n_vertices && ok; ++i) {
     const double *p = a->positions + 3 * i;
-    double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2], M[3] * p[0] + M[4] * p[1] + M[5] * p[2],
-                   M[6] * p[0] + M[7] * p[1] + M[8] * p[2]};
+    double q[3] = {M[0] * p[0] + M[1] * p[1] + M[2] * p[2] + offset[0], M[3] * p[0] + M[4] * p[1] + M[5] * p[2] + offset[1],
+                   M[6] * p[0] + M[7] * p[1] + M[8] * p[2] + offset[2]};
     double d;
     uint32_t j = nearest_vertex(bi, q, tol, &d);
     if (j == UINT32_MAX || used_v[j]) {

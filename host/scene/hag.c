@@ -158,13 +158,10 @@ static int mesh_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9],
     }
   }
   if (S->n_triangles != B->n_triangles) return 0;
-  /* q = M p + t against B's p_b - t_b: shift the copy by t - t_b, checked on every vertex */
+  /* q = M p + t against B's p_b - t_b: the copy placed by t - t_b in B's coordinates */
   double dt[3] = {t[0] - ti->t[0], t[1] - ti->t[1], t[2] - ti->t[2]};
-  double shift = sqrt(dt[0] * dt[0] + dt[1] * dt[1] + dt[2] * dt[2]);
-  if (!(shift <= tol)) return 0;
-  /* the match is on linear maps: the centred copy M p must lie within tol - |dt| of B's vertex */
-  double d = tsr_mesh_match(S, B, w->tile_index[b], M, tol - shift, NULL, NULL);
-  return d >= 0 && d + shift <= tol;
+  double d = tsr_mesh_match_placed(S, B, w->tile_index[b], M, dt, tol, NULL, NULL);
+  return d >= 0 && d <= tol;
 }
 
 static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9], const double t[3]) {

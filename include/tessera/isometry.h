@@ -84,6 +84,11 @@ void tsr_mesh_index_free(tsr_mesh_index *v);
  * for each corner k of triangle i the corner of tri_map[i] it lands on (3*n_triangles). */
 double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *b_index,
                       const double M[9], double tol, uint32_t *tri_map, uint8_t *corner_map);
+/* The same under x -> M x + t (t: 3 values; tsr_mesh_match is t = 0, to the bit): A's vertices
+ * placed in B's coordinates, e.g. a stored mesh drawn by a composed map against a tile centred
+ * on its own centroid. */
+double tsr_mesh_match_placed(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *b_index,
+                             const double M[9], const double t[3], double tol, uint32_t *tri_map, uint8_t *corner_map);
 
 #ifdef __cplusplus
 }
