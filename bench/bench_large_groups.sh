@@ -43,7 +43,7 @@ print(sum((h-l)**2 for h,l in zip(hi,lo))**0.5)" "$scene")
       "$bin" analyze "$scene" -o "$out" $opts >"$W/log_${which}.txt" 2>&1
       rc=$?
       t1=$(date +%s.%N)
-      python3 - "$out/report.json" "$(basename "$scene")" "$tri" "${opts:-default}" "$which" "$rc" "$(echo "$t1 - $t0" | bc)" <<'PY'
+      python3 - "$out/report.json" "$(basename "$scene")" "$tri" "${opts:-default}" "$which" "$rc" "$(python3 -c "print($t1 - $t0)")" <<'PY'
 import json, os, sys
 path, scene, tri, opts, which, rc, wall = sys.argv[1:]
 if opts.startswith("--neighbour-distance"): opts = "neighbour distance 0.1"

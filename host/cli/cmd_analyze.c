@@ -497,8 +497,7 @@ static void judge_tiles(const tsr_tiles *tiles, const tsr_instancing *in, const 
   f->worst_dev = 0, f->worst_tol = 0, f->max_welded = 0;
   for (size_t k = 0; k < in->n_tiles; ++k) {
     const tsr_tile_info *ti = &tiles->info[k];
-    double x = tile_magnitude(ti), d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                                            tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+    double x = tile_magnitude(ti), d = tsr_tile_diagonal(ti);
     /* what welding moved this tile's corners: the flat file's error in double precision (it
      * stores the welded positions in world coordinates, so nothing else is in it but ulps) */
     double welded = dev_tile[CHECK_SLOTS * k + 1];
@@ -531,8 +530,7 @@ static void inject_test_fault(const tsr_tiles *tiles, tsr_instancing *in) {
   for (size_t k = 0; k < in->n_tiles; ++k) {
     if (tsr_instancing_in_place(in, k) || nth-- > 0) continue;
     const tsr_tile_info *ti = &tiles->info[k];
-    double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                    tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+    double d = tsr_tile_diagonal(ti);
     in->tiles[k].t[0] += 1e-3 * d + 100 * tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL);
     return;
   }

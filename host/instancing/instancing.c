@@ -9,7 +9,6 @@
 #include <math.h>
 #include <omp.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "sym_axes.h"
@@ -537,9 +536,7 @@ static tsr_status class_data_init(class_data *cd, const tsr_soup *soup, const ts
   memset(cd, 0, sizeof *cd);
   cd->rep = rep;
   const double *g = m->centroid + 3 * (size_t)rep;
-  double diag = sqrt(tsr_sq(tiles->info[rep].bbox_max[0] - tiles->info[rep].bbox_min[0]) +
-                     tsr_sq(tiles->info[rep].bbox_max[1] - tiles->info[rep].bbox_min[1]) +
-                     tsr_sq(tiles->info[rep].bbox_max[2] - tiles->info[rep].bbox_min[2]));
+  double diag = tsr_tile_diagonal(&tiles->info[rep]);
   cd->tol = fmax(tsr_tile_tolerance(tiles, rep, eps, floor, NULL), 1e-300);
   cd->diag = diag;
   tsr_status st = tsr_tile_mesh_shape(soup, tiles, rep, g, &cd->mesh, err);
@@ -594,8 +591,7 @@ static double *descriptor_tolerances(const tsr_tiles *tiles, double eps, double 
   if (!tol) return NULL;
   for (size_t k = 0; k < tiles->n_tiles; ++k) {
     const tsr_tile_info *t = &tiles->info[k];
-    double d = sqrt(tsr_sq(t->bbox_max[0] - t->bbox_min[0]) + tsr_sq(t->bbox_max[1] - t->bbox_min[1]) +
-                    tsr_sq(t->bbox_max[2] - t->bbox_min[2]));
+    double d = tsr_tile_diagonal(t);
     tol[k] = 10 * (d > 0 ? fmax(eps, frame_floor / d) : eps);
   }
   return tol;
@@ -1139,8 +1135,7 @@ size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *t
 
 double tsr_tile_tolerance(const tsr_tiles *tiles, size_t k, double epsilon, double tolerance_floor, const tsr_rounding *rounding) {
   const tsr_tile_info *ti = &tiles->info[k];
-  double d = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                  tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+  double d = tsr_tile_diagonal(ti);
   double tol = fmax(epsilon * d, tolerance_floor);
   if (rounding) /* see the header: 1 for the stored positions, 8 per rounded rigid map, and what welding moved */
     tol += fmax(rounding->unit, 0x1p-52) * rounding->magnitude * (1.0 + 8.0 * (double)rounding->transforms) +

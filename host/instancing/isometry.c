@@ -322,11 +322,11 @@ static uint32_t nearest_vertex(const tsr_mesh_index *v, const double q[3], doubl
   return best;
 }
 
-/* Whether B's index holds a triangle with this key (used or not). */
-static int triangle_present(const tsr_mesh_index *bi, uint64_t key) {
+/* The slot of B's triangle key in the index's table: its own, or the empty one where it would be. */
+static size_t triangle_slot(const tsr_mesh_index *bi, uint64_t key) {
   size_t s = mix(key) & (bi->cap_t - 1);
   while (bi->tri_keys[s] != UINT64_MAX && bi->tri_keys[s] != key) s = (s + 1) & (bi->cap_t - 1);
-  return bi->tri_keys[s] == key;
+  return s;
 }
 
 double tsr_mesh_match(const tsr_mesh_shape *a, const tsr_mesh_shape *b, const tsr_mesh_index *bi, const double M[9],
@@ -364,7 +364,8 @@ double tsr_mesh_match_placed(const tsr_mesh_shape *a, const tsr_mesh_shape *b, c
       double d;
       if ((m[k] = nearest_vertex(bi, q, tol, &d)) == UINT32_MAX) return -1;
     }
-    if (!triangle_present(bi, tri_key(m[0], improper ? m[2] : m[1], improper ? m[1] : m[2]))) return -1;
+    uint64_t key = tri_key(m[0], improper ? m[2] : m[1], improper ? m[1] : m[2]);
+    if (bi->tri_keys[triangle_slot(bi, key)] != key) return -1;
   }
   uint32_t *vmap = tsr_alloc_array(a->n_vertices + 1, sizeof(uint32_t));
   uint8_t *used_v = calloc(b->n_vertices + 1, 1), *used_t = calloc(b->n_triangles + 1, 1);
@@ -391,8 +392,7 @@ double tsr_mesh_match_placed(const tsr_mesh_shape *a, const tsr_mesh_shape *b, c
     const uint32_t *c = a->triangles + 3 * t;
     uint32_t m0 = vmap[c[0]], m1 = improper ? vmap[c[2]] : vmap[c[1]], m2 = improper ? vmap[c[1]] : vmap[c[2]];
     uint64_t key = tri_key(m0, m1, m2);
-    size_t s = mix(key) & (bi->cap_t - 1);
-    while (bi->tri_keys[s] != UINT64_MAX && bi->tri_keys[s] != key) s = (s + 1) & (bi->cap_t - 1);
+    size_t s = triangle_slot(bi, key);
     uint32_t found = UINT32_MAX;
     if (bi->tri_keys[s] == key)
       for (uint32_t u = bi->tri_first[s]; u != UINT32_MAX; u = bi->tri_next[u])

@@ -83,8 +83,7 @@ typedef struct {
 static double tile_tolerance(const ctx *c, uint32_t k) { return tsr_tile_tolerance(c->tiles, k, c->in->tolerance, c->in->floor, NULL); }
 static double tile_radius(const ctx *c, uint32_t k) {
   const tsr_tile_info *ti = &c->tiles->info[k];
-  return 0.5 * sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                    tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+  return 0.5 * tsr_tile_diagonal(ti);
 }
 
 static const tsr_symmetry *group_of(const ctx *c, uint32_t k) { return &c->in->class_group[c->in->tiles[k].cls]; }

@@ -126,10 +126,8 @@ tsr_status tsr_ls_join_large_groups(const tsr_tiles *tiles, const tsr_instancing
         for (size_t g = begin[rg]; g < end[rg] && !st; ++g) {
           uint32_t j = grid[g].item;
           if (j == i || in->tiles[j].cls != in->tiles[i].cls || !mapped(cc, component[i], component[j])) continue;
+          /* (i, j) is met once here: each candidate i once (one component each), each j in one cell */
           if (has_pair(ls, n_old, i, j) || !tsr_ls_pair_supported(tiles, in, ls->rotation, ls->translation, i, j)) continue;
-          int dup = 0; /* joined earlier in this loop (the 27 cells are distinct, a tile is met once per i) */
-          for (size_t p = n_old; p < ls->n_pairs && !dup; ++p) dup = ls->pairs[p][0] == i && ls->pairs[p][1] == j;
-          if (dup) continue;
           if (tsr_grow((void **)&ls->pairs, &cap, ls->n_pairs + 1, sizeof *ls->pairs)) {
             st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the large-group join");
             break;

@@ -95,8 +95,7 @@ double tsr_ls_tile_tolerance(const tsr_tiles *tiles, const tsr_instancing *in, u
 
 double tsr_ls_tile_radius(const tsr_tiles *tiles, uint32_t k) {
   const tsr_tile_info *tf = &tiles->info[k];
-  return 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
-                    tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
+  return 0.5 * tsr_tile_diagonal(tf);
 }
 
 static int cmp_double_asc(const void *x, const void *y) {
@@ -112,7 +111,7 @@ double tsr_ls_frame_epsilon(const tsr_tiles *tiles, const tsr_instancing *in, do
   if (members && diag) {
     for (size_t k = 0; k < tiles->n_tiles; ++k) ++members[in->tiles[k].cls];
     for (size_t k = 0; k < tiles->n_tiles; ++k)
-      if (tiles->info[k].area > 0 && members[in->tiles[k].cls] > 1) diag[n++] = 2 * tsr_ls_tile_radius(tiles, (uint32_t)k);
+      if (tiles->info[k].area > 0 && members[in->tiles[k].cls] > 1) diag[n++] = tsr_tile_diagonal(&tiles->info[k]);
   }
   double out = eps;
   if (n) {
@@ -463,8 +462,7 @@ static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in,
       tsr_matrix_from_quaternion(pts[pairs[k].point].q, Rp);
       for (int q = 0; q < 9; ++q) Kp[9 * k + q] = proper ? Rp[q] : -Rp[q];
       const tsr_tile_info *tf = &tiles->info[pairs[k].i];
-      rad[k] = 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
-                          tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
+      rad[k] = 0.5 * tsr_tile_diagonal(tf);
     }
     for (int attempt = 0; attempt < 8 && !st; ++attempt) {
       double K[9], t[3];
@@ -669,8 +667,7 @@ static tsr_status join_continuous(const tsr_tiles *tiles, const tsr_instancing *
             double vj[3];
             apply3(in->tiles[j].class_M, G->principal_axis, vj);
             const tsr_tile_info *tf = &tiles->info[i];
-            double r = 0.5 * sqrt(tsr_sq(tf->bbox_max[0] - tf->bbox_min[0]) + tsr_sq(tf->bbox_max[1] - tf->bbox_min[1]) +
-                                  tsr_sq(tf->bbox_max[2] - tf->bbox_min[2]));
+            double r = 0.5 * tsr_tile_diagonal(tf);
             double ang_tol = r > 0 ? tol / r : 1e-6;
             double dm = sqrt(tsr_sq(vi[0] - vj[0]) + tsr_sq(vi[1] - vj[1]) + tsr_sq(vi[2] - vj[2]));
             double dp = sqrt(tsr_sq(vi[0] + vj[0]) + tsr_sq(vi[1] + vj[1]) + tsr_sq(vi[2] + vj[2]));

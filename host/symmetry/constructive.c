@@ -398,8 +398,7 @@ tsr_status tsr_constructive_symmetry(const tsr_tiles *tiles, const tsr_instancin
   for (size_t i = 0; i < m; ++i) {
     const tsr_tile_info *ti = &tiles->info[ids[i]];
     for (int c = 0; c < 3; ++c) p.o[i][c] = in->tiles[ids[i]].t[c] - g[c];
-    p.r[i] = sqrt(tsr_sq(ti->bbox_max[0] - ti->bbox_min[0]) + tsr_sq(ti->bbox_max[1] - ti->bbox_min[1]) +
-                  tsr_sq(ti->bbox_max[2] - ti->bbox_min[2]));
+    p.r[i] = tsr_tile_diagonal(ti);
     p.cls[i] = in->tiles[ids[i]].cls;
     p.cls_first[p.cls[i] + 1]++;
   }

@@ -17,6 +17,7 @@
 #ifndef TESSERA_TILES_H
 #define TESSERA_TILES_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -60,6 +61,13 @@ typedef struct tsr_tile_info {
   double bbox_min[3];    /* bounds of the tile's vertices */
   double bbox_max[3];
 } tsr_tile_info;
+
+/* The length of the tile's bounding-box diagonal: the size every tile tolerance is relative to
+ * (max(ε x it, floor), tessera/instancing.h). Needs <math.h>'s sqrt. */
+static inline double tsr_tile_diagonal(const tsr_tile_info *ti) {
+  double x = ti->bbox_max[0] - ti->bbox_min[0], y = ti->bbox_max[1] - ti->bbox_min[1], z = ti->bbox_max[2] - ti->bbox_min[2];
+  return sqrt(x * x + y * y + z * z);
+}
 
 typedef struct tsr_tiles {
   size_t n_triangles;        /* == soup->n_triangles */
