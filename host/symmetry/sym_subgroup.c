@@ -66,6 +66,36 @@ static int element_order(const tsr_sym_element *e) {
   }
 }
 
+/* The principal axis a0 (of one element of order q) refined by every rotation of the group
+ * about it (order dividing q, axis within ~18° of a0: distinct axes of a point group are at least
+ * 35° apart): the dominant eigenvector of Σ (1 - cos θ) a aᵀ. One element's axis is known only to
+ * ~ tolerance / θ, and which element comes first depends on the search (a 64-fold tube's first
+ * order-64 element put the axis 0.01 rad off); the weight lets the half-turn and the other large
+ * angles, whose axes are the most precise, decide. */
+static void refine_principal_axis(const tsr_sym_element *el, size_t n, int q, double axis[3]) {
+  double S[9] = {0};
+  for (size_t i = 0; i < n; ++i) {
+    const tsr_sym_element *e = &el[i];
+    int k = element_order(e);
+    if (e->kind != TSR_SYM_ROTATION || k < 2 || q % k) continue;
+    double d = e->axis[0] * axis[0] + e->axis[1] * axis[1] + e->axis[2] * axis[2];
+    if (fabs(d) < 0.95) continue;
+    double w = 1 - 0.5 * (e->matrix[0] + e->matrix[4] + e->matrix[8] - 1);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) S[3 * r + c] += w * e->axis[r] * e->axis[c];
+  }
+  double v[3] = {axis[0], axis[1], axis[2]};
+  for (int it = 0; it < 50; ++it) {
+    double u[3];
+    for (int r = 0; r < 3; ++r) u[r] = S[3 * r] * v[0] + S[3 * r + 1] * v[1] + S[3 * r + 2] * v[2];
+    double un = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (!(un > 0)) return; /* no rotation about it: keep a0 */
+    for (int r = 0; r < 3; ++r) v[r] = u[r] / un;
+  }
+  double sign = v[0] * axis[0] + v[1] * axis[1] + v[2] * axis[2] < 0 ? -1 : 1;
+  for (int r = 0; r < 3; ++r) axis[r] = sign * v[r];
+}
+
 int tsr_sym_group_name(const tsr_sym_element *el, size_t n, char name[16], double principal[3]) {
   snprintf(name, 16, "?");
   if (principal) principal[0] = principal[1] = principal[2] = 0;
@@ -152,6 +182,7 @@ int tsr_sym_group_name(const tsr_sym_element *el, size_t n, char name[16], doubl
       cyclic_axis(sq, 2, principal);
     } else if (q >= 2) {
       cyclic_axis(el[first_q].matrix, q, principal);
+      refine_principal_axis(el, n, q, principal);
     } else if (mirrors == 1) {
       memcpy(principal, el[first_mirror].axis, 3 * sizeof(double));
     }
@@ -383,6 +414,51 @@ static int close_with(search *s, const found_group *g, int v, found_group *out) 
 
 static void free_group(found_group *g) { free(g->el), free(g->gens), free(g->failed); }
 
+static int gcd_int(int a, int b) {
+  while (b) {
+    int t = a % b;
+    a = b, b = t;
+  }
+  return a < 0 ? -a : a;
+}
+
+/* The element's fold (and power) that gives it order q, from its measured angle: the fraction
+ * 2π·power/fold of lowest terms nearest the angle among the folds whose element order is q (a
+ * rotation: q; a rotoreflection S_n: n = q, or n = q/2 when that is odd). 0 when none fits. */
+static int refold(tsr_sym_element *e, int q) {
+  int folds[2] = {q, 0}, n_folds = 1;
+  if (e->kind == TSR_SYM_ROTOREFLECTION && q % 4 == 2) folds[n_folds++] = q / 2;
+  else if (e->kind != TSR_SYM_ROTATION) return 0;
+  double best = INFINITY;
+  int best_fold = 0, best_power = 0;
+  for (int f = 0; f < n_folds; ++f) {
+    int n = folds[f];
+    int power = (int)lround(e->angle * n / (2 * M_PI)) % n;
+    if (power <= 0 || gcd_int(power, n) != 1) continue;
+    double off = fabs(e->angle - 2 * M_PI * power / n);
+    if (off < best) best = off, best_fold = n, best_power = power;
+  }
+  if (!best_fold) return 0;
+  e->fold = best_fold, e->power = best_power;
+  return 1;
+}
+
+/* Elements of group g copied to out[0..g->n), each rotation and rotoreflection given the fold of
+ * its order in the group. The angle of a product of several measured elements carries their
+ * errors, so classifying it as a fraction of a turn can miss (a 3-fold rotation of a rounded cube
+ * read as 2π·675/2024); its order in the multiplication table, the smallest k with g^k = I, is
+ * exact. An element whose powers leave the pool keeps its classification. */
+static void copy_with_group_orders(search *s, const found_group *g, tsr_sym_element *out) {
+  for (size_t i = 0; i < g->n; ++i) {
+    out[i] = s->pool[g->el[i]];
+    if (out[i].kind != TSR_SYM_ROTATION && out[i].kind != TSR_SYM_ROTOREFLECTION) continue;
+    int x = g->el[i], q = 1;
+    while (x != 0 && x >= 0 && (size_t)q <= s->max_elements) x = product(s, x, g->el[i]), ++q;
+    if (x != 0 || element_order(&out[i]) == q) continue;
+    refold(&out[i], q);
+  }
+}
+
 /* Index of the group with the same element set, or -1. */
 static long known_group(const search *s, const found_group *g, int *a, int *b) {
   for (size_t i = 0; i < s->n_groups; ++i) {
@@ -557,7 +633,7 @@ tsr_status tsr_sym_largest_subgroup(tsr_sym_element **elements, size_t *n, size_
         st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
         break;
       }
-      for (size_t i = 0; i < g->n; ++i) tmp[i] = s.pool[g->el[i]];
+      copy_with_group_orders(&s, g, tmp);
       char name[16];
       if (tsr_sym_group_name(tmp, g->n, name, NULL) == (int)g->n) best = (long)gi;
     }
@@ -567,7 +643,7 @@ tsr_status tsr_sym_largest_subgroup(tsr_sym_element **elements, size_t *n, size_
       if (tsr_grow((void **)elements, cap, g->n, sizeof **elements)) {
         st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
       } else {
-        for (size_t i = 0; i < g->n; ++i) (*elements)[i] = s.pool[g->el[i]];
+        copy_with_group_orders(&s, g, *elements);
         *n = g->n;
         size_t outside = 0;
         for (size_t v = 1; v <= s.n_candidates; ++v) {
