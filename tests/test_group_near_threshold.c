@@ -17,7 +17,7 @@
  *      the vertices at ε/2 (every element moves every vertex onto a vertex within ε/2, so its d_A
  *      is within ε/2 too: a verified group) is never larger than tessera's;
  *  (e) the report says the group is closed.
- * One case (the cube, a motion CI met) has a fixed seed.
+ * Two cases (motions CI and a seed hunt met) have fixed seeds.
  * The seed (printed on failure) picks the entries and the motion; TESSERA_TEST_SEED repeats a run. */
 #include <math.h>
 #include <stdio.h>
@@ -142,14 +142,23 @@ int main(void) {
    * Archimedean, a pyramid (Cnv, as the issue's turbine) and a UV sphere; then entries drawn by
    * the seed among those under 3000 triangles */
   static const char *const always[] = {"tube77", "cube", "truncated_octahedron", "pyramid10", "uv_sphere12x6"};
-  size_t count = tsr_gen_solids_count(), picked[16], n_picked = 0, cube = 0;
+  size_t count = tsr_gen_solids_count(), picked[16], n_picked = 0, fixed_index[2] = {0, 0};
+  /* motions CI and a seed hunt met: (1) a product's 3-fold rotation of the cube read as
+   * 2π·675/2024 by its angle, so the group of 48 did not name and C1 was reported (the fold now
+   * comes from the order in the multiplication table); (2) the closure of a truncated
+   * octahedron's verified elements held 50 (one element measured twice, both kept) and named no
+   * group, and C1 was reported (such a closure is now searched for subgroups) */
+  static const struct { const char *name; uint64_t seed; } fixed[2] = {{"cube", 0x09b75d766247d25cULL},
+                                                                      {"truncated_octahedron", 0x48f36a6911169c0bULL}};
   for (size_t idx = 0; idx < count; ++idx) {
     tsr_gen_mesh m;
     tsr_gen_solid_info info;
     if (tsr_gen_solids_entry(idx, &m, &info)) continue;
     tsr_gen_mesh_free(&m);
     for (size_t k = 0; k < sizeof always / sizeof always[0]; ++k)
-      if (!strcmp(info.name, always[k])) picked[n_picked++] = idx, cube = strcmp(info.name, "cube") ? cube : idx;
+      if (!strcmp(info.name, always[k])) picked[n_picked++] = idx;
+    for (int f = 0; f < 2; ++f)
+      if (!strcmp(info.name, fixed[f].name)) fixed_index[f] = idx;
   }
   CHECK(n_picked == sizeof always / sizeof always[0], "some fixed entries are missing from the catalogue");
   for (int tries = 0; n_picked < 9 && tries < 1000; ++tries) {
@@ -168,10 +177,7 @@ int main(void) {
     double factors[3] = {tsr_rng_range(&rng, 0.8, 1.2), tsr_rng_range(&rng, 1.2, 1.7), 2.0};
     for (int f = 0; f < 3; ++f) near += run_case(picked[k], seed, factors[f], dev, &cases);
   }
-  /* a motion CI met: a product's 3-fold rotation of the cube read as 2π·675/2024 by its angle,
-   * so the group of 48 did not name and C1 was reported (the fold now comes from the order in
-   * the multiplication table) */
-  near += run_case(cube, 0x09b75d766247d25cULL, 2.0, dev, &cases);
+  for (int f = 0; f < 2; ++f) near += run_case(fixed_index[f], fixed[f].seed, 2.0, dev, &cases);
   printf("test_group_near_threshold: %d cases, %d of them with verified elements left out of the group\n", cases, near);
   /* the sweep must reach the situation it is about */
   CHECK(near > 0, "no case left a verified element out: the sweep missed the threshold");
