@@ -12,6 +12,8 @@
       except times, memory, rank and jobs/ranks (ok and skipped count as the same), and every file
       of every output folder byte for byte (report.json and the resume record: except times and
       memory).
+  check_batch.py direct BATCH ANALYZE   the one input of batch BATCH has the files `tessera analyze`
+      wrote into ANALYZE, compared as above
   check_batch.py snapshot OUTDIR     prints name -> (mtime_ns, inode) of each folder's report.json
   check_batch.py changed S1 S2       prints the names whose report.json changed between snapshots
 """
@@ -189,6 +191,47 @@ def normal_record(r):
     return r
 
 
+def same_file(pa, pb, name):
+    """One output file alike in both: report.html present (it embeds the stage times and the
+    command line, whose -o differs; its data is checked by test_report), JSON equal except times
+    and memory, every other file byte for byte."""
+    f = os.path.basename(pa)
+    if f == "report.html":
+        if os.path.getsize(pa) == 0 or os.path.getsize(pb) == 0:
+            fail("%s is empty" % name)
+    elif f.endswith(".json"):
+        with open(pa) as x, open(pb) as y:
+            xa, yb = json.load(x), json.load(y)
+        if f == ".tessera-batch.json":
+            xa["record"], yb["record"] = normal_record(xa["record"]), normal_record(yb["record"])
+        if strip(xa) != strip(yb):
+            fail("%s differs beyond times and memory" % name)
+    else:
+        with open(pa, "rb") as x, open(pb, "rb") as y:
+            if x.read() != y.read():
+                fail("%s differs" % name)
+
+
+def same_folder(fa, fb, name, ignore=()):
+    la = sorted(f for f in (os.listdir(fa) if os.path.isdir(fa) else []) if f not in ignore)
+    lb = sorted(f for f in (os.listdir(fb) if os.path.isdir(fb) else []) if f not in ignore)
+    if la != lb:
+        fail("%s: files %s vs %s" % (name, la, lb))
+    for f in la:
+        same_file(os.path.join(fa, f), os.path.join(fb, f), name + "/" + f)
+    return len(la)
+
+
+def direct(batch_dir, analyze_dir):
+    """The one input of batch_dir was written as `tessera analyze` wrote analyze_dir: the same
+    files (less batch's resume record), compared as by same_file."""
+    recs = load(batch_dir)["records"]
+    if len(recs) != 1 or recs[0]["status"] != "ok":
+        fail("%s: expected one ok record, got %s" % (batch_dir, [(r["name"], r["status"]) for r in recs]))
+    n = same_folder(os.path.join(batch_dir, recs[0]["name"]), analyze_dir, batch_dir, ignore=(".tessera-batch.json",))
+    print("check_batch: %s: the %d files tessera analyze writes" % (batch_dir, n))
+
+
 def same(a, b):
     ja, jb = load(a), load(b)
     top = lambda j: {k: v for k, v in j.items() if k not in ("records", "wall_s", "jobs", "ranks", "ok", "skipped")}
@@ -203,30 +246,7 @@ def same(a, b):
         fail("record counts differ")
     files = 0
     for r in ja["records"]:
-        fa, fb = os.path.join(a, r["name"]), os.path.join(b, r["name"])
-        la = sorted(os.listdir(fa)) if os.path.isdir(fa) else []
-        lb = sorted(os.listdir(fb)) if os.path.isdir(fb) else []
-        if la != lb:
-            fail("%s: files %s vs %s" % (r["name"], la, lb))
-        for f in la:
-            pa, pb = os.path.join(fa, f), os.path.join(fb, f)
-            if f == "report.html":
-                # the page embeds the stage times and the command line (whose -o differs between
-                # the two batches); its data is checked by test_report, here only its presence
-                if os.path.getsize(pa) == 0 or os.path.getsize(pb) == 0:
-                    fail("%s/%s is empty" % (r["name"], f))
-            elif f.endswith(".json"):
-                with open(pa) as x, open(pb) as y:
-                    xa, yb = json.load(x), json.load(y)
-                if f == ".tessera-batch.json":
-                    xa["record"], yb["record"] = normal_record(xa["record"]), normal_record(yb["record"])
-                if strip(xa) != strip(yb):
-                    fail("%s/%s differs beyond times and memory" % (r["name"], f))
-            else:
-                with open(pa, "rb") as x, open(pb, "rb") as y:
-                    if x.read() != y.read():
-                        fail("%s/%s differs" % (r["name"], f))
-            files += 1
+        files += same_folder(os.path.join(a, r["name"]), os.path.join(b, r["name"]), r["name"])
     print("check_batch: %s and %s: the same %d records and %d output files" % (a, b, len(ra), files))
 
 
@@ -256,6 +276,8 @@ if __name__ == "__main__":
         summary(sys.argv[2], sys.argv[3:])
     elif cmd == "same":
         same(sys.argv[2], sys.argv[3])
+    elif cmd == "direct":
+        direct(sys.argv[2], sys.argv[3])
     elif cmd == "snapshot":
         snapshot(sys.argv[2])
     elif cmd == "changed":

@@ -77,6 +77,17 @@ int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_optio
  * hierarchy into ho; same return convention as cli_scene_option. */
 struct tsr_hierarchy_options;
 int cli_hierarchy_option(int argc, char **argv, int *i, struct tsr_hierarchy_options *ho);
+/* One option of `tessera analyze` (analyze_options.c): its name and a valid example value, NULL
+ * for an option without a value. */
+typedef struct cli_option_spec {
+  const char *name;
+  const char *example;
+} cli_option_spec;
+/* The entry of option `name` (e.g. "--match"), or NULL when analyze has no such option. -o,
+ * --output, -h, --help and --list-options are not on the list: batch takes -o itself. */
+const cli_option_spec *cli_analyze_option(const char *name);
+/* The list, one option a line: NAME, or NAME TAB EXAMPLE when it takes a value. */
+void cli_analyze_options_print(FILE *fp);
 int cmd_local_symmetries(int argc, char **argv);
 int cmd_patterns(int argc, char **argv);
 int cmd_hierarchy(int argc, char **argv);

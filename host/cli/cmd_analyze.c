@@ -40,7 +40,8 @@ static void usage(FILE *fp) {
           "usage: tessera analyze IN -o OUTDIR [--tolerance T] [--class-tolerance T] [--order 2P] [--digits D]\n"
           "                       [--match mesh|surface] [--hierarchy ray-tracing|none] [--ref-cost C]\n"
           "                       [--selection alpha|mwis-greedy|mwis-exact] [--keep-single] [--gpu-instancing]\n"
-          "                       [--no-colors] [--sigma S] [--neighbour-distance D] [--no-reduction] [options]\n"
+          "                       [--closed-only] [--no-colors] [--sigma S] [--neighbour-distance D] [--no-reduction]\n"
+          "                       [--mapping reference|all-pairs] [--max-transform-points N] [options]\n"
           "  The whole pipeline: tiles, moments, congruence classes, symmetry groups, isometries, and the scene\n"
           "  written back instanced (X3D DEF/USE, glTF 2.0 binary) with flat references, plus report.json.\n"
           "  --tolerance T        geometric tolerance, relative to each tile's bounding-box diagonal (default 1e-6)\n"
@@ -59,7 +60,9 @@ static void usage(FILE *fp) {
           "  --keep-single        keep single-instantiated patterns (skip Algorithm 7)\n"
           "  --gpu-instancing     glTF: repeated leaves of one node as one EXT_mesh_gpu_instancing node\n"
           "  --no-colors          plain grey instead of a colour per congruence class (X3D and glTF)\n"
-          "  --sigma S, --neighbour-distance D, --no-reduction, --max-transform-points N\n"
+          "  --closed-only        the hierarchy is built from the closed patterns only (as patterns --closed-only)\n"
+          "  --list-options       print every option analyze takes, one a line (TAB and an example value)\n"
+          "  --sigma S, --neighbour-distance D, --no-reduction, --mapping M, --max-transform-points N\n"
           "                       as for local-symmetries and patterns\n"
           "%s",
           TSR_HIERARCHY_DEFAULT_REF_COST, cli_common_help);
@@ -561,6 +564,16 @@ int cmd_analyze(int argc, char **argv) {
   int order = 8, digits = 9, use_hierarchy = 1, gpu_instancing = 0, no_colors = 0;
   for (int i = 0; i < argc; ++i) {
     const char *a = argv[i];
+    if (!strcmp(a, "--list-options")) {
+      cli_analyze_options_print(stdout);
+      return CLI_OK;
+    }
+    /* every option is on the one list batch forwards by (analyze_options.c) */
+    if (a[0] == '-' && a[1] && strcmp(a, "-o") && strcmp(a, "--output") && strcmp(a, "-h") && strcmp(a, "--help")) {
+      const cli_option_spec *spec = cli_analyze_option(a);
+      if (!spec) return cli_error("analyze: unknown option: %s", a), usage(stderr), CLI_USAGE;
+      if (spec->example && i + 1 >= argc) return cli_error("analyze: option %s needs a value", a), CLI_USAGE;
+    }
     int r = cli_common_option(argc, argv, &i, &o);
     if (r == 0) r = cli_scene_option(argc, argv, &i, &lo, &io); /* --tolerance, --sigma, --neighbour-distance, --no-reduction */
     if (r == 0) r = cli_hierarchy_option(argc, argv, &i, &ho); /* --ref-cost, --selection, --keep-single */

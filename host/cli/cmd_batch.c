@@ -39,17 +39,6 @@ static void usage(FILE *fp) {
           "  Every other option goes to `tessera analyze` (tessera analyze --help).\n");
 }
 
-/* analyze options that take a value (the value must travel with its option) */
-static int takes_value(const char *a) {
-  static const char *const with_value[] = {"--tolerance", "--class-tolerance", "--order", "--digits", "--match",
-                                           "--device", "--cl-device", "--threads", "--weld-tolerance",
-                                           "--weld-absolute", "--loader", "--sigma", "--neighbour-distance",
-                                           "--method", "--time-limit", "--max-transform-points"};
-  for (size_t i = 0; i < sizeof with_value / sizeof *with_value; ++i)
-    if (!strcmp(a, with_value[i])) return 1;
-  return 0;
-}
-
 /* forwarded options that never change a result: resume ignores them */
 static int result_neutral(const char *a) { return !strcmp(a, "--threads") || !strcmp(a, "--no-cl-cache"); }
 
@@ -188,7 +177,13 @@ int cmd_batch(int argc, char **argv) {
     } else if (!strcmp(a, "--no-mpi")) {
       no_mpi = 1;
     } else if (a[0] == '-' && a[1]) {
-      int value = takes_value(a);
+      const cli_option_spec *spec = cli_analyze_option(a); /* the one list analyze parses by */
+      if (!spec) {
+        cli_error("batch: unknown option %s (tessera batch --help, tessera analyze --help)", a);
+        rc = CLI_USAGE;
+        break;
+      }
+      int value = spec->example != NULL;
       if (value && i + 1 >= argc) {
         cli_error("batch: option %s needs a value", a);
         rc = CLI_USAGE;
