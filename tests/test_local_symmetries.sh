@@ -62,7 +62,12 @@ $equiv "$w/b_all.json" "$w/b.json"
 $check "$w/d_all.json" "$w/d.hierarchy.json"
 $equiv "$w/d_all.json" "$w/d.json"
 
-# ---- 2. revolution and spherical tiles
+# ---- 2. revolution and spherical tiles; also with a seed CI met (4194526600: a 64-fold leg's
+# principal axis 0.01 rad off lost chair pairs in the all-pairs mapping)
+"$TESSERA_GEN_BIN" scene "$w/c0.ply" --hierarchy --levels 2 --chairs 2 --triangles 6000 --segments 64 --tolerance 1e-3 \
+  --seed "$((4194526600 + 2))" --quiet
+"$TESSERA_BIN" local-symmetries "$w/c0.ply" --json "$w/c0_all.json" --full --tolerance 1e-3 --mapping all-pairs --quiet
+$check "$w/c0_all.json" "$w/c0.hierarchy.json"
 "$TESSERA_GEN_BIN" scene "$w/c.ply" --hierarchy --levels 2 --chairs 2 --triangles 6000 --segments 64 --tolerance 1e-3 \
   --seed "$((seed + 2))" --quiet
 "$TESSERA_BIN" local-symmetries "$w/c.ply" --json "$w/c.json" --full --tolerance 1e-3 --quiet
