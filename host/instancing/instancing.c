@@ -16,6 +16,7 @@
 #include "tessera/distance.h"
 #include "tessera/instancing.h"
 #include "util.h"
+#include "vec3.h"
 
 enum { REL_NONE = 0, REL_MESH = 1, REL_SURFACE = 2 };
 
@@ -52,9 +53,6 @@ typedef struct {
   size_t n_points;
 } member_surface;
 
-static double det3(const double M[9]) {
-  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
 
 static void apply3(const double M[9], const double v[3], double w[3]) {
   for (int r = 0; r < 3; ++r) w[r] = M[3 * r] * v[0] + M[3 * r + 1] * v[1] + M[3 * r + 2] * v[2];

@@ -17,13 +17,10 @@
 #include "tessera/isometry.h"
 #include "tessera/moments.h"
 #include "util.h"
+#include "vec3.h"
 
 typedef tsr_labelled_direction labelled;
 
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-static void cross3(const double *a, const double *b, double *c) {
-  c[0] = a[1] * b[2] - a[2] * b[1], c[1] = a[2] * b[0] - a[0] * b[2], c[2] = a[0] * b[1] - a[1] * b[0];
-}
 static void normalize3(double *v) {
   double n = sqrt(dot3(v, v));
   if (n > 0) v[0] /= n, v[1] /= n, v[2] /= n;

@@ -10,10 +10,8 @@
 
 #include "tessera/export.h"
 #include "util.h"
+#include "vec3.h"
 
-static double det3(const double M[9]) {
-  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
 
 void tsr_isometry_decompose(const double M[9], double R[9], int *mirrored, double aa[4], double quat[4]) {
   *mirrored = det3(M) < 0;

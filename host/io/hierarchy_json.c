@@ -13,6 +13,7 @@
 #include "json_out.h"
 #include "tessera/hierarchy_io.h"
 #include "tessera/tessera.h"
+#include "vec3.h"
 
 extern char **environ;
 
@@ -27,9 +28,6 @@ static void write_transform(tsr_json *j, const double M[9], const double t[3]) {
   tsr_json_array_end(j);
 }
 
-static double det3(const double M[9]) {
-  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
 
 tsr_status tsr_hierarchy_write_json(const char *path, const tsr_hierarchy *h, const tsr_patterns *pats,
                                     const char *input, int with_tiles, tsr_error *err) {

@@ -67,10 +67,8 @@
 #include "local_symmetries_internal.h"
 #include "tessera/scene.h"
 #include "util.h"
+#include "vec3.h"
 
-static double det3(const double M[9]) {
-  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
 static void apply3(const double M[9], const double v[3], double w[3]) {
   double r[3];
   for (int k = 0; k < 3; ++k) r[k] = M[3 * k] * v[0] + M[3 * k + 1] * v[1] + M[3 * k + 2] * v[2];

@@ -24,10 +24,8 @@
 #include "local_symmetries_internal.h"
 #include "tessera/scene.h"
 #include "util.h"
+#include "vec3.h"
 
-static double det3(const double M[9]) {
-  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
 
 void tsr_quaternion_from_matrix(const double R[9], double q[4]) {
   double tr = R[0] + R[4] + R[8];

@@ -14,8 +14,8 @@
 
 #include "tessera/distance.h"
 #include "tessera/scene.h"
+#include "vec3.h"
 
-static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static void sub3(const double a[3], const double b[3], double c[3]) {
   c[0] = a[0] - b[0], c[1] = a[1] - b[1], c[2] = a[2] - b[2];
 }

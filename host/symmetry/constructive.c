@@ -20,6 +20,7 @@
 
 #include "sym_group.h"
 #include "util.h"
+#include "vec3.h"
 
 enum { ANCHOR_OFFSET = 0, ANCHOR_AXIS = 1 };
 
@@ -39,11 +40,6 @@ typedef struct {
 } problem;
 
 static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-static void cross3(const double a[3], const double b[3], double c[3]) {
-  double x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2], z = a[0] * b[1] - a[1] * b[0];
-  c[0] = x, c[1] = y, c[2] = z;
-}
 static void apply3(const double M[9], const double v[3], double w[3]) {
   double x = M[0] * v[0] + M[1] * v[1] + M[2] * v[2], y = M[3] * v[0] + M[4] * v[1] + M[5] * v[2],
          z = M[6] * v[0] + M[7] * v[1] + M[8] * v[2];
@@ -52,9 +48,6 @@ static void apply3(const double M[9], const double v[3], double w[3]) {
 static void transpose3(const double M[9], double T[9]) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) T[3 * c + r] = M[3 * r + c];
-}
-static double det3(const double M[9]) {
-  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
 }
 static double max_abs_diff(const double A[9], const double B[9]) {
   double d = 0;

@@ -27,6 +27,7 @@
 #include "cl_runtime.h"
 #include "tessera/distance.h"
 #include "util.h"
+#include "vec3.h"
 
 enum { SAMPLE_POINTS = 32 };               /* exact sample that bounds the maximum from below */
 static const double kDegenerate = 1e-16;   /* |n|^2 <= kDegenerate * l_max^4: measure the edges */
@@ -34,14 +35,8 @@ static const double kWithinSlack = 1e-9;   /* tsr_point_within prunes at eps^2 (
 #define DEFAULT_BATCH ((size_t)1 << 23)   /* pairs per kernel launch: 64 MiB of output */
 
 /* ---- closest point on a triangle ----------------------------------------------------------- */
-static inline double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 static inline void sub3(const double a[3], const double b[3], double r[3]) {
   r[0] = a[0] - b[0], r[1] = a[1] - b[1], r[2] = a[2] - b[2];
-}
-static inline void cross3(const double a[3], const double b[3], double r[3]) {
-  r[0] = a[1] * b[2] - a[2] * b[1];
-  r[1] = a[2] * b[0] - a[0] * b[2];
-  r[2] = a[0] * b[1] - a[1] * b[0];
 }
 
 /* Squared distance from p to segment [a, b] (e = b - a, ap = p - a, bp = p - b); lowers *best

@@ -15,9 +15,9 @@
 #include "sym_axes.h"
 #include "tessera/moments.h"
 #include "util.h"
+#include "vec3.h"
 
 /* ---- geodesic grids ------------------------------------------------------------------ */
-static double dot3(const double *a, const double *b);
 static tsr_geodesic_grid g_grids[6];
 static pthread_once_t g_grid_once = PTHREAD_ONCE_INIT;
 
@@ -154,7 +154,6 @@ static void tangent_basis(const double d[3], double t1[3], double t2[3]) {
   t2[0] = d[1] * t1[2] - d[2] * t1[1], t2[1] = d[2] * t1[0] - d[0] * t1[2], t2[2] = d[0] * t1[1] - d[1] * t1[0];
 }
 
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /* Riemannian gradient (2) and Hessian (2x2) of G at unit d in basis (t1, t2), scaled by 1/s. */
 static double riemann(const double *poly, int deg, const double d[3], double s, double t1[3], double t2[3], double g[2],

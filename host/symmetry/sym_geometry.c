@@ -20,6 +20,7 @@
 #include "sym_geometry.h"
 #include "sym_group.h"
 #include "util.h"
+#include "vec3.h"
 
 /* ---- kd-tree ------------------------------------------------------------------------------ */
 static void select_median(const double *pts, uint32_t *idx, size_t lo, size_t hi, size_t k, int dim) {
@@ -94,15 +95,8 @@ size_t tsr_kdtree_nearest(const tsr_kdtree *t, const double q[3], double max_d2,
 }
 
 /* ---- refinement ------------------------------------------------------------------------- */
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-static void cross3(const double a[3], const double b[3], double c[3]) {
-  c[0] = a[1] * b[2] - a[2] * b[1], c[1] = a[2] * b[0] - a[0] * b[2], c[2] = a[0] * b[1] - a[1] * b[0];
-}
 
-static double det3(const double M[9]) {
-  return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
-}
 
 /* The orthogonal X with det X = sign maximising tr(X Hᵀ) (H = Σ q pᵀ). 0 when H is of rank < 2. */
 static int procrustes(const double H[9], double sign, double X[9]) {

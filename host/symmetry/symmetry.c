@@ -21,6 +21,7 @@
 #include "tessera/symmetry.h"
 #include "tessera/tiles.h"
 #include "util.h"
+#include "vec3.h"
 
 typedef struct sym_ctx {
   tsr_device *dev;
@@ -285,7 +286,6 @@ static int try_element(sym_ctx *c, const double M_in[9]) {
   return add_element(c, M, d) >= 0;
 }
 
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /* The squared distance of the vertex farthest from the axis through the centre along unit a
  * (the lowest index among ties, up to 1e-12 relative), and that vertex in *best; -1 without
@@ -511,9 +511,6 @@ static double third_moment(const tsr_bvh *b, const double a[3]) {
   return fabs(s) > 1e-9 * scale ? s : 0.0;
 }
 
-static void cross3(const double a[3], const double b[3], double c[3]) {
-  c[0] = a[1] * b[2] - a[2] * b[1], c[1] = a[2] * b[0] - a[0] * b[2], c[2] = a[0] * b[1] - a[1] * b[0];
-}
 
 static void normalize3(double v[3]) {
   double n = sqrt(dot3(v, v));
