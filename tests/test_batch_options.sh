@@ -40,7 +40,12 @@ if [ "$mode" = mpi ]; then
     all+=("$name"); [ -z "$example" ] || all+=("$example")
   done <<<"$list"
   "$TESSERA_BIN" batch in/a.ply in/b.ply -o plain "${all[@]}" --quiet || fail "plain batch with ${all[*]}"
-  rc=0; "$TESSERA_MPIEXEC" -n 2 --oversubscribe --allow-run-as-root "$TESSERA_BIN" batch in/a.ply in/b.ply -o mpi2 "${all[@]}" \
+  # In the sanitizer build LeakSanitizer reports Open MPI's own allocations at exit, from MCA
+  # components already unloaded (frames of an unknown module, which no suppression can name):
+  # leaks are not checked in the MPI ranks (the plain batch above and every other test check them);
+  # ASan's other checks stay on.
+  rc=0; ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0" \
+    "$TESSERA_MPIEXEC" -n 2 --oversubscribe --allow-run-as-root "$TESSERA_BIN" batch in/a.ply in/b.ply -o mpi2 "${all[@]}" \
     --quiet >mpi2.log 2>&1 || rc=$?
   [ "$rc" = 0 ] || fail "mpirun -n 2 batch ${all[*]}: exit $rc: $(tail -5 mpi2.log)"
   $check summary mpi2 in/a.ply=ok in/b.ply=ok
