@@ -113,10 +113,10 @@ static int reap(const batch_context *ctx, const batch_inputs *in, slots *s, void
 }
 
 /* ---- the order: largest first, ties by input order ------------------------------------------- */
-static const batch_inputs *g_sort_in;
-static int cmp_largest(const void *a, const void *b) {
+static int cmp_largest(const void *a, const void *b, void *ctx) {
+  const batch_inputs *in = ctx;
   size_t i = *(const size_t *)a, j = *(const size_t *)b;
-  int64_t x = g_sort_in->v[i].bytes, y = g_sort_in->v[j].bytes;
+  int64_t x = in->v[i].bytes, y = in->v[j].bytes;
   if (x != y) return x > y ? -1 : 1;
   return i < j ? -1 : i > j;
 }
@@ -278,8 +278,7 @@ int batch_schedule(const batch_context *ctx, const batch_inputs *in, int jobs, c
   size_t *order = malloc((in->n ? in->n : 1) * sizeof *order);
   if (!order) return free(s.child), -1;
   for (size_t i = 0; i < in->n; ++i) order[i] = i;
-  g_sort_in = in;
-  qsort(order, in->n, sizeof *order, cmp_largest);
+  qsort_r(order, in->n, sizeof *order, cmp_largest, (void *)in);
   progress p = {.po = po, .total = in->n, .t0 = tsr_now()};
   for (size_t i = 0; i < in->n; ++i) p.bytes_total += (double)in->v[i].bytes;
   rank0_state st = {.p = &p, .in = in, .records = records};

@@ -686,7 +686,6 @@ int cmd_analyze(int argc, char **argv) {
     }
     if (!rc) {
       stage(&pg, "%zu patterns; hierarchy of instances", pats.n);
-      ho.threads = o.device.threads;
       if (tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &hier, &e)) rc = cli_fail(&e);
       else h = &hier;
     }

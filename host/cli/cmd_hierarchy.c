@@ -93,7 +93,6 @@ int cmd_hierarchy(int argc, char **argv) {
     if (!rc && tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e)) rc = cli_fail(&e);
     patterns_s = tsr_now() - t;
   }
-  ho.threads = o.device.threads;
   if (!rc && tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &h, &e)) rc = cli_fail(&e);
   /* the drawing first (into a temporary dot when only the SVG is asked for), the JSON last */
   char *dot_tmp = NULL;

@@ -108,11 +108,11 @@ static void generating_rest(tsr_pattern_context *c, const uint32_t *s, size_t k,
 }
 
 typedef struct span { size_t off; } span;
-static const uint32_t *g_arena;
-static size_t g_k;
-static int span_cmp(const void *x, const void *y) {
-  const uint32_t *a = g_arena + ((const span *)x)->off, *b = g_arena + ((const span *)y)->off;
-  for (size_t i = 0; i < g_k; ++i)
+typedef struct span_order { const uint32_t *arena; size_t k; } span_order; /* sets of k tiles */
+static int span_cmp(const void *x, const void *y, void *ctx) {
+  const span_order *o = ctx;
+  const uint32_t *a = o->arena + ((const span *)x)->off, *b = o->arena + ((const span *)y)->off;
+  for (size_t i = 0; i < o->k; ++i)
     if (a[i] != b[i]) return a[i] < b[i] ? -1 : 1;
   return 0;
 }
@@ -241,9 +241,8 @@ static tsr_status extend(agg *A, size_t pi) {
   order = malloc((ext.n + 1) * sizeof *order);
   if (!order) goto nomem;
   for (size_t e = 0; e < ext.n; ++e) order[e].off = ext.off[e];
-  g_arena = ext.arena;
-  g_k = k + 1;
-  qsort(order, ext.n, sizeof *order, span_cmp);
+  span_order so = {ext.arena, k + 1};
+  qsort_r(order, ext.n, sizeof *order, span_cmp, &so);
   for (size_t e = 0; e < ext.n && !st; ++e) {
     const uint32_t *S = ext.arena + order[e].off;
     if (tsr_set_table_get(&owner, S, k + 1) != UINT32_MAX) continue;

@@ -116,12 +116,12 @@ static int u32_less(const void *x, const void *y) {
   return a < b ? -1 : a > b;
 }
 
-static const uint32_t *g_component; /* for pair_group_cmp */
-static int pair_group_cmp(const void *x, const void *y) {
-  const uint32_t *a = x, *b = y;
-  uint32_t ga = g_component[a[0]], gb = g_component[b[0]];
+/* qsort_r order of tile pairs by the components (ctx: per tile) of both ends, then the tiles */
+static int pair_group_cmp(const void *x, const void *y, void *ctx) {
+  const uint32_t *a = x, *b = y, *comp = ctx;
+  uint32_t ga = comp[a[0]], gb = comp[b[0]];
   if (ga != gb) return ga < gb ? -1 : 1;
-  ga = g_component[a[1]], gb = g_component[b[1]];
+  ga = comp[a[1]], gb = comp[b[1]];
   if (ga != gb) return ga < gb ? -1 : 1;
   if (a[0] != b[0]) return a[0] < b[0] ? -1 : 1;
   return a[1] < b[1] ? -1 : a[1] > b[1];
@@ -133,8 +133,7 @@ static tsr_status split_by_components(const uint32_t *component, tsr_local_symme
   size_t n = out->n, m = 0;
   for (size_t k = 0; k < n; ++k) {
     tsr_local_symmetry *ls = &out->items[k];
-    g_component = component;
-    qsort(ls->pairs, ls->n_pairs, sizeof *ls->pairs, pair_group_cmp);
+    qsort_r(ls->pairs, ls->n_pairs, sizeof *ls->pairs, pair_group_cmp, (void *)component);
     for (size_t p = 0; p < ls->n_pairs; ++p)
       m += !p || component[ls->pairs[p][0]] != component[ls->pairs[p - 1][0]] ||
            component[ls->pairs[p][1]] != component[ls->pairs[p - 1][1]];

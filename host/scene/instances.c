@@ -132,12 +132,9 @@ static uint64_t cell_key_of(int64_t x, int64_t y, int64_t z) {
   return ((uint64_t)(x & 0x1fffff) << 42) | ((uint64_t)(y & 0x1fffff) << 21) | (uint64_t)(z & 0x1fffff);
 }
 
-static double *g_sort_centroid;
-static double g_sort_cell;
-static uint64_t key_of_tile(uint32_t x) {
-  const double *p = g_sort_centroid + 3 * (size_t)x;
-  return cell_key_of((int64_t)floor(p[0] / g_sort_cell), (int64_t)floor(p[1] / g_sort_cell),
-                     (int64_t)floor(p[2] / g_sort_cell));
+static uint64_t key_of_tile(const double *centroid, double cell, uint32_t x) {
+  const double *p = centroid + 3 * (size_t)x;
+  return cell_key_of((int64_t)floor(p[0] / cell), (int64_t)floor(p[1] / cell), (int64_t)floor(p[2] / cell));
 }
 
 typedef struct keyed { uint64_t key; uint32_t tile; } keyed;
@@ -332,9 +329,7 @@ tsr_status tsr_pattern_context_init(tsr_pattern_context *c, const tsr_tiles *til
   {
     keyed *kk = malloc((n + 1) * sizeof *kk);
     if (!kk) goto nomem;
-    g_sort_centroid = c->centroid;
-    g_sort_cell = c->cell;
-    for (size_t x = 0; x < n; ++x) kk[x] = (keyed){key_of_tile((uint32_t)x), (uint32_t)x};
+    for (size_t x = 0; x < n; ++x) kk[x] = (keyed){key_of_tile(c->centroid, c->cell, (uint32_t)x), (uint32_t)x};
     qsort(kk, n, sizeof *kk, keyed_cmp);
     c->cell_tiles = malloc((n + 1) * sizeof(uint32_t));
     c->cell_key = malloc((n + 1) * sizeof(uint64_t));
@@ -736,12 +731,13 @@ static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double 
 }
 
 typedef struct set_ref { size_t off, k; } set_ref;
-static const uint32_t *g_sets_arena;
-static int set_ref_cmp(const void *x, const void *y) {
+/* qsort_r order of set_ref over the arena `ctx` */
+static int set_ref_cmp(const void *x, const void *y, void *ctx) {
   const set_ref *a = x, *b = y;
+  const uint32_t *arena = ctx;
   if (a->k != b->k) return a->k < b->k ? -1 : 1;
   for (size_t i = 0; i < a->k; ++i) {
-    uint32_t u = g_sets_arena[a->off + i], v = g_sets_arena[b->off + i];
+    uint32_t u = arena[a->off + i], v = arena[b->off + i];
     if (u != v) return u < v ? -1 : 1;
   }
   return 0;
@@ -787,8 +783,7 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
   refs = malloc((grown.n + 1) * sizeof *refs);
   if (!refs) goto nomem;
   for (size_t e = 0; e < grown.n; ++e) refs[e] = (set_ref){grown.off[e], grown.len[e]};
-  g_sets_arena = grown.arena;
-  qsort(refs, grown.n, sizeof *refs, set_ref_cmp);
+  qsort_r(refs, grown.n, sizeof *refs, set_ref_cmp, (void *)grown.arena);
   st = tsr_patterns_of_classes(&c, &cand, &n_cand, err);
   if (st) goto fail;
   cap_cand = n_cand;

@@ -136,15 +136,18 @@ static int cmp_u32(const void *a, const void *b) {
 }
 
 /* order: by size, then by the sorted reference */
-static const tsr_pattern *g_items;
-static uint32_t *g_sorted_ref; /* per pattern, offset into g_ref_arena */
-static size_t *g_ref_off;
-static int pattern_cmp(const void *x, const void *y) {
+typedef struct pattern_order {
+  const tsr_pattern *items;
+  const uint32_t *sorted_ref; /* each pattern's reference sorted, at ref_off[pattern] */
+  const size_t *ref_off;
+} pattern_order;
+static int pattern_cmp(const void *x, const void *y, void *ctx) {
+  const pattern_order *o = ctx;
   uint32_t a = *(const uint32_t *)x, b = *(const uint32_t *)y;
-  const tsr_pattern *p = &g_items[a], *q = &g_items[b];
+  const tsr_pattern *p = &o->items[a], *q = &o->items[b];
   if (p->n_tiles != q->n_tiles) return p->n_tiles < q->n_tiles ? -1 : 1;
   for (size_t i = 0; i < p->n_tiles; ++i) {
-    uint32_t u = g_sorted_ref[g_ref_off[a] + i], v = g_sorted_ref[g_ref_off[b] + i];
+    uint32_t u = o->sorted_ref[o->ref_off[a] + i], v = o->sorted_ref[o->ref_off[b] + i];
     if (u != v) return u < v ? -1 : 1;
   }
   return a < b ? -1 : a > b;
@@ -197,10 +200,8 @@ tsr_status tsr_patterns_finish(tsr_pattern *cand, size_t n, const tsr_pattern_op
       if (cand[i].frequency >= (size_t)sigma) keep[m++] = (uint32_t)i;
       else tsr_pattern_free_one(&cand[i]);
     }
-    g_items = cand;
-    g_sorted_ref = sref;
-    g_ref_off = ref_off;
-    qsort(keep, m, sizeof *keep, pattern_cmp);
+    pattern_order order = {cand, sref, ref_off};
+    qsort_r(keep, m, sizeof *keep, pattern_cmp, &order);
     sub = calloc(m + 1, sizeof *sub);
     n_sub = calloc(m + 1, sizeof *n_sub);
     if (!sub || !n_sub) st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory");

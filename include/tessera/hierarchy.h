@@ -118,7 +118,6 @@ typedef struct tsr_hierarchy_options {
   tsr_hierarchy_mis selection;
   int keep_single;          /* nonzero: skip Algorithm 7 (single-instantiated patterns stay) */
   tsr_mis_options mis;      /* for TSR_HIERARCHY_MWIS_EXACT */
-  int threads;              /* 0 = all */
 } tsr_hierarchy_options;
 
 typedef struct tsr_hierarchy {

@@ -255,7 +255,6 @@ typedef struct tsr_local_symmetry_options {
                                 `tessera local-symmetries` sets σ: its listing keeps clusters of σ
                                 pairs or more */
   double tolerance;          /* ε relative (as tessera/instancing.h); 0 = the instancing's */
-  int reduce;                /* 1 (default when 0 is not forced by no_reduction): §8.3.5 */
   int no_reduction;          /* every pair of congruent tiles (the "basic" mappings) */
   int mapping;               /* TSR_MAPPING_REFERENCE (0, the default) or TSR_MAPPING_ALL_PAIRS
                                 (§8.3.5 as the thesis has it); ignored with no_reduction */
