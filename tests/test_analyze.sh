@@ -14,6 +14,7 @@
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
 seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
+skipped="" # whole parts left out (the validator, the shared scenes): the test then exits 77
 echo "test_analyze: seed $seed (TESSERA_TEST_SEED=$seed replays)"
 trap 'echo "test_analyze: FAILED at line $LINENO (seed $seed)"' ERR
 check="python3 $TESSERA_SOURCE_DIR/tests/check_analyze.py"
@@ -41,6 +42,7 @@ elif [ "${TESSERA_REQUIRE_GLTF_VALIDATOR:-0}" = 1 ]; then
   fail "gltf-validator is not installed in ${TESSERA_NODE_MODULES:-?} (scripts/test.sh installs it with npm)"
 else
   echo "test_analyze: gltf-validator not installed; validator step skipped (scripts/test.sh requires it)"
+  skipped="$skipped the glTF validator;"
 fi
 
 # ---- 3. determinism: same classes, meshes and per-tile decisions on every path
@@ -108,7 +110,7 @@ if [ -d "${TESSERA_SHARED_DATA:-/nonexistent}/scenes" ]; then
   mkdir -p "$cache"
   for name in scrub_pine mori_knob conference; do
     src="$TESSERA_SHARED_DATA/scenes/$name.obj.xz"
-    [ -f "$src" ] || { echo "test_analyze: $src absent, skipped"; continue; }
+    [ -f "$src" ] || { echo "test_analyze: $src absent, skipped"; continue; }  # one file of a present folder: said, not a skip
     obj="$cache/$name.obj"
     [ -s "$obj" ] || { xz -dc "$src" >"$obj.tmp" && mv "$obj.tmp" "$obj"; }
     "$TESSERA_BIN" analyze "$obj" -o "$w/$name" --quiet
@@ -116,6 +118,12 @@ if [ -d "${TESSERA_SHARED_DATA:-/nonexistent}/scenes" ]; then
   done
 else
   echo "test_analyze: ../shared/data/scenes absent; shared scenes skipped"
+  skipped="$skipped the shared scenes;"
 fi
 rm -rf "$w"
+# a part left out makes the whole test a skip (exit 77, SKIP_RETURN_CODE), never a silent pass
+if [ -n "$skipped" ]; then
+  echo "test_analyze: the other checks passed, but skipped:$skipped (seed $seed)"
+  exit 77
+fi
 echo "test_analyze: all checks passed (seed $seed)"
