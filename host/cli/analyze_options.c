@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* The one list of the options `tessera analyze` takes (issue 20). analyze refuses an option that
+/* The one list of the options `tessera analyze` takes. analyze refuses an option that
  * is not on it, `tessera batch` forwards by it (a value travels with its option, so a value is
  * never read as an input), and `tessera analyze --list-options` prints it, so the tests run every
  * entry through analyze, batch and MPI (tests/test_batch_options.sh). Before it, batch kept a list

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* `tessera batch`: which files a batch runs on, the name of each one's output folder, and the
- * checksum that tells an unchanged input from a changed one (issue 13, point 2).
+ * checksum that tells an unchanged input from a changed one.
  * Directories are walked in byte order of their entries' names, so the same tree always gives the
  * same inputs in the same order; a folder is never entered twice (device + inode of the folders on
  * the walk's stack), so symbolic-link loops end. */

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* `tessera batch`: one input (issue 13, point 2). The input's bytes are checksummed; when
+/* `tessera batch`: one input. The input's bytes are checksummed; when
  * OUTDIR/NAME/.tessera-batch.json records the same path, size, checksum, tessera version and
  * result-changing options, and the outputs are all there, the input is skipped and its earlier
  * record reused. Otherwise `tessera analyze PATH -o OUTDIR/NAME OPTIONS --quiet` runs in a child

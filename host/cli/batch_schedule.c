@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* `tessera batch`: who runs which input, and when (issue 13, points 2 and 3).
+/* `tessera batch`: who runs which input, and when.
  * Inputs are handed out largest first (ties in input order), one at a time, to whichever slot is
  * free: the --jobs N local slots of this process, and, under MPI, the slots of the other ranks.
  * Rank 0 schedules and runs inputs too (its own slots are polled in the same loop as the

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* `tessera batch`: the summaries of a batch (issue 13, point 2). OUTDIR/batch.json holds every
+/* `tessera batch`: the summaries of a batch. OUTDIR/batch.json holds every
  * input's record in input order (docs/schema/batch.schema.json); OUTDIR/batch.csv the same
  * records one row each (RFC 4180 quoting), the stage times as one column per stage that any record
  * has, in order of first appearance. Both are written to a temporary file and renamed. */

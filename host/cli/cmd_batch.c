@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* `tessera batch INPUTS... -o OUTDIR [--jobs N] [analyze options]` (issue 13, points 2 and 3):
+/* `tessera batch INPUTS... -o OUTDIR [--jobs N] [analyze options]`:
  * `tessera analyze` over many inputs, each in its own child process and its own output folder,
  * resumable, summarised in OUTDIR/batch.json and OUTDIR/batch.csv, and spread over MPI ranks
  * when run under mpirun or srun (built with -DTESSERA_MPI=ON). The pieces: batch_inputs.c (which

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* `tessera crosscheck IN [--json OUT.json] [--margin-scale S]` (issue 13 point 4): every kernel
+/* `tessera crosscheck IN [--json OUT.json] [--margin-scale S]`: every kernel
  * stage run on the chosen OpenCL device and on its C reference for the same input, compared
  * element by element against the margins of docs/tolerances.md ("Cross-check margins"):
  *

@@ -93,7 +93,7 @@ int cmd_local_symmetries(int argc, char **argv) {
     load_s = stage_s[0], tiles_s = stage_s[1], moments_s = stage_s[2], inst_s = stage_s[3];
   }
   lo.threads = o.device.threads;
-  lo.min_pairs = lo.sigma > 0 ? lo.sigma : 2; /* the listing: clusters of at least σ supporting pairs (issue 10) */
+  lo.min_pairs = lo.sigma > 0 ? lo.sigma : 2; /* the listing: clusters of at least σ supporting pairs */
   if (!rc && tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
   if (!rc && ls.n_excluded_classes)
     cli_error("%s: %zu classes (%zu tiles) left out of the local symmetries: their maps would pass the transformation "

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* report.html (issue 13, point 1; tessera/report_html.h, docs/report.md): one self-contained
+/* report.html (tessera/report_html.h, docs/report.md): one self-contained
  * page showing what `tessera analyze` found. It follows the thesis' own way of presenting a
  * result (ch. 5 and 9: the scene coloured by class, the instances, the hierarchy, the
  * compression figures) as a page a user can open anywhere without a network.

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Joining the rarer groups of pairs of mean shift's clusters (thesis App. C "modes merged",
- * §8.3.4 and §8.3.5; issue 10).
+ * §8.3.4 and §8.3.5).
  *
  * Mean shift with a flat kernel puts two points about a bandwidth h apart in one mode or in two
  * depending on the points around them: a third point between them joins them. The translations

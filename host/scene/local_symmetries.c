@@ -19,7 +19,7 @@
  * maps the tiles: the same pairs, conjugated, are a cluster of the reference mapping. That
  * needs S_c to carry the tiles' frames too (the points of Γ are the pairs' own maps
  * M_j G M_i^T, not the fitted T): reference_components.c accepts a copy only when every tile's
- * own map is within a quarter of the rotation bandwidth of S_c (issue 10: on Conference four
+ * own map is within a quarter of the rotation bandwidth of S_c (on the Conference room four
  * copies were off by 4e-5 to 1e-3 and split the clusters that crossed them). What the
  * patterns need from a cluster is its pairs from one component onto one other: an instance
  * pair grown from (i, j) stays inside comp(i) and comp(j) (an edge x–y it crosses and its
@@ -35,8 +35,8 @@
  * Mean shift's modes depend on the points around them, so the two mappings, which hold other
  * points, cut a group's pairs into modes differently: all-pairs joined 2 pairs of C onto C'
  * through a third pair that the reference mapping does not map, and the reference mapping put
- * pairs in one mode that all-pairs sent to modes whose consensus rejected them (Conference,
- * issue 10). Hence the groups of fewer than min_pairs pairs, in every cluster and among the
+ * pairs in one mode that all-pairs sent to modes whose consensus rejected them (the Conference
+ * room). Hence the groups of fewer than min_pairs pairs, in every cluster and among the
  * rejected pairs, are joined where one map supports them at the tile level
  * (tsr_ls_merge_leftovers, cluster_merge.c): on Conference the two mappings then give the same
  * groups, all 3928 of them. The cost is that of the distinct components, not of their copies.

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Shared by local_symmetries.c and reference_components.c (not a public API): the tile-level
  * test every supporting pair of a local symmetry passes, so that a component's copy map is
- * accepted only when the local-symmetry stage would accept it as one cluster (issue 10). */
+ * accepted only when the local-symmetry stage would accept it as one cluster. */
 #ifndef TESSERA_LOCAL_SYMMETRIES_INTERNAL_H
 #define TESSERA_LOCAL_SYMMETRIES_INTERNAL_H
 

@@ -88,7 +88,7 @@ static int try_component_map(const tsr_pattern_context *pc, const tsr_component_
  * local_symmetries.c needs S_c to carry the tiles' frames, not only their centroids: the
  * points of C ⇝ C' in Γ are those of R ⇝ R' conjugated only up to that gap, and mean shift
  * splits what differs by its bandwidth. tsr_pattern_map_tile alone accepts more (its tolerance
- * grows with the lever from the anchor): on Conference (issue 10) four copies whose tiles'
+ * grows with the lever from the anchor): on the Conference room four copies whose tiles'
  * frames are off by 4e-5 to 1e-3 (nearly symmetric tiles, or halves of a part turned against
  * each other) while the others are within 1.5e-5; those copies are not one local symmetry of
  * the all-pairs mapping either. Rejected copies become references of their own: correct, only

@@ -91,8 +91,8 @@ static int verify(const double M[9], double *dist, void *user) {
  * angle, or by half the step of the finest vertex ring) counts only when its d_A is within HALF
  * the tolerance. A faceted round shape (a 99-gon tube, a geodesic sphere) passes every such
  * rotation up to its facet error f (the sagitta R (1 - cos(π/n)) of an n-gon ring), while its
- * finite group verifies with d_A of the order of the input's rounding r. Issue 9.1's rule
- * grants the exact group whenever r < ε/4: a vertex and its image then each move by less than
+ * finite group verifies with d_A of the order of the input's rounding r. The rule grants the
+ * exact group whenever r < ε/4 (test_group_catalogue asserts it for every catalogue solid): a vertex and its image then each move by less than
  * ε/4, so rounding alone leaves d_A < ε/2, and a deviation above ε/2 is geometry, not rounding:
  * the tolerance tells the facets apart, and the shape keeps its finite group (D99h, Ih). Only
  * f <= ε/2 makes it a revolution (D∞h) or a sphere (Kh).
@@ -101,8 +101,8 @@ static int verify(const double M[9], double *dist, void *user) {
  * at any azimuth, a rotation by any angle) has d_A up to f, within ε: at ε the search would keep
  * such near misses, and their products fill the closure with rotations by arbitrary angles
  * (thousands of elements, D198h for a 99-gon). The shape is then verified at ε/2 from here on
- * (enter_faceted): the bound that separates its exact elements (below ε/2 under the issue's
- * premise) from the family we refused (above it). Elements and cached results above ε/2 are
+ * (enter_faceted): the bound that separates its exact elements (below ε/2 when r < ε/4) from
+ * the family we refused (above it). Elements and cached results above ε/2 are
  * dropped. */
 static void enter_faceted(sym_ctx *c) {
   if (c->faceted) return;
@@ -134,7 +134,7 @@ static int verify_continuous(sym_ctx *c, const double (*M)[9], int n) {
 /* A candidate "nearly fits" when 64 sample vertices lie within NEAR tolerances of the surface
  * (both ways), the tolerance taken at most ROUNDING of the diagonal: the refinement corrects what
  * the rounding of a file leaves (4 significant digits and more: at most ~1e-4 of the diagonal,
- * the issue's loosest case), which keeps the candidates within a few times that; a wrong
+ * the loosest rounding the catalogue tests), which keeps the candidates within a few times that; a wrong
  * candidate is off by a good part of the shape, and on a noisy scan at a loose tolerance nearly
  * everything would nearly fit. Refinements cost 768 nearest-vertex queries each and are capped
  * per shape; past the cap d_A alone decides. */

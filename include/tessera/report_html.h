@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* tessera — report.html: one self-contained page (no network at view time) that shows the result
- * of `tessera analyze` (issue 13, point 1; docs/report.md):
+ * of `tessera analyze` (docs/report.md):
  *   - the scene in a WebGL view (three.js embedded inline at build time, an orbit camera of our
  *     own), coloured by congruence class, stored mesh, pattern, hierarchy level or mirroring (a
  *     switch), mirrored instances marked by a wireframe; clicking a tile (raycast) shows its class,
