@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* hierarchy.json, hierarchy.dot and hierarchy.svg: the hierarchy of instances of thesis ch. 9
  * (tessera/hierarchy.h) as data (docs/schema/hierarchy.schema.json) and as a drawing of the
- * HAG (Fig. 9.11, 9.12), rendered by Graphviz. All writes go through host/io/atomic_file.c. */
+ * HAG (Fig. 9.11, 9.12), rendered by Graphviz. All writes go through host/common/atomic_file.c. */
 #include <errno.h>
 #include <spawn.h>
 #include <stdlib.h>
