@@ -81,6 +81,16 @@ head -c 3000 "$w/a.ply" >"$w/truncated.ply" && bad truncated "$w/truncated.ply"
 printf 'v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n' >"$w/nan.obj" && bad nan "$w/nan.obj"
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n' >"$w/range.obj" && bad index_range "$w/range.obj"
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\n' >"$w/notris.obj" && bad no_triangles "$w/notris.obj"
+# a PLY header line without a keyword (Blender 2.47's "Created by ..."): read as a comment, exit 0,
+# one warning on stderr naming the file and the line; with --quiet no warning
+{ printf 'ply\nformat ascii 1.0\nCreated by Blender3D 247 - www.blender.org\nelement vertex 4\nproperty float x\n'
+  printf 'property float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n'
+  printf '0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 3\n'; } >"$w/blender247.ply"
+"$TESSERA_BIN" analyze "$w/blender247.ply" -o "$w/blender247" >/dev/null 2>"$w/warn.stderr" || fail "keyword-less PLY header line: exit $?"
+grep -qF "warning: $w/blender247.ply:3: unknown PLY header keyword 'Created'" "$w/warn.stderr" \
+  || fail "keyword-less PLY header line: no warning naming file and line: $(cat "$w/warn.stderr")"
+"$TESSERA_BIN" analyze "$w/blender247.ply" -o "$w/blender247q" --quiet 2>"$w/warn.stderr" && [ ! -s "$w/warn.stderr" ] \
+  || fail "--quiet: $(cat "$w/warn.stderr")"
 # an output path that is a regular file
 : >"$w/plainfile"
 if "$TESSERA_BIN" analyze "$w/b.obj" -o "$w/plainfile" --quiet 2>"$w/bad.stderr"; then fail "-o onto a file: exit 0"; fi

@@ -280,8 +280,16 @@ static void test_ply(void) {
   expect_text_failure("no_format.ply", "ply\nelement vertex 0\nend_header\n", TSR_ERR_FORMAT, 1, "format");
   expect_text_failure("bad_type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n",
                       TSR_ERR_FORMAT, 4, "float128");
-  expect_text_failure("bad_keyword.ply", "ply\nformat ascii 1.0\nelemental vertex 1\nend_header\n", TSR_ERR_FORMAT, 3,
-                      "elemental");
+  /* an unknown keyword is a comment (with a warning, test_loaders), a malformed element or
+   * property line stays an error */
+  expect_text_failure("element_no_count.ply", "ply\nformat ascii 1.0\nelement vertex\nend_header\n", TSR_ERR_FORMAT, 3,
+                      "element line");
+  expect_text_failure("element_bad_count.ply", "ply\nformat ascii 1.0\nelement vertex three\nend_header\n", TSR_ERR_FORMAT, 3,
+                      "three");
+  expect_text_failure("property_no_name.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float\nend_header\n",
+                      TSR_ERR_FORMAT, 4, "property line");
+  expect_text_failure("keywordless_only.ply", "ply\nformat ascii 1.0\nelemental vertex 1\nend_header\n", TSR_ERR_FORMAT, AT_PATH,
+                      "vertex");
   expect_text_failure("list_x.ply",
                       "ply\nformat ascii 1.0\nelement vertex 1\nproperty list uchar float x\nproperty float y\n"
                       "property float z\nend_header\n1 0 0 0\n",

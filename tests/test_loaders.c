@@ -356,6 +356,7 @@ typedef struct ply_variant {
   int faces_first;  /* the face element before the vertex element */
   int index_signed; /* list uchar int (1) or list int uint (0) */
   int crlf;
+  int keywordless; /* a header line without a keyword, as Blender 2.47 writes: a comment, warned */
 } ply_variant;
 
 /* PLY with extra vertex properties of every type around x y z, an extra element with a list
@@ -368,6 +369,7 @@ static void write_ply(buf *b, const src_mesh *m, const ply_variant *v) {
   const char *xyz = v->xyz_double ? "double" : "float";
   int texcoord = v->faces_first;
   buf_printf(b, "ply%sformat %s 1.0%scomment written by test_loaders%sobj_info random mesh%s", nl, v->format, nl, nl, nl);
+  if (v->keywordless) buf_printf(b, "Created by Blender3D 247 - www.blender.org, source file: ''%s", nl);
   char vertex_header[1024], face_header[512];
   snprintf(vertex_header, sizeof vertex_header,
            "element vertex %zu%sproperty uchar flags%sproperty double quality%sproperty short s16%sproperty %s x%s"
@@ -654,12 +656,12 @@ static void test_obj(const src_mesh *m, int round) {
 
 static void test_ply(const src_mesh *m, int round) {
   static const ply_variant variants[] = {
-      {"ascii", 1, 0, 1, 0},
-      {"ascii", 0, 1, 0, 1},
-      {"binary_little_endian", 0, 0, 1, 0},
-      {"binary_little_endian", 1, 1, 0, 1},
-      {"binary_big_endian", 1, 0, 0, 0},
-      {"binary_big_endian", 0, 1, 1, 0},
+      {"ascii", 1, 0, 1, 0, 0},
+      {"ascii", 0, 1, 0, 1, 1},
+      {"binary_little_endian", 0, 0, 1, 0, 1},
+      {"binary_little_endian", 1, 1, 0, 1, 0},
+      {"binary_big_endian", 1, 0, 0, 0, 0},
+      {"binary_big_endian", 0, 1, 1, 0, 1},
   };
   double *rounded = malloc(3 * m->nv * sizeof(double));
   for (size_t i = 0; i < 3 * m->nv; ++i) rounded[i] = round_to_float(m->pos[i]);
@@ -675,7 +677,16 @@ static void test_ply(const src_mesh *m, int round) {
     expected e;
     expect_mesh(&e, m, v->xyz_double ? m->pos : rounded, 0);
     tsr_soup s;
-    if (load(path, TSR_LOADER_NATIVE, 1, &s)) check_soup(path, &s, &e);
+    if (load(path, TSR_LOADER_NATIVE, 1, &s)) {
+      check_soup(path, &s, &e);
+      /* the keyword-less line (line 5: after ply, format, comment, obj_info) is one warning that
+       * names the file, the line and its first word; a valid header gives none */
+      CHECK(s.n_warnings == (size_t)v->keywordless, "%s: %zu warnings, expected %d", path, s.n_warnings, v->keywordless);
+      if (v->keywordless && s.n_warnings == 1)
+        CHECK(strstr(s.warnings[0], path) && strstr(s.warnings[0], ":5:") && strstr(s.warnings[0], "'Created'") &&
+                  strstr(s.warnings[0], "comment"),
+              "%s: warning '%s'", path, s.warnings[0]);
+    }
     tsr_soup_free(&s);
     free_expected(&e);
     /* Assimp's PLY importer does not take every layout (faces before vertices, lists

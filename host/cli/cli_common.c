@@ -138,6 +138,8 @@ int cli_load(const cli_options *o, tsr_soup *soup, double *seconds) {
   double t0 = tsr_now();
   if (tsr_soup_load(soup, o->input, &o->load, &e)) return cli_fail(&e);
   *seconds = tsr_now() - t0;
+  if (!o->quiet) /* what the loader accepted although it is not strictly valid */
+    for (size_t i = 0; i < soup->n_warnings; ++i) fprintf(stderr, "tessera: warning: %s\n", soup->warnings[i]);
   cli_verbose(o, "loaded %s: %zu triangles, %zu vertices, %zu meshes in %.3f s", o->input, soup->n_triangles,
               soup->n_vertices, soup->n_meshes, *seconds);
   return CLI_OK;

@@ -221,8 +221,15 @@ static tsr_status parse_header(ply_reader *r) {
       r->data_offset = (size_t)(nl + 1 - data);
       break;
     } else {
+      /* A line without a keyword of the format (Blender 2.47 writes "Created by Blender3D 247 -
+       * www.blender.org" with no `comment`): Assimp and Blender read such a line as a comment,
+       * and so does this reader, with a warning. A malformed element or property line, where
+       * what follows depends on it, stays an error. */
+      tsr_error w;
       tsr_describe_token(tok_text, sizeof tok_text, tok[0], line_end, 32);
-      return HEADER_FAIL(TSR_ERR_FORMAT, tok[0], "unknown PLY header keyword '%s'", tok_text);
+      tsr_text_error(&w, TSR_ERR_FORMAT, r->path, r->data, (size_t)(tok[0] - r->data),
+                     "unknown PLY header keyword '%s': the line is read as a comment", tok_text);
+      if (tsr_soup_warn(r->out, w.message)) return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
     }
     p = nl + 1;
   }

@@ -21,6 +21,8 @@ void tsr_soup_free(tsr_soup *soup) {
   free(soup->meshes);
   for (size_t i = 0; i < soup->n_files; ++i) free(soup->files[i]);
   free(soup->files);
+  for (size_t i = 0; i < soup->n_warnings; ++i) free(soup->warnings[i]);
+  free(soup->warnings);
   memset(soup, 0, sizeof *soup);
 }
 
@@ -30,6 +32,15 @@ static char *dup_n(const char *s, size_t n) {
   if (n) memcpy(d, s, n);
   d[n] = '\0';
   return d;
+}
+
+tsr_status tsr_soup_warn(tsr_soup *soup, const char *message) {
+  char **w = realloc(soup->warnings, (soup->n_warnings + 1) * sizeof *w);
+  if (!w) return TSR_ERR_MEMORY;
+  soup->warnings = w;
+  if (!(w[soup->n_warnings] = dup_n(message, strlen(message)))) return TSR_ERR_MEMORY;
+  ++soup->n_warnings;
+  return TSR_OK;
 }
 
 tsr_status tsr_soup_init_single(tsr_soup *out, const char *path, tsr_error *err) {
@@ -100,8 +111,9 @@ tsr_status tsr_soup_append(tsr_soup *dst, tsr_soup *src, tsr_error *err) {
   uint32_t *face = tsr_alloc_array(nt, sizeof(uint32_t));
   tsr_mesh_source *meshes = tsr_alloc_array(nm, sizeof *meshes);
   char **files = tsr_alloc_array(nf, sizeof *files);
-  if (!pos || !tri || !face || !meshes || !files) {
-    free(pos), free(tri), free(face), free(meshes), free(files);
+  char **warnings = tsr_alloc_array(dst->n_warnings + src->n_warnings + 1, sizeof *warnings);
+  if (!pos || !tri || !face || !meshes || !files || !warnings) {
+    free(pos), free(tri), free(face), free(meshes), free(files), free(warnings);
     return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory while appending", name);
   }
   memcpy(pos, dst->positions, 3 * dst->n_vertices * sizeof(double));
@@ -123,6 +135,10 @@ tsr_status tsr_soup_append(tsr_soup *dst, tsr_soup *src, tsr_error *err) {
   free(src->positions), free(src->triangles), free(src->face_index), free(src->meshes), free(src->files);
   dst->positions = pos, dst->triangles = tri, dst->face_index = face, dst->meshes = meshes, dst->files = files;
   dst->n_vertices = nv, dst->n_triangles = nt, dst->n_meshes = nm, dst->n_files = nf;
+  if (dst->n_warnings) memcpy(warnings, dst->warnings, dst->n_warnings * sizeof *warnings);
+  if (src->n_warnings) memcpy(warnings + dst->n_warnings, src->warnings, src->n_warnings * sizeof *warnings);
+  free(dst->warnings), free(src->warnings);
+  dst->warnings = warnings, dst->n_warnings += src->n_warnings;
   dst->n_polygons += src->n_polygons;
   dst->n_skipped_primitives += src->n_skipped_primitives;
   if (src->source_quantum > dst->source_quantum) dst->source_quantum = src->source_quantum;

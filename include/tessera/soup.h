@@ -45,6 +45,10 @@ typedef struct tsr_soup {
   char **files;            /* owned paths as given to the loader */
   size_t n_polygons;       /* source faces with more than 3 corners (triangulated on load) */
   size_t n_skipped_primitives; /* points and lines in the file, ignored */
+  size_t n_warnings;
+  char **warnings;         /* owned, n_warnings one-line messages naming the file and line of
+                              what the loader accepted although it is not strictly valid (a PLY
+                              header line without a keyword, read as a comment) */
   /* What the loader knows of the precision of the positions that the numbers in `positions`
    * do not show (both 0 when there is nothing to add; tsr_soup_append keeps the larger):
    * source_quantum: the spacing of the number format the loader read the coordinates in, at
