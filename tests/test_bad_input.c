@@ -225,7 +225,9 @@ static void test_obj(void) {
   expect_text_failure("split_vertex2.obj", "v 0 0 0\nv 1 0\n 0\nv 0 1 0\nf 1 2 3\n", TSR_ERR_FORMAT, 2, "2 coordinates");
   expect_text_failure("bad_number.obj", "v 0 0 0\nv 1 0 0\nv 0 1.5.2 0\nf 1 2 3\n", TSR_ERR_FORMAT, 3, "malformed");
   expect_text_failure("bad_corner.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n", TSR_ERR_FORMAT, 4, "corner");
-  expect_text_failure("keyword.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nbogus 1 2 3\nf 1 2 3\n", TSR_ERR_FORMAT, 4, "bogus");
+  /* an unknown keyword is skipped with a warning (test_loaders); one in a file without faces
+   * leaves an empty input, an error */
+  expect_text_failure("keyword_only.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nbogus 1 2 3\n", TSR_ERR_EMPTY, AT_PATH, "no triangles");
   const char nul[] = "v 0 0 0\nv 1 0 0\n# fine\nv 0 1\0 0\nf 1 2 3\n";
   expect_failure("nul.obj", nul, sizeof nul - 1, TSR_ERR_FORMAT, 4, "binary");
   const char ctl[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\n# comment with \x01 byte\nf 1 2 3\n";

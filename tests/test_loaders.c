@@ -1171,8 +1171,56 @@ static void remove_tmpdir(void) {
   rmdir(dir);
 }
 
+/* OBJ statements of keywords the format does not have are skipped, as Assimp and Blender skip
+ * them: one warning naming the first one's line and counting all, the geometry unchanged; also
+ * across the chunks of a parallel parse (a file of many lines, 4 threads). */
+static void test_obj_unknown_keywords(void) {
+  const char *path = tmp_path("unknown_keywords.obj");
+  buf b = {0};
+  buf_printf(&b, "# exporter extensions\nv 0 0 0\nv 1 0 0\nv 0 1 0\nfoo bar 1 2\nv 0 0 1\nf 1 2 3\nvc 1 0 0\nf 1 2 4\n");
+  write_file(path, &b);
+  free(b.data);
+  tsr_soup s;
+  if (load(path, TSR_LOADER_NATIVE, 1, &s)) {
+    CHECK(s.n_triangles == 2 && s.n_vertices == 4, "%s: %zu triangles, %zu vertices", path, s.n_triangles, s.n_vertices);
+    CHECK(s.n_warnings == 1 && strstr(s.warnings[0], path) && strstr(s.warnings[0], ":5:") && strstr(s.warnings[0], "'foo'") &&
+              strstr(s.warnings[0], "2 statements"),
+          "%s: %zu warnings, first '%s'", path, s.n_warnings, s.n_warnings ? s.warnings[0] : "");
+  }
+  tsr_soup_free(&s);
+  /* many chunks: a grid of quads with an unknown statement every 1000 lines, the first at a
+   * line drawn by the seed */
+  const char *big = tmp_path("unknown_keywords_big.obj");
+  size_t n = 300, first = 2 + (size_t)rnd(900), line = 0, unknown = 0;
+  buf g = {0};
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < n; ++j) {
+      ++line;
+      if (line >= first && (line - first) % 1000 == 0) {
+        buf_printf(&g, "xcustom %zu\n", line);
+        ++unknown, ++line;
+      }
+      buf_printf(&g, "v %zu %zu 0\n", i, j);
+    }
+  for (size_t i = 0; i + 1 < n; ++i)
+    for (size_t j = 0; j + 1 < n; ++j)
+      buf_printf(&g, "f %zu %zu %zu %zu\n", i * n + j + 1, (i + 1) * n + j + 1, (i + 1) * n + j + 2, i * n + j + 2);
+  write_file(big, &g);
+  free(g.data);
+  char want_line[32], want_count[64];
+  snprintf(want_line, sizeof want_line, ":%zu:", first);
+  snprintf(want_count, sizeof want_count, "%zu statements", unknown);
+  if (load(big, TSR_LOADER_NATIVE, 4, &s)) {
+    CHECK(s.n_triangles == 2 * (n - 1) * (n - 1) && s.n_vertices == n * n, "%s: %zu triangles", big, s.n_triangles);
+    CHECK(s.n_warnings == 1 && strstr(s.warnings[0], want_line) && strstr(s.warnings[0], want_count),
+          "%s: warning '%s', expected line %zu and %zu statements", big, s.n_warnings ? s.warnings[0] : "", first, unknown);
+  }
+  tsr_soup_free(&s);
+}
+
 int main(void) {
   tsr_rng_seed(&rng, tsr_test_seed());
+  test_obj_unknown_keywords();
   test_triangulation();
   for (int round = 0; round < 4; ++round) {
     src_mesh m;

@@ -15,10 +15,13 @@
  *   are the free-form statements `curv curv2 surf`; `vt vn vp s usemtl mtllib usemap maplib
  *   lod bevel c_interp d_interp shadow_obj trace_obj ctech stech cstype deg bmat step parm trim
  *   hole scrv sp end con mg call csh res` are accepted and ignored.
+ * - A statement of any other keyword (exporters' extensions: `vc`, `Kd` lines from a material
+ *   pasted in, ...) is skipped, as Assimp and Blender skip it, with one warning for the file
+ *   that names the first such line and counts the others.
  * - `#` starts a comment that runs to the end of the physical line; outside comments a
  *   backslash at the end of a line continues the statement on the next line (as the
  *   appendix specifies).
- * Rejected, with "PATH:LINE: what": unknown keywords, malformed numbers or corners, NUL and
+ * Rejected, with "PATH:LINE: what": malformed numbers or corners, NUL and
  * other control bytes (a binary file), index 0 or out of range (TSR_ERR_RANGE), NaN/Inf
  * coordinates (TSR_ERR_NONFINITE).
  *
@@ -179,6 +182,9 @@ typedef struct obj_chunk {
   tsr_status status;
   size_t error_offset;
   char error[512];
+  size_t n_unknown;             /* statements of unknown keywords, skipped */
+  size_t first_unknown_offset;  /* the first one's keyword */
+  char first_unknown[40];
 } obj_chunk;
 
 typedef struct obj_file {
@@ -398,8 +404,12 @@ static void parse_chunk(const obj_file *f, obj_chunk *ch) {
       for (const char *q = kw; q < kw + kwlen; ++q)
         if (tsr_is_binary_byte(*q))
           CHUNK_FAIL(TSR_ERR_FORMAT, q, "binary data (byte 0x%02x); not an OBJ text file", (unsigned char)*q);
-      tsr_describe_token(tok, sizeof tok, kw, end, 32);
-      CHUNK_FAIL(TSR_ERR_FORMAT, kw, "unknown keyword '%s'", tok);
+      if (!ch->n_unknown++) {
+        tsr_describe_token(ch->first_unknown, sizeof ch->first_unknown, kw, end, 32);
+        ch->first_unknown_offset = (size_t)(kw - data);
+      }
+      p = statement_end_checked(p, end, &bad);
+      if (bad) CHUNK_FAIL(TSR_ERR_FORMAT, bad, "binary data (byte 0x%02x); not an OBJ text file", (unsigned char)*bad);
     }
     /* p is at the statement's newline, inside a trailing comment, or at the end */
     if (p < end && *p == '#') {
@@ -543,6 +553,22 @@ tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size,
       st = tsr_text_error(err, TSR_ERR_FORMAT, path, data, chunks[c].begin, "internal error: chunk miscounted");
       goto fail;
     }
+  }
+
+  /* One warning for the statements of unknown keywords: the first one's line, the count. */
+  size_t n_unknown = 0, first_chunk = used;
+  for (size_t c = 0; c < used; ++c)
+    if (chunks[c].n_unknown) {
+      if (first_chunk == used) first_chunk = c;
+      n_unknown += chunks[c].n_unknown;
+    }
+  if (n_unknown) {
+    tsr_error w;
+    char more[80] = "";
+    if (n_unknown > 1) snprintf(more, sizeof more, " (%zu statements of unknown keywords in all)", n_unknown);
+    tsr_text_error(&w, TSR_ERR_FORMAT, path, data, chunks[first_chunk].first_unknown_offset,
+                   "unknown keyword '%s': the statement is skipped%s", chunks[first_chunk].first_unknown, more);
+    if (tsr_soup_warn(out, w.message)) goto oom;
   }
 
   /* Stitch: face numbers of meshes that span chunks, mesh records. */
