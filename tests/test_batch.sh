@@ -8,7 +8,9 @@
 #                        others done), outputs identical to `tessera analyze`, resume (unchanged
 #                        inputs skipped, a changed one and one with a missing output rerun, changed
 #                        options rerun), --jobs 2 identical to --jobs 1, a killed child recorded
-#                        while the others finish, progress lines / bar / --quiet, usage errors.
+#                        while the others finish, --timeout and --max-memory (the input stopped,
+#                        recorded with the reason, no partial output, the others done), progress
+#                        lines / bar / --quiet, usage errors.
 #   test_batch.sh mpi    `mpirun -n 3 --oversubscribe` (and -n 1) gives the records and output
 #                        files of the single-process batch, inputs spread over several ranks.
 set -euo pipefail
@@ -145,6 +147,25 @@ trap - EXIT
 $check summary killed in/kill/big.ply=failed in/kill/small.ply=ok
 grep -q 'killed by signal 9' killed/batch.json || fail "the record does not say the child was killed: $(grep error killed/batch.json)"
 
+# ---- 5b. --timeout and --max-memory stop an input, record why, leave no partial output, and the
+# batch goes on. The limits are set from the small input's own run (4 x its time, 1.4 x its peak
+# memory): the big one (100 x the triangles) takes 10-30 x the time and 2-6 x the memory, in the
+# Release and the sanitizer build alike
+B in/kill/small.ply -o kill_ref --device cpu --threads 1 --quiet
+read -r small_wall small_peak < <(python3 -c 'import json,sys; r=json.load(open(sys.argv[1]))["records"][0]; print(r["wall_s"], r["peak_memory_bytes"])' kill_ref/batch.json)
+limit_s=$(python3 -c "print('%.2f' % (4 * $small_wall + 0.3))"); limit_b=$(python3 -c "print(int(1.4 * $small_peak))")
+for limit in "--timeout $limit_s" "--max-memory $limit_b"; do
+  out="limited_${limit%% *}"; out="${out//-/}"
+  rc=0; B in/kill -o "$out" --device cpu --threads 1 $limit --quiet || rc=$?
+  [ "$rc" = 1 ] || fail "batch $limit: exit $rc, expected 1"
+  $check summary "$out" in/kill/big.ply=failed in/kill/small.ply=ok
+  reason=$([ "${limit%% *}" = --timeout ] && echo timeout || echo memory)
+  python3 -c 'import json,sys; r=[r for r in json.load(open(sys.argv[1]))["records"] if r["input"].endswith("big.ply")][0]; sys.exit(0 if ": %s: stopped" % sys.argv[2] in r["error"] else r["error"])' \
+    "$out/batch.json" "$reason" || fail "batch $limit: the record does not give the reason $reason"
+  [ -z "$(find "$out" -name '.tessera-tmp-*')" ] || fail "batch $limit: a stopped child's partial output is left: $(find "$out" -name '.tessera-tmp-*')"
+  echo "test_batch: $limit stopped big.ply ($reason), small.ply done"
+done
+
 # ---- 6. usage errors: exit 2 before any work, nothing written
 usage_err() { local rc=0; B "$@" >u.out 2>u.err || rc=$?; [ "$rc" = 2 ] || fail "batch $*: exit $rc, expected 2"; [ -s u.err ] || fail "batch $*: no message"; }
 usage_err in/files/a.ply
@@ -153,6 +174,8 @@ usage_err in/files/a.ply -o bad_opt --digits 99
 usage_err in/files/a.ply -o bad_opt --frobnicate
 usage_err in/files/a.ply -o bad_opt --jobs 0
 usage_err in/files/a.ply -o bad_opt --tolerance
+usage_err in/files/a.ply -o bad_opt --timeout 0
+usage_err in/files/a.ply -o bad_opt --max-memory 12X
 [ ! -e bad_opt ] && [ ! -e nothing_here ] || fail "a usage error created the output folder"
 mkdir -p empty && rc=0 && { B empty -o empty_out 2>u.err || rc=$?; }
 [ "$rc" = 1 ] && grep -q 'no input files' u.err || fail "an empty folder: exit $rc: $(cat u.err)"

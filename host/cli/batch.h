@@ -71,6 +71,8 @@ typedef struct batch_context {
   int child_threads;      /* --threads for every child when the user gave none (0: leave the default) */
   int rank;               /* MPI rank running the inputs (0 without MPI) */
   int verbose;
+  double timeout_s;       /* --timeout: a child running longer is stopped (0: no limit) */
+  double max_memory;      /* --max-memory: a child whose resident memory exceeds it is stopped (bytes; 0: none) */
 } batch_context;
 
 /* A running child. */
@@ -83,6 +85,7 @@ typedef struct batch_child {
   uint64_t checksum;
   int64_t bytes;
   struct timespec mtime;
+  char stopped[160];     /* why batch stopped it ("timeout: ..." or "memory: ..."), empty when it did not */
 } batch_child;
 
 /* Starts input `index`: an unreadable or unchanged input gets its record at once (returns 0 with
@@ -90,7 +93,9 @@ typedef struct batch_child {
  * record comes from batch_child_poll). */
 int batch_start(const batch_context *ctx, const batch_input *input, size_t index, batch_child *child, cJSON **record);
 /* Non-blocking (block = 0) or blocking wait for the child: 1 with *record set ("ok" or "failed")
- * once it has ended, 0 while it runs. */
+ * once it has ended, 0 while it runs. A non-blocking poll also enforces ctx->timeout_s and
+ * ctx->max_memory: a child over either is killed (SIGKILL) and its record says "failed" with the
+ * reason, "timeout: ..." or "memory: ...". */
 int batch_child_poll(const batch_context *ctx, const batch_input *input, batch_child *child, int block, cJSON **record);
 
 /* Runs every input: `jobs` children at once on this rank, and over MPI ranks when the batch runs

@@ -6,6 +6,7 @@
  * process (posix_spawn of this executable), so a crash or an out-of-memory kill of one input ends
  * only that child: its status, its last line on stderr and its peak memory (wait4's ru_maxrss)
  * become the record. */
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <signal.h>
@@ -323,15 +324,59 @@ static void write_record_file(const batch_context *ctx, const batch_input *input
   free(p);
 }
 
+/* Resident memory of a running process in bytes (/proc/PID/statm), or -1 when unknown. Resident,
+ * not virtual: a sanitizer build reserves terabytes of address space it never touches. */
+static double resident_bytes(pid_t pid) {
+  char path[64];
+  snprintf(path, sizeof path, "/proc/%d/statm", (int)pid);
+  FILE *fp = fopen(path, "r");
+  if (!fp) return -1;
+  unsigned long long size = 0, resident = 0;
+  int ok = fscanf(fp, "%llu %llu", &size, &resident) == 2;
+  fclose(fp);
+  return ok ? (double)resident * (double)sysconf(_SC_PAGESIZE) : -1;
+}
+
+/* What a child killed by a signal left: analyze writes into OUTDIR/NAME/.tessera-tmp-PID and
+ * moves the files into place only when all are complete, so a killed one leaves that folder
+ * (flat: analyze writes no subfolders there). Removed, so that no partial output remains. */
+static void remove_partial_output(const batch_context *ctx, const batch_input *input, pid_t pid) {
+  char dir[4096];
+  if (snprintf(dir, sizeof dir, "%s/%s/.tessera-tmp-%d", ctx->outdir, input->name, (int)pid) >= (int)sizeof dir) return;
+  DIR *d = opendir(dir);
+  if (!d) return;
+  struct dirent *e;
+  char file[4400];
+  while ((e = readdir(d)))
+    if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..") && snprintf(file, sizeof file, "%s/%s", dir, e->d_name) < (int)sizeof file)
+      unlink(file);
+  closedir(d);
+  rmdir(dir);
+}
+
+/* The limits of a running child: kills it (once) when it is over --timeout or --max-memory. */
+static void enforce_limits(const batch_context *ctx, batch_child *child) {
+  if (child->stopped[0]) return;
+  double ran = tsr_now() - child->t0, rss = ctx->max_memory > 0 ? resident_bytes(child->pid) : -1;
+  if (ctx->timeout_s > 0 && ran > ctx->timeout_s)
+    snprintf(child->stopped, sizeof child->stopped, "timeout: stopped after %.1f s (--timeout %g)", ran, ctx->timeout_s);
+  else if (ctx->max_memory > 0 && rss > ctx->max_memory)
+    snprintf(child->stopped, sizeof child->stopped, "memory: stopped at %.0f MB resident (--max-memory %.0f)", rss / 1048576.0,
+             ctx->max_memory);
+  if (child->stopped[0]) kill(child->pid, SIGKILL);
+}
+
 int batch_child_poll(const batch_context *ctx, const batch_input *input, batch_child *child, int block, cJSON **record) {
   int status = 0;
   struct rusage ru;
   memset(&ru, 0, sizeof ru);
   pid_t w = wait4(child->pid, &status, block ? 0 : WNOHANG, &ru);
+  if (w == 0) enforce_limits(ctx, child);
   if (w == 0 || (w < 0 && errno == EINTR)) return 0;
   cJSON *r = child->record;
   child->record = NULL;
   set_number(r, "wall_s", tsr_now() - child->t0);
+  if (w > 0 && WIFSIGNALED(status)) remove_partial_output(ctx, input, child->pid);
   char line[2048], msg[2600];
   last_line(child->err_fd, line, sizeof line);
   if (child->err_fd >= 0) close(child->err_fd);
@@ -342,7 +387,10 @@ int batch_child_poll(const batch_context *ctx, const batch_input *input, batch_c
     batch_record_status(r, "failed", msg);
   } else {
     set_number(r, "peak_memory_bytes", (double)ru.ru_maxrss * 1024.0);
-    if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+    if (child->stopped[0]) { /* batch's own limit, whatever the child managed to do before */
+      snprintf(msg, sizeof msg, "%s: %s", input->path, child->stopped);
+      batch_record_status(r, "failed", msg);
+    } else if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
       if (read_report(ctx, input, r) == 0) {
         batch_record_status(r, "ok", NULL);
         write_record_file(ctx, input, child, r);

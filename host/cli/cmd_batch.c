@@ -25,7 +25,8 @@ extern char **environ;
 
 static void usage(FILE *fp) {
   fprintf(fp,
-          "usage: tessera batch INPUTS... -o OUTDIR [--jobs N] [--quiet] [--verbose] [--no-mpi] [analyze options]\n"
+          "usage: tessera batch INPUTS... -o OUTDIR [--jobs N] [--timeout S] [--max-memory BYTES] [--quiet] [--verbose]\n"
+          "                     [--no-mpi] [analyze options]\n"
           "  Runs `tessera analyze` on every input, each in a child process, into OUTDIR/NAME/ (NAME: the input's\n"
           "  canonical path with '/' as '+'), and summarises them in OUTDIR/batch.json and OUTDIR/batch.csv.\n"
           "  INPUTS       files, directories (recursively: .obj .ply .stl .off .glb .gltf .fbx .dae .3ds .3mf), or\n"
@@ -34,9 +35,24 @@ static void usage(FILE *fp) {
           "  --quiet      no progress and no summary line\n"
           "  --verbose    print every child's command line\n"
           "  --no-mpi     run as a plain batch even when launched by mpirun or srun\n"
+          "  --timeout S  stop an input's analyze after S seconds (recorded as failed: timeout)\n"
+          "  --max-memory BYTES  stop an input's analyze when its resident memory exceeds BYTES (suffix K, M or G,\n"
+          "               powers of 1024; recorded as failed: memory). Either way the batch goes on.\n"
           "  An input is skipped when OUTDIR/NAME/.tessera-batch.json records the same path, size, checksum,\n"
           "  tessera version and result-changing options. Exit code 1 when any input failed.\n"
           "  Every other option goes to `tessera analyze` (tessera analyze --help).\n");
+}
+
+/* A byte count with an optional binary suffix K, M or G (16G = 16 x 2^30); -1 when malformed. */
+static double parse_bytes(const char *text) {
+  char *end = NULL;
+  double v = strtod(text, &end);
+  if (end == text) return -1;
+  static const char suffixes[] = "KMG";
+  const char *unit = *end ? strchr(suffixes, end[0] & ~0x20) : NULL;
+  if (*end && (!unit || end[1])) return -1;
+  for (const char *u = suffixes; unit && u <= unit; ++u) v *= 1024.0;
+  return v;
 }
 
 /* forwarded options that never change a result: resume ignores them */
@@ -151,6 +167,7 @@ static int threads_per_child(int jobs, int local_ranks) {
 int cmd_batch(int argc, char **argv) {
   const char *outdir = NULL;
   int jobs = 1, quiet = 0, verbose = 0, no_mpi = 0, user_threads = 0;
+  double timeout_s = 0, max_memory = 0;
   char **inputs = calloc((size_t)argc + 1, sizeof *inputs), **forward = calloc((size_t)argc + 1, sizeof *forward);
   int n_inputs = 0, n_forward = 0;
   cJSON *record_options = cJSON_CreateArray();
@@ -176,6 +193,18 @@ int cmd_batch(int argc, char **argv) {
       verbose = 1, quiet = 0;
     } else if (!strcmp(a, "--no-mpi")) {
       no_mpi = 1;
+    } else if (!strcmp(a, "--timeout")) {
+      char *end = NULL;
+      double v = i + 1 < argc ? strtod(argv[i + 1], &end) : 0;
+      if (i + 1 >= argc || end == argv[i + 1] || *end || !(v > 0 && v < 1e9))
+        cli_error("batch: --timeout expects a number of seconds > 0, got '%s'", i + 1 < argc ? argv[i + 1] : ""), rc = CLI_USAGE;
+      else timeout_s = v, ++i;
+    } else if (!strcmp(a, "--max-memory")) {
+      double v = i + 1 < argc ? parse_bytes(argv[i + 1]) : -1;
+      if (!(v >= 1 && v < 1e18))
+        cli_error("batch: --max-memory expects a number of bytes (suffix K, M or G), got '%s'", i + 1 < argc ? argv[i + 1] : ""),
+            rc = CLI_USAGE;
+      else max_memory = v, ++i;
     } else if (a[0] == '-' && a[1]) {
       const cli_option_spec *spec = cli_analyze_option(a); /* the one list analyze parses by */
       if (!spec) {
@@ -261,7 +290,9 @@ int cmd_batch(int argc, char **argv) {
                          .record_options = record_options,
                          .child_threads = user_threads ? 0 : threads_per_child(jobs, local_ranks),
                          .rank = rank,
-                         .verbose = verbose};
+                         .verbose = verbose,
+                         .timeout_s = timeout_s,
+                         .max_memory = max_memory};
     batch_progress_options po = {.quiet = quiet, .tty = isatty(2)};
     records = calloc(in.n ? in.n : 1, sizeof *records);
     if (!records || batch_schedule(&ctx, &in, jobs, &po, records)) {
