@@ -107,8 +107,36 @@ static double reference_distance(const double a[9], const double b[9]) {
   return best;
 }
 
+/* Whether p lies on triangle t (within 1e-10), measured independently of the library: in long
+ * double, as the smaller of the three edge distances and, when p projects inside, the plane
+ * distance. The library's own point-triangle distance on a sliver (area near its degeneracy
+ * threshold) is accurate only to ~DBL_EPSILON L^3 / |n| in its face branch, 1.1e-10 for a
+ * vertex of a sliver of relative area 1.3e-8 (CI seed 0x81b416d5c8466fc8), so it cannot judge. */
+static long double seg_d2l(const long double p[3], const long double a[3], const long double b[3]) {
+  long double e[3], ap[3], num = 0, den = 0;
+  for (int k = 0; k < 3; ++k) e[k] = b[k] - a[k], ap[k] = p[k] - a[k], num += ap[k] * e[k], den += e[k] * e[k];
+  long double t = den > 0 ? num / den : 0, d2 = 0;
+  t = t < 0 ? 0 : t > 1 ? 1 : t;
+  for (int k = 0; k < 3; ++k) d2 += (ap[k] - t * e[k]) * (ap[k] - t * e[k]);
+  return d2;
+}
 static int on_triangle(const double p[3], const double t[9]) {
-  return tsr_point_triangle_distance(p, t, t + 3, t + 6, NULL) <= 1e-10;
+  long double P[3], A[3], B[3], C[3];
+  for (int k = 0; k < 3; ++k) P[k] = p[k], A[k] = t[k], B[k] = t[3 + k], C[k] = t[6 + k];
+  long double best = seg_d2l(P, A, B), d;
+  if ((d = seg_d2l(P, B, C)) < best) best = d;
+  if ((d = seg_d2l(P, C, A)) < best) best = d;
+  long double u[3], v[3], w[3], n[3], nn = 0;
+  for (int k = 0; k < 3; ++k) u[k] = B[k] - A[k], v[k] = C[k] - A[k], w[k] = P[k] - A[k];
+  n[0] = u[1] * v[2] - u[2] * v[1], n[1] = u[2] * v[0] - u[0] * v[2], n[2] = u[0] * v[1] - u[1] * v[0];
+  for (int k = 0; k < 3; ++k) nn += n[k] * n[k];
+  if (nn > 0) { /* barycentric coordinates of the projection */
+    long double uu = 0, uv = 0, vv = 0, wu = 0, wv = 0, h = 0;
+    for (int k = 0; k < 3; ++k) uu += u[k] * u[k], uv += u[k] * v[k], vv += v[k] * v[k], wu += w[k] * u[k], wv += w[k] * v[k], h += w[k] * n[k];
+    long double det = uu * vv - uv * uv, s = (wu * vv - wv * uv) / det, r = (wv * uu - wu * uv) / det;
+    if (s >= 0 && r >= 0 && s + r <= 1 && h * h / nn < best) best = h * h / nn;
+  }
+  return sqrtl(best) <= 1e-10;
 }
 
 static void test_distances(tsr_rng *rng) {
@@ -358,6 +386,10 @@ static void test_bad(void) {
 
 int main(void) {
   tsr_rng rng;
+  /* a seed CI met first (a sliver's vertex judged off its triangle by the library's own
+   * point-triangle distance), then the run's fresh seed */
+  tsr_rng_seed(&rng, 0x81b416d5c8466fc8ULL);
+  test_distances(&rng);
   tsr_rng_seed(&rng, tsr_test_seed());
   test_distances(&rng);
   test_graph_triangles(&rng);
