@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# `tessera batch` throughput side by side in one run (issue 13, points 2 and 3): inputs per minute
+# `tessera batch` throughput side by side in one run: inputs per minute
 # on the same generated scenes with --jobs 1, --jobs 2, and (when tessera was built with MPI)
 # mpirun -n 1 and -n 2 (one job per rank, --bind-to none so that the child threads follow the
 # batch's own share of the cores). Every configuration writes a fresh output folder, and each

@@ -1,9 +1,9 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* bench_group_catalogue: tessera's symmetry groups on the solids catalogue (issue 9.1) against
+/* bench_group_catalogue: tessera's symmetry groups on the solids catalogue against
  * an independent brute force (tests/brute_group.c). For every catalogue entry
  * (bench/gen/catalogue_solids.c) and 4, 5, 6, 7 significant digits: a random rigid motion, the
  * coordinates rounded as a file written with that many digits holds them, the tolerance by the
- * issue's rule (1e-6 when the rounding is below a quarter of it, else 1e-4), the brute force's
+ * rounding rule (1e-6 when the rounding is below a quarter of it, else 1e-4), the brute force's
  * group (expected) and tessera's (got). One line per case, then passes per family.
  *
  *   bench_group_catalogue [--seed S] [--digits D] [--only SUBSTRING] [--device cpu|auto]

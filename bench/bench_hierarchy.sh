@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Issue 12: the hierarchy stage (tsr_hierarchy_build) on generated hierarchical scenes of
+# The hierarchy stage (tsr_hierarchy_build) on generated hierarchical scenes of
 # 10^5, 10^6 (and 10^7 with --big) triangles — patterns from the generator's truth, since the
 # local-symmetry stage does not reach these sizes (bench/bench_hierarchy.c) — and on the
 # Conference scene through the whole pipeline when ../shared/data has it; alpha-greedy, MWIS

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Issue 12: bytes of the hierarchical, one-level (--hierarchy none) and flat outputs of `tessera analyze`,
-# side by side (bench/RESULTS.md, "Issue 12: outputs"). Run in a directory holding a.obj, h3.obj, g2.obj, g3.obj
+# Bytes of the hierarchical, one-level (--hierarchy none) and flat outputs of `tessera analyze`,
+# side by side (bench/RESULTS.md, the section on the outputs). Run in a directory holding a.obj, h3.obj, g2.obj, g3.obj
 # (the tessera-gen commands are in RESULTS.md); TESSERA_BIN overrides the binary.
 set -euo pipefail
 T="${TESSERA_BIN:-$(dirname "$0")/../build/tessera}"

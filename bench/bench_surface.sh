@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # `tessera analyze --match mesh` vs `--match surface` side by side, one run, on generated scenes
-# with re-meshed (and mirrored) copies: the CAD example (one part, 10 copies, 6
+# with re-meshed (and mirrored) copies: the CAD example (one part, 10 copies, 6
 # triangulations, 3 mirror images) and tessera-gen scenes with 30 % re-meshed copies.
 #   bash bench/bench_surface.sh BUILD_DIR WORK_DIR      (prints a markdown table)
 # TESSERA_BENCH_SURFACE_SIZES (default "100000 1000000") sets the generated scene sizes.

@@ -1,6 +1,6 @@
 #!/bin/bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Issue 10: the local-symmetries stage, reference vs all-pairs mapping, side by side (bench/RESULTS.md).
+# The local-symmetries stage, reference vs all-pairs mapping, side by side (bench/RESULTS.md).
 # Usage: BASE=old/tessera NEW=build/tessera [ALLPAIRS=0] bench/issue10_reference_vs_all_pairs.sh SCENE...
 # side by side: base (main 1de8bbb) and new (eqv), reference and all-pairs
 NEW="${NEW:-build/tessera}"; BASE="${BASE:-build/tessera}"

@@ -55,7 +55,7 @@ int catalogue_case_run(size_t index, int digits, uint64_t seed, tsr_gen_motion m
   snprintf(c->expected, sizeof c->expected, "%s", g.name);
   c->expected_order = g.order;
   c->expected_closed = g.closed;
-  /* the issue's premise (rounding below a quarter of the tolerance: every exact symmetry holds
+  /* the rounding rule's premise (rounding below a quarter of the tolerance: every exact symmetry holds
    * within the tolerance); or, above it (4 digits at 1e-4), the brute force shows that it still
    * holds on the rounded vertices: each element of the exact group moves every vertex onto a
    * vertex within the tolerance, so d_A (vertex to surface, never more than vertex to vertex)

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* One case of the symmetry-group catalogue (issue 9.1), shared by bench/bench_group_catalogue.c
+/* One case of the symmetry-group catalogue, shared by bench/bench_group_catalogue.c
  * and tests/test_group_catalogue.c: catalogue entry `index` (bench/gen/catalogue_solids.c) moved
  * by a random rigid motion and written with `digits` significant digits (each coordinate through
- * "%.*g" and strtod: what a file written that way holds); the tolerance by the issue's rule
+ * "%.*g" and strtod: what a file written that way holds); the tolerance by the rounding rule
  * (1e-6, tessera's default, when the largest vertex rounding error is below a quarter of it
  * relative to the bounding-box diagonal, else 1e-4); the expected group from the brute force
  * (tests/brute_group.c) at tolerance x diagonal on the rounded mesh; and the library's group of
@@ -32,7 +32,7 @@ typedef struct catalogue_case {
   char got[16];           /* tessera */
   int got_order;
   int expected_closed;    /* brute_group.closed: the maps within tolerance formed a group */
-  int asserted;           /* the expectation is a group and either the issue's premise holds
+  int asserted;           /* the expectation is a group and either the rounding is below a quarter of the tolerance
                              (rounding < tolerance / 4) or the rounded mesh still has the exact
                              group on its vertices (expected == exact; 4 digits at 1e-4, where the
                              rounding is above a quarter of the tolerance); otherwise the rounding

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# `tessera crosscheck` (issue 13 point 4): every kernel stage on the OpenCL device against its C
+# `tessera crosscheck`: every kernel stage on the OpenCL device against its C
 # reference on generated inputs, the failure path forced by the margin scale, no device, bad input.
 if(TARGET tessera-gen)
   tsr_add_script_test(test_crosscheck test_crosscheck.sh)

@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Issue 9.1: tessera's groups on the solids catalogue against the independent brute force.
+# tessera's groups on the solids catalogue against the independent brute force.
 # On by default with a sampled subset (every family, every digit count; under a minute in
 # Release); -DTESSERA_GROUP_CATALOGUE_FULL=ON runs every entry at 4, 5, 6 and 7 digits (tens of
 # minutes: tube99 and tube100 take most of it).
-option(TESSERA_GROUP_CATALOGUE_TEST "run test_group_catalogue (issue 9.1)" ON)
+option(TESSERA_GROUP_CATALOGUE_TEST "run test_group_catalogue" ON)
 option(TESSERA_GROUP_CATALOGUE_FULL "test_group_catalogue on the whole catalogue at every digit count" OFF)
 if(TARGET tessera_gen AND TESSERA_GROUP_CATALOGUE_TEST)
   tsr_add_test(test_group_catalogue test_group_catalogue.c catalogue_case.c brute_group.c LIBS tessera_gen TIMEOUT 900)

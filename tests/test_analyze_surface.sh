@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # `tessera analyze --match surface` end to end (run by ctest; environment from tests/CMakeLists.txt;
 # a script of its own beside test_analyze.sh so that neither nears ctest's timeout on a loaded host):
-#  1. the issue's CAD example (tessera-gen cad: one chiral part, 10 copies, 6 triangulations, 3
+#  1. the CAD example (tessera-gen cad: one chiral part, 10 copies, 6 triangulations, 3
 #     mirror images): 6 stored meshes by default, 1 with --match surface; both outputs re-read by
 #     tests/check_analyze.py (with surface: its own two-sided surface distance) and against the truth;
 #  2. a generated scene of re-meshed and mirrored copies and near misses: one stored mesh per true
@@ -27,7 +27,7 @@ r = json.load(open(sys.argv[1]))
 print(json.dumps([r["figures"]["stored_meshes"], r["figures"]["mirrored_instances"],
                   [(t["class"], t["mesh"], t["mirrored"]) for t in r["tiles"]], [m["tile"] for m in r["meshes"]]]))' "$1/report.json"; }
 
-# the issue's example: one CAD part, 10 copies, 6 triangulations, 3 of them mirror images
+# the CAD example: one CAD part, 10 copies, 6 triangulations, 3 of them mirror images
 "$TESSERA_GEN_BIN" cad "$w/cad.ply" --obj --copies 10 --triangulations 6 --mirrored 3 --seed "$seed" --quiet
 "$TESSERA_BIN" analyze "$w/cad.obj" -o "$w/cad_mesh" --quiet
 "$TESSERA_BIN" analyze "$w/cad.obj" -o "$w/cad_surface" --match surface --quiet

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Every option of `tessera analyze` works through `tessera batch` and under MPI (issue 20). The
+# Every option of `tessera analyze` works through `tessera batch` and under MPI. The
 # options come from the one list analyze parses by (`tessera analyze --list-options`, from
 # host/cli/analyze_options.c), each with an example value:
 #   test_batch_options.sh        the list names exactly the options of `analyze --help`; for each

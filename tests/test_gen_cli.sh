@@ -68,7 +68,7 @@ assert r["lossless"]["ok"]
 PY
 fi
 
-# the furniture preset: the counts (88464 triangles, 348 tiles), and a reduced variant (2 rows
+# the furniture preset: its documented counts (88464 triangles, 348 tiles), and a reduced variant (2 rows
 # of 1 table group, 12-gon legs) through the file checks and tessera itself
 "$TESSERA_GEN_BIN" scene "$w/full.obj" --hierarchy --furniture --seed "$seed" --quiet || fail "--furniture failed"
 "$TESSERA_GEN_BIN" scene "$w/f.obj" --hierarchy --furniture --top 2 --cols 1 --leg-sides 12 --seed "$seed" --quiet ||

@@ -1325,7 +1325,7 @@ static void test_cad_shapes(uint64_t seed) {
       brute_group g = {0};
       check_shape_groups(what, &m, &mg, &sg, &g);
       if (chiral && g.elements) {
-        /* the leg: all 2N rotations of D_Nh, none of its 2N improper elements */
+        /* the furniture leg: all 2N rotations of D_Nh, none of its 2N improper elements */
         CHECK(g.n_proper == 2 * n && g.order == 2 * n && g.n_mirrors == 0 && !g.inversion && g.n_rotoreflections == 0,
               "%s: %d rotations, %d elements, %d mirrors", what, g.n_proper, g.order, g.n_mirrors);
         double el[400][9];

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Instanced glTF at the default tolerance (issue 9, point 2), run by ctest:
+# Instanced glTF at the default tolerance, run by ctest:
 #  1. generated files (tessera-gen gltf-instanced, fresh seed each run, printed;
 #     TESSERA_TEST_SEED replays): asymmetric float32 meshes far from their origin used from many
 #     nodes whose float32 matrices are composed over 5 levels, written exactly (9 digits) and as

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Issue 9.1: tessera's symmetry group of every solid of the catalogue (bench/gen/
+/* tessera's symmetry group of every solid of the catalogue (bench/gen/
  * catalogue_solids.c), moved by a random rigid motion and rounded to 4..7 significant digits,
- * must equal the group the independent brute force (brute_group.c) finds at the issue's
- * tolerance (see catalogue_case.h). Fails on any mismatch.
+ * must equal the group the independent brute force (brute_group.c) finds at the rounding
+ * rule's tolerance (see catalogue_case.h). Fails on any mismatch.
  *
  * To stay under a minute in Release, each entry runs at one digit count (4 + (index + seed) % 4,
  * so every digit count is covered and a new seed moves the pairing) and the n-gonal families are
@@ -15,7 +15,7 @@
  * tolerance (each exact symmetry then still holds within the tolerance), so the expectation
  * itself is sound.
  *
- * Asserted (catalogue_case.h): rounding below a quarter of the tolerance (the issue's rule), and,
+ * Asserted (catalogue_case.h): rounding below a quarter of the tolerance (the rounding rule), and,
  * with 4 significant digits (rounding 1.2e-4 .. 2.8e-4 of the diagonal, above even 1e-4 / 4),
  * every case whose rounded mesh still has the exact group on its vertices within 1e-4 (the brute
  * force says so; d_A, vertex to surface, then passes every exact element too). The other 4-digit
@@ -27,7 +27,7 @@
  * reports the largest verified subgroup, which need not hold them).
  *
  * Near the origin (TSR_GEN_MOTION_NEAR, bench/gen/tsr_gen.h: the shape written about its own
- * centre, every coordinate in [-1, 1], like the issue's 4-digit sphere `0.4472 0.2236 0`): every
+ * centre, every coordinate in [-1, 1], like a 4-digit sphere `0.4472 0.2236 0`): every
  * sampled entry (FULL: every entry) also runs with 4 significant digits, where the rounding is
  * 1.6-3.2e-5 of the diagonal, about a quarter of 1e-4, and tessera must give the EXACT group
  * (the brute force's on the unrounded mesh) at 1e-4, whatever the brute force finds on the

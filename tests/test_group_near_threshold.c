@@ -139,7 +139,7 @@ int main(void) {
   tsr_error e;
   CHECK(tsr_device_open(&o, &dev, &e) == TSR_OK, "device: %s", e.message);
   /* always: the 77-gonal tube (the case named Td with 308 elements), one Platonic, one
-   * Archimedean, a pyramid (Cnv, as the issue's turbine) and a UV sphere; then entries drawn by
+   * Archimedean, a pyramid (Cnv, like a turbine) and a UV sphere; then entries drawn by
    * the seed among those under 3000 triangles */
   static const char *const always[] = {"tube77", "cube", "truncated_octahedron", "pyramid10", "uv_sphere12x6"};
   size_t count = tsr_gen_solids_count(), picked[16], n_picked = 0, fixed_index[2] = {0, 0};

@@ -53,7 +53,7 @@ if $equiv "$w/a_all.json" "$w/a_lost.json" >/dev/null; then fail "check_referenc
 $check "$w/b_all.json" "$w/b.hierarchy.json"
 $check "$w/b.json" "$w/b.hierarchy.json" --reference-mapping
 $equiv "$w/b_all.json" "$w/b.json"
-# mirrored groups, re-meshed copies and near misses, as a shuffled soup (issue 10: the copy maps
+# mirrored groups, re-meshed copies and near misses, as a shuffled soup (the copy maps
 # of the reference mapping must carry the tiles' frames, re-meshed ones included)
 "$TESSERA_GEN_BIN" scene "$w/d.ply" --hierarchy --levels 3 --rows 1 --cols 2 --chairs 2 --triangles 4000 \
   --mirrored-groups 0.5 --remeshed 0.3 --near-miss 1 --soup --shuffle --seed "$((seed + 3))" --quiet

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Issue 10: on the shared Conference scene (331 k triangles, 2449 tiles) the default reference
+# On the shared Conference scene (331 k triangles, 2449 tiles) the default reference
 # mapping gives the clusters of the thesis's all-pairs mapping (§8.3.5), checked by
 # tests/check_reference_mapping.py (group by group, both ways, nothing tolerated). Skips (77) when
 # ../shared/data/scenes/conference.obj.xz is absent.

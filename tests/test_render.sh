@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Pictures of `tessera analyze`'s outputs in headless Chromium (issue 12 point 4; docs/rendering.md).
+# Pictures of `tessera analyze`'s outputs in headless Chromium (docs/rendering.md).
 #  1. a generated scene with mirrored copies (< 50k triangles) and a generated hierarchical scene
 #     (`--hierarchy --levels 2 --triangles 20000`), fresh seed each run (printed;
 #     TESSERA_TEST_SEED replays), analyzed;

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# report.html (issue 13, point 1), run by ctest: a generated scene (tessera-gen scene, fresh seed
+# report.html, run by ctest: a generated scene (tessera-gen scene, fresh seed
 # each run, printed; TESSERA_TEST_SEED replays) with mirrored and re-meshed copies is analyzed,
 # then tests/browser/report_check.js opens its report.html in headless Chromium and checks the
 # page (no network, no console error, canvas drawn, colour switch, clicks select the tile its own

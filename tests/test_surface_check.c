@@ -193,7 +193,7 @@ int main(void) {
   tsr_error e;
   tsr_device_options o = {.kind = TSR_DEVICE_AUTO};
   CHECK(tsr_device_open(&o, &dev, &e) == TSR_OK, "device: %s", e.message);
-  /* the example: one chiral part, 10 copies, 6 triangulations, 3 mirror images */
+  /* the CAD example: one chiral part, 10 copies, 6 triangulations, 3 mirror images */
   tsr_gen_cad_options co = {.copies = 10, .triangulations = 6, .mirrored = 3, .seed = tsr_rng_next(&rng)};
   tsr_gen_scene sc;
   CHECK(tsr_gen_cad_scene_build(&co, &sc) == TSR_GEN_OK, "cad scene");

@@ -7,7 +7,7 @@
  * tolerance. Round shapes give their discrete group below their facet error and the
  * continuous one (D∞h, Kh) above it. Real models (../shared, skipped when absent): Spot, the
  * teapot and Suzanne have one mirror plane, the Stanford bunny none. Files written with few
- * digits (issue 9.1): the icosahedron with 6 decimals at 1e-6, a 40-sided pipe with 6 and a
+ * digits: the icosahedron with 6 decimals at 1e-6, a 40-sided pipe with 6 and a
  * 32-gon prism with 5 significant digits at 1e-4, a geodesic sphere with 4 at 1e-4 and 1e-3. */
 #include <math.h>
 #include <stdlib.h>
@@ -157,7 +157,7 @@ static void round_shapes(tsr_rng *rng) {
   tsr_gen_mesh_free(&m);
 }
 
-/* Issue 9.1: files written with few digits. The mesh is moved by a random rigid motion (the
+/* Files written with few digits. The mesh is moved by a random rigid motion (the
  * translation within `shift`), every coordinate rounded as "%.*f" (decimals) or "%.*g"
  * (significant digits) writes it, and the group searched at `tolerance`. The expectation is the
  * generator's group, measured independently of the search: every true element (conjugated by

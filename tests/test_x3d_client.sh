@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# The written X3D read by a real X3D implementation (issue 12 point 4): `tovrmlx3d` (Debian's
+# The written X3D read by a real X3D implementation: `tovrmlx3d` (Debian's
 # view3dscene, Castle Game Engine) parses every .x3d file and writes it back in the XML
 # encoding; it must exit 0 with no "Warning" or "Error" on stderr, and the re-written file must
 # expand (tests/check_x3d_client.py: DEF/USE of any node, Transform in X3D order) to the input's

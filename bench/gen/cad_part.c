@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* One CAD-like part repeated with several triangulations (the case of Martinet's thesis §5.1:
- * congruent objects are instances whatever their tessellation; the issue's example is a part
+ * congruent objects are instances whatever their tessellation; the example is a part
  * repeated ten times with six distinct triangulations).
  *
  * The part is a 4 x 2 x 1 block with one corner chamfered by a plane of unequal intercepts

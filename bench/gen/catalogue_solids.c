@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* The solids catalogue of issue 9.1: every entry by index, with a name, a family and an exact
+/* The solids catalogue: every entry by index, with a name, a family and an exact
  * mesh (closed, outward, one tile), for measuring symmetry detection against an independent
  * brute force.
  *

@@ -75,7 +75,7 @@ static void print_usage(FILE *fp) {
           "      one chiral CAD-like part, N copies (default 10) with T triangulations (default 6), K mirrored\n"
           "      (default 3). Also writes OUT.truth.bin and OUT.truth.json.\n"
           "  tessera-gen catalogue OUTDIR [--digits D] [--seed S] [--near] [--ply]\n"
-          "      the solids catalogue of issue 9.1 (Platonic, Archimedean, prisms, antiprisms, pyramids,\n"
+          "      the solids catalogue (Platonic, Archimedean, prisms, antiprisms, pyramids,\n"
           "      tubes, geodesic spheres), each moved randomly and written with D significant digits\n"
           "      (default 6, 1..17; seed 1) as OUTDIR/NAME.obj (or .ply, float64 holding the rounded values);\n"
           "      --near: rotated about its centre and kept near the origin instead of translated up to a diagonal\n"
@@ -505,7 +505,7 @@ static int cmd_cad(int argc, char **argv) {
   return st ? 1 : 0;
 }
 
-/* The issue 9.1 catalogue as files: every entry moved and rounded exactly as
+/* The solids catalogue as files: every entry moved and rounded exactly as
  * bench_group_catalogue's case with the same seed, digits and motion (tsr_gen_solids_moved), so that
  * `tessera symmetry OUTDIR/NAME.obj` reproduces a case of the benchmark. */
 static int cmd_catalogue(int argc, char **argv) {

@@ -6,7 +6,7 @@
  * motion (a uniform random rotation and a translation) rounded entry by entry to float32, so
  * it is orthogonal only to ~1e-7 relative and the composed world matrices drift further; the
  * meshes' local coordinates lie far (--offset) from their origin, where that drift is largest.
- * This is the input of issue 9 point 2: tessera must recover the file's own instancing (one
+ * tessera must recover the file's own instancing (one
  * stored mesh per glTF mesh) at its default tolerance after Assimp has flattened it.
  *
  * Truth (OUT.truth.json): the meshes with their triangle and vertex counts, every leaf node

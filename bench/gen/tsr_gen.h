@@ -356,7 +356,7 @@ const char *tsr_gen_catalog_help(size_t i); /* one line: parameters, defaults an
 int tsr_gen_shape_by_name(const char *name, const tsr_gen_shape_params *params, tsr_gen_mesh *out,
                           tsr_gen_shape_info *info);
 
-/* ---- the solids catalogue of issue 9.1 (catalogue_solids.c) ---------------------------------
+/* ---- the solids catalogue (catalogue_solids.c) -----------------------------------------------
  * Entries 0 .. tsr_gen_solids_count()-1, in this order (families): the 5 Platonic solids
  * ("platonic"); the 13 Archimedean solids including both chiral snubs ("archimedean");
  * prisms, antiprisms and pyramids with n = 3..12, 13, 16, 17, 20, 24, 31, 32, 48, 63, 64 sides
@@ -393,7 +393,7 @@ int tsr_gen_solids_rounded(size_t index, int digits, uint64_t seed, tsr_gen_mesh
 /* The motion of a catalogue case. FAR (tsr_gen_solids_rounded): tsr_gen_random_motion with
  * translation scale = the diagonal, so coordinates reach about 2.5 diagonals and a file with D
  * significant digits rounds them at 1.2-2.9e-4 of the diagonal for D = 4. NEAR: the shape written
- * about its own centre, like the issue's `0.4472 0.2236 0` sphere: scaled about its area centroid
+ * about its own centre, like a 4-digit sphere's `0.4472 0.2236 0`: scaled about its area centroid
  * (where every entry is centred) to circumradius 1 - TSR_GEN_NEAR_TRANSLATION, a uniformly random
  * rotation, then a translation uniform in the ball of radius TSR_GEN_NEAR_TRANSLATION, so that
  * every coordinate lies in [-1, 1]. Why the scale: the absolute rounding of a coordinate is set by

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-// Pictures of tessera's outputs in headless Chromium (issue 12 point 4; docs/rendering.md).
+// Pictures of tessera's outputs in headless Chromium (docs/rendering.md).
 //
 //   node tests/browser/render.js --out PNGDIR [--width W] [--height H] [--timeout S]
 //        [--expect CASE=WORDS]... CASE=DIR...
