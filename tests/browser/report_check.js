@@ -239,7 +239,9 @@ function clickTargets(cam, want, only) {
     for (const t of targets) {
       const i = 4 * (Math.round((t.y - cam.top) * scale - 0.5) * mirPx.w + Math.round((t.x - cam.left) * scale - 0.5));
       const [r, , b] = mirPx.d.slice(i, i + 3), mirrored = report.tiles[t.expect].mirrored;
-      check(mirrored ? r > b + 20 : b > r + 20, `mirrored colouring at tile ${t.expect} (mirrored ${mirrored}): rgb ${mirPx.d.slice(i, i + 3)}`);
+      // red 0xd03c3c (r/b 3.5) or blue-grey 0x7f9fc4 (b/r 1.54) scaled by the shading: judged by the
+      // ratio, since a face turned from the light is dark (rgb 29,37,49: b - r only 20; seed 1857385780)
+      check(mirrored ? r > 1.5 * b + 2 : b > 1.2 * r + 2, `mirrored colouring at tile ${t.expect} (mirrored ${mirrored}): rgb ${mirPx.d.slice(i, i + 3)}`);
     }
     if (truth) {
       // hierarchy level (grey: the root draws it, blue: one arc below) and the pattern colouring
