@@ -75,4 +75,12 @@ NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOU
   || fail "browser check (screenshots in $artefacts)"
 NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOURCE_DIR/tests/browser/report_check.js" "$w/probe" "$artefacts/probe" \
   || fail "browser check of the patterns and hierarchy (screenshots in $artefacts/probe)"
+# the probe scene of a seed CI met (1857385780: a tile shaded dark under the mirrored colouring)
+fixed=1857385780
+"$TESSERA_GEN_BIN" scene "$w/hf.ply" --hierarchy --levels 2 --chairs "$((2 + fixed % 3))" --triangles 4000 --near-miss 0 \
+  --seed "$fixed" --quiet
+mkdir -p "$w/probe_fixed"
+"$REPORT_HTML_PROBE" "$w/hf.ply" "$w/probe_fixed" >/dev/null || fail "report_html_probe (seed $fixed)"
+NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOURCE_DIR/tests/browser/report_check.js" "$w/probe_fixed" \
+  "$artefacts/probe_fixed" || fail "browser check of the probe scene of seed $fixed (screenshots in $artefacts/probe_fixed)"
 echo "test_report: ok"
