@@ -176,6 +176,7 @@ usage_err in/files/a.ply -o bad_opt --jobs 0
 usage_err in/files/a.ply -o bad_opt --tolerance
 usage_err in/files/a.ply -o bad_opt --timeout 0
 usage_err in/files/a.ply -o bad_opt --max-memory 12X
+usage_err in/files/a.ply -o bad_opt --max-memory "12 "
 [ ! -e bad_opt ] && [ ! -e nothing_here ] || fail "a usage error created the output folder"
 mkdir -p empty && rc=0 && { B empty -o empty_out 2>u.err || rc=$?; }
 [ "$rc" = 1 ] && grep -q 'no input files' u.err || fail "an empty folder: exit $rc: $(cat u.err)"

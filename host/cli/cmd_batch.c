@@ -49,7 +49,8 @@ static double parse_bytes(const char *text) {
   double v = strtod(text, &end);
   if (end == text) return -1;
   static const char suffixes[] = "KMG";
-  const char *unit = *end ? strchr(suffixes, end[0] & ~0x20) : NULL;
+  int letter = *end & ~0x20; /* upper case; 0 for a space, which strchr would find as the terminator */
+  const char *unit = letter ? strchr(suffixes, letter) : NULL;
   if (*end && (!unit || end[1])) return -1;
   for (const char *u = suffixes; unit && u <= unit; ++u) v *= 1024.0;
   return v;
