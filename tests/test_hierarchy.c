@@ -746,9 +746,9 @@ static void test_end_to_end(uint64_t seed) {
         /* the meshes do not separate the two modes: the re-meshed tiles (stored as meshes of
            their own in mesh mode) are drawn under pattern nodes as the others are. The old rule
            (an arc's tiles must use the child's reference meshes) drew almost none of them under
-           an arc (none on the generated scenes); the selections may still differ where a
-           variant costs more than drawing the tile as an own tile, or between overlapping
-           alternatives (the variants' references change the weights), hence the margin. */
+           an arc (none on the generated scenes). The selection does not charge a variant's
+           references, but it does charge a replaced tile's triangles where the node would draw
+           that very mesh as an own tile, so the two selections may still differ; hence the margin. */
         under_arc u = {&h, 0, calloc(tiles.n_tiles + 1, 1)};
         under_arc_mark(&u);
         size_t n_remeshed = 0, surf_under = 0, mesh_under = 0;
@@ -790,6 +790,9 @@ int main(void) {
   test_selection(&rng);
   test_seats();
   test_random_patterns(&rng);
+  /* fixed case: scenes 165562-165564 (the "groups" scene kept 11 of its 20 re-meshed tiles under a
+     pattern node in mesh mode while the selection charged a variant's references to n_i) */
+  test_end_to_end(165562);
   test_end_to_end(g_seed % 1000000);
   return tsr_test_finish();
 }

@@ -199,36 +199,6 @@ static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9],
   return mesh_lands(w, b, mesh, M, t, tol);
 }
 
-/* What a variant of node y costs that draws the positions mis[0..n_mis) of one of its instances
- * from other meshes or maps: one C_ref for
- * the USE of its common group (the parts it shares with variant 0, stored once for all such
- * variants), two for each replaced own tile (its copy and the map that places it), one for each
- * arc the missed positions lie under plus that child's variant (the same, recursively). The
- * replaced tiles' triangles are not charged: mesh mode stores each distinct triangulation once
- * whether the tile is drawn under the arc or as an own tile, so they do not separate the two
- * choices (and leave the choice as surface mode makes it). No sharing between variants is
- * assumed; the exact cost is counted once the variants are built (variant_costs). */
-static double variant_cost(const hag_work *w, uint32_t y, const uint32_t *mis, size_t n_mis) {
-  const work_node *Y = &w->nodes[y];
-  double cost = w->opt.ref_cost;
-  for (size_t k = 0; k < n_mis; ++k)
-    if (Y->cover_arc[mis[k]] == NONE) cost += 2 * w->opt.ref_cost;
-  for (size_t a = 0; a < Y->n_arcs; ++a) {
-    const tsr_hierarchy_arc *A = &Y->arcs[a];
-    size_t m = 0;
-    for (size_t k = 0; k < n_mis; ++k) m += Y->cover_arc[mis[k]] == a;
-    if (!m) continue;
-    uint32_t *sub = tsr_alloc_array(m + 1, sizeof *sub);
-    if (!sub) return INFINITY;
-    m = 0;
-    for (size_t k = 0; k < n_mis; ++k)
-      if (Y->cover_arc[mis[k]] == a) sub[m++] = Y->cover_q[mis[k]];
-    cost += w->opt.ref_cost + variant_cost(w, A->child, sub, m);
-    free(sub);
-  }
-  return cost;
-}
-
 typedef struct candidate {
   uint32_t child, instance;
   uint32_t *slots;
@@ -377,8 +347,14 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
       candidate *cd = &c[nc++];
       cd->child = y, cd->instance = r, cd->n_poly = 0;
       for (size_t q = 0; q < P->n_tiles; ++q) cd->n_poly += w->tiles->info[it[q]].n_triangles; /* n_i: its own triangles */
-      /* what the variant stores: charged to the candidate, so C(P) of the node counts it */
-      if (n_mis) cd->n_poly -= variant_cost(w, y, w->mis, n_mis);
+      /* The references the variant needs (its common group's USE, a copy and a map per
+       * replaced own tile, an arc per level above a miss) are not charged here. Charged to n_i,
+       * they raised C(child) at every level above (each parent pays them again through its
+       * child's cost) until a child's instances no longer paid for it (drop_unpaid), and mesh
+       * mode lost whole pattern levels that surface mode keeps: on 13 generated scenes with 20%
+       * re-meshed copies, as few as 11 of 20 re-meshed tiles stayed under a pattern node (all
+       * 20 in surface mode), and the exact cost was higher on 6, lower on 3 (at most 3.5%). The
+       * variants are counted exactly once built (variant_costs). */
       /* a missed tile of another triangulation saves nothing under the arc where X, drawing it
        * as an own tile, would draw that very mesh (X's instances mostly have it there, or X is
        * the scene and the arc would draw nothing of the child's base): it is stored in the
