@@ -63,33 +63,41 @@ endforeach()
 
 # ---- report.html: three.js and the viewer embedded at build time ------------------------
 # tessera analyze writes a self-contained report.html (host/io/report_html.c) holding three.js
-# (npm three@0.149.0, build/three.min.js) and its viewer (host/io/report_view.js) inline. Without
-# three.min.js the build says so and the report is written without its 3D view.
+# (npm three@0.149.0, build/three.min.js) and its viewer (host/io/report_view.js) inline. Every
+# build embeds it unless told not to (TESSERA_REPORT_3D=OFF): when three.min.js is missing at the
+# default place, the configure step fetches the pinned npm packages (scripts/setup-node.sh), and
+# when it still cannot find it, it stops with the command to run.
+option(TESSERA_REPORT_3D "embed three.js so that report.html has its 3D view" ON)
 set(TESSERA_NODE_MODULES "${PROJECT_SOURCE_DIR}/build-node/node_modules" CACHE PATH
   "node_modules holding three, puppeteer-core and gltf-validator")
 set(TESSERA_THREE_JS "" CACHE FILEPATH
   "three.min.js embedded in report.html (empty: TESSERA_NODE_MODULES/three/build/three.min.js)")
-set(tsr_three_js "${TESSERA_THREE_JS}")
-if(NOT tsr_three_js)
-  set(tsr_three_js "${TESSERA_NODE_MODULES}/three/build/three.min.js")
-endif()
-if(EXISTS "${tsr_three_js}" AND NOT IS_DIRECTORY "${tsr_three_js}")
+set(tsr_three_js "")
+if(TESSERA_REPORT_3D)
+  set(tsr_three_js "${TESSERA_THREE_JS}")
+  if(NOT tsr_three_js)
+    set(tsr_three_js "${TESSERA_NODE_MODULES}/three/build/three.min.js")
+    if(NOT EXISTS "${tsr_three_js}" AND TESSERA_NODE_MODULES STREQUAL "${PROJECT_SOURCE_DIR}/build-node/node_modules")
+      message(STATUS "report.html: ${tsr_three_js} missing: fetching the pinned npm packages (scripts/setup-node.sh)")
+      execute_process(COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/setup-node.sh" RESULT_VARIABLE tsr_setup_node_rc)
+    endif()
+  endif()
+  string(CONCAT tsr_fix "run 'bash scripts/setup-node.sh' in ${PROJECT_SOURCE_DIR} (it needs npm: 'bash scripts/setup-debian.sh' "
+              "installs it), or set TESSERA_THREE_JS to a three.min.js of three@0.149.0, or configure with "
+              "-DTESSERA_REPORT_3D=OFF to build without the report's 3D view")
+  if(NOT EXISTS "${tsr_three_js}" OR IS_DIRECTORY "${tsr_three_js}")
+    message(FATAL_ERROR "report.html: three.min.js not found at '${tsr_three_js}': ${tsr_fix}")
+  endif()
   file(READ "${tsr_three_js}" tsr_three_text)
   string(TOLOWER "${tsr_three_text}" tsr_three_text)
   string(FIND "${tsr_three_text}" "</script" tsr_three_close)
   unset(tsr_three_text)
   if(NOT tsr_three_close EQUAL -1)
-    message(WARNING "report.html: ${tsr_three_js} contains '</script' and cannot be inlined: "
-                    "analyze writes report.html without the 3D view")
-    set(tsr_three_js "")
-  else()
-    message(STATUS "report.html: 3D view with ${tsr_three_js}")
+    message(FATAL_ERROR "report.html: ${tsr_three_js} contains '</script' and cannot be inlined: ${tsr_fix}")
   endif()
+  message(STATUS "report.html: 3D view with ${tsr_three_js}")
 else()
-  message(WARNING "report.html: three.min.js not found at '${tsr_three_js}' (set TESSERA_THREE_JS, or "
-                  "TESSERA_NODE_MODULES to a node_modules holding three@0.149.0): analyze writes report.html "
-                  "without the 3D view")
-  set(tsr_three_js "")
+  message(STATUS "report.html: TESSERA_REPORT_3D=OFF: analyze writes report.html without the 3D view, and says so")
 endif()
 # the chosen path in a file rewritten only when it changes, so that the embedding reruns then
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded/tsr_three_js.path CONTENT "${tsr_three_js}\n")

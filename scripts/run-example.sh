@@ -7,6 +7,8 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 if [ "${TESSERA_SKIP_SETUP:-0}" != 1 ]; then bash scripts/setup-debian.sh; fi
+# three.js for report.html's 3D view (setup-debian.sh ran it already; idempotent)
+bash scripts/setup-node.sh
 bash scripts/build.sh -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF
 mkdir -p out/example
 ./build/tessera devices

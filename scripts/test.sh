@@ -3,29 +3,22 @@
 # The test command of the README (and of .ci/run), for a fresh Debian 12 machine:
 #   installs the packages, builds (Release), runs every test, then builds again with
 #   AddressSanitizer + UndefinedBehaviorSanitizer and runs every test there, then runs the
-#   loader fuzzer for a short smoke run. Fails on the first failure.
+#   loader fuzzer for a short smoke run, then builds tessera with TESSERA_REPORT_3D=OFF to see
+#   analyze warn that its report has no 3D view. Fails on the first failure.
 # Environment: TESSERA_SKIP_SETUP=1 skips the apt-get step (the packages are already there),
-#   TESSERA_FUZZ_SECONDS (default 30), TESSERA_SKIP_SANITIZERS=1, TESSERA_SKIP_FUZZ=1.
+#   TESSERA_FUZZ_SECONDS (default 30), TESSERA_SKIP_SANITIZERS=1, TESSERA_SKIP_FUZZ=1,
+#   TESSERA_SKIP_NO3D=1 (the build without the report's 3D view).
 # The glTF validator (npm gltf-validator) is installed into build-node/ and required.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 if [ "${TESSERA_SKIP_SETUP:-0}" != 1 ]; then bash scripts/setup-debian.sh; fi
 jobs="$(nproc)"
-# The Khronos glTF validator for test_analyze, from the npm registry (pinned); its absence is a
-# failure here, not a skip.
-# The browser tests' scripts (three.js, X_ITE, puppeteer-core driving Debian's chromium: nothing
-# downloads a browser) come from the same place, pinned.
-NODE_PACKAGES="gltf-validator@2.0.0-dev.3.10 three@0.149.0 x_ite@11.6.6 puppeteer-core@22.15.0"
-need_npm=0
-for p in gltf-validator three x_ite puppeteer-core; do
-  [ -f "build-node/node_modules/$p/package.json" ] || need_npm=1
-done
-if [ "$need_npm" = 1 ]; then
-  echo "== npm install $NODE_PACKAGES"
-  mkdir -p build-node
-  # shellcheck disable=SC2086
-  PUPPETEER_SKIP_DOWNLOAD=1 npm install --prefix build-node --no-audit --no-fund --silent $NODE_PACKAGES
-fi
+# The pinned npm packages (scripts/node-packages.txt) into build-node/: three.js, which the build
+# embeds into report.html, the Khronos glTF validator for test_analyze, and the browser tests'
+# scripts (three.js, X_ITE, puppeteer-core driving Debian's chromium: nothing downloads a
+# browser). setup-debian.sh installed them already; this covers TESSERA_SKIP_SETUP=1. Their
+# absence is a failure here, not a skip.
+bash scripts/setup-node.sh
 export TESSERA_REQUIRE_GLTF_VALIDATOR=1
 # test_render and test_report draw the outputs in headless Chromium (Debian chromium + the npm modules above);
 # their absence is a failure here, not a skip.
@@ -48,5 +41,19 @@ if [ "${TESSERA_SKIP_FUZZ:-0}" != 1 ]; then
   rm -rf build-fuzz/corpus && mkdir -p build-fuzz/corpus
   bash tests/fuzz/make_corpus.sh build-fuzz/corpus
   (cd build-fuzz && ./tests/fuzz/fuzz_load -max_total_time="${TESSERA_FUZZ_SECONDS:-30}" -rss_limit_mb=4096 corpus)
+fi
+if [ "${TESSERA_SKIP_NO3D:-0}" != 1 ]; then
+  # The one build whose report lacks the 3D view is the one asked for: analyze says so on stderr
+  # (even with --quiet), and the page says why.
+  echo "== a build with TESSERA_REPORT_3D=OFF: analyze warns that report.html has no 3D view"
+  cmake -S . -B build-no3d -DCMAKE_BUILD_TYPE=Release -DTESSERA_REPORT_3D=OFF -DTESSERA_TESTS=OFF \
+        -DTESSERA_BENCH=OFF >/dev/null
+  cmake --build build-no3d -j"$jobs" --target tessera
+  rm -rf build-no3d/example
+  ./build-no3d/tessera analyze data/example/scene.obj -o build-no3d/example --quiet 2>build-no3d/analyze.err
+  grep -q 'build-no3d/example/report.html has no 3D view' build-no3d/analyze.err ||
+    { echo "no warning on stderr:" >&2; cat build-no3d/analyze.err >&2; exit 1; }
+  grep -q 'id="no-3d"' build-no3d/example/report.html || { echo "report.html lacks its no-3D note" >&2; exit 1; }
+  if grep -q 'id="view-canvas"' build-no3d/example/report.html; then echo "report.html has a canvas" >&2; exit 1; fi
 fi
 echo "== all tests passed"

@@ -825,6 +825,10 @@ int cmd_analyze(int argc, char **argv) {
     cli_error("%s: %zu of %zu tiles written flat (uninstanced): their instanced copies missed the tile tolerance (%s); "
               "the output is lossless, less compressed",
               o.input, f.flat_tiles, in.n_tiles, f.fallback_reason);
+  if (!rc && !tsr_report_html_has_3d()) /* said even with --quiet: a report without its main view */
+    cli_error("warning: %s/report.html has no 3D view: this tessera was built with TESSERA_REPORT_3D=OFF "
+              "(docs/report.md, Build)",
+              outdir);
   free(f.flat_mask);
   if (!rc && !o.quiet) {
     double tc = in.stored_triangles ? (double)in.input_triangles / (double)in.stored_triangles : 0;

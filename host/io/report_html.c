@@ -595,8 +595,8 @@ tsr_status tsr_write_report_html(const char *path, const tsr_report_html_input *
           "<aside id=\"panel\"><p>Click a tile to see its class, group, instances and patterns.</p></aside>\n",
           fp);
   } else {
-    fputs("<p class=\"note\" id=\"no-3d\">This build of tessera found no three.min.js: the report has no 3D view "
-          "(see docs/report.md).</p>\n",
+    fputs("<p class=\"note\" id=\"no-3d\">This tessera was built with TESSERA_REPORT_3D=OFF: the report has no 3D view "
+          "(see docs/report.md, Build).</p>\n",
           fp);
   }
   fputs("</section>\n", fp);
