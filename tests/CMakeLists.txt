@@ -21,6 +21,7 @@ set(TSR_TEST_ENV
   "TESSERA_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
   "TESSERA_GEN_BIN=$<TARGET_FILE:tessera-gen>"
   "TESSERA_NODE_MODULES=${TESSERA_NODE_MODULES}"
+  "TESSERA_BUILD_TYPE=${CMAKE_BUILD_TYPE}"
   "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/lsan.supp:print_suppressions=0"
   "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 

@@ -4,6 +4,7 @@
 # cut off; screenshots in build/tests/artefacts/report/. Skips without chromium or the node
 # modules unless TESSERA_REQUIRE_BROWSER=1.
 tsr_add_script_test(test_report test_report.sh)
+tsr_add_script_test(test_report_conference test_report_conference.sh)
 # the parts analyze does not feed yet (patterns, hierarchy, the HAG's SVG) and the argument errors
 add_executable(report_html_probe report_html_probe.c)
 target_include_directories(report_html_probe PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})

@@ -9,6 +9,8 @@
 # tests/report_html_probe.c writes a report with patterns and a hierarchy of a generated
 # hierarchical scene (and checks the argument errors), and the browser check runs on it too,
 # against the probe's truth.json (pattern and level colourings, the panel's patterns and node).
+# Then a closed room (tests/make_closed_scene.py), whose view must start cut, and the bundled
+# example (a fixed case).
 # Skips (77) without chromium or node modules unless TESSERA_REQUIRE_BROWSER=1.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
@@ -83,4 +85,15 @@ mkdir -p "$w/probe_fixed"
 "$REPORT_HTML_PROBE" "$w/hf.ply" "$w/probe_fixed" >/dev/null || fail "report_html_probe (seed $fixed)"
 NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOURCE_DIR/tests/browser/report_check.js" "$w/probe_fixed" \
   "$artefacts/probe_fixed" || fail "browser check of the probe scene of seed $fixed (screenshots in $artefacts/probe_fixed)"
+# a closed room (tests/make_closed_scene.py): the view starts cut and shows the tables inside
+python3 "$TESSERA_SOURCE_DIR/tests/make_closed_scene.py" "$w/room.obj" "$seed"
+"$TESSERA_BIN" analyze "$w/room.obj" -o "$w/room" --quiet 2>"$w/stderr" || fail "analyze (room): $(cat "$w/stderr")"
+NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOURCE_DIR/tests/browser/report_check.js" "$w/room" \
+  "$artefacts/room" closed || fail "browser check of the closed room (screenshots in $artefacts/room)"
+# the bundled example, a fixed case: one of its click targets lay under the view's note, which
+# took the click (the selection stayed on the tile before)
+"$TESSERA_BIN" analyze "$TESSERA_SOURCE_DIR/data/example/scene.obj" -o "$w/example" --quiet 2>"$w/stderr" ||
+  fail "analyze (example): $(cat "$w/stderr")"
+NODE_PATH="$modules" TESSERA_CHROMIUM="$chromium" timeout 600 node "$TESSERA_SOURCE_DIR/tests/browser/report_check.js" "$w/example" \
+  "$artefacts/example" || fail "browser check of the bundled example (screenshots in $artefacts/example)"
 echo "test_report: ok"

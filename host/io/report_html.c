@@ -508,7 +508,7 @@ static const char page_style[] =
     "#view{position:relative;width:900px;max-width:100%;height:600px;background:#20242b;border-radius:4px}"
     "#view canvas{display:block;width:100%;height:100%;cursor:crosshair}"
     "#view-controls{position:absolute;left:8px;top:8px;background:rgba(255,255,255,.85);padding:4px 8px;border-radius:4px}"
-    "#view-note{position:absolute;left:8px;bottom:8px;color:#ddd;font-size:12px}"
+    "#view-note{position:absolute;left:8px;bottom:8px;color:#ddd;font-size:12px;pointer-events:none}"
     "#panel{flex:1;min-width:280px;max-width:460px;background:#fff;border:1px solid #ccc;border-radius:4px;padding:8px 12px;"
     "max-height:600px;overflow:auto}"
     "#panel table,.figures td,.tolerances td{border-collapse:collapse}#panel td{padding:1px 6px 1px 0;vertical-align:top}"
@@ -590,7 +590,12 @@ tsr_status tsr_write_report_html(const char *path, const tsr_report_html_input *
           "<option value=\"pattern\">largest closed pattern</option><option value=\"level\">hierarchy level</option>"
           "<option value=\"mirrored\">mirrored / proper</option></select> "
           "<label><input type=\"checkbox\" id=\"mark-mirrored\" checked> mark mirrored</label> "
-          "<label><input type=\"checkbox\" id=\"show-boxes\"> boxes only</label></div>"
+          "<label><input type=\"checkbox\" id=\"show-boxes\"> boxes only</label> "
+          "<label>section <select id=\"section-axis\"><option value=\"off\">off</option><option value=\"x\">x</option>"
+          "<option value=\"y\">y</option><option value=\"z\">z</option></select></label> "
+          "<input type=\"range\" id=\"section-pos\" min=\"0\" max=\"1000\" value=\"500\" disabled> "
+          "<label><input type=\"checkbox\" id=\"section-flip\" disabled> keep the other side</label> "
+          "<button type=\"button\" id=\"show-hidden\" disabled>show hidden (0)</button></div>"
           "<div id=\"view-note\">drag: orbit · shift/right drag: pan · wheel: zoom · click: select a tile · double click: zoom to it</div></div>\n"
           "<aside id=\"panel\"><p>Click a tile to see its class, group, instances and patterns.</p></aside>\n",
           fp);

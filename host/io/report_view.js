@@ -156,6 +156,23 @@
     }
   }
 
+  // per tile: world bounds of its drawn vertices (the section's range, the hull rule below)
+  const tileMin = new Float64Array(3 * nTiles).fill(Infinity), tileMax = new Float64Array(3 * nTiles).fill(-Infinity);
+  const sceneMin = [Infinity, Infinity, Infinity], sceneMax = [-Infinity, -Infinity, -Infinity];
+  for (let k = 0; k < nTiles; ++k) {
+    const p = geometries[tileMesh[k]].attributes.position.array, M = tileXf.subarray(12 * k, 12 * k + 12);
+    for (let v = 0; v < p.length; v += 3)
+      for (let a = 0; a < 3; ++a) {
+        const w = M[3 * a] * p[v] + M[3 * a + 1] * p[v + 1] + M[3 * a + 2] * p[v + 2] + M[9 + a];
+        if (w < tileMin[3 * k + a]) tileMin[3 * k + a] = w;
+        if (w > tileMax[3 * k + a]) tileMax[3 * k + a] = w;
+      }
+    for (let a = 0; a < 3; ++a) {
+      sceneMin[a] = Math.min(sceneMin[a], tileMin[3 * k + a]);
+      sceneMax[a] = Math.max(sceneMax[a], tileMax[3 * k + a]);
+    }
+  }
+
   // which tiles get their mesh: all, unless the scene is above the box threshold (then the
   // nearest up to the threshold) or "boxes only" is ticked
   const showBoxes = document.getElementById('show-boxes');
@@ -165,6 +182,8 @@
   if (urlThreshold > 0) data.box_threshold = urlThreshold;
   const large = data.input_triangles > data.box_threshold;
   let fullTile = new Uint8Array(nTiles);
+  const hidden = new Uint8Array(nTiles); // tiles hidden by the user (by class or one by one)
+  const showHidden = document.getElementById('show-hidden');
   function layout() {
     const full = (fullTile = new Uint8Array(nTiles));
     if (!showBoxes.checked) {
@@ -178,6 +197,7 @@
         order.sort((a, b) => dist[a] - dist[b] || a - b);
         let budget = data.box_threshold;
         for (const k of order) {
+          if (hidden[k]) continue;
           const t = data.meshes[tileMesh[k]].triangles;
           if (t > budget) break;
           budget -= t;
@@ -190,7 +210,7 @@
     drawn.forEach((d, i) => {
       let n = 0, nw = 0;
       for (const k of meshTiles[i]) {
-        if (!full[k]) continue;
+        if (!full[k] || hidden[k]) continue;
         tileMatrix(k, m4);
         d.im.setMatrixAt(n, m4);
         d.im.userData.slots[n++] = k;
@@ -204,14 +224,19 @@
       }
     });
     for (let k = 0; k < nTiles; ++k) {
-      if (full[k]) continue;
+      if (full[k] || hidden[k]) continue;
       boxes.setMatrixAt(nb, boxMatrix[k]);
       boxes.userData.slots[nb++] = k;
     }
     boxes.count = nb;
     boxes.instanceMatrix.needsUpdate = true;
-    api.fullTiles = nTiles - nb;
+    let nHidden = 0;
+    for (let k = 0; k < nTiles; ++k) nHidden += hidden[k];
+    api.fullTiles = nTiles - nb - nHidden;
     api.boxTiles = nb;
+    api.hiddenTiles = nHidden;
+    showHidden.disabled = nHidden === 0;
+    showHidden.textContent = `show hidden (${nHidden})`;
     recolour();
   }
   function recolour() {
@@ -306,8 +331,9 @@
     raycaster.setFromCamera(ndc, camera);
     const targets = drawn.map((d) => d.im).filter((m) => m.count > 0);
     if (boxes.count) targets.push(boxes);
-    const hits = raycaster.intersectObjects(targets, false);
-    select(hits.length ? hits[0].object.userData.slots[hits[0].instanceId] : -1);
+    // a hit on the cut-away side of the section plane is not seen: the first one beyond it is
+    const hit = raycaster.intersectObjects(targets, false).find((h) => !sectionOn || sectionPlane.distanceToPoint(h.point) >= 0);
+    select(hit ? hit.object.userData.slots[hit.instanceId] : -1);
   }
   const elementsGroup = new THREE.Group();
   scene.add(elementsGroup);
@@ -394,6 +420,8 @@
     h += `<tr><td>members</td><td>${cls.members} (representative: tile ${cls.rep})</td></tr>`;
     h += `<tr><td>stored mesh</td><td>${mi}: ${mesh.triangles} triangles, ${mesh.instances} instance(s)</td></tr>`;
     h += `<tr><td>group</td><td id="panel-group">${esc(cls.group)}, order ${cls.continuous ? '∞' : cls.order}</td></tr></table>`;
+    h += `<p><button type="button" id="hide-tile" data-hide-tile="${k}">hide this tile</button> `;
+    h += `<button type="button" id="hide-class" data-hide-class="${ci}">hide class ${ci} (${cls.members})</button></p>`;
     if (cls.elements.length) {
       h += '<h4>Elements (drawn as axes and planes)</h4><table>';
       cls.elements.slice(0, 48).forEach((e) => {
@@ -431,8 +459,11 @@
     recolour();
   }
   panel.addEventListener('click', (e) => {
-    const g = e.target.getAttribute && e.target.getAttribute('data-goto');
+    const attr = (name) => (e.target.getAttribute ? e.target.getAttribute(name) : null);
+    const g = attr('data-goto'), ht = attr('data-hide-tile'), hc = attr('data-hide-class');
     if (g !== null && g !== undefined) select(Number(g));
+    else if (ht !== null && ht !== undefined) hideTiles((k) => k === Number(ht));
+    else if (hc !== null && hc !== undefined) hideTiles((k) => tileClass[k] === Number(hc));
   });
 
   // ---- controls ---------------------------------------------------------------------------
@@ -447,10 +478,106 @@
   showBoxes.addEventListener('change', layout);
   window.addEventListener('resize', resize);
 
+  // ---- the section plane and hiding: the inside of closed scenes (rooms, buildings, plants) ----
+  // The plane keeps the side below position along the axis (or above it, "flip"); position runs
+  // over the scene's bounds. The renderer clips every material by it, and picking skips hits on
+  // the cut-away side.
+  const sectionAxis = document.getElementById('section-axis'), sectionPos = document.getElementById('section-pos');
+  const sectionFlip = document.getElementById('section-flip');
+  const sectionPlane = new THREE.Plane(new THREE.Vector3(0, -1, 0), 0);
+  let sectionOn = false;
+  function applySection() {
+    const a = ['x', 'y', 'z'].indexOf(sectionAxis.value);
+    sectionOn = a >= 0;
+    sectionPos.disabled = sectionFlip.disabled = !sectionOn;
+    if (sectionOn) {
+      const f = Number(sectionPos.value) / Number(sectionPos.max);
+      const at = sceneMin[a] + f * (sceneMax[a] - sceneMin[a]), n = new THREE.Vector3();
+      n.setComponent(a, sectionFlip.checked ? 1 : -1);
+      sectionPlane.set(n, sectionFlip.checked ? -at : at);
+    }
+    renderer.clippingPlanes = sectionOn ? [sectionPlane] : [];
+    api.section = sectionOn ? { axis: a, normal: sectionPlane.normal.toArray(), constant: sectionPlane.constant } : null;
+    requestRender();
+  }
+  sectionAxis.addEventListener('change', applySection);
+  sectionPos.addEventListener('input', applySection);
+  sectionFlip.addEventListener('change', applySection);
+  function hideTiles(which) {
+    for (let k = 0; k < nTiles; ++k) if (which(k)) hidden[k] = 1;
+    if (api.selected >= 0 && hidden[api.selected]) select(-1);
+    layout();
+  }
+  showHidden.addEventListener('click', () => {
+    hidden.fill(0);
+    layout();
+  });
+  api.hideTiles = (list) => hideTiles((k) => list.includes(k));
+  api.isHidden = (k) => hidden[k] === 1;
+
+  // A closed scene shows its outer hull only. A hull tile's bounds span at least 90% of the
+  // scene's along two axes (a wall, a floor, a ceiling, a whole box). When the default view's rays
+  // mostly meet hull tiles and other tiles exist, the view starts cut: a section on the up axis
+  // (y) just above the other tiles (the contents), the camera framed on them from above.
+  function autoSection() {
+    const span = [0, 1, 2].map((a) => Math.max(sceneMax[a] - sceneMin[a], 1e-12 * diag));
+    const hull = new Uint8Array(nTiles), cMin = [Infinity, Infinity, Infinity], cMax = [-Infinity, -Infinity, -Infinity];
+    let nContents = 0;
+    for (let k = 0; k < nTiles; ++k) {
+      let wide = 0;
+      for (let a = 0; a < 3; ++a) wide += tileMax[3 * k + a] - tileMin[3 * k + a] >= 0.9 * span[a];
+      hull[k] = wide >= 2;
+      if (hull[k]) continue;
+      ++nContents;
+      for (let a = 0; a < 3; ++a) cMin[a] = Math.min(cMin[a], tileMin[3 * k + a]), cMax[a] = Math.max(cMax[a], tileMax[3 * k + a]);
+    }
+    let rays = 0, onHull = 0;
+    if (nContents) {
+      const targets = drawn.map((d) => d.im).filter((m) => m.count > 0);
+      if (boxes.count) targets.push(boxes);
+      for (let i = 0; i < 6; ++i)
+        for (let j = 0; j < 5; ++j) {
+          raycaster.setFromCamera(new THREE.Vector2(-0.75 + 0.3 * i, -0.6 + 0.3 * j), camera);
+          const h = raycaster.intersectObjects(targets, false)[0];
+          if (!h) continue;
+          ++rays;
+          onHull += hull[h.object.userData.slots[h.instanceId]];
+        }
+    }
+    api.hull = { tiles: Array.from(hull.keys()).filter((k) => hull[k]), rays, on_hull: onHull, cut: false };
+    if (!rays || onHull < 0.75 * rays) return;
+    const top = Math.min(cMax[1] + 0.02 * span[1], sceneMax[1] - 0.01 * span[1]);
+    sectionAxis.value = 'y';
+    sectionFlip.checked = false;
+    sectionPos.value = String(Math.round((Number(sectionPos.max) * (top - sceneMin[1])) / span[1]));
+    applySection();
+    // aimed at an object, not at the floor between objects: the largest contents tile whose centre
+    // lies within a quarter of the contents' diagonal from their centre (else the nearest one)
+    const cDiag = Math.max(Math.hypot(cMax[0] - cMin[0], cMax[1] - cMin[1], cMax[2] - cMin[2]), 1e-5 * diag);
+    const cc = [0, 1, 2].map((a) => 0.5 * (cMin[a] + cMax[a]));
+    let aim = -1, aimNear = -1, bestR = -1, bestD = Infinity;
+    for (let k = 0; k < nTiles; ++k) {
+      if (hull[k]) continue;
+      const c = [0, 1, 2].map((a) => 0.5 * (tileMin[3 * k + a] + tileMax[3 * k + a]));
+      const d = Math.hypot(c[0] - cc[0], c[1] - cc[1], c[2] - cc[2]);
+      if (d < bestD) bestD = d, aimNear = k;
+      if (d <= 0.25 * cDiag && tileRadius[k] > bestR) bestR = tileRadius[k], aim = k;
+    }
+    if (aim < 0) aim = aimNear;
+    orbit.target.set(...[0, 1, 2].map((a) => 0.5 * (tileMin[3 * aim + a] + tileMax[3 * aim + a])));
+    orbit.radius = 1.15 * cDiag;
+    orbit.phi = 0.55;
+    cameraMoved();
+    api.hull.cut = true;
+    api.hull.aim = aim;
+  }
+
   api.camera = () => {
     const r = canvas.getBoundingClientRect();
+    const c = document.getElementById('view-controls').getBoundingClientRect();
     return { position: camera.position.toArray(), target: orbit.target.toArray(), up: [0, 1, 0], fov: camera.fov,
-             left: r.left, top: r.top, width: r.width, height: r.height };
+             left: r.left, top: r.top, width: r.width, height: r.height,
+             controls: { left: c.left, top: c.top, right: c.right, bottom: c.bottom } };
   };
   // double click: centre the orbit on the tile under the pointer (the selection) and zoom to it
   function frame(k) {
@@ -470,6 +597,8 @@
   placeCamera();
   resize();
   layout();
+  applySection();
+  autoSection();
   const tBuilt = performance.now();
   renderer.render(scene, camera);
   renderer.getContext().finish();

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Opens an analyze output's report.html in headless Chromium (puppeteer-core, Debian chromium)
  * from a file:// URL and checks it (run by tests/test_report.sh):
- *   node report_check.js OUTDIR ARTEFACT_DIR
+ *   node report_check.js OUTDIR ARTEFACT_DIR [closed]
  * - no request other than file:// (every other one is aborted and fails the test), no console
  *   error, no page error;
  * - the data block agrees with report.json (tile classes, stored meshes, mirror flags, the
@@ -12,6 +12,13 @@
  * - clicks select tiles: for points chosen on tiles near the camera, this script casts its own
  *   ray through the clicked pixel against every triangle (decoded from the page's data by this
  *   script, brute force) and the panel must show the nearest hit tile and its class from report.json;
+ * - the section plane (y at half the height, through the page's controls): the plane is where the
+ *   fraction says, the picture changes, clicks where the cut-away half hid a tile select the tile
+ *   our own clipped ray meets; "hide class" hides exactly the selected tile's class (a click there
+ *   then meets what lies behind), "show hidden" brings it back;
+ * - an open scene does not start cut; with the argument "closed" (a room) the view must start cut
+ *   and the tile picked at the canvas centre must not be a wall, while the same ray without the
+ *   cut meets one;
  * - "boxes only" and the large-scene rule (?box_threshold=N): the tiles drawn with their mesh are
  *   the nearest ones within N triangles, the others boxes, and clicks still select.
  * Screenshots go to ARTEFACT_DIR. Prints one JSON line of figures (page size, load time). */
@@ -20,9 +27,10 @@ const fs = require('fs');
 const path = require('path');
 const puppeteer = require('puppeteer-core');
 
-const [outdir, artefacts] = process.argv.slice(2);
+const [outdir, artefacts, mode] = process.argv.slice(2);
+const closed = mode === 'closed'; // a closed scene: the view must start cut, showing the inside
 if (!outdir || !artefacts) {
-  console.error('usage: node report_check.js OUTDIR ARTEFACT_DIR');
+  console.error('usage: node report_check.js OUTDIR ARTEFACT_DIR [closed]');
   process.exit(2);
 }
 fs.mkdirSync(artefacts, { recursive: true });
@@ -96,12 +104,24 @@ for (let k = 0; k < nTiles; ++k) {
   const w = (v) => [0, 1, 2].map((r) => M[3 * r] * g.p[3 * v] + M[3 * r + 1] * g.p[3 * v + 1] + M[3 * r + 2] * g.p[3 * v + 2] + M[9 + r]);
   for (let t = 0; t < g.idx.length; t += 3) tris.push({ tile: k, v: [w(g.idx[t]), w(g.idx[t + 1]), w(g.idx[t + 2])] });
 }
+// per tile and for the scene: bounds of the drawn triangles (the page's frame)
+const tileLo = Array.from({ length: nTiles }, () => [Infinity, Infinity, Infinity]);
+const tileHi = Array.from({ length: nTiles }, () => [-Infinity, -Infinity, -Infinity]);
+for (const tr of tris)
+  for (const v of tr.v)
+    for (let a = 0; a < 3; ++a) tileLo[tr.tile][a] = Math.min(tileLo[tr.tile][a], v[a]), tileHi[tr.tile][a] = Math.max(tileHi[tr.tile][a], v[a]);
+const sceneLo = [0, 1, 2].map((a) => Math.min(...tileLo.map((b) => b[a])));
+const sceneHi = [0, 1, 2].map((a) => Math.max(...tileHi.map((b) => b[a])));
+// a wall (floor, ceiling, the whole hull): spans at least half the scene along two axes
+const isWall = (k) => [0, 1, 2].filter((a) => tileHi[k][a] - tileLo[k][a] >= 0.5 * (sceneHi[a] - sceneLo[a])).length >= 2;
 const sub = (a, b) => [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
 const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
 const norm = (a) => { const l = Math.hypot(...a); return [a[0] / l, a[1] / l, a[2] / l]; };
-// Möller–Trumbore against every triangle: the two nearest hits with their tiles
-function castRay(o, d, onlyTile) {
+// the page's section plane ({normal, constant}, or null): a hit on its cut-away side is not seen
+let clip = null;
+// Möller–Trumbore against every triangle: the two nearest seen hits with their tiles
+function castRay(o, d, onlyTile, skipTile) {
   let best = { t: Infinity, tile: -1, bary: 0 }, second = Infinity;
   for (const tr of tris) {
     if (onlyTile !== undefined && tr.tile !== onlyTile) continue;
@@ -113,6 +133,8 @@ function castRay(o, d, onlyTile) {
     if (v < 0 || u + v > 1) continue;
     const t = dot(e2, q) / det;
     if (t <= 0) continue;
+    if (clip && dot(clip.normal, [o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]]) + clip.constant < 0) continue;
+    if (skipTile && skipTile(tr.tile)) continue;
     if (t < best.t) {
       if (best.tile !== tr.tile) second = Math.min(second, best.t);
       best = { t, tile: tr.tile, bary: Math.min(u, v, 1 - u - v) };
@@ -136,6 +158,9 @@ function rayThrough(cam, x, y) {
   const d = [0, 1, 2].map((a) => B.f[a] + nx * B.th * B.aspect * B.r[a] + ny * B.th * B.u[a]);
   return norm(d);
 }
+// the controls float over the canvas and take the clicks there (the note below them does not)
+const underControls = (cam, x, y) => cam.controls && x >= cam.controls.left - 4 && x <= cam.controls.right + 4 &&
+                                     y >= cam.controls.top - 4 && y <= cam.controls.bottom + 4;
 // click targets: the centre of the largest triangle of tiles near the camera, where our own
 // ray says which tile is hit without ambiguity (well inside a triangle, the next tile farther)
 function clickTargets(cam, want, only) {
@@ -156,6 +181,7 @@ function clickTargets(cam, want, only) {
     const px = project(cam, cd.c);
     if (!px || px[0] < cam.left + 20 || px[1] < cam.top + 20 || px[0] > cam.left + cam.width - 20 || px[1] > cam.top + cam.height - 20)
       continue;
+    if (underControls(cam, px[0], px[1])) continue;
     const hit = castRay(cam.position, rayThrough(cam, px[0], px[1]));
     if (hit.tile < 0 || hit.bary < 0.02 || hit.second - hit.t < 1e-4 * diag) continue;
     if (out.some((o) => o.expect === hit.tile)) continue;
@@ -202,6 +228,30 @@ function clickTargets(cam, want, only) {
     const pageTimings = await page.evaluate(() => window.tessera.timings);
     const nextFrame = () => page.evaluate(() => new Promise((res) => requestAnimationFrame(() => requestAnimationFrame(res))));
     await nextFrame();
+    clip = await page.evaluate(() => window.tessera.section);
+    const hull = await page.evaluate(() => window.tessera.hull);
+    if (!closed) check(!hull.cut && !clip, `an open scene starts cut (${hull.on_hull} of ${hull.rays} rays on ${hull.tiles.length} hull tiles)`);
+    else {
+      // the view starts cut above the contents, and the tile at the centre of the canvas is inside
+      check(hull.cut && clip && clip.normal[1] === -1, `closed scene: the view did not start cut (${hull.on_hull} of ${hull.rays} rays on ${hull.tiles.length} hull tiles)`);
+      const c0 = await page.evaluate(() => window.tessera.camera());
+      const cx = c0.left + c0.width / 2, cy = c0.top + c0.height / 2;
+      await page.mouse.click(cx, cy);
+      await nextFrame();
+      const centre = await page.evaluate(() => window.tessera.selected);
+      check(centre >= 0 && !isWall(centre), `closed scene: the tile picked at the centre is ${centre}${centre >= 0 && isWall(centre) ? ', a wall' : ''}`);
+      const seen = castRay(c0.position, rayThrough(c0, cx, cy));
+      check(seen.tile >= 0 && !isWall(seen.tile), `closed scene: our ray through the centre meets tile ${seen.tile} after the cut`);
+      const keep = clip;
+      clip = null;
+      const uncut = castRay(c0.position, rayThrough(c0, cx, cy));
+      clip = keep;
+      check(uncut.tile >= 0 && isWall(uncut.tile), `closed scene: without the cut the centre shows tile ${uncut.tile}, not a wall: the test scene is not closed`);
+      await page.screenshot({ path: path.join(artefacts, 'report-closed.png') });
+      await page.mouse.click(c0.left + 3, c0.top + c0.height - 3); // deselect (the background, or a tile)
+      await page.evaluate(() => window.tessera.select(-1));
+      await nextFrame();
+    }
     // pixels of the canvas as drawn, read back through a 2D canvas (not through three.js)
     const pixels = () => page.evaluate(() => {
       const c = document.getElementById('view-canvas'), o = document.createElement('canvas');
@@ -289,10 +339,98 @@ function clickTargets(cam, want, only) {
     await shot('report-selected.png');
     // a click on the background clears the selection
     const corner = [cam.left + 3, cam.top + cam.height - 3];
-    check(castRay(cam.position, rayThrough(cam, corner[0], corner[1])).tile < 0, 'the corner of the view is not background');
-    await page.mouse.click(corner[0], corner[1]);
-    await nextFrame();
-    check(await page.evaluate(() => window.tessera.selected === -1 && !!document.getElementById('panel-none')), 'a click on the background keeps a selection');
+    const cornerFree = castRay(cam.position, rayThrough(cam, corner[0], corner[1])).tile < 0;
+    // (a closed scene framed on its contents may show its walls there)
+    check(cornerFree || closed, 'the corner of the view is not background');
+    if (cornerFree) {
+      await page.mouse.click(corner[0], corner[1]);
+      await nextFrame();
+      check(await page.evaluate(() => window.tessera.selected === -1 && !!document.getElementById('panel-none')), 'a click on the background keeps a selection');
+    }
+
+    let sectionClicks = 0;
+    // the section plane, through the page's controls: y at half the scene's height keeps the
+    // lower half; a click where the upper half hid a tile selects the tile seen through the cut
+    {
+      const before = await pixels();
+      const sec = await page.evaluate(() => {
+        const a = document.getElementById('section-axis'), p = document.getElementById('section-pos');
+        const f = document.getElementById('section-flip');
+        a.value = 'y', f.checked = false;
+        a.dispatchEvent(new Event('change'));
+        p.value = String(Number(p.max) / 2);
+        p.dispatchEvent(new Event('input'));
+        return window.tessera.section;
+      });
+      const at = 0.5 * (sceneLo[1] + sceneHi[1]);
+      check(sec && sec.normal[0] === 0 && sec.normal[1] === -1 && sec.normal[2] === 0 && Math.abs(sec.constant - at) <= 1e-5 * diag,
+            `section y at 1/2: plane ${JSON.stringify(sec)}, expected normal (0,-1,0), constant ${at}`);
+      clip = sec;
+      await nextFrame();
+      const after = await pixels();
+      await shot('report-section.png');
+      let differ = 0;
+      for (let i = 0; i < after.d.length; i += 4) if (Math.abs(after.d[i] - before.d[i]) + Math.abs(after.d[i + 2] - before.d[i + 2]) > 40) differ++;
+      const throughs = [];
+      const camS = await page.evaluate(() => window.tessera.camera());
+      for (let i = 1; i < 16 && throughs.length < 3; ++i)
+        for (let j = 1; j < 12 && throughs.length < 3; ++j) {
+          const x = camS.left + (camS.width * i) / 16, y = camS.top + (camS.height * j) / 12, d = rayThrough(camS, x, y);
+          clip = null;
+          const uncut = castRay(camS.position, d);
+          clip = sec;
+          const h = castRay(camS.position, d);
+          if (uncut.tile < 0 || h.tile < 0 || h.tile === uncut.tile || h.bary < 0.02 || h.second - h.t < 1e-4 * diag) continue;
+          if (underControls(camS, x, y)) continue;
+          const inside = [[-3, 0], [3, 0], [0, -3], [0, 3]].every(([dx, dy]) => {
+            const n = castRay(camS.position, rayThrough(camS, x + dx, y + dy));
+            return n.tile === h.tile && n.second - n.t >= 1e-4 * diag;
+          });
+          if (inside) throughs.push({ x, y, expect: h.tile, hidden_by: uncut.tile });
+        }
+      if (throughs.length) check(differ > 0, 'section: the picture did not change');
+      sectionClicks = throughs.length;
+      for (const t of throughs) {
+        await page.mouse.click(t.x, t.y);
+        await nextFrame();
+        const got = await page.evaluate(() => window.tessera.selected);
+        check(got === t.expect, `section: click at (${t.x.toFixed(1)}, ${t.y.toFixed(1)}) selected ${got}; through the cut the ray meets ${t.expect} (tile ${t.hidden_by} cut away)`);
+      }
+      // hiding: the selected tile's class through the panel's button, then everything back
+      const sel = await page.evaluate(() => window.tessera.selected);
+      if (sel >= 0) {
+        const cls = tileClass[sel], members = [...Array(nTiles).keys()].filter((k) => tileClass[k] === cls);
+        await page.click('#hide-class');
+        await nextFrame();
+        const st = await page.evaluate((n) => ({ hidden: window.tessera.hiddenTiles, each: Array.from({ length: n }, (_, k) => window.tessera.isHidden(k)),
+                                                 selected: window.tessera.selected, full: window.tessera.fullTiles, boxes: window.tessera.boxTiles }), nTiles);
+        check(st.hidden === members.length && members.every((k) => st.each[k]) && st.each.filter((v) => v).length === members.length,
+              `hide class ${cls}: ${st.hidden} tiles hidden, the class has ${members.length}`);
+        check(st.selected === -1 && st.full + st.boxes + st.hidden === nTiles, `hide class ${cls}: selection ${st.selected}, drawn ${st.full}+${st.boxes}`);
+        const t = throughs.find((q) => q.expect === sel);
+        if (t) { // the same click now meets what lies behind the hidden class
+          const behind = castRay(camS.position, rayThrough(camS, t.x, t.y), undefined, (k) => tileClass[k] === cls);
+          await page.mouse.click(t.x, t.y);
+          await nextFrame();
+          const got = await page.evaluate(() => window.tessera.selected);
+          check(got < 0 || tileClass[got] !== cls, `hidden class ${cls}: a click selected its tile ${got}`);
+          if (behind.tile >= 0 && behind.bary >= 0.02 && behind.second - behind.t >= 1e-3 * diag)
+            check(got === behind.tile, `hidden class ${cls}: click selected ${got}, behind it lies ${behind.tile}`);
+        }
+        await page.click('#show-hidden');
+        await nextFrame();
+        check(await page.evaluate(() => window.tessera.hiddenTiles) === 0, 'show hidden: tiles still hidden');
+      }
+      await page.evaluate(() => {
+        const a = document.getElementById('section-axis');
+        a.value = 'off';
+        a.dispatchEvent(new Event('change'));
+        window.tessera.select(-1);
+      });
+      clip = null; // the rest runs on the whole scene (the page's section is off now)
+      check(await page.evaluate(() => window.tessera.section === null), 'section off: the page still clips');
+      await nextFrame();
+    }
 
     // boxes only: every tile a box, and a click on a box selects its tile
     await page.click('#show-boxes');
@@ -310,6 +448,7 @@ function clickTargets(cam, want, only) {
     await page.goto(url + '?box_threshold=' + threshold, { waitUntil: 'load', timeout: 120000 });
     await page.waitForFunction('window.tessera && window.tessera.ready', { timeout: 120000 });
     await nextFrame();
+    clip = await page.evaluate(() => window.tessera.section); // a closed scene starts cut again
     const lod = await page.evaluate((n) => ({ large: window.tessera.large, full: Array.from({ length: n }, (_, k) => window.tessera.isFull(k)),
                                               cam: window.tessera.camera() }), nTiles);
     check(lod.large, 'box_threshold below the input does not switch to boxes');
@@ -350,7 +489,7 @@ function clickTargets(cam, want, only) {
     const errs = await page.evaluate(() => window.tessera.errors);
     consoleErrors.push(...errs);
     const info = { page_bytes: fs.statSync(htmlPath).size, load_s: loadS, page_timings: pageTimings, tiles: nTiles, drawn_pixels: drawnPx, colour_changed: changed,
-                   clicked, requests: requests.length, console_errors: consoleErrors.length };
+                   clicked, section_clicks: sectionClicks, requests: requests.length, console_errors: consoleErrors.length };
     console.log('report_check: ' + JSON.stringify(info));
   } finally {
     await browser.close();
