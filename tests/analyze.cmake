@@ -9,3 +9,4 @@ tsr_add_script_test(test_analyze_surface test_analyze_surface.sh)
 # its fallback (failing tiles written flat): 4-decimal copies, a duplicated surface far from the
 # origin, an injected fault
 tsr_add_script_test(test_analyze_check test_analyze_check.sh)
+tsr_add_script_test(test_mirrors_copy test_mirrors_copy.sh)

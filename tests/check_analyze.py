@@ -682,11 +682,20 @@ def main():
         if ll["tiles_checked"] != fig["tiles"]:
             fail("report: %d of %d tiles checked" % (ll["tiles_checked"], fig["tiles"]))
         flat = ll.get("flat_tiles", 0)  # tiles the fallback wrote flat have a mesh of their own
-        if flat and fig["stored_meshes"] > fig["classes"] + flat:
-            fail("report: match = surface, %d stored meshes for %d classes and %d flat tiles" % (fig["stored_meshes"], fig["classes"], flat))
-        if not flat and fig["stored_meshes"] != fig["classes"] or not flat and any(m["instances"] != sum(1 for t in rep["tiles"] if t["class"] == m["class"])
-                                                        for m in rep["meshes"]):
-            fail("report: match = surface, but %d stored meshes for %d classes" % (fig["stored_meshes"], fig["classes"]))
+        if rep["options"].get("mirrors") == "copy":
+            # one stored mesh per class and handedness: a class's mirrored tiles share a twin
+            # (check_mirrors_copy.py compares it with the --mirrors instance run)
+            per_class = {}
+            for t in rep["tiles"]:
+                per_class.setdefault(t["class"], set()).add(t["mesh"])
+            if not flat and any(len(v) > 2 for v in per_class.values()):
+                fail("report: match = surface, --mirrors copy: a class drawn from more than two stored meshes")
+        else:
+            if flat and fig["stored_meshes"] > fig["classes"] + flat:
+                fail("report: match = surface, %d stored meshes for %d classes and %d flat tiles" % (fig["stored_meshes"], fig["classes"], flat))
+            if not flat and fig["stored_meshes"] != fig["classes"] or not flat and any(m["instances"] != sum(1 for t in rep["tiles"] if t["class"] == m["class"])
+                                                                                       for m in rep["meshes"]):
+                fail("report: match = surface, but %d stored meshes for %d classes" % (fig["stored_meshes"], fig["classes"]))
     elif ll["triangles_reconstructed_x3d"] != n_in or ll["triangles_reconstructed_glb"] != n_in:
         fail("report: not every triangle reconstructed")
     if len(rep["tiles"]) != fig["tiles"] or len(rep["meshes"]) != fig["stored_meshes"]:

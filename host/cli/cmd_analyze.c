@@ -41,7 +41,8 @@ static void usage(FILE *fp) {
           "                       [--match mesh|surface] [--hierarchy ray-tracing|none] [--ref-cost C]\n"
           "                       [--selection alpha|mwis-greedy|mwis-exact] [--keep-single] [--gpu-instancing]\n"
           "                       [--closed-only] [--no-colors] [--sigma S] [--neighbour-distance D] [--no-reduction]\n"
-          "                       [--mapping reference|all-pairs] [--max-transform-points N] [options]\n"
+          "                       [--mapping reference|all-pairs] [--max-transform-points N] [--mirrors instance|copy]\n"
+          "                       [options]\n"
           "  The whole pipeline: tiles, moments, congruence classes, symmetry groups, isometries, and the scene\n"
           "  written back instanced (X3D DEF/USE, glTF 2.0 binary) with flat references, plus report.json.\n"
           "  --tolerance T        geometric tolerance, relative to each tile's bounding-box diagonal (default 1e-6)\n"
@@ -61,6 +62,10 @@ static void usage(FILE *fp) {
           "  --gpu-instancing     glTF: repeated leaves of one node as one EXT_mesh_gpu_instancing node\n"
           "  --no-colors          plain grey instead of a colour per congruence class (X3D and glTF)\n"
           "  --closed-only        the hierarchy is built from the closed patterns only (as patterns --closed-only)\n"
+          "  --mirrors M          instance (default): a mirrored copy is an instance placed by a negative-determinant\n"
+          "                       map; copy: it is a proper instance of a mirrored twin of the stored mesh, shared\n"
+          "                       by every copy of that handedness, and no transform has det < 0 (for engines\n"
+          "                       that mishandle mirrored instances); both lossless\n"
           "  --list-options       print every option analyze takes, one a line (TAB and an example value)\n"
           "  --sigma S, --neighbour-distance D, --no-reduction, --mapping M, --max-transform-points N\n"
           "                       as for local-symmetries and patterns\n"
@@ -117,6 +122,9 @@ typedef struct {
   /* the fallback (fall_back_flat): tiles written flat, which, why, the hierarchy's rebuild time */
   size_t flat_tiles;
   uint8_t *flat_mask;
+  /* --mirrors copy: the mirrored instances made proper instances of twins, the twins stored */
+  int mirrors_copy;
+  size_t mirrors_copied, mirror_twins;
   char fallback_reason[256];
 } figures;
 
@@ -170,6 +178,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_kstring(&j, "match", in->match == TSR_MATCH_SURFACE ? "surface" : "mesh");
   tsr_json_kstring(&j, "device", tsr_device_description(dev));
   tsr_json_kstring(&j, "hierarchy", h ? "ray-tracing" : "none");
+  tsr_json_kstring(&j, "mirrors", f->mirrors_copy ? "copy" : "instance");
   tsr_json_object_end(&j);
   /* the figures */
   size_t stored = in->stored_triangles;
@@ -182,6 +191,9 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_kint(&j, "instances", (int64_t)(in->n_tiles - in->n_meshes));
   tsr_json_kint(&j, "mirrored_instances", (int64_t)in->n_mirrored);
   tsr_json_kint(&j, "mirror_image_copies", (int64_t)in->n_mirror_copies);
+  /* --mirrors copy: the mirrored instances drawn from mirrored twins by proper maps */
+  tsr_json_kint(&j, "mirrored_copies", (int64_t)f->mirrors_copied);
+  tsr_json_kint(&j, "mirror_twin_meshes", (int64_t)f->mirror_twins);
   tsr_json_kint(&j, "remeshed_copies", (int64_t)in->n_remeshed_copies);
   tsr_json_kint(&j, "descriptor_false_positives", (int64_t)in->n_descriptor_splits);
   tsr_json_kint(&j, "input_triangles", (int64_t)in->input_triangles);
@@ -554,6 +566,17 @@ static int fall_back_flat(const tsr_soup *soup, const tsr_tiles *tiles, const ts
   return 0;
 }
 
+/* --mirrors copy: after the patterns (which read the instancing as computed), before the
+ * hierarchy, which then uses proper maps only (tsr_instancing_copy_mirrors) */
+static int copy_mirrors(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m, tsr_instancing *in,
+                        tsr_hierarchy_options *ho, figures *f, tsr_error *e) {
+  f->mirrors_copy = 1;
+  f->mirrors_copied = in->n_mirrored;
+  ho->proper_only = 1;
+  if (tsr_instancing_copy_mirrors(soup, tiles, m->centroid, in, &f->mirror_twins, e)) return cli_fail(e);
+  return CLI_OK;
+}
+
 int cmd_analyze(int argc, char **argv) {
   cli_options o = {0};
   const char *outdir = NULL;
@@ -561,7 +584,7 @@ int cmd_analyze(int argc, char **argv) {
   tsr_local_symmetry_options lo = {0};
   tsr_pattern_options po = {0};
   tsr_hierarchy_options ho = {0};
-  int order = 8, digits = 9, use_hierarchy = 1, gpu_instancing = 0, no_colors = 0;
+  int order = 8, digits = 9, use_hierarchy = 1, gpu_instancing = 0, no_colors = 0, mirrors_copy = 0;
   for (int i = 0; i < argc; ++i) {
     const char *a = argv[i];
     if (!strcmp(a, "--list-options")) {
@@ -605,6 +628,11 @@ int cmd_analyze(int argc, char **argv) {
       if (!strcmp(v, "ray-tracing")) use_hierarchy = 1;
       else if (!strcmp(v, "none")) use_hierarchy = 0;
       else return cli_error("--hierarchy expects ray-tracing or none, got '%s'", v), CLI_USAGE;
+    } else if (!strcmp(a, "--mirrors") && i + 1 < argc) {
+      const char *v = argv[++i];
+      if (!strcmp(v, "instance")) mirrors_copy = 0;
+      else if (!strcmp(v, "copy")) mirrors_copy = 1;
+      else return cli_error("--mirrors expects instance or copy, got '%s'", v), CLI_USAGE;
     } else if (!strcmp(a, "--closed-only")) {
       po.closed_only = 1;
     } else if (!strcmp(a, "--gpu-instancing")) {
@@ -684,12 +712,14 @@ int cmd_analyze(int argc, char **argv) {
       if (tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e)) rc = cli_fail(&e);
       f.patterns = tsr_now() - t;
     }
+    if (!rc && mirrors_copy) rc = copy_mirrors(&soup, &tiles, &m, &in, &ho, &f, &e);
     if (!rc) {
       stage(&pg, "%zu patterns; hierarchy of instances", pats.n);
       if (tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &hier, &e)) rc = cli_fail(&e);
       else h = &hier;
     }
   }
+  if (!rc && !use_hierarchy && mirrors_copy) rc = copy_mirrors(&soup, &tiles, &m, &in, &ho, &f, &e);
   if (!rc) inject_test_fault(&tiles, &in);
   int surface = in.match == TSR_MATCH_SURFACE;
   double *dev_tile = NULL;
@@ -836,9 +866,14 @@ int cmd_analyze(int argc, char **argv) {
     if (h)
       snprintf(hier_summary, sizeof hier_summary, "hierarchy of %zu nodes (depth %zu, cost 1 : %.2f), ", h->n_nodes, h->depth,
                h->compression);
-    printf("%s: %zu triangles, %zu tiles, %zu classes, %zu stored meshes (%zu instances, %zu mirrored), "
+    char mirrors[96];
+    if (f.mirrors_copy)
+      snprintf(mirrors, sizeof mirrors, "0 mirrored: %zu mirrored copies drawn from %zu twins", f.mirrors_copied, f.mirror_twins);
+    else
+      snprintf(mirrors, sizeof mirrors, "%zu mirrored", in.n_mirrored);
+    printf("%s: %zu triangles, %zu tiles, %zu classes, %zu stored meshes (%zu instances, %s), "
            "triangles %.2f:1, X3D %.2f:1, GLB %.2f:1, max %s %.3g, %s%.2f s -> %s/\n",
-           o.input, soup.n_triangles, tiles.n_tiles, in.n_classes, in.n_meshes, in.n_tiles - in.n_meshes, in.n_mirrored, tc,
+           o.input, soup.n_triangles, tiles.n_tiles, in.n_classes, in.n_meshes, in.n_tiles - in.n_meshes, mirrors, tc,
            f.x3d[0] ? (double)f.x3d[1] / (double)f.x3d[0] : 0, f.glb[0] ? (double)f.glb[1] / (double)f.glb[0] : 0,
            surface ? "surface distance" : "deviation",
            surface ? fmax(f.surf[1].max_distance, f.surf[2].max_distance) : fmax(f.dev_x3d[0], f.dev_glb[0]), hier_summary,

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "stored_meshes.h"
 #include "tessera/instancing.h"
 #include "util.h"
 
@@ -67,6 +68,14 @@ tsr_status tsr_instancing_uninstance(const tsr_soup *soup, const tsr_tiles *tile
   }
   free(renamed);
   /* meshes nobody uses any more are dropped; the others keep their order */
+  tsr_instancing_adopt_meshes(soup, tiles, in, meshes, shapes, n_all, renumber);
+  free(renumber);
+  if (n_taken) *n_taken = n_flag;
+  return TSR_OK;
+}
+
+void tsr_instancing_adopt_meshes(const tsr_soup *soup, const tsr_tiles *tiles, tsr_instancing *in, tsr_stored_mesh *meshes,
+                                 tsr_mesh_shape *shapes, size_t n_all, uint32_t *renumber) {
   size_t kept = 0;
   for (size_t i = 0; i < n_all; ++i) {
     if (meshes[i].n_instances == 0) {
@@ -78,13 +87,10 @@ tsr_status tsr_instancing_uninstance(const tsr_soup *soup, const tsr_tiles *tile
     meshes[kept] = meshes[i], shapes[kept] = shapes[i];
     ++kept;
   }
-  for (size_t k = 0; k < nt; ++k) in->tiles[k].mesh = renumber[in->tiles[k].mesh];
-  free(renumber);
+  for (size_t k = 0; k < in->n_tiles; ++k) in->tiles[k].mesh = renumber[in->tiles[k].mesh];
   free(in->meshes), free(in->shapes);
   in->meshes = meshes, in->shapes = shapes, in->n_meshes = kept;
   in->stored_triangles = 0;
   for (size_t i = 0; i < kept; ++i) in->stored_triangles += shapes[i].n_triangles;
   if (in->match == TSR_MATCH_MESH) in->max_deviation = tsr_instancing_deviation(soup, tiles, in, 0, NULL, NULL);
-  if (n_taken) *n_taken = n_flag;
-  return TSR_OK;
 }

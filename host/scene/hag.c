@@ -43,6 +43,7 @@
 #include "tessera/distance.h"
 #include "tessera/hierarchy.h"
 #include "util.h"
+#include "vec3.h"
 
 #define NONE UINT32_MAX
 
@@ -282,6 +283,7 @@ static void base_drawing(hag_work *w, work_node *X) {
     for (size_t r = 0; r < P->n_instances; ++r) {
       uint32_t tile = P->tiles[r * P->n_tiles + p];
       if (w->in->tiles[tile].mesh != best) continue;
+      if (w->opt.proper_only && det3(P->rotation[r]) < 0) continue; /* its map would be improper */
       /* S = T_r^-1: the instance's tile, seen from the reference instance */
       const double *R = P->rotation[r], *t = P->translation[r];
       double *S = X->base_S[p];
@@ -323,6 +325,7 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
       const work_node *Y = &w->nodes[y];
       if (!Y->alive || Y->n_tiles >= X->n_tiles) continue;
       const tsr_pattern *P = &w->pats->items[Y->pattern];
+      if (w->opt.proper_only && det3(P->rotation[r]) < 0) continue; /* --mirrors copy: no improper arc */
       const uint32_t *it = P->tiles + (size_t)r * P->n_tiles;
       int inside = 1;
       for (size_t q = 0; q < P->n_tiles && inside; ++q) inside = w->pos[it[q]] != NONE;

@@ -118,6 +118,10 @@ typedef struct tsr_hierarchy_options {
   tsr_hierarchy_mis selection;
   int keep_single;          /* nonzero: skip Algorithm 7 (single-instantiated patterns stay) */
   tsr_mis_options mis;      /* for TSR_HIERARCHY_MWIS_EXACT */
+  int proper_only;          /* nonzero: no arc and no drawn map with det < 0 (`analyze --mirrors copy`,
+                               after tsr_instancing_copy_mirrors): a pattern instance placed by an
+                               improper map is not a candidate, so a mirrored copy of a group is
+                               drawn as its tiles (each a proper instance of a mirrored twin) */
 } tsr_hierarchy_options;
 
 typedef struct tsr_hierarchy {

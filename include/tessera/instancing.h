@@ -201,6 +201,19 @@ size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *t
 tsr_status tsr_instancing_uninstance(const tsr_soup *soup, const tsr_tiles *tiles, const double *centroids,
                                      const uint8_t *take_out, tsr_instancing *in, size_t *n_taken, tsr_error *err);
 
+/* Makes every tile placed by an improper map (det M < 0) a proper instance of a mirrored twin of
+ * its stored mesh (`analyze --mirrors copy`, host/instancing/mirror_copies.c): the twin of mesh i
+ * is the geometry of i's first improper tile in place (centred on centroids[3k..3k+2], identity
+ * map), and i's other improper tiles are placed from it by M_j M_k^T. Corners keep their order,
+ * so the output stays lossless. A mesh left without instances is dropped (the others keep their
+ * order and are renumbered); n_mirrored becomes 0, stored_triangles and (mesh mode)
+ * max_deviation are updated; classes, groups and class maps are kept. *n_twins (may be NULL)
+ * gets the number of twins stored. Call it before tsr_hierarchy_build, with the hierarchy option
+ * proper_only set, so that no arc is improper either. Errors: TSR_ERR_MEMORY; on failure `in`
+ * is unchanged. */
+tsr_status tsr_instancing_copy_mirrors(const tsr_soup *soup, const tsr_tiles *tiles, const double *centroids,
+                                       tsr_instancing *in, size_t *n_twins, tsr_error *err);
+
 /* The centred mesh of a tile (distinct welded vertices, every triangle including degenerate ones). */
 tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t tile, const double centroid[3],
                                tsr_mesh_shape *out, tsr_error *err);
