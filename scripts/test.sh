@@ -30,6 +30,9 @@ export TESSERA_REQUIRE_GLTF_VALIDATOR=1
 # test_render and test_report draw the outputs in headless Chromium (Debian chromium + the npm modules above);
 # their absence is a failure here, not a skip.
 export TESSERA_REQUIRE_BROWSER=1
+# test_blender_import imports scene.glb with Debian's blender (and python3-numpy); their absence is a
+# failure here, not a skip.
+export TESSERA_REQUIRE_BLENDER=1
 echo "== release build and tests"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DTESSERA_TESTS=ON -DTESSERA_BENCH=ON >/dev/null
 cmake --build build -j"$jobs"
