@@ -306,38 +306,32 @@ def grid_pairs(P, Q, tol):
     u = (P - base) / h
     cp = np.floor(u).astype(np.int64)
     f = u - cp
-    lows, highs = [], []
+    budget = 400_000  # candidate pairs per chunk (a few tens of MB)
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
             for dz in (-1, 0, 1):
                 d = np.array([dx, dy, dz])
-                # the neighbour across a face is reached only from within tol (= h/2 * 1) of it
+                # the neighbour across a face is reached only from within tol (half a cell) of it
                 reach = np.ones(len(P), dtype=bool)
                 for a in range(3):
                     if d[a] < 0:
                         reach &= f[:, a] * h <= tol
                     elif d[a] > 0:
                         reach &= (1 - f[:, a]) * h <= tol
-                k = key(cp + d)
+                owner = np.nonzero(reach)[0]
+                k = key(cp[owner] + d)
                 lo = np.searchsorted(ks, k, side="left")
                 hi = np.searchsorted(ks, k, side="right")
-                hi = np.where(reach, hi, lo)
-                lows.append(lo)
-                highs.append(hi)
-    lo = np.stack(lows, axis=1).reshape(-1)
-    hi = np.stack(highs, axis=1).reshape(-1)
-    owner = np.repeat(np.arange(len(P)), 27)
-    keep = hi > lo
-    lo, hi, owner = lo[keep], hi[keep], owner[keep]
-    budget = 400_000  # candidate pairs per chunk (a few tens of MB)
-    start = 0
-    while start < len(lo):
-        cum = np.cumsum(hi[start:] - lo[start:])
-        end = min(len(lo), start + max(1, int(np.searchsorted(cum, budget, side="right"))))
-        counts = hi[start:end] - lo[start:end]
-        offs = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-        yield np.repeat(owner[start:end], counts), order[np.repeat(lo[start:end], counts) + offs]
-        start = end
+                some = hi > lo
+                lo, hi, owner = lo[some], hi[some], owner[some]
+                start = 0
+                while start < len(lo):
+                    cum = np.cumsum(hi[start:] - lo[start:])
+                    end = min(len(lo), start + max(1, int(np.searchsorted(cum, budget, side="right"))))
+                    counts = hi[start:end] - lo[start:end]
+                    offs = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+                    yield np.repeat(owner[start:end], counts), order[np.repeat(lo[start:end], counts) + offs]
+                    start = end
 
 
 def match(inp, B, tol):
@@ -372,8 +366,9 @@ def match(inp, B, tol):
 
 def assign(inp, nb, b, g, c, d, describe):
     """One group per world triangle, each group taking exactly its capacity (b-matching by
-    augmenting paths where a world triangle has several groups). Returns the candidate of every
-    world triangle and the largest corner distance."""
+    augmenting paths where a world triangle has several groups, nearest first). b is sorted (as
+    match returns it). Returns the candidate of every world triangle and the largest corner
+    distance."""
     per_b = np.bincount(b, minlength=nb)
     if (per_b == 0).any():
         lost = np.nonzero(per_b == 0)[0]
@@ -391,9 +386,13 @@ def assign(inp, nb, b, g, c, d, describe):
                           (len(over), inp.cand[inp.cand_group == over[0]][0].tolist(), load[over[0]], inp.cap[over[0]]))
     multi = np.nonzero(per_b > 1)[0]
     if len(multi):
-        opts = {}
-        for bb, gg, cc, dd in zip(b[~single].tolist(), g[~single].tolist(), c[~single].tolist(), d[~single].tolist()):
-            opts.setdefault(bb, []).append((dd, gg, cc))
+        row = np.searchsorted(b, np.arange(nb + 1))  # the rows of world triangle k: row[k]:row[k + 1]
+
+        def opts(bb):
+            r = slice(row[bb], row[bb + 1])
+            o = np.argsort(d[r], kind="stable")
+            return zip(d[r][o].tolist(), g[r][o].tolist(), c[r][o].tolist())
+
         held = {}  # group -> world triangles of multi assigned to it
         where = {}
 
@@ -401,7 +400,7 @@ def assign(inp, nb, b, g, c, d, describe):
             return inp.cap[gg] - load[gg] - len(held.get(gg, ()))
 
         def augment(bb, seen):
-            for dd, gg, cc in sorted(opts[bb]):
+            for dd, gg, cc in opts(bb):
                 if gg in seen:
                     continue
                 seen.add(gg)
