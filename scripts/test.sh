@@ -35,7 +35,16 @@ if [ "${TESSERA_SKIP_SANITIZERS:-0}" != 1 ]; then
   cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DTESSERA_SANITIZE=address,undefined \
         -DTESSERA_TESTS=ON -DTESSERA_BENCH=OFF -DTESSERA_NATIVE=OFF >/dev/null
   cmake --build build-sanitize -j"$jobs"
-  (cd build-sanitize && ctest --output-on-failure -j"$jobs" --timeout 1800)
+  if ! (cd build-sanitize && ctest --output-on-failure -j"$jobs" --timeout 1800); then
+    # LeakSanitizer's own tracer sometimes crashes at a process's exit (not a leak, not a test
+    # failure; google/sanitizers#1353): tests that failed only so are run once more, and must pass
+    if again="$(python3 scripts/lsan_tracer_failures.py build-sanitize)"; then
+      echo "== LeakSanitizer's tracer crashed at exit in: $again; running those once more"
+      (cd build-sanitize && ctest --output-on-failure --rerun-failed --timeout 1800)
+    else
+      exit 1
+    fi
+  fi
 fi
 if [ "${TESSERA_SKIP_FUZZ:-0}" != 1 ]; then
   echo "== fuzz smoke run (libFuzzer, ${TESSERA_FUZZ_SECONDS:-30} s)"
