@@ -120,7 +120,7 @@ endforeach()
 
 # ---- the library ------------------------------------------------------------------------
 # host/ is grouped by pipeline stage, one folder each (host/cli holds the command-line program).
-set(TESSERA_HOST_STAGES common io tiles moments symmetry instancing scene cl)
+set(TESSERA_HOST_STAGES common io tiles moments symmetry instancing scene cl pipeline)
 set(TESSERA_HOST_SOURCES)
 set(TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host)
 foreach(stage ${TESSERA_HOST_STAGES})

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The hierarchy stage (tsr_hierarchy_build, thesis ch. 9) on generated hierarchical scenes of
- * 10^5..10^7 triangles. The local-symmetry stage does not reach these sizes yet (bench/RESULTS.md,
- * reference vs all-pairs), so the closed patterns are taken from the generator's ground truth (its closed
+ * 10^5..10^7 triangles, timed apart from the stages before it: the closed patterns are taken from the
+ * generator's ground truth (the detected ones are timed end to end by `tessera analyze`; bench/RESULTS.md,
+ * Hierarchy and End-to-end runs at scale), that is its closed
  * patterns that are units: chair_leg, table_leg, chair, object, ...; the table+n_chairs patterns of
  * near misses are left out) with the truth's instances and transforms; everything else is the
  * library's: the PLY is written and loaded, tiles, moments and the tile instancing computed

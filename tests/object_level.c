@@ -11,13 +11,13 @@ tsr_status tsr_test_object_level(const tsr_gen_hierarchy_options *go, const char
     return tsr_error_set(e, TSR_ERR_ARGUMENT, "%s: the generator rejected its options", path);
   tsr_status st = tsr_gen_hierarchy_write(&gh, path, 0, e);
   tsr_gen_hierarchy_free(&gh);
-  tsr_weld_options wo = {0};
-  tsr_moments_options mo = {.max_order = 8};
+  /* the chain and its tolerance rule as every command runs them (tessera/analyze.h) */
+  tsr_analyze_options ao = {.last = TSR_STAGE_INSTANCING};
+  tsr_analysis a;
   if (!st) st = tsr_soup_load(soup, path, NULL, e);
-  if (!st) st = tsr_tiles_build(soup, &wo, tiles, e);
-  if (!st) st = tsr_tiles_measure(soup, tiles, dev, e);
-  if (!st) st = tsr_moments_of_tiles(soup, tiles, &mo, dev, m, e);
-  tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(soup)};
-  if (!st) st = tsr_instancing_compute(soup, tiles, m, &io, dev, in, e);
+  if (!st) {
+    st = tsr_analyze(soup, &ao, dev, &a, e);
+    *tiles = a.tiles, *m = a.moments, *in = a.instancing; /* the caller frees them */
+  }
   return st;
 }

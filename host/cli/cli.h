@@ -39,6 +39,8 @@ int cli_moment_order(const char *s, int *order);
 void cli_memory_keep(void);
 /* Gives the kept memory back and returns to glibc's default policy. */
 void cli_memory_release(void);
+/* a tsr_analyze_options.on_stage that ends cli_memory_keep once the tiles are built */
+void cli_release_after_tiles(tsr_pipeline_stage stage, const char *what, void *user);
 int cli_fail(const tsr_error *e); /* prints "tessera: <message>", returns CLI_FAIL */
 
 /* Loads o->input into soup; prints progress when verbose. */
@@ -61,10 +63,6 @@ int cmd_analyze(int argc, char **argv);
 /* --neighbour-distance D, --sigma S, --tolerance T and --no-reduction of the scene-level
  * commands into lo and io: 1 when argv[*i] was one of them (*i then points at its last word), 0
  * when it is none, -1 after printing the error of a bad value (a usage error). */
-/* The instancing tolerances every command derives from the input alike: the floor of 4 quanta
- * of the input's number format, and ε never below 4 δ when the loader composed transforms that
- * are rigid only to δ (instanced glTF). io->tolerance 0 stands for the default 1e-6. */
-void cli_instancing_tolerances(const tsr_soup *soup, tsr_instancing_options *io);
 int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io);
 /* The object level the scene commands stand on (local-symmetries, patterns, hierarchy): load,
  * tiles (measured), moments up to order 8, and the instancing with the tolerances above

@@ -208,18 +208,14 @@ void cli_memory_keep(void) {
   mallopt(M_TRIM_THRESHOLD, -1);
 }
 
+void cli_release_after_tiles(tsr_pipeline_stage stage, const char *what, void *user) {
+  (void)what, (void)user;
+  if (stage == TSR_STAGE_MOMENTS) cli_memory_release();
+}
+
 void cli_memory_release(void) {
   malloc_trim(0);
   mallopt(M_MMAP_MAX, 65536); /* glibc's defaults */
   mallopt(M_TRIM_THRESHOLD, 128 * 1024);
 }
 
-void cli_instancing_tolerances(const tsr_soup *soup, tsr_instancing_options *io) {
-  /* copies in a file written at limited precision differ by a few quanta whatever their size */
-  io->floor = 4 * tsr_soup_quantum(soup);
-  io->frame_floor = 4 * tsr_soup_decimal_quantum(soup); /* a decimal rounding: the frames' precision (tsr_ls_frame_epsilon) */
-  /* copies placed by transforms that are rigid only to δ differ from rigid copies by up to δ
-   * times their extent: ε is never taken below 4 δ (as the floor is 4 quanta) */
-  double eps = io->tolerance > 0 ? io->tolerance : 1e-6;
-  if (4 * soup->transform_rigidity > eps) io->tolerance = 4 * soup->transform_rigidity;
-}

@@ -65,28 +65,21 @@ int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *
 int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_options *io, tsr_soup *soup, tsr_tiles *tiles,
                      tsr_moments *m, tsr_instancing *in, double seconds[4]) {
   double local[4] = {0, 0, 0, 0}, *s = seconds ? seconds : local;
-  tsr_error e;
   int rc = cli_load(o, soup, &s[0]);
-  if (!rc) {
-    double t = tsr_now();
-    cli_memory_keep();
-    if (tsr_tiles_build(soup, &o->weld, tiles, &e) || tsr_tiles_measure(soup, tiles, dev, &e)) rc = cli_fail(&e);
-    cli_memory_release();
-    s[1] = tsr_now() - t;
-  }
-  if (!rc) {
-    double t = tsr_now();
-    tsr_moments_options mo = {.max_order = 8};
-    if (tsr_moments_of_tiles(soup, tiles, &mo, dev, m, &e)) rc = cli_fail(&e);
-    s[2] = tsr_now() - t;
-  }
-  if (!rc) {
-    double t = tsr_now();
-    cli_instancing_tolerances(soup, io);
-    io->threads = o->device.threads;
-    if (tsr_instancing_compute(soup, tiles, m, io, dev, in, &e)) rc = cli_fail(&e);
-    s[3] = tsr_now() - t;
-  }
+  if (rc) return rc;
+  tsr_analyze_options ao = {.last = TSR_STAGE_INSTANCING, .weld = o->weld, .moment_order = 8, .instancing = *io};
+  ao.instancing.threads = o->device.threads;
+  tsr_analysis a;
+  tsr_error e;
+  cli_memory_keep(); /* the tiles' transient arrays (cli_common.c) */
+  ao.on_stage = cli_release_after_tiles;
+  tsr_status st = tsr_analyze(soup, &ao, dev, &a, &e);
+  cli_memory_release();
+  if (st) rc = cli_fail(&e);
+  s[1] = a.seconds[0], s[2] = a.seconds[1], s[3] = a.seconds[2];
+  *io = a.instancing_used;
+  /* the caller owns the stages' results (freed with their own functions) */
+  *tiles = a.tiles, *m = a.moments, *in = a.instancing;
   return rc;
 }
 

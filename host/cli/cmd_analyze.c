@@ -566,15 +566,10 @@ static int fall_back_flat(const tsr_soup *soup, const tsr_tiles *tiles, const ts
   return 0;
 }
 
-/* --mirrors copy: after the patterns (which read the instancing as computed), before the
- * hierarchy, which then uses proper maps only (tsr_instancing_copy_mirrors) */
-static int copy_mirrors(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m, tsr_instancing *in,
-                        tsr_hierarchy_options *ho, figures *f, tsr_error *e) {
-  f->mirrors_copy = 1;
-  f->mirrors_copied = in->n_mirrored;
-  ho->proper_only = 1;
-  if (tsr_instancing_copy_mirrors(soup, tiles, m->centroid, in, &f->mirror_twins, e)) return cli_fail(e);
-  return CLI_OK;
+/* tsr_analyze's stage callback: the progress line, and the end of cli_memory_keep after the tiles */
+static void analyze_stage(tsr_pipeline_stage st, const char *what, void *user) {
+  stage(user, "%s", what);
+  cli_release_after_tiles(st, what, NULL);
 }
 
 int cmd_analyze(int argc, char **argv) {
@@ -648,7 +643,6 @@ int cmd_analyze(int argc, char **argv) {
     usage(stderr);
     return CLI_USAGE;
   }
-  po.sigma = lo.sigma; /* one σ for the edge labels and the patterns */
   progress pg = {.o = &o, .tty = isatty(2), .t0 = tsr_now()};
   figures f = {.total = tsr_now()};
   tsr_soup soup = {0};
@@ -674,52 +668,26 @@ int cmd_analyze(int argc, char **argv) {
     cli_error("%s: cannot create the output directory: %s", outdir, strerror(errno));
     rc = CLI_FAIL;
   }
-  if (!rc) {
-    stage(&pg, "%zu triangles loaded; tiles", soup.n_triangles);
-    double t = tsr_now();
-    cli_memory_keep();
-    if (tsr_tiles_build(&soup, &o.weld, &tiles, &e) || tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
-    cli_memory_release();
-    f.tiles = tsr_now() - t;
-  }
-  if (!rc) {
-    stage(&pg, "%zu tiles; moments up to order %d", tiles.n_tiles, order);
-    double t = tsr_now();
-    tsr_moments_options mo = {.max_order = order};
-    if (tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
-    f.moments = tsr_now() - t;
-  }
-  if (!rc) {
-    cli_instancing_tolerances(&soup, &io);
-    stage(&pg, "classes, symmetry groups and isometries (tolerance %.3g, floor %.3g from the input's precision)",
-          io.tolerance > 0 ? io.tolerance : 1e-6, io.floor);
-    if (tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
-  }
-  if (!rc && use_hierarchy) { /* thesis ch. 8-9: local symmetries -> patterns -> the hierarchy of instances */
-    stage(&pg, "%zu classes, %zu stored meshes; local symmetries", in.n_classes, in.n_meshes);
-    double t = tsr_now();
+  if (!rc) { /* the chain (tessera/analyze.h); with --hierarchy none it stops at the object level */
     lo.threads = o.device.threads;
-    if (tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
-    f.local_symmetries = tsr_now() - t;
-    f.ls = &ls;
-    if (!rc && ls.n_excluded_classes)
+    tsr_analyze_options ao = {.last = use_hierarchy ? TSR_STAGE_HIERARCHY : TSR_STAGE_INSTANCING, .weld = o.weld,
+                              .moment_order = order, .instancing = io, .local = lo, .patterns = po, .hierarchy = ho,
+                              .mirrors_copy = mirrors_copy, .on_stage = analyze_stage, .user = &pg};
+    tsr_analysis a;
+    cli_memory_keep(); /* the tiles' transient arrays (cli_common.c); analyze_stage releases */
+    if (tsr_analyze(&soup, &ao, dev, &a, &e)) rc = cli_fail(&e);
+    cli_memory_release();
+    tiles = a.tiles, m = a.moments, in = a.instancing, ls = a.local, pats = a.patterns, hier = a.hierarchy;
+    f.tiles = a.seconds[0], f.moments = a.seconds[1], f.local_symmetries = a.seconds[3], f.patterns = a.seconds[4];
+    if (use_hierarchy) f.ls = &ls;
+    if (a.has_hierarchy) h = &hier;
+    f.mirrors_copy = mirrors_copy, f.mirrors_copied = a.mirrors_copied, f.mirror_twins = a.mirror_twins;
+    ho.proper_only = mirrors_copy; /* the fallback's rebuild of the hierarchy below takes proper maps too */
+    if (use_hierarchy && ls.n_excluded_classes)
       cli_error("%s: %zu classes (%zu tiles) left out of the scene level: their maps would pass the transformation "
-               "space's bound of %zu points; they are instanced as tiles, in no pattern",
-               o.input, ls.n_excluded_classes, ls.excluded_tiles, lo.max_points ? lo.max_points : (size_t)1 << 25);
-    if (!rc) {
-      stage(&pg, "%zu local symmetries; patterns", ls.n);
-      t = tsr_now();
-      if (tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e)) rc = cli_fail(&e);
-      f.patterns = tsr_now() - t;
-    }
-    if (!rc && mirrors_copy) rc = copy_mirrors(&soup, &tiles, &m, &in, &ho, &f, &e);
-    if (!rc) {
-      stage(&pg, "%zu patterns; hierarchy of instances", pats.n);
-      if (tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &hier, &e)) rc = cli_fail(&e);
-      else h = &hier;
-    }
+                "space's bound of %zu points; they are instanced as tiles, in no pattern",
+                o.input, ls.n_excluded_classes, ls.excluded_tiles, lo.max_points ? lo.max_points : (size_t)1 << 25);
   }
-  if (!rc && !use_hierarchy && mirrors_copy) rc = copy_mirrors(&soup, &tiles, &m, &in, &ho, &f, &e);
   if (!rc) inject_test_fault(&tiles, &in);
   int surface = in.match == TSR_MATCH_SURFACE;
   double *dev_tile = NULL;

@@ -612,7 +612,7 @@ int cmd_crosscheck(int argc, char **argv) {
   if (!rc) {
     tsr_moments_options mo = {.max_order = 8};
     tsr_instancing_options io = {.tolerance = tolerance, .threads = o.device.threads};
-    cli_instancing_tolerances(&soup, &io);
+    tsr_instancing_tolerances(&soup, &io);
     if (tsr_moments_of_tiles(&soup, &tiles, &mo, cpu, &m, &e) || tsr_instancing_compute(&soup, &tiles, &m, &io, cpu, &in, &e))
       rc = cli_fail(&e);
   }

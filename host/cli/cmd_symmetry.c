@@ -165,7 +165,7 @@ int cmd_symmetry(int argc, char **argv) {
     if (!rc && tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
     t_moments = tsr_now() - t;
     tsr_instancing_options io = {.tolerance = so.tolerance};
-    cli_instancing_tolerances(&soup, &io);
+    tsr_instancing_tolerances(&soup, &io);
     if (!rc && tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
     tsr_constructive_options co = {.tolerance = so.tolerance};
     if (!rc && tsr_constructive_symmetry(&tiles, &in, NULL, 0, &co, &whole, &cs, &e)) rc = cli_fail(&e);

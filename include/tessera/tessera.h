@@ -13,6 +13,7 @@
 
 #define TESSERA_VERSION_STRING "0.1.0"
 
+#include "tessera/analyze.h"
 #include "tessera/classes.h"
 #include "tessera/constructive.h"
 #include "tessera/device.h"
