@@ -50,8 +50,9 @@ if [ "${TESSERA_SKIP_FUZZ:-0}" != 1 ]; then
   echo "== fuzz smoke run (libFuzzer, ${TESSERA_FUZZ_SECONDS:-30} s)"
   CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DTESSERA_FUZZ=ON -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF >/dev/null
   cmake --build build-fuzz -j"$jobs" --target fuzz_load
+  # a writable copy of the committed seeds of every native format (tests/fuzz/corpus/)
   rm -rf build-fuzz/corpus && mkdir -p build-fuzz/corpus
-  bash tests/fuzz/make_corpus.sh build-fuzz/corpus
+  cp tests/fuzz/corpus/{obj,ply,stl,off}/* build-fuzz/corpus/
   (cd build-fuzz && ./tests/fuzz/fuzz_load -max_total_time="${TESSERA_FUZZ_SECONDS:-30}" -rss_limit_mb=4096 corpus)
 fi
 if [ "${TESSERA_SKIP_NO3D:-0}" != 1 ]; then

@@ -1,16 +1,35 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # libFuzzer harnesses, built with -DTESSERA_FUZZ=ON and clang (CC=clang). The top level
 # already compiles everything with -fsanitize=fuzzer-no-link,address,undefined; only the
-# harness links the fuzzer's main.
+# harnesses link the fuzzer's main. docs/fuzzing.md says what each one asserts.
 #   CC=clang cmake -S . -B build-fuzz -DTESSERA_FUZZ=ON -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF
-#   cmake --build build-fuzz --target fuzz_load
-#   tests/fuzz/make_corpus.sh build-fuzz/corpus
-#   build-fuzz/tests/fuzz/fuzz_load -max_total_time=30 build-fuzz/corpus
+#   cmake --build build-fuzz --target fuzz_all
+#   cp -r tests/fuzz/corpus/obj build-fuzz/corpus-obj      (a writable copy of the seeds)
+#   build-fuzz/tests/fuzz/fuzz_load_obj -max_total_time=30 build-fuzz/corpus-obj
+# or scripts/fuzz-long.sh for every harness in turn.
 if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "TESSERA_FUZZ needs clang (libFuzzer): configure with CC=clang")
 endif()
 
-add_executable(fuzz_load fuzz_load.c)
-target_include_directories(fuzz_load PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})
-target_link_libraries(fuzz_load PRIVATE tessera_core)
-target_link_options(fuzz_load PRIVATE -fsanitize=fuzzer)
+# fuzz_load: every native format in turn (the harness before the split); fuzz_load_<format>: one
+# format each, the same source with FUZZ_FORMAT_<FORMAT> defined (gltf: .gltf and .glb through Assimp)
+# (the loop's "all" is fuzz_load: `if(format)` would not do, "off" is false to CMake)
+set(TSR_FUZZ_LOAD_TARGETS)
+foreach(format all obj ply stl off gltf)
+  if(format STREQUAL "all")
+    set(target fuzz_load)
+  else()
+    set(target fuzz_load_${format})
+  endif()
+  list(APPEND TSR_FUZZ_LOAD_TARGETS ${target})
+  add_executable(${target} fuzz_load.c)
+  if(NOT format STREQUAL "all")
+    string(TOUPPER ${format} FORMAT)
+    target_compile_definitions(${target} PRIVATE FUZZ_FORMAT_${FORMAT})
+  endif()
+  target_include_directories(${target} PRIVATE ${TESSERA_HOST_INCLUDE_DIRS})
+  target_link_libraries(${target} PRIVATE tessera_core)
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+endforeach()
+
+add_custom_target(fuzz_all DEPENDS ${TSR_FUZZ_LOAD_TARGETS})
