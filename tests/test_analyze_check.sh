@@ -17,7 +17,8 @@
 #  3. an injected fault (TESSERA_TEST_FAULT_TILE, test only: one instance's translation moved
 #     after the hierarchy is built): the check catches it, the tile is written flat, every file
 #     is written, one line on stderr names the input, report.json records it, exit 0, lossless;
-#     with and without the hierarchy.
+#     with and without the hierarchy;
+#  4. scenes beyond float32's range (glTF stores float32) refused with their reason; scenes just inside analyzed.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
 seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
@@ -144,4 +145,37 @@ EOF
 done
 "$TESSERA_BIN" analyze "$w/f.obj" -o "$w/nofault" --quiet
 [ "$(field "$w/nofault" lossless.flat_tiles)" = 0 ] || fail "no fault: tiles written flat"
+
+# ---- 4. scenes beyond float32's range (glTF): refused after the load with the reason, one line naming
+# the input, no output (found by fuzz_pipeline: a cube scaled by 1e60 or 1e-60 failed the final check,
+# "lossless check failed ... no output written", the message of a bug; by 1e80 or 1e-80 it was "all
+# triangles are degenerate"; an object at 1e300 beside a unit scene stopped at the local symmetries
+# with "neighbour distance must be a finite number >= 0, got inf", no file named); scenes just
+# inside the range are analyzed
+python3 - "$w" <<'EOF'
+import sys
+def cubes(scale, extra=""):
+    out = []
+    for k in range(3):
+        out += ["v %.17g %.17g %.17g" % ((x + 3 * k) * scale, y * scale, z * scale) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+        out += ["f %d %d %d %d" % tuple(8 * k + i for i in q) for q in ((1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6))]
+    return "\n".join(out) + "\n" + extra
+for name, scale in (("e60", 1e60), ("e80", 1e80), ("m60", 1e-60), ("m80", 1e-80), ("e37", 1e37), ("m38", 1e-38)):
+    open("%s/range_%s.obj" % (sys.argv[1], name), "w").write(cubes(scale))
+open("%s/range_far.obj" % sys.argv[1], "w").write(cubes(1, "v 1e300 0 0\nv 1e300 1 0\nv 1e300 0 1\nf 25 26 27\n"))
+EOF
+for name in e60 e80 m60 m80 far; do
+  in="$w/range_$name.obj" out="$w/range_$name"
+  if "$TESSERA_BIN" analyze "$in" -o "$out" --quiet 2>"$w/range.stderr"; then fail "range $name: exit 0"; fi
+  [ "$(wc -l <"$w/range.stderr")" = 1 ] || fail "range $name: $(wc -l <"$w/range.stderr") lines on stderr: $(cat "$w/range.stderr")"
+  grep -qF "tessera: $in: " "$w/range.stderr" && grep -q float32 "$w/range.stderr" ||
+    fail "range $name: the error does not name the input and float32: $(cat "$w/range.stderr")"
+  [ -z "$(ls -A "$out" 2>/dev/null)" ] || fail "range $name: files left: $(ls -A "$out")"
+done
+for name in e37 m38; do
+  "$TESSERA_BIN" analyze "$w/range_$name.obj" -o "$w/range_$name" --quiet 2>"$w/range.stderr" ||
+    fail "range $name: exit $?: $(cat "$w/range.stderr")"
+  [ "$(field "$w/range_$name" lossless.ok)" = True ] || fail "range $name: the check failed"
+done
+echo "test_analyze_check: float32 range ok (1e60, 1e80, 1e-60, 1e-80 and an object at 1e300 refused; 1e37 and 1e-38 analyzed)"
 echo "test_analyze_check: ok"

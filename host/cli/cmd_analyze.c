@@ -15,6 +15,7 @@
  * reproduce every input triangle; --match surface stores one mesh per verified class (thesis
  * §5.1) and checks the surface distance of every instance to its tile (tessera/surface_check.h). */
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -566,6 +567,36 @@ static int fall_back_flat(const tsr_soup *soup, const tsr_tiles *tiles, const ts
   return 0;
 }
 
+/* glTF stores float32 (scene.glb, flat.glb), and analyze checks every file it writes: a scene beyond
+ * float32's range cannot be written within any tolerance. It is refused after the load, saying
+ * why, rather than by the final check, whose failure stands for a bug (and before the tiles,
+ * whose degeneracy test squares lengths and called a cube scaled by 1e80 or 1e-80 all
+ * degenerate). The bounds: coordinates up to a quarter of FLT_MAX (the hierarchy's translations
+ * compose up to about twice the scene's coordinates), and a bounding-box diagonal of at least
+ * FLT_MIN, float32's smallest normal number (below it float32 resolves 1.4e-45 at best, coarser
+ * than the tolerance: a cube of 1e-40 failed the check in flat.glb). A scene whose points all
+ * coincide (diagonal 0) is left to the tiles' "all degenerate". */
+static int check_float32_range(const tsr_soup *soup, const char *input) {
+  double mn[3], mx[3], big = 0, s = 0;
+  tsr_soup_bounds(soup, mn, mx);
+  for (int d = 0; d < 3; ++d) big = fmax(big, fmax(fabs(mn[d]), fabs(mx[d])));
+  if (big > FLT_MAX / 4) {
+    cli_error("%s: coordinates up to %.3g: beyond what glTF's float32 numbers hold (at most %.3g here, with room for "
+              "the instance transforms); scale the scene down",
+              input, big, FLT_MAX / 4);
+    return CLI_FAIL;
+  }
+  for (int d = 0; d < 3; ++d) s += tsr_sq(mx[d] - mn[d]);
+  double diag = sqrt(s);
+  if (diag > 0 && diag < FLT_MIN) {
+    cli_error("%s: the scene's bounding-box diagonal is %.3g: below the smallest normal float32 number (%.3g), so "
+              "glTF's float32 numbers cannot hold it within the tolerance; scale the scene up",
+              input, diag, FLT_MIN);
+    return CLI_FAIL;
+  }
+  return CLI_OK;
+}
+
 /* --mirrors copy: after the patterns (which read the instancing as computed), before the
  * hierarchy, which then uses proper maps only (tsr_instancing_copy_mirrors) */
 static int copy_mirrors(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m, tsr_instancing *in,
@@ -665,6 +696,7 @@ int cmd_analyze(int argc, char **argv) {
   if (!rc) {
     stage(&pg, "loading %s", o.input);
     rc = cli_load(&o, &soup, &f.load);
+    if (!rc) rc = check_float32_range(&soup, o.input);
   }
   /* everything is written into a private directory inside OUTDIR and moved into place only
    * when all files are complete: a failed run leaves no partial output */
