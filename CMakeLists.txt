@@ -41,6 +41,8 @@ if(TESSERA_SANITIZE)
 endif()
 if(TESSERA_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  # the Debug fuzz build at -O1 (libFuzzer's advice): at -O0 one fuzz_pipeline run took 2-3 s
+  add_compile_options($<$<CONFIG:Debug>:-O1>)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -159,8 +161,8 @@ else()
 endif()
 
 # ---- tests, benchmarks, fuzzing ---------------------------------------------------------
-if((TESSERA_TESTS OR TESSERA_BENCH) AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/gen/CMakeLists.txt)
-  add_subdirectory(bench/gen)  # shape and scene generator, shared by tests and benchmarks
+if((TESSERA_TESTS OR TESSERA_BENCH OR TESSERA_FUZZ) AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/gen/CMakeLists.txt)
+  add_subdirectory(bench/gen)  # shape and scene generator, shared by tests, benchmarks and fuzz_pipeline
 endif()
 if(TESSERA_TESTS)
   enable_testing()

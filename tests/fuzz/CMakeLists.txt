@@ -32,4 +32,16 @@ foreach(format all obj ply stl off gltf)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
 
-add_custom_target(fuzz_all DEPENDS ${TSR_FUZZ_LOAD_TARGETS})
+# fuzz_pipeline: generated scenes and their mutations through `tessera analyze`, in process: the
+# command line's sources but main.c, and the generator library (bench/gen, tessera_gen)
+if(NOT TARGET tessera_gen)
+  message(FATAL_ERROR "fuzz_pipeline needs bench/gen (tessera_gen)")
+endif()
+set(TSR_FUZZ_CLI_SOURCES ${TESSERA_CLI_SOURCES})
+list(FILTER TSR_FUZZ_CLI_SOURCES EXCLUDE REGEX "/host/cli/main\\.c$")
+add_executable(fuzz_pipeline fuzz_pipeline.c ${TSR_FUZZ_CLI_SOURCES})
+target_include_directories(fuzz_pipeline PRIVATE ${TESSERA_HOST_INCLUDE_DIRS} ${CMAKE_SOURCE_DIR}/host/cli)
+target_link_libraries(fuzz_pipeline PRIVATE tessera_gen tessera_core)
+target_link_options(fuzz_pipeline PRIVATE -fsanitize=fuzzer)
+
+add_custom_target(fuzz_all DEPENDS ${TSR_FUZZ_LOAD_TARGETS} fuzz_pipeline)
