@@ -2,11 +2,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The test command of the README (and of .ci/run), for a fresh Debian 12 machine:
 #   installs the packages, builds (Release), runs every test, then builds again with
-#   AddressSanitizer + UndefinedBehaviorSanitizer and runs every test there, then runs the
-#   loader fuzzer for a short smoke run, then builds tessera with TESSERA_REPORT_3D=OFF to see
+#   AddressSanitizer + UndefinedBehaviorSanitizer and runs every test there, then runs every
+#   libFuzzer harness for a short smoke run, then builds tessera with TESSERA_REPORT_3D=OFF to see
 #   analyze warn that its report has no 3D view. Fails on the first failure.
 # Environment: TESSERA_SKIP_SETUP=1 skips the apt-get step (the packages are already there),
-#   TESSERA_FUZZ_SECONDS (default 30), TESSERA_SKIP_SANITIZERS=1, TESSERA_SKIP_FUZZ=1,
+#   TESSERA_FUZZ_SECONDS (all harnesses together, default 90), TESSERA_SKIP_SANITIZERS=1, TESSERA_SKIP_FUZZ=1,
 #   TESSERA_SKIP_NO3D=1 (the build without the report's 3D view).
 # The glTF validator (npm gltf-validator) is installed into build-node/ and required.
 set -euo pipefail
@@ -47,13 +47,16 @@ if [ "${TESSERA_SKIP_SANITIZERS:-0}" != 1 ]; then
   fi
 fi
 if [ "${TESSERA_SKIP_FUZZ:-0}" != 1 ]; then
-  echo "== fuzz smoke run (libFuzzer, ${TESSERA_FUZZ_SECONDS:-30} s)"
-  CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DTESSERA_FUZZ=ON -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF >/dev/null
-  cmake --build build-fuzz -j"$jobs" --target fuzz_load
-  # a writable copy of the committed seeds of every native format (tests/fuzz/corpus/)
-  rm -rf build-fuzz/corpus && mkdir -p build-fuzz/corpus
-  cp tests/fuzz/corpus/{obj,ply,stl,off}/* build-fuzz/corpus/
-  (cd build-fuzz && ./tests/fuzz/fuzz_load -max_total_time="${TESSERA_FUZZ_SECONDS:-30}" -rss_limit_mb=4096 corpus)
+  # a short smoke run of every harness (docs/fuzzing.md) from fresh copies of the committed seeds:
+  # a third of the time to the pipeline (one run is ~0.5 s), the rest split between the loaders
+  total="${TESSERA_FUZZ_SECONDS:-90}"
+  pipeline=$((total / 3)) loader=$(((total - total / 3) / 5))
+  [ "$pipeline" -ge 5 ] || pipeline=5
+  [ "$loader" -ge 2 ] || loader=2
+  echo "== fuzz smoke run (libFuzzer, $total s: the five loaders $loader s each, the pipeline $pipeline s)"
+  TESSERA_FUZZ_JOBS="$jobs" bash scripts/fuzz-long.sh --fresh -c build-fuzz/corpus-smoke fuzz_load_obj="$loader" \
+    fuzz_load_ply="$loader" fuzz_load_stl="$loader" fuzz_load_off="$loader" fuzz_load_gltf="$loader" fuzz_pipeline="$pipeline" ||
+    { echo "fuzz smoke run: a finding (build-fuzz/corpus-smoke/logs/, artifacts/)" >&2; exit 1; }
 fi
 if [ "${TESSERA_SKIP_NO3D:-0}" != 1 ]; then
   # The one build whose report lacks the 3D view is the one asked for: analyze says so on stderr

@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Runs the libFuzzer harnesses one after the other, each for a given number of seconds, on a
+# corpus kept under build-fuzz/ (seeded from the committed tests/fuzz/corpus/<format>/, grown by
+# every run), and prints one Markdown table row per harness — runs, libFuzzer's final cov: and
+# ft:, the corpus, the findings — ready for bench/RESULTS.md. docs/fuzzing.md describes the
+# harnesses.
+#   scripts/fuzz-long.sh [-s SECONDS] [-c CORPUS_DIR] [--fresh] [HARNESS[=SECONDS]...]
+#     -s SECONDS     seconds per harness (default 600)
+#     -c CORPUS_DIR  the corpora, one folder per harness, and the findings in CORPUS_DIR/artifacts/
+#                    (default build-fuzz/corpus-long)
+#     --fresh        start every corpus again from the committed seeds (default: keep and grow it)
+#     HARNESS        fuzz_load_obj fuzz_load_ply fuzz_load_stl fuzz_load_off fuzz_load_gltf
+#                    fuzz_pipeline (the default: all six) or fuzz_load (every native format in
+#                    one); HARNESS=SECONDS sets its own time
+# Builds the harnesses first (CC=clang, build-fuzz/, Debug; TESSERA_FUZZ_JOBS parallel jobs,
+# default nproc). Every harness runs with -rss_limit_mb=4096 -timeout=30. A crash, leak, timeout
+# or out-of-memory stops that harness (libFuzzer keeps the input in CORPUS_DIR/artifacts/HARNESS/)
+# and the next one runs; the exit status is 1 when any harness stopped so. Each harness's full
+# output is in CORPUS_DIR/logs/HARNESS.log; the table goes to stdout and CORPUS_DIR/summary.md.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+seconds=600 corpus=build-fuzz/corpus-long fresh=0
+harnesses=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -s) seconds="${2:?-s needs a number of seconds}"; shift 2 ;;
+    -c) corpus="${2:?-c needs a folder}"; shift 2 ;;
+    --fresh) fresh=1; shift ;;
+    -h|--help) sed -n '3,21p' "$0"; exit 0 ;;
+    -*) echo "fuzz-long: unknown option $1" >&2; exit 2 ;;
+    *) harnesses+=("$1"); shift ;;
+  esac
+done
+[[ "$seconds" =~ ^[0-9]+$ ]] || { echo "fuzz-long: -s expects whole seconds, got '$seconds'" >&2; exit 2; }
+[ ${#harnesses[@]} -gt 0 ] || harnesses=(fuzz_load_obj fuzz_load_ply fuzz_load_stl fuzz_load_off fuzz_load_gltf fuzz_pipeline)
+# the committed seeds of each harness
+seeds() {
+  case "$1" in
+    fuzz_load) echo tests/fuzz/corpus/obj tests/fuzz/corpus/ply tests/fuzz/corpus/stl tests/fuzz/corpus/off ;;
+    fuzz_load_obj|fuzz_load_ply|fuzz_load_stl|fuzz_load_off|fuzz_load_gltf) echo "tests/fuzz/corpus/${1#fuzz_load_}" ;;
+    fuzz_pipeline) echo tests/fuzz/corpus/pipeline ;;
+    *) return 1 ;;
+  esac
+}
+for spec in "${harnesses[@]}"; do
+  name="${spec%%=*}"
+  seeds "$name" >/dev/null || { echo "fuzz-long: no harness '$name'" >&2; exit 2; }
+  if [ "$spec" != "$name" ] && ! [[ "${spec#*=}" =~ ^[0-9]+$ ]]; then echo "fuzz-long: bad time in '$spec'" >&2; exit 2; fi
+done
+
+jobs="${TESSERA_FUZZ_JOBS:-$(nproc)}"
+CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DTESSERA_FUZZ=ON -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF >/dev/null
+cmake --build build-fuzz -j"$jobs" --target fuzz_all >/dev/null
+mkdir -p "$corpus/logs" "$corpus/artifacts"
+rev="$(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD 2>/dev/null || echo +changes)"
+{
+  echo "fuzz-long: $(date -u '+%Y-%m-%d %H:%M UTC'), commit $rev, $(nproc) cores, $(uname -m), clang $(clang -dumpversion)"
+  echo
+  echo "| harness | seconds | runs | cov | ft | corpus | findings |"
+  echo "|---|---|---|---|---|---|---|"
+} | tee "$corpus/summary.md"
+status=0
+for spec in "${harnesses[@]}"; do
+  name="${spec%%=*}" secs="$seconds"
+  [ "$spec" = "$name" ] || secs="${spec#*=}"
+  dir="$corpus/$name" art="$corpus/artifacts/$name/" log="$corpus/logs/$name.log"
+  [ "$fresh" = 0 ] || rm -rf "$dir"
+  mkdir -p "$dir" "$art"
+  for s in $(seeds "$name"); do cp -n "$s"/* "$dir"/; done
+  before="$(find "$art" -type f | wc -l)"
+  t0=$(date +%s)
+  rc=0
+  "build-fuzz/tests/fuzz/$name" -max_total_time="$secs" -rss_limit_mb=4096 -timeout=30 -print_final_stats=1 \
+    -artifact_prefix="$art" "$dir" >"$log" 2>&1 || rc=$?
+  wall=$(( $(date +%s) - t0 ))
+  # the last status line (#N DONE / pulse / NEW ... cov: C ft: F corp: K/...) and the final stats
+  last="$(grep -aE '^#[0-9]+' "$log" | tail -n 1 || true)"
+  cov="$(sed -nE 's/.* cov: ([0-9]+).*/\1/p' <<<"$last")"
+  ft="$(sed -nE 's/.* ft: ([0-9]+).*/\1/p' <<<"$last")"
+  runs="$(sed -nE 's/^stat::number_of_executed_units: ([0-9]+)/\1/p' "$log" | tail -n 1)"
+  [ -n "$runs" ] || runs="$(sed -nE 's/^#([0-9]+).*/\1/p' <<<"$last")"
+  files="$(find "$dir" -type f | wc -l)"
+  found=$(( $(find "$art" -type f | wc -l) - before ))
+  if [ "$rc" != 0 ] || [ "$found" != 0 ]; then
+    status=1
+    what="$(grep -aoE 'ERROR: (libFuzzer|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer): [a-z-]+|runtime error|fuzz_[a-z_]+: [^:]+' "$log" | grep -v 'stderr goes to' | head -n 1 || true)"
+    note="exit $rc, $found in $art: ${what:-see $log}"
+    { echo "fuzz-long: $name stopped (exit $rc); the end of $log:"; tail -n 60 "$log"; } >&2
+  else
+    note=0
+  fi
+  echo "| $name | $wall | ${runs:-?} | ${cov:-?} | ${ft:-?} | $files files | $note |" | tee -a "$corpus/summary.md"
+done
+# fuzz_pipeline's own account of how its runs ended (exit 0 / exit 1, the distinct errors)
+if [ -f "$corpus/logs/fuzz_pipeline.log" ]; then
+  grep -aE '^fuzz_pipeline: [0-9]+ runs:|^fuzz_pipeline:   error:' "$corpus/logs/fuzz_pipeline.log" | tee -a "$corpus/summary.md" || true
+fi
+exit "$status"
