@@ -189,12 +189,40 @@ static void test_generic(void) {
   expect_text_failure("really_off.stl", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", TSR_ERR_FORMAT, AT_PATH, "OFF");
   expect_text_failure("really_obj.ply", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", TSR_ERR_FORMAT, 1, "not a PLY");
   expect_text_failure("really_obj.off", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", TSR_ERR_FORMAT, 1, NULL);
-  /* the native loader has no glTF parser; Assimp reports its own error */
+  /* the native loader has no glTF parser; broken JSON never reaches Assimp */
   const char *gltf = path_of("broken.gltf");
   write_bytes(gltf, "{\"asset\": {\"version\": \"2.0\"", 27);
   expect_failure_at(gltf, TSR_LOADER_NATIVE, 1, TSR_ERR_UNSUPPORTED, AT_PATH, NULL);
-  expect_failure_at(gltf, TSR_LOADER_AUTO, 1, TSR_ERR_FORMAT, AT_PATH, "Assimp");
+  expect_failure_at(gltf, TSR_LOADER_AUTO, 1, TSR_ERR_FORMAT, AT_PATH, "not a JSON object");
+  expect_failure_at(gltf, TSR_LOADER_ASSIMP, 1, TSR_ERR_FORMAT, AT_PATH, "not a JSON object");
   unlink(gltf);
+  /* a file named glTF that is not, refused before Assimp, which would try every other importer on
+   * it: fuzz_load_gltf's input that Assimp 5.2's ASE parser, claiming it by its token, read past
+   * its buffer with (heap-buffer-overflow in strncmp, as .gltf and as .glb) */
+  const char ase[] = "s*3dindexarrayexport{ae\0c";
+  expect_failure("ase.gltf", ase, sizeof ase - 1, TSR_ERR_FORMAT, AT_PATH, "not a JSON object");
+  expect_failure("ase.glb", ase, sizeof ase - 1, TSR_ERR_FORMAT, AT_PATH, "no 'glTF' header");
+  expect_text_failure("ase_json.gltf", "{\"*3DSMAX_ASCIIEXPORT\": 200}", TSR_ERR_FORMAT, AT_PATH, "asset.version");
+  expect_text_failure("version3.gltf", "{\"asset\": {\"version\": \"3.0\"}}", TSR_ERR_FORMAT, AT_PATH, "asset.version");
+  expect_text_failure("array.gltf", "[{\"asset\": {\"version\": \"2.0\"}}]", TSR_ERR_FORMAT, AT_PATH, "not a JSON object");
+  expect_text_failure("really_ply.gltf", "ply\nformat ascii 1.0\nend_header\n", TSR_ERR_FORMAT, AT_PATH, "PLY");
+  /* .glb: header "glTF", version 2, length; chunk 0 (length, "JSON") */
+  const char json[] = "{\"asset\":{\"version\":\"2.0\"}}   ";
+  unsigned char glb[12 + 8 + sizeof json - 1];
+  memcpy(glb, "glTF\2\0\0\0", 8);
+  uint32_t total = (uint32_t)sizeof glb, chunk = (uint32_t)(sizeof json - 1);
+  memcpy(glb + 8, &total, 4), memcpy(glb + 12, &chunk, 4), memcpy(glb + 16, "JSON", 4), memcpy(glb + 20, json, chunk);
+  glb[4] = 3;
+  expect_failure("version3.glb", glb, sizeof glb, TSR_ERR_FORMAT, AT_PATH, "version");
+  glb[4] = 2, memcpy(glb + 16, "BIN", 4);
+  expect_failure("bin_first.glb", glb, sizeof glb, TSR_ERR_FORMAT, AT_PATH, "not JSON");
+  memcpy(glb + 16, "JSON", 4), chunk += 1, memcpy(glb + 12, &chunk, 4);
+  expect_failure("long_chunk.glb", glb, sizeof glb, TSR_ERR_FORMAT, AT_PATH, "past the end");
+  chunk -= 1, memcpy(glb + 12, &chunk, 4), glb[20] = '[';
+  expect_failure("broken_chunk.glb", glb, sizeof glb, TSR_ERR_FORMAT, AT_PATH, "JSON object");
+  /* a glTF header with a valid JSON chunk passes the check and reaches Assimp ("GLTF: No scene") */
+  glb[20] = '{';
+  expect_failure("no_scene.glb", glb, sizeof glb, TSR_ERR_FORMAT, AT_PATH, "Assimp");
   /* binary garbage under every extension */
   for (int round = 0; round < 8; ++round) {
     unsigned char junk[700];

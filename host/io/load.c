@@ -2,7 +2,9 @@
 /* Format dispatch for tsr_soup_load: picks a parser from the file's signature and
  * extension, refuses files whose content contradicts their extension, and appends the
  * result to the caller's soup only when everything succeeded. */
+#include <cjson/cJSON.h>
 #include <ctype.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
 #include <strings.h>
@@ -10,7 +12,7 @@
 #include "loaders.h"
 #include "util.h"
 
-typedef enum { FMT_UNKNOWN, FMT_OBJ, FMT_PLY, FMT_STL, FMT_OFF, FMT_GLB, FMT_OTHER } fmt;
+typedef enum { FMT_UNKNOWN, FMT_OBJ, FMT_PLY, FMT_STL, FMT_OFF, FMT_GLB, FMT_GLTF, FMT_OTHER } fmt;
 
 static const char *extension(const char *path) {
   const char *slash = strrchr(path, '/');
@@ -24,6 +26,7 @@ static fmt format_of_extension(const char *ext) {
   if (!strcasecmp(ext, "stl")) return FMT_STL;
   if (!strcasecmp(ext, "off")) return FMT_OFF;
   if (!strcasecmp(ext, "glb")) return FMT_GLB;
+  if (!strcasecmp(ext, "gltf")) return FMT_GLTF;
   return FMT_OTHER;
 }
 
@@ -55,8 +58,44 @@ static const char *format_name(fmt f) {
   case FMT_STL: return "STL";
   case FMT_OFF: return "OFF";
   case FMT_GLB: return "binary glTF";
+  case FMT_GLTF: return "glTF";
   default: return "unknown";
   }
+}
+
+static uint32_t le32(const char *p) {
+  const unsigned char *u = (const unsigned char *)p;
+  return (uint32_t)u[0] | (uint32_t)u[1] << 8 | (uint32_t)u[2] << 16 | (uint32_t)u[3] << 24;
+}
+
+/* What Assimp's glTF importers look at to claim a file (a JSON object whose asset.version is
+ * 1.x or 2.x; for .glb the "glTF" header and its JSON chunk): NULL when the bytes are glTF so
+ * far, else why not. Assimp, when neither of its glTF importers claims a .gltf or .glb, tries
+ * every other importer on the bytes by their signatures, so a broken glTF could be read as
+ * anything (fuzz_load_gltf reached Assimp 5.2's ASE parser, which reads past its buffer); so a
+ * file named glTF that is not is refused here, as any other content contradicting its extension. */
+static const char *not_gltf(const char *d, size_t size, int binary) {
+  const char *json = d;
+  size_t len = size;
+  if (binary) {
+    if (size < 20 || memcmp(d, "glTF", 4)) return "no 'glTF' header";
+    uint32_t version = le32(d + 4);
+    if (version != 1 && version != 2) return "its header's version is neither 1 nor 2";
+    len = le32(d + 12); /* glTF 2: chunk length, then "JSON"; glTF 1: content length, then format 0 */
+    if (version == 2 ? memcmp(d + 16, "JSON", 4) != 0 : le32(d + 16) != 0) return "its first chunk is not JSON";
+    if (len > size - 20) return "its JSON chunk runs past the end of the file";
+    json = d + 20;
+  }
+  cJSON *root = cJSON_ParseWithLength(json, len);
+  const char *why = NULL;
+  if (!root || !cJSON_IsObject(root)) why = binary ? "its JSON chunk is not a JSON object" : "not a JSON object";
+  else {
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(root, "asset"), "version");
+    if (!cJSON_IsString(v) || (v->valuestring[0] != '1' && v->valuestring[0] != '2'))
+      why = "no asset.version 1.x or 2.x";
+  }
+  cJSON_Delete(root);
+  return why;
 }
 
 tsr_status tsr_soup_load(tsr_soup *soup, const char *path, const tsr_load_options *options, tsr_error *err) {
@@ -86,6 +125,12 @@ tsr_status tsr_soup_load(tsr_soup *soup, const char *path, const tsr_load_option
   if (opt.loader == TSR_LOADER_NATIVE && !native) {
     tsr_unmap_file(&file);
     return tsr_error_set(err, TSR_ERR_UNSUPPORTED, "%s: no native parser for this format (use the Assimp loader)", path);
+  }
+  const char *why = (by_ext == FMT_GLB || by_ext == FMT_GLTF) ? not_gltf(file.data, file.size, by_ext == FMT_GLB) : NULL;
+  if (why) {
+    tsr_unmap_file(&file);
+    return tsr_error_set(err, TSR_ERR_FORMAT, "%s: the extension says %s but the content is not: %s", path,
+                         format_name(by_ext), why);
   }
   if (native && opt.loader != TSR_LOADER_ASSIMP) {
     switch (f) {

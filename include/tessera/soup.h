@@ -77,7 +77,9 @@ typedef struct tsr_load_options {
 /* Loads `path` and appends its triangles to `soup` (which must be zero-initialised or
  * hold an earlier load). The format is taken from the content where it has a signature
  * (PLY, OFF, binary glTF, binary STL) and from the extension otherwise; a file whose
- * content contradicts its extension is an error. On failure the soup is left exactly as it
+ * content contradicts its extension is an error (a .gltf must be a JSON object with an
+ * asset.version of 1.x or 2.x, a .glb start with its "glTF" header and a JSON chunk like it:
+ * Assimp would otherwise try its other importers on the bytes). On failure the soup is left exactly as it
  * was and `err` names the file and, where it makes sense, the line or byte offset.
  * Errors: TSR_ERR_IO, TSR_ERR_FORMAT, TSR_ERR_TRUNCATED, TSR_ERR_RANGE (face index out of
  * range), TSR_ERR_NONFINITE (NaN/Inf coordinate), TSR_ERR_EMPTY (no triangle at all),
