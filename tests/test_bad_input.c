@@ -265,6 +265,13 @@ static void test_obj(void) {
                       "points/lines");
   /* a continued line keeps the line numbers of the physical lines */
   expect_text_failure("continued.obj", "v 0 0 0\nv 1 \\\n 0 0\nv 0 1 0\nf 1 2 \\\n 9\n", TSR_ERR_RANGE, 6, NULL);
+  /* a keyword ends at a comment or a continuation, as the pass that counts the vertices and
+   * triangles reads it (fuzz_load_obj: "\\" then a continuation hid the face from the count,
+   * "internal error: face corners miscounted"; "a#b \\" continued the statement for the parse
+   * but not for the count, "internal error: chunk miscounted"; "v\\" + newline was no vertex) */
+  expect_text_failure("keyword_cont.obj", "\\\\\nf 5 6 7\nv\nv\nv\nv\nv\nv\nv", TSR_ERR_FORMAT, 3, "vertex has 0 coordinates");
+  expect_text_failure("keyword_hash.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\na#b \\\nf 1 2 4\n", TSR_ERR_RANGE, 5, "out of range");
+  expect_text_failure("vertex_cont.obj", "v 0 0 0\nv 1 0 0\nv\\\n 0 1 0\nf 1 2 4\n", TSR_ERR_RANGE, 5, "file has 3 vertices");
 
   /* The parallel path (several chunks, two threads) names the right line. */
   buf b = {0};

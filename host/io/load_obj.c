@@ -231,10 +231,10 @@ static void count_chunk(const char *p, const char *end, size_t *n_vertices, size
   while (p < end) {
     p = skip_blanks_cont(p, end);
     if (p == end) break;
-    if (p[0] == 'v' && (p + 1 == end || tsr_is_blank(p[1]) || p[1] == '\n')) {
+    /* the keyword ends as parse_chunk's does: at a blank, the newline, a comment or a continuation */
+    if (p[0] == 'v' && at_token_end(p + 1, end)) {
       ++nv;
-    } else if (p[0] == 'f' && (p + 1 == end || tsr_is_blank(p[1]) || p[1] == '\n' ||
-                               (p[1] == 'o' && (p + 2 == end || tsr_is_blank(p[2]) || p[2] == '\n')))) {
+    } else if (p[0] == 'f' && (at_token_end(p + 1, end) || (p[1] == 'o' && at_token_end(p + 2, end)))) {
       size_t n;
       p = count_corners(p + (p + 1 < end && p[1] == 'o' ? 2 : 1), end, &n);
       if (n >= 3) nt += n - 2;
@@ -291,8 +291,11 @@ static void parse_chunk(const obj_file *f, obj_chunk *ch) {
       if (bad) CHUNK_FAIL(TSR_ERR_FORMAT, bad, "binary data (byte 0x%02x); not an OBJ text file", (unsigned char)*bad);
       continue;
     }
+    /* the keyword, up to a blank, the newline, a comment or a continuation (count_chunk reads the
+     * same): a keyword that ran into a '#' or a continuation saw the statement end elsewhere than
+     * count_chunk, "internal error: face corners miscounted" or "chunk miscounted" (fuzz_load_obj) */
     const char *kw = p;
-    while (p < end && !tsr_is_blank(*p) && *p != '\n') ++p;
+    while (!at_token_end(p, end)) ++p;
     size_t kwlen = (size_t)(p - kw);
 
     if (kwlen == 1 && kw[0] == 'v') {
