@@ -127,6 +127,12 @@ set(TESSERA_HOST_SOURCES)
 set(TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host)
 foreach(stage ${TESSERA_HOST_STAGES})
   file(GLOB stage_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage}/*.c)
+  if(TESSERA_FUZZ AND NOT stage STREQUAL "io")
+    # the numeric stages without libFuzzer's comparison tracing (their compares are loop counters
+    # and tolerances, no token an input could hold): with it, a 392-triangle fuzz_pipeline run
+    # spent 70 % of its 9 s in __sanitizer_cov_trace_cmp*; the loaders (host/io) keep it
+    set_source_files_properties(${stage_sources} PROPERTIES COMPILE_OPTIONS -fno-sanitize-coverage=trace-cmp)
+  endif()
   list(APPEND TESSERA_HOST_SOURCES ${stage_sources})
   list(APPEND TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage})
 endforeach()

@@ -57,7 +57,7 @@
 #define FUZZ_NAME "fuzz_pipeline"
 #include "fuzz_common.h"
 
-enum { MAX_TRIANGLES = 1500, MAX_OBJECTS = 40, MAX_SHAPES = 4, MAX_COPIES = 8, MAX_MUTATIONS = 16 };
+enum { MAX_TRIANGLES = 3000, MAX_OBJECTS = 40, MAX_SHAPES = 4, MAX_COPIES = 8, MAX_MUTATIONS = 16 };
 
 /* ---- the input's bytes, read front to back (0 once they run out) ---------------------------- */
 typedef struct {
