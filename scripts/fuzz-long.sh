@@ -27,7 +27,7 @@ while [ $# -gt 0 ]; do
     -s) seconds="${2:?-s needs a number of seconds}"; shift 2 ;;
     -c) corpus="${2:?-c needs a folder}"; shift 2 ;;
     --fresh) fresh=1; shift ;;
-    -h|--help) sed -n '3,21p' "$0"; exit 0 ;;
+    -h|--help) sed -n '3,20p' "$0"; exit 0 ;;
     -*) echo "fuzz-long: unknown option $1" >&2; exit 2 ;;
     *) harnesses+=("$1"); shift ;;
   esac
@@ -60,6 +60,31 @@ rev="$(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet
   echo "| harness | seconds | runs | cov | ft | corpus | findings |"
   echo "|---|---|---|---|---|---|---|"
 } | tee "$corpus/summary.md"
+# Where a finding of fuzz_load_gltf happened: "assimp" when the report's first frame past the
+# sanitizers', libFuzzer's and libc's own (malloc, operator new, interceptors, abort, the alarm
+# handler) lies in Assimp or the C++ runtime it allocates with, "tessera" otherwise (tessera is C:
+# no frame of its own is in libstdc++), "unreproduced" when the replay reports nothing (counted
+# as tessera's). Reads the replay's output on stdin.
+where() {
+  python3 -c '
+import re, sys
+skip = re.compile(r" in (malloc|calloc|realloc|free|operator new|operator delete|__interceptor_|__asan_|__sanitizer_|__ubsan_|__lsan_|fuzzer::)|/libc\.so")
+third = re.compile(r"\((/usr)?/lib/[^)]*(libassimp|libstdc\+\+|libgcc_s|libz\.so|libminizip|libpoly2tri|libdraco|libpugixml)")
+frames, started = [], False
+for line in sys.stdin:
+    if re.search(r"ERROR: (AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|libFuzzer)|runtime error", line): started = True
+    m = re.match(r"\s+#(\d+) ", line)
+    if started and m:
+        if frames and m.group(1) == "0": break   # the first stack only
+        frames.append(line)
+alarm = [i for i, f in enumerate(frames) if "AlarmCallback" in f]
+if alarm: frames = frames[alarm[-1] + 2:]     # a timeout: the frames the alarm interrupted
+rest = [f for f in frames if not skip.search(f)]
+if not started: print("unreproduced")
+else: print("assimp" if (rest and third.search(rest[0])) or (not rest and any(third.search(f) for f in frames)) else "tessera")
+'
+}
+
 status=0
 for spec in "${harnesses[@]}"; do
   name="${spec%%=*}" secs="$seconds"
@@ -68,32 +93,45 @@ for spec in "${harnesses[@]}"; do
   [ "$fresh" = 0 ] || rm -rf "$dir"
   mkdir -p "$dir" "$art"
   for s in $(seeds "$name"); do cp -n "$s"/* "$dir"/; done
-  before="$(find "$art" -type f | wc -l)"
+  find "$art" -type f | sort >"$corpus/logs/$name.before"
+  # fuzz_load_gltf runs in fork mode and goes on after a crash, a leak, a timeout or an
+  # out-of-memory: mutated glTF crash Assimp 5.2 (a system library tessera cannot fix) within
+  # seconds; each finding is replayed and put down to Assimp or to tessera below
+  mode=()
+  [ "$name" != fuzz_load_gltf ] || mode=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
   t0=$(date +%s)
   rc=0
-  "build-fuzz/tests/fuzz/$name" -max_total_time="$secs" -rss_limit_mb=4096 -timeout=30 -print_final_stats=1 \
-    -artifact_prefix="$art" "$dir" >"$log" 2>&1 || rc=$?
+  "build-fuzz/tests/fuzz/$name" "${mode[@]}" -max_total_time="$secs" -rss_limit_mb=4096 -timeout=30 \
+    -print_final_stats=1 -artifact_prefix="$art" "$dir" >"$log" 2>&1 || rc=$?
   wall=$(( $(date +%s) - t0 ))
-  # the last status line (#N DONE / pulse / NEW ... cov: C ft: F corp: K/...) and the final stats
+  # the last status line (#N DONE / pulse / NEW ... cov: C ft: F corp: K/...; in fork mode #N: cov: ...)
   last="$(grep -aE '^#[0-9]+' "$log" | tail -n 1 || true)"
   cov="$(sed -nE 's/.* cov: ([0-9]+).*/\1/p' <<<"$last")"
   ft="$(sed -nE 's/.* ft: ([0-9]+).*/\1/p' <<<"$last")"
   runs="$(sed -nE 's/^stat::number_of_executed_units: ([0-9]+)/\1/p' "$log" | tail -n 1)"
   [ -n "$runs" ] || runs="$(sed -nE 's/^#([0-9]+).*/\1/p' <<<"$last")"
   files="$(find "$dir" -type f | wc -l)"
-  found=$(( $(find "$art" -type f | wc -l) - before ))
-  if [ "$rc" != 0 ] || [ "$found" != 0 ]; then
+  new="$(find "$art" -type f | sort | comm -13 "$corpus/logs/$name.before" - || true)"
+  ours=0 theirs=0 kinds=""
+  for a in $new; do
+    if [ "$name" = fuzz_load_gltf ] &&
+       [ "$(timeout 120 "build-fuzz/tests/fuzz/$name" -runs=1 -timeout=30 -rss_limit_mb=4096 "$a" 2>&1 | where)" = assimp ]; then
+      theirs=$((theirs + 1)) kinds="$kinds $(basename "$a" | cut -d- -f1)"
+    else
+      ours=$((ours + 1))
+    fi
+  done
+  note=0
+  if [ "$rc" != 0 ] || [ "$ours" != 0 ]; then
     status=1
     what="$(grep -aoE 'ERROR: (libFuzzer|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer): [a-z-]+|runtime error|fuzz_[a-z_]+: [^:]+' "$log" | grep -v 'stderr goes to' | head -n 1 || true)"
-    note="exit $rc, $found in $art: ${what:-see $log}"
-    { echo "fuzz-long: $name stopped (exit $rc); the end of $log:"; tail -n 60 "$log"; } >&2
-  else
-    note=0
+    note="exit $rc, $ours in $art: ${what:-see $log}"
+    { echo "fuzz-long: $name: a finding (exit $rc); the end of $log:"; tail -n 60 "$log"; } >&2
   fi
+  [ "$theirs" = 0 ] || note="$note; $theirs in Assimp ($(tr ' ' '\n' <<<"$kinds" | sort | uniq -c | awk 'NF == 2 {printf "%s%s %s", sep, $1, $2; sep=", "}'), $art)"
   echo "| $name | $wall | ${runs:-?} | ${cov:-?} | ${ft:-?} | $files files | $note |" | tee -a "$corpus/summary.md"
+  if [ "$name" = fuzz_pipeline ]; then # its own account of how its runs ended, the distinct errors
+    grep -aE '^fuzz_pipeline: [0-9]+ runs:|^fuzz_pipeline:   error:' "$log" | tee -a "$corpus/summary.md" || true
+  fi
 done
-# fuzz_pipeline's own account of how its runs ended (exit 0 / exit 1, the distinct errors)
-if [ -f "$corpus/logs/fuzz_pipeline.log" ]; then
-  grep -aE '^fuzz_pipeline: [0-9]+ runs:|^fuzz_pipeline:   error:' "$corpus/logs/fuzz_pipeline.log" | tee -a "$corpus/summary.md" || true
-fi
 exit "$status"
