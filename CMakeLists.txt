@@ -41,6 +41,8 @@ if(TESSERA_SANITIZE)
 endif()
 if(TESSERA_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  # the Debug fuzz build at -O1 (libFuzzer's advice): at -O0 one fuzz_pipeline run took 2-3 s
+  add_compile_options($<$<CONFIG:Debug>:-O1>)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -125,6 +127,12 @@ set(TESSERA_HOST_SOURCES)
 set(TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host)
 foreach(stage ${TESSERA_HOST_STAGES})
   file(GLOB stage_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage}/*.c)
+  if(TESSERA_FUZZ AND NOT stage STREQUAL "io")
+    # the numeric stages without libFuzzer's comparison tracing (their compares are loop counters
+    # and tolerances, no token an input could hold): with it, a 392-triangle fuzz_pipeline run
+    # spent 70 % of its 9 s in __sanitizer_cov_trace_cmp*; the loaders (host/io) keep it
+    set_source_files_properties(${stage_sources} PROPERTIES COMPILE_OPTIONS -fno-sanitize-coverage=trace-cmp)
+  endif()
   list(APPEND TESSERA_HOST_SOURCES ${stage_sources})
   list(APPEND TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage})
 endforeach()
@@ -159,8 +167,8 @@ else()
 endif()
 
 # ---- tests, benchmarks, fuzzing ---------------------------------------------------------
-if((TESSERA_TESTS OR TESSERA_BENCH) AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/gen/CMakeLists.txt)
-  add_subdirectory(bench/gen)  # shape and scene generator, shared by tests and benchmarks
+if((TESSERA_TESTS OR TESSERA_BENCH OR TESSERA_FUZZ) AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/gen/CMakeLists.txt)
+  add_subdirectory(bench/gen)  # shape and scene generator, shared by tests, benchmarks and fuzz_pipeline
 endif()
 if(TESSERA_TESTS)
   enable_testing()
