@@ -117,11 +117,20 @@ static void transform(object *o, const double M[9], const double t[3]) {
     for (int d = 0; d < 3; ++d) x[d] = y[d] + (t ? t[d] : 0);
   }
 }
+static double scene_max_abs(const scene *s) {
+  double m = 0;
+  for (size_t i = 0; i < s->n_obj; ++i)
+    for (size_t k = 0; k < 3 * s->obj[i].nv; ++k) m = fmax(m, fabs(s->obj[i].p[k]));
+  return m;
+}
+/* (extreme but finite: a scaling or a move that would overflow is left out) */
 static void scale_scene(scene *s, double f) {
+  if (!(scene_max_abs(s) * f < DBL_MAX / 4)) return;
   for (size_t i = 0; i < s->n_obj; ++i)
     for (size_t k = 0; k < 3 * s->obj[i].nv; ++k) s->obj[i].p[k] *= f;
 }
 static void translate_scene(scene *s, const double t[3]) {
+  if (!(scene_max_abs(s) + fmax(fabs(t[0]), fmax(fabs(t[1]), fabs(t[2]))) < DBL_MAX / 4)) return;
   for (size_t i = 0; i < s->n_obj; ++i)
     for (size_t v = 0; v < s->obj[i].nv; ++v)
       for (int d = 0; d < 3; ++d) s->obj[i].p[3 * v + d] += t[d];
@@ -549,12 +558,21 @@ static char *check_success(int surface, int hierarchy, size_t triangles, const c
   return key;
 }
 
+/* "tessera: <input>: ..." or, from a loader, "tessera: <input>:LINE: ..." */
+static int names_input(const char *line) {
+  char head[400];
+  int n = snprintf(head, sizeof head, "tessera: %s:", in_path);
+  if (strncmp(line, head, (size_t)n)) return 0;
+  const char *q = line + n;
+  while (*q >= '0' && *q <= '9') ++q;
+  if (q != line + n && *q++ != ':') return 0;
+  return *q == ' ';
+}
+
 /* exit 1: one error line naming the input (besides the notes), not the check's own failure, no file */
 static char *check_failure(const char *err) {
   char names[16][64];
   if (list_dir(out_dir, names)) fuzz_fail("exit 1 with a file left in OUTDIR", names[0]);
-  char prefix[400];
-  snprintf(prefix, sizeof prefix, "tessera: %s: ", in_path);
   size_t n_lines = 0;
   const char *error = NULL;
   for (const char *line = err; *line;) {
@@ -563,7 +581,7 @@ static char *check_failure(const char *err) {
     if (!is_note(line, len)) {
       if (n_lines++) fuzz_fail("exit 1 with more than one error line", err);
       error = line;
-      if (strncmp(line, prefix, strlen(prefix))) fuzz_fail("exit 1: the error does not start with 'tessera: <input>: '", line);
+      if (!names_input(line)) fuzz_fail("exit 1: the error does not start with 'tessera: <input>: ' (or <input>:LINE:)", line);
     }
     line += len + (end != NULL);
   }
@@ -581,7 +599,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   scene s = {.digits = digits[take_below(&b, 10)]};
   build_scene(&b, &s);
   mutate(&b, &s);
-  if (!s.n_triangles) {
+  if (!s.n_triangles || !(scene_max_abs(&s) < DBL_MAX / 4)) { /* (an op on an object at 1e300 may still overflow) */
     scene_free(&s);
     return 0;
   }
