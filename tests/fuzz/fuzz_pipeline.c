@@ -13,8 +13,8 @@
  * windings (a face, an object), faces removed, near-copies of an object 0.25..20 tolerances away,
  * objects duplicated in place or moved by far less than the tolerance, the scene scaled by 1e±3,
  * 1e±6, 1e±12, and extreme but finite values (moved to 1e15, an object at 1e300, scaled by 1e150
- * or 1e-150, a corner at a tenth of DBL_MAX); the coordinates written with 2..7 or 17
- * significant digits. One byte picks --match surface, --hierarchy none, --mirrors copy,
+ * or 1e-150, a corner at a tenth of DBL_MAX; never past DBL_MAX/4); the coordinates written
+ * with 2..7 or 17 significant digits. One byte picks --match surface, --hierarchy none, --mirrors copy,
  * --threads 1 or 2, and whether to run the same input twice (the repeat check).
  *
  * Each run must end in one of two ways, anything else is a finding (abort() with a message):
@@ -23,9 +23,9 @@
  *   report.json says the check asked for ("lossless" or "surface") passed (lossless.ok or
  *   surface.ok) and counts the triangles written; stderr holds nothing but the documented
  *   notes that name the input (tiles written flat, classes left out of the scene level);
- * - exit 1: stderr holds one error line "tessera: <input>: ..." (besides those notes), which is
- *   not the failure of the final check (a bug by analyze's own account) nor an internal error,
- *   and OUTDIR holds no file.
+ * - exit 1: stderr holds one error line "tessera: <input>: ..." or "tessera: <input>:LINE: ..."
+ *   (besides those notes), which is not the failure of the final check (a bug by analyze's own
+ *   account) nor an internal error, and OUTDIR holds no file.
  * The sanitizers' reports (UBSan made fatal), crashes, aborts and libFuzzer's -timeout are
  * findings of their own. With the repeat check (and --threads 1) the second run must give the
  * same exit code, the same stderr and the same report.json figures and check: cmd_analyze keeps
