@@ -121,6 +121,14 @@ for spec in "${harnesses[@]}"; do
       ours=$((ours + 1))
     fi
   done
+  # In fork mode the driver exits with the status of the last job it reaped, even when that job's
+  # crash or out-of-memory was ignored (LLVM 14's FuzzWithFork): such findings are judged by their
+  # replays above. The exit status still counts when the driver did not end its run normally
+  # ("INFO: exiting:"), or when no artifact was left to replay.
+  if [ "${#mode[@]}" != 0 ] && [ "$rc" != 0 ] && [ $((ours + theirs)) -gt 0 ] &&
+     grep -aqE '^INFO: exiting: [0-9]+ time:' "$log"; then
+    rc=0
+  fi
   note=0
   if [ "$rc" != 0 ] || [ "$ours" != 0 ]; then
     status=1
