@@ -116,7 +116,7 @@ static void check_message(const char *path, const tsr_error *err, int where, con
 /* Loads `path` on top of the good soup and checks the failure. */
 static void expect_failure_at(const char *path, tsr_loader loader, int threads, tsr_status want, int where,
                               const char *needle) {
-  tsr_load_options opt = {loader, threads};
+  tsr_load_options opt = {loader, threads, 0};
   tsr_error err;
   memset(&err, 0, sizeof err);
   size_t nv = good.n_vertices, nt = good.n_triangles, nm = good.n_meshes, nf = good.n_files;
@@ -420,7 +420,7 @@ static void test_ply_parallel(void) {
   write_bytes(path, b.data, b.len);
   tsr_soup one = {0}, two = {0};
   tsr_error e;
-  tsr_load_options o1 = {TSR_LOADER_AUTO, 1}, o2 = {TSR_LOADER_AUTO, 2};
+  tsr_load_options o1 = {TSR_LOADER_AUTO, 1, 0}, o2 = {TSR_LOADER_AUTO, 2, 0};
   CHECK(tsr_soup_load(&one, path, &o1, &e) == TSR_OK, "%s", e.message);
   CHECK(tsr_soup_load(&two, path, &o2, &e) == TSR_OK, "%s", e.message);
   CHECK(one.n_triangles == NF + 1 && two.n_triangles == NF + 1 && two.n_polygons == 1, "quad file: %zu and %zu triangles",
@@ -559,7 +559,7 @@ static void test_many_degenerate_faces(void) {
   tsr_soup s;
   memset(&s, 0, sizeof s);
   tsr_error err;
-  tsr_load_options opt = {TSR_LOADER_AUTO, 0};
+  tsr_load_options opt = {TSR_LOADER_AUTO, 0, 0};
   double t0 = tsr_now();
   tsr_status st = tsr_soup_load(&s, path, &opt, &err);
   double dt = tsr_now() - t0;
@@ -573,6 +573,23 @@ static void test_many_degenerate_faces(void) {
   printf("%zu degenerate faces loaded in %.2f s\n", n, dt);
   tsr_soup_free(&s);
   unlink(path);
+}
+
+/* Files Assimp crashes on (tests/data/assimp_crashers/README.md): Assimp runs in a child process,
+ * so each is a one-line format error and the soup is left as it was. Without the child process
+ * this test dies with the first of them. */
+static void test_assimp_crashers(void) {
+  const char *source = getenv("TESSERA_SOURCE_DIR");
+  if (!source) {
+    printf("TESSERA_SOURCE_DIR unset: the Assimp crashers are not tried\n");
+    return;
+  }
+  static const char *const names[] = {"segv_a.glb", "segv_b.glb", "huge_alloc.glb"};
+  for (size_t i = 0; i < sizeof names / sizeof *names; ++i) {
+    char path[1024];
+    snprintf(path, sizeof path, "%s/tests/data/assimp_crashers/%s", source, names[i]);
+    expect_failure_at(path, TSR_LOADER_AUTO, 1, TSR_ERR_FORMAT, AT_PATH, "Assimp");
+  }
 }
 
 int main(void) {
@@ -593,6 +610,7 @@ int main(void) {
   test_stl();
   test_off();
   test_many_degenerate_faces();
+  test_assimp_crashers();
   tsr_soup_free(&good);
   unlink(ok);
   rmdir(tsr_test_tmpdir());

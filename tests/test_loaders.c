@@ -279,7 +279,7 @@ static void check_soup(const char *what, const tsr_soup *s, const expected *e) {
 
 static int load(const char *path, tsr_loader loader, int threads, tsr_soup *s) {
   memset(s, 0, sizeof *s);
-  tsr_load_options opt = {loader, threads};
+  tsr_load_options opt = {loader, threads, 0};
   tsr_error err;
   tsr_status st = tsr_soup_load(s, path, &opt, &err);
   CHECK(st == TSR_OK, "loading %s (%s): %s", path, loader == TSR_LOADER_ASSIMP ? "assimp" : "native",
@@ -886,9 +886,42 @@ static void gltf_json(buf *j, const char *buffer_json) {
              h, h, buffer_json);
 }
 
+/* Assimp in its child process (the default) and in this one hand out the same soup, field by
+ * field: the stream between them loses nothing (host/io/load_assimp_isolated.c). */
+static void check_same_in_process(const char *path, const tsr_soup *isolated) {
+  tsr_soup s;
+  memset(&s, 0, sizeof s);
+  tsr_load_options opt = {TSR_LOADER_ASSIMP, 1, 1};
+  tsr_error err;
+  tsr_status st = tsr_soup_load(&s, path, &opt, &err);
+  CHECK(st == TSR_OK, "loading %s with Assimp in process: %s", path, st ? err.message : "");
+  if (st) return;
+  const tsr_soup *a = isolated;
+  CHECK(a->n_vertices == s.n_vertices && a->n_triangles == s.n_triangles && a->n_meshes == s.n_meshes &&
+            a->n_files == s.n_files && a->n_polygons == s.n_polygons &&
+            a->n_skipped_primitives == s.n_skipped_primitives && a->n_warnings == s.n_warnings &&
+            a->source_quantum == s.source_quantum && a->transform_rigidity == s.transform_rigidity,
+        "%s: the isolated Assimp load differs from the in-process one in its sizes or precision", path);
+  if (a->n_vertices == s.n_vertices && a->n_triangles == s.n_triangles) {
+    CHECK(!memcmp(a->positions, s.positions, 3 * s.n_vertices * sizeof *s.positions) &&
+              !memcmp(a->triangles, s.triangles, 3 * s.n_triangles * sizeof *s.triangles) &&
+              !memcmp(a->face_index, s.face_index, s.n_triangles * sizeof *s.face_index),
+          "%s: the isolated Assimp load differs from the in-process one in its arrays", path);
+  }
+  for (size_t i = 0; i < a->n_meshes && i < s.n_meshes; ++i)
+    CHECK(!strcmp(a->meshes[i].name, s.meshes[i].name) && a->meshes[i].first_triangle == s.meshes[i].first_triangle &&
+              a->meshes[i].n_triangles == s.meshes[i].n_triangles && a->meshes[i].file_index == s.meshes[i].file_index,
+          "%s: mesh %zu differs between the isolated and the in-process Assimp load", path, i);
+  for (size_t i = 0; i < a->n_warnings && i < s.n_warnings; ++i)
+    CHECK(!strcmp(a->warnings[i], s.warnings[i]), "%s: warning %zu differs: '%s' / '%s'", path, i, a->warnings[i],
+          s.warnings[i]);
+  tsr_soup_free(&s);
+}
+
 static void check_gltf_soup(const char *path) {
   tsr_soup s;
   if (!load(path, TSR_LOADER_AUTO, 1, &s)) return;
+  check_same_in_process(path, &s);
   double h = sqrt(0.5);
   double root[16], left[16], right[16], wl[16], wr[16];
   trs_matrix((double[]){1, 2, 3}, (double[]){0, 0, 0, 1}, (double[]){1, 1, 1}, root);

@@ -142,7 +142,7 @@ tsr_status tsr_soup_load(tsr_soup *soup, const char *path, const tsr_load_option
     tsr_unmap_file(&file);
   } else {
     tsr_unmap_file(&file);
-    st = tsr_load_assimp(path, &loaded, err);
+    st = opt.assimp_in_process ? tsr_load_assimp(path, &loaded, err) : tsr_load_assimp_isolated(path, &loaded, err);
   }
   if (st) {
     tsr_soup_free(&loaded);

@@ -32,6 +32,9 @@ tsr_status tsr_load_ply(const char *path, const char *data, size_t size, int thr
 tsr_status tsr_load_stl(const char *path, const char *data, size_t size, int threads, tsr_soup *out, tsr_error *err);
 tsr_status tsr_load_off(const char *path, const char *data, size_t size, int threads, tsr_soup *out, tsr_error *err);
 tsr_status tsr_load_assimp(const char *path, tsr_soup *out, tsr_error *err);
+/* tsr_load_assimp in a child process (load_assimp_isolated.c): the same soup or error, and a
+ * crash of Assimp's becomes a TSR_ERR_FORMAT naming the file. */
+tsr_status tsr_load_assimp_isolated(const char *path, tsr_soup *out, tsr_error *err);
 
 /* Helpers for parsers (soup.c). */
 /* Initialises a single-file soup owning a copy of path; returns TSR_ERR_MEMORY on failure. */

@@ -72,6 +72,11 @@ typedef enum tsr_loader {
 typedef struct tsr_load_options {
   tsr_loader loader;    /* default TSR_LOADER_AUTO */
   int threads;          /* worker threads for parsing; 0 = all cores */
+  int assimp_in_process; /* 0 (default): Assimp reads the file in a child process, so that a
+                            file it crashes on (it is not hardened: a fuzzer finds such glTF in
+                            minutes) is a TSR_ERR_FORMAT "Assimp crashed while reading it"
+                            instead of the end of the caller; 1: in this process (the fuzzer,
+                            which must see Assimp's faults and cover the code after it) */
 } tsr_load_options;
 
 /* Loads `path` and appends its triangles to `soup` (which must be zero-initialised or

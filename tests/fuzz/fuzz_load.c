@@ -143,7 +143,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     memset(&soup, 0, sizeof soup);
     tsr_error err;
     memset(&err, 0, sizeof err);
-    tsr_load_options options = {FUZZ_LOADER, 1};
+    tsr_load_options options = {FUZZ_LOADER, 1, 1}; /* Assimp in process: its faults stay findings */
     tsr_status st = tsr_soup_load(&soup, path, &options, &err);
     if (st) check_error(path, st, &err);
     else check_soup(&soup);
