@@ -112,11 +112,20 @@ for spec in "${harnesses[@]}"; do
   [ -n "$runs" ] || runs="$(sed -nE 's/^#([0-9]+).*/\1/p' <<<"$last")"
   files="$(find "$dir" -type f | wc -l)"
   new="$(find "$art" -type f | sort | comm -13 "$corpus/logs/$name.before" - || true)"
+  # A finding put down to Assimp is replayed once more through the child process that users get
+  # (TESSERA_FUZZ_ISOLATED=1, host/io/load_assimp_isolated.c): there it must end in a clean error,
+  # or it counts as tessera's
   ours=0 theirs=0 kinds=""
   for a in $new; do
     if [ "$name" = fuzz_load_gltf ] &&
        [ "$(timeout 120 "build-fuzz/tests/fuzz/$name" -runs=1 -timeout=30 -rss_limit_mb=4096 "$a" 2>&1 | where)" = assimp ]; then
-      theirs=$((theirs + 1)) kinds="$kinds $(basename "$a" | cut -d- -f1)"
+      if TESSERA_FUZZ_ISOLATED=1 timeout 120 "build-fuzz/tests/fuzz/$name" -runs=1 -timeout=30 -rss_limit_mb=4096 \
+           "$a" >>"$corpus/logs/$name.isolated.log" 2>&1; then
+        theirs=$((theirs + 1)) kinds="$kinds $(basename "$a" | cut -d- -f1)"
+      else
+        ours=$((ours + 1))
+        echo "fuzz-long: $name: $a crashes Assimp and is no clean error through the child process either" >&2
+      fi
     else
       ours=$((ours + 1))
     fi
@@ -136,7 +145,7 @@ for spec in "${harnesses[@]}"; do
     note="exit $rc, $ours in $art: ${what:-see $log}"
     { echo "fuzz-long: $name: a finding (exit $rc); the end of $log:"; tail -n 60 "$log"; } >&2
   fi
-  [ "$theirs" = 0 ] || note="$note; $theirs in Assimp ($(tr ' ' '\n' <<<"$kinds" | sort | uniq -c | awk 'NF == 2 {printf "%s%s %s", sep, $1, $2; sep=", "}'), $art)"
+  [ "$theirs" = 0 ] || note="$note; $theirs in Assimp ($(tr ' ' '\n' <<<"$kinds" | sort | uniq -c | awk 'NF == 2 {printf "%s%s %s", sep, $1, $2; sep=", "}'), $art), each a clean error through the child process"
   echo "| $name | $wall | ${runs:-?} | ${cov:-?} | ${ft:-?} | $files files | $note |" | tee -a "$corpus/summary.md"
   if [ "$name" = fuzz_pipeline ]; then # its own account of how its runs ended, the distinct errors
     grep -aE '^fuzz_pipeline: [0-9]+ runs:|^fuzz_pipeline:   error:' "$log" | tee -a "$corpus/summary.md" || true

@@ -143,7 +143,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     memset(&soup, 0, sizeof soup);
     tsr_error err;
     memset(&err, 0, sizeof err);
-    tsr_load_options options = {FUZZ_LOADER, 1, 1}; /* Assimp in process: its faults stay findings */
+    /* Assimp in process, so that its faults stay findings and the code after it is covered;
+     * TESSERA_FUZZ_ISOLATED=1 replays an input through the child process users get instead
+     * (scripts/fuzz-long.sh does so for every finding put down to Assimp: it must end in a
+     * clean error) */
+    static int isolated = -1;
+    if (isolated < 0) isolated = getenv("TESSERA_FUZZ_ISOLATED") && !strcmp(getenv("TESSERA_FUZZ_ISOLATED"), "1");
+    tsr_load_options options = {FUZZ_LOADER, 1, !isolated};
     tsr_status st = tsr_soup_load(&soup, path, &options, &err);
     if (st) check_error(path, st, &err);
     else check_soup(&soup);
