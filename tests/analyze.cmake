@@ -10,3 +10,5 @@ tsr_add_script_test(test_analyze_surface test_analyze_surface.sh)
 # origin, an injected fault
 tsr_add_script_test(test_analyze_check test_analyze_check.sh)
 tsr_add_script_test(test_mirrors_copy test_mirrors_copy.sh)
+# analyze --symmetry-compression (thesis 5.1): the catalogue, a Cs part, the furniture scene
+tsr_add_script_test(test_symmetry_compression test_symmetry_compression.sh)

@@ -28,6 +28,7 @@ usage: check_analyze.py OUTDIR INPUT.obj [TRUTH.json]      exit 1 on the first f
 import json
 import math
 import os
+import re
 import struct
 import sys
 import xml.etree.ElementTree as ET
@@ -210,28 +211,52 @@ def x3d_triangles(path):
             fail(path + ": index out of range")
         return [(P[idx[i]], P[idx[i + 1]], P[idx[i + 2]]) for i in range(0, len(idx), 3)]
 
+    group_defs = {}
+    inside = [0]  # > 0 while inside a stored mesh written as a part (Group DEF/USE 'M<i>')
+
     def walk(node, M, t):
         for ch in node:
+            if ch.tag == "Group" and re.fullmatch(r"M\d+", ch.get("DEF") or ch.get("USE") or ""):
+                # a stored mesh written as a part under its symmetries: one mesh-level DEF or USE;
+                # the Shapes in it are the part (DEF'd once, USEd under each element) and the fixed
+                # triangles, whose stored triangles count at the DEF only
+                if ch.get("USE"):
+                    counts["USE"] += 1
+                    el = group_defs.get(ch.get("USE"))
+                    if el is None:
+                        fail(path + ": USE of an undefined Group DEF " + ch.get("USE"))
+                    inside[0] += 1
+                    saved = counts["stored_triangles"]
+                    walk(el, M, t)
+                    counts["stored_triangles"] = saved
+                    inside[0] -= 1
+                else:
+                    counts["DEF"] += 1
+                    group_defs[ch.get("DEF")] = ch
+                    inside[0] += 1
+                    walk(ch, M, t)
+                    inside[0] -= 1
+                continue
             if ch.tag == "Transform":
                 tr = floats(ch.get("translation", "0 0 0"))
                 R = axis_angle(*floats(ch.get("rotation", "0 0 1 0")))
                 S = floats(ch.get("scale", "1 1 1"))
                 L = [[R[r][c] * S[c] for c in range(3)] for r in range(3)]
-                if det3(L) < 0:
+                if det3(L) < 0 and not inside[0]:  # a tile's, not an element's inside a part
                     counts["mirrored"] += 1
                 walk(ch, matmul(M, L), apply(M, t, tr))
             elif ch.tag == "Shape":
                 if ch.get("USE"):
-                    counts["USE"] += 1
+                    counts["USE"] += 0 if inside[0] else 1
                     local = defs.get(ch.get("USE"))
                     if local is None:
                         fail(path + ": USE of an undefined DEF " + ch.get("USE"))
                 else:
                     local = shape_tris(ch)
                     if ch.get("DEF"):
-                        counts["DEF"] += 1
+                        counts["DEF"] += 0 if inside[0] else 1
                         defs[ch.get("DEF")] = local
-                    else:  # a tile without copies, in world coordinates
+                    elif not inside[0]:  # a tile without copies, in world coordinates
                         counts["plain"] += 1
                     counts["stored_triangles"] += len(local)
                 flip = det3(M) < 0  # the winding rule of glTF, which viewers also apply to X3D
@@ -286,12 +311,8 @@ def glb_triangles(path):
         mesh_tris.append(tl)
         stored += len(tl)
     tris, mirrored, nodes_with_mesh, groups = [], 0, 0, []
-    for node in gltf["nodes"]:
-        if "children" in node:
-            fail(path + ": unexpected node hierarchy")
-        if "mesh" not in node:
-            continue
-        nodes_with_mesh += 1
+
+    def local(node):
         if "matrix" in node:  # column major
             m = node["matrix"]
             M = [[m[0], m[4], m[8]], [m[1], m[5], m[9]], [m[2], m[6], m[10]]]
@@ -306,13 +327,33 @@ def glb_triangles(path):
             S = node.get("scale", [1, 1, 1])
             M = [[R[r][c] * S[c] for c in range(3)] for r in range(3)]
             t = tuple(node.get("translation", [0, 0, 0]))
-        flip = det3(M) < 0
-        mirrored += flip
+        return M, t
+
+    # a tile is a root node: one using a mesh, or (a stored mesh written as a part under its
+    # symmetries) one whose children draw the part under each element and the fixed triangles
+    for root in gltf["scenes"][gltf.get("scene", 0)]["nodes"]:
+        node = gltf["nodes"][root]
+        if "mesh" not in node and "children" not in node:
+            continue  # the camera
+        M, t = local(node)
+        nodes_with_mesh += 1
+        mirrored += det3(M) < 0
         groups.append([])
-        for tri in mesh_tris[node["mesh"]]:
-            w = [apply(M, t, p) for p in tri]
-            tris.append((w[0], w[2], w[1]) if flip else tuple(w))
-            groups[-1].append(tris[-1])
+        stack = [(root, M, t, 0)]
+        while stack:
+            ni, A, b, depth = stack.pop()
+            nd = gltf["nodes"][ni]
+            if depth > 1 or (depth and "children" in nd):
+                fail(path + ": a node tree deeper than a part's")
+            if "mesh" in nd:
+                flip = det3(A) < 0
+                for tri in mesh_tris[nd["mesh"]]:
+                    w = [apply(A, b, p) for p in tri]
+                    tris.append((w[0], w[2], w[1]) if flip else tuple(w))
+                    groups[-1].append(tris[-1])
+            for ci in nd.get("children", []):
+                L, u = local(gltf["nodes"][ci])
+                stack.append((ci, matmul(A, L), apply(A, b, u), depth + 1))
     return tris, {"meshes": len(gltf["meshes"]), "nodes": nodes_with_mesh, "mirrored": mirrored, "stored_triangles": stored,
                   "groups": groups}
 
@@ -571,22 +612,34 @@ def order_by_tile(label, groups, tiles, tol):
     return out
 
 
+def part_meshes(rep, glb=False):
+    """Stored meshes written as a part under their symmetries with fixed triangles (a second
+    stored Shape or glTF mesh each), and the Shapes each tile draws (|K|, + 1 for the fixed); in
+    scene.glb (glb) only the parts it writes as parts (in_glb), the others whole."""
+    def part(m):
+        sp = m.get("symmetry_part")
+        return sp if sp and (not glb or sp["in_glb"] == "part") else None
+    extra = sum(1 for m in rep["meshes"] if part(m) and part(m)["fixed"])
+    per_mesh = [part(m)["order"] + (1 if part(m)["fixed"] else 0) if part(m) else 1 for m in rep["meshes"]]
+    return extra, sum(per_mesh[t["mesh"]] for t in rep["tiles"])
+
+
 def hierarchical_x3d(path, fig, rep):
     """scene.x3d written through the hierarchy: every stored mesh once in the document (Shape DEF
     or a plain Shape), every non-root HAG node one Group DEF, the drawn shapes (expanded by
     check_x3d_client's own expander) one per tile."""
     import check_x3d_client as cx
     doc = ET.parse(path).getroot()
+    extra, n_drawn = part_meshes(rep)
     stored = [s for s in doc.iter("Shape") if not s.get("USE")]
     n_def = sum(1 for s in stored if s.get("DEF"))
     tris = sum(len(s.find("IndexedTriangleSet").get("index").split()) // 3 for s in stored)
-    if len(stored) != fig["stored_meshes"] or tris != fig["stored_triangles"]:
+    if len(stored) != fig["stored_meshes"] + extra or tris != fig["stored_triangles"]:
         fail("%s: %d stored shapes (%d DEF) with %d triangles; report %d meshes, %d triangles" %
              (path, len(stored), n_def, tris, fig["stored_meshes"], fig["stored_triangles"]))
-    group_defs = [g.get("DEF") for g in doc.iter("Group") if g.get("DEF")]
+    group_defs = [g.get("DEF") for g in doc.iter("Group") if g.get("DEF") and not re.fullmatch(r"M\d+", g.get("DEF"))]
     # one P<k> per node drawn as the base; mesh mode adds the variants P<k>v<j> and their common
     # groups P<k>c<i>; a node every path of which draws a variant has no P<k> of its own
-    import re
     base_defs = [d for d in group_defs if re.fullmatch(r"P\d+", d)]
     others = [d for d in group_defs if not re.fullmatch(r"P\d+", d)]
     node_ids = set("P%d" % k for k in range(1, rep["hierarchy"]["nodes"]))
@@ -597,18 +650,19 @@ def hierarchical_x3d(path, fig, rep):
         fail("%s: %d pattern groups defined (%d variants or common groups) for %d hierarchy nodes below the root" %
              (path, len(group_defs), len(others), rep["hierarchy"]["nodes"] - 1))
     drawn = cx.x3d_shapes(path)
-    if len(drawn) != fig["tiles"]:
-        fail("%s: %d shapes drawn, %d tiles" % (path, len(drawn), fig["tiles"]))
+    if len(drawn) != n_drawn:
+        fail("%s: %d shapes drawn, %d expected for %d tiles" % (path, len(drawn), n_drawn, fig["tiles"]))
     return [t for w, _, _ in drawn for t in w], [w for w, _, _ in drawn]
 
 
-def hierarchical_glb(path, fig):
+def hierarchical_glb(path, fig, rep):
     import check_x3d_client as cx
+    extra, n_drawn = part_meshes(rep, glb=True)
     drawn = cx.glb_shapes(path)
     data = open(path, "rb").read()
     jlen = struct.unpack_from("<I", data, 12)[0]
     n_meshes = len(json.loads(data[20:20 + jlen])["meshes"])
-    if len(drawn) != fig["tiles"] or n_meshes != fig["stored_meshes"]:
+    if len(drawn) != n_drawn or n_meshes != fig["stored_meshes"] + extra:
         fail("%s: %d drawn, %d meshes; report %d tiles, %d stored meshes" % (path, len(drawn), n_meshes, fig["tiles"], fig["stored_meshes"]))
     return [t for w, _, _ in drawn for t in w], [w for w, _, _ in drawn]
 
@@ -702,8 +756,19 @@ def main():
         fail("report: tile or mesh table length disagrees with the figures")
     if sum(1 for t in rep["tiles"] if t["mirrored"]) != fig["mirrored_instances"]:
         fail("report: mirrored flags disagree with mirrored_instances")
-    if sum(m["triangles"] for m in rep["meshes"]) != fig["stored_triangles"]:
-        fail("report: mesh triangles do not sum to stored_triangles")
+    stored_of = [m["symmetry_part"]["stored_triangles"] if "symmetry_part" in m else m["triangles"] for m in rep["meshes"]]
+    if sum(stored_of) != fig["stored_triangles"] or sum(m["triangles"] for m in rep["meshes"]) != \
+            fig["stored_triangles_without_symmetry"]:
+        fail("report: mesh triangles do not sum to stored_triangles (symmetry parts counted as stored)")
+    for m in rep["meshes"]:  # a part under K: |K| copies of the part and the fixed triangles are the mesh
+        sp = m.get("symmetry_part")
+        if sp and (len(sp["part"]) * sp["order"] + len(sp["fixed"]) != m["triangles"] or
+                   sp["stored_triangles"] != len(sp["part"]) + len(sp["fixed"]) or sp["order"] < 2 or
+                   sp["self_maps"] < sp["order"] or len(set(sp["part"]) | set(sp["fixed"])) != len(sp["part"]) + len(sp["fixed"])):
+            fail("report: mesh %d: symmetry part %r inconsistent with its %d triangles" % (m["id"], sp, m["triangles"]))
+    n_part_meshes = part_meshes(rep, glb=True)[0]
+    if fig["symmetry_compressed_meshes"] != sum(1 for m in rep["meshes"] if "symmetry_part" in m):
+        fail("report: symmetry_compressed_meshes disagrees with the meshes")
 
     source = read_obj(obj)
     if sum(len(f) - 2 for f in source) != n_in:
@@ -758,11 +823,12 @@ def main():
     match("flat.x3d", tris, source, claimed("max_deviation_flat_x3d"), oriented=True)
 
     if hier:
-        tris, groups = hierarchical_glb(outdir + "/scene.glb", fig)
+        tris, groups = hierarchical_glb(outdir + "/scene.glb", fig, rep)
         c = {"groups": order_by_tile("scene.glb", groups, rep["tiles"], tol) if surface else groups}
     else:
         tris, c = glb_triangles(outdir + "/scene.glb")
-    if not hier and (c["meshes"] != fig["stored_meshes"] or c["nodes"] != fig["tiles"] or c["mirrored"] != fig["mirrored_instances"]):
+    if not hier and (c["meshes"] != fig["stored_meshes"] + n_part_meshes or c["nodes"] != fig["tiles"] or
+                     c["mirrored"] != fig["mirrored_instances"]):
         fail("scene.glb: %r disagrees with the report" % {k: v for k, v in c.items() if k != "groups"})
     if surface:
         measured["glb"] = surface_check("scene.glb", c["groups"], source, claimed("max_distance_glb", True), tol, rep["tiles"],
@@ -786,9 +852,11 @@ def main():
             used = sorted({cp["mesh"] for cp in truth["copies"]})
             tri = {m["id"]: m["triangles"] for m in truth["meshes"]}
             optimum_meshes, optimum_tris = len(used), sum(tri[i] for i in used)
-            if fig["stored_meshes"] != optimum_meshes or fig["stored_triangles"] != optimum_tris:
-                fail("%d stored meshes / %d triangles; the optimum is %d / %d" %
-                     (fig["stored_meshes"], fig["stored_triangles"], optimum_meshes, optimum_tris))
+            # the optimum of tile-level instancing, which symmetry parts can only lower further
+            whole = fig["stored_triangles_without_symmetry"]
+            if fig["stored_meshes"] != optimum_meshes or whole != optimum_tris or fig["stored_triangles"] > whole:
+                fail("%d stored meshes / %d triangles (%d with symmetry parts); the optimum of tile instancing is %d / %d" %
+                     (fig["stored_meshes"], whole, fig["stored_triangles"], optimum_meshes, optimum_tris))
     extra = ""
     if surface:
         extra = ", surface check: centroid distances up to %.3g (x3d) / %.3g (glb), bound %.3g" % (measured["x3d"], measured["glb"], tol)

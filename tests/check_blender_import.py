@@ -10,7 +10,10 @@ tests/blender/import_glb.py inside Blender.
   b. Blender's mesh objects are the drawn tiles: their number equals figures.tiles, the glTF
      nodes with a mesh and (without degenerate faces) the tiles counted here from the input
      (edge-connected components over the welded corners); after (c), every object's triangles lie
-     on one input tile and every tile is drawn by exactly one object;
+     on one input tile and every tile is drawn by exactly one object. A stored mesh written as a
+     part under its symmetries (report.json's meshes[].symmetry_part) counts as its part's
+     datablock, used |K| times per tile, and its fixed triangles' datablock, once per tile: its
+     tiles are then drawn by |K| (+ 1) objects each;
   c. the world-space triangles of every mesh object (its datablock's triangles under its world
      matrix, brought back from Blender's Z-up frame to glTF's Y-up one, the corner order reversed
      where the world matrix has a negative determinant: the glTF rule, which Blender follows by
@@ -444,25 +447,36 @@ def assign(inp, nb, b, g, c, d, describe):
 def check(inp, bl, report, glb, tol_rel, want_mirrored):
     fig = report["figures"]
     info = {}
+    # a stored mesh written as a part under its symmetries (report.json's symmetry_part) is one
+    # datablock for the part, drawn by |K| objects per tile, and one for its fixed triangles
+    parts = {m["id"]: m["symmetry_part"] for m in report["meshes"]
+             if "symmetry_part" in m and m["symmetry_part"]["in_glb"] == "part"}  # scene.glb's own choice
+    extra = sum(1 for p in parts.values() if p["fixed"])
+    per_tile = {i: p["order"] + (1 if p["fixed"] else 0) for i, p in parts.items()}
+    drawn = sum(per_tile.get(t["mesh"], 1) for t in report["tiles"])
     # ---- a. mesh datablocks = stored meshes
     n_db = len(bl.meshes)
-    if not (n_db == fig["stored_meshes"] == len(glb.get("meshes", []))):
-        raise CheckFailed("a", "Blender made %d mesh datablocks; report.json says %d stored meshes, scene.glb has %d meshes" %
-                          (n_db, fig["stored_meshes"], len(glb.get("meshes", []))))
-    # ---- b. mesh objects = drawn tiles
+    if not (n_db == fig["stored_meshes"] + extra == len(glb.get("meshes", []))):
+        raise CheckFailed("a", "Blender made %d mesh datablocks; report.json says %d stored meshes (+ %d for fixed triangles), "
+                          "scene.glb has %d meshes" % (n_db, fig["stored_meshes"], extra, len(glb.get("meshes", []))))
+    # ---- b. mesh objects = drawn tiles (and the copies of the parts)
     n_ob = len(bl.objects)
     mesh_nodes = [nd["mesh"] for nd in glb.get("nodes", []) if "mesh" in nd]
-    if not (n_ob == fig["tiles"] == len(mesh_nodes)):
-        raise CheckFailed("b", "Blender made %d mesh objects; report.json says %d tiles, scene.glb has %d nodes with a mesh" %
-                          (n_ob, fig["tiles"], len(mesh_nodes)))
-    if inp.degenerate == 0 and inp.tiles != n_ob:
+    if not (n_ob == drawn == len(mesh_nodes)):
+        raise CheckFailed("b", "Blender made %d mesh objects; report.json says %d tiles (%d shapes drawn), scene.glb has %d nodes "
+                          "with a mesh" % (n_ob, fig["tiles"], drawn, len(mesh_nodes)))
+    if inp.degenerate == 0 and not parts and inp.tiles != n_ob:
         raise CheckFailed("b", "the input has %d tiles (counted here), Blender %d mesh objects" % (inp.tiles, n_ob))
+    if inp.degenerate == 0 and parts and inp.tiles != fig["tiles"]:
+        raise CheckFailed("b", "the input has %d tiles (counted here), report.json %d" % (inp.tiles, fig["tiles"]))
     if inp.degenerate and inp.tiles > n_ob:
         raise CheckFailed("b", "the input's non-degenerate faces make %d tiles (counted here), Blender has %d mesh objects" % (inp.tiles, n_ob))
     # ---- a, continued: the instancing (objects per datablock)
     users = sorted(np.bincount([mi for _, mi, _ in bl.objects], minlength=n_db).tolist())
     glb_users = sorted(np.bincount(mesh_nodes, minlength=len(glb.get("meshes", []))).tolist())
-    rep_users = sorted(np.bincount([t["mesh"] for t in report["tiles"]], minlength=fig["stored_meshes"]).tolist())
+    tiles_of = np.bincount([t["mesh"] for t in report["tiles"]], minlength=fig["stored_meshes"]).tolist()
+    rep_users = sorted([n * parts[i]["order"] if i in parts else n for i, n in enumerate(tiles_of)] +
+                       [n for i, n in enumerate(tiles_of) if i in parts and parts[i]["fixed"]])
     if not (users == glb_users == rep_users):
         raise CheckFailed("a", "objects per datablock %s, nodes per glTF mesh %s, tiles per stored mesh %s: not the same multiset" %
                           (users[-5:], glb_users[-5:], rep_users[-5:]))
@@ -489,7 +503,7 @@ def check(inp, bl, report, glb, tol_rel, want_mirrored):
         oi = int(np.argmax(o_count > 1))
         raise CheckFailed("b", "object %s draws triangles of %d input tiles" % (bl.objects[oi][0], o_count[oi]))
     t_count = np.bincount(pairs[:, 1], minlength=inp.tiles)
-    if (t_count > 1).any():
+    if not parts and (t_count > 1).any():
         raise CheckFailed("b", "%d input tiles are drawn by more than one object" % int((t_count > 1).sum()))
     if (t_count == 0).any():
         raise CheckFailed("b", "%d of the input's %d tiles are not drawn" % (int((t_count == 0).sum()), inp.tiles))

@@ -82,6 +82,13 @@ case_ hier "$w/hier.obj" --mirrored --negative-controls
 import json, sys
 h = json.load(open(sys.argv[1]))["hierarchy"]
 if h["depth"] < 2: sys.exit("no hierarchy: %r" % h)' "$w/hier/report.json" || fail "hier: scene.glb is not hierarchical"
+# the chairs' symmetric parts (legs, boxes) are written as parts under their symmetries: Blender
+# must then have made linked duplicates of each part's datablock (checked in a.)
+"$py" -c '
+import json, sys
+f = json.load(open(sys.argv[1]))["figures"]
+if f["symmetry_compressed_meshes"] < 1: sys.exit("no mesh written as a symmetry part: %r" % f)' "$w/hier/report.json" ||
+  fail "hier: no symmetry part to import"
 "$TESSERA_GEN_BIN" scene "$w/shapes.ply" --obj --triangles 12000 --shapes 5 --mirrored 0.6 --remeshed 0.15 \
   --seed "$((seed + 1))" --quiet
 case_ shapes "$w/shapes.obj" --mirrored --negative-controls

@@ -38,11 +38,15 @@ rm -rf "$w" "$art" && mkdir -p "$w" "$art"
 
 # ---- 1. the scenes
 "$TESSERA_GEN_BIN" scene "$w/mirrored.ply" --triangles 20000 --shapes 6 --mirrored 0.4 --seed "$seed" --quiet
-"$TESSERA_BIN" analyze "$w/mirrored.ply" -o "$w/mirrored" --quiet 2>"$w/mirrored.stderr" \
+# mirrored: every mesh whole (--symmetry-compression off), so that both formats mirror the same
+# copies (render.js step 5); hierarchy: the default, meshes written as symmetry parts drawn too
+"$TESSERA_BIN" analyze "$w/mirrored.ply" -o "$w/mirrored" --quiet --symmetry-compression off 2>"$w/mirrored.stderr" \
   || fail "analyze mirrored.ply: $(cat "$w/mirrored.stderr")"
 "$TESSERA_GEN_BIN" scene "$w/hierarchy.ply" --hierarchy --levels 2 --triangles 20000 --seed "$((seed + 1))" --quiet
 "$TESSERA_BIN" analyze "$w/hierarchy.ply" -o "$w/hierarchy" --quiet 2>"$w/hierarchy.stderr" \
   || fail "analyze hierarchy.ply: $(cat "$w/hierarchy.stderr")"
+python3 -c 'import json, sys; sys.exit(0 if json.load(open(sys.argv[1]))["figures"]["symmetry_compressed_meshes"] else 1)' \
+  "$w/hierarchy/report.json" || fail "hierarchy.ply: no mesh written as a symmetry part to draw"
 
 # ---- 3. the broken copies
 python3 "$TESSERA_SOURCE_DIR/tests/browser/make_bad_cases.py" "$w/mirrored" "$w/bad"

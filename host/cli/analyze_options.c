@@ -17,6 +17,7 @@ static const cli_option_spec analyze_options[] = {
     {"--closed-only", NULL},       {"--gpu-instancing", NULL},    {"--no-colors", NULL},
     {"--sigma", "50"},             {"--neighbour-distance", "0.01"}, {"--no-reduction", NULL},
     {"--mapping", "all-pairs"},    {"--max-transform-points", "1000000"}, {"--mirrors", "copy"},
+    {"--symmetry-compression", "off"},
     /* the common options (cli_common.c) */
     {"--device", "cpu"},           {"--cl-device", "0"},          {"--no-cl-cache", NULL},
     {"--threads", "1"},            {"--weld-tolerance", "1e-7"},  {"--weld-absolute", "1e-9"},

@@ -67,7 +67,9 @@ int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_optio
   double local[4] = {0, 0, 0, 0}, *s = seconds ? seconds : local;
   int rc = cli_load(o, soup, &s[0]);
   if (rc) return rc;
-  tsr_analyze_options ao = {.last = TSR_STAGE_INSTANCING, .weld = o->weld, .moment_order = 8, .instancing = *io};
+  /* the object level as computed, every mesh whole (no symmetry compression: nothing here writes it) */
+  tsr_analyze_options ao = {.last = TSR_STAGE_INSTANCING, .weld = o->weld, .moment_order = 8, .instancing = *io,
+                            .symmetry_compression_off = 1};
   ao.instancing.threads = o->device.threads;
   tsr_analysis a;
   tsr_error e;

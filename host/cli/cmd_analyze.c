@@ -43,6 +43,7 @@ static void usage(FILE *fp) {
           "                       [--selection alpha|mwis-greedy|mwis-exact] [--keep-single] [--gpu-instancing]\n"
           "                       [--closed-only] [--no-colors] [--sigma S] [--neighbour-distance D] [--no-reduction]\n"
           "                       [--mapping reference|all-pairs] [--max-transform-points N] [--mirrors instance|copy]\n"
+          "                       [--symmetry-compression auto|off]\n"
           "                       [options]\n"
           "  The whole pipeline: tiles, moments, congruence classes, symmetry groups, isometries, and the scene\n"
           "  written back instanced (X3D DEF/USE, glTF 2.0 binary) with flat references, plus report.json.\n"
@@ -63,6 +64,11 @@ static void usage(FILE *fp) {
           "  --gpu-instancing     glTF: repeated leaves of one node as one EXT_mesh_gpu_instancing node\n"
           "  --no-colors          plain grey instead of a colour per congruence class (X3D and glTF)\n"
           "  --closed-only        the hierarchy is built from the closed patterns only (as patterns --closed-only)\n"
+          "  --symmetry-compression M\n"
+          "                       auto (default): a stored mesh that its own symmetries map onto itself is written\n"
+          "                       as a part under a subgroup of them where that lowers stored triangles + C_ref per\n"
+          "                       reference (thesis 5.1; mesh mode only, lossless; rotations only with --mirrors\n"
+          "                       copy; not with --gpu-instancing); off: every mesh whole\n"
           "  --mirrors M          instance (default): a mirrored copy is an instance placed by a negative-determinant\n"
           "                       map; copy: it is a proper instance of a mirrored twin of the stored mesh, shared\n"
           "                       by every copy of that handedness, and no transform has det < 0 (for engines\n"
@@ -126,6 +132,10 @@ typedef struct {
   /* --mirrors copy: the mirrored instances made proper instances of twins, the twins stored */
   int mirrors_copy;
   size_t mirrors_copied, mirror_twins;
+  /* --symmetry-compression: whether it was asked for, the meshes written as parts, its time */
+  int symmetry_compression;
+  size_t compressed_meshes, symmetry_parts_dropped;
+  double symmetry_compression_s;
   char fallback_reason[256];
 } figures;
 
@@ -180,6 +190,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_kstring(&j, "device", tsr_device_description(dev));
   tsr_json_kstring(&j, "hierarchy", h ? "ray-tracing" : "none");
   tsr_json_kstring(&j, "mirrors", f->mirrors_copy ? "copy" : "instance");
+  tsr_json_kstring(&j, "symmetry_compression", f->symmetry_compression ? "auto" : "off");
   tsr_json_object_end(&j);
   /* the figures */
   size_t stored = in->stored_triangles;
@@ -199,6 +210,15 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   tsr_json_kint(&j, "descriptor_false_positives", (int64_t)in->n_descriptor_splits);
   tsr_json_kint(&j, "input_triangles", (int64_t)in->input_triangles);
   tsr_json_kint(&j, "stored_triangles", (int64_t)stored);
+  /* symmetry-based compression (thesis §5.1): meshes written as a part under a subgroup of
+   * their symmetries, and the triangles the mesh level would store without it */
+  size_t compressed = 0; /* as written: the fallback to flat tiles leaves every mesh whole */
+  for (size_t i = 0; i < in->n_meshes; ++i) compressed += (size_t)tsr_instancing_mesh_compressed(in, i);
+  tsr_json_kint(&j, "symmetry_compressed_meshes", (int64_t)compressed);
+  tsr_json_kint(&j, "symmetry_parts_dropped", (int64_t)f->symmetry_parts_dropped); /* by the check, before any flat tile */
+  size_t whole = 0;
+  for (size_t i = 0; i < in->n_meshes; ++i) whole += in->shapes[i].n_triangles;
+  tsr_json_kint(&j, "stored_triangles_without_symmetry", (int64_t)whole);
   tsr_json_knumber(&j, "triangle_compression", stored ? (double)in->input_triangles / (double)stored : 0);
   if (pats) { /* the patterns the hierarchy was built from (patterns.json's counts, thesis Fig. 8.23) */
     tsr_json_kint(&j, "patterns", (int64_t)pats->n_frequent);
@@ -296,6 +316,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_knumber(&j, "patterns", f->patterns);
     tsr_json_knumber(&j, "hierarchy", h->time_s);
   }
+  tsr_json_knumber(&j, "symmetry_compression", f->symmetry_compression_s);
   tsr_json_knumber(&j, "export", f->export_s);
   tsr_json_knumber(&j, in->match == TSR_MATCH_SURFACE ? "surface_check" : "lossless_check", f->check);
   tsr_json_knumber(&j, "total", tsr_now() - f->total);
@@ -319,6 +340,9 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
   }
   free(members);
   tsr_json_array_end(&j);
+  /* which parts scene.glb writes whole (its repeated nodes would cost more: tsr_glb_whole_meshes) */
+  unsigned char *glb_whole = in->parts ? tsr_calloc_array(in->n_meshes + 1, 1) : NULL;
+  if (glb_whole && tsr_glb_whole_meshes(in, h, glb_whole, err)) memset(glb_whole, 0, in->n_meshes);
   tsr_json_key(&j, "meshes");
   tsr_json_array(&j);
   for (size_t i = 0; i < in->n_meshes; ++i) {
@@ -329,9 +353,30 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
     tsr_json_kint(&j, "triangles", (int64_t)in->shapes[i].n_triangles);
     tsr_json_kint(&j, "vertices", (int64_t)in->shapes[i].n_vertices);
     tsr_json_kint(&j, "instances", (int64_t)in->meshes[i].n_instances);
+    if (tsr_instancing_mesh_compressed(in, i)) { /* written as a part under a subgroup of its symmetries */
+      const tsr_mesh_part *p = &in->parts[i];
+      tsr_json_key(&j, "symmetry_part");
+      tsr_json_object(&j);
+      tsr_json_kstring(&j, "group", p->group);
+      tsr_json_kint(&j, "order", (int64_t)p->n_elements);
+      tsr_json_kint(&j, "self_maps", (int64_t)p->n_self_maps);
+      tsr_json_kint(&j, "pieces", (int64_t)p->n_pieces);
+      tsr_json_kint(&j, "stored_triangles", (int64_t)tsr_mesh_part_stored_triangles(p));
+      tsr_json_kstring(&j, "in_glb", glb_whole && glb_whole[i] ? "whole" : "part");
+      tsr_json_key(&j, "part");
+      tsr_json_array(&j);
+      for (size_t t = 0; t < p->n_part; ++t) tsr_json_int(&j, p->part[t]);
+      tsr_json_array_end(&j);
+      tsr_json_key(&j, "fixed");
+      tsr_json_array(&j);
+      for (size_t t = 0; t < p->n_fixed; ++t) tsr_json_int(&j, p->fixed[t]);
+      tsr_json_array_end(&j);
+      tsr_json_object_end(&j);
+    }
     tsr_json_object_end(&j);
   }
   tsr_json_array_end(&j);
+  free(glb_whole);
   tsr_json_key(&j, "tiles");
   tsr_json_array(&j);
   for (size_t k = 0; k < in->n_tiles; ++k) {
@@ -472,6 +517,14 @@ static int measure_tiles(const tsr_soup *soup, const tsr_tiles *tiles, const tsr
   tsr_encoding x3d, glb;
   tsr_x3d_encoding(digits, &x3d);
   tsr_glb_encoding(&glb);
+  /* scene.glb writes whole the parts that its repeated nodes would make larger (as the writer) */
+  unsigned char *glb_whole = in->parts ? tsr_alloc_array(in->n_meshes + 1, 1) : NULL;
+  if (in->parts && (!glb_whole || tsr_glb_whole_meshes(in, h, glb_whole, e))) {
+    free(glb_whole);
+    if (!glb_whole) tsr_error_set(e, TSR_ERR_MEMORY, "check: out of memory");
+    return cli_fail(e);
+  }
+  glb.whole = glb_whole;
   const tsr_encoding *encs[CHECK_ENCODINGS] = {NULL, &x3d, &glb};
   double devs[CHECK_SLOTS];
   tsr_instancing_deviations(soup, tiles, in, encs, CHECK_ENCODINGS, devs, &f->rebuilt_x3d, dev_tile);
@@ -479,7 +532,7 @@ static int measure_tiles(const tsr_soup *soup, const tsr_tiles *tiles, const tsr
   f->dev_exact = surface ? in->max_deviation : devs[0]; /* surface: not a corner correspondence (0) */
   f->dev_x3d[0] = devs[2], f->dev_x3d[1] = devs[3], f->dev_glb[0] = devs[4], f->dev_glb[1] = devs[5];
   double *per = tsr_alloc_array(n * CHECK_ENCODINGS + 1, sizeof(double));
-  if (!per) return tsr_error_set(e, TSR_ERR_MEMORY, "check: out of memory"), cli_fail(e);
+  if (!per) return free(glb_whole), tsr_error_set(e, TSR_ERR_MEMORY, "check: out of memory"), cli_fail(e);
   int rc = 0;
   if (h) rc = hierarchy_check(soup, tiles, in, h, &x3d, &glb, surface, dev, f, per, e);
   else if (surface) {
@@ -490,7 +543,7 @@ static int measure_tiles(const tsr_soup *soup, const tsr_tiles *tiles, const tsr
     for (size_t k = 0; k < n; ++k)
       for (int c = 0; c < CHECK_ENCODINGS; ++c)
         dev_tile[CHECK_SLOTS * k + 2 * c] = surface && h ? per[n * (size_t)c + k] : per[CHECK_ENCODINGS * k + (size_t)c];
-  free(per);
+  free(per), free(glb_whole);
   return rc;
 }
 
@@ -523,7 +576,7 @@ static void judge_tiles(const tsr_tiles *tiles, const tsr_instancing *in, const 
     for (int s = 0; s < CHECK_SLOTS; ++s) {
       int flat = s & 1;
       tsr_rounding r = {.unit = unit[s / 2], .magnitude = flat ? x : h ? 2 * scene + d : x + d,
-                        .transforms = flat ? 0u : h ? (unsigned)h->depth : 1u, .welded = welded};
+                        .transforms = flat ? 0u : (h ? (unsigned)h->depth : 1u) + (in->parts ? 1u : 0u), .welded = welded};
       double tol = tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, &r), dv = dev_tile[CHECK_SLOTS * k + (size_t)s];
       double ratio = tol > 0 ? dv / tol : (dv > 0 ? INFINITY : 0);
       f->check_tolerance = fmax(f->check_tolerance, tol);
@@ -597,6 +650,30 @@ static int check_float32_range(const tsr_soup *soup, const char *input) {
   return CLI_OK;
 }
 
+/* Writes whole again every stored mesh written as a symmetry part from which a failed tile is
+ * drawn (through a hierarchy: its own tile's mesh, tsr_hierarchy_placements); returns how many.
+ * A corner drawn from a part is off by the self-map's deviation plus the instance's, which can
+ * pass the tile's tolerance where the instance alone did not. */
+static size_t drop_failed_parts(tsr_instancing *in, const tsr_hierarchy *h, const uint8_t *failed) {
+  if (!in->parts) return 0;
+  tsr_tile_instance *placed = h ? tsr_alloc_array(in->n_tiles + 1, sizeof *placed) : NULL;
+  tsr_error e;
+  if (placed && tsr_hierarchy_placements(in, h, NULL, placed, &e)) free(placed), placed = NULL;
+  size_t dropped = 0;
+  for (size_t k = 0; k < in->n_tiles; ++k) {
+    if (!failed[k]) continue;
+    uint32_t mesh = placed ? placed[k].mesh : in->tiles[k].mesh;
+    if (tsr_instancing_mesh_compressed(in, mesh)) tsr_instancing_drop_part(in, mesh), ++dropped;
+    if (h && !placed) { /* the drawing mesh unknown: every part goes */
+      for (size_t i = 0; i < in->n_meshes; ++i)
+        if (tsr_instancing_mesh_compressed(in, i)) tsr_instancing_drop_part(in, i), ++dropped;
+      break;
+    }
+  }
+  free(placed);
+  return dropped;
+}
+
 /* tsr_analyze's stage callback: the progress line, and the end of cli_memory_keep after the tiles */
 static void analyze_stage(tsr_pipeline_stage st, const char *what, void *user) {
   stage(user, "%s", what);
@@ -611,6 +688,7 @@ int cmd_analyze(int argc, char **argv) {
   tsr_pattern_options po = {0};
   tsr_hierarchy_options ho = {0};
   int order = 8, digits = 9, use_hierarchy = 1, gpu_instancing = 0, no_colors = 0, mirrors_copy = 0;
+  int symmetry_compression = 1;
   for (int i = 0; i < argc; ++i) {
     const char *a = argv[i];
     if (!strcmp(a, "--list-options")) {
@@ -659,6 +737,11 @@ int cmd_analyze(int argc, char **argv) {
       if (!strcmp(v, "instance")) mirrors_copy = 0;
       else if (!strcmp(v, "copy")) mirrors_copy = 1;
       else return cli_error("--mirrors expects instance or copy, got '%s'", v), CLI_USAGE;
+    } else if (!strcmp(a, "--symmetry-compression") && i + 1 < argc) {
+      const char *v = argv[++i];
+      if (!strcmp(v, "auto")) symmetry_compression = 1;
+      else if (!strcmp(v, "off")) symmetry_compression = 0;
+      else return cli_error("--symmetry-compression expects auto or off, got '%s'", v), CLI_USAGE;
     } else if (!strcmp(a, "--closed-only")) {
       po.closed_only = 1;
     } else if (!strcmp(a, "--gpu-instancing")) {
@@ -704,7 +787,9 @@ int cmd_analyze(int argc, char **argv) {
     lo.threads = o.device.threads;
     tsr_analyze_options ao = {.last = use_hierarchy ? TSR_STAGE_HIERARCHY : TSR_STAGE_INSTANCING, .weld = o.weld,
                               .moment_order = order, .instancing = io, .local = lo, .patterns = po, .hierarchy = ho,
-                              .mirrors_copy = mirrors_copy, .on_stage = analyze_stage, .user = &pg};
+                              /* EXT_mesh_gpu_instancing repeats one mesh, not a part's node tree */
+                              .mirrors_copy = mirrors_copy, .symmetry_compression_off = !symmetry_compression || gpu_instancing,
+                              .on_stage = analyze_stage, .user = &pg};
     tsr_analysis a;
     cli_memory_keep(); /* the tiles' transient arrays (cli_common.c); analyze_stage releases */
     if (tsr_analyze(&soup, &ao, dev, &a, &e)) rc = cli_fail(&e);
@@ -714,6 +799,8 @@ int cmd_analyze(int argc, char **argv) {
     if (use_hierarchy) f.ls = &ls;
     if (a.has_hierarchy) h = &hier;
     f.mirrors_copy = mirrors_copy, f.mirrors_copied = a.mirrors_copied, f.mirror_twins = a.mirror_twins;
+    f.symmetry_compression = symmetry_compression && !gpu_instancing && in.match == TSR_MATCH_MESH;
+    f.compressed_meshes = a.compressed_meshes, f.symmetry_compression_s = a.seconds[6];
     ho.proper_only = mirrors_copy; /* the fallback's rebuild of the hierarchy below takes proper maps too */
     if (use_hierarchy && ls.n_excluded_classes)
       cli_error("%s: %zu classes (%zu tiles) left out of the scene level: their maps would pass the transformation "
@@ -748,7 +835,16 @@ int cmd_analyze(int argc, char **argv) {
     rc = measure_tiles(&soup, &tiles, &in, h, &digits, dev, &f, dev_tile, &e);
     if (!rc) judge_tiles(&tiles, &in, h, digits, dev_tile, failed, &f);
     f.check += tsr_now() - t;
-    if (rc || !f.n_failed || round == 1) break;
+    if (rc || !f.n_failed) break;
+    size_t dropped = drop_failed_parts(&in, h, failed);
+    if (dropped) { /* first the symmetry parts the failing tiles are drawn from, whole again */
+      f.symmetry_parts_dropped += dropped;
+      stage(&pg, "%zu tiles miss their tolerance; %zu stored meshes written whole instead of as symmetry parts", f.n_failed,
+            dropped);
+      --round;
+      continue;
+    }
+    if (round == 1) break;
     if (!f.fallback_reason[0])
       snprintf(f.fallback_reason, sizeof f.fallback_reason, "%s %.3g > tile tolerance %.3g at tile %zu in %s",
                surface && !(f.worst_slot & 1) ? "surface distance" : "deviation", f.worst_dev, f.worst_tol, f.worst_tile,
@@ -782,7 +878,7 @@ int cmd_analyze(int argc, char **argv) {
           {"load", f.load}, {"tiles", f.tiles}, {"moments", f.moments}, {"classes", in.time_classes_s},
           {"symmetry groups", in.time_groups_s}, {"isometries", in.time_isometries_s}, {"variants", in.time_variants_s},
           {"local symmetries", f.local_symmetries}, {"patterns", f.patterns}, {"hierarchy", h ? h->time_s : 0.0},
-          {"export", f.export_s}, {surface ? "surface check" : "lossless check", f.check}};
+          {"symmetry compression", f.symmetry_compression_s}, {"export", f.export_s}, {surface ? "surface check" : "lossless check", f.check}};
       const tsr_report_compression compression[] = {{"triangles", (double)in.input_triangles, (double)in.stored_triangles},
                                                     {"X3D bytes", (double)f.x3d[1], (double)f.x3d[0]},
                                                     {"GLB bytes", (double)f.glb[1], (double)f.glb[0]},

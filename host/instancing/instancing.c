@@ -143,6 +143,7 @@ void tsr_instancing_free(tsr_instancing *in) {
   if (in->shapes)
     for (size_t i = 0; i < in->n_meshes; ++i) tsr_mesh_shape_free(&in->shapes[i]);
   free(in->shapes);
+  tsr_instancing_drop_parts(in);
   tsr_classes_free(&in->descriptor);
   memset(in, 0, sizeof *in);
 }
@@ -939,7 +940,8 @@ tsr_status tsr_instancing_tile_group(const tsr_instancing *in, size_t k, tsr_sym
 int tsr_instancing_in_place(const tsr_instancing *in, size_t k) {
   const tsr_tile_instance *ti = &in->tiles[k];
   static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  return in->meshes[ti->mesh].n_instances == 1 && in->meshes[ti->mesh].tile == k && !memcmp(ti->M, I, sizeof I);
+  return in->meshes[ti->mesh].n_instances == 1 && in->meshes[ti->mesh].tile == k && !memcmp(ti->M, I, sizeof I) &&
+         !tsr_instancing_mesh_compressed(in, ti->mesh);
 }
 
 double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, int flat,
@@ -950,40 +952,100 @@ double tsr_instancing_deviation(const tsr_soup *soup, const tsr_tiles *tiles, co
   return dev[flat ? 1 : 0];
 }
 
+/* The part mesh i is written as in the file of encoding enc, NULL when it is written whole. */
+static const tsr_mesh_part *written_part(const tsr_instancing *in, uint32_t mesh, const tsr_encoding *enc) {
+  if (!tsr_instancing_mesh_compressed(in, mesh) || (enc && enc->whole && enc->whole[mesh])) return NULL;
+  return &in->parts[mesh];
+}
+
+/* Positions as the file stores them: a copy of shape->positions, each encoded (NULL on OOM). */
+static double *encoded_positions(const tsr_mesh_shape *shape, const tsr_encoding *enc) {
+  double *q = tsr_alloc_array(3 * shape->n_vertices + 3, sizeof(double));
+  if (!q) return NULL;
+  for (size_t v = 0; v < shape->n_vertices; ++v) {
+    memcpy(q + 3 * v, shape->positions + 3 * v, 3 * sizeof(double));
+    if (enc && enc->position) enc->position(q + 3 * v, enc->user);
+  }
+  return q;
+}
+
+/* The local position of every corner of stored mesh S as the instanced files draw it, before
+ * the tile's transform: 9 doubles per triangle. A mesh written whole stores its vertices
+ * (encoded once each: formatting and parsing a number costs far more than the rest, and corners
+ * share vertices about six times over); a mesh written as a part (part != NULL) draws triangle
+ * j from its source triangle's corner in the part's (or the fixed triangles') stored mesh under
+ * its element of K, both as the file encodes them (the element a transform with no
+ * translation): what the writers store, not S's own positions. NULL when out of memory. */
+static double *drawn_corners(const tsr_mesh_shape *S, const tsr_mesh_part *part, const tsr_encoding *enc) {
+  double *corners = tsr_alloc_array(9 * S->n_triangles + 9, sizeof(double));
+  double *q_of = encoded_positions(part ? &part->part_shape : S, enc);
+  double *q_fixed = part ? encoded_positions(&part->fixed_shape, enc) : NULL;
+  double (*K)[9] = part ? tsr_alloc_array(part->n_elements, sizeof *K) : NULL;
+  if (!q_of || !corners || (part && (!K || !q_fixed))) {
+    free(q_of), free(corners), free(K), free(q_fixed);
+    return NULL;
+  }
+  for (size_t e = 0; part && e < part->n_elements; ++e) {
+    double t[3] = {0, 0, 0};
+    memcpy(K[e], part->elements[e], sizeof K[e]);
+    if (e && enc && enc->transform) enc->transform(K[e], t, enc->user); /* the identity is no transform */
+  }
+  for (size_t j = 0; j < S->n_triangles; ++j) {
+    for (int c = 0; c < 3; ++c) {
+      double *out = corners + 9 * j + 3 * c;
+      if (!part) {
+        memcpy(out, q_of + 3 * (size_t)S->triangles[3 * j + c], 3 * sizeof(double));
+        continue;
+      }
+      size_t row = part->row[part->source[j]], cc = part->corner_of[3 * j + c];
+      const double *p = row < part->n_part ? q_of + 3 * (size_t)part->part_shape.triangles[3 * row + cc]
+                                           : q_fixed + 3 * (size_t)part->fixed_shape.triangles[3 * (row - part->n_part) + cc];
+      const double *M = K[part->element[j]];
+      for (int r = 0; r < 3; ++r) out[r] = M[3 * r] * p[0] + M[3 * r + 1] * p[1] + M[3 * r + 2] * p[2];
+    }
+  }
+  free(q_of), free(K), free(q_fixed);
+  return corners;
+}
+
 /* The largest corner error of one tile reproduced from S (corner c of S's triangle i is soup
  * corner corner_map[3i+c] of soup triangle B->soup_triangle[tri_map[i]]; NULL maps: S is B
  * itself) under q = M p + t with the numbers as `enc` stores them; `world`: S holds positions
- * relative to t and the file stores p + t. */
-static double tile_error(const tsr_soup *soup, const tsr_mesh_shape *S, const tsr_mesh_shape *B, const uint32_t *tri_map,
-                         const uint8_t *corner_map, const double M[9], const double t[3], int world, const tsr_encoding *enc) {
+ * relative to t and the file stores p + t; `part`: S is written as that part (NULL: whole). */
+static double tile_error(const tsr_soup *soup, const tsr_mesh_shape *S, const tsr_mesh_part *part, const tsr_mesh_shape *B,
+                         const uint32_t *tri_map, const uint8_t *corner_map, const double M[9], const double t[3], int world,
+                         const tsr_encoding *enc) {
   double Me[9], te[3], worst = 0;
   memcpy(Me, M, sizeof Me), memcpy(te, t, sizeof te);
   if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
-  /* every vertex as the file stores it and reads back, encoded once (formatting and parsing a
-   * number costs far more than the rest; corners share vertices about six times over) */
-  double *q_of = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
-  if (!q_of) return INFINITY;
-  for (size_t v = 0; v < S->n_vertices; ++v) {
-    double p[3], *q = q_of + 3 * v;
-    memcpy(p, S->positions + 3 * v, sizeof p);
-    if (world) { /* the flat file (and a tile in place) stores world positions */
-      for (int r = 0; r < 3; ++r) q[r] = p[r] + t[r];
+  double *q_of = NULL, *corners = NULL;
+  if (world) { /* the flat file (and a tile in place) stores world positions */
+    q_of = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
+    if (!q_of) return INFINITY;
+    for (size_t v = 0; v < S->n_vertices; ++v) {
+      double *q = q_of + 3 * v;
+      for (int r = 0; r < 3; ++r) q[r] = S->positions[3 * v + r] + t[r];
       if (enc && enc->position) enc->position(q, enc->user);
-    } else {
-      if (enc && enc->position) enc->position(p, enc->user);
-      for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
     }
+  } else if (!(corners = drawn_corners(S, part, enc))) {
+    return INFINITY;
   }
   for (size_t i = 0; i < S->n_triangles; ++i) {
     uint32_t soup_t = B->soup_triangle[tri_map ? tri_map[i] : i];
     for (int c = 0; c < 3; ++c) {
-      const double *q = q_of + 3 * (size_t)S->triangles[3 * i + c];
+      double q[3];
+      if (world) {
+        memcpy(q, q_of + 3 * (size_t)S->triangles[3 * i + c], sizeof q);
+      } else {
+        const double *p = corners + 9 * i + 3 * c;
+        for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+      }
       const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + (corner_map ? corner_map[3 * i + c] : c)];
       double e = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
       if (e > worst) worst = e;
     }
   }
-  free(q_of);
+  free(q_of), free(corners);
   return worst;
 }
 
@@ -1015,7 +1077,7 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
        * in place is stored the same way in the instanced files, so its error is the same */
       int in_place = tsr_instancing_in_place(in, k);
       for (size_t e = 0; e < n_enc; ++e) {
-        double flat_error = tile_error(soup, &B, &B, NULL, NULL, I, ti->t, 1, encs[e]);
+        double flat_error = tile_error(soup, &B, NULL, &B, NULL, NULL, I, ti->t, 1, encs[e]);
         mine[2 * e + 1] = flat_error;
         if (in_place) mine[2 * e] = flat_error;
       }
@@ -1035,7 +1097,9 @@ void tsr_instancing_deviations(const tsr_soup *soup, const tsr_tiles *tiles, con
         if (d < 0) {
           for (size_t e = 0; e < n_enc; ++e) mine[2 * e] = INFINITY; /* the instance does not reproduce the tile */
         } else {
-          for (size_t e = 0; e < n_enc; ++e) mine[2 * e] = tile_error(soup, S, &B, tri_map, corner_map, ti->M, ti->t, 0, encs[e]);
+          for (size_t e = 0; e < n_enc; ++e)
+            mine[2 * e] = tile_error(soup, S, written_part(in, ti->mesh, encs[e]), &B, tri_map, corner_map, ti->M, ti->t, 0,
+                                     encs[e]);
           local_count += S->n_triangles;
         }
         free(tri_map), free(corner_map);
@@ -1099,28 +1163,36 @@ size_t tsr_instancing_placed_deviations(const tsr_soup *soup, const tsr_tiles *t
       double Me[9], te[3];
       memcpy(Me, ti->M, sizeof Me), memcpy(te, ti->t, sizeof te);
       if (enc && enc->transform && !world) enc->transform(Me, te, enc->user);
-      for (size_t v = 0; v < S->n_vertices; ++v) {
-        double p[3], q[3], *w = q_of + 3 * v;
-        memcpy(p, S->positions + 3 * v, sizeof p);
-        if (world) {
-          for (int r = 0; r < 3; ++r) q[r] = p[r] + ti->t[r];
+      double *corners = world ? NULL : drawn_corners(S, written_part(in, ti->mesh, enc), enc);
+      if (world) {
+        for (size_t v = 0; v < S->n_vertices; ++v) {
+          double q[3], *w = q_of + 3 * v;
+          for (int r = 0; r < 3; ++r) q[r] = S->positions[3 * v + r] + ti->t[r];
           if (enc && enc->position) enc->position(q, enc->user);
-        } else {
-          if (enc && enc->position) enc->position(p, enc->user);
-          for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+          for (int r = 0; r < 3; ++r) w[r] = A[e][3 * r] * q[0] + A[e][3 * r + 1] * q[1] + A[e][3 * r + 2] * q[2] + b[e][r];
         }
-        for (int r = 0; r < 3; ++r) w[r] = A[e][3 * r] * q[0] + A[e][3 * r + 1] * q[1] + A[e][3 * r + 2] * q[2] + b[e][r];
+      } else if (!corners) {
+        continue; /* out of memory: dev[e] stays INFINITY */
       }
       double worst = 0;
       for (size_t i = 0; i < S->n_triangles; ++i) {
         uint32_t soup_t = B.soup_triangle[tri_map[i]];
         for (int c = 0; c < 3; ++c) {
-          const double *q = q_of + 3 * (size_t)S->triangles[3 * i + c];
+          double w[3];
+          if (world) {
+            memcpy(w, q_of + 3 * (size_t)S->triangles[3 * i + c], sizeof w);
+          } else { /* the stored corner under the tile's transform, then the path's */
+            const double *p = corners + 9 * i + 3 * c;
+            double q[3];
+            for (int r = 0; r < 3; ++r) q[r] = Me[3 * r] * p[0] + Me[3 * r + 1] * p[1] + Me[3 * r + 2] * p[2] + te[r];
+            for (int r = 0; r < 3; ++r) w[r] = A[e][3 * r] * q[0] + A[e][3 * r + 1] * q[1] + A[e][3 * r + 2] * q[2] + b[e][r];
+          }
           const double *orig = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)soup_t + corner_map[3 * i + c]];
-          double err = sqrt(tsr_sq(q[0] - orig[0]) + tsr_sq(q[1] - orig[1]) + tsr_sq(q[2] - orig[2]));
+          double err = sqrt(tsr_sq(w[0] - orig[0]) + tsr_sq(w[1] - orig[1]) + tsr_sq(w[2] - orig[2]));
           if (err > worst) worst = err;
         }
       }
+      free(corners);
       dev[e] = worst;
     }
   }

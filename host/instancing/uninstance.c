@@ -76,6 +76,7 @@ tsr_status tsr_instancing_uninstance(const tsr_soup *soup, const tsr_tiles *tile
 
 void tsr_instancing_adopt_meshes(const tsr_soup *soup, const tsr_tiles *tiles, tsr_instancing *in, tsr_stored_mesh *meshes,
                                  tsr_mesh_shape *shapes, size_t n_all, uint32_t *renumber) {
+  tsr_instancing_drop_parts(in); /* numbered by the old meshes: computed again by the caller if wanted */
   size_t kept = 0;
   for (size_t i = 0; i < n_all; ++i) {
     if (meshes[i].n_instances == 0) {

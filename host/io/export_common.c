@@ -74,6 +74,7 @@ void tsr_x3d_encoding(const int *digits, tsr_encoding *enc) {
   enc->position = x3d_position;
   enc->transform = x3d_transform;
   enc->user = (void *)digits;
+  enc->whole = NULL; /* X3D writes every part as one (a Group DEF, USEd by every copy) */
 }
 
 /* float32 rounding through a volatile store, so no optimiser can drop the conversion */
@@ -101,6 +102,7 @@ void tsr_glb_encoding(tsr_encoding *enc) {
   enc->position = glb_position;
   enc->transform = glb_transform;
   enc->user = NULL;
+  enc->whole = NULL; /* the caller sets tsr_glb_whole_meshes' flags where meshes have parts */
 }
 
 /* ---- presentation: class colours and the viewpoint ---------------------------------------- */

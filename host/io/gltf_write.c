@@ -110,7 +110,40 @@ typedef struct {
   unsigned char *tile_grouped; /* scratch: n_tiles */
   size_t *variant_first;       /* per HAG node: the group slot of its variant 0 (variants follow) */
   int used_instancing;
+  size_t *fixed_mesh;          /* per stored mesh written as a part with fixed triangles: their glTF mesh */
+  unsigned char *whole;        /* per stored mesh: written whole although in->parts has a part (tsr_glb_whole_meshes) */
 } glb_writer;
+
+/* Whether stored mesh i is written as its symmetry part in this file. */
+static int as_part(const glb_writer *w, size_t i) {
+  return tsr_instancing_mesh_compressed(w->in, i) && !(w->whole && w->whole[i]);
+}
+
+tsr_status tsr_glb_whole_meshes(const tsr_instancing *in, const tsr_hierarchy *h, unsigned char *whole, tsr_error *err) {
+  memset(whole, 0, in->n_meshes);
+  if (!in->parts) return TSR_OK;
+  size_t *drawn = tsr_calloc_array(in->n_meshes + 1, sizeof(size_t));
+  tsr_tile_instance *placed = h ? tsr_alloc_array(in->n_tiles + 1, sizeof *placed) : NULL;
+  if (!drawn || (h && !placed)) {
+    free(drawn), free(placed);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "glTF: out of memory");
+  }
+  tsr_status st = h ? tsr_hierarchy_placements(in, h, NULL, placed, err) : TSR_OK;
+  for (size_t k = 0; !st && k < in->n_tiles; ++k) drawn[h ? placed[k].mesh : in->tiles[k].mesh]++;
+  for (size_t i = 0; !st && i < in->n_meshes; ++i) {
+    if (!tsr_instancing_mesh_compressed(in, i)) continue;
+    const tsr_mesh_part *p = &in->parts[i];
+    const tsr_mesh_shape *S = &in->shapes[i];
+    double idx = S->n_vertices <= 65535 ? 2 : 4;
+    double whole_bytes = 12.0 * (double)S->n_vertices + 3 * idx * (double)S->n_triangles;
+    double kids = (double)p->n_elements + (p->n_fixed ? 1 : 0);
+    double part_bytes = 12.0 * (double)(p->part_shape.n_vertices + p->fixed_shape.n_vertices) +
+                        3 * idx * (double)(p->n_part + p->n_fixed) + (p->n_fixed ? 400 : 0) + 64 * kids * (double)drawn[i];
+    whole[i] = part_bytes >= whole_bytes;
+  }
+  free(drawn), free(placed);
+  return st;
+}
 
 static void append_mesh(glb_writer *w, const tsr_mesh_shape *s, const double offset[3], size_t material) {
   w->oom |= add_mesh(&w->bin, &w->views, &w->accs, &w->n_views, &w->n_accs, s, offset);
@@ -120,9 +153,11 @@ static void append_mesh(glb_writer *w, const tsr_mesh_shape *s, const double off
 
 static size_t material_of(const glb_writer *w, uint32_t cls, int no_colors) { return no_colors || !w->in ? 0 : cls; }
 
-/* Appends a node placing mesh `mesh` by (M, t) (identity: no transform), returns its index. */
-static size_t tile_node(glb_writer *w, uint32_t mesh, const double *M, const double *t) {
-  w->oom |= tprintf(&w->nodes, "%s{\"mesh\":%u", w->n_nodes ? "," : "", mesh);
+static size_t transform_node(glb_writer *w, const double M[9], const double t[3], const text_buf *kids, size_t n_kids);
+
+/* Appends a node drawing glTF mesh `mesh` by (M, t) (identity: no transform), returns its index. */
+static size_t mesh_node(glb_writer *w, size_t mesh, const double *M, const double *t) {
+  w->oom |= tprintf(&w->nodes, "%s{\"mesh\":%zu", w->n_nodes ? "," : "", mesh);
   if (M) {
     double R[9], q[4];
     int mirrored;
@@ -135,6 +170,26 @@ static size_t tile_node(glb_writer *w, uint32_t mesh, const double *M, const dou
   }
   w->oom |= tprintf(&w->nodes, "}");
   return w->n_nodes++;
+}
+
+/* Appends the node placing stored mesh `mesh` by (M, t) and returns its index: one node using
+ * the mesh, or, for a mesh written as a part under a subgroup K of its symmetries
+ * (tessera/symmetry_parts.h), a node of the transform whose children draw the part's mesh under
+ * each element of K (mirrored ones by negative-determinant TRS, as for mirrored tiles) and the
+ * fixed triangles' mesh: nodes have one parent, so every copy repeats those few nodes while
+ * the meshes are shared. */
+static size_t tile_node(glb_writer *w, uint32_t mesh, const double *M, const double *t) {
+  if (!as_part(w, mesh)) return mesh_node(w, mesh, M, t);
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, zero[3] = {0, 0, 0};
+  const tsr_mesh_part *p = &w->in->parts[mesh];
+  size_t parent = w->n_nodes, n_kids = p->n_elements + (p->n_fixed ? 1 : 0);
+  text_buf kids = {0};
+  for (size_t e = 0; e < n_kids; ++e) w->oom |= tprintf(&kids, e ? ",%zu" : "%zu", parent + 1 + e);
+  (void)transform_node(w, M ? M : I, M ? t : zero, &kids, n_kids);
+  free(kids.s);
+  for (size_t e = 0; e < p->n_elements; ++e) (void)mesh_node(w, mesh, e ? p->elements[e] : NULL, zero);
+  if (p->n_fixed) (void)mesh_node(w, w->fixed_mesh[mesh], NULL, NULL);
+  return parent;
 }
 
 /* The instancing groups of a list of own tiles: every stored mesh placed (not in place) with a
@@ -151,7 +206,9 @@ static void make_groups(glb_writer *w, size_t slot, const uint32_t *own_tiles, s
   }
   for (size_t k = 0; k < n_own; ++k) {
     const tsr_tile_instance *ti = &in->tiles[own_tiles[k]];
-    if (!tsr_instancing_in_place(in, own_tiles[k]) && ti->proper) count[ti->mesh]++;
+    /* a mesh written as a part is a node tree, which EXT_mesh_gpu_instancing cannot repeat */
+    if (!tsr_instancing_in_place(in, own_tiles[k]) && ti->proper && !as_part(w, ti->mesh))
+      count[ti->mesh]++;
   }
   size_t ng = 0;
   for (size_t k = 0; k < n_own && !w->oom; ++k) { /* groups in order of first occurrence */
@@ -322,6 +379,14 @@ tsr_status tsr_write_glb(const char *path, const tsr_soup *soup, const tsr_tiles
   if (h && (!h->n_nodes || h->nodes[0].n_tiles != in->n_tiles))
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy's root does not hold the scene's %zu tiles", path, in->n_tiles);
   glb_writer w = {.in = in, .gpu_instancing = o.gpu_instancing && !o.flat};
+  if (!o.flat && in && in->parts) { /* the meshes cheaper whole in glTF (tsr_glb_whole_meshes) */
+    if (!(w.whole = tsr_alloc_array(in->n_meshes + 1, 1))) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+    tsr_status ws = tsr_glb_whole_meshes(in, h, w.whole, err);
+    if (ws) {
+      free(w.whole);
+      return ws;
+    }
+  }
   text_buf json = {0}, mats = {0};
   tsr_status st = TSR_OK;
   static const double zero[3] = {0, 0, 0};
@@ -341,7 +406,7 @@ tsr_status tsr_write_glb(const char *path, const tsr_soup *soup, const tsr_tiles
       if (st) break;
       append_mesh(&w, &s, g, material_of(&w, in ? in->tiles[k].cls : 0, o.no_colors));
       tsr_mesh_shape_free(&s);
-      (void)tile_node(&w, (uint32_t)k, NULL, NULL);
+      (void)mesh_node(&w, k, NULL, NULL);
       w.oom |= tprintf(&w.roots, k ? ",%zu" : "%zu", k);
       ++w.n_roots;
     }
@@ -355,9 +420,19 @@ tsr_status tsr_write_glb(const char *path, const tsr_soup *soup, const tsr_tiles
         if (st) break;
         append_mesh(&w, &s, in->tiles[tile].t, mat);
         tsr_mesh_shape_free(&s);
+      } else if (as_part(&w, i)) {
+        append_mesh(&w, &in->parts[i].part_shape, zero, mat); /* glTF mesh i: the part */
       } else {
         append_mesh(&w, &in->shapes[i], zero, mat);
       }
+    }
+    /* the fixed triangles of the meshes written as parts, after the stored meshes */
+    w.fixed_mesh = tsr_calloc_array(in->n_meshes + 1, sizeof(size_t));
+    if (!w.fixed_mesh) w.oom = 1;
+    for (size_t i = 0, next = in->n_meshes; i < in->n_meshes && !w.oom; ++i) {
+      if (!as_part(&w, i) || !in->parts[i].n_fixed) continue;
+      append_mesh(&w, &in->parts[i].fixed_shape, zero, material_of(&w, in->meshes[i].cls, o.no_colors));
+      w.fixed_mesh[i] = next++;
     }
     /* a group slot per (HAG node, variant), the last one for a one-level scene's root */
     w.variant_first = tsr_calloc_array((h ? h->n_nodes : 0) + 1, sizeof(size_t));
@@ -381,7 +456,7 @@ tsr_status tsr_write_glb(const char *path, const tsr_soup *soup, const tsr_tiles
     }
     free(own);
     for (size_t s = 0; w.groups && s < slots; ++s) free(w.groups[s]);
-    free(w.groups), free(w.n_groups), free(w.grouped_done), free(w.variant_first);
+    free(w.groups), free(w.n_groups), free(w.grouped_done), free(w.variant_first), free(w.fixed_mesh);
   }
   /* a camera framing the scene (the X3D Viewpoint's) */
   double c[3], pos[3], fov = 0.785398163397448;
@@ -423,5 +498,6 @@ tsr_status tsr_write_glb(const char *path, const tsr_soup *soup, const tsr_tiles
     }
   }
   free(w.bin.data), free(w.views.s), free(w.accs.s), free(w.meshes.s), free(w.nodes.s), free(w.roots.s), free(json.s), free(mats.s);
+  free(w.whole);
   return st;
 }

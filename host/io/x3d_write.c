@@ -46,7 +46,10 @@ static void shape_geometry(FILE *fp, const tsr_mesh_shape *s, const double offse
   static _Thread_local number_sink sink;
   number_sink *k = &sink;
   k->fp = fp, k->used = 0;
-  fputs("<IndexedTriangleSet solid='false' index='", fp);
+  /* face normals (normalPerVertex false), as glTF's renderers compute them for a mesh without
+   * normals: a mesh written as a symmetry part then looks exactly like the whole one, whose
+   * smooth vertex normals would differ along the part's edges */
+  fputs("<IndexedTriangleSet solid='false' normalPerVertex='false' index='", fp);
   for (size_t c = 0; c < 3 * s->n_triangles; ++c) {
     sink_reserve(k, 12);
     if (c) k->buf[k->used++] = ' ';
@@ -119,12 +122,42 @@ static void transform_open(x3d_writer *w, const double M[9], const double t[3]) 
           aa[1], d, aa[2], d, aa[3], mirrored ? " scale='1 1 -1'" : "");
 }
 
+/* A stored mesh written as a part under a subgroup K of its symmetries (tessera/symmetry_parts.h):
+ * a Group DEF'd at its first use, USEd after, holding the part's Shape (DEF'd), a Transform
+ * of each further element of K around a USE of it, and the fixed triangles' Shape. */
+static void part_group(x3d_writer *w, uint32_t mesh) {
+  if (w->mesh_defined[mesh]) {
+    fprintf(w->fp, "<Group USE='M%u'/>", mesh);
+    return;
+  }
+  w->mesh_defined[mesh] = 1;
+  static const double zero[3] = {0, 0, 0};
+  const tsr_mesh_part *p = &w->in->parts[mesh];
+  fprintf(w->fp, "<Group DEF='M%u'><Shape DEF='M%up'>", mesh, mesh);
+  appearance(w, w->in->meshes[mesh].cls);
+  shape_geometry(w->fp, &p->part_shape, zero, w->digits);
+  fputs("</Shape>", w->fp);
+  for (size_t e = 1; e < p->n_elements; ++e) {
+    transform_open(w, p->elements[e], zero);
+    fprintf(w->fp, "<Shape USE='M%up'/></Transform>", mesh);
+  }
+  if (p->n_fixed) {
+    fputs("<Shape>", w->fp);
+    appearance(w, w->in->meshes[mesh].cls);
+    shape_geometry(w->fp, &p->fixed_shape, zero, w->digits);
+    fputs("</Shape>", w->fp);
+  }
+  fputs("</Group>", w->fp);
+}
+
 /* Tile k as the one-level file writes it: in place, or its stored mesh (DEF once, USE after) under its isometry. */
 static tsr_status instanced_tile(x3d_writer *w, size_t k, tsr_error *err) {
   const tsr_tile_instance *ti = &w->in->tiles[k];
   if (tsr_instancing_in_place(w->in, k)) return world_shape(w, k, ti->t, ti->cls, err); /* the only copy, as in the flat file */
   transform_open(w, ti->M, ti->t);
-  if (w->mesh_defined[ti->mesh]) {
+  if (tsr_instancing_mesh_compressed(w->in, ti->mesh)) {
+    part_group(w, ti->mesh);
+  } else if (w->mesh_defined[ti->mesh]) {
     fprintf(w->fp, "<Shape USE='M%u'/>", ti->mesh);
   } else {
     w->mesh_defined[ti->mesh] = 1;

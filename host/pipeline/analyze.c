@@ -29,7 +29,7 @@ static int runs(const tsr_analyze_options *o, tsr_pipeline_stage stage) {
   return o->last == TSR_STAGE_HIERARCHY || stage <= o->last;
 }
 
-tsr_status tsr_analyze(const tsr_soup *soup, const tsr_analyze_options *options, tsr_device *device, tsr_analysis *out,
+static tsr_status analyze_chain(const tsr_soup *soup, const tsr_analyze_options *options, tsr_device *device, tsr_analysis *out,
                        tsr_error *err) {
   static const tsr_analyze_options defaults = {0};
   const tsr_analyze_options *o = options ? options : &defaults;
@@ -104,6 +104,23 @@ tsr_status tsr_analyze(const tsr_soup *soup, const tsr_analyze_options *options,
   st = tsr_hierarchy_build(soup, &out->tiles, &out->instancing, &out->patterns, &ho, &out->hierarchy, err);
   out->seconds[5] = tsr_now() - t;
   if (!st) out->has_hierarchy = 1;
+  return st;
+}
+
+tsr_status tsr_analyze(const tsr_soup *soup, const tsr_analyze_options *options, tsr_device *device, tsr_analysis *out,
+                       tsr_error *err) {
+  tsr_status st = analyze_chain(soup, options, device, out, err);
+  tsr_analyze_options o = {0};
+  if (options) o = *options;
+  /* symmetry-based compression (thesis §5.1) last: it changes only how the stored meshes are
+   * written, which neither the patterns nor the hierarchy read */
+  if (st || o.symmetry_compression_off || !out->instancing.n_tiles || out->instancing.match != TSR_MATCH_MESH) return st;
+  announce(&o, TSR_STAGE_HIERARCHY, "symmetry compression of the stored meshes");
+  double t = tsr_now();
+  double ref_cost = o.hierarchy.ref_cost > 0 ? o.hierarchy.ref_cost : TSR_HIERARCHY_DEFAULT_REF_COST;
+  st = tsr_instancing_symmetry_parts(&out->tiles, &out->instancing, ref_cost, o.mirrors_copy, out->instancing_used.threads,
+                                     &out->compressed_meshes, err);
+  out->seconds[6] = tsr_now() - t;
   return st;
 }
 

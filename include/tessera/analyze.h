@@ -45,6 +45,13 @@ typedef struct tsr_analyze_options {
   tsr_hierarchy_options hierarchy;   /* tessera/hierarchy.h */
   int mirrors_copy;                  /* nonzero: mirrored instances drawn from mirrored twins by proper
                                         maps, and no improper arc (tsr_instancing_copy_mirrors) */
+  int symmetry_compression_off;      /* 0 (auto, the default): once the chain has run through the
+                                        instancing, every stored mesh whose own symmetries pay is
+                                        written as a part under a subgroup of them
+                                        (tsr_instancing_symmetry_parts, reference cost
+                                        hierarchy.ref_cost or its default; mesh mode only: with
+                                        TSR_MATCH_SURFACE nothing is done; with mirrors_copy from
+                                        rotations only); nonzero: never */
   /* called before each stage starts (stage: the one starting; `what` a phrase saying what is done so
      far and what starts), e.g. to print progress; may be NULL */
   void (*on_stage)(tsr_pipeline_stage stage, const char *what, void *user);
@@ -62,8 +69,10 @@ typedef struct tsr_analysis {
   int has_hierarchy;                  /* the hierarchy was built */
   tsr_instancing_options instancing_used; /* the instancing options after the tolerance rule */
   size_t mirrors_copied, mirror_twins; /* mirrors_copy: the tiles made proper, the twins stored */
-  /* wall seconds per stage: tiles, moments, instancing, local symmetries, patterns, hierarchy */
-  double seconds[6];
+  size_t compressed_meshes;            /* stored meshes written as a part (instancing.parts) */
+  /* wall seconds per stage: tiles, moments, instancing, local symmetries, patterns, hierarchy,
+   * symmetry compression */
+  double seconds[7];
 } tsr_analysis;
 
 /* The tolerance rule of the object level (docs/tolerances.md): copies in a file written at limited

@@ -82,6 +82,15 @@ void tsr_isometry_decompose(const double M[9], double R[9], int *mirrored, doubl
 void tsr_x3d_encoding(const int *digits, tsr_encoding *enc);
 void tsr_glb_encoding(tsr_encoding *enc);
 
+/* Which meshes that in->parts writes as a part tsr_write_glb writes whole (whole[i] = 1; the
+ * others 0; n_meshes entries, caller-owned): glTF nodes have one parent, so every drawn copy of
+ * a part repeats |K| (+ 1) child nodes, and a mesh drawn often stores more bytes as a part than
+ * whole. Compares the bytes of both (positions 12 per vertex, indices, the extra mesh's JSON,
+ * ~64 per repeated node) over the copies drawn (through h when not NULL: the own tile's mesh
+ * of each input tile, tsr_hierarchy_placements). Errors: TSR_ERR_MEMORY, and those of
+ * tsr_hierarchy_placements. Set the result as the GLB encoding's `whole` for the check. */
+tsr_status tsr_glb_whole_meshes(const tsr_instancing *in, const tsr_hierarchy *h, unsigned char *whole, tsr_error *err);
+
 /* The colour of congruence class `cls` (linear RGB in [0, 1]): hue, saturation and value from a
  * hash of the class id, so a class keeps its colour from run to run and in both formats;
  * no_colors gives the plain grey (0.7, 0.7, 0.7). */

@@ -32,6 +32,7 @@
 #include "tessera/moments.h"
 #include "tessera/soup.h"
 #include "tessera/symmetry.h"
+#include "tessera/symmetry_parts.h"
 #include "tessera/tiles.h"
 
 #ifdef __cplusplus
@@ -99,6 +100,10 @@ typedef struct tsr_instancing {
   double tolerance;           /* ε used */
   double floor;               /* absolute tolerance floor used */
   double frame_floor;         /* the options' frame_floor */
+  tsr_mesh_part *parts;       /* NULL, or n_meshes: how each stored mesh is written (a part under a
+                                 subgroup of its symmetries, tessera/symmetry_parts.h; n_elements 1:
+                                 whole); set by tsr_instancing_symmetry_parts, dropped by every
+                                 function that renumbers the meshes */
   tsr_classes descriptor;     /* the descriptor classes before verification */
   double time_classes_s, time_groups_s, time_isometries_s, time_variants_s;
 } tsr_instancing;
@@ -149,6 +154,8 @@ typedef struct tsr_encoding {
   void (*position)(double p[3], void *user);
   void (*transform)(double M[9], double t[3], void *user);
   void *user;
+  const unsigned char *whole; /* NULL, or n_meshes flags: the file writes mesh i whole although
+                                 in->parts writes it as a part (tsr_glb_whole_meshes) */
 } tsr_encoding;
 
 /* The symmetry group of tile k (about its own centroid, world axes): its class
@@ -156,7 +163,8 @@ typedef struct tsr_encoding {
  * out is freed with tsr_symmetry_free. Errors: TSR_ERR_MEMORY. */
 tsr_status tsr_instancing_tile_group(const tsr_instancing *in, size_t k, tsr_symmetry *out, tsr_error *err);
 
-/* Whether tile k is the only user of its stored mesh, placed by the identity: the writers then
+/* Whether tile k is the only user of its stored mesh, placed by the identity, and that mesh is
+ * written whole (not as a part, tsr_instancing_mesh_compressed): the writers then
  * store it in world coordinates exactly as the flat file does (a transform would only add bytes
  * and a rounding step), and tsr_instancing_deviation measures it that way. */
 int tsr_instancing_in_place(const tsr_instancing *in, size_t k);
@@ -213,6 +221,31 @@ tsr_status tsr_instancing_uninstance(const tsr_soup *soup, const tsr_tiles *tile
  * is unchanged. */
 tsr_status tsr_instancing_copy_mirrors(const tsr_soup *soup, const tsr_tiles *tiles, const double *centroids,
                                        tsr_instancing *in, size_t *n_twins, tsr_error *err);
+
+/* Symmetry-based compression (thesis §5.1, tessera/symmetry_parts.h): in->parts[i] for every
+ * stored mesh i, from the verified group of the tile it stores (tsr_instancing_tile_group), with
+ * as self-map tolerance the smallest tile tolerance of its instances (tsr_tile_tolerance). A
+ * corner drawn from the part is off by the self-map's deviation plus the instance's (and the
+ * arcs' through a hierarchy), which may pass the tile's tolerance: the caller's check must then
+ * write that mesh whole again (tsr_instancing_drop_part). With reference
+ * cost ref_cost (> 0), from its
+ * rotations only when proper_only is nonzero (--mirrors copy: no transform with det < 0). Replaces any
+ * earlier parts. Mesh mode only (TSR_ERR_ARGUMENT with TSR_MATCH_SURFACE: a surface instance
+ * has no corner correspondence for the part to rebuild). *n_compressed (may be NULL) gets the
+ * meshes written as a part. Errors: TSR_ERR_MEMORY, TSR_ERR_ARGUMENT; on failure in->parts is
+ * NULL. */
+tsr_status tsr_instancing_symmetry_parts(const tsr_tiles *tiles, tsr_instancing *in, double ref_cost, int proper_only,
+                                         int threads, size_t *n_compressed, tsr_error *err);
+/* Writes stored mesh i whole again (its part freed; stored_triangles updated). For a mesh whose
+ * drawn copies miss their tolerance once written as a part (analyze's check does this before it
+ * writes any tile flat). No-op when i is not compressed. */
+void tsr_instancing_drop_part(tsr_instancing *in, size_t i);
+/* Frees in->parts and sets it NULL (every mesh written whole). */
+void tsr_instancing_drop_parts(tsr_instancing *in);
+/* Whether stored mesh i is written as a part under more than the identity. */
+int tsr_instancing_mesh_compressed(const tsr_instancing *in, size_t i);
+/* The triangles the instanced files store for mesh i (its part and fixed triangles, or all). */
+size_t tsr_instancing_mesh_stored_triangles(const tsr_instancing *in, size_t i);
 
 /* The centred mesh of a tile (distinct welded vertices, every triangle including degenerate ones). */
 tsr_status tsr_tile_mesh_shape(const tsr_soup *soup, const tsr_tiles *tiles, size_t tile, const double centroid[3],
