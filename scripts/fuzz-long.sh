@@ -14,7 +14,9 @@
 #                    fuzz_pipeline (the default: all six) or fuzz_load (every native format in
 #                    one); HARNESS=SECONDS sets its own time
 # Builds the harnesses first (CC=clang, build-fuzz/, Debug; TESSERA_FUZZ_JOBS parallel jobs,
-# default nproc). Every harness runs with -rss_limit_mb=4096 -timeout=30. A crash, leak, timeout
+# default nproc; TESSERA_FUZZ_NO_BUILD=1 skips that, for several instances on one build). Every
+# harness runs with -rss_limit_mb=4096 -timeout=T, T = TESSERA_FUZZ_TIMEOUT seconds (default 30;
+# libFuzzer's clock is the wall's, so a run starved of CPU beside other work needs more). A crash, leak, timeout
 # or out-of-memory stops that harness (libFuzzer keeps the input in CORPUS_DIR/artifacts/HARNESS/)
 # and the next one runs; the exit status is 1 when any harness stopped so. Each harness's full
 # output is in CORPUS_DIR/logs/HARNESS.log; the table goes to stdout and CORPUS_DIR/summary.md.
@@ -49,9 +51,12 @@ for spec in "${harnesses[@]}"; do
   if [ "$spec" != "$name" ] && ! [[ "${spec#*=}" =~ ^[0-9]+$ ]]; then echo "fuzz-long: bad time in '$spec'" >&2; exit 2; fi
 done
 
-jobs="${TESSERA_FUZZ_JOBS:-$(nproc)}"
-CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DTESSERA_FUZZ=ON -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF >/dev/null
-cmake --build build-fuzz -j"$jobs" --target fuzz_all >/dev/null
+jobs="${TESSERA_FUZZ_JOBS:-$(nproc)}" timeout_s="${TESSERA_FUZZ_TIMEOUT:-30}"
+[[ "$timeout_s" =~ ^[0-9]+$ ]] || { echo "fuzz-long: TESSERA_FUZZ_TIMEOUT expects whole seconds, got '$timeout_s'" >&2; exit 2; }
+if [ "${TESSERA_FUZZ_NO_BUILD:-0}" != 1 ]; then
+  CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=Debug -DTESSERA_FUZZ=ON -DTESSERA_TESTS=OFF -DTESSERA_BENCH=OFF >/dev/null
+  cmake --build build-fuzz -j"$jobs" --target fuzz_all >/dev/null
+fi
 mkdir -p "$corpus/logs" "$corpus/artifacts"
 rev="$(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD 2>/dev/null || echo +changes)"
 {
@@ -101,7 +106,7 @@ for spec in "${harnesses[@]}"; do
   [ "$name" != fuzz_load_gltf ] || mode=(-fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1)
   t0=$(date +%s)
   rc=0
-  "build-fuzz/tests/fuzz/$name" "${mode[@]}" -max_total_time="$secs" -rss_limit_mb=4096 -timeout=30 \
+  "build-fuzz/tests/fuzz/$name" "${mode[@]}" -max_total_time="$secs" -rss_limit_mb=4096 -timeout="$timeout_s" \
     -print_final_stats=1 -artifact_prefix="$art" "$dir" >"$log" 2>&1 || rc=$?
   wall=$(( $(date +%s) - t0 ))
   # the last status line (#N DONE / pulse / NEW ... cov: C ft: F corp: K/...; in fork mode #N: cov: ...)
@@ -118,8 +123,8 @@ for spec in "${harnesses[@]}"; do
   ours=0 theirs=0 kinds=""
   for a in $new; do
     if [ "$name" = fuzz_load_gltf ] &&
-       [ "$(timeout 120 "build-fuzz/tests/fuzz/$name" -runs=1 -timeout=30 -rss_limit_mb=4096 "$a" 2>&1 | where)" = assimp ]; then
-      if TESSERA_FUZZ_ISOLATED=1 timeout 120 "build-fuzz/tests/fuzz/$name" -runs=1 -timeout=30 -rss_limit_mb=4096 \
+       [ "$(timeout 120 "build-fuzz/tests/fuzz/$name" -runs=1 -timeout="$timeout_s" -rss_limit_mb=4096 "$a" 2>&1 | where)" = assimp ]; then
+      if TESSERA_FUZZ_ISOLATED=1 timeout 120 "build-fuzz/tests/fuzz/$name" -runs=1 -timeout="$timeout_s" -rss_limit_mb=4096 \
            "$a" >>"$corpus/logs/$name.isolated.log" 2>&1; then
         theirs=$((theirs + 1)) kinds="$kinds $(basename "$a" | cut -d- -f1)"
       else
