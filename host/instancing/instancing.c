@@ -134,6 +134,7 @@ static int radii_compatible(const double *ra, const double *rb, size_t n, double
 
 void tsr_instancing_free(tsr_instancing *in) {
   if (!in) return;
+  tsr_instancing_drop_parts(in); /* first: it recounts stored_triangles from the shapes */
   free(in->tiles);
   free(in->class_rep);
   if (in->class_group)
@@ -143,7 +144,6 @@ void tsr_instancing_free(tsr_instancing *in) {
   if (in->shapes)
     for (size_t i = 0; i < in->n_meshes; ++i) tsr_mesh_shape_free(&in->shapes[i]);
   free(in->shapes);
-  tsr_instancing_drop_parts(in);
   tsr_classes_free(&in->descriptor);
   memset(in, 0, sizeof *in);
 }
