@@ -35,6 +35,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <strings.h>
 
 #include "load_common.h"
 #include "util.h"
@@ -108,6 +109,7 @@ typedef struct assimp_loader {
   size_t corners_capacity;
   char *path_buf; /* node path of the node being visited */
   size_t path_capacity;
+  int gltf;       /* a .gltf/.glb: its primitives are points, lines and triangles only */
 } assimp_loader;
 
 static tsr_status oom(assimp_loader *l) { return tsr_error_set(l->err, TSR_ERR_MEMORY, "%s: out of memory", l->path); }
@@ -159,6 +161,13 @@ static tsr_status add_instance(assimp_loader *l, unsigned mi, const double world
     const struct aiFace *face = &mesh->mFaces[f];
     size_t n = face->mNumIndices;
     if (n && !face->mIndices) return tsr_error_set(l->err, TSR_ERR_FORMAT, "%s: mesh %u face %zu has no indices", l->path, mi, f);
+    /* Assimp 5.2 can hand out a glTF face whose mNumIndices is garbage, past its index array (a
+     * mutated file; fuzz_load_gltf, 2026-12-25): a glTF face has at most 3 corners, so more is
+     * refused before the indices are read. A small garbage count cannot be told from a real one:
+     * that is why Assimp runs in a child process (load_assimp_isolated.c) */
+    if (l->gltf && n > 3)
+      return tsr_error_set(l->err, TSR_ERR_FORMAT, "%s: mesh %u face %zu: Assimp reports %zu corners (glTF primitives have at most 3)",
+                           l->path, mi, f, n);
     if (tsr_grow((void **)&l->corners, &l->corners_capacity, n ? n : 1, sizeof *l->corners)) return oom(l);
     for (size_t k = 0; k < n; ++k) {
       if (face->mIndices[k] >= nv)
@@ -256,6 +265,8 @@ tsr_status tsr_load_assimp(const char *path, tsr_soup *out, tsr_error *err) {
   assimp_loader l;
   memset(&l, 0, sizeof l);
   l.path = path, l.scene = scene, l.out = out, l.err = err;
+  const char *dot = strrchr(path, '.');
+  l.gltf = dot && (!strcasecmp(dot, ".gltf") || !strcasecmp(dot, ".glb"));
   st = walk_nodes(&l);
   if (!st) {
     tsr_tri_sink_move_to_soup(&l.sink, out);
