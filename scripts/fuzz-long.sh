@@ -116,7 +116,9 @@ for spec in "${harnesses[@]}"; do
   runs="$(sed -nE 's/^stat::number_of_executed_units: ([0-9]+)/\1/p' "$log" | tail -n 1)"
   [ -n "$runs" ] || runs="$(sed -nE 's/^#([0-9]+).*/\1/p' <<<"$last")"
   files="$(find "$dir" -type f | wc -l)"
-  new="$(find "$art" -type f | sort | comm -13 "$corpus/logs/$name.before" - || true)"
+  # libFuzzer's slow-unit-* files are inputs that ran long (10 s; a loaded machine's wall clock),
+  # not findings: a hang is a timeout-* file
+  new="$(find "$art" -type f ! -name 'slow-unit-*' | sort | comm -13 "$corpus/logs/$name.before" - || true)"
   # A finding put down to Assimp is replayed once more through the child process that users get
   # (TESSERA_FUZZ_ISOLATED=1, host/io/load_assimp_isolated.c): there it must end in a clean error,
   # or it counts as tessera's
