@@ -220,6 +220,7 @@ def x3d_triangles(path):
                 # a stored mesh written as a part under its symmetries: one mesh-level DEF or USE;
                 # the Shapes in it are the part (DEF'd once, USEd under each element) and the fixed
                 # triangles, whose stored triangles count at the DEF only
+                groups.append([])  # one tile: the part under every element and the fixed triangles
                 if ch.get("USE"):
                     counts["USE"] += 1
                     el = group_defs.get(ch.get("USE"))
@@ -260,7 +261,8 @@ def x3d_triangles(path):
                         counts["plain"] += 1
                     counts["stored_triangles"] += len(local)
                 flip = det3(M) < 0  # the winding rule of glTF, which viewers also apply to X3D
-                groups.append([])
+                if not inside[0]:
+                    groups.append([])
                 for tri in local:
                     w = [apply(M, t, p) for p in tri]
                     tris.append((w[0], w[2], w[1]) if flip else tuple(w))
@@ -649,22 +651,39 @@ def hierarchical_x3d(path, fig, rep):
             any(not re.fullmatch(r"P(\d+)[vc]\d+", d) for d in others)):
         fail("%s: %d pattern groups defined (%d variants or common groups) for %d hierarchy nodes below the root" %
              (path, len(group_defs), len(others), rep["hierarchy"]["nodes"] - 1))
-    drawn = cx.x3d_shapes(path)
+    marks = []
+    drawn = cx.x3d_shapes(path, marks)
     if len(drawn) != n_drawn:
         fail("%s: %d shapes drawn, %d expected for %d tiles" % (path, len(drawn), n_drawn, fig["tiles"]))
-    return [t for w, _, _ in drawn for t in w], [w for w, _, _ in drawn]
+    return [t for w, _, _ in drawn for t in w], per_tile([w for w, _, _ in drawn], marks)
+
+
+def per_tile(shapes, marks):
+    """The drawn shapes as one group per drawn tile: the shapes one visit of a symmetry part's
+    group draws (its part under each element, its fixed triangles) are one tile's."""
+    groups = []
+    for k, w in enumerate(shapes):
+        if marks[k] is not None and k and marks[k - 1] == marks[k]:
+            groups[-1] = groups[-1] + w
+        else:
+            groups.append(list(w))
+    return groups
 
 
 def hierarchical_glb(path, fig, rep):
     import check_x3d_client as cx
     extra, n_drawn = part_meshes(rep, glb=True)
-    drawn = cx.glb_shapes(path)
+    marks = []
+    drawn = cx.glb_shapes(path, marks)
     data = open(path, "rb").read()
     jlen = struct.unpack_from("<I", data, 12)[0]
     n_meshes = len(json.loads(data[20:20 + jlen])["meshes"])
     if len(drawn) != n_drawn or n_meshes != fig["stored_meshes"] + extra:
         fail("%s: %d drawn, %d meshes; report %d tiles, %d stored meshes" % (path, len(drawn), n_meshes, fig["tiles"], fig["stored_meshes"]))
-    return [t for w, _, _ in drawn for t in w], [w for w, _, _ in drawn]
+    # glTF mesh i < stored meshes is mesh i (its part when written as one), the fixed triangles' after
+    part_mesh = {m["id"] for m in rep["meshes"] if m.get("symmetry_part") and m["symmetry_part"]["in_glb"] == "part"}
+    marks = [parent if mesh in part_mesh or mesh >= fig["stored_meshes"] else None for parent, mesh in marks]
+    return [t for w, _, _ in drawn for t in w], per_tile([w for w, _, _ in drawn], marks)
 
 
 def validate(value, schema, root, where="report"):
@@ -762,7 +781,11 @@ def main():
         fail("report: mesh triangles do not sum to stored_triangles (symmetry parts counted as stored)")
     for m in rep["meshes"]:  # a part under K: |K| copies of the part and the fixed triangles are the mesh
         sp = m.get("symmetry_part")
-        if sp and (len(sp["part"]) * sp["order"] + len(sp["fixed"]) != m["triangles"] or
+        if sp and sp["remeshed"]:  # new triangles cut from the mesh's: only surface mode draws them
+            if (rep["options"]["match"] != "surface" or sp["fixed"] or sp["order"] < 2 or sp["self_maps"] < sp["order"] or
+                    sp["stored_triangles"] != len(sp["part"]) or not all(0 <= t < m["triangles"] for t in sp["part"])):
+                fail("report: mesh %d: re-meshed symmetry part %r inconsistent" % (m["id"], sp))
+        elif sp and (len(sp["part"]) * sp["order"] + len(sp["fixed"]) != m["triangles"] or
                    sp["stored_triangles"] != len(sp["part"]) + len(sp["fixed"]) or sp["order"] < 2 or
                    sp["self_maps"] < sp["order"] or len(set(sp["part"]) | set(sp["fixed"])) != len(sp["part"]) + len(sp["fixed"])):
             fail("report: mesh %d: symmetry part %r inconsistent with its %d triangles" % (m["id"], sp, m["triangles"]))

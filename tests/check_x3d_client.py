@@ -20,6 +20,7 @@ usage:
   check_x3d_client.py count FILE                         prints drawn shapes, triangles and mirrored shapes
 TOL is absolute (per coordinate); exit 1 on the first failure."""
 import json
+import re
 import math
 import os
 import struct
@@ -64,8 +65,10 @@ def inverse_rigid_part(A):
     return mat4(R, t)
 
 
-def x3d_shapes(path):
-    """[(world triangles, colour)] of every drawn Shape of an X3D XML file."""
+def x3d_shapes(path, marks=None):
+    """[(world triangles, colour)] of every drawn Shape of an X3D XML file. marks (a list, or
+    None): gets, for each drawn Shape, the visit number of the innermost Group DEF/USE'd as
+    'M<i>' around it (tessera's stored mesh written as a symmetry part), or None."""
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as e:
@@ -143,7 +146,9 @@ def x3d_shapes(path):
         m = mat4_mul(m, mat4(None, [-c for c in C]))
         return m
 
-    def walk(el, A, depth):
+    visits = [0]
+
+    def walk(el, A, depth, mark=None):
         if depth > 200:
             fail(path + ": nesting deeper than 200 (a USE cycle?)")
         for ch in el:
@@ -156,8 +161,13 @@ def x3d_shapes(path):
                     q = [apply4(A, p) for p in t]
                     w.append((q[0], q[2], q[1]) if flip else tuple(q))
                 out.append((w, colour_of(node), flip))
+                if marks is not None:
+                    marks.append(mark)
             elif node.tag == "Transform":
-                walk(node, mat4_mul(A, transform(node)), depth + 1)
+                walk(node, mat4_mul(A, transform(node)), depth + 1, mark)
+            elif node.tag == "Group" and re.fullmatch(r"M\d+", ch.get("DEF") or ch.get("USE") or ""):
+                visits[0] += 1
+                walk(node, A, depth + 1, visits[0])
             elif node.tag in ("Group", "Collision", "StaticGroup", "Anchor", "Billboard", "Switch"):
                 if node.tag == "Switch":
                     choice = int(node.get("whichChoice", "-1"))
@@ -165,17 +175,18 @@ def x3d_shapes(path):
                     if 0 <= choice < len(kids):
                         sub = ET.Element("Group")
                         sub.append(kids[choice])
-                        walk(sub, A, depth + 1)
+                        walk(sub, A, depth + 1, mark)
                     continue
-                walk(node, A, depth + 1)
+                walk(node, A, depth + 1, mark)
             # other nodes (Viewpoint, NavigationInfo, WorldInfo, ...) draw nothing
 
     walk(scene, mat4(), 0)
     return out
 
 
-def glb_shapes(path):
-    """[(world triangles, colour)] of every drawn mesh primitive (per instance) of a GLB."""
+def glb_shapes(path, marks=None):
+    """[(world triangles, colour)] of every drawn mesh primitive (per instance) of a GLB. marks
+    (a list, or None): gets, for each, (the visit number of its node's parent, its mesh)."""
     data = open(path, "rb").read()
     magic, version, length = struct.unpack_from("<4sII", data, 0)
     if magic != b"glTF" or version != 2 or length != len(data):
@@ -230,7 +241,7 @@ def glb_shapes(path):
         mesh_prims.append(prims)
     out = []
 
-    def draw(mesh, A):
+    def draw(mesh, A, parent=None):
         flip = det4(A) < 0
         for tris, col in mesh_prims[mesh]:
             w = []
@@ -238,11 +249,17 @@ def glb_shapes(path):
                 q = [apply4(A, p) for p in t]
                 w.append((q[0], q[2], q[1]) if flip else tuple(q))
             out.append((w, col, flip))
+            if marks is not None:
+                marks.append((parent, mesh))
 
-    def walk(ni, A, depth):
+    visits = [0]
+
+    def walk(ni, A, depth, parent=None):
         if depth > 200:
             fail(path + ": node tree deeper than 200 (a cycle?)")
         node = gltf["nodes"][ni]
+        visits[0] += 1
+        me = visits[0]
         B = mat4_mul(A, local(node))
         if "mesh" in node:
             ext = node.get("extensions", {}).get("EXT_mesh_gpu_instancing")
@@ -257,9 +274,9 @@ def glb_shapes(path):
                 for k in range(n):
                     draw(node["mesh"], mat4_mul(B, trs(T[k], Rq[k], S[k])))
             else:
-                draw(node["mesh"], B)
+                draw(node["mesh"], B, parent)
         for c in node.get("children", []):
-            walk(c, B, depth + 1)
+            walk(c, B, depth + 1, me)
 
     for ni in gltf["scenes"][gltf.get("scene", 0)]["nodes"]:
         walk(ni, mat4(), 0)

@@ -13,7 +13,9 @@
 #     triangulation: written as half its triangles (and those the plane cuts) under Cs;
 #  3. the generated furniture scene (boxes and 40-gon tube legs, 6 digits, a hierarchy of
 #     groups): lossless, and stored triangles at most 0.6 x those of off;
-# and the Khronos validator and tovrmlx3d read the outputs of 1 and 2 cleanly.
+#  4. surface mode on the catalogue: re-meshed fundamental regions (thesis §5.2), the surface
+#     check of check_analyze.py, the 40-gon tube at a reference cost of 1 in at most 40;
+# and the Khronos validator and tovrmlx3d read the outputs of 1, 2 and 4 cleanly.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
 seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
@@ -121,9 +123,41 @@ print("test_symmetry_compression: Cs shell: %d triangles stored as %d (%d fixed)
       (m[0]["triangles"], sp["stored_triangles"], len(sp["fixed"]), sp["group"], sp["pieces"]))
 EOF
 
+# ---- 4. surface mode (thesis §5.2): the catalogue re-meshed to fundamental regions
+# --match surface may use every element of a tile's group, its triangulation aside: the stored
+# triangles fall below those of --symmetry-compression off, some meshes are re-meshed regions,
+# the 40-gon tube at a reference cost of 1 stores at most 40, and check_analyze's own two-sided
+# surface check (orientation included) passes on both files.
+"$TESSERA_BIN" analyze "$w/catalogue.obj" -o "$w/cat_surf" --quiet --match surface 2>"$w/stderr" ||
+  fail "catalogue, surface: $(cat "$w/stderr")"
+"$TESSERA_BIN" analyze "$w/catalogue.obj" -o "$w/cat_surf_off" --quiet --match surface --symmetry-compression off
+$check "$w/cat_surf" "$w/catalogue.obj" || fail "catalogue, surface, auto: the output is not the input's surface"
+"$TESSERA_BIN" analyze "$w/cat/tube40.obj" -o "$w/tube_surf" --quiet --match surface --ref-cost 1
+$check "$w/tube_surf" "$w/cat/tube40.obj" || fail "tube40, surface: the output is not the input's surface"
+python3 - "$w/cat_surf/report.json" "$w/cat_surf_off/report.json" "$w/tube_surf/report.json" <<'EOF' || fail "catalogue, surface"
+import json, sys
+a, o, t = (json.load(open(p)) for p in sys.argv[1:4])
+fa, fo = a["figures"], o["figures"]
+if not fa["stored_triangles"] < fo["stored_triangles"]:
+    sys.exit("surface: auto stores %d triangles, off %d" % (fa["stored_triangles"], fo["stored_triangles"]))
+remeshed = [m for m in a["meshes"] if m.get("symmetry_part", {}).get("remeshed")]
+if not remeshed:
+    sys.exit("surface: no mesh re-meshed to a fundamental region")
+if a["surface"]["ok"] is not True or t["surface"]["ok"] is not True or a["surface"]["flat_tiles"]:
+    sys.exit("surface: the check failed, or wrote tiles flat")
+tube = t["figures"]["stored_triangles"]
+if tube > 40:
+    sys.exit("the 40-gon tube in surface mode, reference cost 1: %d stored triangles, at most 40 expected" % tube)
+print("test_symmetry_compression: surface: catalogue stored %d -> %d triangles, %d meshes re-meshed (%d parts written whole "
+      "again by the check); X3D %d -> %d bytes; tube40 at ref cost 1: %d of 640 (%s)" % (fo["stored_triangles"],
+      fa["stored_triangles"], len(remeshed), fa["symmetry_parts_dropped"],
+      fo["x3d"]["instanced_bytes"], fa["x3d"]["instanced_bytes"], tube,
+      [m["symmetry_part"]["group"] for m in t["meshes"] if "symmetry_part" in m]))
+EOF
+
 # ---- readers: the Khronos validator and tovrmlx3d
 if [ -f "${TESSERA_NODE_MODULES:-}/gltf-validator/package.json" ] && command -v node >/dev/null; then
-  NODE_PATH="$TESSERA_NODE_MODULES" node "$TESSERA_SOURCE_DIR/tests/gltf_validate.js" "$w/cat_auto/scene.glb" "$w/cs/scene.glb" \
+  NODE_PATH="$TESSERA_NODE_MODULES" node "$TESSERA_SOURCE_DIR/tests/gltf_validate.js" "$w/cat_auto/scene.glb" "$w/cs/scene.glb" "$w/cat_surf/scene.glb" \
     || fail "the glTF validator reports errors"
 elif [ "${TESSERA_REQUIRE_GLTF_VALIDATOR:-0}" = 1 ]; then
   fail "gltf-validator is not installed in ${TESSERA_NODE_MODULES:-?}"
@@ -131,7 +165,7 @@ else
   skipped="$skipped the glTF validator;"
 fi
 if command -v tovrmlx3d >/dev/null; then
-  for d in cat_auto cs; do
+  for d in cat_auto cs cat_surf; do
     tovrmlx3d "$w/$d/scene.x3d" --encoding xml >"$w/$d.rt.x3d" 2>"$w/$d.tovrml" || fail "tovrmlx3d $d: $(head -3 "$w/$d.tovrml")"
     [ ! -s "$w/$d.tovrml" ] || fail "tovrmlx3d $d warns: $(head -3 "$w/$d.tovrml")"
   done

@@ -37,6 +37,9 @@
  *     then be stored whole;
  *  5. the tube of case 1 with one ring wound the other way round: the vertex and triangle sets
  *     still match under all of D_nh, the winding rule leaves C_nv.
+ *  6. surface mode, tsr_mesh_region_compute (below, "the fundamental region"): tubes whose
+ *     triangulations respect all, some or none of D_nh, a tube wound inconsistently, the
+ *     mirror height field (Cs) and boxes (Oh, D2h), against brute-force geometry.
  * The seed is fresh every run and printed on failure (TESSERA_TEST_SEED replays). */
 #include <math.h>
 #include <stdio.h>
@@ -785,20 +788,27 @@ static void case_chiral_tube(tsr_rng *rng, int n, double ref_cost) {
   free_all(&S, els, &out);
 }
 
-/* 3. the mirror-symmetric height field under {identity, mirror x} */
-static void case_mirror_field(tsr_rng *rng) {
-  double R[9];
+/* The mirror height field in a random orientation R (returned), with els[0..1] = identity and
+ * its mirror; returns the triangles the mirror cuts. */
+static size_t oriented_mirror_field(tsr_rng *rng, tsr_mesh_shape *S, tsr_sym_element *els, double R[9]) {
   tsr_rng_rotation(rng, R);
   builder b = {0};
   size_t n_cut = mirror_height_field(&b, rng);
-  tsr_mesh_shape S;
-  finish(&b, R, &S);
-  tsr_sym_element *els = xcalloc(3, sizeof *els);
+  finish(&b, R, S);
   const double mx[9] = {-1, 0, 0, 0, 1, 0, 0, 0, 1};
   double M[9];
   conjugate(R, mx, M);
   tsr_sym_classify(I3, &els[0]);
   tsr_sym_classify(M, &els[1]);
+  return n_cut;
+}
+
+/* 3. the mirror-symmetric height field under {identity, mirror x} */
+static void case_mirror_field(tsr_rng *rng) {
+  double R[9];
+  tsr_mesh_shape S;
+  tsr_sym_element *els = xcalloc(3, sizeof *els);
+  size_t n_cut = oriented_mirror_field(rng, &S, els, R);
   els[2].kind = TSR_SYM_MIRROR_PENCIL; /* a continuous family entry (identity matrix): skipped */
   memcpy(els[2].matrix, I3, sizeof I3);
   mat_vec(R, (const double[3]){0, 0, 1}, els[2].axis);
@@ -869,6 +879,300 @@ static void case_flipped_tube(tsr_rng *rng, int n, double ref_cost) {
   free_all(&S, els, &out);
 }
 
+/* ---- surface mode: the fundamental region (tsr_mesh_region_compute) ---------------------------
+ * Checked against geometry computed here by brute force, no tessera distance code: the
+ * surface K draws from the region (every element applied to every region triangle, as
+ * tsr_mesh_part_drawn_shape must give it) has the mesh's area, every corner and centroid of it
+ * lies on the mesh, random points of the mesh lie on it (so it covers the mesh, and with the
+ * area, its copies overlap in no area), every region triangle lies in the mesh triangle it
+ * names, every drawn triangle faces the way the mesh does there, K is a group of given
+ * elements (rotations only when asked), and the cost beats the whole mesh. */
+
+static double ref_point_segment(const double p[3], const double a[3], const double b[3]) {
+  double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ap[3] = {p[0] - a[0], p[1] - a[1], p[2] - a[2]};
+  double l2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
+  double s = l2 > 0 ? (ap[0] * ab[0] + ap[1] * ab[1] + ap[2] * ab[2]) / l2 : 0;
+  s = s < 0 ? 0 : s > 1 ? 1 : s;
+  double q[3] = {a[0] + s * ab[0], a[1] + s * ab[1], a[2] + s * ab[2]};
+  return dist3(p, q);
+}
+
+/* distance from p to triangle abc: to its plane when the foot falls inside (barycentric signs
+ * of the three sub-triangles), else to the nearest edge */
+static double ref_point_triangle(const double p[3], const double a[3], const double b[3], const double c[3]) {
+  double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  double nn = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+  double edges = fmin(ref_point_segment(p, a, b), fmin(ref_point_segment(p, b, c), ref_point_segment(p, c, a)));
+  if (!(nn > 0)) return edges;
+  double h = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]) / nn;
+  double f[3] = {p[0] - h * n[0], p[1] - h * n[1], p[2] - h * n[2]};
+  const double *P[3] = {a, b, c};
+  int inside = 1;
+  for (int k = 0; k < 3 && inside; ++k) {
+    const double *x = P[k], *y = P[(k + 1) % 3];
+    double e[3] = {y[0] - x[0], y[1] - x[1], y[2] - x[2]}, w[3] = {f[0] - x[0], f[1] - x[1], f[2] - x[2]};
+    double cr[3] = {e[1] * w[2] - e[2] * w[1], e[2] * w[0] - e[0] * w[2], e[0] * w[1] - e[1] * w[0]};
+    inside = cr[0] * n[0] + cr[1] * n[1] + cr[2] * n[2] >= 0;
+  }
+  return inside ? fabs(h) * sqrt(nn) : edges;
+}
+
+static const double *corner(const tsr_mesh_shape *M, size_t t, int c) { return M->positions + 3 * (size_t)M->triangles[3 * t + (size_t)c]; }
+
+static double tri_area_normal(const tsr_mesh_shape *M, size_t t, double n[3]) {
+  const double *a = corner(M, t, 0), *b = corner(M, t, 1), *c = corner(M, t, 2);
+  double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+  double x[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+  double l = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+  if (n)
+    for (int r = 0; r < 3; ++r) n[r] = l > 0 ? x[r] / l : 0;
+  return 0.5 * l;
+}
+
+/* the nearest triangle of M to p and its distance */
+static double ref_nearest(const tsr_mesh_shape *M, const double p[3], size_t *which) {
+  double best = INFINITY;
+  for (size_t t = 0; t < M->n_triangles; ++t) {
+    double d = ref_point_triangle(p, corner(M, t, 0), corner(M, t, 1), corner(M, t, 2));
+    if (d < best) best = d, *which = t;
+  }
+  return best;
+}
+
+static void check_region(const char *label, const tsr_mesh_shape *S, const tsr_sym_element *els, size_t n_els,
+                         double ref_cost, int proper_only, tsr_rng *rng, tsr_mesh_part *out) {
+  tsr_error err;
+  tsr_status st = tsr_mesh_region_compute(S, els, n_els, 1e-10 * S->radius, ref_cost, proper_only, out, &err);
+  CHECK(st == TSR_OK, "%s: region: %s", label, err.message);
+  if (st) return;
+  printf("%s: region under %s (|K| %zu of %zu elements kept), %zu triangles, %zu pieces, cost %g\n", label, out->group,
+         out->n_elements, out->n_self_maps, tsr_mesh_part_stored_triangles(out), out->n_pieces, tsr_mesh_part_cost(out, ref_cost));
+  if (out->n_elements < 2) return;
+  size_t k = out->n_elements, np = out->n_part;
+  double eps = 1e-7 * (1 + S->radius);
+  CHECK(out->remeshed == 1 && out->n_fixed == 0 && out->part_shape.n_triangles == np && out->n_triangles == S->n_triangles,
+        "%s: region: remeshed %d, %zu fixed, part_shape %zu of %zu, %zu triangles", label, out->remeshed, out->n_fixed,
+        out->part_shape.n_triangles, np, out->n_triangles);
+  /* K: a group of the given finite elements, the identity first */
+  CHECK(mat_diff(out->elements[0], I3) <= 1e-12, "%s: region: K does not start with the identity", label);
+  for (size_t a = 0; a < k; ++a) {
+    int given = 0;
+    for (size_t i = 0; i < n_els && !given; ++i) given = els[i].kind <= TSR_SYM_ROTOREFLECTION && mat_diff(els[i].matrix, out->elements[a]) <= 1e-9;
+    CHECK(given || a == 0, "%s: region: element %zu of K is not a given element", label, a);
+    CHECK(!proper_only || mat_det(out->elements[a]) > 0, "%s: region: improper element %zu with rotations only", label, a);
+    for (size_t b = 0; b < k; ++b) {
+      double P[9];
+      mat_mul(out->elements[a], out->elements[b], P);
+      int found = 0;
+      for (size_t c = 0; c < k && !found; ++c) found = mat_diff(P, out->elements[c]) <= 1e-6;
+      CHECK(found, "%s: region: K not closed (%zu x %zu)", label, a, b);
+      CHECK(b <= a || mat_diff(out->elements[a], out->elements[b]) > 1e-6, "%s: region: elements %zu and %zu equal", label, a, b);
+    }
+  }
+  CHECK((double)np + ref_cost * (double)(k - 1) < (double)S->n_triangles,
+        "%s: region: %zu triangles under |K| %zu cost more than the %zu of the mesh", label, np, k, S->n_triangles);
+  CHECK(tsr_mesh_part_stored_triangles(out) == np, "%s: region: stored %zu, part %zu", label,
+        tsr_mesh_part_stored_triangles(out), np);
+  CHECK(out->n_pieces >= 1 && out->n_pieces <= np, "%s: region: %zu pieces of %zu triangles", label, out->n_pieces, np);
+  /* the region triangle t lies in mesh triangle part[t] */
+  for (size_t t = 0; t < np; ++t) {
+    CHECK(out->part[t] < S->n_triangles, "%s: region: source %u out of range", label, out->part[t]);
+    if (out->part[t] >= S->n_triangles) return;
+    double worst = 0;
+    for (int c = 0; c < 3; ++c)
+      worst = fmax(worst, ref_point_triangle(corner(&out->part_shape, t, c), corner(S, out->part[t], 0), corner(S, out->part[t], 1),
+                                            corner(S, out->part[t], 2)));
+    CHECK(worst <= eps, "%s: region: triangle %zu is %.3g off the mesh triangle %u it names", label, t, worst, out->part[t]);
+  }
+  /* the drawn surface: the library's, checked against the elements applied here */
+  tsr_mesh_shape D;
+  st = tsr_mesh_part_drawn_shape(out, NULL, NULL, NULL, &D, &err);
+  CHECK(st == TSR_OK && D.n_triangles == k * np, "%s: drawn shape: %zu triangles, expected %zu", label, D.n_triangles, k * np);
+  if (st || D.n_triangles != k * np) return;
+  double drawn_err = 0;
+  for (size_t e = 0; e < k; ++e)
+    for (size_t t = 0; t < np; ++t) {
+      int flip = mat_det(out->elements[e]) < 0;
+      for (int c = 0; c < 3; ++c) {
+        double q[3];
+        mat_vec(out->elements[e], corner(&out->part_shape, t, flip ? 2 - c : c), q);
+        drawn_err = fmax(drawn_err, dist3(q, corner(&D, e * np + t, c)));
+      }
+    }
+  CHECK(drawn_err <= 1e-12 * (1 + S->radius), "%s: drawn shape off the elements' images by %.3g", label, drawn_err);
+  double area_s = 0, area_d = 0;
+  for (size_t t = 0; t < S->n_triangles; ++t) area_s += tri_area_normal(S, t, NULL);
+  for (size_t t = 0; t < D.n_triangles; ++t) area_d += tri_area_normal(&D, t, NULL);
+  CHECK(fabs(area_d - area_s) <= 1e-7 * area_s, "%s: drawn area %.12g, mesh area %.12g", label, area_d, area_s);
+  /* on the mesh, facing its way */
+  double off = 0;
+  size_t backwards = 0;
+  for (size_t t = 0; t < D.n_triangles; ++t) {
+    double cen[3] = {0, 0, 0}, nd[3], ns[3];
+    for (int c = 0; c < 3; ++c) {
+      size_t w;
+      off = fmax(off, ref_nearest(S, corner(&D, t, c), &w));
+      for (int r = 0; r < 3; ++r) cen[r] += corner(&D, t, c)[r] / 3;
+    }
+    size_t s = 0;
+    off = fmax(off, ref_nearest(S, cen, &s));
+    if (tri_area_normal(&D, t, nd) > 1e-6 * tri_area_normal(S, s, ns)) backwards += nd[0] * ns[0] + nd[1] * ns[1] + nd[2] * ns[2] < 0;
+  }
+  CHECK(off <= eps, "%s: a drawn point is %.3g off the mesh", label, off);
+  CHECK(backwards == 0, "%s: %zu drawn triangles face the other way from the mesh (|K| %zu, %s)", label, backwards, k, out->group);
+  /* covering: random points of the mesh, area-weighted */
+  double *cum = xmalloc(S->n_triangles * sizeof(double)), acc = 0, miss = 0;
+  for (size_t t = 0; t < S->n_triangles; ++t) cum[t] = acc += tri_area_normal(S, t, NULL);
+  for (int i = 0; i < 300; ++i) {
+    double x = tsr_rng_uniform(rng) * acc, u = tsr_rng_uniform(rng), v = tsr_rng_uniform(rng);
+    size_t t = 0;
+    while (t + 1 < S->n_triangles && cum[t] < x) ++t;
+    if (u + v > 1) u = 1 - u, v = 1 - v;
+    double p[3];
+    for (int r = 0; r < 3; ++r) p[r] = corner(S, t, 0)[r] + u * (corner(S, t, 1)[r] - corner(S, t, 0)[r]) + v * (corner(S, t, 2)[r] - corner(S, t, 0)[r]);
+    size_t w;
+    miss = fmax(miss, ref_nearest(&D, p, &w));
+  }
+  free(cum);
+  CHECK(miss <= eps, "%s: a point of the mesh is %.3g from the drawn surface (a hole)", label, miss);
+  tsr_mesh_shape_free(&D);
+}
+
+/* a closed box of side lengths 2a x 2b x 2c, each face an m x m grid of quads split by one diagonal
+ * (wound outwards), and the elements of its group: the sign changes of the axes, times the
+ * axis permutations that keep the sides (a cube: all 6, Oh; otherwise D2h) */
+static tsr_sym_element *box(builder *bd, double a, double b2, double c, int m, const double R[9], size_t *n_els) {
+  double half[3] = {a, b2, c};
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+      int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      uint32_t base = (uint32_t)bd->nv;
+      for (int i = 0; i <= m; ++i)
+        for (int j = 0; j <= m; ++j) {
+          double p[3];
+          p[axis] = sgn * half[axis];
+          p[u] = -half[u] + 2 * half[u] * i / m, p[v] = -half[v] + 2 * half[v] * j / m;
+          add_v(bd, p[0], p[1], p[2]);
+        }
+      for (int i = 0; i < m; ++i)
+        for (int j = 0; j < m; ++j) {
+          uint32_t A = base + (uint32_t)(i * (m + 1) + j), B = A + (uint32_t)(m + 1), C = B + 1, Dd = A + 1;
+          /* (u, v, axis) is right-handed: counter-clockwise in (u, v) faces +axis */
+          if (sgn > 0) add_t(bd, A, B, C), add_t(bd, A, C, Dd);
+          else add_t(bd, A, C, B), add_t(bd, A, Dd, C);
+        }
+    }
+  static const int perms[6][3] = {{0, 1, 2}, {1, 2, 0}, {2, 0, 1}, {0, 2, 1}, {2, 1, 0}, {1, 0, 2}};
+  tsr_sym_element *e = xcalloc(48, sizeof *e);
+  size_t n = 0;
+  for (int p = 0; p < 6; ++p) {
+    int keeps = 1;
+    for (int d = 0; d < 3; ++d) keeps &= fabs(half[perms[p][d]] - half[d]) < 1e-12;
+    if (!keeps) continue;
+    for (int s = 0; s < 8; ++s) {
+      double G[9] = {0}, Gc[9];
+      for (int d = 0; d < 3; ++d) G[3 * d + perms[p][d]] = (s >> d & 1) ? -1 : 1;
+      conjugate(R, G, Gc);
+      tsr_sym_classify(Gc, &e[n++]);
+    }
+  }
+  *n_els = n;
+  return e;
+}
+
+/* 6. surface mode on tubes whose triangulations respect all, some (D_n) or none of D_nh, on a
+ * tube wound inconsistently, on the mirror height field and on boxes */
+static void case_regions(tsr_rng *rng) {
+  static const struct { quad_split split; int rings; const char *what; } tubes[3] = {
+      {QUAD_CENTRE, 2, "fanned (all of D_nh)"}, {QUAD_SAME_DIAGONAL, 4, "chiral (D_n)"}, {QUAD_RANDOM_DIAGONAL, 3, "random diagonals (none)"}};
+  for (int kind = 0; kind < 3; ++kind) {
+    int n = kind == 0 ? 40 : 5 + (int)(tsr_rng_uniform(rng) * 30);
+    double ref_cost = kind == 0 ? 1 : tsr_rng_range(rng, 0.5, 3); /* low enough that a region pays */
+    double R[9];
+    tsr_rng_rotation(rng, R);
+    builder b = {0};
+    tube(&b, n, tubes[kind].rings, tsr_rng_range(rng, 0.5, 3), tsr_rng_range(rng, 0.3, 4), tubes[kind].split, rng);
+    tsr_mesh_shape S;
+    finish(&b, R, &S);
+    tsr_sym_element *els = dnh_elements(n, R);
+    shuffle_elements(els, 4 * (size_t)n, rng);
+    for (int proper = 0; proper < 2; ++proper) {
+      char label[160];
+      snprintf(label, sizeof label, "region of a %d-gon tube, %s, %zu triangles, ref_cost %g%s", n, tubes[kind].what, S.n_triangles,
+               ref_cost, proper ? ", rotations only" : "");
+      tsr_mesh_part out;
+      check_region(label, &S, els, 4 * (size_t)n, ref_cost, proper, rng, &out);
+      /* the surface is the same whatever the triangulation: a region always pays here */
+      CHECK(out.n_elements > 1, "%s: not re-meshed", label);
+      if (kind == 0 && !proper) /* the target: the 40-gon tube in at most 40 triangles */
+        CHECK(tsr_mesh_part_stored_triangles(&out) <= 40, "%s: %zu triangles stored (|K| %zu, %s), at most 40 expected", label,
+              tsr_mesh_part_stored_triangles(&out), out.n_elements, out.group);
+      tsr_mesh_part_free(&out);
+    }
+    /* a reference cost under which nothing pays */
+    tsr_mesh_part out;
+    check_region("region, huge reference cost", &S, els, 4 * (size_t)n, 1e6, 0, rng, &out);
+    CHECK(out.n_elements == 1 && tsr_mesh_part_stored_triangles(&out) == S.n_triangles, "region, huge reference cost: |K| %zu",
+          out.n_elements);
+    free_all(&S, els, &out);
+  }
+  { /* the half-flipped tube: σh and the elements like it map fronts onto backs */
+    int n = 5 + (int)(tsr_rng_uniform(rng) * 30);
+    double R[9];
+    tsr_rng_rotation(rng, R);
+    builder b = {0};
+    tube(&b, n, 2, tsr_rng_range(rng, 0.5, 3), tsr_rng_range(rng, 0.3, 4), QUAD_CENTRE, rng);
+    for (size_t t = 0; t < 4 * (size_t)n; ++t) {
+      uint32_t x = b.t[3 * t + 1];
+      b.t[3 * t + 1] = b.t[3 * t + 2], b.t[3 * t + 2] = x;
+    }
+    tsr_mesh_shape S;
+    finish(&b, R, &S);
+    tsr_sym_element *els = dnh_elements(n, R);
+    char label[96];
+    snprintf(label, sizeof label, "region of a half-flipped %d-gon tube", n);
+    tsr_mesh_part out;
+    check_region(label, &S, els, 4 * (size_t)n, 1, 0, rng, &out); /* the check of the fronts decides */
+    CHECK(out.n_elements > 1 && out.n_self_maps == 2 * (size_t)n, "%s: |K| %zu, %zu elements kept (expected C_nv: %d)", label,
+          out.n_elements, out.n_self_maps, 2 * n);
+    free_all(&S, els, &out);
+  }
+  { /* mirror-only (Cs): half the surface, the cut triangles halved */
+    double R[9];
+    tsr_mesh_shape S;
+    tsr_sym_element els[2];
+    size_t n_cut = oriented_mirror_field(rng, &S, els, R);
+    char label[96];
+    snprintf(label, sizeof label, "region of a mirror height field (%zu triangles, %zu cut)", S.n_triangles, n_cut);
+    tsr_mesh_part out;
+    check_region(label, &S, els, 2, 1, 0, rng, &out);
+    CHECK(out.n_elements == 2 && !strcmp(out.group, "Cs") && out.n_part == (S.n_triangles - n_cut) / 2 + n_cut,
+          "%s: |K| %zu (%s), %zu triangles, expected Cs and %zu", label, out.n_elements, out.group, out.n_part,
+          (S.n_triangles - n_cut) / 2 + n_cut);
+    tsr_mesh_part_free(&out);
+    tsr_mesh_shape_free(&S);
+  }
+  for (int cube = 0; cube < 2; ++cube) { /* Oh and D2h */
+    double R[9];
+    tsr_rng_rotation(rng, R);
+    builder b = {0};
+    double a = tsr_rng_range(rng, 0.5, 2);
+    size_t n_els;
+    int m = 2 + (int)(tsr_rng_uniform(rng) * 4);
+    tsr_sym_element *els = box(&b, a, cube ? a : 1.3 * a, cube ? a : 0.7 * a, m, R, &n_els);
+    tsr_mesh_shape S;
+    finish(&b, R, &S);
+    shuffle_elements(els, n_els, rng);
+    char label[96];
+    snprintf(label, sizeof label, "region of a %s (%d x %d cells a face, %zu elements)", cube ? "cube" : "box", m, m, n_els);
+    tsr_mesh_part out;
+    check_region(label, &S, els, n_els, 1, 0, rng, &out);
+    CHECK(out.n_elements > 1, "%s: not re-meshed", label);
+    free_all(&S, els, &out);
+  }
+}
+
 int main(void) {
   tsr_rng rng;
   tsr_rng_seed(&rng, tsr_test_seed());
@@ -888,5 +1192,6 @@ int main(void) {
   case_flipped_tube(&rng, n2, 10);
   case_random_tube(&rng, n4, 1);
   case_random_tube(&rng, 5, 10);
+  case_regions(&rng);
   return tsr_test_finish();
 }

@@ -363,6 +363,7 @@ static tsr_status write_report(const char *path, const cli_options *o, const tsr
       tsr_json_kint(&j, "pieces", (int64_t)p->n_pieces);
       tsr_json_kint(&j, "stored_triangles", (int64_t)tsr_mesh_part_stored_triangles(p));
       tsr_json_kstring(&j, "in_glb", glb_whole && glb_whole[i] ? "whole" : "part");
+      tsr_json_kbool(&j, "remeshed", p->remeshed);
       tsr_json_key(&j, "part");
       tsr_json_array(&j);
       for (size_t t = 0; t < p->n_part; ++t) tsr_json_int(&j, p->part[t]);
@@ -458,7 +459,9 @@ static int hierarchy_check(const tsr_soup *soup, const tsr_tiles *tiles, const t
   int rc = 0;
   for (int k = 0; k < 3 && !rc; ++k) {
     tsr_encoding positions = {0};
-    if (encs[k]) positions.position = encs[k]->position, positions.user = encs[k]->user;
+    if (encs[k]) /* the placements carry the encoded transforms; a symmetry part's own are this file's */
+      positions.position = encs[k]->position, positions.user = encs[k]->user, positions.whole = encs[k]->whole,
+      positions.part_transform = encs[k]->transform;
     const tsr_encoding *pe[1] = {encs[k] ? &positions : NULL};
     if (tsr_hierarchy_placements(in, h, encs[k], placed.tiles, e) ||
         tsr_instancing_surface_tile_distances(soup, tiles, &placed, pe, 1, dev, &f->surf[k], per_tile + in->n_tiles * (size_t)k, e))
@@ -799,7 +802,7 @@ int cmd_analyze(int argc, char **argv) {
     if (use_hierarchy) f.ls = &ls;
     if (a.has_hierarchy) h = &hier;
     f.mirrors_copy = mirrors_copy, f.mirrors_copied = a.mirrors_copied, f.mirror_twins = a.mirror_twins;
-    f.symmetry_compression = symmetry_compression && !gpu_instancing && in.match == TSR_MATCH_MESH;
+    f.symmetry_compression = symmetry_compression && !gpu_instancing;
     f.compressed_meshes = a.compressed_meshes, f.symmetry_compression_s = a.seconds[6];
     ho.proper_only = mirrors_copy; /* the fallback's rebuild of the hierarchy below takes proper maps too */
     if (use_hierarchy && ls.n_excluded_classes)

@@ -975,8 +975,10 @@ static double *encoded_positions(const tsr_mesh_shape *shape, const tsr_encoding
  * share vertices about six times over); a mesh written as a part (part != NULL) draws triangle
  * j from its source triangle's corner in the part's (or the fixed triangles') stored mesh under
  * its element of K, both as the file encodes them (the element a transform with no
- * translation): what the writers store, not S's own positions. NULL when out of memory. */
+ * translation): what the writers store, not S's own positions. NULL when out of memory, and
+ * for a re-meshed part (its triangles are not S's: the deviation is then INFINITY). */
 static double *drawn_corners(const tsr_mesh_shape *S, const tsr_mesh_part *part, const tsr_encoding *enc) {
+  if (part && part->remeshed) return NULL; /* new triangles: no corner of S to compare (surface mode only) */
   double *corners = tsr_alloc_array(9 * S->n_triangles + 9, sizeof(double));
   double *q_of = encoded_positions(part ? &part->part_shape : S, enc);
   double *q_fixed = part ? encoded_positions(&part->fixed_shape, enc) : NULL;

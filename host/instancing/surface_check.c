@@ -29,13 +29,27 @@ enum { MAX_ENCODINGS = 8, DEVICE_MIN_TRIANGLES = 8192 };
 static const double IDENTITY12[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
 
 /* The BVHs of stored mesh i as each encoding stores its positions (centred; NULL encoding:
- * exact), built once and shared by every tile that is a transformed instance of it. */
-static tsr_status mesh_bvhs(const tsr_mesh_shape *S, size_t i, const tsr_encoding *const *encs, size_t n_enc, tsr_bvh *out,
+ * exact), built once and shared by every tile that is a transformed instance of it. A mesh the
+ * file writes as a symmetry part is the surface the part draws under its elements
+ * (tsr_mesh_part_drawn_shape), each number as that file writes it. */
+static tsr_status mesh_bvhs(const tsr_instancing *in, size_t i, const tsr_encoding *const *encs, size_t n_enc, tsr_bvh *out,
                             tsr_error *err) {
+  const tsr_mesh_shape *S = &in->shapes[i];
   double *q = tsr_alloc_array(3 * S->n_vertices + 3, sizeof(double));
   if (!q) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the surface check of mesh %zu", i);
   tsr_status st = TSR_OK;
   for (size_t c = 0; c < n_enc && !st; ++c) {
+    const tsr_encoding *enc = encs[c];
+    if (tsr_instancing_mesh_compressed(in, i) && !(enc && enc->whole && enc->whole[i])) {
+      tsr_mesh_shape drawn;
+      st = tsr_mesh_part_drawn_shape(&in->parts[i], enc ? enc->position : NULL,
+                                     enc ? (enc->part_transform ? enc->part_transform : enc->transform) : NULL,
+                                     enc ? enc->user : NULL, &drawn, err);
+      if (!st)
+        st = tsr_bvh_build(drawn.positions, drawn.n_vertices, drawn.triangles, drawn.n_triangles, NULL, 0, NULL, NULL, &out[c], err);
+      tsr_mesh_shape_free(&drawn);
+      continue;
+    }
     memcpy(q, S->positions, 3 * S->n_vertices * sizeof(double));
     if (encs[c] && encs[c]->position)
       for (size_t v = 0; v < S->n_vertices; ++v) encs[c]->position(q + 3 * v, encs[c]->user);
@@ -137,7 +151,7 @@ tsr_status tsr_instancing_surface_tile_distances(const tsr_soup *soup, const tsr
   for (size_t i = 0; i < nm; ++i) {
     if (in->meshes[i].n_instances == 1 && tsr_instancing_in_place(in, in->meshes[i].tile)) continue;
     tsr_error e;
-    tsr_status s = mesh_bvhs(&in->shapes[i], i, encs, n_enc, mesh_bvh + i * ne, &e);
+    tsr_status s = mesh_bvhs(in, i, encs, n_enc, mesh_bvh + i * ne, &e);
     if (s) {
       #pragma omp critical(tsr_surface_check_error)
       if (i < first_tile) first = s, first_tile = i, first_err = e;

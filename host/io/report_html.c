@@ -377,8 +377,27 @@ static tsr_status write_data(FILE *fp, const tsr_report_html_input *in, const ha
     }
     tsr_json_kint(&j, "index_bits", wide ? 32 : 16);
     json_kbase64(&j, "indices", buf, idx_bytes);
-    tsr_json_object_end(&j);
     free(buf);
+    if (tsr_instancing_mesh_compressed(ins, i)) { /* the "symmetry part" colouring: each triangle's element */
+      const tsr_mesh_part *p = &ins->parts[i];
+      uint16_t *el = tsr_alloc_array(s->n_triangles + 1, sizeof(uint16_t));
+      unsigned char *b16 = tsr_alloc_array(2 * s->n_triangles + 2, 1);
+      if (!el || !b16 || tsr_mesh_part_element_of(s, p, el, err)) {
+        free(el), free(b16);
+        return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+      }
+      for (size_t t = 0; t < s->n_triangles; ++t) put_u16(b16 + 2 * t, el[t]);
+      tsr_json_key(&j, "symmetry");
+      tsr_json_object(&j);
+      tsr_json_kstring(&j, "group", p->group);
+      tsr_json_kint(&j, "order", (int64_t)p->n_elements);
+      tsr_json_kint(&j, "stored_triangles", (int64_t)tsr_mesh_part_stored_triangles(p));
+      tsr_json_kbool(&j, "remeshed", p->remeshed);
+      json_kbase64(&j, "element_of", b16, 2 * s->n_triangles);
+      tsr_json_object_end(&j);
+      free(el), free(b16);
+    }
+    tsr_json_object_end(&j);
     if (bad_index) return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: stored mesh %zu has a vertex index out of range", path, i);
   }
   tsr_json_array_end(&j);
@@ -588,7 +607,8 @@ tsr_status tsr_write_report_html(const char *path, const tsr_report_html_input *
           "<div id=\"view-controls\">colour by <select id=\"colour-by\">"
           "<option value=\"class\">congruence class</option><option value=\"mesh\">stored mesh</option>"
           "<option value=\"pattern\">largest closed pattern</option><option value=\"level\">hierarchy level</option>"
-          "<option value=\"mirrored\">mirrored / proper</option></select> "
+          "<option value=\"mirrored\">mirrored / proper</option>"
+          "<option value=\"symmetry\">symmetry part and its images</option></select> "
           "<label><input type=\"checkbox\" id=\"mark-mirrored\" checked> mark mirrored</label> "
           "<label><input type=\"checkbox\" id=\"show-boxes\"> boxes only</label> "
           "<label>section <select id=\"section-axis\"><option value=\"off\">off</option><option value=\"x\">x</option>"

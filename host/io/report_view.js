@@ -77,6 +77,8 @@
     pattern: (k) => (tileBestPattern[k] >= 0 ? hashColour(tileBestPattern[k] + 3, 0.7, 0.5) : grey),
     level: (k) => (tileDepth && tileDepth[k] !== 255 ? levelPalette[Math.min(tileDepth[k], levelPalette.length - 1)] : grey),
     mirrored: (k) => new THREE.Color(tileFlags[k] & 1 ? 0xd03c3c : 0x7f9fc4),
+    // the triangles carry the colour (symmetryGeometry below); a mesh stored whole is plain
+    symmetry: (k) => (data.meshes[tileMesh[k]].symmetry ? new THREE.Color(0xffffff) : new THREE.Color(0x6f7f95)),
   };
   let colourMode = 'class';
 
@@ -113,6 +115,27 @@
     g.computeBoundingBox();
     return g;
   });
+  // "symmetry part and its images": a stored mesh written as a part under K (thesis §5.1, §5.2)
+  // coloured triangle by triangle: the part itself yellow, its image under each other element
+  // of K a colour of its own, the fixed triangles grey (report.json meshes[].symmetry_part)
+  const symmetryMaterial = new THREE.MeshPhongMaterial({ flatShading: true, side: THREE.DoubleSide, shininess: 12, vertexColors: true,
+                                                         polygonOffset: true, polygonOffsetFactor: 1, polygonOffsetUnits: 1 });
+  const partColour = new THREE.Color(0xffd24d), fixedColour = new THREE.Color(0x9a9a9a);
+  const symmetryGeometry = data.meshes.map((m, i) => {
+    if (!m.symmetry) return null;
+    const el = typed(m.symmetry.element_of, Uint16Array);
+    const g = geometries[i].toNonIndexed();
+    const col = new Float32Array(9 * el.length);
+    for (let t = 0; t < el.length; ++t) {
+      const c = el[t] === 0 ? partColour : el[t] === 0xffff ? fixedColour : hashColour(el[t] + 11, 0.55, 0.42);
+      for (let v = 0; v < 3; ++v) col.set([c.r, c.g, c.b], 9 * t + 3 * v);
+    }
+    g.setAttribute('color', new THREE.BufferAttribute(col, 3));
+    g.computeBoundingSphere();
+    return g;
+  });
+  api.symmetryMeshes = symmetryGeometry.filter((g) => g).length;
+
   // instanced meshes (slots filled by layout()), the mirrored overlays, the boxes
   const drawn = data.meshes.map((m, i) => {
     const n = meshTiles[i].length;
@@ -241,6 +264,11 @@
   }
   function recolour() {
     const f = colourModes[colourMode];
+    drawn.forEach((d, i) => { // the per-triangle colours of a symmetry part only in that mode
+      const sym = colourMode === 'symmetry' && symmetryGeometry[i];
+      d.im.geometry = sym ? symmetryGeometry[i] : geometries[i];
+      d.im.material = sym ? symmetryMaterial : material;
+    });
     const colourOf = (k) => (k === api.selected ? new THREE.Color(0xffe14d) : f(k));
     for (const d of drawn) {
       for (let s = 0; s < d.im.count; ++s) d.im.setColorAt(s, colourOf(d.im.userData.slots[s]));
@@ -470,6 +498,7 @@
   const colourBy = document.getElementById('colour-by');
   if (!data.patterns) colourBy.querySelector('option[value="pattern"]').disabled = true;
   if (!hier) colourBy.querySelector('option[value="level"]').disabled = true;
+  if (!api.symmetryMeshes) colourBy.querySelector('option[value="symmetry"]').disabled = true;
   colourBy.addEventListener('change', () => {
     colourMode = colourModes[colourBy.value] ? colourBy.value : 'class';
     recolour();

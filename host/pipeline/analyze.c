@@ -114,7 +114,7 @@ tsr_status tsr_analyze(const tsr_soup *soup, const tsr_analyze_options *options,
   if (options) o = *options;
   /* symmetry-based compression (thesis §5.1) last: it changes only how the stored meshes are
    * written, which neither the patterns nor the hierarchy read */
-  if (st || o.symmetry_compression_off || !out->instancing.n_tiles || out->instancing.match != TSR_MATCH_MESH) return st;
+  if (st || o.symmetry_compression_off || !out->instancing.n_tiles) return st;
   announce(&o, TSR_STAGE_HIERARCHY, "symmetry compression of the stored meshes");
   double t = tsr_now();
   double ref_cost = o.hierarchy.ref_cost > 0 ? o.hierarchy.ref_cost : TSR_HIERARCHY_DEFAULT_REF_COST;

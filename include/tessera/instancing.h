@@ -156,6 +156,10 @@ typedef struct tsr_encoding {
   void *user;
   const unsigned char *whole; /* NULL, or n_meshes flags: the file writes mesh i whole although
                                  in->parts writes it as a part (tsr_glb_whole_meshes) */
+  void (*part_transform)(double M[9], double t[3], void *user); /* NULL: `transform`; else how the file
+                                 writes the transforms that draw a part under its elements (for a
+                                 caller whose `transform` is NULL because it composed the instance
+                                 transforms itself, tsr_hierarchy_placements) */
 } tsr_encoding;
 
 /* The symmetry group of tile k (about its own centroid, world axes): its class
@@ -230,8 +234,9 @@ tsr_status tsr_instancing_copy_mirrors(const tsr_soup *soup, const tsr_tiles *ti
  * write that mesh whole again (tsr_instancing_drop_part). With reference
  * cost ref_cost (> 0), from its
  * rotations only when proper_only is nonzero (--mirrors copy: no transform with det < 0). Replaces any
- * earlier parts. Mesh mode only (TSR_ERR_ARGUMENT with TSR_MATCH_SURFACE: a surface instance
- * has no corner correspondence for the part to rebuild). *n_compressed (may be NULL) gets the
+ * earlier parts. With TSR_MATCH_SURFACE a mesh may instead be re-meshed to a fundamental
+ * region of its whole group (tsr_mesh_region_compute), whichever costs less; the surface check
+ * (tessera/surface_check.h) measures what the files draw from it. *n_compressed (may be NULL) gets the
  * meshes written as a part. Errors: TSR_ERR_MEMORY, TSR_ERR_ARGUMENT; on failure in->parts is
  * NULL. */
 tsr_status tsr_instancing_symmetry_parts(const tsr_tiles *tiles, tsr_instancing *in, double ref_cost, int proper_only,

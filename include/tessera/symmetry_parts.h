@@ -61,6 +61,11 @@ typedef struct tsr_mesh_part {
                                  its orbit brought back by the elements of K (within tol of S's
                                  own: max_deviation); empty when not compressed */
   tsr_mesh_shape fixed_shape; /* F likewise (may be empty) */
+  int remeshed;               /* 1: a region re-meshed to a fundamental domain of K (tsr_mesh_region_compute):
+                                 part_shape holds new triangles, part[t] the triangle of S that
+                                 triangle t was cut from, no fixed triangles, and source, element,
+                                 corner_of, row are NULL (no corner correspondence: surface mode only);
+                                 max_deviation 0 (the surface check measures it) */
 } tsr_mesh_part;
 
 /* The subgroup and the part of mesh S (a welded mesh, tsr_tile_mesh_shape) for the candidate
@@ -71,6 +76,37 @@ typedef struct tsr_mesh_part {
 tsr_status tsr_mesh_part_compute(const tsr_mesh_shape *S, const tsr_sym_element *elements, size_t n, double tol,
                                  double ref_cost, int proper_only, tsr_mesh_part *out, tsr_error *err);
 void tsr_mesh_part_free(tsr_mesh_part *p);
+
+/* Surface mode (thesis §5.2, fundamental_region.c): the subgroup K of the finite elements of
+ * elements[0..n) (continuous families skipped, improper ones too when proper_only) and the
+ * region R of S cut to a fundamental domain of K (the Dirichlet cone of a point's orbit: clipped
+ * along K's mirror planes and between half-planes through its axes) such that K R covers S's
+ * surface within the group's verification distance, of least cost = triangles of R + ref_cost x
+ * (|K| - 1); K = {identity} (out->n_elements 1) when nothing beats the whole mesh. tol
+ * (absolute, >= 0): a corner within tol / 4 of a wall counts as on it (not cut; slivers that
+ * thin are dropped), so that rounded files are not cut into slivers. The mesh
+ * need not respect the group: R's triangles are new (out->remeshed). Only the surface check
+ * (tessera/surface_check.h) can accept it. `out` is overwritten; free it with
+ * tsr_mesh_part_free. Errors: TSR_ERR_MEMORY. */
+tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_element *elements, size_t n, double tol,
+                                   double ref_cost, int proper_only, tsr_mesh_part *out, tsr_error *err);
+
+/* For each triangle j of S (the mesh p was computed for), the element of K that draws it:
+ * element_of[j] (n_triangles entries, the caller's) = its index in p->elements (0: the part
+ * itself), UINT16_MAX for a fixed triangle (drawn as it is), UINT16_MAX - 1 past that many
+ * elements. Lossless parts: from the tables; re-meshed regions: the element that brings the
+ * triangle's centroid nearest the region's surface (a triangle the walls cut is given to one
+ * side). For report.html's colouring. Errors: TSR_ERR_MEMORY. */
+tsr_status tsr_mesh_part_element_of(const tsr_mesh_shape *S, const tsr_mesh_part *p, uint16_t *element_of, tsr_error *err);
+
+/* The surface a file draws for a stored mesh written as part p: every triangle of the part
+ * under every element of K, then the fixed triangles, as one mesh in the mesh's centred frame.
+ * position (may be NULL) encodes each stored vertex as the file prints it, element_transform
+ * (may be NULL) each element but the identity as the file writes its transform; user goes to
+ * both. `out` is overwritten (free with tsr_mesh_shape_free). Errors: TSR_ERR_MEMORY. */
+tsr_status tsr_mesh_part_drawn_shape(const tsr_mesh_part *p, void (*position)(double q[3], void *user),
+                                     void (*element_transform)(double M[9], double t[3], void *user), void *user,
+                                     tsr_mesh_shape *out, tsr_error *err);
 
 /* The cost the choice minimises: stored triangles + ref_cost x (n_elements - 1). */
 double tsr_mesh_part_cost(const tsr_mesh_part *p, double ref_cost);

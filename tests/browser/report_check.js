@@ -314,6 +314,28 @@ function clickTargets(cam, want, only) {
       for (let i = 0; i < patPx.d.length; i += 4) if (Math.abs(patPx.d[i] - classPx.d[i]) + Math.abs(patPx.d[i + 2] - classPx.d[i + 2]) > 40) differ++;
       check(differ > 0.1 * drawnPx, `pattern colouring: only ${differ} of ${drawnPx} drawn pixels differ from the class colouring`);
     }
+    // the symmetry part colouring: offered exactly when report.json writes meshes as parts; it
+    // then paints the parts yellow (0xffd24d) where the class colouring did not
+    const nParts = report.meshes.filter((m) => m.symmetry_part).length;
+    let symmetryPixels = 0;
+    const symInfo = await page.evaluate(() => ({ n: window.tessera.symmetryMeshes,
+                                                 disabled: document.querySelector('#colour-by option[value="symmetry"]').disabled }));
+    check(symInfo.n === nParts && symInfo.disabled === (nParts === 0),
+          `symmetry colouring: ${symInfo.n} meshes coloured (option disabled ${symInfo.disabled}), report.json has ${nParts} parts`);
+    if (nParts) {
+      await page.select('#colour-by', 'symmetry');
+      await nextFrame();
+      const symPx = await pixels();
+      await shot('report-symmetry.png');
+      let yellow = 0;
+      for (let i = 0; i < symPx.d.length; i += 4) {
+        const [r, g, b] = symPx.d.slice(i, i + 3);
+        const moved = Math.abs(r - classPx.d[i]) + Math.abs(g - classPx.d[i + 1]) + Math.abs(b - classPx.d[i + 2]) > 40;
+        if (moved && r > 1.6 * b + 10 && g > 1.3 * b + 10) yellow++;
+      }
+      check(yellow > 0, `symmetry colouring: no part painted yellow (${nParts} meshes written as parts)`);
+      symmetryPixels = yellow;
+    }
     await page.select('#colour-by', 'class');
 
     // clicks select the tile under the pointer
@@ -488,7 +510,7 @@ function clickTargets(cam, want, only) {
     }
     const errs = await page.evaluate(() => window.tessera.errors);
     consoleErrors.push(...errs);
-    const info = { page_bytes: fs.statSync(htmlPath).size, load_s: loadS, page_timings: pageTimings, tiles: nTiles, drawn_pixels: drawnPx, colour_changed: changed,
+    const info = { page_bytes: fs.statSync(htmlPath).size, load_s: loadS, page_timings: pageTimings, tiles: nTiles, drawn_pixels: drawnPx, colour_changed: changed, symmetry_part_pixels: symmetryPixels,
                    clicked, section_clicks: sectionClicks, requests: requests.length, console_errors: consoleErrors.length };
     console.log('report_check: ' + JSON.stringify(info));
   } finally {
