@@ -39,7 +39,8 @@
  *     still match under all of D_nh, the winding rule leaves C_nv.
  *  6. surface mode, tsr_mesh_region_compute (below, "the fundamental region"): tubes whose
  *     triangulations respect all, some or none of D_nh, a tube wound inconsistently, the
- *     mirror height field (Cs) and boxes (Oh, D2h), against brute-force geometry.
+ *     mirror height field (Cs) and boxes (Oh, D2h), against brute-force geometry;
+ *  7. tsr_mesh_part_surface_distance on an octagon given C16: a false turn in K is seen.
  * The seed is fresh every run and printed on failure (TESSERA_TEST_SEED replays). */
 #include <math.h>
 #include <stdio.h>
@@ -1037,6 +1038,53 @@ static void check_region(const char *label, const tsr_mesh_shape *S, const tsr_s
   free(cum);
   CHECK(miss <= eps, "%s: a point of the mesh is %.3g from the drawn surface (a hole)", label, miss);
   tsr_mesh_shape_free(&D);
+  double measured = INFINITY; /* the library's own measure agrees: an exact mesh is rebuilt exactly */
+  st = tsr_mesh_part_surface_distance(S, out, &measured, &err);
+  CHECK(st == TSR_OK && measured <= eps, "%s: tsr_mesh_part_surface_distance %.3g", label, measured);
+}
+
+/* 7. tsr_mesh_part_surface_distance sees what d_A does not: an octagonal tube given the 16
+ * rotations of C16 about its axis (as a coarse tolerance might accept them; the odd ones turn
+ * each vertex onto an edge's middle, r (1 - cos π/8) off the surface, and a quad centre
+ * cos π/8 of that) */
+static void case_region_distance(tsr_rng *rng) {
+  double R[9];
+  tsr_rng_rotation(rng, R);
+  builder b = {0};
+  double r = tsr_rng_range(rng, 0.5, 3);
+  tube(&b, 8, 2, r, tsr_rng_range(rng, 0.3, 4), QUAD_CENTRE, rng);
+  tsr_mesh_shape S;
+  finish(&b, R, &S);
+  tsr_sym_element *els = xcalloc(16, sizeof *els);
+  for (int k = 0; k < 16; ++k) {
+    double a = 2 * M_PI * k / 16, c = cos(a), s = sin(a), G[9] = {c, -s, 0, s, c, 0, 0, 0, 1}, Gc[9];
+    conjugate(R, G, Gc);
+    tsr_sym_classify(Gc, &els[k]);
+  }
+  tsr_mesh_part out;
+  tsr_error err;
+  tsr_status st = tsr_mesh_region_compute(&S, els, 16, 0, 0.5, 0, &out, &err);
+  CHECK(st == TSR_OK && out.n_elements > 1, "C16 on an octagon: no region (|K| %zu)", out.n_elements);
+  int odd = 0; /* K holds a turn by an odd multiple of π/8: one that is no symmetry */
+  for (size_t e = 0; e < out.n_elements; ++e) {
+    double Rt[9], G[9]; /* back in the tube's frame: R^T K R */
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) Rt[3 * i + j] = R[3 * j + i];
+    conjugate(Rt, out.elements[e], G);
+    double a = atan2(G[3], G[0]) / (M_PI / 8);
+    odd |= fabs(a - nearbyint(a)) < 1e-6 && ((long)nearbyint(a) & 1);
+  }
+  double d = INFINITY, sagitta = r * (1 - cos(M_PI / 8));
+  st = tsr_mesh_part_surface_distance(&S, &out, &d, &err);
+  CHECK(st == TSR_OK, "C16 on an octagon: %s", err.message);
+  if (odd)
+    CHECK(d >= 0.8 * sagitta, "C16 on an octagon: |K| %zu holds a false turn, yet the drawn surface is %.3g off (sagitta %.3g)",
+          out.n_elements, d, sagitta);
+  else
+    CHECK(d <= 1e-9 * (1 + r), "C16 on an octagon: K = %s holds true turns only, yet %.3g off", out.group, d);
+  printf("C16 on an octagon: region under %s (|K| %zu), %zu triangles, drawn surface %.3g off (sagitta %.3g)\n", out.group,
+         out.n_elements, out.n_part, d, sagitta);
+  free_all(&S, els, &out);
 }
 
 /* a closed box of side lengths 2a x 2b x 2c, each face an m x m grid of quads split by one diagonal
@@ -1193,5 +1241,6 @@ int main(void) {
   case_random_tube(&rng, n4, 1);
   case_random_tube(&rng, 5, 10);
   case_regions(&rng);
+  case_region_distance(&rng);
   return tsr_test_finish();
 }

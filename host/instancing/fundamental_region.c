@@ -471,6 +471,7 @@ tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_elemen
     const tsr_sym_element *e = &elements[i];
     if (is_continuous_family(e->kind) || tsr_sym_equal(e->matrix, I, 1e-9)) continue;
     if (proper_only && tsr_sym_det(e->matrix) < 0) continue;
+    if (tol > 0 && e->distance > tol) continue; /* its error would not fit beside the instances' */
     int repeat = 0;
     for (size_t c = 0; c < ng && !repeat; ++c) repeat = tsr_sym_equal(e->matrix, M[c], 1e-9);
     if (!repeat && keeps_fronts(S, &grid, e->matrix)) memcpy(M[ng++], e->matrix, sizeof I);
@@ -581,4 +582,43 @@ tsr_status tsr_mesh_part_element_of(const tsr_mesh_shape *S, const tsr_mesh_part
   }
   free(grid.first), free(grid.items);
   return TSR_OK;
+}
+
+/* ---- how far the rebuilt surface is from the mesh ------------------------------------------ */
+
+/* The vertices and triangle centroids of a mesh, 3 doubles each (NULL when out of memory). */
+static double *sample_points(const tsr_mesh_shape *M, size_t *n) {
+  *n = M->n_vertices + M->n_triangles;
+  double *q = tsr_alloc_array(3 * *n + 3, sizeof(double));
+  if (!q) return NULL;
+  memcpy(q, M->positions, 3 * M->n_vertices * sizeof(double));
+  for (size_t t = 0; t < M->n_triangles; ++t) {
+    double *c = q + 3 * (M->n_vertices + t);
+    c[0] = c[1] = c[2] = 0;
+    for (int k = 0; k < 3; ++k)
+      for (int d = 0; d < 3; ++d) c[d] += M->positions[3 * (size_t)M->triangles[3 * t + (size_t)k] + (size_t)d] / 3;
+  }
+  return q;
+}
+
+tsr_status tsr_mesh_part_surface_distance(const tsr_mesh_shape *S, const tsr_mesh_part *p, double *distance, tsr_error *err) {
+  static const double identity[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0};
+  *distance = INFINITY;
+  tsr_mesh_shape D;
+  tsr_bvh bs, bd;
+  memset(&bs, 0, sizeof bs), memset(&bd, 0, sizeof bd);
+  tsr_status st = tsr_mesh_part_drawn_shape(p, NULL, NULL, NULL, &D, err);
+  if (st) return st;
+  size_t ns = 0, nd = 0;
+  double *qs = sample_points(S, &ns), *qd = sample_points(&D, &nd), a = 0, b = 0;
+  if (!qs || !qd) st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory measuring a symmetry region");
+  if (!st) st = tsr_bvh_build(S->positions, S->n_vertices, S->triangles, S->n_triangles, NULL, 0, NULL, NULL, &bs, err);
+  if (!st) st = tsr_bvh_build(D.positions, D.n_vertices, D.triangles, D.n_triangles, NULL, 0, NULL, NULL, &bd, err);
+  if (!st) st = tsr_max_distance(NULL, &bs, qd, nd, identity, 1, &a, err); /* drawn -> mesh */
+  if (!st) st = tsr_max_distance(NULL, &bd, qs, ns, identity, 1, &b, err); /* mesh -> drawn */
+  if (!st) *distance = fmax(a, b);
+  tsr_bvh_free(&bs), tsr_bvh_free(&bd);
+  tsr_mesh_shape_free(&D);
+  free(qs), free(qd);
+  return st;
 }

@@ -475,8 +475,13 @@ tsr_status tsr_instancing_symmetry_parts(const tsr_tiles *tiles, tsr_instancing 
     return tsr_error_set(err, TSR_ERR_MEMORY, "symmetry compression: out of memory");
   }
   for (size_t i = 0; i < in->n_meshes; ++i) budget[i] = INFINITY;
+  /* surface mode: what the instances leave of it, since a surface instance may already be its
+   * tolerance's worth off its stored mesh (a copy with another triangulation, matched by d_A),
+   * and the part's error adds to that */
+  int surface = in->match == TSR_MATCH_SURFACE;
   for (size_t k = 0; k < in->n_tiles; ++k) {
     double tol = tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL);
+    if (surface) tol -= in->tiles[k].deviation;
     if (tol < budget[in->tiles[k].mesh]) budget[in->tiles[k].mesh] = tol;
   }
   int nt = threads > 0 ? threads : omp_get_max_threads();
@@ -494,13 +499,19 @@ tsr_status tsr_instancing_symmetry_parts(const tsr_tiles *tiles, tsr_instancing 
       double tol = budget[i];
       status[i] = tsr_mesh_part_compute(&in->shapes[i], g.elements, g.n_elements, tol, ref_cost, proper_only, &parts[i],
                                       &mine);
-      if (!status[i] && in->match == TSR_MATCH_SURFACE) {
+      if (!status[i] && surface) {
         /* surface mode: the whole group may rebuild the surface, re-meshed to a fundamental
          * region; the cheaper of the two wins (the exact part on a tie) */
         tsr_mesh_part region;
         status[i] = tsr_mesh_region_compute(&in->shapes[i], g.elements, g.n_elements, tol, ref_cost, proper_only, &region,
                                             &mine);
-        if (!status[i] && tsr_mesh_part_cost(&region, ref_cost) < tsr_mesh_part_cost(&parts[i], ref_cost) - 1e-9) {
+        /* a region is kept only where the surface it draws is within what the instances leave
+         * of the tolerance (measured here: the group's d_A bounds vertex images only) */
+        double d = INFINITY;
+        if (!status[i] && region.n_elements > 1 &&
+            tsr_mesh_part_cost(&region, ref_cost) < tsr_mesh_part_cost(&parts[i], ref_cost) - 1e-9)
+          status[i] = tsr_mesh_part_surface_distance(&in->shapes[i], &region, &d, &mine);
+        if (!status[i] && d <= tol) {
           tsr_mesh_part_free(&parts[i]);
           parts[i] = region;
         } else {

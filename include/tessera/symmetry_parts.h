@@ -83,13 +83,23 @@ void tsr_mesh_part_free(tsr_mesh_part *p);
  * along K's mirror planes and between half-planes through its axes) such that K R covers S's
  * surface within the group's verification distance, of least cost = triangles of R + ref_cost x
  * (|K| - 1); K = {identity} (out->n_elements 1) when nothing beats the whole mesh. tol
- * (absolute, >= 0): a corner within tol / 4 of a wall counts as on it (not cut; slivers that
- * thin are dropped), so that rounded files are not cut into slivers. The mesh
+ * (absolute, >= 0; 0: no bound): the error the region may add, so only elements whose
+ * measured d_A (tsr_sym_element.distance) is at most tol are used, and a corner within tol / 4
+ * of a wall counts as on it (not cut; slivers that thin are dropped), so that rounded files are
+ * not cut into slivers. The mesh
  * need not respect the group: R's triangles are new (out->remeshed). Only the surface check
  * (tessera/surface_check.h) can accept it. `out` is overwritten; free it with
  * tsr_mesh_part_free. Errors: TSR_ERR_MEMORY. */
 tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_element *elements, size_t n, double tol,
                                    double ref_cost, int proper_only, tsr_mesh_part *out, tsr_error *err);
+
+/* The two-sided distance between the surface part p draws (tsr_mesh_part_drawn_shape, exact)
+ * and S: the largest distance of a drawn vertex or triangle centroid to S, and of a vertex or
+ * triangle centroid of S to the drawn surface (the points the surface checks measure). A
+ * region's bound is not the group's d_A: d_A measures vertex images, and the walls put corners
+ * inside the mesh's triangles, whose images may lie a facet's sagitta off a curved surface.
+ * Errors: TSR_ERR_MEMORY, and the BVH's (tsr_bvh_build). */
+tsr_status tsr_mesh_part_surface_distance(const tsr_mesh_shape *S, const tsr_mesh_part *p, double *distance, tsr_error *err);
 
 /* For each triangle j of S (the mesh p was computed for), the element of K that draws it:
  * element_of[j] (n_triangles entries, the caller's) = its index in p->elements (0: the part
