@@ -474,15 +474,22 @@ tsr_status tsr_instancing_symmetry_parts(const tsr_tiles *tiles, tsr_instancing 
     free(parts), free(status);
     return tsr_error_set(err, TSR_ERR_MEMORY, "symmetry compression: out of memory");
   }
-  for (size_t i = 0; i < in->n_meshes; ++i) budget[i] = INFINITY;
-  /* surface mode: what the instances leave of it, since a surface instance may already be its
-   * tolerance's worth off its stored mesh (a copy with another triangulation, matched by d_A),
-   * and the part's error adds to that */
+  /* surface mode, for a region: what the instances leave of it (slack), since a surface
+   * instance may already be its tolerance's worth off its stored mesh (a copy with another
+   * triangulation, matched by d_A) and the region's error adds to that; the lossless part keeps
+   * the whole tolerance, as in mesh mode (its drawn corners sit at orbit means, far closer) */
+  double *slack = tsr_alloc_array(in->n_meshes + 1, sizeof(double));
+  if (!slack) {
+    free(parts), free(status), free(budget);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "symmetry compression: out of memory");
+  }
+  for (size_t i = 0; i < in->n_meshes; ++i) budget[i] = slack[i] = INFINITY;
   int surface = in->match == TSR_MATCH_SURFACE;
   for (size_t k = 0; k < in->n_tiles; ++k) {
     double tol = tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL);
-    if (surface) tol -= in->tiles[k].deviation;
-    if (tol < budget[in->tiles[k].mesh]) budget[in->tiles[k].mesh] = tol;
+    uint32_t m = in->tiles[k].mesh;
+    budget[m] = fmin(budget[m], tol);
+    slack[m] = fmin(slack[m], tol - in->tiles[k].deviation);
   }
   int nt = threads > 0 ? threads : omp_get_max_threads();
   /* meshes are independent: each one's result is a pure function of it, whatever the schedule */
@@ -503,15 +510,16 @@ tsr_status tsr_instancing_symmetry_parts(const tsr_tiles *tiles, tsr_instancing 
         /* surface mode: the whole group may rebuild the surface, re-meshed to a fundamental
          * region; the cheaper of the two wins (the exact part on a tie) */
         tsr_mesh_part region;
-        status[i] = tsr_mesh_region_compute(&in->shapes[i], g.elements, g.n_elements, tol, ref_cost, proper_only, &region,
-                                            &mine);
+        status[i] = slack[i] > 0 ? tsr_mesh_region_compute(&in->shapes[i], g.elements, g.n_elements, slack[i], ref_cost,
+                                                           proper_only, &region, &mine)
+                                 : tsr_mesh_region_compute(&in->shapes[i], NULL, 0, 0, ref_cost, 0, &region, &mine);
         /* a region is kept only where the surface it draws is within what the instances leave
          * of the tolerance (measured here: the group's d_A bounds vertex images only) */
         double d = INFINITY;
         if (!status[i] && region.n_elements > 1 &&
             tsr_mesh_part_cost(&region, ref_cost) < tsr_mesh_part_cost(&parts[i], ref_cost) - 1e-9)
           status[i] = tsr_mesh_part_surface_distance(&in->shapes[i], &region, &d, &mine);
-        if (!status[i] && d <= tol) {
+        if (!status[i] && d <= slack[i]) {
           tsr_mesh_part_free(&parts[i]);
           parts[i] = region;
         } else {
@@ -539,7 +547,7 @@ tsr_status tsr_instancing_symmetry_parts(const tsr_tiles *tiles, tsr_instancing 
     count_stored_triangles(in);
     if (n_compressed) *n_compressed = compressed;
   }
-  free(status), free(budget);
+  free(status), free(budget), free(slack);
   return st;
 }
 

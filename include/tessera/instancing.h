@@ -234,9 +234,10 @@ tsr_status tsr_instancing_copy_mirrors(const tsr_soup *soup, const tsr_tiles *ti
  * write that mesh whole again (tsr_instancing_drop_part). With reference
  * cost ref_cost (> 0), from its
  * rotations only when proper_only is nonzero (--mirrors copy: no transform with det < 0). Replaces any
- * earlier parts. With TSR_MATCH_SURFACE the tolerance is what the instances leave of it (each
- * tile's tolerance less its instance's deviation or d_A), and a mesh may instead be re-meshed to a fundamental
- * region of its whole group (tsr_mesh_region_compute), whichever costs less; the surface check
+ * earlier parts. With TSR_MATCH_SURFACE a mesh may instead be re-meshed to a fundamental
+ * region of its whole group (tsr_mesh_region_compute), whichever costs less, where the surface
+ * the region draws is within what the instances leave of the tolerance (each tile's tolerance
+ * less its instance's deviation or d_A; tsr_mesh_part_surface_distance); the surface check
  * (tessera/surface_check.h) measures what the files draw from it. *n_compressed (may be NULL) gets the
  * meshes written as a part. Errors: TSR_ERR_MEMORY, TSR_ERR_ARGUMENT; on failure in->parts is
  * NULL. */
