@@ -580,7 +580,11 @@ def surface_check(label, groups, source, claimed, tol, tiles, diag):
             if not out.within(m, tol):
                 fail("%s: an input face's sample point %r is farther than %.3g from every instance" % (label, m, tol))
     inst_area = sum(area_centroid([t])[0] for t in inst)
-    if not area_lo * (1 - 1e-6) <= inst_area <= area_hi * (1 + 1e-6):
+    # the sum of what each instance's own area test allows: a copy rebuilt from a symmetry
+    # region under measured elements meets its neighbouring copies a rounding off, and a surface
+    # within tol of the input may differ in area by about tol per unit of its boundary
+    slack = sum(16 * tol * math.sqrt(max(t["area"], 0)) for t in tiles)
+    if not area_lo * (1 - 1e-6) - slack <= inst_area <= area_hi * (1 + 1e-6) + slack:
         fail("%s: instances cover an area of %.9g, the input %.9g (%.9g with its polygons' largest triangulations)" %
              (label, inst_area, area_lo, area_hi))
     return worst

@@ -976,15 +976,22 @@ static void check_region(const char *label, const tsr_mesh_shape *S, const tsr_s
   CHECK(tsr_mesh_part_stored_triangles(out) == np, "%s: region: stored %zu, part %zu", label,
         tsr_mesh_part_stored_triangles(out), np);
   CHECK(out->n_pieces >= 1 && out->n_pieces <= np, "%s: region: %zu pieces of %zu triangles", label, out->n_pieces, np);
-  /* the region triangle t lies in mesh triangle part[t] */
+  /* region triangle t lies in the plane of mesh triangle part[t] (a flat patch may have been
+   * re-meshed from its outline across several of them), facing its way */
   for (size_t t = 0; t < np; ++t) {
     CHECK(out->part[t] < S->n_triangles, "%s: region: source %u out of range", label, out->part[t]);
     if (out->part[t] >= S->n_triangles) return;
-    double worst = 0;
-    for (int c = 0; c < 3; ++c)
-      worst = fmax(worst, ref_point_triangle(corner(&out->part_shape, t, c), corner(S, out->part[t], 0), corner(S, out->part[t], 1),
-                                            corner(S, out->part[t], 2)));
-    CHECK(worst <= eps, "%s: region: triangle %zu is %.3g off the mesh triangle %u it names", label, t, worst, out->part[t]);
+    double ns[3], nr[3], worst = 0;
+    tri_area_normal(S, out->part[t], ns);
+    tri_area_normal(&out->part_shape, t, nr);
+    const double *a = corner(S, out->part[t], 0);
+    for (int c = 0; c < 3; ++c) {
+      const double *q = corner(&out->part_shape, t, c);
+      worst = fmax(worst, fabs((q[0] - a[0]) * ns[0] + (q[1] - a[1]) * ns[1] + (q[2] - a[2]) * ns[2]));
+    }
+    CHECK(worst <= eps && nr[0] * ns[0] + nr[1] * ns[1] + nr[2] * ns[2] > 0.99,
+          "%s: region: triangle %zu is %.3g off the plane of the mesh triangle %u it names, or faces away", label, t, worst,
+          out->part[t]);
   }
   /* the drawn surface: the library's, checked against the elements applied here */
   tsr_mesh_shape D;
@@ -1136,7 +1143,9 @@ static void case_regions(tsr_rng *rng) {
       {QUAD_CENTRE, 2, "fanned (all of D_nh)"}, {QUAD_SAME_DIAGONAL, 4, "chiral (D_n)"}, {QUAD_RANDOM_DIAGONAL, 3, "random diagonals (none)"}};
   for (int kind = 0; kind < 3; ++kind) {
     int n = kind == 0 ? 40 : 5 + (int)(tsr_rng_uniform(rng) * 30);
-    double ref_cost = kind == 0 ? 1 : tsr_rng_range(rng, 0.5, 3); /* low enough that a region pays */
+    /* the 40-gon at the CLI's default reference cost (TSR_HIERARCHY_DEFAULT_REF_COST), the others
+     * low enough that a region pays */
+    double ref_cost = kind == 0 ? 6 : tsr_rng_range(rng, 0.5, 3);
     double R[9];
     tsr_rng_rotation(rng, R);
     builder b = {0};

@@ -132,9 +132,9 @@ typedef struct {
   /* --mirrors copy: the mirrored instances made proper instances of twins, the twins stored */
   int mirrors_copy;
   size_t mirrors_copied, mirror_twins;
-  /* --symmetry-compression: whether it was asked for, the meshes written as parts, its time */
+  /* --symmetry-compression: whether it was asked for, the parts the check wrote whole again, its time */
   int symmetry_compression;
-  size_t compressed_meshes, symmetry_parts_dropped;
+  size_t symmetry_parts_dropped;
   double symmetry_compression_s;
   char fallback_reason[256];
 } figures;
@@ -803,7 +803,7 @@ int cmd_analyze(int argc, char **argv) {
     if (a.has_hierarchy) h = &hier;
     f.mirrors_copy = mirrors_copy, f.mirrors_copied = a.mirrors_copied, f.mirror_twins = a.mirror_twins;
     f.symmetry_compression = symmetry_compression && !gpu_instancing;
-    f.compressed_meshes = a.compressed_meshes, f.symmetry_compression_s = a.seconds[6];
+    f.symmetry_compression_s = a.seconds[6];
     ho.proper_only = mirrors_copy; /* the fallback's rebuild of the hierarchy below takes proper maps too */
     if (use_hierarchy && ls.n_excluded_classes)
       cli_error("%s: %zu classes (%zu tiles) left out of the scene level: their maps would pass the transformation "

@@ -11,7 +11,8 @@
  * g D tile space with disjoint interiors (D's image under g is the cone of g p0). The region R
  * is the mesh clipped to D, each triangle clipped against every plane in turn (a convex
  * polygon stays convex; the corner order, hence the winding, is kept) and fanned back into
- * triangles. Then K R = union of g (S ∩ D), and g (S ∩ D) = g S ∩ g D is within K's
+ * triangles, welded, and every flat patch re-meshed from its outline (planar_merge.c): the
+ * triangles the cost counts are those. Then K R = union of g (S ∩ D), and g (S ∩ D) = g S ∩ g D is within K's
  * verification distance of S ∩ g D: K R covers S to that distance. The surface check of the
  * written files decides (tessera/surface_check.h); where it fails, the mesh is written whole.
  *
@@ -27,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "planar_merge.h"
 #include "subgroup_search.h"
 #include "tessera/distance.h"
 #include "sym_group.h"
@@ -34,19 +36,22 @@
 #include "tessera/symmetry_parts.h"
 #include "util.h"
 
-enum { N_SEEDS = 16, MAX_ELEMENTS = 4096 }; /* elements of G used at most */
+enum { N_SEEDS = 16, SEARCH_SEEDS = 4, MAX_ELEMENTS = 4096 }; /* seeds; elements of G used at most */
 static const double WORK_BUDGET = 268435456.0; /* 2^28 plane tests per mesh */
 
 typedef struct {
   const tsr_mesh_shape *S;
   const tsr_matrix_group *g;
-  double eps;                 /* a point this close to a plane is on it */
+  double eps;                 /* rounding: corners this close are one, a turn this small is none */
+  double snap;                /* a corner this close to a wall is on it (tol / 4): not cut */
+  double plane_eps;           /* a corner this close to a patch's plane is in it (tol / 4) */
   double seeds[N_SEEDS][3];
   size_t n_seeds;
   double (*normals)[3];       /* scratch: the walls of the cone (room for |G|) */
   double *poly, *next;        /* scratch polygons (room for 3 + |G| corners) */
   double *dist;               /* scratch: a polygon's corner distances to a wall */
   double work;                /* plane tests so far */
+  double merged_whole;        /* the mesh's own triangles once its flat patches are re-meshed */
   /* the output of emit mode */
   double *corners;            /* 9 per region triangle */
   uint32_t *source;           /* the triangle of S each one was cut from */
@@ -103,8 +108,10 @@ static size_t clip_triangle(region_ctx *c, size_t t, size_t n_walls) {
       hi = fmax(hi, d[i]), lo = fmin(lo, d[i]);
     }
     c->work += 1;
-    if (hi <= c->eps) continue;  /* inside this wall (or on it) */
-    if (lo >= -c->eps) return 0; /* outside: in another element's cone */
+    /* the snap decides whether the wall cuts the piece at all; a piece it cuts is cut exactly
+     * (a corner counted inside while beyond the wall would fold the piece over the wall) */
+    if (hi <= c->snap) continue;  /* inside this wall (or on it) */
+    if (lo >= -c->snap) return 0; /* outside: in another element's cone */
     size_t out = 0;
     for (size_t i = 0; i < m; ++i) {
       size_t j = (i + 1) % m;
@@ -185,15 +192,38 @@ static size_t region_triangles(region_ctx *c, const size_t *members, size_t k, c
   return count;
 }
 
-/* tsr_subgroup_search's costing: the fewest region triangles over the seeds. */
+static int welded_region(const region_ctx *c, double **pos, size_t *nv, uint32_t **tri, uint32_t **src, size_t *n);
+static void unit_normal(const tsr_mesh_shape *S, size_t t, double n[3]);
+
+/* The triangles the region of K about seed p stores once its flat patches are re-meshed
+ * (SIZE_MAX when p is no seed for K, or out of memory: c->oom). */
+static size_t stored_triangles(region_ctx *c, const size_t *members, size_t k, const double p[3]) {
+  c->n_out = 0;
+  if (region_triangles(c, members, k, p, INFINITY, 1) == SIZE_MAX || c->oom) return SIZE_MAX;
+  double *pos;
+  uint32_t *tri, *src;
+  size_t nv, n;
+  if (welded_region(c, &pos, &nv, &tri, &src, &n)) {
+    c->oom = 1;
+    return SIZE_MAX;
+  }
+  c->work += 16.0 * (double)c->n_out; /* the weld's sort and the patches, in plane tests */
+  free(pos), free(tri), free(src);
+  return n;
+}
+
+/* tsr_subgroup_search's costing: the fewest stored triangles over the seeds. */
 static double region_cost(void *user, const size_t *members, size_t k, double bound) {
   region_ctx *c = user;
-  if (c->work > WORK_BUDGET) return INFINITY;
-  /* each triangle of S is in at least one cone of K, so the region holds at least about 1/|K| */
-  if ((double)c->S->n_triangles / (double)k >= bound) return INFINITY;
+  if (c->work > WORK_BUDGET || c->oom) return INFINITY;
+  /* K's copies of the region re-mesh the whole mesh, which then takes about merged_whole
+   * triangles: a region under K holds about 1/|K| of them at least (a heuristic bound: the
+   * re-meshing is not optimal, so it only orders the search) */
+  if (c->merged_whole / (double)k >= bound) return INFINITY;
   double best = INFINITY;
-  for (size_t s = 0; s < c->n_seeds; ++s) {
-    size_t n = region_triangles(c, members, k, c->seeds[s], fmin(bound, best), 0);
+  /* the search tries the first SEARCH_SEEDS seeds; the subgroup it picks gets them all */
+  for (size_t s = 0; s < c->n_seeds && s < SEARCH_SEEDS; ++s) {
+    size_t n = stored_triangles(c, members, k, c->seeds[s]);
     if (n != SIZE_MAX && (double)n < best) best = (double)n;
   }
   return best;
@@ -250,22 +280,21 @@ static int cmp_edge_key(const void *x, const void *y) {
   return p->t < q->t ? -1 : p->t > q->t;
 }
 
-static int build_part_shape(region_ctx *c, tsr_mesh_part *p) {
-  size_t n = c->n_out, nc = 3 * n;
-  tsr_mesh_shape *P = &p->part_shape;
-  memset(P, 0, sizeof *P);
-  memcpy(P->centroid, c->S->centroid, sizeof P->centroid);
-  double grid = 64 * c->eps;
+/* The region's corners welded (equal after rounding to a grid of 64e-9 of the mesh's size: the
+ * walls cut a shared edge at the same point from either side, up to rounding): *pos (3 per
+ * vertex, each at the first corner of its class, in corner order) and *tri (3 per triangle).
+ * 0, or -1 when out of memory. */
+static int weld(const region_ctx *c, double **pos, size_t *nv, uint32_t **tri) {
+  size_t nc = 3 * c->n_out;
+  double grid = 64e-9 * (1 + c->S->radius);
   corner_key *keys = tsr_alloc_array(nc + 1, sizeof *keys);
-  uint32_t *vertex_of = tsr_alloc_array(nc + 1, sizeof(uint32_t));
-  P->positions = tsr_alloc_array(3 * nc + 3, sizeof(double));
-  P->triangles = tsr_alloc_array(nc + 1, sizeof(uint32_t));
-  P->soup_triangle = tsr_alloc_array(n + 1, sizeof(uint32_t));
-  p->part = tsr_alloc_array(n + 1, sizeof(uint32_t));
-  edge_key *edges = tsr_alloc_array(nc + 1, sizeof *edges);
-  uint32_t *parent = tsr_alloc_array(n + 1, sizeof(uint32_t)), *number = tsr_alloc_array(nc + 1, sizeof(uint32_t));
-  if (!keys || !vertex_of || !P->positions || !P->triangles || !P->soup_triangle || !p->part || !edges || !parent || !number) {
-    free(keys), free(vertex_of), free(edges), free(parent), free(number);
+  uint32_t *vertex_of = tsr_alloc_array(nc + 1, sizeof(uint32_t)), *number = tsr_alloc_array(nc + 1, sizeof(uint32_t));
+  *pos = tsr_alloc_array(3 * nc + 3, sizeof(double));
+  *tri = tsr_alloc_array(nc + 1, sizeof(uint32_t));
+  *nv = 0;
+  if (!keys || !vertex_of || !number || !*pos || !*tri) {
+    free(keys), free(vertex_of), free(number), free(*pos), free(*tri);
+    *pos = NULL, *tri = NULL;
     return -1;
   }
   for (size_t i = 0; i < nc; ++i) {
@@ -273,7 +302,6 @@ static int build_part_shape(region_ctx *c, tsr_mesh_part *p) {
     keys[i] = (corner_key){nearbyint(q[0] / grid), nearbyint(q[1] / grid), nearbyint(q[2] / grid), i};
   }
   qsort(keys, nc, sizeof *keys, cmp_corner);
-  /* vertices numbered in corner order (first corner of each class), positions from that corner */
   for (size_t i = 0; i < nc;) {
     size_t j = i;
     while (j < nc && keys[j].x == keys[i].x && keys[j].y == keys[i].y && keys[j].z == keys[i].z) ++j;
@@ -284,19 +312,74 @@ static int build_part_shape(region_ctx *c, tsr_mesh_part *p) {
   for (size_t i = 0; i < nc; ++i) {
     uint32_t rep = vertex_of[i];
     if (number[rep] == UINT32_MAX) {
-      number[rep] = (uint32_t)P->n_vertices;
-      memcpy(P->positions + 3 * P->n_vertices, c->corners + 3 * (size_t)rep, 3 * sizeof(double));
-      double rr = sqrt(dot3(c->corners + 3 * (size_t)rep, c->corners + 3 * (size_t)rep));
+      number[rep] = (uint32_t)*nv;
+      memcpy(*pos + 3 * *nv, c->corners + 3 * (size_t)rep, 3 * sizeof(double));
+      ++*nv;
+    }
+    (*tri)[i] = number[rep];
+  }
+  free(keys), free(vertex_of), free(number);
+  return 0;
+}
+
+/* The current region (c->corners, c->source) welded and its flat patches re-meshed
+ * (tsr_planar_merge): *pos / *nv / *tri / *src / *n. 0, or -1 when out of memory. */
+static int welded_region(const region_ctx *c, double **pos, size_t *nv, uint32_t **tri, uint32_t **src, size_t *n) {
+  uint32_t *t0 = NULL;
+  *tri = NULL, *src = NULL, *n = 0;
+  if (weld(c, pos, nv, &t0)) return -1;
+  *tri = tsr_alloc_array(3 * c->n_out + 3, sizeof(uint32_t));
+  *src = tsr_alloc_array(c->n_out + 1, sizeof(uint32_t));
+  size_t m = *tri && *src ? tsr_planar_merge(*pos, *nv, t0, c->source, c->n_out, c->plane_eps, c->plane_eps, *tri, *src) : SIZE_MAX;
+  free(t0);
+  if (m == SIZE_MAX) {
+    free(*pos), free(*tri), free(*src);
+    *pos = NULL, *tri = NULL, *src = NULL;
+    return -1;
+  }
+  *n = m;
+  return 0;
+}
+
+static int build_part_shape(region_ctx *c, tsr_mesh_part *p) {
+  tsr_mesh_shape *P = &p->part_shape;
+  memset(P, 0, sizeof *P);
+  memcpy(P->centroid, c->S->centroid, sizeof P->centroid);
+  double *pos = NULL;
+  uint32_t *tri = NULL, *src = NULL;
+  size_t nv = 0, n = 0;
+  if (welded_region(c, &pos, &nv, &tri, &src, &n)) return -1;
+  /* only the vertices the triangles use, in order of first use */
+  uint32_t *number = tsr_alloc_array(nv + 1, sizeof(uint32_t));
+  P->positions = tsr_alloc_array(3 * nv + 3, sizeof(double));
+  P->triangles = tsr_alloc_array(3 * n + 3, sizeof(uint32_t));
+  P->soup_triangle = tsr_alloc_array(n + 1, sizeof(uint32_t));
+  p->part = tsr_alloc_array(n + 1, sizeof(uint32_t));
+  edge_key *edges = tsr_alloc_array(3 * n + 1, sizeof *edges);
+  uint32_t *parent = tsr_alloc_array(n + 1, sizeof(uint32_t));
+  if (!number || !P->positions || !P->triangles || !P->soup_triangle || !p->part || !edges || !parent) {
+    free(pos), free(tri), free(src), free(number), free(edges), free(parent);
+    return -1;
+  }
+  for (size_t v = 0; v < nv; ++v) number[v] = UINT32_MAX;
+  for (size_t i = 0; i < 3 * n; ++i) {
+    uint32_t v = tri[i];
+    if (number[v] == UINT32_MAX) {
+      number[v] = (uint32_t)P->n_vertices;
+      memcpy(P->positions + 3 * P->n_vertices, pos + 3 * (size_t)v, 3 * sizeof(double));
+      double rr = sqrt(dot3(pos + 3 * (size_t)v, pos + 3 * (size_t)v));
       if (rr > P->radius) P->radius = rr;
       P->n_vertices++;
     }
-    P->triangles[i] = number[rep];
+    P->triangles[i] = number[v];
   }
   P->n_triangles = n;
+  p->n_part = n;
   for (size_t t = 0; t < n; ++t) {
-    p->part[t] = c->source[t];
-    P->soup_triangle[t] = c->S->soup_triangle ? c->S->soup_triangle[c->source[t]] : c->source[t];
+    p->part[t] = src[t];
+    P->soup_triangle[t] = c->S->soup_triangle ? c->S->soup_triangle[src[t]] : src[t];
   }
+  free(pos), free(tri), free(src), free(number);
   /* the edge-connected pieces: triangles sharing an edge of two welded vertices */
   size_t ne = 0;
   for (size_t t = 0; t < n; ++t)
@@ -313,7 +396,7 @@ static int build_part_shape(region_ctx *c, tsr_mesh_part *p) {
     }
   p->n_pieces = 0;
   for (size_t t = 0; t < n; ++t) p->n_pieces += uf_find(parent, (uint32_t)t) == (int)t;
-  free(keys), free(vertex_of), free(edges), free(parent), free(number);
+  free(edges), free(parent);
   return 0;
 }
 
@@ -481,10 +564,14 @@ tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_elemen
   tsr_status st = TSR_OK;
   tsr_matrix_group g;
   memset(&g, 0, sizeof g);
-  /* a corner within a quarter of the tolerance of a wall is on it: a file of few digits puts
-   * the vertices on a mirror plane a rounding off it, and cutting there would leave slivers */
-  double eps = fmax(1e-9 * (1 + S->radius), tol > 0 ? 0.25 * tol : 0);
-  region_ctx c = {.S = S, .g = &g, .eps = eps};
+  /* a corner within a quarter of the tolerance of a wall is on it (the triangle is not cut
+   * there): a file of few digits puts the vertices on a mirror plane a rounding off it, and
+   * cutting would leave slivers of the next face; the copies then meet a rounding apart. A flat
+   * patch's corners may lie a quarter of the tolerance off its plane, and a corner of its
+   * outline as far off the line of its neighbours is dropped (the rounding of a straight edge);
+   * the surface the region draws is measured afterwards (tsr_mesh_part_surface_distance) */
+  double eps = 1e-9 * (1 + S->radius), quarter = fmax(eps, tol > 0 ? 0.25 * tol : 0);
+  region_ctx c = {.S = S, .g = &g, .eps = eps, .snap = quarter, .plane_eps = quarter};
   size_t *best = tsr_alloc_array(ng + 1, sizeof(size_t));
   c.normals = tsr_alloc_array(ng + 1, sizeof *c.normals);
   c.poly = tsr_alloc_array(3 * (ng + 3), sizeof(double));
@@ -496,8 +583,27 @@ tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_elemen
     goto done;
   }
   make_seeds(&c);
+  { /* the mesh's own flat patches re-meshed: the bound of region_cost */
+    uint32_t *t2 = tsr_alloc_array(3 * S->n_triangles + 3, sizeof(uint32_t)), *s2 = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
+    uint32_t *tags = tsr_alloc_array(S->n_triangles + 1, sizeof(uint32_t));
+    size_t m = SIZE_MAX;
+    if (t2 && s2 && tags) {
+      for (size_t t = 0; t < S->n_triangles; ++t) tags[t] = (uint32_t)t;
+      m = tsr_planar_merge(S->positions, S->n_vertices, S->triangles, tags, S->n_triangles, c.plane_eps, c.plane_eps, t2, s2);
+    }
+    free(t2), free(s2), free(tags);
+    if (m == SIZE_MAX) {
+      st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry regions: out of memory");
+      goto done;
+    }
+    c.merged_whole = (double)m;
+  }
   size_t best_k = 1;
   if (tsr_subgroup_search(&g, ref_cost, (double)S->n_triangles, 1, region_cost, &c, best, &best_k, NULL)) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry regions: out of memory");
+    goto done;
+  }
+  if (c.oom) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry regions: out of memory");
     goto done;
   }
@@ -505,10 +611,11 @@ tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_elemen
   /* the region of the best subgroup about its best seed (the first of the fewest triangles) */
   size_t best_seed = SIZE_MAX, best_n = SIZE_MAX;
   for (size_t s = 0; s < c.n_seeds; ++s) {
-    size_t m = region_triangles(&c, best, best_k, c.seeds[s], INFINITY, 0);
+    size_t m = stored_triangles(&c, best, best_k, c.seeds[s]);
     if (m < best_n) best_n = m, best_seed = s;
   }
   if (best_seed == SIZE_MAX || !best_n) goto done;
+  c.n_out = 0;
   (void)region_triangles(&c, best, best_k, c.seeds[best_seed], INFINITY, 1);
   if (c.oom) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry regions: out of memory");
@@ -525,6 +632,18 @@ tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_elemen
     tsr_mesh_part_free(&p);
     st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry regions: out of memory");
     goto done;
+  }
+  /* every stored triangle faces the way of the mesh triangle it lies in (the distance the
+   * caller measures is unsigned); a region that fails it is not used */
+  for (size_t t = 0; t < p.n_part; ++t) {
+    double nr[3], ns[3];
+    unit_normal(&p.part_shape, t, nr);
+    unit_normal(S, p.part[t], ns);
+    if (dot3(nr, nr) > 0 && dot3(ns, ns) > 0 && dot3(nr, ns) < 0.5) {
+      free(named);
+      tsr_mesh_part_free(&p);
+      goto done;
+    }
   }
   for (size_t e = 0; e < best_k; ++e) {
     memcpy(p.elements[e], M[best[e]], sizeof I);

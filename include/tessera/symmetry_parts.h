@@ -84,9 +84,11 @@ void tsr_mesh_part_free(tsr_mesh_part *p);
  * surface within the group's verification distance, of least cost = triangles of R + ref_cost x
  * (|K| - 1); K = {identity} (out->n_elements 1) when nothing beats the whole mesh. tol
  * (absolute, >= 0; 0: no bound): the error the region may add, so only elements whose
- * measured d_A (tsr_sym_element.distance) is at most tol are used, and a corner within tol / 4
- * of a wall counts as on it (not cut; slivers that thin are dropped), so that rounded files are
- * not cut into slivers. The mesh
+ * measured d_A (tsr_sym_element.distance) is at most tol are used, and triangles whose corners
+ * lie within tol / 4 of one plane form one flat patch. The walls cut exactly; each flat patch of
+ * the region (edge-connected, one outline) is then re-meshed from its outline with the fewest
+ * triangles (planar_merge.c), which also absorbs the slivers a rounded file leaves along a wall.
+ * The mesh
  * need not respect the group: R's triangles are new (out->remeshed). Only the surface check
  * (tessera/surface_check.h) can accept it. `out` is overwritten; free it with
  * tsr_mesh_part_free. Errors: TSR_ERR_MEMORY. */
