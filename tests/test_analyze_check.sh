@@ -145,6 +145,14 @@ EOF
 done
 "$TESSERA_BIN" analyze "$w/f.obj" -o "$w/nofault" --quiet
 [ "$(field "$w/nofault" lossless.flat_tiles)" = 0 ] || fail "no fault: tiles written flat"
+# a regression seed: its first transformed tile was a lone mesh written as a symmetry part, whose
+# fault vanished once the check wrote the part whole (no tile flat); the fault now goes to a
+# tile that stays under a transform
+"$TESSERA_GEN_BIN" scene "$w/f2.ply" --obj --triangles 12000 --shapes 4 --mirrored 0.3 --seed 3339634997 --quiet
+TESSERA_TEST_FAULT_TILE=0 "$TESSERA_BIN" analyze "$w/f2.obj" -o "$w/fault_regression" --quiet 2>"$w/fault.stderr" ||
+  fail "fault (regression seed): exit $?: $(cat "$w/fault.stderr")"
+[ "$(field "$w/fault_regression" lossless.flat_tiles)" -ge 1 ] && [ "$(field "$w/fault_regression" lossless.ok)" = True ] ||
+  fail "fault (regression seed 3339634997): no tile written flat, or the check failed"
 
 # ---- 4. scenes beyond float32's range (glTF): refused after the load with the reason, one line naming
 # the input, no output (found by fuzz_pipeline: a cube scaled by 1e60 or 1e-60 failed the final check,

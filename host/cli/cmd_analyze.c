@@ -599,8 +599,14 @@ static void inject_test_fault(const tsr_tiles *tiles, tsr_instancing *in) {
   const char *v = getenv("TESSERA_TEST_FAULT_TILE");
   if (!v || !*v) return;
   long nth = strtol(v, NULL, 10);
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   for (size_t k = 0; k < in->n_tiles; ++k) {
-    if (tsr_instancing_in_place(in, k) || nth-- > 0) continue;
+    /* not a tile drawn from its own mesh under the identity either: one written as a symmetry
+     * part is under a transform only until the check drops its part, and then the fault (in its
+     * translation) would vanish with the transform instead of being repaired */
+    const tsr_tile_instance *t = &in->tiles[k];
+    int own = in->meshes[t->mesh].n_instances == 1 && in->meshes[t->mesh].tile == k && !memcmp(t->M, I, sizeof I);
+    if (own || nth-- > 0) continue;
     const tsr_tile_info *ti = &tiles->info[k];
     double d = tsr_tile_diagonal(ti);
     in->tiles[k].t[0] += 1e-3 * d + 100 * tsr_tile_tolerance(tiles, k, in->tolerance, in->floor, NULL);
