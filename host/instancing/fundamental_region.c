@@ -28,6 +28,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mesh_edges.h"
 #include "planar_merge.h"
 #include "subgroup_search.h"
 #include "tessera/distance.h"
@@ -52,7 +53,7 @@ typedef struct {
   double *dist;               /* scratch: a polygon's corner distances to a wall */
   double work;                /* plane tests so far */
   double merged_whole;        /* the mesh's own triangles once its flat patches are re-meshed */
-  /* the output of emit mode */
+  /* the region's triangles (region_triangles appends them) */
   double *corners;            /* 9 per region triangle */
   uint32_t *source;           /* the triangle of S each one was cut from */
   size_t n_out, cap_out;
@@ -138,10 +139,10 @@ static double area2(const double *a, const double *b, const double *cc) {
   return sqrt(x * x + y * y + z * z);
 }
 
-/* The convex polygon c->poly[0..m) as a fan of triangles of area, counted (and appended in
- * emit mode). Corners that lie on the line of their neighbours (the walls leave such) are
+/* The convex polygon c->poly[0..m) as a fan of triangles of area, appended to the region and
+ * counted. Corners that lie on the line of their neighbours (the walls leave such) are
  * dropped first, so that a polygon of m corners gives m - 2 triangles. */
-static size_t fan(region_ctx *c, size_t m, uint32_t source, int emit) {
+static size_t fan(region_ctx *c, size_t m, uint32_t source) {
   double min_area2 = c->eps * (c->eps + 2 * c->S->radius);
   /* a wall through a corner gives that corner twice (the crossing and the corner itself), and
    * walls along an edge leave corners on a line: drop them until every corner turns */
@@ -162,7 +163,6 @@ static size_t fan(region_ctx *c, size_t m, uint32_t source, int emit) {
     const double *a = c->next, *b = c->next + 3 * i, *d = c->next + 3 * (i + 1);
     if (area2(a, b, d) <= min_area2) continue;
     ++n;
-    if (!emit) continue;
     if (c->n_out == c->cap_out) {
       size_t cap = c->cap_out;
       if (tsr_grow((void **)&c->corners, &cap, c->n_out + 1, 9 * sizeof(double)) ||
@@ -178,16 +178,15 @@ static size_t fan(region_ctx *c, size_t m, uint32_t source, int emit) {
   return n;
 }
 
-/* The triangles of the region of K about seed p (SIZE_MAX when p is no seed for K or the count
- * reaches `bound`), appended in emit mode. */
-static size_t region_triangles(region_ctx *c, const size_t *members, size_t k, const double p[3], double bound, int emit) {
+/* The triangles of the region of K about seed p, appended to c->corners / c->source (SIZE_MAX
+ * when p is no seed for K). */
+static size_t region_triangles(region_ctx *c, const size_t *members, size_t k, const double p[3]) {
   size_t n_walls = cone_walls(c, members, k, p);
   if (!n_walls) return SIZE_MAX;
   size_t count = 0;
   for (size_t t = 0; t < c->S->n_triangles; ++t) {
     size_t m = clip_triangle(c, t, n_walls);
-    if (m >= 3) count += fan(c, m, (uint32_t)t, emit);
-    if (!emit && (double)count >= bound) return SIZE_MAX;
+    if (m >= 3) count += fan(c, m, (uint32_t)t);
   }
   return count;
 }
@@ -199,7 +198,7 @@ static void unit_normal(const tsr_mesh_shape *S, size_t t, double n[3]);
  * (SIZE_MAX when p is no seed for K, or out of memory: c->oom). */
 static size_t stored_triangles(region_ctx *c, const size_t *members, size_t k, const double p[3]) {
   c->n_out = 0;
-  if (region_triangles(c, members, k, p, INFINITY, 1) == SIZE_MAX || c->oom) return SIZE_MAX;
+  if (region_triangles(c, members, k, p) == SIZE_MAX || c->oom) return SIZE_MAX;
   double *pos;
   uint32_t *tri, *src;
   size_t nv, n;
@@ -270,15 +269,6 @@ static int uf_find(uint32_t *parent, uint32_t x) {
   return (int)x;
 }
 
-typedef struct {
-  uint32_t a, b, t;
-} edge_key;
-static int cmp_edge_key(const void *x, const void *y) {
-  const edge_key *p = x, *q = y;
-  if (p->a != q->a) return p->a < q->a ? -1 : 1;
-  if (p->b != q->b) return p->b < q->b ? -1 : 1;
-  return p->t < q->t ? -1 : p->t > q->t;
-}
 
 /* The region's corners welded (equal after rounding to a grid of 64e-9 of the mesh's size: the
  * walls cut a shared edge at the same point from either side, up to rounding): *pos (3 per
@@ -355,7 +345,7 @@ static int build_part_shape(region_ctx *c, tsr_mesh_part *p) {
   P->triangles = tsr_alloc_array(3 * n + 3, sizeof(uint32_t));
   P->soup_triangle = tsr_alloc_array(n + 1, sizeof(uint32_t));
   p->part = tsr_alloc_array(n + 1, sizeof(uint32_t));
-  edge_key *edges = tsr_alloc_array(3 * n + 1, sizeof *edges);
+  tsr_edge *edges = tsr_alloc_array(3 * n + 1, sizeof *edges);
   uint32_t *parent = tsr_alloc_array(n + 1, sizeof(uint32_t));
   if (!number || !P->positions || !P->triangles || !P->soup_triangle || !p->part || !edges || !parent) {
     free(pos), free(tri), free(src), free(number), free(edges), free(parent);
@@ -381,13 +371,7 @@ static int build_part_shape(region_ctx *c, tsr_mesh_part *p) {
   }
   free(pos), free(tri), free(src), free(number);
   /* the edge-connected pieces: triangles sharing an edge of two welded vertices */
-  size_t ne = 0;
-  for (size_t t = 0; t < n; ++t)
-    for (int k = 0; k < 3; ++k) {
-      uint32_t u = P->triangles[3 * t + k], v = P->triangles[3 * t + (k + 1) % 3];
-      if (u != v) edges[ne++] = (edge_key){u < v ? u : v, u < v ? v : u, (uint32_t)t};
-    }
-  qsort(edges, ne, sizeof *edges, cmp_edge_key);
+  size_t ne = tsr_sorted_edges(P->triangles, n, edges);
   for (size_t t = 0; t < n; ++t) parent[t] = (uint32_t)t;
   for (size_t i = 1; i < ne; ++i)
     if (edges[i].a == edges[i - 1].a && edges[i].b == edges[i - 1].b) {
@@ -616,7 +600,7 @@ tsr_status tsr_mesh_region_compute(const tsr_mesh_shape *S, const tsr_sym_elemen
   }
   if (best_seed == SIZE_MAX || !best_n) goto done;
   c.n_out = 0;
-  (void)region_triangles(&c, best, best_k, c.seeds[best_seed], INFINITY, 1);
+  (void)region_triangles(&c, best, best_k, c.seeds[best_seed]);
   if (c.oom) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry regions: out of memory");
     goto done;

@@ -18,19 +18,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mesh_edges.h"
 #include "planar_merge.h"
 #include "util.h"
-
-typedef struct {
-  uint32_t a, b, t; /* a < b: the undirected edge, t its triangle */
-} edge_rec;
-
-static int cmp_edge(const void *x, const void *y) {
-  const edge_rec *p = x, *q = y;
-  if (p->a != q->a) return p->a < q->a ? -1 : 1;
-  if (p->b != q->b) return p->b < q->b ? -1 : 1;
-  return p->t < q->t ? -1 : p->t > q->t;
-}
 
 static void normal_of(const double *pos, const uint32_t *t, double n[3], double *len) {
   const double *a = pos + 3 * (size_t)t[0], *b = pos + 3 * (size_t)t[1], *c = pos + 3 * (size_t)t[2];
@@ -92,7 +82,7 @@ static size_t ears(const double *xy, const double *p3, const double n0[3], size_
 
 size_t tsr_planar_merge(const double *pos, size_t n_vertices, const uint32_t *tri, const uint32_t *src, size_t n,
                         double plane_eps, double line_eps, uint32_t *out_tri, uint32_t *out_src) {
-  edge_rec *e = tsr_alloc_array(3 * n + 1, sizeof *e);
+  tsr_edge *e = tsr_alloc_array(3 * n + 1, sizeof *e);
   uint32_t *patch = tsr_alloc_array(n + 1, sizeof(uint32_t)), *queue = tsr_alloc_array(n + 1, sizeof(uint32_t));
   uint32_t *next = tsr_alloc_array(n_vertices + 1, sizeof(uint32_t)), *loop = tsr_alloc_array(3 * n + 1, sizeof(uint32_t));
   uint32_t *ear_out = tsr_alloc_array(9 * n + 3, sizeof(uint32_t));
@@ -103,18 +93,13 @@ size_t tsr_planar_merge(const double *pos, size_t n_vertices, const uint32_t *tr
   size_t count = SIZE_MAX;
   if (!e || !patch || !queue || !next || !loop || !ear_out || !first || !idx || !adj || !normals || !xy || !p3) goto done;
   for (size_t v = 0; v < n_vertices; ++v) next[v] = UINT32_MAX;
-  /* neighbours across edges of exactly two triangles */
-  size_t ne = 0;
   for (size_t t = 0; t < n; ++t) {
     double len;
     normal_of(pos, tri + 3 * t, normals + 3 * t, &len);
     if (!(len > 0)) normals[3 * t] = normals[3 * t + 1] = normals[3 * t + 2] = 0;
-    for (int k = 0; k < 3; ++k) {
-      uint32_t u = tri[3 * t + (size_t)k], v = tri[3 * t + (size_t)(k + 1) % 3];
-      if (u != v) e[ne++] = (edge_rec){u < v ? u : v, u < v ? v : u, (uint32_t)t};
-    }
   }
-  qsort(e, ne, sizeof *e, cmp_edge);
+  /* neighbours across edges of exactly two triangles */
+  size_t ne = tsr_sorted_edges(tri, n, e);
   for (size_t pass = 0; pass < 2; ++pass) {
     for (size_t i = 0; i < ne;) {
       size_t j = i;

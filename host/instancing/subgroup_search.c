@@ -14,18 +14,8 @@
 #include <string.h>
 
 #include "subgroup_search.h"
+#include "sym_group.h"
 #include "util.h"
-
-static void mat_mul(const double A[9], const double B[9], double C[9]) {
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) C[3 * r + c] = A[3 * r] * B[c] + A[3 * r + 1] * B[3 + c] + A[3 * r + 2] * B[6 + c];
-}
-
-static double mat_distance(const double A[9], const double B[9]) {
-  double d = 0;
-  for (int i = 0; i < 9; ++i) d = fmax(d, fabs(A[i] - B[i]));
-  return d;
-}
 
 static const double key_direction[3] = {0.6, 0.48, 0.64};
 static double key_of(const double M[9]) {
@@ -34,7 +24,7 @@ static double key_of(const double M[9]) {
 
 static long find_product(const tsr_matrix_group *g, size_t a, size_t b) {
   double P[9];
-  mat_mul(g->M[a], g->M[b], P);
+  tsr_sym_mul(g->M[a], g->M[b], P);
   double k = key_of(P);
   size_t lo = 0, hi = g->n;
   while (lo < hi) {
@@ -44,7 +34,7 @@ static long find_product(const tsr_matrix_group *g, size_t a, size_t b) {
   }
   for (size_t i = lo; i < g->n && g->key[g->by_key[i]] <= k + 3e-4; ++i) {
     size_t c = g->by_key[i];
-    if (mat_distance(P, g->M[c]) > 1e-4) continue;
+    if (!tsr_sym_equal(P, g->M[c], 1e-4)) continue;
     if (!g->confirm || g->confirm(g->user, a, b, c)) return (long)c;
   }
   return -1;

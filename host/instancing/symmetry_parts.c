@@ -20,6 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mesh_edges.h"
 #include "subgroup_search.h"
 #include "sym_group.h"
 #include "tessera/instancing.h"
@@ -36,12 +37,6 @@ typedef struct {
   uint32_t *tri_map;      /* n_h x n_tri */
   uint8_t *corner_map;    /* n_h x 3 n_tri */
 } self_maps;
-
-static double mat_distance(const double A[9], const double B[9]) {
-  double d = 0;
-  for (int i = 0; i < 9; ++i) d = fmax(d, fabs(A[i] - B[i]));
-  return d;
-}
 
 /* A product found by matrix, confirmed on the triangle maps of a few triangles: c = a·b maps
  * triangle t where a maps b's image of it. */
@@ -137,30 +132,15 @@ static void uncompressed(tsr_mesh_part *out, size_t n_tri, size_t n_h) {
 
 /* The edge neighbours of every triangle (CSR: adj[first[t]..first[t+1])), through edges of two
  * distinct vertices. */
-typedef struct {
-  uint32_t a, b, t;
-} edge_rec;
-static int cmp_edge(const void *x, const void *y) {
-  const edge_rec *p = x, *q = y;
-  if (p->a != q->a) return p->a < q->a ? -1 : 1;
-  if (p->b != q->b) return p->b < q->b ? -1 : 1;
-  return p->t < q->t ? -1 : p->t > q->t;
-}
 static int adjacency(const tsr_mesh_shape *S, size_t **first_out, uint32_t **adj_out) {
-  size_t n = S->n_triangles, ne = 0;
-  edge_rec *e = tsr_alloc_array(3 * n + 1, sizeof *e);
+  size_t n = S->n_triangles;
+  tsr_edge *e = tsr_alloc_array(3 * n + 1, sizeof *e);
   size_t *first = tsr_calloc_array(n + 2, sizeof(size_t));
   if (!e || !first) {
     free(e), free(first);
     return -1;
   }
-  for (size_t t = 0; t < n; ++t)
-    for (int c = 0; c < 3; ++c) {
-      uint32_t u = S->triangles[3 * t + c], v = S->triangles[3 * t + (c + 1) % 3];
-      if (u == v) continue;
-      e[ne].a = u < v ? u : v, e[ne].b = u < v ? v : u, e[ne].t = (uint32_t)t, ++ne;
-    }
-  qsort(e, ne, sizeof *e, cmp_edge);
+  size_t ne = tsr_sorted_edges(S->triangles, n, e);
   /* count, then fill, the pairs of triangles sharing an edge */
   for (int pass = 0; pass < 2; ++pass) {
     uint32_t *adj = pass ? *adj_out : NULL;
@@ -248,10 +228,10 @@ tsr_status tsr_mesh_part_compute(const tsr_mesh_shape *S, const tsr_sym_element 
   h.n_h = 1;
   for (size_t i = 0; i < n && h.n_h < cap; ++i) {
     const tsr_sym_element *g = &elements[i];
-    if (is_continuous_family(g->kind) || mat_distance(g->matrix, I) <= 1e-9) continue;
+    if (is_continuous_family(g->kind) || tsr_sym_equal(g->matrix, I, 1e-9)) continue;
     if (proper_only && tsr_sym_det(g->matrix) < 0) continue;
     int repeat = 0;
-    for (size_t c = 0; c < h.n_h && !repeat; ++c) repeat = mat_distance(g->matrix, h.M[c]) <= 1e-9;
+    for (size_t c = 0; c < h.n_h && !repeat; ++c) repeat = tsr_sym_equal(g->matrix, h.M[c], 1e-9);
     if (repeat) continue;
     if (tsr_mesh_match(S, S, Si, g->matrix, tol, h.tri_map + h.n_h * n_tri, h.corner_map + h.n_h * 3 * n_tri) < 0) continue;
     memcpy(h.M[h.n_h++], g->matrix, sizeof I);
