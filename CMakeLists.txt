@@ -64,8 +64,8 @@ foreach(kfile ${TESSERA_KERNEL_FILES})
 endforeach()
 
 # ---- report.html: three.js and the viewer embedded at build time ------------------------
-# tessera analyze writes a self-contained report.html (host/io/report_html.c) holding three.js
-# (npm three@0.149.0, build/three.min.js) and its viewer (host/io/report_view.js) inline. Every
+# tessera analyze writes a self-contained report.html (host/writers/report_html.c) holding three.js
+# (npm three@0.149.0, build/three.min.js) and its viewer (host/writers/report_view.js) inline. Every
 # build embeds it unless told not to (TESSERA_REPORT_3D=OFF): when three.min.js is missing at the
 # default place, the configure step fetches the pinned npm packages (scripts/setup-node.sh), and
 # when it still cannot find it, it stops with the command to run.
@@ -103,7 +103,7 @@ else()
 endif()
 # the chosen path in a file rewritten only when it changes, so that the embedding reruns then
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded/tsr_three_js.path CONTENT "${tsr_three_js}\n")
-foreach(pair "tsr_three_js|${tsr_three_js}" "tsr_report_view_js|${CMAKE_CURRENT_SOURCE_DIR}/host/io/report_view.js")
+foreach(pair "tsr_three_js|${tsr_three_js}" "tsr_report_view_js|${CMAKE_CURRENT_SOURCE_DIR}/host/writers/report_view.js")
   string(REPLACE "|" ";" pair "${pair}")
   list(GET pair 0 esym)
   list(LENGTH pair plen)
@@ -121,26 +121,37 @@ foreach(pair "tsr_three_js|${tsr_three_js}" "tsr_report_view_js|${CMAKE_CURRENT_
 endforeach()
 
 # ---- the library ------------------------------------------------------------------------
-# host/ is grouped by pipeline stage, one folder each (host/cli holds the command-line program).
-set(TESSERA_HOST_STAGES common io tiles moments symmetry instancing scene cl pipeline)
-set(TESSERA_HOST_SOURCES)
-set(TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host)
+# host/ has one folder per pipeline stage (host/cli holds the command-line program), listed
+# here lowest first. Each stage compiles with the include paths of its own folder and of the
+# stages below it only, so an upward include of an internal header does not build;
+# tests/check_layers.py checks the same order for the public headers (include/tessera).
+set(TESSERA_HOST_STAGES common cl solvers loaders tiles moments symmetry instancing local patterns hierarchy
+  writers pipeline)
+set(TESSERA_HOST_INCLUDE_DIRS)
+set(TESSERA_STAGE_OBJECTS)
 foreach(stage ${TESSERA_HOST_STAGES})
   file(GLOB stage_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage}/*.c)
-  if(TESSERA_FUZZ AND NOT stage STREQUAL "io")
+  if(TESSERA_FUZZ AND NOT stage STREQUAL "loaders")
     # the numeric stages without libFuzzer's comparison tracing (their compares are loop counters
     # and tolerances, no token an input could hold): with it, a 392-triangle fuzz_pipeline run
-    # spent 70 % of its 9 s in __sanitizer_cov_trace_cmp*; the loaders (host/io) keep it
+    # spent 70 % of its 9 s in __sanitizer_cov_trace_cmp*; the loaders keep it
     set_source_files_properties(${stage_sources} PROPERTIES COMPILE_OPTIONS -fno-sanitize-coverage=trace-cmp)
   endif()
-  list(APPEND TESSERA_HOST_SOURCES ${stage_sources})
   list(APPEND TESSERA_HOST_INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/host/${stage})
+  add_library(tessera_${stage} OBJECT ${stage_sources})
+  target_include_directories(tessera_${stage} PRIVATE include ${TESSERA_HOST_INCLUDE_DIRS} kernels ${CLIQUER_INCLUDE_DIR})
+  target_link_libraries(tessera_${stage} PRIVATE PkgConfig::ASSIMP PkgConfig::FLANN PkgConfig::CJSON OpenMP::OpenMP_C
+    Threads::Threads)
+  if(TESSERA_OPENCL)
+    target_compile_definitions(tessera_${stage} PRIVATE TESSERA_HAVE_OPENCL=1 CL_TARGET_OPENCL_VERSION=120)
+    target_link_libraries(tessera_${stage} PRIVATE OpenCL::OpenCL)
+  endif()
+  list(APPEND TESSERA_STAGE_OBJECTS $<TARGET_OBJECTS:tessera_${stage}>)
 endforeach()
-add_library(tessera_core STATIC ${TESSERA_HOST_SOURCES} ${embedded_sources})
-target_include_directories(tessera_core PUBLIC include PRIVATE ${TESSERA_HOST_INCLUDE_DIRS} kernels)
+add_library(tessera_core STATIC ${TESSERA_STAGE_OBJECTS} ${embedded_sources})
+target_include_directories(tessera_core PUBLIC include)
 target_link_libraries(tessera_core PUBLIC PkgConfig::ASSIMP PkgConfig::FLANN PkgConfig::CJSON
   OpenMP::OpenMP_C Threads::Threads m)
-target_include_directories(tessera_core PRIVATE ${CLIQUER_INCLUDE_DIR})
 target_link_libraries(tessera_core PUBLIC ${CLIQUER_LIBRARY})
 if(TESSERA_OPENCL)
   target_compile_definitions(tessera_core PUBLIC TESSERA_HAVE_OPENCL=1 CL_TARGET_OPENCL_VERSION=120)

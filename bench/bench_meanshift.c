@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Mean shift in Γ = R³ × RP³ (thesis §8.3.4, App. C; host/scene/meanshift.c): points per second
+/* Mean shift in Γ = R³ × RP³ (thesis §8.3.4, App. C; host/solvers/meanshift.c): points per second
  * of the OpenCL kernel (kernels/meanshift.cl) and of the C reference (all threads), side by
  * side on the same clouds, and the neighbour source of the C reference: the grid on the
  * translations (what tessera uses) against a FLANN k-d tree in 7-D (Atramentov & LaValle 2002:

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* bench_neighbour_graph FILE [--delta D] [--threads N]: the neighbourhood graph G_N (thesis
  * §8.1) of a scene's tiles, timed alone (load and tiles are not timed): box trees + exact
- * triangle-triangle distances (host/scene/neighbour_graph.c). D is relative to the diagonal
+ * triangle-triangle distances (host/local/neighbour_graph.c). D is relative to the diagonal
  * (default 1e-4, the command's default). */
 #include <stdio.h>
 #include <stdlib.h>

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # cmake -P script: embed one file's bytes into a C file, as `const char SYMBOL[]` (NUL-terminated)
 # and `const size_t SYMBOL_len` (without the NUL). Used for the scripts of report.html
-# (three.min.js and host/io/report_view.js; see the "report.html" block of CMakeLists.txt).
+# (three.min.js and host/writers/report_view.js; see the "report.html" block of CMakeLists.txt).
 #   -DINPUT=<file or empty> -DOUTPUT=<file.c> -DSYMBOL=<c identifier>
 # An empty INPUT writes an empty text (length 0): report.html is then written without what the
 # file would have provided.

@@ -3,7 +3,7 @@
  * kernel; Comaniciu & Meer 2002). One work-item per point: its iterate is shifted to the mean of
  * the input points within h (dist² = mu_t |Δt|² + mu_q θ², θ = 4 asin(|q − s q_i| / 2), s the
  * sign aligning q_i with q) until the step is below the convergence distance or max_it steps
- * were taken. The C reference is shift_point() in host/scene/meanshift.c; both perform the same
+ * were taken. The C reference is shift_point() in host/solvers/meanshift.c; both perform the same
  * operations in the same order (FP contraction off).
  *
  * Layout: pts 2 double4 per point (t xyz 0, q wxyz), sorted by (cell key, coordinates); keys
@@ -22,7 +22,7 @@ inline ulong cell_coord(double v, double lo, double cell) {
   return (ulong)f;
 }
 
-/* host/scene/meanshift.c in_ball: whether dist2_t + mu_q θ² ≤ h2, from the bounds
+/* host/solvers/meanshift.c in_ball: whether dist2_t + mu_q θ² ≤ h2, from the bounds
  * 4x ≤ θ = 4 asin x ≤ 4x / sqrt(1 − x²) (x = |qa − s qb| / 2) with asin only near the edge;
  * *sign aligns qb with qa. Same operations, same order as the C reference. */
 inline int in_ball(double4 qa, double4 qb, double dist2_t, double mu_q, double h2, double *sign) {
@@ -48,7 +48,7 @@ inline int in_ball(double4 qa, double4 qb, double dist2_t, double mu_q, double h
   return !(dist2_t + mu_q * (theta * theta) > h2);
 }
 
-/* host/scene/meanshift.c rotation_angle. */
+/* host/solvers/meanshift.c rotation_angle. */
 inline double rotation_angle(double4 qa, double4 qb) {
   double dot = qa.x * qb.x + qa.y * qb.y + qa.z * qb.z + qa.w * qb.w;
   double s = dot < 0.0 ? -1.0 : 1.0;

@@ -120,7 +120,7 @@ for spec in "${harnesses[@]}"; do
   # not findings: a hang is a timeout-* file
   new="$(find "$art" -type f ! -name 'slow-unit-*' | sort | comm -13 "$corpus/logs/$name.before" - || true)"
   # A finding put down to Assimp is replayed once more through the child process that users get
-  # (TESSERA_FUZZ_ISOLATED=1, host/io/load_assimp_isolated.c): there it must end in a clean error,
+  # (TESSERA_FUZZ_ISOLATED=1, host/loaders/load_assimp_isolated.c): there it must end in a clean error,
   # or it counts as tessera's
   ours=0 theirs=0 kinds=""
   for a in $new; do

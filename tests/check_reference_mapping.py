@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Checks that the reference mapping of `tessera local-symmetries` (the default, --mapping
 reference) gives the clusters of the all-pairs mapping (--mapping all-pairs, thesis 8.3.5) up to
-the equivalence documented in host/scene/local_symmetries.c. Both files written with --full.
+the equivalence documented in host/local/local_symmetries.c. Both files written with --full.
 
 Let S_c be the copy map of component c from the reference component R of its class, and R' the
 class's second copy (reference_mapping.component_maps and .tiles of the reference run). A local

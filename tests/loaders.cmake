@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-# Scene-file parsers (host/io/load_*.c, host/io/triangulate.c): round trips, native vs Assimp,
+# Scene-file parsers (host/loaders/load_*.c, host/loaders/triangulate.c): round trips, native vs Assimp,
 # glTF transforms, triangulation; bad input and the resource limits of the parsers.
 tsr_add_test(test_loaders test_loaders.c)
 tsr_add_test(test_bad_input test_bad_input.c)

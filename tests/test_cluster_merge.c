@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* The joining of mean shift's rarer groups of pairs (host/scene/cluster_merge.c).
+/* The joining of mean shift's rarer groups of pairs (host/local/cluster_merge.c).
  *
  * On a generated hierarchical scene (fresh seed, printed) the pipeline gives the tiles, their
  * classes and the components of the reduced graph; a local symmetry T with a group of k >= 3

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Maximum (weighted) independent sets (host/scene/independent_set.c): the Cliquer path against
+/* Maximum (weighted) independent sets (host/solvers/independent_set.c): the Cliquer path against
  * a brute force over every subset (n <= 20) and against a second exact method (branching on a
  * closed neighbourhood, n <= 64); the greedy against a naive quadratic re-implementation of the
  * same rule, against the optimum, and against its proven lower bounds; components solved

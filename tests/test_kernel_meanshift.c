@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* Kernel vs C reference: mean shift in Γ = R³ × RP³ (kernels/meanshift.cl against shift_point in
- * host/scene/meanshift.c; thesis §8.3.4, App. C) on random clouds of random sizes (1 to ~20 000
+ * host/solvers/meanshift.c; thesis §8.3.4, App. C) on random clouds of random sizes (1 to ~20 000
  * points): a few hundred to a few clusters of random spread (from 0.01 h to 2 h, so iterates
  * take one to many steps), uniform background noise, exact duplicates, rotations near θ = π,
  * both signs of q, scales from 1e-3 to 1e3 and origins far from the points. Fresh seed each

@@ -887,7 +887,7 @@ static void gltf_json(buf *j, const char *buffer_json) {
 }
 
 /* Assimp in its child process (the default) and in this one hand out the same soup, field by
- * field: the stream between them loses nothing (host/io/load_assimp_isolated.c). */
+ * field: the stream between them loses nothing (host/loaders/load_assimp_isolated.c). */
 static void check_same_in_process(const char *path, const tsr_soup *isolated) {
   tsr_soup s;
   memset(&s, 0, sizeof s);

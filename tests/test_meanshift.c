@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Mean shift in Γ = R³ × RP³, the C reference (host/scene/meanshift.c; thesis §8.3.4, App. C):
+/* Mean shift in Γ = R³ × RP³, the C reference (host/solvers/meanshift.c; thesis §8.3.4, App. C):
  * - the metric against an independent evaluation (the angle of the relative rotation matrix);
  * - clouds of known centres (noise 0.05 h, or 0.4 h per part so that iterates take several
  *   steps; both signs of q mixed; centres near θ = π, where the canonical sign of q is fragile)

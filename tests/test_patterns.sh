@@ -35,7 +35,7 @@ done
 # the default reference mapping and the thesis's all-pairs mapping (§8.3.5) give the same closed
 # patterns (same instances, frequency, maximal flag), and every pattern the reference mapping lists
 # is one of all-pairs' with the same figures; all-pairs may list a few more non-closed ones that
-# only clusters pooling pairs of unrelated components support (host/scene/local_symmetries.c)
+# only clusters pooling pairs of unrelated components support (host/local/local_symmetries.c)
 for s in big obj chairs tables; do
   "$T" patterns "$w/$s.ply" --json "$w/$s.all.json" --mapping all-pairs --quiet || fail "$s: --mapping all-pairs failed"
   python3 - "$w/$s.all.json" "$w/$s.sym.json" <<'PY' || fail "$s: all-pairs and reference mappings give other patterns"

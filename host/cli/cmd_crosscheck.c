@@ -10,7 +10,7 @@
  *   distances   point-to-surface distances and d_A of the verification (host/symmetry/distance.c,
  *               kernels/distance.cl; thesis §4.4.3 eq. 4.8) for the largest tiles and their
  *               group elements plus pseudo-random isometries
- *   mean shift  the mean shift in Γ = R³ × RP³ (host/scene/meanshift.c, kernels/meanshift.cl;
+ *   mean shift  the mean shift in Γ = R³ × RP³ (host/solvers/meanshift.c, kernels/meanshift.cl;
  *               thesis §8.3.4, App. C) over the input's transformation space Γ± (every map
  *               between congruent tiles), or, when that is empty, over a cloud of clusters drawn
  *               from a seed derived from the input's coordinates (the output says which)

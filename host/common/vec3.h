@@ -5,6 +5,8 @@
 #ifndef TSR_VEC3_H
 #define TSR_VEC3_H
 
+#include <math.h>
+
 static inline double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /* c = a x b; c may be a or b */
@@ -15,6 +17,41 @@ static inline void cross3(const double a[3], const double b[3], double c[3]) {
 
 static inline double det3(const double M[9]) {
   return M[0] * (M[4] * M[8] - M[5] * M[7]) - M[1] * (M[3] * M[8] - M[5] * M[6]) + M[2] * (M[3] * M[7] - M[4] * M[6]);
+}
+
+static inline double dist3(const double a[3], const double b[3]) {
+  double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
+  return sqrt(x * x + y * y + z * z);
+}
+
+/* o = M v (o must not be v) */
+static inline void mat3_vec(const double M[9], const double v[3], double o[3]) {
+  for (int i = 0; i < 3; ++i) o[i] = M[3 * i] * v[0] + M[3 * i + 1] * v[1] + M[3 * i + 2] * v[2];
+}
+
+/* C = A B (C must be neither) */
+static inline void mat3_mul(const double A[9], const double B[9], double C[9]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+
+/* C = A B^T (C must be neither) */
+static inline void mat3_mul_bt(const double A[9], const double B[9], double C[9]) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
+}
+
+/* w = M v; w may be v */
+static inline void apply3(const double M[9], const double v[3], double w[3]) {
+  double r[3];
+  for (int k = 0; k < 3; ++k) r[k] = M[3 * k] * v[0] + M[3 * k + 1] * v[1] + M[3 * k + 2] * v[2];
+  w[0] = r[0], w[1] = r[1], w[2] = r[2];
+}
+
+/* o = R p + t (o must not be p) */
+static inline void affine_apply(const double R[9], const double t[3], const double p[3], double o[3]) {
+  mat3_vec(R, p, o);
+  for (int i = 0; i < 3; ++i) o[i] += t[i];
 }
 
 #endif

@@ -36,6 +36,7 @@
 #include "tessera/instancing.h"
 #include "tessera/symmetry_parts.h"
 #include "util.h"
+#include "vec3.h"
 
 enum { N_SEEDS = 16, SEARCH_SEEDS = 4, MAX_ELEMENTS = 4096 }; /* seeds; elements of G used at most */
 static const double WORK_BUDGET = 268435456.0; /* 2^28 plane tests per mesh */
@@ -60,11 +61,6 @@ typedef struct {
   int oom;
 } region_ctx;
 
-static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-static double dist3(const double a[3], const double b[3]) {
-  double d[3] = {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-  return sqrt(dot3(d, d));
-}
 
 /* The walls of K's cone about p: unit normals of g p - p, nearest images first (their walls are
  * the ones a triangle outside D meets first). 0 walls when an element but the identity (nearly)

@@ -54,10 +54,6 @@ typedef struct {
 } member_surface;
 
 
-static void apply3(const double M[9], const double v[3], double w[3]) {
-  for (int r = 0; r < 3; ++r) w[r] = M[3 * r] * v[0] + M[3 * r + 1] * v[1] + M[3 * r + 2] * v[2];
-}
-
 static void transpose3(const double *A, double *T) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) T[3 * i + j] = A[3 * j + i];

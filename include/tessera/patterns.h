@@ -12,14 +12,14 @@
  * when no σ-frequent pattern containing it has the same frequency, maximal when none contains it.
  *
  * Two methods:
- *   symmetry       (host/scene/instances.c + patterns.c) from each local symmetry T and each of
+ *   symmetry       (host/patterns/instances.c + patterns.c) from each local symmetry T and each of
  *                  its supporting tile pairs (i, T(i)), the instance pair grown along G_N
  *                  (a neighbour k joins when T carries k onto a congruent tile, §8.3.4); the
  *                  grown sets of every cluster are grouped by congruence (Property 8), every
  *                  pattern's instances completed by a search of the scene for its reference
  *                  (so the frequencies do not depend on which clusters happened to hold which
  *                  copies); single tiles are the 1-patterns.
- *   agglomerative  (host/scene/agglomerative.c) depth-first traversal of the lattice of
+ *   agglomerative  (host/patterns/agglomerative.c) depth-first traversal of the lattice of
  *                  connected tile sets from the frequent 1-patterns, one-tile extensions of every
  *                  instance, each (k+1)-pattern expanded only from its generating parent
  *                  (§8.2.2), exact frequencies (Algorithms 1 and 2); closed_only swaps lines 6

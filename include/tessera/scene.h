@@ -3,7 +3,7 @@
  * reduction of the mappings by edge labels (§8.3.5), the transformation space Γ = R³ × RP³
  * (§8.3.2–8.3.3) and the local symmetries of the scene (§8.3.4, Property 7).
  *
- * Stages (host/scene/):
+ * Files (host/local/):
  *   neighbour_graph.c   G_N: one vertex per tile coloured by its verified congruence class,
  *                       an edge where two tiles' surfaces come closer than δ (exact
  *                       triangle–triangle distances, pruned by a BVH over the tiles' boxes and
@@ -122,7 +122,7 @@ void tsr_edge_labels_free(tsr_edge_labels *l);
 
 /* ---- congruence classes of the components (reference mapping) --------------------------- */
 
-/* The components CC_i of the reduced graph grouped by congruence (host/scene/reference_components.c):
+/* The components CC_i of the reduced graph grouped by congruence (host/local/reference_components.c):
  * two components are in one class when an isometry S (proper or mirrored) carries every tile of
  * the lowest of them (the class's reference component) onto a distinct congruent tile of the
  * other, within the matching tolerance of the patterns (tessera/patterns.h, factor 4). */

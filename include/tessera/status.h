@@ -8,6 +8,8 @@
 #ifndef TESSERA_STATUS_H
 #define TESSERA_STATUS_H
 
+#define TESSERA_VERSION_STRING "0.1.0" /* of the library and the program */
+
 #ifdef __cplusplus
 extern "C" {
 #endif

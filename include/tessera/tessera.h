@@ -4,14 +4,15 @@
  * Symmetry and Instancing Information", INPG 2007).
  *
  * One header per stage; this one includes them all (tests/public_headers.cmake checks that,
- * and that each header compiles on its own). Conventions for every function:
+ * and that each header compiles on its own; tests/check_layers.py that a header includes only
+ * its own and lower stages' headers). Conventions for every function:
  * a tsr_status result (TSR_OK == 0), an optional tsr_error* for a one-line message, structs
  * owned by the caller and released by the matching *_free, option structs that work when
  * zero-initialised. */
 #ifndef TESSERA_H
 #define TESSERA_H
 
-#define TESSERA_VERSION_STRING "0.1.0"
+/* TESSERA_VERSION_STRING: tessera/status.h */
 
 #include "tessera/analyze.h"
 #include "tessera/classes.h"

@@ -5,7 +5,7 @@
  *     loader;
  *   fuzz_load_gltf (FUZZ_FORMAT_GLTF): written as input.gltf and as input.glb and loaded with
  *     the Assimp loader (Assimp itself is a system library, not instrumented: the coverage the
- *     fuzzer sees is tessera's side of it, host/io/load_assimp.c and what follows);
+ *     fuzzer sees is tessera's side of it, host/loaders/load_assimp.c and what follows);
  *   fuzz_load (none defined): every native extension in turn, as before the split.
  * Beyond the sanitizers' findings, the harness aborts when
  * - a failure's message does not start with the path, spans lines or reports an internal

@@ -33,12 +33,7 @@
 
 #include "local_symmetries_internal.h"
 #include "util.h"
-
-static void apply3(const double M[9], const double v[3], double w[3]) {
-  double r[3];
-  for (int k = 0; k < 3; ++k) r[k] = M[3 * k] * v[0] + M[3 * k + 1] * v[1] + M[3 * k + 2] * v[2];
-  memcpy(w, r, sizeof r);
-}
+#include "vec3.h"
 
 static int pair_less(const uint32_t a[2], const uint32_t b[2]) {
   return a[0] != b[0] ? a[0] < b[0] : a[1] < b[1];

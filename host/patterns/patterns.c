@@ -32,7 +32,7 @@ void tsr_patterns_free(tsr_patterns *p) {
   memset(p, 0, sizeof *p);
 }
 
-tsr_status tsr_patterns_of_classes(const tsr_pattern_context *c, tsr_pattern **out, size_t *n, tsr_error *err) {
+tsr_status tsr_patterns_of_classes(const tsr_tile_matcher *c, tsr_pattern **out, size_t *n, tsr_error *err) {
   *out = NULL;
   *n = 0;
   tsr_pattern *p = calloc(c->n_classes + 1, sizeof *p);

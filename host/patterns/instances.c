@@ -17,9 +17,9 @@
 #include <string.h>
 
 #include "patterns_internal.h"
+#include "tile_matcher.h"
 #include "util.h"
-
-enum { MAX_ANCHOR_ORDER = 48 };
+#include "vec3.h"
 
 /* ---- tile-set hash table ----------------------------------------------------------------- */
 
@@ -104,336 +104,6 @@ int tsr_set_table_put(tsr_set_table *t, const uint32_t *s, size_t k, uint32_t va
   return 1;
 }
 
-/* ---- small linear algebra ---------------------------------------------------------------- */
-
-static void mat_vec(const double M[9], const double v[3], double o[3]) {
-  for (int i = 0; i < 3; ++i) o[i] = M[3 * i] * v[0] + M[3 * i + 1] * v[1] + M[3 * i + 2] * v[2];
-}
-static void mat_mul(const double A[9], const double B[9], double C[9]) {
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-}
-static void mat_mul_bt(const double A[9], const double B[9], double C[9]) { /* A B^T */
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
-}
-static double dist3(const double a[3], const double b[3]) {
-  double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
-  return sqrt(x * x + y * y + z * z);
-}
-static void apply(const double R[9], const double t[3], const double p[3], double o[3]) {
-  mat_vec(R, p, o);
-  for (int i = 0; i < 3; ++i) o[i] += t[i];
-}
-
-/* ---- context ----------------------------------------------------------------------------- */
-
-static uint64_t cell_key_of(int64_t x, int64_t y, int64_t z) {
-  return ((uint64_t)(x & 0x1fffff) << 42) | ((uint64_t)(y & 0x1fffff) << 21) | (uint64_t)(z & 0x1fffff);
-}
-
-static uint64_t key_of_tile(const double *centroid, double cell, uint32_t x) {
-  const double *p = centroid + 3 * (size_t)x;
-  return cell_key_of((int64_t)floor(p[0] / cell), (int64_t)floor(p[1] / cell), (int64_t)floor(p[2] / cell));
-}
-
-typedef struct keyed { uint64_t key; uint32_t tile; } keyed;
-static int keyed_cmp(const void *a, const void *b) {
-  const keyed *x = a, *y = b;
-  if (x->key != y->key) return x->key < y->key ? -1 : 1;
-  return x->tile < y->tile ? -1 : x->tile > y->tile;
-}
-
-void tsr_pattern_context_free(tsr_pattern_context *c) {
-  free(c->centroid);
-  free(c->tol);
-  free(c->pose_off);
-  free(c->pose);
-  free(c->axis_point);
-  free(c->axis_point2);
-  free(c->finite_anchor);
-  free(c->class_order);
-  free(c->mult_off);
-  free(c->mult);
-  free(c->class_off);
-  free(c->class_tiles);
-  free(c->adj_off);
-  free(c->adj);
-  free(c->cell_key);
-  free(c->cell_start);
-  free(c->cell_tiles);
-  free(c->stamp);
-  free((void *)c->cls);
-  memset(c, 0, sizeof *c);
-}
-
-static int group_flips_axis(const tsr_symmetry *g) {
-  if (!strcmp(g->group, "Dinfh")) return 1;
-  if (g->continuous) return 0;
-  for (size_t e = 0; e < g->n_elements; ++e) {
-    double v[3];
-    mat_vec(g->elements[e].matrix, g->principal_axis, v);
-    if (v[0] * g->principal_axis[0] + v[1] * g->principal_axis[1] + v[2] * g->principal_axis[2] < -0.5) return 1;
-  }
-  return 0;
-}
-
-tsr_status tsr_pattern_context_init(tsr_pattern_context *c, const tsr_tiles *tiles, const tsr_instancing *in,
-                                    const tsr_neighbour_graph *g, double factor, tsr_error *err) {
-  memset(c, 0, sizeof *c);
-  size_t n = tiles->n_tiles;
-  if (in->n_tiles != n || (g && g->n_tiles != n))
-    return tsr_error_set(err, TSR_ERR_ARGUMENT, "patterns: tiles, instancing and graph sizes differ");
-  if (!(factor > 0)) factor = 4;
-  c->n_tiles = n;
-  c->n_classes = in->n_classes;
-  c->in = in;
-  uint32_t *cls = malloc((n ? n : 1) * sizeof *cls);
-  c->cls = cls;
-  c->centroid = malloc((3 * n + 1) * sizeof *c->centroid);
-  c->tol = malloc((n + 1) * sizeof *c->tol);
-  c->axis_point = malloc((3 * n + 1) * sizeof(double));
-  c->axis_point2 = malloc((3 * n + 1) * sizeof(double));
-  c->finite_anchor = calloc(c->n_classes + 1, 1);
-  c->class_order = calloc(c->n_classes + 1, sizeof(int));
-  c->class_off = calloc(c->n_classes + 2, sizeof(size_t));
-  c->class_tiles = malloc((n + 1) * sizeof(uint32_t));
-  c->pose_off = calloc(n + 1, sizeof(size_t));
-  c->adj_off = calloc(n + 2, sizeof(size_t));
-  c->stamp = calloc(n + 1, sizeof(uint32_t));
-  if (!cls || !c->centroid || !c->tol || !c->axis_point || !c->axis_point2 || !c->finite_anchor ||
-      !c->class_order || !c->class_off || !c->class_tiles || !c->pose_off || !c->adj_off || !c->stamp)
-    goto nomem;
-  c->eps = in->tolerance; /* the lever arm of an anchor map adds ε per unit of distance */
-  double max_tol = 0;
-  for (size_t x = 0; x < n; ++x) {
-    cls[x] = in->tiles[x].cls;
-    memcpy(c->centroid + 3 * x, in->tiles[x].t, 3 * sizeof(double));
-    double base = tsr_tile_tolerance(tiles, x, in->tolerance, in->floor, NULL);
-    if (!(base > 0)) base = 1e-12 * (tiles->diagonal > 0 ? tiles->diagonal : 1);
-    c->tol[x] = factor * base;
-    if (c->tol[x] > max_tol) max_tol = c->tol[x];
-    c->class_off[cls[x] + 1]++;
-  }
-  for (size_t k = 0; k < c->n_classes; ++k) c->class_off[k + 1] += c->class_off[k];
-  {
-    size_t *fill = calloc(c->n_classes + 1, sizeof *fill);
-    if (!fill) goto nomem;
-    for (size_t x = 0; x < n; ++x) c->class_tiles[c->class_off[cls[x]] + fill[cls[x]]++] = (uint32_t)x;
-    free(fill);
-  }
-  /* pose points */
-  size_t total = 0;
-  for (size_t x = 0; x < n; ++x) {
-    const tsr_symmetry *gr = &in->class_group[cls[x]];
-    size_t np = 1;
-    if (!gr->continuous && gr->n_elements >= 1 && gr->n_elements <= MAX_ANCHOR_ORDER) np = gr->n_elements;
-    else if (gr->continuous != 2) np = group_flips_axis(gr) ? 2 : 1;
-    c->pose_off[x] = total;
-    total += np;
-  }
-  c->pose_off[n] = total;
-  c->pose = malloc((3 * total + 1) * sizeof(double));
-  if (!c->pose) goto nomem;
-  for (size_t k = 0; k < c->n_classes; ++k) {
-    const tsr_symmetry *gr = &in->class_group[k];
-    if (!gr->continuous && gr->n_elements >= 1 && gr->n_elements <= MAX_ANCHOR_ORDER) {
-      c->finite_anchor[k] = 1;
-      c->class_order[k] = (int)gr->n_elements;
-    }
-  }
-  /* multiplication tables of the finite groups: pose_match's fast path predicts which pose point
-     of y each pose point of x lands on */
-  c->mult_off = calloc(c->n_classes + 1, sizeof *c->mult_off);
-  if (!c->mult_off) goto nomem;
-  for (size_t k = 0; k < c->n_classes; ++k)
-    c->mult_off[k + 1] = c->mult_off[k] + (c->finite_anchor[k] ? (size_t)c->class_order[k] * (size_t)c->class_order[k] : 0);
-  c->mult = malloc(c->mult_off[c->n_classes] + 1);
-  if (!c->mult) goto nomem;
-  for (size_t k = 0; k < c->n_classes; ++k) {
-    if (!c->finite_anchor[k]) continue;
-    const tsr_symmetry *gr = &in->class_group[k];
-    size_t m = (size_t)c->class_order[k];
-    int8_t *tab = c->mult + c->mult_off[k];
-    for (size_t a = 0; a < m; ++a)
-      for (size_t b = 0; b < m; ++b) {
-        double P[9];
-        mat_mul(gr->elements[a].matrix, gr->elements[b].matrix, P);
-        int found = -1;
-        for (size_t e = 0; e < m && found < 0; ++e) {
-          double d = 0;
-          for (int i = 0; i < 9; ++i) d = fmax(d, fabs(P[i] - gr->elements[e].matrix[i]));
-          if (d < 1e-6) found = (int)e;
-        }
-        tab[a * m + b] = (int8_t)found;
-      }
-  }
-  for (size_t x = 0; x < n; ++x) {
-    uint32_t k = cls[x];
-    const tsr_symmetry *gr = &in->class_group[k];
-    const tsr_tile_instance *ti = &in->tiles[x];
-    uint32_t rep = in->class_rep[k];
-    double r = 0.5 * dist3(tiles->info[rep].bbox_min, tiles->info[rep].bbox_max);
-    double *P = c->pose + 3 * c->pose_off[x];
-    double u[3] = {0, 0, 0};
-    mat_vec(ti->class_M, gr->principal_axis, u);
-    for (int i = 0; i < 3; ++i) {
-      c->axis_point[3 * x + i] = ti->t[i] + r * u[i];
-      c->axis_point2[3 * x + i] = ti->t[i] - r * u[i];
-    }
-    if (c->finite_anchor[k]) {
-      /* a generic point: no element of a finite point group fixes it */
-      const double gp[3] = {0.2672612419124244 * r, 0.5345224838248488 * r, 0.8017837257372732 * r};
-      for (size_t e = 0; e < gr->n_elements; ++e) {
-        double v[3], w[3];
-        mat_vec(gr->elements[e].matrix, gp, v);
-        mat_vec(ti->class_M, v, w);
-        for (int i = 0; i < 3; ++i) P[3 * e + i] = ti->t[i] + w[i];
-      }
-    } else if (gr->continuous == 2) {
-      memcpy(P, ti->t, 3 * sizeof(double));
-      memcpy(c->axis_point + 3 * x, ti->t, 3 * sizeof(double));
-      memcpy(c->axis_point2 + 3 * x, ti->t, 3 * sizeof(double));
-    } else {
-      memcpy(P, c->axis_point + 3 * x, 3 * sizeof(double));
-      if (c->pose_off[x + 1] - c->pose_off[x] == 2) memcpy(P + 3, c->axis_point2 + 3 * x, 3 * sizeof(double));
-      else memcpy(c->axis_point2 + 3 * x, c->axis_point + 3 * x, 3 * sizeof(double));
-    }
-  }
-  /* adjacency */
-  if (g) {
-    for (size_t e = 0; e < g->n_edges; ++e) {
-      c->adj_off[g->edges[e][0] + 1]++;
-      c->adj_off[g->edges[e][1] + 1]++;
-    }
-    for (size_t x = 0; x < n; ++x) c->adj_off[x + 1] += c->adj_off[x];
-    c->adj = malloc((c->adj_off[n] + 1) * sizeof(uint32_t));
-    size_t *fill = calloc(n + 1, sizeof *fill);
-    if (!c->adj || !fill) {
-      free(fill);
-      goto nomem;
-    }
-    for (size_t e = 0; e < g->n_edges; ++e) { /* edges sorted by (a, b): lists come out sorted */
-      uint32_t a = g->edges[e][0], b = g->edges[e][1];
-      c->adj[c->adj_off[a] + fill[a]++] = b;
-    }
-    for (size_t e = 0; e < g->n_edges; ++e) {
-      uint32_t a = g->edges[e][0], b = g->edges[e][1];
-      c->adj[c->adj_off[b] + fill[b]++] = a;
-    }
-    free(fill);
-  }
-  /* centroid grid */
-  c->cell = 2 * max_tol > 0 ? 2 * max_tol : 1;
-  if (tiles->diagonal > 0 && c->cell < tiles->diagonal * 1e-9) c->cell = tiles->diagonal * 1e-9;
-  {
-    keyed *kk = malloc((n + 1) * sizeof *kk);
-    if (!kk) goto nomem;
-    for (size_t x = 0; x < n; ++x) kk[x] = (keyed){key_of_tile(c->centroid, c->cell, (uint32_t)x), (uint32_t)x};
-    qsort(kk, n, sizeof *kk, keyed_cmp);
-    c->cell_tiles = malloc((n + 1) * sizeof(uint32_t));
-    c->cell_key = malloc((n + 1) * sizeof(uint64_t));
-    c->cell_start = malloc((n + 2) * sizeof(size_t));
-    if (!c->cell_tiles || !c->cell_key || !c->cell_start) {
-      free(kk);
-      goto nomem;
-    }
-    size_t m = 0;
-    for (size_t i = 0; i < n; ++i) {
-      if (!i || kk[i].key != kk[i - 1].key) {
-        c->cell_key[m] = kk[i].key;
-        c->cell_start[m++] = i;
-      }
-      c->cell_tiles[i] = kk[i].tile;
-    }
-    c->cell_start[m] = n;
-    c->n_cells = m;
-    free(kk);
-  }
-  return TSR_OK;
-nomem:
-  tsr_pattern_context_free(c);
-  return tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory for the matching context");
-}
-
-/* ---- matching ---------------------------------------------------------------------------- */
-
-/* |a - b| <= tol, as dist3(a, b) <= tol computes it (the same sum, the square root taken only
-   where the squares are too close to decide) */
-static int within(const double a[3], const double b[3], double tol) {
-  double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
-  double d2 = x * x + y * y + z * z, t2 = tol * tol;
-  if (d2 > t2 * (1 + 1e-9)) return 0;
-  if (d2 < t2 * (1 - 1e-9)) return 1;
-  return sqrt(d2) <= tol;
-}
-
-/* Every pose point of x, mapped, lies within tol of one of y's. For a finite group the point of
-   element e lands on y's point of h G_e when T carries x onto y (h found from the identity's
-   point, the tables give the index): that point is tried first, the full scan follows only
-   when it misses, so the answer is the scan's. */
-static int pose_match(const tsr_pattern_context *c, const double R[9], const double t[3], uint32_t x, uint32_t y,
-                      double tol) {
-  size_t nx = c->pose_off[x + 1] - c->pose_off[x], ny = c->pose_off[y + 1] - c->pose_off[y];
-  if (nx != ny) return 0;
-  const double *PX = c->pose + 3 * c->pose_off[x], *PY = c->pose + 3 * c->pose_off[y];
-  uint32_t k = c->cls[x];
-  const int8_t *tab = c->finite_anchor[k] && (size_t)c->class_order[k] == nx ? c->mult + c->mult_off[k] : NULL;
-  size_t h = SIZE_MAX;
-  for (size_t i = 0; i < nx; ++i) {
-    double q[3];
-    apply(R, t, PX + 3 * i, q);
-    if (tab && h != SIZE_MAX) {
-      int j = tab[h * nx + i];
-      if (j >= 0 && within(q, PY + 3 * (size_t)j, tol)) continue;
-    }
-    size_t j = 0;
-    while (j < ny && !within(q, PY + 3 * j, tol)) ++j;
-    if (j == ny) return 0;
-    if (i == 0) h = j; /* element 0 is the identity: h = G_j */
-  }
-  return 1;
-}
-
-static size_t find_cell(const tsr_pattern_context *c, uint64_t key) {
-  size_t lo = 0, hi = c->n_cells;
-  while (lo < hi) {
-    size_t mid = (lo + hi) / 2;
-    if (c->cell_key[mid] < key) lo = mid + 1;
-    else hi = mid;
-  }
-  return lo < c->n_cells && c->cell_key[lo] == key ? lo : SIZE_MAX;
-}
-
-uint32_t tsr_pattern_map_tile(const tsr_pattern_context *c, const double R[9], const double t[3], uint32_t x,
-                              double lever, const uint8_t *used) {
-  double p[3];
-  apply(R, t, c->centroid + 3 * (size_t)x, p);
-  double tol = c->tol[x] + c->eps * lever;
-  int64_t lo[3], hi[3];
-  for (int i = 0; i < 3; ++i) {
-    lo[i] = (int64_t)floor((p[i] - tol) / c->cell);
-    hi[i] = (int64_t)floor((p[i] + tol) / c->cell);
-    if (hi[i] - lo[i] > 4) return UINT32_MAX; /* cannot happen with the cell at twice the largest tolerance
-                                                 unless the lever is huge: refuse rather than scan */
-  }
-  uint32_t best = UINT32_MAX;
-  for (int64_t a = lo[0]; a <= hi[0]; ++a)
-    for (int64_t b = lo[1]; b <= hi[1]; ++b)
-      for (int64_t d = lo[2]; d <= hi[2]; ++d) {
-        size_t ci = find_cell(c, cell_key_of(a, b, d));
-        if (ci == SIZE_MAX) continue;
-        for (size_t i = c->cell_start[ci]; i < c->cell_start[ci + 1]; ++i) {
-          uint32_t y = c->cell_tiles[i];
-          if (y >= best || c->cls[y] != c->cls[x] || (used && used[y])) continue;
-          if (!within(p, c->centroid + 3 * (size_t)y, tol)) continue;
-          if (!pose_match(c, R, t, x, y, tol)) continue;
-          best = y;
-        }
-      }
-  return best;
-}
-
 typedef struct found_list {
   uint32_t *tiles;
   double (*rot)[9];
@@ -452,7 +122,7 @@ static int cmp_u32(const void *a, const void *b) {
 }
 
 /* Tries (R, t) on the reference; appends the image when it is a new tile set. */
-static void try_map(tsr_pattern_context *c, const uint32_t *ref, size_t k, uint32_t anchor, const double R[9],
+static void try_map(tsr_tile_matcher *c, const uint32_t *ref, size_t k, uint32_t anchor, const double R[9],
                     const double t[3], found_list *f) {
   if (f->overflow || f->nomem) return;
   uint32_t *img = f->sorted; /* scratch: images in reference order at [k .. 2k) */
@@ -460,7 +130,7 @@ static void try_map(tsr_pattern_context *c, const uint32_t *ref, size_t k, uint3
   size_t q;
   const double *ca = c->centroid + 3 * (size_t)anchor;
   for (q = 0; q < k; ++q) {
-    uint32_t y = tsr_pattern_map_tile(c, R, t, ref[q], dist3(c->centroid + 3 * (size_t)ref[q], ca), f->used);
+    uint32_t y = tsr_tile_matcher_image(c, R, t, ref[q], dist3(c->centroid + 3 * (size_t)ref[q], ca), f->used);
     if (y == UINT32_MAX) break;
     ord[q] = y;
     f->used[y] = 1;
@@ -537,16 +207,16 @@ static void frames_map(const double Fp[9], const double Fq[9], int s, const doub
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) R[3 * i + j] = Fq[i] * D[j] + Fq[3 + i] * D[3 + j] + Fq[6 + i] * D[6 + j];
   double v[3];
-  mat_vec(R, p0, v);
+  mat3_vec(R, p0, v);
   for (int i = 0; i < 3; ++i) t[i] = q0[i] - v[i];
 }
 
 /* labelled points of a continuous-only set: centroid (role 0) and axis points (role 1) */
-static const double *point_of(const tsr_pattern_context *c, uint32_t x, int role) {
+static const double *point_of(const tsr_tile_matcher *c, uint32_t x, int role) {
   return role == 0 ? c->centroid + 3 * (size_t)x : role == 1 ? c->axis_point + 3 * (size_t)x : c->axis_point2 + 3 * (size_t)x;
 }
 
-tsr_status tsr_pattern_search(tsr_pattern_context *c, const uint32_t *ref, size_t k, size_t max_instances,
+tsr_status tsr_pattern_search(tsr_tile_matcher *c, const uint32_t *ref, size_t k, size_t max_instances,
                               tsr_pattern *out, tsr_error *err) {
   memset(out, 0, sizeof *out);
   found_list f = {0};
@@ -577,9 +247,9 @@ tsr_status tsr_pattern_search(tsr_pattern_context *c, const uint32_t *ref, size_
       const double *Mb = c->in->tiles[b].class_M;
       for (size_t e = 0; e < gr->n_elements; ++e) {
         double MG[9], R[9], t[3], v[3];
-        mat_mul(Mb, gr->elements[e].matrix, MG);
-        mat_mul_bt(MG, Ma, R);
-        mat_vec(R, c->centroid + 3 * (size_t)anchor, v);
+        mat3_mul(Mb, gr->elements[e].matrix, MG);
+        mat3_mul_bt(MG, Ma, R);
+        mat3_vec(R, c->centroid + 3 * (size_t)anchor, v);
         for (int j = 0; j < 3; ++j) t[j] = c->centroid[3 * (size_t)b + j] - v[j];
         try_map(c, ref, k, anchor, R, t, &f);
       }
@@ -687,15 +357,15 @@ tsr_status tsr_pattern_search(tsr_pattern_context *c, const uint32_t *ref, size_
  * onto a congruent tile z, with k and z in neither instance yet (the pair of instances stays
  * disjoint: a tile that T maps onto itself, on the plane of a mirror, ends the growth there). Writes A sorted into a, returns |A| (0 when T does not carry
  * i onto j, or A = B). */
-static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double t[3], uint32_t i, uint32_t j,
+static size_t grow_pair(tsr_tile_matcher *c, const double R[9], const double t[3], uint32_t i, uint32_t j,
                         uint32_t *a, uint32_t *b, uint8_t *inA, uint8_t *inB, uint32_t *cover, uint32_t *cover_to,
                         uint32_t cover_stamp) {
-  if (tsr_pattern_map_tile(c, R, t, i, 0, NULL) == UINT32_MAX) {
+  if (tsr_tile_matcher_image(c, R, t, i, 0, NULL) == UINT32_MAX) {
     /* the lowest matching tile may be another copy at the same place: accept j itself */
     if (c->cls[i] != c->cls[j]) return 0;
     double p[3];
-    apply(R, t, c->centroid + 3 * (size_t)i, p);
-    if (dist3(p, c->centroid + 3 * (size_t)j) > c->tol[i] || !pose_match(c, R, t, i, j, c->tol[i])) return 0;
+    affine_apply(R, t, c->centroid + 3 * (size_t)i, p);
+    if (dist3(p, c->centroid + 3 * (size_t)j) > c->tol[i] || !tsr_tile_matcher_pose_match(c, R, t, i, j, c->tol[i])) return 0;
   }
   size_t na = 0, nb = 0;
   a[na++] = i;
@@ -708,7 +378,7 @@ static size_t grow_pair(tsr_pattern_context *c, const double R[9], const double 
     for (size_t e = c->adj_off[x]; e < c->adj_off[x + 1]; ++e) {
       uint32_t y = c->adj[e];
       if (inA[y] || inB[y]) continue; /* the two instances stay disjoint */
-      uint32_t z = tsr_pattern_map_tile(c, R, t, y, dist3(c->centroid + 3 * (size_t)y, ci), inB);
+      uint32_t z = tsr_tile_matcher_image(c, R, t, y, dist3(c->centroid + 3 * (size_t)y, ci), inB);
       if (z == UINT32_MAX || z == y || inA[z]) continue;
       a[na++] = y;
       b[nb++] = z;
@@ -748,8 +418,8 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
   memset(out, 0, sizeof *out);
   tsr_pattern_options o = options ? *options : (tsr_pattern_options){0};
   double t0 = tsr_now();
-  tsr_pattern_context c;
-  tsr_status st = tsr_pattern_context_init(&c, tiles, in, &ls->graph, o.tolerance_factor, err);
+  tsr_tile_matcher c;
+  tsr_status st = tsr_tile_matcher_init(&c, tiles, in, &ls->graph, o.tolerance_factor, err);
   if (st) return st;
   size_t n = c.n_tiles;
   uint32_t *a = malloc((2 * n + 1) * sizeof *a);
@@ -852,7 +522,7 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
   free(refs);
   tsr_set_table_free(&grown);
   tsr_set_table_free(&owner);
-  tsr_pattern_context_free(&c);
+  tsr_tile_matcher_free(&c);
   st = tsr_patterns_finish(cand, n_cand, &o, 0, out, err);
   if (st) return st;
   out->method = TSR_PATTERNS_SYMMETRY;
@@ -872,6 +542,6 @@ fail:
   free(refs);
   tsr_set_table_free(&grown);
   tsr_set_table_free(&owner);
-  tsr_pattern_context_free(&c);
+  tsr_tile_matcher_free(&c);
   return st;
 }

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Shared by local_symmetries.c and reference_components.c (not a public API): the tile-level
- * test every supporting pair of a local symmetry passes, so that a component's copy map is
- * accepted only when the local-symmetry stage would accept it as one cluster. */
+/* Shared by the local stage's files (not a public API): the tile-level test every supporting
+ * pair of a local symmetry passes (pair_support.c), so that a component's copy map is accepted
+ * only when the local-symmetry stage would accept it as one cluster, and the joins after the
+ * clustering (cluster_merge.c, large_group_join.c), which local_symmetries.c calls. */
 #ifndef TESSERA_LOCAL_SYMMETRIES_INTERNAL_H
 #define TESSERA_LOCAL_SYMMETRIES_INTERNAL_H
 
@@ -70,6 +71,8 @@ tsr_status tsr_ls_join_large_groups(const tsr_tiles *tiles, const tsr_instancing
 /* The order of local symmetries (a qsort comparator on tsr_local_symmetry): proper first, more
  * pairs first, then by first pair, then by translation. */
 int tsr_ls_item_cmp(const void *x, const void *y);
+/* qsort order of (i, j) index pairs (uint32_t[2]): by i, then j. */
+int tsr_ls_index_pair_cmp(const void *x, const void *y);
 
 /* The clusters of mean shift that came out with fewer than min_pairs pairs (single pairs
  * included: left->items, any order) split by the components (component[i], component[j]) of

@@ -15,7 +15,7 @@
  * it: an anchor tile of the reference with the smallest finite group, each tile b of its class
  * in the candidate and each element G of the group give S = M_b G M_a^T (Property 4), accepted
  * when S carries every tile of the reference onto a distinct congruent tile of the candidate
- * (tsr_pattern_map_tile: centroid and pose points within the tolerance) and, refitted to the
+ * (tsr_tile_matcher_image: centroid and pose points within the tolerance) and, refitted to the
  * centroids, every pair passes the tile-level test of a local symmetry's supporting pairs
  * (copy_map_exact; else the conjugation of local_symmetries.c does not hold). A one-tile component
  * with a continuous group matches any other one-tile component of its class (its class map);
@@ -27,7 +27,7 @@
 #include <string.h>
 
 #include "local_symmetries_internal.h"
-#include "patterns_internal.h"
+#include "tile_matcher.h"
 #include "sym_group.h"
 #include "util.h"
 
@@ -64,7 +64,7 @@ static void mat_mul_bt(const double A[9], const double B[9], double C[9]) { /* A
 
 /* Tries S = (R, t) on reference component r onto candidate component c; on success writes the
  * correspondence into img (reference order) and returns 1. used: scratch flags, left clear. */
-static int try_component_map(const tsr_pattern_context *pc, const tsr_component_classes *cc, uint32_t r, uint32_t c,
+static int try_component_map(const tsr_tile_matcher *pc, const tsr_component_classes *cc, uint32_t r, uint32_t c,
                              uint32_t anchor, const double R[9], const double t[3], uint8_t *used, uint32_t *img) {
   size_t k = cc->comp_off[r + 1] - cc->comp_off[r], q;
   const uint32_t *mem = cc->comp_tiles + cc->comp_off[r];
@@ -72,7 +72,7 @@ static int try_component_map(const tsr_pattern_context *pc, const tsr_component_
   for (q = 0; q < k; ++q) {
     const double *cx = pc->centroid + 3 * (size_t)mem[q];
     double lever = sqrt(tsr_sq(cx[0] - ca[0]) + tsr_sq(cx[1] - ca[1]) + tsr_sq(cx[2] - ca[2]));
-    uint32_t y = tsr_pattern_map_tile(pc, R, t, mem[q], lever, used);
+    uint32_t y = tsr_tile_matcher_image(pc, R, t, mem[q], lever, used);
     if (y == UINT32_MAX || cc->comp[y] != c) break;
     used[y] = 1;
     img[q] = y;
@@ -87,7 +87,7 @@ static int try_component_map(const tsr_pattern_context *pc, const tsr_component_
  * are within max_gap of R (tsr_ls_pair_rotation_gap). The conjugation argument of
  * local_symmetries.c needs S_c to carry the tiles' frames, not only their centroids: the
  * points of C ⇝ C' in Γ are those of R ⇝ R' conjugated only up to that gap, and mean shift
- * splits what differs by its bandwidth. tsr_pattern_map_tile alone accepts more (its tolerance
+ * splits what differs by its bandwidth. tsr_tile_matcher_image alone accepts more (its tolerance
  * grows with the lever from the anchor): on the Conference room four copies whose tiles'
  * frames are off by 4e-5 to 1e-3 (nearly symmetric tiles, or halves of a part turned against
  * each other) while the others are within 1.5e-5; those copies are not one local symmetry of
@@ -124,8 +124,8 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
   memset(out, 0, sizeof *out);
   size_t nt = tiles->n_tiles, nc = labels->n_components;
   out->n_tiles = nt, out->n_components = nc, out->comp = labels->component;
-  tsr_pattern_context pc;
-  tsr_status st = tsr_pattern_context_init(&pc, tiles, in, NULL, 4, err);
+  tsr_tile_matcher pc;
+  tsr_status st = tsr_tile_matcher_init(&pc, tiles, in, NULL, 4, err);
   if (st) return st;
   out->comp_off = tsr_calloc_array(nc + 2, sizeof(size_t));
   out->comp_tiles = tsr_alloc_array(nt + 1, sizeof(uint32_t));
@@ -244,7 +244,7 @@ tsr_status tsr_component_classes_compute(const tsr_tiles *tiles, const tsr_insta
   }
 done:
   free(sig), free(used), free(img), free(fa), free(fb), free(fuse);
-  tsr_pattern_context_free(&pc);
+  tsr_tile_matcher_free(&pc);
   if (st) tsr_component_classes_free(out);
   return st;
 }

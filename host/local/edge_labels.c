@@ -27,10 +27,8 @@
 
 #include "tessera/scene.h"
 #include "util.h"
+#include "vec3.h"
 
-static void apply3(const double M[9], const double v[3], double w[3]) {
-  for (int r = 0; r < 3; ++r) w[r] = M[3 * r] * v[0] + M[3 * r + 1] * v[1] + M[3 * r + 2] * v[2];
-}
 static void apply3t(const double M[9], const double v[3], double w[3]) { /* M^T v */
   for (int r = 0; r < 3; ++r) w[r] = M[r] * v[0] + M[3 + r] * v[1] + M[6 + r] * v[2];
 }

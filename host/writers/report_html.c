@@ -6,7 +6,7 @@
  *
  * Layout of the file: the static sections (summary, charts drawn here as inline SVG, the HAG's
  * SVG, tolerances, command line) are plain HTML so they read even without JavaScript; the 3D
- * view is built by host/io/report_view.js from the JSON data block, both embedded at build time
+ * view is built by host/writers/report_view.js from the JSON data block, both embedded at build time
  * with three.min.js (cmake/embed_file.cmake). The JSON is streamed through a filter that writes
  * every '<' as \u003c, so no string in it (a file name, the command line) can close its
  * <script> element; JSON has '<' only inside strings, so the data stays the same. */

@@ -47,7 +47,7 @@ typedef struct search_cache {
 } search_cache;
 
 typedef struct agg {
-  tsr_pattern_context c;
+  tsr_tile_matcher c;
   tsr_pattern_options o;
   tsr_mis_options mis;
   int sigma;
@@ -82,7 +82,7 @@ static tsr_status push(agg *A, tsr_pattern *p) {
 }
 
 /* The lowest tile of s[0..k) whose removal leaves s connected in G_N; writes the rest in rest. */
-static void generating_rest(tsr_pattern_context *c, const uint32_t *s, size_t k, uint32_t *rest, uint32_t *queue) {
+static void generating_rest(tsr_tile_matcher *c, const uint32_t *s, size_t k, uint32_t *rest, uint32_t *queue) {
   for (size_t drop = 0; drop < k; ++drop) {
     size_t nr = 0;
     for (size_t q = 0; q < k; ++q)
@@ -161,7 +161,7 @@ static uint32_t cache_put(search_cache *C, const tsr_pattern *Q, uint32_t *scrat
 
 /* An upper bound of the frequency: pairwise disjoint instances of k tiles each cover k tiles
  * each, so at most (tiles covered) / k of them; and at most the number of instances. */
-static size_t frequency_bound(tsr_pattern_context *c, const uint32_t *sets, size_t m, size_t k) {
+static size_t frequency_bound(tsr_tile_matcher *c, const uint32_t *sets, size_t m, size_t k) {
   uint32_t mark = ++c->stamp_value;
   size_t covered = 0;
   for (size_t i = 0; i < m * k; ++i)
@@ -210,7 +210,7 @@ static tsr_status stopped(agg *A) {
 
 static tsr_status extend(agg *A, size_t pi) {
   if (A->o.time_limit_s > 0 && tsr_now() - A->t0 > A->o.time_limit_s) return stopped(A);
-  tsr_pattern_context *c = &A->c;
+  tsr_tile_matcher *c = &A->c;
   size_t k = A->pat[pi].n_tiles, m = A->pat[pi].n_instances, freq = A->pat[pi].frequency;
   tsr_set_table pset = {0}, ext = {0}, owner = {0};
   uint32_t *buf = malloc((3 * (k + 1) + c->n_tiles + 1) * sizeof *buf);
@@ -352,7 +352,7 @@ tsr_status tsr_patterns_agglomerative(const tsr_tiles *tiles, const tsr_instanci
   A.err = err;
   A.cache.max_bytes = (size_t)1 << 30;
   A.t0 = tsr_now();
-  tsr_status st = tsr_pattern_context_init(&A.c, tiles, in, g, A.o.tolerance_factor, err);
+  tsr_status st = tsr_tile_matcher_init(&A.c, tiles, in, g, A.o.tolerance_factor, err);
   if (st) return st;
   tsr_pattern *ones = NULL;
   size_t n1 = 0;
@@ -382,7 +382,7 @@ tsr_status tsr_patterns_agglomerative(const tsr_tiles *tiles, const tsr_instanci
     }
     A.n = w;
   }
-  tsr_pattern_context_free(&A.c);
+  tsr_tile_matcher_free(&A.c);
   cache_free(&A.cache);
   free(A.direct_closed);
   if (st) {

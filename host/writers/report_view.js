@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* The 3D view of report.html (host/io/report_html.c, docs/report.md), run after three.min.js.
+/* The 3D view of report.html (host/writers/report_html.c, docs/report.md), run after three.min.js.
  * Reads the JSON block #tessera-data: stored meshes (base64 little-endian float32 positions,
  * uint16/uint32 indices) and per-tile transforms, and draws every stored mesh once as a
  * THREE.InstancedMesh over its tiles. Above data.box_threshold input triangles only the tiles

@@ -40,11 +40,6 @@ typedef struct {
 } problem;
 
 static double norm3(const double v[3]) { return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-static void apply3(const double M[9], const double v[3], double w[3]) {
-  double x = M[0] * v[0] + M[1] * v[1] + M[2] * v[2], y = M[3] * v[0] + M[4] * v[1] + M[5] * v[2],
-         z = M[6] * v[0] + M[7] * v[1] + M[8] * v[2];
-  w[0] = x, w[1] = y, w[2] = z;
-}
 static void transpose3(const double M[9], double T[9]) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) T[3 * c + r] = M[3 * r + c];

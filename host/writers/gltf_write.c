@@ -10,7 +10,6 @@
 
 #include "atomic_file.h"
 #include "tessera/export.h"
-#include "tessera/tessera.h"
 #include "util.h"
 
 typedef struct {

@@ -12,7 +12,6 @@
 #include "atomic_file.h"
 #include "json_out.h"
 #include "tessera/hierarchy_io.h"
-#include "tessera/tessera.h"
 #include "vec3.h"
 
 extern char **environ;

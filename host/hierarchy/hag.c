@@ -103,15 +103,6 @@ typedef struct hag_work {
   tsr_mesh_index **tile_index;
 } hag_work;
 
-static void mat_mul(const double A[9], const double B[9], double C[9]) {
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-}
-
-static void mat_vec(const double A[9], const double v[3], double out[3]) {
-  for (int i = 0; i < 3; ++i) out[i] = A[3 * i] * v[0] + A[3 * i + 1] * v[1] + A[3 * i + 2] * v[2];
-}
-
 /* Surface mode, measured directly: every vertex of the stored mesh under (M, t) within tol of
  * the input tile's surface and every input vertex within tol of the moved stored surface (the
  * tile's own map and the composed one may each sit up to the tolerance off a faceted tile's
@@ -178,7 +169,7 @@ static int tile_lands(hag_work *w, uint32_t b, uint32_t mesh, const double M[9],
   double Mbt[9], G[9];
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) Mbt[3 * i + j] = ti->M[3 * j + i];
-  mat_mul(Mbt, M, G);
+  mat3_mul(Mbt, M, G);
   const tsr_mesh_shape *S = &w->in->shapes[mesh];
   double off = 0;
   for (int k = 0; k < 9; ++k) off += tsr_sq(G[k] - (k % 4 == 0 ? 1.0 : 0.0));
@@ -289,11 +280,11 @@ static void base_drawing(hag_work *w, work_node *X) {
       double *S = X->base_S[p];
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) S[3 * i + j] = R[3 * j + i];
-      mat_vec(S, t, S + 9);
+      mat3_vec(S, t, S + 9);
       for (int i = 0; i < 3; ++i) S[9 + i] = -S[9 + i];
       const tsr_tile_instance *ti = &w->in->tiles[tile];
-      mat_mul(S, ti->M, X->dM[p]);
-      mat_vec(S, ti->t, X->dt[p]);
+      mat3_mul(S, ti->M, X->dM[p]);
+      mat3_vec(S, ti->t, X->dt[p]);
       for (int i = 0; i < 3; ++i) X->dt[p][i] += S[9 + i];
       X->dmesh[p] = best;
       X->base_src[p] = tile;
@@ -337,8 +328,8 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
       size_t n_mis = 0;
       for (size_t q = 0; q < P->n_tiles && (mesh_mode || !n_mis); ++q) {
         double M2[9], t2[3];
-        mat_mul(R, Y->dM[q], M2);
-        mat_vec(R, Y->dt[q], t2);
+        mat3_mul(R, Y->dM[q], M2);
+        mat3_vec(R, Y->dt[q], t2);
         for (int i = 0; i < 3; ++i) t2[i] += t[i];
         if (!tile_lands(w, it[q], Y->dmesh[q], M2, t2)) w->mis[n_mis++] = (uint32_t)q;
       }
@@ -502,8 +493,8 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
     c[i].slots = NULL;
     for (size_t q = 0; q < Y->n_tiles; ++q) {
       uint32_t s = a->slots[q];
-      mat_mul(a->M, Y->dM[q], X->dM[s]);
-      mat_vec(a->M, Y->dt[q], X->dt[s]);
+      mat3_mul(a->M, Y->dM[q], X->dM[s]);
+      mat3_vec(a->M, Y->dt[q], X->dt[s]);
       for (int k = 0; k < 3; ++k) X->dt[s][k] += a->t[k];
       X->dmesh[s] = Y->dmesh[q];
       X->cover_arc[s] = (uint32_t)(X->n_arcs - 1);
@@ -555,8 +546,8 @@ static uint64_t hash_mix(uint64_t h, uint64_t x) {
 
 /* the composition (A, a) o (M, t): x -> A (M x + t) + a */
 static void compose_map(const double A[9], const double a[3], const double M[9], const double t[3], double AM[9], double c[3]) {
-  mat_mul(A, M, AM);
-  mat_vec(A, t, c);
+  mat3_mul(A, M, AM);
+  mat3_vec(A, t, c);
   for (int i = 0; i < 3; ++i) c[i] += a[i];
 }
 
@@ -564,7 +555,7 @@ static void compose_map(const double A[9], const double a[3], const double M[9],
 static void invert_map(const double A[9], const double a[3], double Ai[9], double ai[3]) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) Ai[3 * i + j] = A[3 * j + i];
-  mat_vec(Ai, a, ai);
+  mat3_vec(Ai, a, ai);
   for (int i = 0; i < 3; ++i) ai[i] = -ai[i];
 }
 

@@ -9,7 +9,6 @@
 
 #include "atomic_file.h"
 #include "tessera/export.h"
-#include "tessera/tessera.h"
 #include "util.h"
 
 #define X3D_FIELD_OF_VIEW 0.785398163397448 /* the X3D default, pi/4 */

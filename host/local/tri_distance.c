@@ -23,11 +23,6 @@ static double clamp01(double x) { return x < 0 ? 0 : (x > 1 ? 1 : x); }
 static void lerp3(const double a[3], const double d[3], double s, double out[3]) {
   for (int k = 0; k < 3; ++k) out[k] = a[k] + s * d[k];
 }
-static double dist3(const double a[3], const double b[3]) {
-  double d[3];
-  sub3(a, b, d);
-  return sqrt(dot3(d, d));
-}
 
 /* distance from point p to segment ab (closest point into c) */
 static double point_segment(const double p[3], const double a[3], const double b[3], double c[3]) {

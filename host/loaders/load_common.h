@@ -73,7 +73,7 @@ size_t tsr_line_of_offset(const char *data, size_t offset);
 static inline const char *tsr_eof_position(const char *data, const char *end) { return end > data ? end - 1 : end; }
 
 /* "PATH:LINE: what" for text formats (line computed from the byte offset). */
-/* Adds a copy of `message` to soup->warnings; TSR_ERR_MEMORY when it cannot (host/io/soup.c). */
+/* Adds a copy of `message` to soup->warnings; TSR_ERR_MEMORY when it cannot (host/loaders/soup.c). */
 tsr_status tsr_soup_warn(tsr_soup *soup, const char *message);
 tsr_status tsr_text_error(tsr_error *err, tsr_status status, const char *path, const char *data, size_t offset,
                           const char *fmt, ...)
