@@ -8,7 +8,7 @@
 #
 #   bench/compare_outputs.sh OLD_TESSERA NEW_TESSERA [WORKDIR]
 #
-# TESSERA_GEN names tessera-gen (default build/bench/gen/tessera-gen). Clocks are the JSON keys
+# TESSERA_COMPARE_QUICK=1 leaves the Conference room out. TESSERA_GEN names tessera-gen (default build/bench/gen/tessera-gen). Clocks are the JSON keys
 # timing_s, seconds, *_s and peak_memory_bytes, wherever they sit (report.html embeds
 # report.json); every other byte must agree. Exit 0 when all agree, 1 with the differing files.
 set -euo pipefail
@@ -22,7 +22,7 @@ mkdir -p "$W/in"
 [ -f "$W/in/t.ply" ] || "$GEN" shape tube "$W/in/t.ply" --segments 40 >/dev/null
 inputs=("$ROOT/data/example/scene.obj" "$W/in/h.ply" "$W/in/s.ply" "$W/in/f.obj" "$W/in/t.ply")
 XZ="$ROOT/../shared/data/scenes/conference.obj.xz"
-if [ -f "$XZ" ]; then [ -f "$W/in/conference.obj" ] || xz -dc "$XZ" > "$W/in/conference.obj"; inputs+=("$W/in/conference.obj"); fi
+if [ -f "$XZ" ] && [ -z "${TESSERA_COMPARE_QUICK:-}" ]; then [ -f "$W/in/conference.obj" ] || xz -dc "$XZ" > "$W/in/conference.obj"; inputs+=("$W/in/conference.obj"); fi
 
 run_all() { # binary tag
   local T="$1" tag="$2" i=0
