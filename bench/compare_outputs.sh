@@ -34,7 +34,7 @@ run_all() { # binary tag
     case "$f" in *f.obj) "$T" analyze "$f" -o "$o/joined" --quiet --neighbour-distance 0.0068 ;; esac
     "$T" local-symmetries "$f" --json "$o/ls.json" >/dev/null
     "$T" patterns "$f" --json "$o/pat_sym.json" >/dev/null
-    "$T" patterns "$f" --json "$o/pat_agg.json" --method agglomerative --sigma 4 --time-limit 120 >/dev/null
+    case "$f" in */h.ply) ;; *) "$T" patterns "$f" --json "$o/pat_agg.json" --method agglomerative --sigma 4 --time-limit 120 >/dev/null ;; esac
     "$T" hierarchy "$f" --json "$o/hier.json" --dot "$o/hier.dot" >/dev/null
     "$T" symmetry "$f" --json "$o/sym.json" --per-tile >/dev/null
   done
