@@ -8,3 +8,5 @@ endif()
 if(TARGET tessera-gen)
   tsr_add_script_test(test_hierarchy_cli test_hierarchy_cli.sh)
 endif()
+# The one walk of the hierarchy against an explicit-stack reference, and its index checks.
+tsr_add_test(test_hierarchy_walk test_hierarchy_walk.c)

@@ -355,7 +355,9 @@ static void check_invariants(const char *what, const tsr_hierarchy *h, const tsr
   CHECK(tsr_close(h->cost, h->nodes[0].cost, 0, 0) && tsr_close(h->compression, h->cost_flat / h->cost, 1e-12, 1e-12),
         "%s: root figures", what);
   visit_count v = {tiles->n_tiles, calloc(tiles->n_tiles + 1, sizeof(uint32_t)), 0};
-  size_t visits = tsr_hierarchy_expand(h, count_visit, &v);
+  size_t visits = 0;
+  tsr_error we = {0};
+  CHECK(tsr_hierarchy_expand(h, count_visit, &v, &visits, &we) == TSR_OK, "%s: expansion: %s", what, we.message);
   CHECK(!v.bad && visits == tiles->n_tiles && h->n_paths == tiles->n_tiles, "%s: %zu visits of %zu tiles", what, visits,
         tiles->n_tiles);
   for (size_t k = 0; k < tiles->n_tiles; ++k) CHECK(v.seen[k] == 1, "%s: input tile %zu drawn %u times", what, k, v.seen[k]);
@@ -702,7 +704,8 @@ static void test_end_to_end(uint64_t seed) {
         }
         rebuild r = {&soup, &tiles, &in, in.tolerance * tiles.diagonal, 0, tiles.n_tiles, 0,
                      calloc(tiles.n_tiles + 1, sizeof(uint32_t))};
-        size_t visits = tsr_hierarchy_expand(&h, rebuild_visit, &r);
+        size_t visits = 0;
+        CHECK(tsr_hierarchy_expand(&h, rebuild_visit, &r, &visits, NULL) == TSR_OK, "%s: expansion failed", what);
         size_t once = 0;
         for (size_t k = 0; k < tiles.n_tiles; ++k) once += r.seen[k] == 1;
         CHECK(visits == tiles.n_tiles && once == tiles.n_tiles && !r.bad,
@@ -737,7 +740,8 @@ static void test_end_to_end(uint64_t seed) {
         snprintf(what, sizeof what, "%s (seed %llu) surface", cases[c].name, (unsigned long long)(seed + c));
         check_invariants(what, &h, &tiles, &ins, &pats, 0);
         rebuild r = {&soup, &tiles, &ins, 0, 0, tiles.n_tiles, 0, calloc(tiles.n_tiles + 1, sizeof(uint32_t))};
-        size_t visits = tsr_hierarchy_expand(&h, surface_visit, &r);
+        size_t visits = 0;
+        CHECK(tsr_hierarchy_expand(&h, surface_visit, &r, &visits, NULL) == TSR_OK, "%s: expansion failed", what);
         CHECK(visits == tiles.n_tiles && !r.bad, "%s: %zu visits, %zu tiles off their input surface (worst %g)", what, visits,
               r.bad, r.worst);
         /* one stored mesh per class: every repeated closed pattern can share its node */

@@ -416,24 +416,12 @@ static tsr_status write_hierarchy_files(const char *dir, const tsr_hierarchy *h,
   return st;
 }
 
-typedef struct {
-  size_t visits, bad, n_tiles;
-} expand_count;
-
-static int count_visit(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3], uint32_t input_tile) {
-  (void)node, (void)M, (void)t;
-  expand_count *c = user;
-  c->visits++;
-  c->bad += own_tile >= c->n_tiles || input_tile >= c->n_tiles;
-  return 0;
-}
-
 /* The check through the hierarchy (every path from the root expanded, thesis Definition 20):
  * --match mesh: every drawn tile against its input tile corner by corner, each arc's transform
  * as each file writes it (tsr_hierarchy_deviations); --match surface: the two-sided surface
  * distance of every input tile's drawn copy (tsr_hierarchy_placements: the own tile's stored
  * mesh under the composed map, every transform encoded as the file writes it). Both: every input
- * tile drawn exactly once, and the library's expansion (tsr_hierarchy_expand) draws as many. */
+ * tile drawn exactly once. Both walk the hierarchy by tsr_hierarchy_walk, which checks every index. */
 static int hierarchy_check(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in, const tsr_hierarchy *h,
                            const tsr_encoding *x3d, const tsr_encoding *glb, int surface, tsr_device *dev, figures *f,
                            double *per_tile, tsr_error *e) {
@@ -444,9 +432,6 @@ static int hierarchy_check(const tsr_soup *soup, const tsr_tiles *tiles, const t
   if (tsr_hierarchy_tile_deviations(soup, tiles, in, h, encs, 3, devs, surface ? NULL : per_tile, &rebuilt, &f->drawn_tiles,
                                     &f->covered, e))
     return cli_fail(e);
-  expand_count ec = {.n_tiles = in->n_tiles};
-  size_t n = tsr_hierarchy_expand(h, count_visit, &ec);
-  if (n != f->drawn_tiles || ec.visits != n || ec.bad) f->covered = 0; /* the two expansions disagree: not covering */
   if (!surface) {
     f->dev_exact = devs[0], f->dev_x3d[0] = devs[1], f->dev_glb[0] = devs[2];
     f->rebuilt_x3d = f->rebuilt_glb = rebuilt;

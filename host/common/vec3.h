@@ -54,4 +54,13 @@ static inline void affine_apply(const double R[9], const double t[3], const doub
   for (int i = 0; i < 3; ++i) o[i] += t[i];
 }
 
+/* (AM, c) = (A, b) ∘ (M, t), the map x ↦ A (M x + t) + b; the outputs must be none of the inputs */
+static inline void affine_compose(const double A[9], const double b[3], const double M[9], const double t[3], double AM[9],
+                                  double c[3]) {
+  for (int r = 0; r < 3; ++r) {
+    for (int k = 0; k < 3; ++k) AM[3 * r + k] = A[3 * r] * M[k] + A[3 * r + 1] * M[3 + k] + A[3 * r + 2] * M[6 + k];
+    c[r] = A[3 * r] * t[0] + A[3 * r + 1] * t[1] + A[3 * r + 2] * t[2] + b[r];
+  }
+}
+
 #endif

@@ -208,77 +208,49 @@ static void svg_compression(FILE *fp, const tsr_report_html_input *in) {
   fputs("</svg>\n", fp);
 }
 
-/* ---- the hierarchy, expanded here (only the structure of tessera/hierarchy.h is read) ----- */
+/* ---- the hierarchy: which node draws each input tile, at what depth ----------------------- */
 
 typedef struct {
-  const tsr_hierarchy *h;
-  size_t n_tiles;
   uint32_t *tile_node;  /* the node drawing each input tile (UINT32_MAX: none) */
   uint8_t *tile_depth;  /* arcs from the root to that node */
-  size_t visits;
-  int bad;
+  size_t visits;        /* drawn tiles */
+  int too_deep;
 } hag_walk;
 
-static void hag_visit(hag_walk *w, size_t node, const uint32_t *map, size_t depth) {
-  if (w->bad) return;
-  const tsr_hierarchy_node *n = &w->h->nodes[node];
-  if (depth > w->h->n_nodes || depth > 255) {
-    w->bad = 1; /* a cycle: not a hierarchy */
-    return;
-  }
-  for (size_t k = 0; k < n->n_own; ++k) {
-    if (n->own[k] >= n->n_tiles || map[n->own[k]] >= w->n_tiles) {
-      w->bad = 1;
-      return;
-    }
-    uint32_t tile = map[n->own[k]];
-    w->tile_node[tile] = (uint32_t)node;
-    w->tile_depth[tile] = (uint8_t)depth;
-    w->visits++;
-  }
-  for (size_t a = 0; a < n->n_arcs && !w->bad; ++a) {
-    const tsr_hierarchy_arc *arc = &n->arcs[a];
-    if (arc->child >= w->h->n_nodes) {
-      w->bad = 1;
-      return;
-    }
-    const tsr_hierarchy_node *c = &w->h->nodes[arc->child];
-    uint32_t *child_map = tsr_calloc_array(c->n_tiles + 1, sizeof(uint32_t));
-    if (!child_map) {
-      w->bad = 2;
-      return;
-    }
-    for (size_t q = 0; q < c->n_tiles; ++q) {
-      if (arc->slots[q] >= n->n_tiles) {
-        w->bad = 1;
-        break;
-      }
-      child_map[q] = map[arc->slots[q]];
-    }
-    if (!w->bad) hag_visit(w, arc->child, child_map, depth + 1);
-    free(child_map);
-  }
+static int hag_visit(void *user, const tsr_hierarchy_draw *d) {
+  hag_walk *w = user;
+  if (d->depth > 255) return w->too_deep = 1, 1;
+  w->tile_node[d->input] = (uint32_t)d->node;
+  w->tile_depth[d->input] = (uint8_t)d->depth;
+  w->visits++;
+  return 0;
 }
 
-/* Expands in->hierarchy into w (tile_node, tile_depth; freed by the caller) and checks every
- * index on the way; w is zeroed when there is no hierarchy. */
+/* Walks in->hierarchy into w (tile_node, tile_depth; freed by the caller), every index checked
+ * by the walk; w is zeroed when there is no hierarchy. */
 static tsr_status hag_expand(const tsr_report_html_input *in, const char *path, hag_walk *w, tsr_error *err) {
   memset(w, 0, sizeof *w);
   const tsr_hierarchy *h = in->hierarchy;
   if (!h || !h->n_nodes) return TSR_OK;
   size_t nt = in->instancing->n_tiles;
-  w->h = h, w->n_tiles = nt;
+  if (h->nodes[0].n_tiles != nt)
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy's root holds %zu tiles, the scene %zu", path,
+                         h->nodes[0].n_tiles, nt);
   w->tile_node = malloc(4 * nt + 4);
   w->tile_depth = malloc(nt + 1);
-  if (!w->tile_node || !w->tile_depth) w->bad = 2;
-  for (size_t k = 0; !w->bad && k < nt; ++k) w->tile_node[k] = UINT32_MAX, w->tile_depth[k] = 255;
-  if (!h->nodes) w->bad = 1;
-  if (!w->bad) hag_visit(w, 0, h->nodes[0].tiles, 0);
-  if (!w->bad) return TSR_OK;
+  if (!w->tile_node || !w->tile_depth) {
+    free(w->tile_node), free(w->tile_depth);
+    memset(w, 0, sizeof *w);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  }
+  for (size_t k = 0; k < nt; ++k) w->tile_node[k] = UINT32_MAX, w->tile_depth[k] = 255;
+  tsr_error we = {0};
+  tsr_status st = tsr_hierarchy_walk(h, NULL, 0, hag_visit, w, NULL, &we);
+  if (!st && !w->too_deep) return TSR_OK;
   free(w->tile_node), free(w->tile_depth);
   w->tile_node = NULL, w->tile_depth = NULL;
-  return w->bad == 2 ? tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path)
-                     : tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy names a node, slot or tile out of range", path);
+  if (w->too_deep) return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: the hierarchy is deeper than 255 levels", path);
+  return tsr_error_set(err, st, "%s: %s", path, we.message);
 }
 
 /* ---- the JSON data block ----------------------------------------------------------------- */

@@ -102,38 +102,6 @@ void tsr_export_class_colour(uint32_t cls, int no_colors, double rgb[3]);
  * empty soup: then centre = 0 and position = (0, 0, 10)). */
 double tsr_export_viewpoint(const tsr_soup *soup, double fov, double centre[3], double position[3]);
 
-/* The lossless check through the hierarchy (thesis ch. 9, Definition 20): every path from the
- * root of `h` is expanded with each arc's transform as encs[e] stores it (NULL = exact), and
- * every drawn tile (a node's own tile: its stored mesh under its isometry, in place as the
- * writers write it) is compared, corner by corner, with the input tile the path stands for.
- * dev[e] gets the largest corner distance for encoding e (INFINITY when a drawn tile does not
- * reproduce its input tile's triangles one to one, same orientation, under the glTF winding
- * rule), *n_reconstructed the triangles drawn that did, *n_drawn the drawn tiles (= input tiles
- * when the hierarchy covers the scene once), and *covered (may be NULL) whether every input
- * tile was drawn exactly once. n_enc <= 8. Errors: TSR_ERR_MEMORY, TSR_ERR_ARGUMENT (a node or
- * slot index out of range). */
-tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
-                                    const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
-                                    size_t *n_reconstructed, size_t *n_drawn, int *covered, tsr_error *err);
-/* The same, and per_tile (may be NULL; in->n_tiles x n_enc, caller-owned) gets the deviation of
- * the copy drawn for each input tile, per_tile[n_enc k + e]: INFINITY where no path draws it,
- * or more than one does (the hierarchy does not draw every tile exactly once). */
-tsr_status tsr_hierarchy_tile_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
-                                         const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
-                                         double *per_tile, size_t *n_reconstructed, size_t *n_drawn, int *covered,
-                                         tsr_error *err);
-
-/* Every input tile as the expansion of `h` draws it, in the numbers of encoding `enc` (NULL =
- * exact): out[k] (in->n_tiles entries) is in->tiles[k] with the mesh of the own tile that stands
- * for k and, as M and t, the map from that stored mesh to the drawn copy: the own tile's
- * transform and every arc's, each encoded as the file writes it, composed (a tile in place
- * keeps M = I and its centroid when the path is the identity). With it an encoding reduced to
- * its `position` member measures exactly what the hierarchical file stores (the surface check
- * of --match surface). Errors: TSR_ERR_ARGUMENT (an index out of range, or an input tile not
- * drawn exactly once), TSR_ERR_MEMORY. */
-tsr_status tsr_hierarchy_placements(const tsr_instancing *in, const tsr_hierarchy *h, const tsr_encoding *enc,
-                                    tsr_tile_instance *out, tsr_error *err);
-
 #ifdef __cplusplus
 }
 #endif

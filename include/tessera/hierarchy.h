@@ -180,15 +180,78 @@ uint32_t tsr_hierarchy_arc_variant(const tsr_hierarchy_node *N, size_t variant, 
 int tsr_hierarchy_own_differs(const tsr_hierarchy_node *N, size_t variant, size_t k);
 int tsr_hierarchy_arc_differs(const tsr_hierarchy_node *N, size_t variant, size_t arc);
 
-/* Visits every drawn tile of the expanded hierarchy: `own_tile` is the tile whose stored mesh
- * under its isometry is written (nodes[node].tiles[own[k]], or a variant's replacement tile), M/t
- * the composed map from that tile's world placement to the drawn copy (the path's maps, after
- * the replacement's map where there is one), and `input_tile` the input tile the drawn copy
- * stands for. Order: depth first from the root, own tiles then arcs in order.
- * Returns the number of visits, or stops early (returning it) when visit returns nonzero. */
+/* ---- the walk of the hierarchy (Definition 20: every path from the root is an instance) ----
+ * One drawn tile of the walk: position `position` of node `node` (own tile own[k] of it), drawn
+ * on a path of `depth` arcs from the root through the node's variant `variant`. `tile` is the
+ * tile whose stored mesh under its isometry is written there: nodes[node].tiles[position], or the
+ * variant's replacement tile (`replacement`, NULL when none). `input` is the input tile this
+ * copy stands for. M[e], t[e] (n_maps of them) are the path's composed map from that tile's world
+ * placement to the drawn copy: every arc's map, then the replacement's, each as encoding e
+ * writes it (unencoded where the encoding is NULL or has no `transform`). The pointers are valid
+ * during the visit only. */
+typedef struct tsr_hierarchy_draw {
+  size_t node, variant, depth;
+  uint32_t position, tile, input;
+  const tsr_hierarchy_replacement *replacement;
+  size_t n_maps;
+  const double (*M)[9];
+  const double (*t)[3];
+} tsr_hierarchy_draw;
+
+/* Returns 0 to go on, nonzero to stop the walk. */
+typedef int (*tsr_hierarchy_draw_visit)(void *user, const tsr_hierarchy_draw *d);
+
+/* Walks every root-to-node path of h depth first, own tiles then arcs in order, and calls visit
+ * (may be NULL) for every drawn tile. encodings: n_encodings (<= 8) encodings, entries may be
+ * NULL; n_encodings 0 gives one unencoded map. Every index is checked on the way: root tiles,
+ * own positions, tiles and replacement tiles below the root's n_tiles, variants, arc children
+ * (no self-arc) and slots in range, and a path no longer than the node count (a cycle). Errors:
+ * TSR_ERR_ARGUMENT naming the node and the index out of range (visits made before it stand),
+ * TSR_ERR_MEMORY. A visit that stops the walk is no error: TSR_OK and *stopped = 1 (stopped
+ * may be NULL). A NULL or empty h visits nothing. */
+tsr_status tsr_hierarchy_walk(const tsr_hierarchy *h, const tsr_encoding *const *encodings, size_t n_encodings,
+                              tsr_hierarchy_draw_visit visit, void *user, int *stopped, tsr_error *err);
+
+/* The walk without encodings, with a flat visit: own_tile is the draw's tile, M/t its map, and
+ * input_tile the input tile it stands for. *count (may be NULL) gets the number of visits made
+ * (those before an error or a stop included). Errors: those of tsr_hierarchy_walk. */
 typedef int (*tsr_hierarchy_visit)(void *user, size_t node, uint32_t own_tile, const double M[9], const double t[3],
                                    uint32_t input_tile);
-size_t tsr_hierarchy_expand(const tsr_hierarchy *h, tsr_hierarchy_visit visit, void *user);
+tsr_status tsr_hierarchy_expand(const tsr_hierarchy *h, tsr_hierarchy_visit visit, void *user, size_t *count,
+                                tsr_error *err);
+
+/* ---- the lossless check through the hierarchy (host/hierarchy/hierarchy_check.c) ---------- */
+/* The lossless check through the hierarchy (thesis ch. 9, Definition 20): every path from the
+ * root of `h` is expanded with each arc's transform as encs[e] stores it (NULL = exact), and
+ * every drawn tile (a node's own tile: its stored mesh under its isometry, in place as the
+ * writers write it) is compared, corner by corner, with the input tile the path stands for.
+ * dev[e] gets the largest corner distance for encoding e (INFINITY when a drawn tile does not
+ * reproduce its input tile's triangles one to one, same orientation, under the glTF winding
+ * rule), *n_reconstructed the triangles drawn that did, *n_drawn the drawn tiles (= input tiles
+ * when the hierarchy covers the scene once), and *covered (may be NULL) whether every input
+ * tile was drawn exactly once. n_enc <= 8. Errors: TSR_ERR_MEMORY, TSR_ERR_ARGUMENT (a node or
+ * slot index out of range, as tsr_hierarchy_walk finds it). */
+tsr_status tsr_hierarchy_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                    const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
+                                    size_t *n_reconstructed, size_t *n_drawn, int *covered, tsr_error *err);
+/* The same, and per_tile (may be NULL; in->n_tiles x n_enc, caller-owned) gets the deviation of
+ * the copy drawn for each input tile, per_tile[n_enc k + e]: INFINITY where no path draws it,
+ * or more than one does (the hierarchy does not draw every tile exactly once). */
+tsr_status tsr_hierarchy_tile_deviations(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_instancing *in,
+                                         const tsr_hierarchy *h, const tsr_encoding *const *encs, size_t n_enc, double *dev,
+                                         double *per_tile, size_t *n_reconstructed, size_t *n_drawn, int *covered,
+                                         tsr_error *err);
+
+/* Every input tile as the expansion of `h` draws it, in the numbers of encoding `enc` (NULL =
+ * exact): out[k] (in->n_tiles entries) is in->tiles[k] with the mesh of the own tile that stands
+ * for k and, as M and t, the map from that stored mesh to the drawn copy: the own tile's
+ * transform and every arc's, each encoded as the file writes it, composed (a tile in place
+ * keeps M = I and its centroid when the path is the identity). With it an encoding reduced to
+ * its `position` member measures exactly what the hierarchical file stores (the surface check
+ * of --match surface). Errors: TSR_ERR_ARGUMENT (an index out of range, or an input tile not
+ * drawn exactly once), TSR_ERR_MEMORY. */
+tsr_status tsr_hierarchy_placements(const tsr_instancing *in, const tsr_hierarchy *h, const tsr_encoding *enc,
+                                    tsr_tile_instance *out, tsr_error *err);
 
 void tsr_hierarchy_free(tsr_hierarchy *h); /* NULL allowed; zeroes *h */
 
