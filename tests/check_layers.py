@@ -33,7 +33,7 @@ PUBLIC_STAGE = {
     "patterns.h": "patterns",
     "hierarchy.h": "hierarchy",
     "export.h": "writers", "hierarchy_io.h": "writers", "report_html.h": "writers",
-    "analyze.h": "pipeline", "tessera.h": "pipeline",
+    "analyze.h": "pipeline", "verdict.h": "pipeline", "tessera.h": "pipeline",
 }
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"', re.M)
 

@@ -36,5 +36,6 @@
 #include "tessera/surface_check.h"
 #include "tessera/symmetry.h"
 #include "tessera/tiles.h"
+#include "tessera/verdict.h"
 
 #endif
