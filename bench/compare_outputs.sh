@@ -8,9 +8,10 @@
 #
 #   bench/compare_outputs.sh OLD_TESSERA NEW_TESSERA [WORKDIR]
 #
-# TESSERA_COMPARE_QUICK=1 leaves the Conference room out. TESSERA_GEN names tessera-gen (default build/bench/gen/tessera-gen). Clocks are the JSON keys
+# TESSERA_COMPARE_QUICK=1 leaves the Conference room out; TESSERA_COMPARE_ONLY=1 compares the runs
+# already in WORKDIR without running again. TESSERA_GEN names tessera-gen (default build/bench/gen/tessera-gen). Clocks are the JSON keys
 # timing_s, seconds, *_s and peak_memory_bytes, wherever they sit (report.html embeds
-# report.json); every other byte must agree. Exit 0 when all agree, 1 with the differing files.
+# report.json), and report.html's stage-timings chart; every other byte must agree. Exit 0 when all agree, 1 with the differing files.
 set -euo pipefail
 OLD="$1"; NEW="$2"; W="${3:-$(mktemp -d)}"
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -40,11 +41,12 @@ run_all() { # binary tag
   done
 }
 [ -d "$W/old" ] || run_all "$OLD" old
-rm -rf "$W/new"; run_all "$NEW" new
+[ -n "${TESSERA_COMPARE_ONLY:-}" ] || { rm -rf "$W/new"; run_all "$NEW" new; }
 python3 - "$W/old" "$W/new" <<'PY'
 import os, re, sys
 old, new = sys.argv[1:3]
 clock = re.compile(rb'("(?:timing_s|seconds|peak_memory_bytes|[a-z_]*_s)"\s*:\s*)(\{[^{}]*\}|[-0-9.eE+]+)')
+timing_chart = re.compile(rb'label="stage timings">.*?</svg>', re.S)
 bad = 0
 for d, _, fs in os.walk(old):
     for f in sorted(fs):
@@ -52,6 +54,8 @@ for d, _, fs in os.walk(old):
         if not os.path.exists(b):
             print("missing in new:", os.path.relpath(a, old)); bad += 1; continue
         x, y = open(a, "rb").read(), open(b, "rb").read()
+        if f.endswith(".html"): # the stage-timings chart draws the clocks; the command line names the run's folder
+            x, y = (timing_chart.sub(b"", v) for v in (x.replace(old.encode(), new.encode()), y))
         if x != y and clock.sub(rb"\1 0", x) != clock.sub(rb"\1 0", y):
             print("differs:", os.path.relpath(a, old)); bad += 1
 print("compare_outputs: %d differing file(s)" % bad)
