@@ -592,312 +592,347 @@ static double *descriptor_tolerances(const tsr_tiles *tiles, double eps, double 
   return tol;
 }
 
-tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
-                                  const tsr_instancing_options *options, tsr_device *device, tsr_instancing *out,
-                                  tsr_error *err) {
-  tsr_instancing_options o = {0};
-  if (options) o = *options;
-  memset(out, 0, sizeof *out);
-  double eps = o.tolerance > 0 ? o.tolerance : 1e-6;
-  double tau = o.class_tolerance > 0 ? o.class_tolerance : 10 * eps;
-  int threads = o.threads > 0 ? o.threads : tsr_device_threads(device);
-  size_t nt = tiles->n_tiles;
-  out->tolerance = eps;
-  out->floor = o.floor;
-  out->frame_floor = o.frame_floor;
-  out->match = o.match;
+/* The state of tsr_instancing_compute, so that it reads as its steps. Groups are lists of tiles
+ * still to be verified against their first member: the descriptor classes first, then the
+ * tiles each verification split off, appended. */
+typedef struct instancing_run {
+  const tsr_soup *soup;
+  const tsr_tiles *tiles;
+  const tsr_moments *m;
+  tsr_instancing_options o;
+  double eps;
+  int threads;
+  tsr_instancing *out;
+  size_t *gofs, n_groups, cap_groups; /* group g: gmem[gofs[g] .. gofs[g + 1]) */
+  uint32_t *gmem;
+  size_t n_gmem, cap_gmem;
+  size_t cap_classes, cap_meshes;
+  tsr_error *err;
+} instancing_run;
+
+/* The mesh variants of one class (at most 256): their stored mesh, the map from the
+ * representative, and what rejects a tile cheaply (an isometry keeps every |p|, so a tile whose
+ * sum of |p|^2 differs by more than its vertices can move under the tolerance is no instance of
+ * that variant; most are rejected so) */
+enum { MAX_VARIANTS = 256 };
+typedef struct variant_set {
+  double M[MAX_VARIANTS][9];
+  size_t mesh[MAX_VARIANTS];
+  tsr_mesh_shape *shape; /* MAX_VARIANTS, built once each (variant 0 is the representative's: not built) */
+  double norm2[MAX_VARIANTS];
+  double *radii[MAX_VARIANTS]; /* each variant's sorted vertex radii (radii_compatible) */
+  int n;
+} variant_set;
+
+/* Step 1: the descriptor classes, the first groups, the result's arrays. */
+static tsr_status instancing_setup(instancing_run *R) {
+  tsr_instancing *out = R->out;
+  const tsr_instancing_options *o = &R->o;
+  double tau = o->class_tolerance > 0 ? o->class_tolerance : 10 * R->eps;
+  size_t nt = R->tiles->n_tiles;
+  out->tolerance = R->eps;
+  out->floor = o->floor;
+  out->frame_floor = o->frame_floor;
+  out->match = o->match;
   out->n_tiles = nt;
-  out->input_triangles = soup->n_triangles;
+  out->input_triangles = R->soup->n_triangles;
   double t0 = tsr_now();
-  double *shape_tol = o.class_tolerance > 0 ? NULL : descriptor_tolerances(tiles, eps, o.frame_floor);
-  tsr_class_options co = {.max_order = m->P < 4 ? 2 * m->P : 8, .tolerance = tau, .shape_tolerance = shape_tol};
-  tsr_status st = tsr_classes_build(m, &co, &out->descriptor, err);
+  double *shape_tol = o->class_tolerance > 0 ? NULL : descriptor_tolerances(R->tiles, R->eps, o->frame_floor);
+  tsr_class_options co = {.max_order = R->m->P < 4 ? 2 * R->m->P : 8, .tolerance = tau, .shape_tolerance = shape_tol};
+  tsr_status st = tsr_classes_build(R->m, &co, &out->descriptor, R->err);
   free(shape_tol);
   if (st) return st;
   out->time_classes_s = tsr_now() - t0;
   out->tiles = tsr_calloc_array(nt, sizeof *out->tiles);
-  /* groups of tiles still to be verified: start with the descriptor classes */
-  size_t cap_groups = out->descriptor.n_classes + 16, n_groups = 0;
-  size_t *gofs = tsr_alloc_array(cap_groups + 1, sizeof(size_t));
-  uint32_t *gmem = tsr_alloc_array(2 * nt + 1, sizeof(uint32_t)); /* members of every group, appended */
-  size_t n_gmem = 0, cap_gmem = 2 * nt + 1;
-  if (!out->tiles || !gofs || !gmem) {
-    free(gofs), free(gmem);
-    tsr_instancing_free(out);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for instancing");
-  }
-  gofs[0] = 0;
+  R->cap_groups = out->descriptor.n_classes + 16;
+  R->gofs = tsr_alloc_array(R->cap_groups + 1, sizeof(size_t));
+  R->cap_gmem = 2 * nt + 1;
+  R->gmem = tsr_alloc_array(R->cap_gmem, sizeof(uint32_t)); /* members of every group, appended */
+  R->cap_classes = 16, R->cap_meshes = 16;
+  out->class_rep = tsr_alloc_array(R->cap_classes, sizeof(uint32_t));
+  out->class_group = tsr_calloc_array(R->cap_classes, sizeof(tsr_symmetry));
+  out->meshes = tsr_alloc_array(R->cap_meshes, sizeof *out->meshes);
+  if (!out->tiles || !R->gofs || !R->gmem || !out->class_rep || !out->class_group || !out->meshes)
+    return tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory for instancing");
+  R->gofs[0] = 0;
   for (size_t k = 0; k < out->descriptor.n_classes; ++k) {
     for (size_t i = out->descriptor.class_offsets[k]; i < out->descriptor.class_offsets[k + 1]; ++i)
-      gmem[n_gmem++] = out->descriptor.class_members[i];
-    gofs[++n_groups] = n_gmem;
+      R->gmem[R->n_gmem++] = out->descriptor.class_members[i];
+    R->gofs[++R->n_groups] = R->n_gmem;
   }
-  /* final classes and stored meshes */
-  size_t cap_classes = 16, cap_meshes = 16;
-  out->class_rep = tsr_alloc_array(cap_classes, sizeof(uint32_t));
-  out->class_group = tsr_calloc_array(cap_classes, sizeof(tsr_symmetry));
-  out->meshes = tsr_alloc_array(cap_meshes, sizeof *out->meshes);
-  if (!out->class_rep || !out->class_group || !out->meshes) {
-    free(gofs), free(gmem);
-    tsr_instancing_free(out);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for instancing");
-  }
-  size_t done_groups = 0;
-  while (done_groups < n_groups && !st) {
-    size_t batch_end = n_groups; /* every group known now; splits append new ones */
-    size_t nb = batch_end - done_groups;
-    class_data *cds = tsr_calloc_array(nb, sizeof *cds);
-    relation *rel = tsr_calloc_array(gofs[batch_end] - gofs[done_groups] + 1, sizeof *rel);
-    if (!cds || !rel) {
-      free(cds), free(rel);
-      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for instancing");
-      break;
-    }
-    double ta = tsr_now();
-    /* A. representatives (parallel over classes, each on a single-threaded C path) */
-    tsr_status first = TSR_OK;
-    tsr_error first_err = {0};
-    #pragma omp parallel num_threads(threads)
-    {
-      tsr_device *cpu = NULL;
-      tsr_device_options dopt = {.kind = TSR_DEVICE_CPU, .threads = 1};
-      tsr_error e;
-      tsr_status mine = tsr_device_open(&dopt, &cpu, &e);
-      #pragma omp for schedule(dynamic, 1)
-      for (size_t g = 0; g < nb; ++g) {
-        if (mine) continue;
-        tsr_status s = class_data_init(&cds[g], soup, tiles, m, gmem[gofs[done_groups + g]],
-                                       gofs[done_groups + g + 1] - gofs[done_groups + g] > 1, eps, o.floor, cpu, &e);
-        if (s) {
-          #pragma omp critical
-          if (!first) first = s, first_err = e;
-        }
-      }
-      if (mine) {
+  return TSR_OK;
+}
+
+/* Step 2A: each group's representative (parallel over groups, each on a single-threaded C path). */
+static tsr_status batch_representatives(instancing_run *R, class_data *cds, size_t done, size_t nb) {
+  tsr_status first = TSR_OK;
+  tsr_error first_err = {0};
+  #pragma omp parallel num_threads(R->threads)
+  {
+    tsr_device *cpu = NULL;
+    tsr_device_options dopt = {.kind = TSR_DEVICE_CPU, .threads = 1};
+    tsr_error e;
+    tsr_status mine = tsr_device_open(&dopt, &cpu, &e);
+    #pragma omp for schedule(dynamic, 1)
+    for (size_t g = 0; g < nb; ++g) {
+      if (mine) continue;
+      tsr_status s = class_data_init(&cds[g], R->soup, R->tiles, R->m, R->gmem[R->gofs[done + g]],
+                                     R->gofs[done + g + 1] - R->gofs[done + g] > 1, R->eps, R->o.floor, cpu, &e);
+      if (s) {
         #pragma omp critical
-        if (!first) first = mine, first_err = e;
-      }
-      tsr_device_close(cpu);
-    }
-    out->time_groups_s += tsr_now() - ta;
-    if (first) {
-      st = first;
-      if (err) *err = first_err;
-    }
-    /* B. relation of every member to its representative (parallel over members) */
-    double tb = tsr_now();
-    size_t base = gofs[done_groups], n_members = gofs[batch_end] - base;
-    if (!st) {
-      #pragma omp parallel num_threads(threads)
-      {
-        tsr_device *cpu = NULL;
-        tsr_device_options dopt = {.kind = TSR_DEVICE_CPU, .threads = 1};
-        tsr_device_open(&dopt, &cpu, NULL);
-        #pragma omp for schedule(dynamic, 4)
-        for (size_t i = 0; i < n_members; ++i) {
-          size_t pos = base + i;
-          size_t g = done_groups;
-          while (gofs[g + 1] <= pos) ++g; /* groups are few per batch relative to members */
-          if (pos == gofs[g]) {           /* the representative itself */
-            rel[i].kind = REL_MESH;
-            double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-            memcpy(rel[i].M, I, sizeof I);
-            continue;
-          }
-          class_data *cd = &cds[g - done_groups];
-          if (!(m->area[cd->rep] > 0) || !(m->area[gmem[pos]] > 0)) continue; /* zero-area: no congruence */
-          /* area is an exact invariant: a cheap test before any map is sought (a vertex moved by
-           * tol changes the area by at most about tol x the perimeter, < 8 tol x diagonal) */
-          double aA = m->area[cd->rep], aB = m->area[gmem[pos]];
-          double tol_member = fmax(tsr_tile_tolerance(tiles, gmem[pos], eps, o.floor, NULL), 1e-300);
-          if (fabs(aA - aB) > 8 * fmax(cd->tol, tol_member) * cd->diag + 1e-12 * aA) continue;
-          relate(cd, soup, tiles, m, gmem[pos], cd->tol / fmax(cd->diag, 1e-300), tol_member, cpu, &rel[i]);
-        }
-        tsr_device_close(cpu);
+        if (!first) first = s, first_err = e;
       }
     }
-    out->time_isometries_s += tsr_now() - tb;
-    /* C. decisions in tile order: classes, variants, splits */
-    double tc = tsr_now();
-    for (size_t g = done_groups; g < batch_end && !st; ++g) {
-      class_data *cd = &cds[g - done_groups];
-      if (tsr_grow((void **)&out->class_rep, &cap_classes, out->n_classes + 1, sizeof(uint32_t))) {
-        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+    if (mine) {
+      #pragma omp critical
+      if (!first) first = mine, first_err = e;
+    }
+    tsr_device_close(cpu);
+  }
+  if (first && R->err) *R->err = first_err;
+  return first;
+}
+
+/* Step 2B: the relation of every member to its group's representative (parallel over members). */
+static void batch_relations(instancing_run *R, class_data *cds, relation *rel, size_t done, size_t end) {
+  const tsr_moments *m = R->m;
+  size_t base = R->gofs[done], n_members = R->gofs[end] - base;
+  #pragma omp parallel num_threads(R->threads)
+  {
+    tsr_device *cpu = NULL;
+    tsr_device_options dopt = {.kind = TSR_DEVICE_CPU, .threads = 1};
+    tsr_device_open(&dopt, &cpu, NULL);
+    #pragma omp for schedule(dynamic, 4)
+    for (size_t i = 0; i < n_members; ++i) {
+      size_t pos = base + i;
+      size_t g = done;
+      while (R->gofs[g + 1] <= pos) ++g; /* groups are few per batch relative to members */
+      if (pos == R->gofs[g]) {           /* the representative itself */
+        rel[i].kind = REL_MESH;
+        double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        memcpy(rel[i].M, I, sizeof I);
+        continue;
+      }
+      class_data *cd = &cds[g - done];
+      uint32_t member = R->gmem[pos];
+      if (!(m->area[cd->rep] > 0) || !(m->area[member] > 0)) continue; /* zero-area: no congruence */
+      /* area is an exact invariant: a cheap test before any map is sought (a vertex moved by
+       * tol changes the area by at most about tol x the perimeter, < 8 tol x diagonal) */
+      double aA = m->area[cd->rep], aB = m->area[member];
+      double tol_member = fmax(tsr_tile_tolerance(R->tiles, member, R->eps, R->o.floor, NULL), 1e-300);
+      if (fabs(aA - aB) > 8 * fmax(cd->tol, tol_member) * cd->diag + 1e-12 * aA) continue;
+      relate(cd, R->soup, R->tiles, m, member, cd->tol / fmax(cd->diag, 1e-300), tol_member, cpu, &rel[i]);
+    }
+    tsr_device_close(cpu);
+  }
+}
+
+/* An earlier variant whose mesh the re-meshed tile is an instance of: maps rep_v -> tile are
+ * r->M · G · M_v^-1 for G in the class group, matched at this tile's own tolerance. Returns the
+ * variant (mesh_M, dev set), -1 when none, -3 on an error (R->err set). */
+static int find_variant(instancing_run *R, const class_data *cd, const variant_set *vs, const relation *r, uint32_t tile,
+                        double mesh_M[9], double *dev) {
+  double tol_tile = fmax(tsr_tile_tolerance(R->tiles, tile, R->eps, R->o.floor, NULL), 1e-300);
+  tsr_mesh_shape B;
+  tsr_mesh_index *Bi = NULL;
+  if (tsr_tile_mesh_shape(R->soup, R->tiles, tile, R->m->centroid + 3 * (size_t)tile, &B, R->err) ||
+      tsr_mesh_index_build(&B, tol_tile, &Bi, R->err)) {
+    tsr_mesh_shape_free(&B);
+    return -3;
+  }
+  double norm2_B = mesh_norm2(&B), slack = (double)B.n_vertices * (2 * B.radius + tol_tile) * tol_tile * (1 + 1e-9) + 1e-12 * norm2_B + 1e-300;
+  double *radii_B = NULL;
+  int found = -1;
+  for (int v = 1; v < vs->n && found < 0; ++v) {
+    const tsr_mesh_shape *V = &vs->shape[v];
+    if (V->n_vertices != B.n_vertices || V->n_triangles != B.n_triangles || fabs(vs->norm2[v] - norm2_B) > slack) continue;
+    if (!radii_B) radii_B = sorted_radii(&B);
+    if (!radii_compatible(vs->radii[v], radii_B, B.n_vertices, tol_tile)) continue; /* no map can match them */
+    double Mvt[9];
+    transpose3(vs->M[v], Mvt);
+    size_t ne = cd->n_elements ? cd->n_elements : 1;
+    for (size_t pass_e = 0; pass_e < 2 * ne && found < 0; ++pass_e) { /* proper maps first */
+      size_t e = pass_e % ne;
+      if (cd->n_elements && (det3(cd->elements[e]) * det3(r->M) > 0) != (pass_e < ne)) continue;
+      double K[9], T[9];
+      if (cd->n_elements)
+        tsr_sym_mul(r->M, cd->elements[e], T);
+      else
+        memcpy(T, r->M, sizeof T);
+      tsr_sym_mul(T, Mvt, K);
+      double d = tsr_mesh_match(V, &B, Bi, K, tol_tile, NULL, NULL);
+      if (d >= 0) found = v, memcpy(mesh_M, K, 9 * sizeof *mesh_M), *dev = d;
+    }
+  }
+  free(radii_B);
+  tsr_mesh_index_free(Bi);
+  tsr_mesh_shape_free(&B);
+  return found;
+}
+
+/* One member of class cls: its class map, and the stored mesh it is drawn from (the
+ * representative's, an earlier variant's, or a new one). Returns TSR_OK; errors: memory. */
+static tsr_status place_member(instancing_run *R, const class_data *cd, variant_set *vs, uint32_t cls, uint32_t tile,
+                               const relation *r) {
+  tsr_instancing *out = R->out;
+  tsr_tile_instance *ti = &out->tiles[tile];
+  static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  ti->cls = cls;
+  memcpy(ti->class_M, r->M, sizeof ti->class_M);
+  int found = -1;
+  double mesh_M[9], dev = 0;
+  ti->distance = r->value;
+  if (r->kind == REL_MESH || R->o.match == TSR_MATCH_SURFACE) {
+    /* the representative's own mesh; in surface mode the surface is what is stored: an
+     * instance of the representative's mesh by the verified map */
+    if (r->kind != REL_MESH) out->n_remeshed_copies++;
+    found = 0;
+    memcpy(mesh_M, r->M, sizeof mesh_M);
+    dev = r->value;
+  } else {
+    out->n_remeshed_copies++;
+    found = find_variant(R, cd, vs, r, tile, mesh_M, &dev);
+    if (found == -3) return TSR_ERR_MEMORY;
+    if (found < 0 && vs->n < MAX_VARIANTS) { /* a new mesh variant, stored as it is */
+      found = vs->n;
+      memcpy(mesh_M, I, sizeof I);
+      dev = 0;
+    } else if (found < 0) { /* too many variants: store the tile by itself */
+      found = -2;
+      memcpy(mesh_M, I, sizeof I);
+    }
+  }
+  if (found == vs->n || found == -2 || (found == 0 && vs->n == 0)) { /* new stored mesh */
+    if (tsr_grow((void **)&out->meshes, &R->cap_meshes, out->n_meshes + 1, sizeof *out->meshes))
+      return tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory");
+    out->meshes[out->n_meshes] = (tsr_stored_mesh){.tile = tile, .cls = cls, .n_instances = 0};
+    if (found >= 0 && vs->n < MAX_VARIANTS) {
+      int n = vs->n;
+      if (n > 0 && tsr_tile_mesh_shape(R->soup, R->tiles, tile, R->m->centroid + 3 * (size_t)tile, &vs->shape[n], R->err))
+        return TSR_ERR_MEMORY;
+      vs->norm2[n] = n > 0 ? mesh_norm2(&vs->shape[n]) : 0;
+      vs->radii[n] = n > 0 ? sorted_radii(&vs->shape[n]) : NULL;
+      memcpy(vs->M[n], r->M, sizeof vs->M[n]);
+      vs->mesh[n] = out->n_meshes;
+      ++vs->n;
+    }
+    ti->mesh = (uint32_t)out->n_meshes++;
+  } else {
+    ti->mesh = (uint32_t)vs->mesh[found];
+  }
+  out->meshes[ti->mesh].n_instances++;
+  memcpy(ti->M, mesh_M, sizeof ti->M);
+  ti->proper = det3(mesh_M) > 0;
+  ti->deviation = dev;
+  if (!ti->proper) out->n_mirrored++;
+  if (det3(ti->class_M) < 0) out->n_mirror_copies++;
+  return TSR_OK;
+}
+
+/* Step 2C, one group: a new class with the representative's group, its members placed in tile
+ * order, the members not congruent after all split off as a new group. */
+static tsr_status decide_group(instancing_run *R, class_data *cd, const relation *rel, size_t g, size_t base) {
+  tsr_instancing *out = R->out;
+  if (tsr_grow((void **)&out->class_rep, &R->cap_classes, out->n_classes + 1, sizeof(uint32_t)))
+    return tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory");
+  tsr_symmetry *ng = realloc(out->class_group, R->cap_classes * sizeof *ng);
+  if (!ng) return tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory");
+  out->class_group = ng;
+  uint32_t cls = (uint32_t)out->n_classes++;
+  out->class_rep[cls] = cd->rep;
+  out->class_group[cls] = cd->group;
+  memset(&cd->group, 0, sizeof cd->group); /* moved */
+  variant_set *vs = calloc(1, sizeof *vs);
+  if (vs) vs->shape = calloc(MAX_VARIANTS, sizeof *vs->shape);
+  if (!vs || !vs->shape) return free(vs), tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory");
+  size_t split_start = R->n_gmem;
+  tsr_status st = TSR_OK;
+  for (size_t pos = R->gofs[g]; pos < R->gofs[g + 1] && !st; ++pos) {
+    uint32_t tile = R->gmem[pos];
+    const relation *r = &rel[pos - base];
+    memcpy(out->tiles[tile].t, R->m->centroid + 3 * (size_t)tile, sizeof out->tiles[tile].t);
+    if (r->kind == REL_NONE) { /* not congruent after all: to a class of its own */
+      if (tsr_grow((void **)&R->gmem, &R->cap_gmem, R->n_gmem + 1, sizeof(uint32_t))) {
+        st = tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory");
         break;
       }
-      size_t old_cap = cap_classes;
-      (void)old_cap;
-      tsr_symmetry *ng = realloc(out->class_group, cap_classes * sizeof *ng);
-      if (!ng) {
-        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
-        break;
-      }
-      out->class_group = ng;
-      uint32_t cls = (uint32_t)out->n_classes++;
-      out->class_rep[cls] = cd->rep;
-      out->class_group[cls] = cd->group;
-      memset(&cd->group, 0, sizeof cd->group); /* moved */
-      /* variants of this class: (tile, map rep -> tile) */
-      double var_M[256][9];
-      size_t var_mesh[256];
-      /* the variants' meshes, built once each, with the sum of |p|^2 over their vertices: an
-       * isometry keeps every |p|, so a tile whose sum differs by more than its vertices can
-       * move under the tolerance is no instance of that variant (most are rejected so) */
-      tsr_mesh_shape *var_shape = calloc(256, sizeof *var_shape);
-      double var_norm2[256];
-      double *var_radii[256] = {0}; /* each variant's sorted vertex radii (radii_compatible) */
-      int n_var = 0;
-      if (!var_shape) {
-        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
-        break;
-      }
-      size_t split_start = n_gmem;
-      for (size_t pos = gofs[g]; pos < gofs[g + 1]; ++pos) {
-        uint32_t tile = gmem[pos];
-        relation *r = &rel[pos - base];
-        tsr_tile_instance *ti = &out->tiles[tile];
-        memcpy(ti->t, m->centroid + 3 * (size_t)tile, sizeof ti->t);
-        if (r->kind == REL_NONE) { /* not congruent after all: to a class of its own */
-          if (tsr_grow((void **)&gmem, &cap_gmem, n_gmem + 1, sizeof(uint32_t))) {
-            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
-            break;
-          }
-          gmem[n_gmem++] = tile;
-          out->n_descriptor_splits++;
-          continue;
-        }
-        ti->cls = cls;
-        memcpy(ti->class_M, r->M, sizeof ti->class_M);
-        int found = -1;
-        double mesh_M[9], dev = 0;
-        if (r->kind == REL_MESH) {
-          found = 0;
-          memcpy(mesh_M, r->M, sizeof mesh_M);
-          dev = r->value;
-          ti->distance = r->value;
-        } else if (o.match == TSR_MATCH_SURFACE) { /* the surface is what is stored: an instance of
-                                                      the representative's mesh by the verified map */
-          ti->distance = r->value;
-          out->n_remeshed_copies++;
-          found = 0;
-          memcpy(mesh_M, r->M, sizeof mesh_M);
-          dev = r->value;
-        } else {
-          ti->distance = r->value;
-          out->n_remeshed_copies++;
-          /* an earlier variant whose mesh this tile is an instance of? maps rep_v -> tile are
-           * r->M · G · M_v^-1 for G in the class group; matched at this tile's own tolerance */
-          double tol_tile = fmax(tsr_tile_tolerance(tiles, tile, eps, o.floor, NULL), 1e-300);
-          tsr_mesh_shape B;
-          tsr_mesh_index *Bi = NULL;
-          if (tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &B, err) ||
-              tsr_mesh_index_build(&B, tol_tile, &Bi, err)) {
-            st = TSR_ERR_MEMORY;
-            tsr_mesh_shape_free(&B);
-            break;
-          }
-          double norm2_B = mesh_norm2(&B), slack = (double)B.n_vertices * (2 * B.radius + tol_tile) * tol_tile * (1 + 1e-9) + 1e-12 * norm2_B + 1e-300;
-          double *radii_B = NULL;
-          for (int v = 1; v < n_var && found < 0; ++v) {
-            const tsr_mesh_shape *V = &var_shape[v];
-            if (V->n_vertices != B.n_vertices || V->n_triangles != B.n_triangles || fabs(var_norm2[v] - norm2_B) > slack)
-              continue;
-            if (!radii_B) radii_B = sorted_radii(&B);
-            if (!radii_compatible(var_radii[v], radii_B, B.n_vertices, tol_tile)) continue; /* no map can match them */
-            double Mvt[9];
-            transpose3(var_M[v], Mvt);
-            size_t ne = cd->n_elements ? cd->n_elements : 1;
-            for (size_t pass_e = 0; pass_e < 2 * ne && found < 0; ++pass_e) { /* proper maps first */
-              size_t e = pass_e % ne;
-              if (cd->n_elements && (det3(cd->elements[e]) * det3(r->M) > 0) != (pass_e < ne)) continue;
-              double K[9], T[9];
-              if (cd->n_elements)
-                tsr_sym_mul(r->M, cd->elements[e], T);
-              else
-                memcpy(T, r->M, sizeof T);
-              tsr_sym_mul(T, Mvt, K);
-              double d = tsr_mesh_match(V, &B, Bi, K, tol_tile, NULL, NULL);
-              if (d >= 0) found = v, memcpy(mesh_M, K, sizeof mesh_M), dev = d;
-            }
-          }
-          free(radii_B);
-          tsr_mesh_index_free(Bi);
-          tsr_mesh_shape_free(&B);
-          if (found < 0 && n_var < 256) { /* a new mesh variant, stored as it is */
-            found = n_var;
-            double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-            memcpy(mesh_M, I, sizeof I);
-            dev = 0;
-          } else if (found < 0) { /* too many variants: store the tile by itself */
-            found = -2;
-            double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-            memcpy(mesh_M, I, sizeof I);
-          }
-        }
-        if (found == n_var || found == -2 || (found == 0 && n_var == 0)) { /* new stored mesh */
-          if (tsr_grow((void **)&out->meshes, &cap_meshes, out->n_meshes + 1, sizeof *out->meshes)) {
-            st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
-            break;
-          }
-          out->meshes[out->n_meshes] = (tsr_stored_mesh){.tile = tile, .cls = cls, .n_instances = 0};
-          if (found >= 0 && n_var < 256) {
-            if (n_var > 0 && tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &var_shape[n_var], err)) {
-              st = TSR_ERR_MEMORY;
-              break;
-            }
-            var_norm2[n_var] = n_var > 0 ? mesh_norm2(&var_shape[n_var]) : 0;
-            var_radii[n_var] = n_var > 0 ? sorted_radii(&var_shape[n_var]) : NULL;
-            memcpy(var_M[n_var], r->M, sizeof var_M[n_var]);
-            var_mesh[n_var] = out->n_meshes;
-            ++n_var;
-          }
-          ti->mesh = (uint32_t)out->n_meshes++;
-        } else {
-          ti->mesh = (uint32_t)var_mesh[found];
-        }
-        out->meshes[ti->mesh].n_instances++;
-        memcpy(ti->M, mesh_M, sizeof ti->M);
-        ti->proper = det3(mesh_M) > 0;
-        ti->deviation = dev;
-        if (!ti->proper) out->n_mirrored++;
-        if (det3(ti->class_M) < 0) out->n_mirror_copies++;
-      }
-      for (int v = 0; v < n_var; ++v) tsr_mesh_shape_free(&var_shape[v]), free(var_radii[v]);
-      free(var_shape);
-      if (st) break;
-      if (n_gmem > split_start) { /* the split-off tiles form a group of their own */
-        if (tsr_grow((void **)&gofs, &cap_groups, n_groups + 2, sizeof(size_t))) {
-          st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
-          break;
-        }
-        gofs[++n_groups] = n_gmem;
-      }
+      R->gmem[R->n_gmem++] = tile;
+      out->n_descriptor_splits++;
+      continue;
     }
-    out->time_variants_s += tsr_now() - tc;
-    for (size_t g = 0; g < nb; ++g) class_data_free(&cds[g]);
+    st = place_member(R, cd, vs, cls, tile, r);
+  }
+  for (int v = 0; v < vs->n; ++v) tsr_mesh_shape_free(&vs->shape[v]), free(vs->radii[v]);
+  free(vs->shape), free(vs);
+  if (st) return st;
+  if (R->n_gmem > split_start) { /* the split-off tiles form a group of their own */
+    if (tsr_grow((void **)&R->gofs, &R->cap_groups, R->n_groups + 2, sizeof(size_t)))
+      return tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory");
+    R->gofs[++R->n_groups] = R->n_gmem;
+  }
+  return TSR_OK;
+}
+
+/* Step 2: the groups known now, verified as one batch (representatives, relations, decisions);
+ * the groups they split off make the next batch. */
+static tsr_status verify_batch(instancing_run *R, size_t done, size_t end) {
+  tsr_instancing *out = R->out;
+  size_t nb = end - done;
+  class_data *cds = tsr_calloc_array(nb, sizeof *cds);
+  relation *rel = tsr_calloc_array(R->gofs[end] - R->gofs[done] + 1, sizeof *rel);
+  if (!cds || !rel) {
     free(cds), free(rel);
-    done_groups = batch_end;
+    return tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory for instancing");
   }
-  free(gofs), free(gmem);
-  if (st) {
-    tsr_instancing_free(out);
-    return st;
-  }
-  /* stored geometry */
+  double ta = tsr_now();
+  tsr_status st = batch_representatives(R, cds, done, nb);
+  out->time_groups_s += tsr_now() - ta;
+  double tb = tsr_now();
+  if (!st) batch_relations(R, cds, rel, done, end);
+  out->time_isometries_s += tsr_now() - tb;
+  double tc = tsr_now(); /* decisions in tile order: classes, variants, splits */
+  for (size_t g = done; g < end && !st; ++g) st = decide_group(R, &cds[g - done], rel, g, R->gofs[done]);
+  out->time_variants_s += tsr_now() - tc;
+  for (size_t g = 0; g < nb; ++g) class_data_free(&cds[g]);
+  free(cds), free(rel);
+  return st;
+}
+
+/* Step 3: the stored meshes' geometry and the largest corner deviation. */
+static tsr_status store_geometry(instancing_run *R) {
+  tsr_instancing *out = R->out;
+  tsr_status st = TSR_OK;
   out->shapes = tsr_calloc_array(out->n_meshes, sizeof *out->shapes);
-  if (!out->shapes) st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory");
+  if (!out->shapes) st = tsr_error_set(R->err, TSR_ERR_MEMORY, "out of memory");
   for (size_t i = 0; i < out->n_meshes && !st; ++i) {
     uint32_t tile = out->meshes[i].tile;
-    st = tsr_tile_mesh_shape(soup, tiles, tile, m->centroid + 3 * (size_t)tile, &out->shapes[i], err);
+    st = tsr_tile_mesh_shape(R->soup, R->tiles, tile, R->m->centroid + 3 * (size_t)tile, &out->shapes[i], R->err);
     out->stored_triangles += out->shapes[i].n_triangles;
   }
-  if (st) {
-    tsr_instancing_free(out);
-    return st;
-  }
+  if (st) return st;
   /* surface matching: re-meshed instances have no corner correspondence to measure */
-  out->max_deviation = o.match == TSR_MATCH_SURFACE ? 0 : tsr_instancing_deviation(soup, tiles, out, 0, NULL, NULL);
+  out->max_deviation = R->o.match == TSR_MATCH_SURFACE ? 0 : tsr_instancing_deviation(R->soup, R->tiles, out, 0, NULL, NULL);
   return TSR_OK;
+}
+
+tsr_status tsr_instancing_compute(const tsr_soup *soup, const tsr_tiles *tiles, const tsr_moments *m,
+                                  const tsr_instancing_options *options, tsr_device *device, tsr_instancing *out,
+                                  tsr_error *err) {
+  instancing_run R = {.soup = soup, .tiles = tiles, .m = m, .out = out, .err = err};
+  if (options) R.o = *options;
+  memset(out, 0, sizeof *out);
+  R.eps = R.o.tolerance > 0 ? R.o.tolerance : 1e-6;
+  R.threads = R.o.threads > 0 ? R.o.threads : tsr_device_threads(device);
+  tsr_status st = instancing_setup(&R);
+  for (size_t done = 0; !st && done < R.n_groups;) { /* each batch: every group known now */
+    size_t end = R.n_groups;
+    st = verify_batch(&R, done, end);
+    done = end;
+  }
+  free(R.gofs), free(R.gmem);
+  if (!st) st = store_geometry(&R);
+  if (st) tsr_instancing_free(out);
+  return st;
 }
 
 tsr_status tsr_instancing_tile_group(const tsr_instancing *in, size_t k, tsr_symmetry *out, tsr_error *err) {
