@@ -277,58 +277,18 @@ static int join_edge_neighbours(const uint32_t *corners, const uint8_t *degenera
   return oom ? -1 : 0;
 }
 
-tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options, tsr_tiles *tiles,
-                           tsr_error *err) {
-  tsr_weld_options opt = {0};
-  if (options) opt = *options;
-  memset(tiles, 0, sizeof *tiles);
-  const char *name = soup->n_files ? soup->files[0] : "input";
-  size_t nt = soup->n_triangles;
-  if (nt == 0) return tsr_error_set(err, TSR_ERR_EMPTY, "%s: no triangles", name);
-  if (nt > UINT32_MAX / 3) /* three edges a triangle, counted in 32 bits */
-    return tsr_error_set(err, TSR_ERR_RANGE, "%s: too many triangles (%zu; at most %u)", name, nt, UINT32_MAX / 3);
-  if (!isfinite(opt.tolerance) || opt.tolerance < 0)
-    return tsr_error_set(err, TSR_ERR_NONFINITE, "weld tolerance must be a finite non-negative number");
-  int threads = tsr_threads(opt.threads);
-  double t0 = tsr_now();
+/* The weld tolerance the options ask for: none when exact, else absolute, relative to the
+ * diagonal, or the default. */
+static double weld_tolerance(const tsr_soup *soup, const tsr_weld_options *opt, double diag, int threads) {
+  if (opt->exact) return 0.0;
+  if (opt->tolerance > 0) return opt->absolute ? opt->tolerance : opt->tolerance * diag;
+  return default_tolerance(soup, diag, threads);
+}
 
-  double mn[3], mx[3];
-  tsr_soup_bounds(soup, mn, mx);
-  double diag = sqrt(tsr_sq(mx[0] - mn[0]) + tsr_sq(mx[1] - mn[1]) + tsr_sq(mx[2] - mn[2]));
-  double tol = 0.0;
-  if (!opt.exact) {
-    if (opt.tolerance > 0)
-      tol = opt.absolute ? opt.tolerance : opt.tolerance * diag;
-    else
-      tol = default_tolerance(soup, diag, threads);
-  }
-  tiles->weld_tolerance = tol;
-  tiles->diagonal = diag;
-  tiles->n_triangles = nt;
-
-  tiles->weld_of_vertex = tsr_alloc_array(soup->n_vertices, sizeof(uint32_t));
-  if (!tiles->weld_of_vertex) {
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-  }
-  tsr_status st = tsr_weld_vertices(soup->positions, soup->n_vertices, tol, threads, tiles->weld_of_vertex,
-                                    &tiles->n_welded_vertices, err);
-  if (st) {
-    tsr_tiles_free(tiles);
-    return st;
-  }
-  double t1 = tsr_now();
-  tiles->time_weld_s = t1 - t0;
-  /* allocated after the weld, whose scratch is the largest of the run (peak memory) */
-  tiles->degenerate = tsr_alloc_array(nt, sizeof(uint8_t));
-  uint32_t *corners = tsr_alloc_array(3 * nt, sizeof(uint32_t));
-  if (!tiles->degenerate || !corners) {
-    free(corners);
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-  }
-
-  size_t n_rep = 0, n_zero = 0;
+/* Welded corners of every triangle and its degenerate flags (repeated welded vertex, sliver,
+ * zero area), with the counts in tiles. */
+static void classify_triangles(const tsr_soup *soup, tsr_tiles *tiles, uint32_t *corners, int threads) {
+  size_t nt = soup->n_triangles, n_rep = 0, n_zero = 0;
   #pragma omp parallel for num_threads(threads) schedule(static) reduction(+ : n_rep, n_zero)
   for (size_t t = 0; t < nt; ++t) {
     const uint32_t *tri = soup->triangles + 3 * t;
@@ -352,111 +312,108 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
   tiles->n_degenerate_repeated = n_rep;
   tiles->n_degenerate_zero_area = n_zero;
   tiles->n_degenerate = n_rep + n_zero;
-  if (tiles->n_degenerate == nt) {
-    free(corners);
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_EMPTY,
-                         "%s: all %zu triangles are degenerate (%zu with repeated vertices, %zu with zero area)",
-                         name, nt, n_rep, n_zero);
-  }
+}
 
-  uint32_t *parent = tsr_alloc_array(nt, sizeof(uint32_t));
-  if (!parent) {
-    free(corners);
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+/* attach[t]: the lowest non-degenerate edge neighbour of each degenerate triangle t (or, when
+ * it collapsed to one welded vertex, the lowest triangle there); UINT32_MAX where none. */
+static void attach_to_edge_neighbours(const tsr_tiles *tiles, const uint32_t *corners, const incidence *inc,
+                                      int threads, uint32_t *attach) {
+  size_t nt = tiles->n_triangles;
+  #pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
+  for (size_t t = 0; t < nt; ++t) {
+    attach[t] = UINT32_MAX;
+    if (!tiles->degenerate[t]) continue;
+    for (int e = 0; e < 3; ++e) {
+      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
+      if (a == b) continue;
+      for (size_t i = inc->offsets[a]; i < inc->offsets[a + 1]; ++i) {
+        uint32_t u = inc->items[i];
+        if (u < attach[t] && has_corner(corners, u, b)) attach[t] = u;
+      }
+    }
+    /* collapsed to one welded vertex: no edge at all; the lowest triangle at that vertex */
+    uint32_t a = corners[3 * t];
+    if (attach[t] == UINT32_MAX && a == corners[3 * t + 1] && a == corners[3 * t + 2] && inc->offsets[a] < inc->offsets[a + 1])
+      attach[t] = inc->items[inc->offsets[a]];
   }
-  for (size_t t = 0; t < nt; ++t) parent[t] = (uint32_t)t;
-  if (join_edge_neighbours(corners, tiles->degenerate, nt, tiles->n_welded_vertices, threads, parent)) {
-    free(parent), free(corners);
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-  }
-  incidence inc = {0};
-  if (tiles->n_degenerate && build_incidence(corners, tiles->degenerate, 0, nt, tiles->n_welded_vertices, &inc)) {
-    free(parent), free(corners), free_incidence(&inc);
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-  }
+}
 
-  /* Degenerate triangles: attach to the lowest non-degenerate edge neighbour. */
-  if (tiles->n_degenerate) {
-    uint32_t *attach = tsr_alloc_array(nt, sizeof(uint32_t));
-    incidence dinc = {0};
-    if (!attach || build_incidence(corners, tiles->degenerate, 1, nt, tiles->n_welded_vertices, &dinc)) {
-      free(attach), free_incidence(&dinc), free(parent), free(corners), free_incidence(&inc);
-      tsr_tiles_free(tiles);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-    }
-    #pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
-    for (size_t t = 0; t < nt; ++t) {
-      attach[t] = UINT32_MAX;
-      if (!tiles->degenerate[t]) continue;
-      for (int e = 0; e < 3; ++e) {
-        uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
-        if (a == b) continue;
-        for (size_t i = inc.offsets[a]; i < inc.offsets[a + 1]; ++i) {
-          uint32_t u = inc.items[i];
-          if (u < attach[t] && has_corner(corners, u, b)) attach[t] = u;
-        }
-      }
-      /* collapsed to one welded vertex: no edge at all; the lowest triangle at that vertex */
-      uint32_t a = corners[3 * t];
-      if (attach[t] == UINT32_MAX && a == corners[3 * t + 1] && a == corners[3 * t + 2] && inc.offsets[a] < inc.offsets[a + 1])
-        attach[t] = inc.items[inc.offsets[a]];
-    }
-    /* Degenerate triangles with only degenerate edge neighbours follow the nearest attached
-     * one (breadth-first from the attached ones, in index order: sequential, so the result does
-     * not depend on the thread count): a sliver chain stays part of its tile, and each
-     * degenerate triangle joins one tile only, so no chain ever merges two tiles. */
-    uint32_t *queue = tsr_alloc_array(tiles->n_degenerate + 1, sizeof(uint32_t));
-    if (!queue) {
-      free(attach), free_incidence(&dinc), free(parent), free(corners), free_incidence(&inc);
-      tsr_tiles_free(tiles);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-    }
-    size_t qh = 0, qt = 0;
-    for (size_t t = 0; t < nt; ++t)
-      if (tiles->degenerate[t] && attach[t] != UINT32_MAX) queue[qt++] = (uint32_t)t;
-    while (qh < qt) {
-      uint32_t t = queue[qh++];
-      for (int e = 0; e < 3; ++e) {
-        uint32_t a = corners[3 * (size_t)t + e], b = corners[3 * (size_t)t + (e + 1) % 3];
-        if (a == b) continue;
-        for (size_t i = dinc.offsets[a]; i < dinc.offsets[a + 1]; ++i) {
-          uint32_t u = dinc.items[i];
-          if (u != t && attach[u] == UINT32_MAX && has_corner(corners, u, b)) attach[u] = attach[t], queue[qt++] = u;
-        }
+/* Degenerate triangles with only degenerate edge neighbours follow the nearest attached
+ * one (breadth-first from the attached ones, in index order: sequential, so the result does
+ * not depend on the thread count): a sliver chain stays part of its tile, and each
+ * degenerate triangle joins one tile only, so no chain ever merges two tiles. */
+static int spread_attachment(const tsr_tiles *tiles, const uint32_t *corners, const incidence *dinc, uint32_t *attach) {
+  size_t nt = tiles->n_triangles;
+  uint32_t *queue = tsr_alloc_array(tiles->n_degenerate + 1, sizeof(uint32_t));
+  if (!queue) return -1;
+  size_t qh = 0, qt = 0;
+  for (size_t t = 0; t < nt; ++t)
+    if (tiles->degenerate[t] && attach[t] != UINT32_MAX) queue[qt++] = (uint32_t)t;
+  while (qh < qt) {
+    uint32_t t = queue[qh++];
+    for (int e = 0; e < 3; ++e) {
+      uint32_t a = corners[3 * (size_t)t + e], b = corners[3 * (size_t)t + (e + 1) % 3];
+      if (a == b) continue;
+      for (size_t i = dinc->offsets[a]; i < dinc->offsets[a + 1]; ++i) {
+        uint32_t u = dinc->items[i];
+        if (u != t && attach[u] == UINT32_MAX && has_corner(corners, u, b)) attach[u] = attach[t], queue[qt++] = u;
       }
     }
-    free(queue);
-    for (size_t t = 0; t < nt; ++t) {
-      if (!tiles->degenerate[t]) continue;
-      if (attach[t] != UINT32_MAX) {
-        cuf_union(parent, (uint32_t)t, attach[t]);
-        continue;
-      }
-      for (int e = 0; e < 3; ++e) { /* unattached: join unattached degenerate edge neighbours */
-        uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
-        if (a == b) continue;
-        for (size_t i = dinc.offsets[a]; i < dinc.offsets[a + 1]; ++i) {
-          uint32_t u = dinc.items[i];
-          if (u != t && attach[u] == UINT32_MAX && has_corner(corners, u, b)) cuf_union(parent, (uint32_t)t, u);
-        }
-      }
-    }
-    free(attach);
-    free_incidence(&dinc);
   }
-  free_incidence(&inc);
-  free(corners);
+  free(queue);
+  return 0;
+}
 
-  /* Number tiles by their lowest triangle: roots are the smallest member of each set. */
+/* Joins each degenerate triangle to its attachment; unattached ones join their unattached
+ * degenerate edge neighbours. */
+static void join_degenerate(const tsr_tiles *tiles, const uint32_t *corners, const incidence *dinc,
+                            const uint32_t *attach, uint32_t *parent) {
+  size_t nt = tiles->n_triangles;
+  for (size_t t = 0; t < nt; ++t) {
+    if (!tiles->degenerate[t]) continue;
+    if (attach[t] != UINT32_MAX) {
+      cuf_union(parent, (uint32_t)t, attach[t]);
+      continue;
+    }
+    for (int e = 0; e < 3; ++e) { /* unattached: join unattached degenerate edge neighbours */
+      uint32_t a = corners[3 * t + e], b = corners[3 * t + (e + 1) % 3];
+      if (a == b) continue;
+      for (size_t i = dinc->offsets[a]; i < dinc->offsets[a + 1]; ++i) {
+        uint32_t u = dinc->items[i];
+        if (u != t && attach[u] == UINT32_MAX && has_corner(corners, u, b)) cuf_union(parent, (uint32_t)t, u);
+      }
+    }
+  }
+}
+
+/* Degenerate triangles: attach to the lowest non-degenerate edge neighbour (inc lists the
+ * non-degenerate triangles at each welded vertex). -1 when out of memory. */
+static int join_degenerate_triangles(const tsr_tiles *tiles, const uint32_t *corners, const incidence *inc,
+                                     int threads, uint32_t *parent) {
+  size_t nt = tiles->n_triangles;
+  uint32_t *attach = tsr_alloc_array(nt, sizeof(uint32_t));
+  incidence dinc = {0};
+  int rc = -1;
+  if (attach && !build_incidence(corners, tiles->degenerate, 1, nt, tiles->n_welded_vertices, &dinc)) {
+    attach_to_edge_neighbours(tiles, corners, inc, threads, attach);
+    if (!spread_attachment(tiles, corners, &dinc, attach)) {
+      join_degenerate(tiles, corners, &dinc, attach, parent);
+      rc = 0;
+    }
+  }
+  free(attach);
+  free_incidence(&dinc);
+  return rc;
+}
+
+/* Number tiles by their lowest triangle: roots are the smallest member of each set. Frees
+ * parent. -1 when out of memory. */
+static int number_tiles(tsr_tiles *tiles, uint32_t *parent) {
+  size_t nt = tiles->n_triangles;
   tiles->tile_of_triangle = tsr_alloc_array(nt, sizeof(uint32_t));
   if (!tiles->tile_of_triangle) {
     free(parent);
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+    return -1;
   }
   size_t ntiles = 0;
   for (size_t t = 0; t < nt; ++t) {
@@ -470,20 +427,91 @@ tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options
   tiles->n_tiles = ntiles;
   tiles->tile_offsets = tsr_calloc_array(ntiles + 1, sizeof(size_t));
   tiles->tile_triangles = tsr_alloc_array(nt, sizeof(uint32_t));
-  if (!tiles->tile_offsets || !tiles->tile_triangles) {
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-  }
+  if (!tiles->tile_offsets || !tiles->tile_triangles) return -1;
   for (size_t t = 0; t < nt; ++t) tiles->tile_offsets[tiles->tile_of_triangle[t] + 1]++;
   for (size_t k = 0; k < ntiles; ++k) tiles->tile_offsets[k + 1] += tiles->tile_offsets[k];
   size_t *fill = tsr_alloc_array(ntiles, sizeof(size_t));
-  if (!fill) {
-    tsr_tiles_free(tiles);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
-  }
+  if (!fill) return -1;
   memcpy(fill, tiles->tile_offsets, ntiles * sizeof(size_t));
   for (size_t t = 0; t < nt; ++t) tiles->tile_triangles[fill[tiles->tile_of_triangle[t]]++] = (uint32_t)t;
   free(fill);
+  return 0;
+}
+
+/* Frees what tsr_tiles_build holds and reports running out of memory. */
+static tsr_status tiles_out_of_memory(tsr_tiles *tiles, const char *name, tsr_error *err) {
+  tsr_tiles_free(tiles);
+  return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory for tiles", name);
+}
+
+tsr_status tsr_tiles_build(const tsr_soup *soup, const tsr_weld_options *options, tsr_tiles *tiles,
+                           tsr_error *err) {
+  tsr_weld_options opt = {0};
+  if (options) opt = *options;
+  memset(tiles, 0, sizeof *tiles);
+  const char *name = soup->n_files ? soup->files[0] : "input";
+  size_t nt = soup->n_triangles;
+  if (nt == 0) return tsr_error_set(err, TSR_ERR_EMPTY, "%s: no triangles", name);
+  if (nt > UINT32_MAX / 3) /* three edges a triangle, counted in 32 bits */
+    return tsr_error_set(err, TSR_ERR_RANGE, "%s: too many triangles (%zu; at most %u)", name, nt, UINT32_MAX / 3);
+  if (!isfinite(opt.tolerance) || opt.tolerance < 0)
+    return tsr_error_set(err, TSR_ERR_NONFINITE, "weld tolerance must be a finite non-negative number");
+  int threads = tsr_threads(opt.threads);
+  double t0 = tsr_now();
+
+  double mn[3], mx[3];
+  tsr_soup_bounds(soup, mn, mx);
+  double diag = sqrt(tsr_sq(mx[0] - mn[0]) + tsr_sq(mx[1] - mn[1]) + tsr_sq(mx[2] - mn[2]));
+  double tol = weld_tolerance(soup, &opt, diag, threads);
+  tiles->weld_tolerance = tol;
+  tiles->diagonal = diag;
+  tiles->n_triangles = nt;
+
+  tiles->weld_of_vertex = tsr_alloc_array(soup->n_vertices, sizeof(uint32_t));
+  if (!tiles->weld_of_vertex) return tiles_out_of_memory(tiles, name, err);
+  tsr_status st = tsr_weld_vertices(soup->positions, soup->n_vertices, tol, threads, tiles->weld_of_vertex,
+                                    &tiles->n_welded_vertices, err);
+  if (st) {
+    tsr_tiles_free(tiles);
+    return st;
+  }
+  double t1 = tsr_now();
+  tiles->time_weld_s = t1 - t0;
+  /* allocated after the weld, whose scratch is the largest of the run (peak memory) */
+  tiles->degenerate = tsr_alloc_array(nt, sizeof(uint8_t));
+  uint32_t *corners = tsr_alloc_array(3 * nt, sizeof(uint32_t));
+  if (!tiles->degenerate || !corners) {
+    free(corners);
+    return tiles_out_of_memory(tiles, name, err);
+  }
+
+  classify_triangles(soup, tiles, corners, threads);
+  if (tiles->n_degenerate == nt) {
+    free(corners);
+    size_t n_rep = tiles->n_degenerate_repeated, n_zero = tiles->n_degenerate_zero_area;
+    tsr_tiles_free(tiles);
+    return tsr_error_set(err, TSR_ERR_EMPTY,
+                         "%s: all %zu triangles are degenerate (%zu with repeated vertices, %zu with zero area)",
+                         name, nt, n_rep, n_zero);
+  }
+
+  uint32_t *parent = tsr_alloc_array(nt, sizeof(uint32_t));
+  if (!parent) {
+    free(corners);
+    return tiles_out_of_memory(tiles, name, err);
+  }
+  for (size_t t = 0; t < nt; ++t) parent[t] = (uint32_t)t;
+  incidence inc = {0};
+  if (join_edge_neighbours(corners, tiles->degenerate, nt, tiles->n_welded_vertices, threads, parent) ||
+      (tiles->n_degenerate && build_incidence(corners, tiles->degenerate, 0, nt, tiles->n_welded_vertices, &inc)) ||
+      (tiles->n_degenerate && join_degenerate_triangles(tiles, corners, &inc, threads, parent))) {
+    free(parent), free(corners), free_incidence(&inc);
+    return tiles_out_of_memory(tiles, name, err);
+  }
+  free_incidence(&inc);
+  free(corners);
+
+  if (number_tiles(tiles, parent)) return tiles_out_of_memory(tiles, name, err);
   tiles->time_connect_s = tsr_now() - t1;
   return TSR_OK;
 }
