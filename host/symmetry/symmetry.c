@@ -609,6 +609,187 @@ static void add_family(sym_ctx *c, tsr_sym_kind kind, const double axis[3]) {
   if (axis) memcpy(e->axis, axis, 3 * sizeof(double));
 }
 
+/* 0. The shape's moment coefficients: the caller's (moments, moment_shape) or computed here
+ * into own; the centroid goes to out. */
+static tsr_status shape_moments(const tsr_soup *soup, const uint32_t *triangles, size_t n, const uint8_t *degenerate,
+                                const tsr_moments *moments, size_t moment_shape, int order, tsr_device *device,
+                                tsr_moments *own, const double **coeffs, int *P, tsr_symmetry *out, tsr_error *err) {
+  tsr_status st = TSR_OK;
+  if (moments) {
+    *coeffs = moments->coeffs + moment_shape * moments->n_coeffs;
+    *P = moments->P < order / 2 ? moments->P : order / 2;
+    memcpy(out->centroid, moments->centroid + 3 * moment_shape, sizeof out->centroid);
+    if (!(moments->area[moment_shape] > 0)) st = tsr_error_set(err, TSR_ERR_EMPTY, "symmetry: the shape has no area");
+  } else {
+    size_t offsets[2] = {0, n};
+    tsr_moments_options mo = {.max_order = order};
+    st = tsr_moments_compute(soup, 1, offsets, triangles, degenerate, &mo, device, own, err);
+    if (!st && !(own->area[0] > 0)) st = tsr_error_set(err, TSR_ERR_EMPTY, "symmetry: the shape has no area");
+    *coeffs = own->coeffs;
+    *P = own->P;
+    if (!st) memcpy(out->centroid, own->centroid, sizeof out->centroid);
+  }
+  return st;
+}
+
+/* 1. Spherical? Every moment function constant within the tolerance, and the shape invariant
+ * under rotations about irrational axes. */
+static int is_spherical(sym_ctx *c, const double *coeffs, int P, double eps) {
+  int isotropic = 1;
+  for (int p = 1; p <= P; ++p) isotropic &= tsr_moment_anisotropy(coeffs, p) <= fmax(1e-9, 10 * eps);
+  if (!isotropic) return 0;
+  static const double axes[3][3] = {{0.36, 0.48, 0.8}, {-0.6, 0.0, 0.8}, {0.48, -0.8, 0.36}};
+  static const double angles[3] = {1.0, M_SQRT2, 2.718281828459045};
+  double R[3][9];
+  for (int i = 0; i < 3; ++i) tsr_sym_rotation(axes[i], angles[i], R[i]);
+  return verify_continuous(c, (const double(*)[9])R, 3);
+}
+
+/* 2. Candidate axes from the moment functions, then from the shape's own points; NULL (with
+ * c->st set) when out of memory. */
+static tsr_critical_dir *candidate_axes(sym_ctx *c, const tsr_soup *soup, const uint32_t *triangles, size_t n,
+                                        const double *coeffs, int P, double thr, tsr_symmetry *out, int *n_cand_out) {
+  int n_cand = 0, informative[TSR_MOMENT_MAX_P], n_inf = 0;
+  for (int p = 1; p <= P; ++p)
+    if (tsr_moment_anisotropy(coeffs, p) > 1e-10) informative[n_inf++] = p, out->orders_used |= 1 << p;
+  tsr_critical_dir *cand = tsr_alloc_array(512 * (size_t)(n_inf ? n_inf : 1) + GEOMETRIC_AXES, sizeof *cand);
+  if (!cand) c->st = tsr_error_set(c->err, TSR_ERR_MEMORY, "out of memory for candidate axes");
+  for (int i = 0; i < n_inf && !c->st; ++i) {
+    tsr_critical_dir found[512];
+    int k = tsr_moment_critical_points(coeffs, informative[i], found, 512);
+    for (int j = 0; j < k; ++j) {
+      /* a symmetry axis is critical for every order (Theorem 8): keep the common ones */
+      int common = 1;
+      for (int q = 0; q < n_inf && common; ++q)
+        common = tsr_moment_gradient_residual(coeffs, informative[q], found[j].dir) <= thr;
+      if (!common) continue;
+      double d[3] = {found[j].dir[0], found[j].dir[1], found[j].dir[2]};
+      double res = tsr_refine_common_critical(coeffs, informative, n_inf, d);
+      /* duplicates (within the tolerance) keep the best common critical point */
+      int dup = -1;
+      for (int q = 0; q < n_cand && dup < 0; ++q)
+        if (fabs(dot3(cand[q].dir, d)) > cos(c->same)) dup = q;
+      if (dup >= 0) {
+        if (res < cand[dup].residual) memcpy(cand[dup].dir, d, sizeof d), cand[dup].residual = res;
+        continue;
+      }
+      cand[n_cand] = found[j];
+      memcpy(cand[n_cand].dir, d, sizeof d);
+      cand[n_cand].residual = res;
+      ++n_cand;
+    }
+  }
+  /* and from the shape's own points (sym_geometry.c): what the moments say about a nearly
+   * isotropic shape written with few digits is rounding noise */
+  double dirs[3 * GEOMETRIC_AXES];
+  int nd = c->st ? 0 : geometric_axes(c, soup, triangles, n, dirs, GEOMETRIC_AXES);
+  for (int j = 0; j < nd; ++j) {
+    int dup = 0;
+    for (int q = 0; q < n_cand && !dup; ++q) dup = fabs(dot3(cand[q].dir, dirs + 3 * j)) > cos(c->same);
+    if (dup) continue;
+    memset(&cand[n_cand], 0, sizeof cand[n_cand]);
+    memcpy(cand[n_cand].dir, dirs + 3 * j, 3 * sizeof(double));
+    cand[n_cand].kind = 2;
+    ++n_cand;
+  }
+  *n_cand_out = n_cand;
+  return cand;
+}
+
+/* 3. Parameters and verification, axis by axis; 1 when an axis of revolution was found (into
+ * rev_axis). Axes about which the moments look like a revolution come first: the moment
+ * functions are then constant along the circle perpendicular to them, so the candidates found
+ * on that circle sit at arbitrary azimuths and are skipped (the perpendicular elements come
+ * from the vertices instead, see perpendicular_from_vertices). */
+static int verify_axes(sym_ctx *c, const tsr_critical_dir *cand, int n_cand, const double *coeffs, int P, double thr,
+                       int max_fold, double rev_axis[3]) {
+  int revolution = 0;
+  int *blind = cand ? tsr_alloc_array((size_t)(n_cand ? n_cand : 1), sizeof(int)) : NULL;
+  for (int i = 0; i < n_cand && blind; ++i) {
+    double e[2 * TSR_MOMENT_MAX_P + 1];
+    tsr_moment_spectrum(coeffs, P, cand[i].dir, e);
+    blind[i] = tsr_moment_fold(e, P, thr) == 0;
+  }
+  double blind_axes[64][3];
+  int n_blind = 0;
+  for (int pass = 0; pass < 2 && blind; ++pass)
+    for (int i = 0; i < n_cand && !c->st && !revolution; ++i) {
+      if (blind[i] != (pass == 0)) continue;
+      int skip = 0;
+      for (int j = 0; j < n_blind && !skip; ++j) skip = fabs(dot3(blind_axes[j], cand[i].dir)) < 1e-6;
+      if (skip) continue;
+      if (axis_elements(c, P, cand[i].dir, max_fold)) {
+        revolution = 1;
+        memcpy(rev_axis, cand[i].dir, 3 * sizeof(double));
+      } else if (blind[i] && n_blind < 64) {
+        memcpy(blind_axes[n_blind++], cand[i].dir, 3 * sizeof(double));
+      }
+    }
+  free(blind);
+  return revolution;
+}
+
+/* 4a. The group of a spherical shape: K, or Kh with the central inversion. */
+static void spherical_group(sym_ctx *c, tsr_symmetry *out) {
+  double M[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1}, d;
+  int kh = verify(M, &d, c);
+  c->n_el = 1;
+  add_family(c, TSR_SYM_ALL_ROTATIONS, NULL);
+  if (kh) add_element(c, M, d);
+  snprintf(out->group, sizeof out->group, "%s", kh ? "Kh" : "K");
+  out->continuous = 2;
+}
+
+/* 4b. The group of a shape of revolution about rev_axis: Cinf, Cinfv, Cinfh or Dinfh, from the
+ * horizontal mirror, the inversion and one vertical mirror. */
+static void revolution_group(sym_ctx *c, const double rev_axis[3], tsr_symmetry *out) {
+  double S[9], d, I[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1};
+  tsr_sym_mirror(rev_axis, S);
+  int sigma_h = verify(S, &d, c);
+  double ds = d, di = 0;
+  int inv = verify(I, &di, c);
+  double perp[3] = {rev_axis[1] - rev_axis[2], rev_axis[2] - rev_axis[0], rev_axis[0] - rev_axis[1]};
+  if (dot3(perp, perp) < 1e-12) perp[0] = 1, perp[1] = 0, perp[2] = 0;
+  double nrm[3];
+  cross3(rev_axis, perp, nrm);
+  double V[9], dv;
+  tsr_sym_mirror(nrm, V);
+  int sigma_v = verify(V, &dv, c);
+  c->n_el = 1;
+  add_family(c, TSR_SYM_REVOLUTION, rev_axis);
+  if (sigma_v) add_family(c, TSR_SYM_MIRROR_PENCIL, rev_axis);
+  if (sigma_h) add_element(c, S, ds);
+  if (inv) add_element(c, I, di);
+  if (sigma_h || inv) add_family(c, TSR_SYM_HALF_TURN_FAN, rev_axis);
+  snprintf(out->group, sizeof out->group, "%s", (sigma_h || inv) ? (sigma_v ? "Dinfh" : "Cinfh") : (sigma_v ? "Cinfv" : "Cinf"));
+  out->continuous = 1;
+  memcpy(out->principal_axis, rev_axis, 3 * sizeof(double));
+}
+
+/* 4c. A finite point group: the largest verified subgroup of the closure of the elements found. */
+static tsr_status finite_group(sym_ctx *c, size_t max_elements, tsr_symmetry *out, tsr_error *err) {
+  /* no finite point group is larger than 120 unless it is axial (4n for an n-fold axis) */
+  int biggest_fold = 1;
+  for (size_t i = 1; i < c->n_el; ++i)
+    if ((c->el[i].kind == TSR_SYM_ROTATION || c->el[i].kind == TSR_SYM_ROTOREFLECTION) && c->el[i].fold > biggest_fold)
+      biggest_fold = c->el[i].fold;
+  size_t cap = 4 * (size_t)biggest_fold > 120 ? 4 * (size_t)biggest_fold : 120;
+  /* At a loose tolerance a shape can have ε-symmetries that are no symmetry of its ideal form
+   * (a cylinder turned by a random half-turn stays within its facet error), and near the
+   * tolerance two elements that pass can compose into one that fails: the group reported is
+   * the largest verified subgroup (sym_subgroup.c), the closure itself when all of it verifies.
+   * Elements within twice `same` are one (two measured copies of one ideal element). */
+  tsr_status st = tsr_sym_largest_subgroup(&c->el, &c->n_el, &c->cap_el, cap < max_elements ? cap : max_elements,
+                                           verify_product_cb, c, 2 * c->same, &out->n_dropped, err);
+  if (!st && !c->st) {
+    out->order = tsr_sym_group_name(c->el, c->n_el, out->group, out->principal_axis);
+    if (out->order != (int)c->n_el) /* cannot happen: the search keeps only groups it can name */
+      st = tsr_error_set(err, TSR_ERR_ARGUMENT, "symmetry: internal error, %zu elements name no point group", c->n_el);
+  }
+  out->complete = out->n_dropped == 0;
+  return st;
+}
+
 tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, size_t n, const uint8_t *degenerate,
                                const tsr_moments *moments, size_t moment_shape, const tsr_symmetry_options *options,
                                tsr_device *device, tsr_symmetry *out, tsr_error *err) {
@@ -630,21 +811,8 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
   tsr_moments own = {0};
   const double *coeffs;
   int P;
-  tsr_status st = TSR_OK;
-  if (moments) {
-    coeffs = moments->coeffs + moment_shape * moments->n_coeffs;
-    P = moments->P < order / 2 ? moments->P : order / 2;
-    memcpy(out->centroid, moments->centroid + 3 * moment_shape, sizeof out->centroid);
-    if (!(moments->area[moment_shape] > 0)) st = tsr_error_set(err, TSR_ERR_EMPTY, "symmetry: the shape has no area");
-  } else {
-    size_t offsets[2] = {0, n};
-    tsr_moments_options mo = {.max_order = order};
-    st = tsr_moments_compute(soup, 1, offsets, triangles, degenerate, &mo, device, &own, err);
-    if (!st && !(own.area[0] > 0)) st = tsr_error_set(err, TSR_ERR_EMPTY, "symmetry: the shape has no area");
-    coeffs = own.coeffs;
-    P = own.P;
-    if (!st) memcpy(out->centroid, own.centroid, sizeof out->centroid);
-  }
+  tsr_status st =
+      shape_moments(soup, triangles, n, degenerate, moments, moment_shape, order, device, &own, &coeffs, &P, out, err);
   out->time_moments_s = tsr_now() - t0;
   sym_ctx c = {.dev = device, .err = err, .max_candidates = o.max_candidates > 0 ? (size_t)o.max_candidates : 20000};
   if (!st)
@@ -673,93 +841,16 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
   /* 1. spherical? */
   double t1 = tsr_now();
   double v1 = c.time_verify;
-  int isotropic = 1;
-  for (int p = 1; p <= P; ++p) isotropic &= tsr_moment_anisotropy(coeffs, p) <= fmax(1e-9, 10 * eps);
-  int revolution = 0, spherical = 0;
-  double rev_axis[3] = {0, 0, 0};
-  if (isotropic) {
-    static const double axes[3][3] = {{0.36, 0.48, 0.8}, {-0.6, 0.0, 0.8}, {0.48, -0.8, 0.36}};
-    static const double angles[3] = {1.0, M_SQRT2, 2.718281828459045};
-    double R[3][9];
-    for (int i = 0; i < 3; ++i) tsr_sym_rotation(axes[i], angles[i], R[i]);
-    spherical = verify_continuous(&c, (const double(*)[9])R, 3);
-  }
+  int spherical = is_spherical(&c, coeffs, P, eps);
   /* 2. candidate axes from the moment functions */
   tsr_critical_dir *cand = NULL;
-  int n_cand = 0, informative[TSR_MOMENT_MAX_P], n_inf = 0;
-  if (!spherical && !c.st) {
-    for (int p = 1; p <= P; ++p)
-      if (tsr_moment_anisotropy(coeffs, p) > 1e-10) informative[n_inf++] = p, out->orders_used |= 1 << p;
-    cand = tsr_alloc_array(512 * (size_t)(n_inf ? n_inf : 1) + GEOMETRIC_AXES, sizeof *cand);
-    if (!cand) c.st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for candidate axes");
-    for (int i = 0; i < n_inf && !c.st; ++i) {
-      tsr_critical_dir found[512];
-      int k = tsr_moment_critical_points(coeffs, informative[i], found, 512);
-      for (int j = 0; j < k; ++j) {
-        /* a symmetry axis is critical for every order (Theorem 8): keep the common ones */
-        int common = 1;
-        for (int q = 0; q < n_inf && common; ++q)
-          common = tsr_moment_gradient_residual(coeffs, informative[q], found[j].dir) <= thr;
-        if (!common) continue;
-        double d[3] = {found[j].dir[0], found[j].dir[1], found[j].dir[2]};
-        double res = tsr_refine_common_critical(coeffs, informative, n_inf, d);
-        /* duplicates (within the tolerance) keep the best common critical point */
-        int dup = -1;
-        for (int q = 0; q < n_cand && dup < 0; ++q)
-          if (fabs(dot3(cand[q].dir, d)) > cos(c.same)) dup = q;
-        if (dup >= 0) {
-          if (res < cand[dup].residual) memcpy(cand[dup].dir, d, sizeof d), cand[dup].residual = res;
-          continue;
-        }
-        cand[n_cand] = found[j];
-        memcpy(cand[n_cand].dir, d, sizeof d);
-        cand[n_cand].residual = res;
-        ++n_cand;
-      }
-    }
-    /* and from the shape's own points (sym_geometry.c): what the moments say about a nearly
-     * isotropic shape written with few digits is rounding noise */
-    double dirs[3 * GEOMETRIC_AXES];
-    int nd = c.st ? 0 : geometric_axes(&c, soup, triangles, n, dirs, GEOMETRIC_AXES);
-    for (int j = 0; j < nd; ++j) {
-      int dup = 0;
-      for (int q = 0; q < n_cand && !dup; ++q) dup = fabs(dot3(cand[q].dir, dirs + 3 * j)) > cos(c.same);
-      if (dup) continue;
-      memset(&cand[n_cand], 0, sizeof cand[n_cand]);
-      memcpy(cand[n_cand].dir, dirs + 3 * j, 3 * sizeof(double));
-      cand[n_cand].kind = 2;
-      ++n_cand;
-    }
-  }
+  int n_cand = 0;
+  if (!spherical && !c.st) cand = candidate_axes(&c, soup, triangles, n, coeffs, P, thr, out, &n_cand);
   out->time_axes_s = tsr_now() - t1 - (c.time_verify - v1);
   /* 3. parameters and verification, axis by axis */
   double t2 = tsr_now(), v2 = c.time_verify;
-  /* Axes about which the moments look like a revolution come first: the moment functions
-   * are then constant along the circle perpendicular to them, so the candidates found on that
-   * circle sit at arbitrary azimuths and are skipped (the perpendicular elements come from
-   * the vertices instead, see perpendicular_from_vertices). */
-  int *blind = cand ? tsr_alloc_array((size_t)(n_cand ? n_cand : 1), sizeof(int)) : NULL;
-  for (int i = 0; i < n_cand && blind; ++i) {
-    double e[2 * TSR_MOMENT_MAX_P + 1];
-    tsr_moment_spectrum(coeffs, P, cand[i].dir, e);
-    blind[i] = tsr_moment_fold(e, P, thr) == 0;
-  }
-  double blind_axes[64][3];
-  int n_blind = 0;
-  for (int pass = 0; pass < 2 && blind; ++pass)
-    for (int i = 0; i < n_cand && !c.st && !revolution; ++i) {
-      if (blind[i] != (pass == 0)) continue;
-      int skip = 0;
-      for (int j = 0; j < n_blind && !skip; ++j) skip = fabs(dot3(blind_axes[j], cand[i].dir)) < 1e-6;
-      if (skip) continue;
-      if (axis_elements(&c, P, cand[i].dir, max_fold)) {
-        revolution = 1;
-        memcpy(rev_axis, cand[i].dir, sizeof rev_axis);
-      } else if (blind[i] && n_blind < 64) {
-        memcpy(blind_axes[n_blind++], cand[i].dir, 3 * sizeof(double));
-      }
-    }
-  free(blind);
+  double rev_axis[3] = {0, 0, 0};
+  int revolution = verify_axes(&c, cand, n_cand, coeffs, P, thr, max_fold, rev_axis);
   if (!spherical && !c.st) {
     double M[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1};
     try_element(&c, M); /* the central inversion needs no axis (§4.4) */
@@ -768,57 +859,12 @@ tsr_status tsr_symmetry_detect(const tsr_soup *soup, const uint32_t *triangles, 
   /* 4. the group */
   double t3 = tsr_now(), v3 = c.time_verify;
   out->closed = 1, out->complete = 1;
-  if (spherical && !c.st) {
-    double M[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1}, d;
-    int kh = verify(M, &d, &c);
-    c.n_el = 1;
-    add_family(&c, TSR_SYM_ALL_ROTATIONS, NULL);
-    if (kh) add_element(&c, M, d);
-    snprintf(out->group, sizeof out->group, "%s", kh ? "Kh" : "K");
-    out->continuous = 2;
-  } else if (revolution && !c.st) {
-    double S[9], d, I[9] = {-1, 0, 0, 0, -1, 0, 0, 0, -1};
-    tsr_sym_mirror(rev_axis, S);
-    int sigma_h = verify(S, &d, &c);
-    double ds = d, di = 0;
-    int inv = verify(I, &di, &c);
-    double perp[3] = {rev_axis[1] - rev_axis[2], rev_axis[2] - rev_axis[0], rev_axis[0] - rev_axis[1]};
-    if (dot3(perp, perp) < 1e-12) perp[0] = 1, perp[1] = 0, perp[2] = 0;
-    double nrm[3];
-    cross3(rev_axis, perp, nrm);
-    double V[9], dv;
-    tsr_sym_mirror(nrm, V);
-    int sigma_v = verify(V, &dv, &c);
-    c.n_el = 1;
-    add_family(&c, TSR_SYM_REVOLUTION, rev_axis);
-    if (sigma_v) add_family(&c, TSR_SYM_MIRROR_PENCIL, rev_axis);
-    if (sigma_h) add_element(&c, S, ds);
-    if (inv) add_element(&c, I, di);
-    if (sigma_h || inv) add_family(&c, TSR_SYM_HALF_TURN_FAN, rev_axis);
-    snprintf(out->group, sizeof out->group, "%s", (sigma_h || inv) ? (sigma_v ? "Dinfh" : "Cinfh") : (sigma_v ? "Cinfv" : "Cinf"));
-    out->continuous = 1;
-    memcpy(out->principal_axis, rev_axis, sizeof rev_axis);
-  } else if (!c.st) {
-    /* no finite point group is larger than 120 unless it is axial (4n for an n-fold axis) */
-    int biggest_fold = 1;
-    for (size_t i = 1; i < c.n_el; ++i)
-      if ((c.el[i].kind == TSR_SYM_ROTATION || c.el[i].kind == TSR_SYM_ROTOREFLECTION) && c.el[i].fold > biggest_fold)
-        biggest_fold = c.el[i].fold;
-    size_t cap = 4 * (size_t)biggest_fold > 120 ? 4 * (size_t)biggest_fold : 120;
-    /* At a loose tolerance a shape can have ε-symmetries that are no symmetry of its ideal form
-     * (a cylinder turned by a random half-turn stays within its facet error), and near the
-     * tolerance two elements that pass can compose into one that fails: the group reported is
-     * the largest verified subgroup (sym_subgroup.c), the closure itself when all of it verifies.
-     * Elements within twice `same` are one (two measured copies of one ideal element). */
-    st = tsr_sym_largest_subgroup(&c.el, &c.n_el, &c.cap_el, cap < max_elements ? cap : max_elements, verify_product_cb, &c,
-                                  2 * c.same, &out->n_dropped, err);
-    if (!st && !c.st) {
-      out->order = tsr_sym_group_name(c.el, c.n_el, out->group, out->principal_axis);
-      if (out->order != (int)c.n_el) /* cannot happen: the search keeps only groups it can name */
-        st = tsr_error_set(err, TSR_ERR_ARGUMENT, "symmetry: internal error, %zu elements name no point group", c.n_el);
-    }
-    out->complete = out->n_dropped == 0;
-  }
+  if (spherical && !c.st)
+    spherical_group(&c, out);
+  else if (revolution && !c.st)
+    revolution_group(&c, rev_axis, out);
+  else if (!c.st)
+    st = finite_group(&c, max_elements, out, err);
   out->time_group_s = tsr_now() - t3 - (c.time_verify - v3);
   out->time_verification_s = c.time_verify;
   if (!st) st = c.st;
