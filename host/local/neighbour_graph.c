@@ -318,6 +318,202 @@ typedef struct { /* per thread: tile pairs (the candidates, then the edges) and 
   int failed;
 } edge_list;
 
+/* What the steps of tsr_neighbour_graph_build share. */
+typedef struct graph_build {
+  const tsr_soup *soup;
+  const tsr_tiles *tiles;
+  double delta;
+  int nthreads;
+  double *tlo, *thi;  /* triangle boxes, indexed by soup triangle id */
+  double *klo, *khi;  /* tile boxes, enlarged by delta on the low side */
+  tile_trees tt;
+  box_node *tile_nodes;
+  uint32_t *tile_perm;
+  double *scratch;
+  edge_list *lists;   /* one a thread */
+  uint32_t (*cand)[2]; /* candidate tile pairs (a < b): boxes within delta */
+  size_t n_cand;
+  uint8_t *cand_within, *needs_tree;
+  size_t max_tile;    /* triangles in the largest tile */
+} graph_build;
+
+/* 1. the tiles' boxes: tiles->info's (the min and max of the same corners, so the same
+   numbers) or, when it is absent, from their triangles */
+static void tile_boxes(graph_build *g) {
+  const tsr_tiles *tiles = g->tiles;
+  size_t nt = tiles->n_tiles;
+  double delta = g->delta;
+  g->max_tile = 0;
+  for (size_t k = 0; k < nt; ++k)
+    if (tiles->tile_offsets[k + 1] - tiles->tile_offsets[k] > g->max_tile) g->max_tile = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
+#pragma omp parallel for num_threads(g->nthreads) schedule(dynamic, 64)
+  for (size_t k = 0; k < nt; ++k) {
+    size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    if (tiles->info) {
+      memcpy(lo, tiles->info[k].bbox_min, sizeof lo), memcpy(hi, tiles->info[k].bbox_max, sizeof hi);
+      b = e;
+    }
+    for (size_t i = b; i < e; ++i) {
+      double c[9];
+      triangle_corners(g->soup, tiles->tile_triangles[i], c);
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = fmin(lo[d], fmin(c[d], fmin(c[3 + d], c[6 + d])));
+        hi[d] = fmax(hi[d], fmax(c[d], fmax(c[3 + d], c[6 + d])));
+      }
+    }
+    for (int d = 0; d < 3; ++d) g->klo[3 * k + d] = lo[d] - delta, g->khi[3 * k + d] = hi[d];
+  }
+}
+
+/* The tiles b > a whose enlarged boxes overlap a's, appended to L (L->failed when out of memory). */
+static void query_tile_tree(const graph_build *g, size_t a, edge_list *L) {
+  const double *klo = g->klo, *khi = g->khi;
+  float qlo[3], qhi[3];
+  for (int d = 0; d < 3; ++d) qlo[d] = round_down(klo[3 * a + d]), qhi[d] = round_up(khi[3 * a + d]);
+  uint32_t stack[128];
+  int sp = 0;
+  stack[sp++] = 0;
+  while (sp && !L->failed) {
+    const box_node *nd = &g->tile_nodes[stack[--sp]];
+    int overlap = 1;
+    for (int d = 0; d < 3; ++d)
+      if (nd->lo[d] > qhi[d] || nd->hi[d] < qlo[d]) overlap = 0;
+    if (!overlap) continue;
+    if (!nd->count) {
+      stack[sp++] = nd->first, stack[sp++] = nd->first + 1;
+      continue;
+    }
+    for (uint32_t i = 0; i < nd->count; ++i) {
+      uint32_t b = g->tile_perm[nd->first + i];
+      if (b <= a) continue;
+      int ov = 1;
+      for (int d = 0; d < 3; ++d)
+        if (klo[3 * (size_t)b + d] > khi[3 * a + d] || khi[3 * (size_t)b + d] < klo[3 * a + d]) ov = 0;
+      if (!ov) continue;
+      if (tsr_grow((void **)&L->edges, &L->cap, L->n + 1, sizeof *L->edges)) {
+        L->failed = 1;
+        break;
+      }
+      L->edges[L->n][0] = (uint32_t)a, L->edges[L->n][1] = b;
+      ++L->n;
+    }
+  }
+}
+
+/* 2. the candidate pairs: the tile tree over boxes enlarged by delta on the low side only (two
+   enlarged boxes overlap iff the original boxes are within delta on every axis); gathered
+   from the threads' lists into g->cand, in thread order */
+static tsr_status candidate_pairs(graph_build *g, tsr_error *err) {
+  size_t nt = g->tiles->n_tiles;
+  int nthreads = g->nthreads;
+  edge_list *lists = g->lists;
+  build_tree(g->klo, g->khi, NULL, nt, g->tile_nodes, g->tile_perm, g->scratch);
+#pragma omp parallel num_threads(nthreads)
+  {
+    edge_list *L = &lists[omp_get_thread_num()];
+#pragma omp for schedule(dynamic, 16)
+    for (size_t a = 0; a < nt; ++a) {
+      if (L->failed) continue;
+      query_tile_tree(g, a, L);
+    }
+  }
+  size_t n_cand = 0;
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].failed)
+      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the candidate pairs of the neighbourhood graph");
+    n_cand += lists[t].n;
+  }
+  g->cand = tsr_alloc_array(n_cand + 1, sizeof *g->cand);
+  g->cand_within = tsr_alloc_array(n_cand + 1, 1);
+  g->needs_tree = tsr_calloc_array(nt + 1, 1);
+  if (!g->cand || !g->cand_within || !g->needs_tree)
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the candidate pairs of the neighbourhood graph");
+  n_cand = 0;
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].n) memcpy(g->cand + n_cand, lists[t].edges, lists[t].n * sizeof *g->cand);
+    n_cand += lists[t].n;
+    free(lists[t].edges), lists[t].edges = NULL, lists[t].n = lists[t].cap = 0;
+  }
+  g->n_cand = n_cand;
+  return TSR_OK;
+}
+
+/* 3. the triangle trees of the tiles in some candidate pair only: in a scene of separate
+   objects most tiles have none, and building every tree cost more than the rest */
+static tsr_status triangle_trees(graph_build *g, tsr_error *err) {
+  const tsr_tiles *tiles = g->tiles;
+  size_t nt = tiles->n_tiles;
+  for (size_t c = 0; c < g->n_cand; ++c) g->needs_tree[g->cand[c][0]] = g->needs_tree[g->cand[c][1]] = 1;
+  int fail = 0;
+#pragma omp parallel num_threads(g->nthreads)
+  {
+    double *sc = tsr_alloc_array(3 * g->max_tile + 3, sizeof(double));
+    if (!sc) {
+#pragma omp atomic write
+      fail = 1;
+    }
+#pragma omp for schedule(dynamic, 16)
+    for (size_t k = 0; k < nt; ++k) {
+      if (!sc || !g->needs_tree[k]) continue;
+      size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
+      for (size_t i = b; i < e; ++i) {
+        uint32_t t = tiles->tile_triangles[i];
+        double c[9];
+        triangle_corners(g->soup, t, c);
+        for (int d = 0; d < 3; ++d) {
+          g->tlo[3 * (size_t)t + d] = fmin(c[d], fmin(c[3 + d], c[6 + d]));
+          g->thi[3 * (size_t)t + d] = fmax(c[d], fmax(c[3 + d], c[6 + d]));
+        }
+      }
+      if (e > b)
+        build_tree(g->tlo, g->thi, tiles->tile_triangles + b, e - b, g->tt.nodes + g->tt.node_offset[k], g->tt.perm + b, sc);
+    }
+    free(sc);
+  }
+  if (fail) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees");
+  return TSR_OK;
+}
+
+/* 4. every candidate pair decided exactly, in parallel; the edges in candidate order, sorted
+   into out->edges */
+static tsr_status decide_pairs(graph_build *g, tsr_neighbour_graph *out, tsr_error *err) {
+  int nthreads = g->nthreads;
+  size_t n_cand = g->n_cand;
+  edge_list *lists = g->lists;
+#pragma omp parallel num_threads(nthreads)
+  {
+    edge_list *L = &lists[omp_get_thread_num()];
+#pragma omp for schedule(dynamic, 16)
+    for (size_t c = 0; c < n_cand; ++c)
+      g->cand_within[c] =
+          (uint8_t)tiles_within(g->soup, &g->tt, g->tiles->tile_offsets, g->cand[c][0], g->cand[c][1], g->delta, &L->tests);
+  }
+  for (size_t c = 0; c < n_cand; ++c)
+    if (g->cand_within[c]) {
+      if (tsr_grow((void **)&lists[0].edges, &lists[0].cap, lists[0].n + 1, sizeof *lists[0].edges)) {
+        lists[0].failed = 1;
+        break;
+      }
+      lists[0].edges[lists[0].n][0] = g->cand[c][0], lists[0].edges[lists[0].n][1] = g->cand[c][1];
+      ++lists[0].n;
+    }
+  size_t total = 0;
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].failed) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the edges of the neighbourhood graph");
+    total += lists[t].n;
+    out->n_triangle_tests += lists[t].tests;
+  }
+  out->edges = tsr_alloc_array(total + 1, sizeof *out->edges);
+  if (!out->edges) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the edges of the neighbourhood graph");
+  for (int t = 0; t < nthreads; ++t) {
+    if (lists[t].n) memcpy(out->edges + out->n_edges, lists[t].edges, lists[t].n * sizeof *out->edges);
+    out->n_edges += lists[t].n;
+  }
+  qsort(out->edges, out->n_edges, sizeof *out->edges, edge_cmp);
+  return TSR_OK;
+}
+
 tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tiles, const uint32_t *colour, double delta,
                                      int threads, tsr_neighbour_graph *out, tsr_error *err) {
   double t0 = tsr_now();
@@ -329,190 +525,43 @@ tsr_status tsr_neighbour_graph_build(const tsr_soup *soup, const tsr_tiles *tile
     return TSR_OK;
   }
   int nthreads = tsr_threads(threads);
-  /* triangle boxes, indexed by soup triangle id */
-  double *tlo = tsr_alloc_array(3 * ntri, sizeof(double)), *thi = tsr_alloc_array(3 * ntri, sizeof(double));
-  double *klo = tsr_alloc_array(3 * nt, sizeof(double)), *khi = tsr_alloc_array(3 * nt, sizeof(double));
-  tile_trees tt = {tsr_alloc_array(nt + 1, sizeof(size_t)), NULL, tsr_alloc_array(ntri + 1, sizeof(uint32_t))};
-  box_node *tile_nodes = tsr_alloc_array(2 * nt, sizeof(box_node));
-  uint32_t *tile_perm = tsr_alloc_array(nt, sizeof(uint32_t));
-  double *scratch = tsr_alloc_array(3 * nt, sizeof(double));
-  edge_list *lists = tsr_calloc_array((size_t)nthreads, sizeof(edge_list));
-  uint32_t (*cand)[2] = NULL; /* candidate tile pairs (a < b): boxes within delta */
-  uint8_t *cand_within = NULL, *needs_tree = NULL;
-  if (!tlo || !thi || !klo || !khi || !tt.node_offset || !tt.perm || !tile_nodes || !tile_perm || !scratch || !lists) {
+  graph_build g = {.soup = soup, .tiles = tiles, .delta = delta, .nthreads = nthreads};
+  g.tlo = tsr_alloc_array(3 * ntri, sizeof(double)), g.thi = tsr_alloc_array(3 * ntri, sizeof(double));
+  g.klo = tsr_alloc_array(3 * nt, sizeof(double)), g.khi = tsr_alloc_array(3 * nt, sizeof(double));
+  g.tt = (tile_trees){tsr_alloc_array(nt + 1, sizeof(size_t)), NULL, tsr_alloc_array(ntri + 1, sizeof(uint32_t))};
+  g.tile_nodes = tsr_alloc_array(2 * nt, sizeof(box_node));
+  g.tile_perm = tsr_alloc_array(nt, sizeof(uint32_t));
+  g.scratch = tsr_alloc_array(3 * nt, sizeof(double));
+  g.lists = tsr_calloc_array((size_t)nthreads, sizeof(edge_list));
+  if (!g.tlo || !g.thi || !g.klo || !g.khi || !g.tt.node_offset || !g.tt.perm || !g.tile_nodes || !g.tile_perm ||
+      !g.scratch || !g.lists) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the neighbourhood graph of %zu tiles", nt);
     goto done;
   }
-  tt.node_offset[0] = 0;
+  g.tt.node_offset[0] = 0;
   for (size_t k = 0; k < nt; ++k) {
     size_t n = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
-    tt.node_offset[k + 1] = tt.node_offset[k] + (n ? 2 * n - 1 : 0);
+    g.tt.node_offset[k + 1] = g.tt.node_offset[k] + (n ? 2 * n - 1 : 0);
   }
-  tt.nodes = tsr_alloc_array(tt.node_offset[nt] + 1, sizeof(box_node));
-  if (!tt.nodes) {
+  g.tt.nodes = tsr_alloc_array(g.tt.node_offset[nt] + 1, sizeof(box_node));
+  if (!g.tt.nodes) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees of %zu triangles", ntri);
     goto done;
   }
-  /* 1. the tiles' boxes: tiles->info's (the min and max of the same corners, so the same
-     numbers) or, when it is absent, from their triangles */
-  size_t max_tile = 0;
-  for (size_t k = 0; k < nt; ++k)
-    if (tiles->tile_offsets[k + 1] - tiles->tile_offsets[k] > max_tile) max_tile = tiles->tile_offsets[k + 1] - tiles->tile_offsets[k];
-#pragma omp parallel for num_threads(nthreads) schedule(dynamic, 64)
-  for (size_t k = 0; k < nt; ++k) {
-    size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    if (tiles->info) {
-      memcpy(lo, tiles->info[k].bbox_min, sizeof lo), memcpy(hi, tiles->info[k].bbox_max, sizeof hi);
-      b = e;
-    }
-    for (size_t i = b; i < e; ++i) {
-      double c[9];
-      triangle_corners(soup, tiles->tile_triangles[i], c);
-      for (int d = 0; d < 3; ++d) {
-        lo[d] = fmin(lo[d], fmin(c[d], fmin(c[3 + d], c[6 + d])));
-        hi[d] = fmax(hi[d], fmax(c[d], fmax(c[3 + d], c[6 + d])));
-      }
-    }
-    for (int d = 0; d < 3; ++d) klo[3 * k + d] = lo[d] - delta, khi[3 * k + d] = hi[d];
+  tile_boxes(&g);
+  st = candidate_pairs(&g, err);
+  if (!st) {
+    out->n_candidate_pairs = g.n_cand;
+    st = triangle_trees(&g, err);
   }
-  /* 2. the candidate pairs: the tile tree over boxes enlarged by delta on the low side only (two
-     enlarged boxes overlap iff the original boxes are within delta on every axis) */
-  build_tree(klo, khi, NULL, nt, tile_nodes, tile_perm, scratch);
-#pragma omp parallel num_threads(nthreads)
-  {
-    edge_list *L = &lists[omp_get_thread_num()];
-#pragma omp for schedule(dynamic, 16)
-    for (size_t a = 0; a < nt; ++a) {
-      if (L->failed) continue;
-      float qlo[3], qhi[3];
-      for (int d = 0; d < 3; ++d) qlo[d] = round_down(klo[3 * a + d]), qhi[d] = round_up(khi[3 * a + d]);
-      uint32_t stack[128];
-      int sp = 0;
-      stack[sp++] = 0;
-      while (sp && !L->failed) {
-        const box_node *nd = &tile_nodes[stack[--sp]];
-        int overlap = 1;
-        for (int d = 0; d < 3; ++d)
-          if (nd->lo[d] > qhi[d] || nd->hi[d] < qlo[d]) overlap = 0;
-        if (!overlap) continue;
-        if (!nd->count) {
-          stack[sp++] = nd->first, stack[sp++] = nd->first + 1;
-          continue;
-        }
-        for (uint32_t i = 0; i < nd->count; ++i) {
-          uint32_t b = tile_perm[nd->first + i];
-          if (b <= a) continue;
-          int ov = 1;
-          for (int d = 0; d < 3; ++d)
-            if (klo[3 * (size_t)b + d] > khi[3 * a + d] || khi[3 * (size_t)b + d] < klo[3 * a + d]) ov = 0;
-          if (!ov) continue;
-          if (tsr_grow((void **)&L->edges, &L->cap, L->n + 1, sizeof *L->edges)) {
-            L->failed = 1;
-            break;
-          }
-          L->edges[L->n][0] = (uint32_t)a, L->edges[L->n][1] = b;
-          ++L->n;
-        }
-      }
-    }
-  }
-  size_t n_cand = 0;
-  for (int t = 0; t < nthreads; ++t) {
-    if (lists[t].failed) {
-      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the candidate pairs of the neighbourhood graph");
-      goto done;
-    }
-    n_cand += lists[t].n;
-  }
-  cand = tsr_alloc_array(n_cand + 1, sizeof *cand);
-  cand_within = tsr_alloc_array(n_cand + 1, 1);
-  needs_tree = tsr_calloc_array(nt + 1, 1);
-  if (!cand || !cand_within || !needs_tree) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the candidate pairs of the neighbourhood graph");
-    goto done;
-  }
-  n_cand = 0;
-  for (int t = 0; t < nthreads; ++t) {
-    if (lists[t].n) memcpy(cand + n_cand, lists[t].edges, lists[t].n * sizeof *cand);
-    n_cand += lists[t].n;
-    free(lists[t].edges), lists[t].edges = NULL, lists[t].n = lists[t].cap = 0;
-  }
-  out->n_candidate_pairs = n_cand;
-  /* 3. the triangle trees of the tiles in some candidate pair only: in a scene of separate
-     objects most tiles have none, and building every tree cost more than the rest */
-  for (size_t c = 0; c < n_cand; ++c) needs_tree[cand[c][0]] = needs_tree[cand[c][1]] = 1;
-  int fail = 0;
-#pragma omp parallel num_threads(nthreads)
-  {
-    double *sc = tsr_alloc_array(3 * max_tile + 3, sizeof(double));
-    if (!sc) {
-#pragma omp atomic write
-      fail = 1;
-    }
-#pragma omp for schedule(dynamic, 16)
-    for (size_t k = 0; k < nt; ++k) {
-      if (!sc || !needs_tree[k]) continue;
-      size_t b = tiles->tile_offsets[k], e = tiles->tile_offsets[k + 1];
-      for (size_t i = b; i < e; ++i) {
-        uint32_t t = tiles->tile_triangles[i];
-        double c[9];
-        triangle_corners(soup, t, c);
-        for (int d = 0; d < 3; ++d) {
-          tlo[3 * (size_t)t + d] = fmin(c[d], fmin(c[3 + d], c[6 + d]));
-          thi[3 * (size_t)t + d] = fmax(c[d], fmax(c[3 + d], c[6 + d]));
-        }
-      }
-      if (e > b) build_tree(tlo, thi, tiles->tile_triangles + b, e - b, tt.nodes + tt.node_offset[k], tt.perm + b, sc);
-    }
-    free(sc);
-  }
-  if (fail) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the triangle trees");
-    goto done;
-  }
-  /* 4. every candidate pair decided exactly, in parallel; the edges in candidate order, sorted below */
-#pragma omp parallel num_threads(nthreads)
-  {
-    edge_list *L = &lists[omp_get_thread_num()];
-#pragma omp for schedule(dynamic, 16)
-    for (size_t c = 0; c < n_cand; ++c)
-      cand_within[c] = (uint8_t)tiles_within(soup, &tt, tiles->tile_offsets, cand[c][0], cand[c][1], delta, &L->tests);
-  }
-  for (size_t c = 0; c < n_cand; ++c)
-    if (cand_within[c]) {
-      if (tsr_grow((void **)&lists[0].edges, &lists[0].cap, lists[0].n + 1, sizeof *lists[0].edges)) {
-        lists[0].failed = 1;
-        break;
-      }
-      lists[0].edges[lists[0].n][0] = cand[c][0], lists[0].edges[lists[0].n][1] = cand[c][1];
-      ++lists[0].n;
-    }
-  size_t total = 0;
-  for (int t = 0; t < nthreads; ++t) {
-    if (lists[t].failed) {
-      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the edges of the neighbourhood graph");
-      goto done;
-    }
-    total += lists[t].n;
-    out->n_triangle_tests += lists[t].tests;
-  }
-  out->edges = tsr_alloc_array(total + 1, sizeof *out->edges);
-  if (!out->edges) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the edges of the neighbourhood graph");
-    goto done;
-  }
-  for (int t = 0; t < nthreads; ++t) {
-    if (lists[t].n) memcpy(out->edges + out->n_edges, lists[t].edges, lists[t].n * sizeof *out->edges);
-    out->n_edges += lists[t].n;
-  }
-  qsort(out->edges, out->n_edges, sizeof *out->edges, edge_cmp);
+  if (!st) st = decide_pairs(&g, out, err);
 done:
-  if (lists)
-    for (int t = 0; t < nthreads; ++t) free(lists[t].edges);
-  free(lists), free(scratch), free(tile_perm), free(tile_nodes), free(tt.nodes), free(tt.perm), free(tt.node_offset);
-  free(cand), free(cand_within), free(needs_tree);
-  free(khi), free(klo), free(thi), free(tlo);
+  if (g.lists)
+    for (int t = 0; t < nthreads; ++t) free(g.lists[t].edges);
+  free(g.lists), free(g.scratch), free(g.tile_perm), free(g.tile_nodes), free(g.tt.nodes), free(g.tt.perm),
+      free(g.tt.node_offset);
+  free(g.cand), free(g.cand_within), free(g.needs_tree);
+  free(g.khi), free(g.klo), free(g.thi), free(g.tlo);
   if (st)
     tsr_neighbour_graph_free(out);
   else
