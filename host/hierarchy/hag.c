@@ -294,194 +294,190 @@ static void base_drawing(hag_work *w, work_node *X) {
   free(m);
 }
 
-/* Candidates, selection, arcs, drawn maps and cost of node x (its children computed). */
-static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
-  work_node *X = &w->nodes[x];
-  const tsr_instancing *in = w->in;
-  node_clear(X);
-  for (size_t p = 0; p < X->n_tiles; ++p) w->pos[X->tiles[p]] = (uint32_t)p;
-  candidate *c = NULL, *tmp = NULL;
-  size_t nc = 0, cap = 0;
-  tsr_status st = TSR_OK;
-  uint32_t *cover_head = NULL, *cover_next = NULL, *cover_cand = NULL, *edges = NULL, *group = NULL, *child_of = NULL;
-  uint32_t *kept_child = NULL, *major = NULL; /* major: per position, X's instances' most common mesh */
-  double *npoly = NULL, *gcost = NULL;
-  uint8_t *chosen = NULL, *keep = NULL;
-  size_t n_cover = 0, cover_cap = 0, ne = 0, ecap = 0;
-  /* 1. every instance of a smaller live pattern inside X's reference that lands losslessly */
-  for (size_t p = 0; p < X->n_tiles && !st; ++p) {
-    uint32_t tile = X->tiles[p];
-    for (size_t k = w->anchor_off[tile]; k < w->anchor_off[tile + 1]; ++k) {
-      uint32_t y = w->anchors[k].node, r = w->anchors[k].instance;
-      const work_node *Y = &w->nodes[y];
-      if (!Y->alive || Y->n_tiles >= X->n_tiles) continue;
-      const tsr_pattern *P = &w->pats->items[Y->pattern];
-      if (w->opt.proper_only && det3(P->rotation[r]) < 0) continue; /* --mirrors copy: no improper arc */
-      const uint32_t *it = P->tiles + (size_t)r * P->n_tiles;
-      int inside = 1;
-      for (size_t q = 0; q < P->n_tiles && inside; ++q) inside = w->pos[it[q]] != NONE;
-      if (!inside) continue;
-      const double *R = P->rotation[r], *t = P->translation[r];
-      /* mesh mode: a tile the child's base drawing does not reproduce is drawn by a variant
-       * from the input tile's own stored mesh (lossless by construction), at a cost */
-      int mesh_mode = w->in->match != TSR_MATCH_SURFACE;
-      size_t n_mis = 0;
-      for (size_t q = 0; q < P->n_tiles && (mesh_mode || !n_mis); ++q) {
-        double M2[9], t2[3];
-        mat3_mul(R, Y->dM[q], M2);
-        mat3_vec(R, Y->dt[q], t2);
-        for (int i = 0; i < 3; ++i) t2[i] += t[i];
-        if (!tile_lands(w, it[q], Y->dmesh[q], M2, t2)) w->mis[n_mis++] = (uint32_t)q;
-      }
-      if (n_mis && !mesh_mode) continue;
-      if (tsr_grow((void **)&c, &cap, nc + 1, sizeof *c)) {
-        st = oom(err);
-        break;
-      }
-      candidate *cd = &c[nc++];
-      cd->child = y, cd->instance = r, cd->n_poly = 0;
-      for (size_t q = 0; q < P->n_tiles; ++q) cd->n_poly += w->tiles->info[it[q]].n_triangles; /* n_i: its own triangles */
-      /* The references the variant needs (its common group's USE, a copy and a map per
-       * replaced own tile, an arc per level above a miss) are not charged here. Charged to n_i,
-       * they raised C(child) at every level above (each parent pays them again through its
-       * child's cost) until a child's instances no longer paid for it (drop_unpaid), and mesh
-       * mode lost whole pattern levels that surface mode keeps: on 13 generated scenes with 20%
-       * re-meshed copies, as few as 11 of 20 re-meshed tiles stayed under a pattern node (all
-       * 20 in surface mode), and the exact cost was higher on 6, lower on 3 (at most 3.5%). The
-       * variants are counted exactly once built (variant_costs). */
-      /* a missed tile of another triangulation saves nothing under the arc where X, drawing it
-       * as an own tile, would draw that very mesh (X's instances mostly have it there, or X is
-       * the scene and the arc would draw nothing of the child's base): it is stored in the
-       * variant instead */
-      for (size_t j = 0; j < n_mis && !st; ++j) {
-        uint32_t b = it[w->mis[j]], mesh = w->in->tiles[b].mesh;
-        if (mesh == Y->dmesh[w->mis[j]]) continue;
-        if (X->pattern >= 0 && !major) {
-          major = tsr_alloc_array(X->n_tiles + 1, sizeof *major);
-          uint32_t *scratch = tsr_alloc_array(w->pats->items[X->pattern].n_instances + 1, sizeof *scratch);
-          if (!major || !scratch) {
-            free(scratch);
-            st = oom(err);
-            break;
-          }
-          for (size_t q = 0; q < X->n_tiles; ++q) major[q] = majority_mesh(w, X, q, scratch);
-          free(scratch);
-        }
-        if (X->pattern < 0 ? n_mis == P->n_tiles : major[w->pos[b]] == mesh) cd->n_poly -= w->tiles->info[b].n_triangles;
-      }
-      if (st) break;
-      cd->slots = tsr_alloc_array(P->n_tiles, sizeof(uint32_t));
-      if (!cd->slots) {
-        st = oom(err);
-        break;
-      }
-      for (size_t q = 0; q < P->n_tiles; ++q) cd->slots[q] = w->pos[it[q]];
+/* The scratch of compute_node, shared by its steps. */
+typedef struct node_work {
+  candidate *c, *tmp; /* the candidates (c[0..nc)) and sort scratch */
+  size_t nc, cap;
+  uint32_t *major; /* per position, X's instances' most common mesh (made when first needed) */
+  uint32_t *cover_head, *cover_next, *cover_cand; /* per position: list of kept candidates covering it */
+  size_t n_cover, cover_cap;
+  uint8_t *keep;
+  uint32_t *kept_child;
+  uint32_t *edges; /* the overlap graph, pairs of candidates */
+  size_t ne, ecap;
+  uint32_t *group, *child_of;
+  double *npoly, *gcost;
+  uint8_t *chosen;
+} node_work;
+
+/* nw->major: per position of X, the mesh most of its instances have there. */
+static tsr_status majority_meshes(const hag_work *w, const work_node *X, node_work *nw, tsr_error *err) {
+  nw->major = tsr_alloc_array(X->n_tiles + 1, sizeof *nw->major);
+  uint32_t *scratch = tsr_alloc_array(w->pats->items[X->pattern].n_instances + 1, sizeof *scratch);
+  if (!nw->major || !scratch) {
+    free(scratch);
+    return oom(err);
+  }
+  for (size_t q = 0; q < X->n_tiles; ++q) nw->major[q] = majority_mesh(w, X, q, scratch);
+  free(scratch);
+  return TSR_OK;
+}
+
+/* Instance r of child node y as a candidate of X when it lies inside X's reference (w->pos) and
+ * lands losslessly (mesh mode: with its missed tiles drawn by a variant). */
+static tsr_status try_candidate(hag_work *w, work_node *X, node_work *nw, uint32_t y, uint32_t r, tsr_error *err) {
+  const work_node *Y = &w->nodes[y];
+  if (!Y->alive || Y->n_tiles >= X->n_tiles) return TSR_OK;
+  const tsr_pattern *P = &w->pats->items[Y->pattern];
+  if (w->opt.proper_only && det3(P->rotation[r]) < 0) return TSR_OK; /* --mirrors copy: no improper arc */
+  const uint32_t *it = P->tiles + (size_t)r * P->n_tiles;
+  int inside = 1;
+  for (size_t q = 0; q < P->n_tiles && inside; ++q) inside = w->pos[it[q]] != NONE;
+  if (!inside) return TSR_OK;
+  const double *R = P->rotation[r], *t = P->translation[r];
+  /* mesh mode: a tile the child's base drawing does not reproduce is drawn by a variant
+   * from the input tile's own stored mesh (lossless by construction), at a cost */
+  int mesh_mode = w->in->match != TSR_MATCH_SURFACE;
+  size_t n_mis = 0;
+  for (size_t q = 0; q < P->n_tiles && (mesh_mode || !n_mis); ++q) {
+    double M2[9], t2[3];
+    mat3_mul(R, Y->dM[q], M2);
+    mat3_vec(R, Y->dt[q], t2);
+    for (int i = 0; i < 3; ++i) t2[i] += t[i];
+    if (!tile_lands(w, it[q], Y->dmesh[q], M2, t2)) w->mis[n_mis++] = (uint32_t)q;
+  }
+  if (n_mis && !mesh_mode) return TSR_OK;
+  if (tsr_grow((void **)&nw->c, &nw->cap, nw->nc + 1, sizeof *nw->c)) return oom(err);
+  candidate *cd = &nw->c[nw->nc++];
+  cd->child = y, cd->instance = r, cd->n_poly = 0;
+  for (size_t q = 0; q < P->n_tiles; ++q) cd->n_poly += w->tiles->info[it[q]].n_triangles; /* n_i: its own triangles */
+  /* The references the variant needs (its common group's USE, a copy and a map per
+   * replaced own tile, an arc per level above a miss) are not charged here. Charged to n_i,
+   * they raised C(child) at every level above (each parent pays them again through its
+   * child's cost) until a child's instances no longer paid for it (drop_unpaid), and mesh
+   * mode lost whole pattern levels that surface mode keeps: on 13 generated scenes with 20%
+   * re-meshed copies, as few as 11 of 20 re-meshed tiles stayed under a pattern node (all
+   * 20 in surface mode), and the exact cost was higher on 6, lower on 3 (at most 3.5%). The
+   * variants are counted exactly once built (variant_costs). */
+  /* a missed tile of another triangulation saves nothing under the arc where X, drawing it
+   * as an own tile, would draw that very mesh (X's instances mostly have it there, or X is
+   * the scene and the arc would draw nothing of the child's base): it is stored in the
+   * variant instead */
+  for (size_t j = 0; j < n_mis; ++j) {
+    uint32_t b = it[w->mis[j]], mesh = w->in->tiles[b].mesh;
+    if (mesh == Y->dmesh[w->mis[j]]) continue;
+    if (X->pattern >= 0 && !nw->major) {
+      tsr_status st = majority_meshes(w, X, nw, err);
+      if (st) return st;
     }
+    if (X->pattern < 0 ? n_mis == P->n_tiles : nw->major[w->pos[b]] == mesh) cd->n_poly -= w->tiles->info[b].n_triangles;
   }
-  for (size_t p = 0; p < X->n_tiles; ++p) w->pos[X->tiles[p]] = NONE;
-  if (st) goto done;
-  tmp = tsr_alloc_array(nc + 1, sizeof *tmp);
-  cover_head = tsr_alloc_array(X->n_tiles + 1, sizeof *cover_head);
-  keep = calloc(nc + 1, 1);
-  kept_child = tsr_alloc_array(nc + 1, sizeof *kept_child);
-  if (!tmp || !cover_head || !keep || !kept_child) {
-    st = oom(err);
-    goto done;
-  }
-  sort_candidates(c, nc, w, tmp);
-  /* 2. one candidate per tile set: a symmetric pattern lists one instance per self-map */
-  for (size_t p = 0; p < X->n_tiles; ++p) cover_head[p] = NONE;
+  cd->slots = tsr_alloc_array(P->n_tiles, sizeof(uint32_t));
+  if (!cd->slots) return oom(err);
+  for (size_t q = 0; q < P->n_tiles; ++q) cd->slots[q] = w->pos[it[q]];
+  return TSR_OK;
+}
+
+/* 2. one candidate per tile set: a symmetric pattern lists one instance per self-map; the kept
+ * ones are compacted to the front (their index = the order used in the cover lists) */
+static tsr_status one_candidate_per_tile_set(const hag_work *w, const work_node *X, node_work *nw, tsr_error *err) {
+  candidate *c = nw->c;
+  for (size_t p = 0; p < X->n_tiles; ++p) nw->cover_head[p] = NONE;
   size_t nk = 0;
-  for (size_t i = 0; i < nc; ++i) {
+  for (size_t i = 0; i < nw->nc; ++i) {
     size_t m = w->nodes[c[i].child].n_tiles;
     int used = 0;
-    for (uint32_t e = cover_head[c[i].slots[0]]; e != NONE && !used; e = cover_next[e]) {
-      uint32_t d = cover_cand[e];
-      if (kept_child[d] != c[i].child) continue; /* same child, same size: contained = equal */
+    for (uint32_t e = nw->cover_head[c[i].slots[0]]; e != NONE && !used; e = nw->cover_next[e]) {
+      uint32_t d = nw->cover_cand[e];
+      if (nw->kept_child[d] != c[i].child) continue; /* same child, same size: contained = equal */
       int all = 1;
       for (size_t q = 1; q < m && all; ++q) {
         int found = 0;
-        for (uint32_t f = cover_head[c[i].slots[q]]; f != NONE && !found; f = cover_next[f]) found = cover_cand[f] == d;
+        for (uint32_t f = nw->cover_head[c[i].slots[q]]; f != NONE && !found; f = nw->cover_next[f])
+          found = nw->cover_cand[f] == d;
         all = found;
       }
       used = all;
     }
     if (used) continue;
-    keep[i] = 1;
-    kept_child[nk] = c[i].child;
-    if (tsr_grow((void **)&cover_next, &cover_cap, n_cover + m, sizeof *cover_next) ||
-        !(cover_cand = realloc(cover_cand, cover_cap * sizeof *cover_cand))) {
-      st = oom(err);
-      goto done;
-    }
+    nw->keep[i] = 1;
+    nw->kept_child[nk] = c[i].child;
+    if (tsr_grow((void **)&nw->cover_next, &nw->cover_cap, nw->n_cover + m, sizeof *nw->cover_next) ||
+        !(nw->cover_cand = realloc(nw->cover_cand, nw->cover_cap * sizeof *nw->cover_cand)))
+      return oom(err);
     for (size_t q = 0; q < m; ++q) {
       uint32_t s = c[i].slots[q];
-      cover_cand[n_cover] = (uint32_t)nk;
-      cover_next[n_cover] = cover_head[s];
-      cover_head[s] = (uint32_t)n_cover++;
+      nw->cover_cand[nw->n_cover] = (uint32_t)nk;
+      nw->cover_next[nw->n_cover] = nw->cover_head[s];
+      nw->cover_head[s] = (uint32_t)nw->n_cover++;
     }
     ++nk;
   }
   /* compact the kept candidates (their index = nk order used in the cover lists) */
-  {
-    size_t j = 0;
-    for (size_t i = 0; i < nc; ++i) {
-      if (keep[i]) c[j++] = c[i];
-      else free(c[i].slots);
-    }
-    nc = j;
+  size_t j = 0;
+  for (size_t i = 0; i < nw->nc; ++i) {
+    if (nw->keep[i]) c[j++] = c[i];
+    else free(c[i].slots);
   }
-  /* 3. the overlap graph: candidates sharing a tile */
+  nw->nc = j;
+  return TSR_OK;
+}
+
+/* 3. the overlap graph: candidates sharing a tile */
+static tsr_status overlap_graph(const work_node *X, node_work *nw, tsr_error *err) {
   for (size_t p = 0; p < X->n_tiles; ++p)
-    for (uint32_t e = cover_head[p]; e != NONE; e = cover_next[e])
-      for (uint32_t f = cover_next[e]; f != NONE; f = cover_next[f]) {
-        if (tsr_grow((void **)&edges, &ecap, 2 * ne + 2, sizeof *edges)) {
-          st = oom(err);
-          goto done;
-        }
-        edges[2 * ne] = cover_cand[e], edges[2 * ne + 1] = cover_cand[f], ++ne;
+    for (uint32_t e = nw->cover_head[p]; e != NONE; e = nw->cover_next[e])
+      for (uint32_t f = nw->cover_next[e]; f != NONE; f = nw->cover_next[f]) {
+        if (tsr_grow((void **)&nw->edges, &nw->ecap, 2 * nw->ne + 2, sizeof *nw->edges)) return oom(err);
+        nw->edges[2 * nw->ne] = nw->cover_cand[e], nw->edges[2 * nw->ne + 1] = nw->cover_cand[f], ++nw->ne;
       }
-  /* 4. selection (hierarchy_cost.c) */
-  group = tsr_alloc_array(nc + 1, sizeof *group);
-  child_of = tsr_alloc_array(nc + 1, sizeof *child_of);
-  npoly = tsr_alloc_array(nc + 1, sizeof *npoly);
-  gcost = tsr_alloc_array(nc + 1, sizeof *gcost);
-  chosen = calloc(nc + 1, 1);
-  if (!group || !child_of || !npoly || !gcost || !chosen) {
-    st = oom(err);
-    goto done;
-  }
+  return TSR_OK;
+}
+
+/* 4. selection (hierarchy_cost.c): nw->chosen, X's cost and exactness */
+static tsr_status select_candidates(hag_work *w, work_node *X, node_work *nw, tsr_error *err) {
+  size_t nc = nw->nc;
+  const candidate *c = nw->c;
+  nw->group = tsr_alloc_array(nc + 1, sizeof *nw->group);
+  nw->child_of = tsr_alloc_array(nc + 1, sizeof *nw->child_of);
+  nw->npoly = tsr_alloc_array(nc + 1, sizeof *nw->npoly);
+  nw->gcost = tsr_alloc_array(nc + 1, sizeof *nw->gcost);
+  nw->chosen = calloc(nc + 1, 1);
+  if (!nw->group || !nw->child_of || !nw->npoly || !nw->gcost || !nw->chosen) return oom(err);
   size_t ng = 0;
   for (size_t i = 0; i < nc; ++i) {
-    if (i == 0 || c[i].child != c[i - 1].child) child_of[ng] = c[i].child, gcost[ng] = w->nodes[c[i].child].cost, ++ng;
-    group[i] = (uint32_t)(ng - 1);
-    npoly[i] = c[i].n_poly;
+    if (i == 0 || c[i].child != c[i - 1].child)
+      nw->child_of[ng] = c[i].child, nw->gcost[ng] = w->nodes[c[i].child].cost, ++ng;
+    nw->group[i] = (uint32_t)(ng - 1);
+    nw->npoly[i] = c[i].n_poly;
   }
-  tsr_hag_problem prob = {.n = nc, .n_poly = npoly, .group = group, .n_groups = ng, .group_cost = gcost, .edges = edges,
-                          .n_edges = ne, .ref_cost = w->opt.ref_cost};
+  tsr_hag_problem prob = {.n = nc, .n_poly = nw->npoly, .group = nw->group, .n_groups = ng, .group_cost = nw->gcost,
+                          .edges = nw->edges, .n_edges = nw->ne, .ref_cost = w->opt.ref_cost};
   int exact = 1;
-  st = tsr_hag_choose(&prob, w->opt.selection, &w->opt.mis, chosen, &exact, err);
-  if (st) goto done;
+  tsr_status st = tsr_hag_choose(&prob, w->opt.selection, &w->opt.mis, nw->chosen, &exact, err);
+  if (st) return st;
   X->exact = exact;
-  X->cost = tsr_hag_cost(&prob, X->n_poly, chosen);
-  /* 5. arcs, and the drawn map of every position */
+  X->cost = tsr_hag_cost(&prob, X->n_poly, nw->chosen);
+  return TSR_OK;
+}
+
+/* 5. arcs, and the drawn map of every position */
+static tsr_status arcs_and_drawn_maps(hag_work *w, work_node *X, node_work *nw, tsr_error *err) {
+  candidate *c = nw->c;
   size_t na = 0;
-  for (size_t i = 0; i < nc; ++i) na += chosen[i] != 0;
+  for (size_t i = 0; i < nw->nc; ++i) na += nw->chosen[i] != 0;
   X->arcs = calloc(na + 1, sizeof *X->arcs);
-  if (!X->arcs) {
-    st = oom(err);
-    goto done;
-  }
+  if (!X->arcs) return oom(err);
   for (size_t p = 0; p < X->n_tiles; ++p) {
-    const tsr_tile_instance *ti = &in->tiles[X->tiles[p]];
+    const tsr_tile_instance *ti = &w->in->tiles[X->tiles[p]];
     memcpy(X->dM[p], ti->M, sizeof X->dM[p]);
     memcpy(X->dt[p], ti->t, sizeof X->dt[p]);
     X->dmesh[p] = ti->mesh;
     X->cover_arc[p] = NONE;
     X->cover_q[p] = 0;
   }
-  for (size_t i = 0; i < nc; ++i) {
-    if (!chosen[i]) continue;
+  for (size_t i = 0; i < nw->nc; ++i) {
+    if (!nw->chosen[i]) continue;
     const work_node *Y = &w->nodes[c[i].child];
     const tsr_pattern *P = &w->pats->items[Y->pattern];
     tsr_hierarchy_arc *a = &X->arcs[X->n_arcs++];
@@ -504,11 +500,42 @@ static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
   X->n_own = 0;
   for (size_t p = 0; p < X->n_tiles; ++p) X->n_own += X->cover_arc[p] == NONE;
   base_drawing(w, X);
+  return TSR_OK;
+}
+
+/* Candidates, selection, arcs, drawn maps and cost of node x (its children computed). */
+static tsr_status compute_node(hag_work *w, size_t x, tsr_error *err) {
+  work_node *X = &w->nodes[x];
+  node_clear(X);
+  for (size_t p = 0; p < X->n_tiles; ++p) w->pos[X->tiles[p]] = (uint32_t)p;
+  node_work nw = {0};
+  tsr_status st = TSR_OK;
+  /* 1. every instance of a smaller live pattern inside X's reference that lands losslessly */
+  for (size_t p = 0; p < X->n_tiles && !st; ++p) {
+    uint32_t tile = X->tiles[p];
+    for (size_t k = w->anchor_off[tile]; k < w->anchor_off[tile + 1] && !st; ++k)
+      st = try_candidate(w, X, &nw, w->anchors[k].node, w->anchors[k].instance, err);
+  }
+  for (size_t p = 0; p < X->n_tiles; ++p) w->pos[X->tiles[p]] = NONE;
+  if (st) goto done;
+  nw.tmp = tsr_alloc_array(nw.nc + 1, sizeof *nw.tmp);
+  nw.cover_head = tsr_alloc_array(X->n_tiles + 1, sizeof *nw.cover_head);
+  nw.keep = calloc(nw.nc + 1, 1);
+  nw.kept_child = tsr_alloc_array(nw.nc + 1, sizeof *nw.kept_child);
+  if (!nw.tmp || !nw.cover_head || !nw.keep || !nw.kept_child) {
+    st = oom(err);
+    goto done;
+  }
+  sort_candidates(nw.c, nw.nc, w, nw.tmp);
+  st = one_candidate_per_tile_set(w, X, &nw, err);
+  if (!st) st = overlap_graph(X, &nw, err);
+  if (!st) st = select_candidates(w, X, &nw, err);
+  if (!st) st = arcs_and_drawn_maps(w, X, &nw, err);
 done:
-  free(major);
-  for (size_t i = 0; i < nc; ++i) free(c[i].slots);
-  free(c), free(tmp), free(cover_head), free(cover_next), free(cover_cand), free(edges), free(group), free(child_of);
-  free(npoly), free(gcost), free(chosen), free(keep), free(kept_child);
+  free(nw.major);
+  for (size_t i = 0; i < nw.nc; ++i) free(nw.c[i].slots);
+  free(nw.c), free(nw.tmp), free(nw.cover_head), free(nw.cover_next), free(nw.cover_cand), free(nw.edges);
+  free(nw.group), free(nw.child_of), free(nw.npoly), free(nw.gcost), free(nw.chosen), free(nw.keep), free(nw.kept_child);
   return st;
 }
 
