@@ -324,29 +324,15 @@ static tsr_status continuous_group(problem *p, const double *u, element_set *out
   return TSR_OK;
 }
 
-tsr_status tsr_constructive_symmetry(const tsr_tiles *tiles, const tsr_instancing *in, const uint32_t *subset, size_t n,
-                                     const tsr_constructive_options *options, tsr_symmetry *out,
-                                     tsr_constructive_stats *stats, tsr_error *err) {
-  double t0 = tsr_now();
-  memset(out, 0, sizeof *out);
-  tsr_constructive_options o = {0};
-  if (options) o = *options;
-  double eps = o.tolerance > 0 ? o.tolerance : 1e-6;
-  size_t max_el = o.max_elements ? o.max_elements : 4096;
-  if (!subset) n = in->n_tiles;
-  problem p = {.in = in};
-  p.ids = NULL;
-  uint32_t *ids = tsr_alloc_array(n + 1, sizeof(uint32_t));
-  if (!ids) return tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
-  /* the tiles with area, the composite centroid and bounds */
-  double g[3] = {0, 0, 0}, area = 0, mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
+/* The tiles with area (into ids[0..*m)), their composite centroid g and the diagonal of their
+ * bounds. */
+static tsr_status tiles_with_area(const tsr_tiles *tiles, const tsr_instancing *in, const uint32_t *subset, size_t n,
+                                  uint32_t *ids, size_t *m_out, double g[3], double *diag, tsr_error *err) {
+  double area = 0, mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
   size_t m = 0;
   for (size_t i = 0; i < n; ++i) {
     uint32_t k = subset ? subset[i] : (uint32_t)i;
-    if (k >= in->n_tiles) {
-      free(ids);
-      return tsr_error_set(err, TSR_ERR_ARGUMENT, "constructive: tile %u out of range", k);
-    }
+    if (k >= in->n_tiles) return tsr_error_set(err, TSR_ERR_ARGUMENT, "constructive: tile %u out of range", k);
     const tsr_tile_info *ti = &tiles->info[k];
     if (!(ti->area > 0)) continue;
     ids[m++] = k;
@@ -357,121 +343,104 @@ tsr_status tsr_constructive_symmetry(const tsr_tiles *tiles, const tsr_instancin
       mx[c] = fmax(mx[c], ti->bbox_max[c]);
     }
   }
-  if (!m) {
-    free(ids);
-    return tsr_error_set(err, TSR_ERR_ARGUMENT, "constructive: no tile with area");
-  }
+  *m_out = m;
+  if (!m) return tsr_error_set(err, TSR_ERR_ARGUMENT, "constructive: no tile with area");
   for (int c = 0; c < 3; ++c) g[c] /= area;
-  double diag = sqrt(tsr_sq(mx[0] - mn[0]) + tsr_sq(mx[1] - mn[1]) + tsr_sq(mx[2] - mn[2]));
-  p.n = m;
-  p.ids = ids;
-  p.tol = fmax(eps * diag, in->floor);
-  p.o = tsr_alloc_array(m, sizeof *p.o);
-  p.r = tsr_alloc_array(m, sizeof *p.r);
-  p.cls = tsr_alloc_array(m, sizeof *p.cls);
-  p.cls_first = tsr_calloc_array(in->n_classes + 2, sizeof *p.cls_first);
-  p.by_class = tsr_alloc_array(m, sizeof *p.by_class);
-  p.image = tsr_alloc_array(m, sizeof *p.image);
-  p.used = tsr_alloc_array(m, 1);
-  element_set es = {.max = max_el, .same_tol = fmax(1e-9, 4 * eps)};
-  tsr_sym_element extra[4];
-  size_t n_extra = 0, n_candidates = 0;
-  const char *method = "anchor pairs";
-  char cont_name[16] = "";
-  tsr_status st = TSR_OK;
-  if (!p.o || !p.r || !p.cls || !p.cls_first || !p.by_class || !p.image || !p.used) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
-    goto done;
+  *diag = sqrt(tsr_sq(mx[0] - mn[0]) + tsr_sq(mx[1] - mn[1]) + tsr_sq(mx[2] - mn[2]));
+  return TSR_OK;
+}
+
+/* Each tile's offset from g, radius bound and class, and the tiles grouped by class. */
+static tsr_status fill_problem(problem *p, const tsr_tiles *tiles, const double g[3], tsr_error *err) {
+  const tsr_instancing *in = p->in;
+  for (size_t i = 0; i < p->n; ++i) {
+    const tsr_tile_info *ti = &tiles->info[p->ids[i]];
+    for (int c = 0; c < 3; ++c) p->o[i][c] = in->tiles[p->ids[i]].t[c] - g[c];
+    p->r[i] = tsr_tile_diagonal(ti);
+    p->cls[i] = in->tiles[p->ids[i]].cls;
+    p->cls_first[p->cls[i] + 1]++;
   }
-  for (size_t i = 0; i < m; ++i) {
-    const tsr_tile_info *ti = &tiles->info[ids[i]];
-    for (int c = 0; c < 3; ++c) p.o[i][c] = in->tiles[ids[i]].t[c] - g[c];
-    p.r[i] = tsr_tile_diagonal(ti);
-    p.cls[i] = in->tiles[ids[i]].cls;
-    p.cls_first[p.cls[i] + 1]++;
-  }
-  for (size_t c = 0; c < in->n_classes; ++c) p.cls_first[c + 1] += p.cls_first[c];
-  {
-    size_t *fill = tsr_alloc_array(in->n_classes + 1, sizeof(size_t));
-    if (!fill) {
-      st = tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
-      goto done;
-    }
-    memcpy(fill, p.cls_first, (in->n_classes + 1) * sizeof(size_t));
-    for (size_t i = 0; i < m; ++i) p.by_class[fill[p.cls[i]]++] = (uint32_t)i;
-    free(fill);
-  }
-  /* the anchors: offsets first (their images are exact vectors), then axes of round tiles; the
-   * first anchor from the smallest class keeps the number of image pairs low */
-  anchor A = {0}, B = {0};
-  int have_a = 0, have_b = 0;
+  for (size_t c = 0; c < in->n_classes; ++c) p->cls_first[c + 1] += p->cls_first[c];
+  size_t *fill = tsr_alloc_array(in->n_classes + 1, sizeof(size_t));
+  if (!fill) return tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
+  memcpy(fill, p->cls_first, (in->n_classes + 1) * sizeof(size_t));
+  for (size_t i = 0; i < p->n; ++i) p->by_class[fill[p->cls[i]]++] = (uint32_t)i;
+  free(fill);
+  return TSR_OK;
+}
+
+/* the anchors: offsets first (their images are exact vectors), then axes of round tiles; the
+ * first anchor from the smallest class keeps the number of image pairs low; the second is the
+ * least parallel to the first, smallest class on ties */
+static void choose_anchors(const problem *p, anchor *A, anchor *B, int *have_a, int *have_b) {
   size_t best_size = SIZE_MAX;
-  for (int kind = 0; kind < 2 && !have_a; ++kind)
-    for (size_t i = 0; i < m; ++i) {
+  for (int kind = 0; kind < 2 && !*have_a; ++kind)
+    for (size_t i = 0; i < p->n; ++i) {
       anchor a;
-      size_t size = p.cls_first[p.cls[i] + 1] - p.cls_first[p.cls[i]];
-      if (size < best_size && tile_anchor(&p, i, kind, &a)) A = a, have_a = 1, best_size = size;
+      size_t size = p->cls_first[p->cls[i] + 1] - p->cls_first[p->cls[i]];
+      if (size < best_size && tile_anchor(p, i, kind, &a)) *A = a, *have_a = 1, best_size = size;
     }
-  if (have_a) { /* the second: the least parallel to the first, smallest class on ties */
-    double best_sin = 0;
-    for (int kind = 0; kind < 2; ++kind)
-      for (size_t i = 0; i < m; ++i) {
-        anchor b;
-        if (!tile_anchor(&p, i, kind, &b)) continue;
-        double c[3];
-        cross3(A.v, b.v, c);
-        double s = norm3(c) / (norm3(A.v) * norm3(b.v));
-        /* parallel within what the tolerance resolves at this length */
-        if (s * norm3(b.v) <= 4 * p.tol || s * norm3(A.v) <= 4 * p.tol) continue;
-        if (s > best_sin * 1.0001) B = b, have_b = 1, best_sin = s;
-      }
-  }
-  if (have_a && have_b) {
-    st = by_anchor_pairs(&p, &A, &B, &es, &n_candidates);
-  } else {
-    /* a tile with a finite group, from the smallest class with the smallest group */
-    size_t a = SIZE_MAX, best = SIZE_MAX;
-    for (size_t i = 0; i < m; ++i) {
-      const tsr_symmetry *G = group_of(&p, i);
-      if (G->continuous) continue;
-      size_t cost = (p.cls_first[p.cls[i] + 1] - p.cls_first[p.cls[i]]) * (G->n_elements ? G->n_elements : 1);
-      if (cost < best) best = cost, a = i;
+  if (!*have_a) return;
+  double best_sin = 0;
+  for (int kind = 0; kind < 2; ++kind)
+    for (size_t i = 0; i < p->n; ++i) {
+      anchor b;
+      if (!tile_anchor(p, i, kind, &b)) continue;
+      double c[3];
+      cross3(A->v, b.v, c);
+      double s = norm3(c) / (norm3(A->v) * norm3(b.v));
+      /* parallel within what the tolerance resolves at this length */
+      if (s * norm3(b.v) <= 4 * p->tol || s * norm3(A->v) <= 4 * p->tol) continue;
+      if (s > best_sin * 1.0001) *B = b, *have_b = 1, best_sin = s;
     }
-    if (a != SIZE_MAX) {
-      method = "tile maps";
-      st = by_tile_maps(&p, a, &es, &n_candidates);
-    } else {
-      method = "continuous";
-      st = continuous_group(&p, have_a ? A.v : NULL, &es, &n_candidates, extra, &n_extra, cont_name);
-    }
+}
+
+/* Without two anchors: a tile with a finite group, from the smallest class with the smallest
+ * group (Property 4); else every tile is round about one line, a continuous group. */
+static tsr_status search_without_anchor_pair(problem *p, const double *axis, element_set *es, size_t *n_candidates,
+                                             tsr_sym_element extra[4], size_t *n_extra, char cont_name[16],
+                                             const char **method) {
+  size_t a = SIZE_MAX, best = SIZE_MAX;
+  for (size_t i = 0; i < p->n; ++i) {
+    const tsr_symmetry *G = group_of(p, i);
+    if (G->continuous) continue;
+    size_t cost = (p->cls_first[p->cls[i] + 1] - p->cls_first[p->cls[i]]) * (G->n_elements ? G->n_elements : 1);
+    if (cost < best) best = cost, a = i;
   }
-  if (st) {
-    tsr_error_set(err, st, "constructive: out of memory");
-    goto done;
+  if (a != SIZE_MAX) {
+    *method = "tile maps";
+    return by_tile_maps(p, a, es, n_candidates);
   }
-  if (es.overflow) {
-    st = tsr_error_set(err, TSR_ERR_RANGE, "constructive: more than %zu symmetries", max_el);
-    goto done;
-  }
-  /* the result, laid out like tsr_symmetry_detect's: identity first, then (continuous groups)
-   * the families, then the discrete elements */
-  for (size_t i = 1; i < es.n; ++i)
-    if (es.el[i].kind == TSR_SYM_IDENTITY) {
-      tsr_sym_element t = es.el[0];
-      es.el[0] = es.el[i], es.el[i] = t;
+  *method = "continuous";
+  return continuous_group(p, axis, es, n_candidates, extra, n_extra, cont_name);
+}
+
+/* the result, laid out like tsr_symmetry_detect's: identity first, then (continuous groups)
+ * the families, then the discrete elements; es->el moves into out */
+static tsr_status lay_out_result(element_set *es, const tsr_sym_element *extra, size_t n_extra, tsr_symmetry *out,
+                                 tsr_error *err) {
+  for (size_t i = 1; i < es->n; ++i)
+    if (es->el[i].kind == TSR_SYM_IDENTITY) {
+      tsr_sym_element t = es->el[0];
+      es->el[0] = es->el[i], es->el[i] = t;
     }
   if (n_extra) {
-    if (tsr_grow((void **)&es.el, &es.cap, es.n + n_extra, sizeof *es.el)) {
-      st = tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
-      goto done;
-    }
-    memmove(es.el + 1 + n_extra, es.el + 1, (es.n - 1) * sizeof *es.el);
-    memcpy(es.el + 1, extra, n_extra * sizeof *es.el);
-    es.n += n_extra;
+    if (tsr_grow((void **)&es->el, &es->cap, es->n + n_extra, sizeof *es->el))
+      return tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
+    memmove(es->el + 1 + n_extra, es->el + 1, (es->n - 1) * sizeof *es->el);
+    memcpy(es->el + 1, extra, n_extra * sizeof *es->el);
+    es->n += n_extra;
   }
-  out->elements = es.el;
-  out->n_elements = es.n;
-  es.el = NULL;
+  out->elements = es->el;
+  out->n_elements = es->n;
+  es->el = NULL;
+  return TSR_OK;
+}
+
+/* The group's name, order and principal axis: from the families (continuous), else from the
+ * census of the elements. */
+static void name_group(tsr_symmetry *out, const tsr_sym_element *extra, size_t n_extra, const char *cont_name,
+                       double eps) {
   out->closed = 1, out->complete = 1;
   out->continuous = n_extra ? (extra[0].kind == TSR_SYM_ALL_ROTATIONS ? 2 : 1) : 0;
   if (out->continuous) {
@@ -488,20 +457,86 @@ tsr_status tsr_constructive_symmetry(const tsr_tiles *tiles, const tsr_instancin
       out->closed = 0;
     }
   }
+}
+
+/* frame: e3 on the principal axis (z when none) */
+static void principal_frame(tsr_symmetry *out) {
+  double e3[3] = {0, 0, 1}, e1[3], tmp[3] = {1, 0, 0}, e2[3];
+  if (norm3(out->principal_axis) > 0.5) memcpy(e3, out->principal_axis, sizeof e3);
+  if (fabs(e3[0]) > 0.6) tmp[0] = 0, tmp[1] = 1;
+  cross3(tmp, e3, e1);
+  double n1 = norm3(e1);
+  for (int i = 0; i < 3; ++i) e1[i] /= n1;
+  cross3(e3, e1, e2);
+  memcpy(out->frame, e1, sizeof e1), memcpy(out->frame + 3, e2, sizeof e2), memcpy(out->frame + 6, e3, sizeof e3);
+}
+
+tsr_status tsr_constructive_symmetry(const tsr_tiles *tiles, const tsr_instancing *in, const uint32_t *subset, size_t n,
+                                     const tsr_constructive_options *options, tsr_symmetry *out,
+                                     tsr_constructive_stats *stats, tsr_error *err) {
+  double t0 = tsr_now();
+  memset(out, 0, sizeof *out);
+  tsr_constructive_options o = {0};
+  if (options) o = *options;
+  double eps = o.tolerance > 0 ? o.tolerance : 1e-6;
+  size_t max_el = o.max_elements ? o.max_elements : 4096;
+  if (!subset) n = in->n_tiles;
+  problem p = {.in = in};
+  p.ids = NULL;
+  uint32_t *ids = tsr_alloc_array(n + 1, sizeof(uint32_t));
+  if (!ids) return tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
+  /* the tiles with area, the composite centroid and bounds */
+  double g[3] = {0, 0, 0}, diag = 0;
+  size_t m = 0;
+  tsr_status st = tiles_with_area(tiles, in, subset, n, ids, &m, g, &diag, err);
+  if (st) {
+    free(ids);
+    return st;
+  }
+  p.n = m;
+  p.ids = ids;
+  p.tol = fmax(eps * diag, in->floor);
+  p.o = tsr_alloc_array(m, sizeof *p.o);
+  p.r = tsr_alloc_array(m, sizeof *p.r);
+  p.cls = tsr_alloc_array(m, sizeof *p.cls);
+  p.cls_first = tsr_calloc_array(in->n_classes + 2, sizeof *p.cls_first);
+  p.by_class = tsr_alloc_array(m, sizeof *p.by_class);
+  p.image = tsr_alloc_array(m, sizeof *p.image);
+  p.used = tsr_alloc_array(m, 1);
+  element_set es = {.max = max_el, .same_tol = fmax(1e-9, 4 * eps)};
+  tsr_sym_element extra[4];
+  size_t n_extra = 0, n_candidates = 0;
+  const char *method = "anchor pairs";
+  char cont_name[16] = "";
+  if (!p.o || !p.r || !p.cls || !p.cls_first || !p.by_class || !p.image || !p.used) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "constructive: out of memory");
+    goto done;
+  }
+  st = fill_problem(&p, tiles, g, err);
+  if (st) goto done;
+  anchor A = {0}, B = {0};
+  int have_a = 0, have_b = 0;
+  choose_anchors(&p, &A, &B, &have_a, &have_b);
+  if (have_a && have_b)
+    st = by_anchor_pairs(&p, &A, &B, &es, &n_candidates);
+  else
+    st = search_without_anchor_pair(&p, have_a ? A.v : NULL, &es, &n_candidates, extra, &n_extra, cont_name, &method);
+  if (st) {
+    tsr_error_set(err, st, "constructive: out of memory");
+    goto done;
+  }
+  if (es.overflow) {
+    st = tsr_error_set(err, TSR_ERR_RANGE, "constructive: more than %zu symmetries", max_el);
+    goto done;
+  }
+  st = lay_out_result(&es, extra, n_extra, out, err);
+  if (st) goto done;
+  name_group(out, extra, n_extra, cont_name, eps);
   memcpy(out->centroid, g, sizeof g);
   out->diagonal = diag;
   out->tolerance = p.tol;
   out->n_candidates = n_candidates;
-  { /* frame: e3 on the principal axis (z when none) */
-    double e3[3] = {0, 0, 1}, e1[3], tmp[3] = {1, 0, 0}, e2[3];
-    if (norm3(out->principal_axis) > 0.5) memcpy(e3, out->principal_axis, sizeof e3);
-    if (fabs(e3[0]) > 0.6) tmp[0] = 0, tmp[1] = 1;
-    cross3(tmp, e3, e1);
-    double n1 = norm3(e1);
-    for (int i = 0; i < 3; ++i) e1[i] /= n1;
-    cross3(e3, e1, e2);
-    memcpy(out->frame, e1, sizeof e1), memcpy(out->frame + 3, e2, sizeof e2), memcpy(out->frame + 6, e3, sizeof e3);
-  }
+  principal_frame(out);
   out->time_group_s = tsr_now() - t0;
 done:
   if (stats) {
