@@ -492,35 +492,179 @@ static int add_group(search *s, found_group *g) {
   return 0;
 }
 
-tsr_status tsr_sym_largest_subgroup(tsr_sym_element **elements, size_t *n, size_t *cap, size_t max_elements,
-                                    tsr_sym_verify_fn verify, void *user, double same, size_t *dropped, tsr_error *err) {
-  search s = {.verify = verify, .user = user, .same = same, .max_elements = max_elements ? max_elements : 1};
-  tsr_status st = TSR_OK;
-  int *scratch_a = NULL, *scratch_b = NULL, all = 1;
-  *dropped = 0;
-  /* the pool: the identity, then the verified elements smallest d_A first, one per element
-   * within `same` (the caller passes twice its element tolerance: two measured copies of one
-   * ideal element differ by up to that) */
-  size_t n0 = *n;
+/* the pool: the identity, then the verified elements smallest d_A first, one per element
+ * within `same` (the caller passes twice its element tolerance: two measured copies of one
+ * ideal element differ by up to that); *dropped counts the second measurements */
+static tsr_status fill_pool(search *s, const tsr_sym_element *elements, size_t n0, size_t max_elements, double same,
+                            size_t *dropped, tsr_error *err) {
   size_t *order = tsr_alloc_array(n0 ? n0 : 1, sizeof *order);
   if (!order) return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
   for (size_t i = 0; i < n0; ++i) order[i] = i;
   for (size_t i = 2; i < n0; ++i) /* insertion sort by d_A (stable); the identity stays first */
-    for (size_t j = i; j > 1 && (*elements)[order[j]].distance < (*elements)[order[j - 1]].distance; --j) {
+    for (size_t j = i; j > 1 && elements[order[j]].distance < elements[order[j - 1]].distance; --j) {
       size_t t = order[j];
       order[j] = order[j - 1], order[j - 1] = t;
     }
-  s.max_pool = 4 * (max_elements + n0) + 64;
-  for (size_t i = 0; i < n0 && !s.oom; ++i) {
-    const tsr_sym_element *e = &(*elements)[order[i]];
-    if (i > 0 && find_element(s.pool, s.n_pool, e->matrix, same) >= 0) {
+  s->max_pool = 4 * (max_elements + n0) + 64;
+  for (size_t i = 0; i < n0 && !s->oom; ++i) {
+    const tsr_sym_element *e = &elements[order[i]];
+    if (i > 0 && find_element(s->pool, s->n_pool, e->matrix, same) >= 0) {
       ++*dropped; /* a second measurement of an element already listed: not an element of its own */
       continue;
     }
-    if (tsr_grow((void **)&s.pool, &s.cap_pool, s.n_pool + 1, sizeof *s.pool)) s.oom = 1;
-    else s.pool[s.n_pool++] = *e;
+    if (tsr_grow((void **)&s->pool, &s->cap_pool, s->n_pool + 1, sizeof *s->pool)) s->oom = 1;
+    else s->pool[s->n_pool++] = *e;
   }
   free(order);
+  return TSR_OK;
+}
+
+/* 1. the closure of everything verified, generator by generator in the pool's order, a
+ * generator whose group with the others fails left out: when none is, that is the closure of
+ * every verified element and nothing is searched; otherwise it is the first candidate.
+ * 1 when it is the closure of all and names consistently. */
+static int close_everything(search *s, int *scratch_a) {
+  found_group cur = {0};
+  int all = 1;
+  cur.el = malloc(sizeof(int)), cur.n = 1;
+  if (!cur.el) s->oom = 1;
+  else cur.el[0] = 0;
+  cur.failed = calloc(s->n_candidates + 1, 1);
+  if (!cur.failed) s->oom = 1;
+  for (size_t v = 1; v <= s->n_candidates && !s->oom; ++v) {
+    int in = 0;
+    for (size_t i = 0; i < cur.n && !in; ++i) in = cur.el[i] == (int)v;
+    if (in) continue;
+    found_group next;
+    if (!close_with(s, &cur, (int)v, &next)) {
+      cur.failed[v] = 1, all = 0;
+      continue;
+    }
+    next.failed = cur.failed, cur.failed = NULL;
+    free_group(&cur), cur = next;
+  }
+  if (!s->oom && cur.n > 1) {
+    /* a closure that names no point group (two measurements of one element both kept, near
+     * the tolerance: 50 elements of a truncated octahedron's Oh) is searched below too */
+    tsr_sym_element *tmp = NULL;
+    size_t cap_tmp = 0;
+    int named = names_consistently(s, &cur, &tmp, &cap_tmp);
+    free(tmp);
+    if (named < 0) s->oom = 1;
+    else if (!named) all = 0;
+    cur.hash = set_hash(cur.el, cur.n, scratch_a);
+    if (add_group(s, &cur)) s->oom = 1, free_group(&cur);
+  } else {
+    free_group(&cur);
+  }
+  return all;
+}
+
+enum { MAX_GROUPS = 1024, MAX_CLOSURES = 4000 };
+
+/* Expands group gi by every candidate generator not in it and not failed with it, adding the
+ * new groups (a group reached twice inherits what failed with either parent). */
+static void expand_group(search *s, size_t gi, size_t *closures, int *scratch_a, int *scratch_b) {
+  s->groups[gi].expanded = 1;
+  for (size_t v = 1; v <= s->n_candidates && !s->oom && *closures < MAX_CLOSURES; ++v) {
+    found_group *g = &s->groups[gi];
+    if (g->failed[v]) continue;
+    if (tsr_grow((void **)&s->mark, &s->cap_mark, s->max_pool, 1)) {
+      s->oom = 1;
+      break;
+    }
+    int in = 0;
+    for (size_t i = 0; i < g->n && !in; ++i) in = g->el[i] == (int)v;
+    if (in) continue;
+    ++*closures;
+    found_group h;
+    if (!close_with(s, g, (int)v, &h)) {
+      g->failed[v] = 1;
+      continue;
+    }
+    h.hash = set_hash(h.el, h.n, scratch_a);
+    long k = known_group(s, &h, scratch_a, scratch_b);
+    if (k >= 0) {
+      /* one group reached twice: what failed with either parent fails with it */
+      for (size_t w = 1; w <= s->n_candidates; ++w) s->groups[k].failed[w] |= g->failed[w];
+      free_group(&h);
+      continue;
+    }
+    h.failed = malloc(s->n_candidates + 1);
+    if (!h.failed) {
+      s->oom = 1, free_group(&h);
+      break;
+    }
+    memcpy(h.failed, g->failed, s->n_candidates + 1);
+    if (s->n_groups >= MAX_GROUPS || add_group(s, &h)) {
+      free_group(&h);
+      break;
+    }
+  }
+}
+
+/* 2. otherwise: the subgroups generated by the verified elements, from {I} and the group of
+ * step 1, the largest unexpanded group first (ties: the first found), each expanded by every
+ * candidate generator not in it and not failed with it; within a budget of closures (each
+ * costs table look-ups, and every new product one d_A): past it the largest group found wins */
+static void search_subgroups(search *s, int *scratch_a, int *scratch_b) {
+  size_t closures = 0;
+  for (;;) {
+    /* nothing beyond max_elements is a candidate: a group of that order ends the search, and a
+     * group of more than half of it has no proper supergroup to look for */
+    size_t gi = SIZE_MAX, largest = 0;
+    for (size_t i = 0; i < s->n_groups; ++i) {
+      if (s->groups[i].n > largest) largest = s->groups[i].n;
+      if (!s->groups[i].expanded && 2 * s->groups[i].n <= s->max_elements && (gi == SIZE_MAX || s->groups[i].n > s->groups[gi].n))
+        gi = i;
+    }
+    if (gi == SIZE_MAX || largest >= s->max_elements || s->oom || s->n_groups >= MAX_GROUPS || closures >= MAX_CLOSURES) break;
+    expand_group(s, gi, &closures, scratch_a, scratch_b);
+  }
+}
+
+/* the largest group that names consistently (the first found among equals), into the caller's
+ * elements; *dropped gains the verified elements outside it */
+static tsr_status keep_largest_named(search *s, tsr_sym_element **elements, size_t *n, size_t *cap, size_t duplicates,
+                                     size_t *dropped, tsr_error *err) {
+  tsr_status st = TSR_OK;
+  long best = 0;
+  tsr_sym_element *tmp = NULL;
+  size_t cap_tmp = 0;
+  for (size_t gi = 0; gi < s->n_groups; ++gi) {
+    const found_group *g = &s->groups[gi];
+    if (g->n <= s->groups[best].n) continue;
+    int named = names_consistently(s, g, &tmp, &cap_tmp);
+    if (named < 0) {
+      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
+      break;
+    }
+    if (named) best = (long)gi;
+  }
+  free(tmp);
+  if (st) return st;
+  const found_group *g = &s->groups[best];
+  if (tsr_grow((void **)elements, cap, g->n, sizeof **elements))
+    return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
+  copy_with_group_orders(s, g, *elements);
+  *n = g->n;
+  size_t outside = 0;
+  for (size_t v = 1; v <= s->n_candidates; ++v) {
+    int in = 0;
+    for (size_t i = 0; i < g->n && !in; ++i) in = g->el[i] == (int)v;
+    outside += !in;
+  }
+  *dropped = duplicates + outside;
+  return TSR_OK;
+}
+
+tsr_status tsr_sym_largest_subgroup(tsr_sym_element **elements, size_t *n, size_t *cap, size_t max_elements,
+                                    tsr_sym_verify_fn verify, void *user, double same, size_t *dropped, tsr_error *err) {
+  search s = {.verify = verify, .user = user, .same = same, .max_elements = max_elements ? max_elements : 1};
+  int *scratch_a = NULL, *scratch_b = NULL;
+  *dropped = 0;
+  tsr_status st = fill_pool(&s, *elements, *n, max_elements, same, dropped, err);
+  if (st) return st;
   size_t duplicates = *dropped;
   s.n_candidates = s.n_pool - 1;
   found_group trivial = {0};
@@ -544,136 +688,13 @@ tsr_status tsr_sym_largest_subgroup(tsr_sym_element **elements, size_t *n, size_
     st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
     goto done;
   }
-  /* 1. the closure of everything verified, generator by generator in the pool's order, a
-   * generator whose group with the others fails left out: when none is, that is the closure of
-   * every verified element and nothing is searched; otherwise it is the first candidate */
-  {
-    found_group cur = {0};
-    cur.el = malloc(sizeof(int)), cur.n = 1;
-    all = 1;
-    if (!cur.el) s.oom = 1;
-    else cur.el[0] = 0;
-    cur.failed = calloc(s.n_candidates + 1, 1);
-    if (!cur.failed) s.oom = 1;
-    for (size_t v = 1; v <= s.n_candidates && !s.oom; ++v) {
-      int in = 0;
-      for (size_t i = 0; i < cur.n && !in; ++i) in = cur.el[i] == (int)v;
-      if (in) continue;
-      found_group next;
-      if (!close_with(&s, &cur, (int)v, &next)) {
-        cur.failed[v] = 1, all = 0;
-        continue;
-      }
-      next.failed = cur.failed, cur.failed = NULL;
-      free_group(&cur), cur = next;
-    }
-    if (!s.oom && cur.n > 1) {
-      /* a closure that names no point group (two measurements of one element both kept, near
-       * the tolerance: 50 elements of a truncated octahedron's Oh) is searched below too */
-      tsr_sym_element *tmp = NULL;
-      size_t cap_tmp = 0;
-      int named = names_consistently(&s, &cur, &tmp, &cap_tmp);
-      free(tmp);
-      if (named < 0) s.oom = 1;
-      else if (!named) all = 0;
-      cur.hash = set_hash(cur.el, cur.n, scratch_a);
-      if (add_group(&s, &cur)) s.oom = 1, free_group(&cur);
-    } else {
-      free_group(&cur);
-    }
-  }
-  /* 2. otherwise: the subgroups generated by the verified elements, from {I} and the group of
-   * step 1, the largest unexpanded group first (ties: the first found), each expanded by every
-   * candidate generator not in it and not failed with it; within a budget of closures (each
-   * costs table look-ups, and every new product one d_A): past it the largest group found wins */
-  if (!all && !s.oom) {
-    enum { MAX_GROUPS = 1024, MAX_CLOSURES = 4000 };
-    size_t closures = 0;
-    for (;;) {
-      /* nothing beyond max_elements is a candidate: a group of that order ends the search, and a
-       * group of more than half of it has no proper supergroup to look for */
-      size_t gi = SIZE_MAX, largest = 0;
-      for (size_t i = 0; i < s.n_groups; ++i) {
-        if (s.groups[i].n > largest) largest = s.groups[i].n;
-        if (!s.groups[i].expanded && 2 * s.groups[i].n <= s.max_elements && (gi == SIZE_MAX || s.groups[i].n > s.groups[gi].n))
-          gi = i;
-      }
-      if (gi == SIZE_MAX || largest >= s.max_elements || s.oom || s.n_groups >= MAX_GROUPS || closures >= MAX_CLOSURES) break;
-      s.groups[gi].expanded = 1;
-      for (size_t v = 1; v <= s.n_candidates && !s.oom && closures < MAX_CLOSURES; ++v) {
-        found_group *g = &s.groups[gi];
-        if (g->failed[v]) continue;
-        if (tsr_grow((void **)&s.mark, &s.cap_mark, s.max_pool, 1)) {
-          s.oom = 1;
-          break;
-        }
-        int in = 0;
-        for (size_t i = 0; i < g->n && !in; ++i) in = g->el[i] == (int)v;
-        if (in) continue;
-        ++closures;
-        found_group h;
-        if (!close_with(&s, g, (int)v, &h)) {
-          g->failed[v] = 1;
-          continue;
-        }
-        h.hash = set_hash(h.el, h.n, scratch_a);
-        long k = known_group(&s, &h, scratch_a, scratch_b);
-        if (k >= 0) {
-          /* one group reached twice: what failed with either parent fails with it */
-          for (size_t w = 1; w <= s.n_candidates; ++w) s.groups[k].failed[w] |= g->failed[w];
-          free_group(&h);
-          continue;
-        }
-        h.failed = malloc(s.n_candidates + 1);
-        if (!h.failed) {
-          s.oom = 1, free_group(&h);
-          break;
-        }
-        memcpy(h.failed, g->failed, s.n_candidates + 1);
-        if (s.n_groups >= MAX_GROUPS || add_group(&s, &h)) {
-          free_group(&h);
-          break;
-        }
-      }
-    }
-  }
+  int all = close_everything(&s, scratch_a);
+  if (!all && !s.oom) search_subgroups(&s, scratch_a, scratch_b);
   if (s.oom) {
     st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
     goto done;
   }
-  /* the largest group that names consistently (the first found among equals) */
-  {
-    long best = 0;
-    tsr_sym_element *tmp = NULL;
-    size_t cap_tmp = 0;
-    for (size_t gi = 0; gi < s.n_groups; ++gi) {
-      const found_group *g = &s.groups[gi];
-      if (g->n <= s.groups[best].n) continue;
-      int named = names_consistently(&s, g, &tmp, &cap_tmp);
-      if (named < 0) {
-        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
-        break;
-      }
-      if (named) best = (long)gi;
-    }
-    free(tmp);
-    if (!st) {
-      const found_group *g = &s.groups[best];
-      if (tsr_grow((void **)elements, cap, g->n, sizeof **elements)) {
-        st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the symmetry group");
-      } else {
-        copy_with_group_orders(&s, g, *elements);
-        *n = g->n;
-        size_t outside = 0;
-        for (size_t v = 1; v <= s.n_candidates; ++v) {
-          int in = 0;
-          for (size_t i = 0; i < g->n && !in; ++i) in = g->el[i] == (int)v;
-          outside += !in;
-        }
-        *dropped = duplicates + outside;
-      }
-    }
-  }
+  st = keep_largest_named(&s, elements, n, cap, duplicates, dropped, err);
 done:
   for (size_t gi = 0; gi < s.n_groups; ++gi) free_group(&s.groups[gi]);
   free(s.groups), free(s.pool), free(s.mark), free(s.products.key), free(s.products.value);
