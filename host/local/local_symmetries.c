@@ -137,190 +137,266 @@ static tsr_status emit_own_map(tsr_local_symmetries *list, size_t *cap, int prop
   return emit_cluster(list, cap, proper, K, t, origin, sel, 1, err);
 }
 
+/* What the steps of cluster_side share: one side of Γ and where its clusters go. */
+typedef struct side_ctx {
+  const tsr_tiles *tiles;
+  const tsr_instancing *in;
+  const tsr_transform_space *ts;
+  int proper, min_pairs;
+  const tsr_gamma_point *pts;
+  const uint32_t (*pp)[2];
+  tsr_local_symmetries *out, *leftover;
+  size_t *cap, *cap_left;
+  tsr_error *err;
+} side_ctx;
+
+/* The distinct tile pairs of one mode and what the fit needs of each. */
+typedef struct mode_pairs {
+  pair_t *pairs;
+  size_t np;
+  double (*pa)[3], (*pb)[3]; /* the pairs' centroids relative to the origin */
+  double *res, *tol, *Kp, *rad; /* residual, tolerance, own map (9 each), half diagonal */
+  uint8_t *use, *done;
+} mode_pairs;
+
+static void mode_pairs_free(mode_pairs *mp) {
+  free(mp->done), free(mp->Kp), free(mp->rad);
+  free(mp->pairs), free(mp->pa), free(mp->pb), free(mp->res), free(mp->tol), free(mp->use);
+}
+
+/* points by mode: counting sort of the points' labels into order, mode m at start[m] */
+static int points_by_mode(const tsr_meanshift_result *r, size_t n, size_t **start_out, uint32_t **order_out) {
+  size_t *start = tsr_calloc_array(r->n_modes + 1, sizeof(size_t));
+  uint32_t *order = tsr_alloc_array(n, sizeof(uint32_t));
+  size_t *fill = NULL;
+  if (start && order) {
+    for (size_t k = 0; k < n; ++k) ++start[r->label[k] + 1];
+    for (size_t m = 0; m < r->n_modes; ++m) start[m + 1] += start[m];
+    fill = tsr_alloc_array(r->n_modes + 1, sizeof(size_t));
+  }
+  if (!fill) {
+    free(start), free(order);
+    return -1;
+  }
+  memcpy(fill, start, (r->n_modes + 1) * sizeof(size_t));
+  for (size_t k = 0; k < n; ++k) order[fill[r->label[k]]++] = (uint32_t)k;
+  free(fill);
+  *start_out = start, *order_out = order;
+  return 0;
+}
+
+/* The distinct pairs of the points order[b..e) with their centroids, tolerances, own maps and
+ * radii; -1 when out of memory. */
+static int gather_mode_pairs(const side_ctx *s, const uint32_t *order, size_t b, size_t e, mode_pairs *mp) {
+  const tsr_tiles *tiles = s->tiles;
+  const tsr_instancing *in = s->in;
+  mp->pairs = tsr_alloc_array(e - b, sizeof *mp->pairs);
+  mp->pa = tsr_alloc_array(e - b, sizeof *mp->pa), mp->pb = tsr_alloc_array(e - b, sizeof *mp->pb);
+  mp->res = tsr_alloc_array(e - b, sizeof(double)), mp->tol = tsr_alloc_array(e - b, sizeof(double));
+  mp->use = tsr_alloc_array(e - b, 1);
+  if (!mp->pairs || !mp->pa || !mp->pb || !mp->res || !mp->tol || !mp->use) return -1;
+  pair_t *pairs = mp->pairs;
+  size_t np = 0;
+  for (size_t k = b; k < e; ++k)
+    pairs[np].i = s->pp[order[k]][0], pairs[np].j = s->pp[order[k]][1], pairs[np].point = order[k], ++np;
+  qsort(pairs, np, sizeof *pairs, pair_cmp);
+  size_t u = 0;
+  for (size_t k = 0; k < np; ++k)
+    if (!u || pairs[k].i != pairs[u - 1].i || pairs[k].j != pairs[u - 1].j) pairs[u++] = pairs[k];
+  np = u;
+  mp->np = np;
+  mp->done = tsr_calloc_array(np + 1, 1);
+  mp->Kp = tsr_alloc_array(9 * np + 9, sizeof(double)), mp->rad = tsr_alloc_array(np + 1, sizeof(double));
+  if (!mp->done || !mp->Kp || !mp->rad) return -1;
+  for (size_t k = 0; k < np; ++k) {
+    for (int d = 0; d < 3; ++d)
+      mp->pa[k][d] = in->tiles[pairs[k].i].t[d] - s->ts->origin[d], mp->pb[k][d] = in->tiles[pairs[k].j].t[d] - s->ts->origin[d];
+    mp->tol[k] = tile_tol(tiles, in, pairs[k].i) + tile_tol(tiles, in, pairs[k].j);
+    double Rp[9];
+    tsr_matrix_from_quaternion(s->pts[pairs[k].point].q, Rp);
+    for (int q = 0; q < 9; ++q) mp->Kp[9 * k + q] = s->proper ? Rp[q] : -Rp[q];
+    const tsr_tile_info *tf = &tiles->info[pairs[k].i];
+    mp->rad[k] = 0.5 * tsr_tile_diagonal(tf);
+  }
+  return 0;
+}
+
+/* The translation th that places the map Kh on pair k (x ↦ Kh (x − p_i) + p_j). */
+static void placed_on_pair(const mode_pairs *mp, const double *Kh, size_t k, double th[3]) {
+  double x[3];
+  apply3(Kh, mp->pa[k], x);
+  for (int d = 0; d < 3; ++d) th[d] = mp->pb[k][d] - x[d];
+}
+
+/* Whether pair l lies within 4x its tolerance of the hypothesis x ↦ Kh x + th (its centroid
+ * and its own map). */
+static int fits_hypothesis(const mode_pairs *mp, const double *Kh, const double th[3], size_t l) {
+  double x[3];
+  apply3(Kh, mp->pa[l], x);
+  double rt = sqrt(tsr_sq(x[0] + th[0] - mp->pb[l][0]) + tsr_sq(x[1] + th[1] - mp->pb[l][1]) + tsr_sq(x[2] + th[2] - mp->pb[l][2]));
+  double rot = 0;
+  for (int q = 0; q < 9; ++q) rot += tsr_sq(Kh[q] - mp->Kp[9 * l + q]);
+  rot = 0.25 * sqrt(rot) * mp->rad[l];
+  return rt <= 4 * mp->tol[l] && rot <= 4 * mp->tol[l];
+}
+
+/* consensus start: each remaining pair's own map, placed on the pair (x ↦ K_ij (x − p_i)
+   + p_j), is a hypothesis; the one with most pairs within 4x their tolerance wins (at most
+   64 hypotheses, evenly spaced, lowest index on ties), and its inliers start the fit (into
+   use, K and t) */
+static void consensus_start(mode_pairs *mp, size_t left, double K[9], double t[3]) {
+  size_t np = mp->np;
+  size_t n_hyp = left < 64 ? left : 64, best_count = 0, seen = 0, pick = 0;
+  uint8_t *best_use = tsr_calloc_array(np + 1, 1);
+  for (size_t k = 0, h = 0; k < np && best_use && h < n_hyp; ++k) {
+    if (mp->done[k]) continue;
+    if ((seen++ * n_hyp) / left != h) continue; /* evenly spaced among the remaining */
+    ++h;
+    const double *Kh = mp->Kp + 9 * k;
+    double th[3];
+    placed_on_pair(mp, Kh, k, th);
+    size_t count = 0;
+    for (size_t l = 0; l < np; ++l) {
+      if (mp->done[l]) continue;
+      if (fits_hypothesis(mp, Kh, th, l)) ++count;
+    }
+    if (count > best_count) best_count = count, pick = k;
+  }
+  if (best_use && best_count) {
+    const double *Kh = mp->Kp + 9 * pick;
+    double th[3];
+    placed_on_pair(mp, Kh, pick, th);
+    for (size_t l = 0; l < np; ++l) {
+      mp->use[l] = 0;
+      if (mp->done[l]) continue;
+      mp->use[l] = fits_hypothesis(mp, Kh, th, l);
+    }
+    memcpy(K, Kh, 9 * sizeof(double));
+    memcpy(t, th, 3 * sizeof(double));
+  }
+  free(best_use);
+}
+
+/* drop the largest residual among those beyond their tolerance, refit, until none is */
+static void fit_dropping_outliers(mode_pairs *mp, int proper, double K[9], double t[3]) {
+  size_t np = mp->np;
+  for (size_t round = 0; round < np; ++round) {
+    tsr_ls_fit_map((const double(*)[3])mp->pa, (const double(*)[3])mp->pb, mp->use, np, proper ? 1 : -1, K, t);
+    size_t worst = SIZE_MAX;
+    double worst_res = 0;
+    for (size_t k = 0; k < np; ++k) {
+      if (!mp->use[k]) continue;
+      double x[3];
+      apply3(K, mp->pa[k], x);
+      mp->res[k] = sqrt(tsr_sq(x[0] + t[0] - mp->pb[k][0]) + tsr_sq(x[1] + t[1] - mp->pb[k][1]) + tsr_sq(x[2] + t[2] - mp->pb[k][2]));
+      /* and the tile's own map: a rotation off by X moves its points by up to |X| r_i */
+      double rot = 0;
+      for (int q = 0; q < 9; ++q) rot += tsr_sq(K[q] - mp->Kp[9 * k + q]);
+      rot = 0.25 * sqrt(rot) * mp->rad[k]; /* class maps are good to ~2 ε each (d_A <= τ), so 4x slack */
+      if (rot > mp->res[k]) mp->res[k] = rot;
+      if (mp->res[k] > mp->tol[k] && mp->res[k] > worst_res) worst_res = mp->res[k], worst = k;
+    }
+    if (worst == SIZE_MAX) break;
+    mp->use[worst] = 0;
+  }
+}
+
+/* The kept pairs (use) as a cluster of the map x ↦ K x + t: in out (and a copy left over for its
+ * pairs of rarer component pairs) with at least min_pairs pairs, else left over. */
+static tsr_status emit_kept(const side_ctx *s, const mode_pairs *mp, size_t kept, const double K[9], const double t[3]) {
+  tsr_status st;
+  uint32_t(*sel)[2] = tsr_alloc_array(kept, sizeof *sel);
+  size_t u2 = 0;
+  for (size_t k = 0; k < mp->np && sel; ++k)
+    if (mp->use[k]) sel[u2][0] = mp->pairs[k].i, sel[u2][1] = mp->pairs[k].j, ++u2;
+  if (kept >= (size_t)s->min_pairs) { /* kept, and a copy for its pairs of rarer component pairs */
+    uint32_t(*copy)[2] = tsr_alloc_array(kept, sizeof *copy);
+    if (copy && sel) memcpy(copy, sel, kept * sizeof *copy);
+    st = emit_cluster(s->out, s->cap, s->proper, K, t, s->ts->origin, sel, kept, s->err);
+    if (!st) st = emit_cluster(s->leftover, s->cap_left, s->proper, K, t, s->ts->origin, copy, kept, s->err);
+    else free(copy);
+  } else {
+    st = emit_cluster(s->leftover, s->cap_left, s->proper, K, t, s->ts->origin, sel, kept, s->err);
+  }
+  return st;
+}
+
+/* The clusters of mode m (points order[b..e), e - b > 1): the mode's map, then the fit to the
+   centroids with outliers dropped; the dropped pairs are fitted again (a near miss falls in the
+   cluster of its original and is its own map) */
+static tsr_status cluster_mode(const side_ctx *s, const tsr_meanshift_result *r, size_t m, const uint32_t *order,
+                               size_t b, size_t e) {
+  tsr_status st = TSR_OK;
+  mode_pairs mp = {0};
+  if (gather_mode_pairs(s, order, b, e, &mp)) {
+    mode_pairs_free(&mp);
+    return tsr_error_set(s->err, TSR_ERR_MEMORY, "out of memory for a cluster");
+  }
+  size_t np = mp.np;
+  double R[9];
+  tsr_matrix_from_quaternion(r->modes[m].q, R);
+  for (int attempt = 0; attempt < 8 && !st; ++attempt) {
+    double K[9], t[3];
+    for (int k = 0; k < 9; ++k) K[k] = s->proper ? R[k] : -R[k];
+    memcpy(t, r->modes[m].t, sizeof t);
+    size_t left = 0;
+    for (size_t k = 0; k < np; ++k) mp.use[k] = !mp.done[k], left += mp.use[k];
+    if (!left) break;
+    consensus_start(&mp, left, K, t);
+    fit_dropping_outliers(&mp, s->proper, K, t);
+    size_t kept = 0;
+    for (size_t k = 0; k < np; ++k) kept += mp.use[k];
+    if (!kept) break;
+    for (size_t k = 0; k < np; ++k)
+      if (mp.use[k]) mp.done[k] = 1;
+    st = emit_kept(s, &mp, kept, K, t);
+  }
+  /* pairs no attempt kept: each a cluster of its own map, left over with those of fewer than
+     min_pairs pairs (tsr_ls_merge_leftovers) */
+  for (size_t k = 0; k < np && !st; ++k)
+    if (!mp.done[k])
+      st = emit_own_map(s->leftover, s->cap_left, s->proper, mp.Kp + 9 * k, mp.pairs[k].i, mp.pairs[k].j, s->in,
+                        s->ts->origin, s->err);
+  mode_pairs_free(&mp);
+  return st;
+}
+
 /* Clusters of one side of Γ into local symmetries appended to out->items. */
 static tsr_status cluster_side(const tsr_tiles *tiles, const tsr_instancing *in, const tsr_transform_space *ts,
                                int proper, tsr_device *dev, const tsr_meanshift_options *mo, int min_pairs,
                                tsr_local_symmetries *out, size_t *cap, tsr_local_symmetries *leftover, size_t *cap_left,
                                tsr_error *err) {
   size_t n = proper ? ts->n_proper : ts->n_improper;
-  const tsr_gamma_point *pts = proper ? ts->proper : ts->improper;
-  const uint32_t(*pp)[2] = proper ? (const uint32_t(*)[2])ts->proper_pair : (const uint32_t(*)[2])ts->improper_pair;
+  side_ctx s = {.tiles = tiles, .in = in, .ts = ts, .proper = proper, .min_pairs = min_pairs,
+                .pts = proper ? ts->proper : ts->improper,
+                .pp = proper ? (const uint32_t(*)[2])ts->proper_pair : (const uint32_t(*)[2])ts->improper_pair,
+                .out = out, .leftover = leftover, .cap = cap, .cap_left = cap_left, .err = err};
   if (!n) return TSR_OK;
   tsr_meanshift_result r;
-  tsr_status st = tsr_meanshift(dev, pts, n, mo, &r, err);
+  tsr_status st = tsr_meanshift(dev, s.pts, n, mo, &r, err);
   if (st) return st;
   if (proper)
     out->n_modes_proper = r.n_modes;
   else
     out->n_modes_improper = r.n_modes;
-  /* points by mode: counting sort */
-  size_t *start = tsr_calloc_array(r.n_modes + 1, sizeof(size_t));
-  uint32_t *order = tsr_alloc_array(n, sizeof(uint32_t));
-  if (!start || !order) {
-    free(start), free(order);
+  size_t *start = NULL;
+  uint32_t *order = NULL;
+  if (points_by_mode(&r, n, &start, &order)) {
     tsr_meanshift_result_free(&r);
     return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the clusters");
-  }
-  for (size_t k = 0; k < n; ++k) ++start[r.label[k] + 1];
-  for (size_t m = 0; m < r.n_modes; ++m) start[m + 1] += start[m];
-  {
-    size_t *fill = tsr_alloc_array(r.n_modes + 1, sizeof(size_t));
-    if (!fill) {
-      free(start), free(order);
-      tsr_meanshift_result_free(&r);
-      return tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for the clusters");
-    }
-    memcpy(fill, start, (r.n_modes + 1) * sizeof(size_t));
-    for (size_t k = 0; k < n; ++k) order[fill[r.label[k]]++] = (uint32_t)k;
-    free(fill);
   }
   for (size_t m = 0; m < r.n_modes && !st; ++m) {
     size_t b = start[m], e = start[m + 1];
     if (e - b == 1) { /* a lone point: a cluster of its own map, left over (as below, faster) */
       uint32_t k = order[b];
       double Rp[9], K[9];
-      tsr_matrix_from_quaternion(pts[k].q, Rp);
+      tsr_matrix_from_quaternion(s.pts[k].q, Rp);
       for (int q = 0; q < 9; ++q) K[q] = proper ? Rp[q] : -Rp[q];
-      st = min_pairs <= 1 ? emit_own_map(out, cap, proper, K, pp[k][0], pp[k][1], in, ts->origin, err)
-                          : emit_own_map(leftover, cap_left, proper, K, pp[k][0], pp[k][1], in, ts->origin, err);
+      st = min_pairs <= 1 ? emit_own_map(out, cap, proper, K, s.pp[k][0], s.pp[k][1], in, ts->origin, err)
+                          : emit_own_map(leftover, cap_left, proper, K, s.pp[k][0], s.pp[k][1], in, ts->origin, err);
       continue;
     }
-    pair_t *pairs = tsr_alloc_array(e - b, sizeof *pairs);
-    double(*pa)[3] = tsr_alloc_array(e - b, sizeof *pa), (*pb)[3] = tsr_alloc_array(e - b, sizeof *pb);
-    double *res = tsr_alloc_array(e - b, sizeof(double)), *tol = tsr_alloc_array(e - b, sizeof(double));
-    uint8_t *use = tsr_alloc_array(e - b, 1);
-    if (!pairs || !pa || !pb || !res || !tol || !use) {
-      free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
-      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for a cluster");
-      break;
-    }
-    size_t np = 0;
-    for (size_t k = b; k < e; ++k) pairs[np].i = pp[order[k]][0], pairs[np].j = pp[order[k]][1], pairs[np].point = order[k], ++np;
-    qsort(pairs, np, sizeof *pairs, pair_cmp);
-    size_t u = 0;
-    for (size_t k = 0; k < np; ++k)
-      if (!u || pairs[k].i != pairs[u - 1].i || pairs[k].j != pairs[u - 1].j) pairs[u++] = pairs[k];
-    np = u;
-    /* the mode's map, then the fit to the centroids with outliers dropped; the dropped pairs
-       are fitted again (a near miss falls in the cluster of its original and is its own map) */
-    double R[9];
-    tsr_matrix_from_quaternion(r.modes[m].q, R);
-    uint8_t *done = tsr_calloc_array(np + 1, 1);
-    double *Kp = tsr_alloc_array(9 * np + 9, sizeof(double)), *rad = tsr_alloc_array(np + 1, sizeof(double));
-    if (!done || !Kp || !rad) {
-      free(done), free(Kp), free(rad);
-      free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
-      st = tsr_error_set(err, TSR_ERR_MEMORY, "out of memory for a cluster");
-      break;
-    }
-    for (size_t k = 0; k < np; ++k) {
-      for (int d = 0; d < 3; ++d)
-        pa[k][d] = in->tiles[pairs[k].i].t[d] - ts->origin[d], pb[k][d] = in->tiles[pairs[k].j].t[d] - ts->origin[d];
-      tol[k] = tile_tol(tiles, in, pairs[k].i) + tile_tol(tiles, in, pairs[k].j);
-      double Rp[9];
-      tsr_matrix_from_quaternion(pts[pairs[k].point].q, Rp);
-      for (int q = 0; q < 9; ++q) Kp[9 * k + q] = proper ? Rp[q] : -Rp[q];
-      const tsr_tile_info *tf = &tiles->info[pairs[k].i];
-      rad[k] = 0.5 * tsr_tile_diagonal(tf);
-    }
-    for (int attempt = 0; attempt < 8 && !st; ++attempt) {
-      double K[9], t[3];
-      for (int k = 0; k < 9; ++k) K[k] = proper ? R[k] : -R[k];
-      memcpy(t, r.modes[m].t, sizeof t);
-      size_t left = 0;
-      for (size_t k = 0; k < np; ++k) use[k] = !done[k], left += use[k];
-      if (!left) break;
-      /* consensus start: each remaining pair's own map, placed on the pair (x ↦ K_ij (x − p_i)
-         + p_j), is a hypothesis; the one with most pairs within 4x their tolerance wins (at most
-         64 hypotheses, evenly spaced, lowest index on ties), and its inliers start the fit */
-      {
-        size_t n_hyp = left < 64 ? left : 64, best_count = 0, seen = 0, pick = 0;
-        uint8_t *best_use = tsr_calloc_array(np + 1, 1);
-        for (size_t k = 0, h = 0; k < np && best_use && h < n_hyp; ++k) {
-          if (done[k]) continue;
-          if ((seen++ * n_hyp) / left != h) continue; /* evenly spaced among the remaining */
-          ++h;
-          const double *Kh = Kp + 9 * k;
-          double th[3], x[3];
-          apply3(Kh, pa[k], x);
-          for (int d = 0; d < 3; ++d) th[d] = pb[k][d] - x[d];
-          size_t count = 0;
-          for (size_t l = 0; l < np; ++l) {
-            if (done[l]) continue;
-            apply3(Kh, pa[l], x);
-            double rt = sqrt(tsr_sq(x[0] + th[0] - pb[l][0]) + tsr_sq(x[1] + th[1] - pb[l][1]) + tsr_sq(x[2] + th[2] - pb[l][2]));
-            double rot = 0;
-            for (int q = 0; q < 9; ++q) rot += tsr_sq(Kh[q] - Kp[9 * l + q]);
-            rot = 0.25 * sqrt(rot) * rad[l];
-            if (rt <= 4 * tol[l] && rot <= 4 * tol[l]) ++count;
-          }
-          if (count > best_count) best_count = count, pick = k;
-        }
-        if (best_use && best_count) {
-          const double *Kh = Kp + 9 * pick;
-          double th[3], x[3];
-          apply3(Kh, pa[pick], x);
-          for (int d = 0; d < 3; ++d) th[d] = pb[pick][d] - x[d];
-          for (size_t l = 0; l < np; ++l) {
-            use[l] = 0;
-            if (done[l]) continue;
-            apply3(Kh, pa[l], x);
-            double rt = sqrt(tsr_sq(x[0] + th[0] - pb[l][0]) + tsr_sq(x[1] + th[1] - pb[l][1]) + tsr_sq(x[2] + th[2] - pb[l][2]));
-            double rot = 0;
-            for (int q = 0; q < 9; ++q) rot += tsr_sq(Kh[q] - Kp[9 * l + q]);
-            rot = 0.25 * sqrt(rot) * rad[l];
-            use[l] = rt <= 4 * tol[l] && rot <= 4 * tol[l];
-          }
-          memcpy(K, Kh, sizeof K);
-          memcpy(t, th, sizeof t);
-        }
-        free(best_use);
-      }
-      /* drop the largest residual among those beyond their tolerance, refit, until none is */
-      for (size_t round = 0; round < np; ++round) {
-        tsr_ls_fit_map((const double(*)[3])pa, (const double(*)[3])pb, use, np, proper ? 1 : -1, K, t);
-        size_t worst = SIZE_MAX;
-        double worst_res = 0;
-        for (size_t k = 0; k < np; ++k) {
-          if (!use[k]) continue;
-          double x[3];
-          apply3(K, pa[k], x);
-          res[k] = sqrt(tsr_sq(x[0] + t[0] - pb[k][0]) + tsr_sq(x[1] + t[1] - pb[k][1]) + tsr_sq(x[2] + t[2] - pb[k][2]));
-          /* and the tile's own map: a rotation off by X moves its points by up to |X| r_i */
-          double rot = 0;
-          for (int q = 0; q < 9; ++q) rot += tsr_sq(K[q] - Kp[9 * k + q]);
-          rot = 0.25 * sqrt(rot) * rad[k]; /* class maps are good to ~2 ε each (d_A <= τ), so 4x slack */
-          if (rot > res[k]) res[k] = rot;
-          if (res[k] > tol[k] && res[k] > worst_res) worst_res = res[k], worst = k;
-        }
-        if (worst == SIZE_MAX) break;
-        use[worst] = 0;
-      }
-      size_t kept = 0;
-      for (size_t k = 0; k < np; ++k) kept += use[k];
-      if (!kept) break;
-      for (size_t k = 0; k < np; ++k)
-        if (use[k]) done[k] = 1;
-      uint32_t(*sel)[2] = tsr_alloc_array(kept, sizeof *sel);
-      size_t u2 = 0;
-      for (size_t k = 0; k < np && sel; ++k)
-        if (use[k]) sel[u2][0] = pairs[k].i, sel[u2][1] = pairs[k].j, ++u2;
-      if (kept >= (size_t)min_pairs) { /* kept, and a copy for its pairs of rarer component pairs */
-        uint32_t(*copy)[2] = tsr_alloc_array(kept, sizeof *copy);
-        if (copy && sel) memcpy(copy, sel, kept * sizeof *copy);
-        st = emit_cluster(out, cap, proper, K, t, ts->origin, sel, kept, err);
-        if (!st) st = emit_cluster(leftover, cap_left, proper, K, t, ts->origin, copy, kept, err);
-        else free(copy);
-      } else {
-        st = emit_cluster(leftover, cap_left, proper, K, t, ts->origin, sel, kept, err);
-      }
-    }
-    /* pairs no attempt kept: each a cluster of its own map, left over with those of fewer than
-       min_pairs pairs (tsr_ls_merge_leftovers) */
-    for (size_t k = 0; k < np && !st; ++k)
-      if (!done[k]) st = emit_own_map(leftover, cap_left, proper, Kp + 9 * k, pairs[k].i, pairs[k].j, in, ts->origin, err);
-    free(done), free(Kp), free(rad);
-    free(pairs), free(pa), free(pb), free(res), free(tol), free(use);
+    st = cluster_mode(&s, &r, m, order, b, e);
   }
   free(start), free(order);
   tsr_meanshift_result_free(&r);
