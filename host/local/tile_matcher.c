@@ -72,54 +72,34 @@ static int group_flips_axis(const tsr_symmetry *g) {
   return 0;
 }
 
-tsr_status tsr_tile_matcher_init(tsr_tile_matcher *c, const tsr_tiles *tiles, const tsr_instancing *in,
-                                    const tsr_neighbour_graph *g, double factor, tsr_error *err) {
-  memset(c, 0, sizeof *c);
-  size_t n = tiles->n_tiles;
-  if (in->n_tiles != n || (g && g->n_tiles != n))
-    return tsr_error_set(err, TSR_ERR_ARGUMENT, "patterns: tiles, instancing and graph sizes differ");
-  if (!(factor > 0)) factor = 4;
-  c->n_tiles = n;
-  c->n_classes = in->n_classes;
-  c->in = in;
-  uint32_t *cls = malloc((n ? n : 1) * sizeof *cls);
-  c->cls = cls;
-  c->centroid = malloc((3 * n + 1) * sizeof *c->centroid);
-  c->tol = malloc((n + 1) * sizeof *c->tol);
-  c->axis_point = malloc((3 * n + 1) * sizeof(double));
-  c->axis_point2 = malloc((3 * n + 1) * sizeof(double));
-  c->finite_anchor = calloc(c->n_classes + 1, 1);
-  c->class_order = calloc(c->n_classes + 1, sizeof(int));
-  c->class_off = calloc(c->n_classes + 2, sizeof(size_t));
-  c->class_tiles = malloc((n + 1) * sizeof(uint32_t));
-  c->pose_off = calloc(n + 1, sizeof(size_t));
-  c->adj_off = calloc(n + 2, sizeof(size_t));
-  c->stamp = calloc(n + 1, sizeof(uint32_t));
-  if (!cls || !c->centroid || !c->tol || !c->axis_point || !c->axis_point2 || !c->finite_anchor ||
-      !c->class_order || !c->class_off || !c->class_tiles || !c->pose_off || !c->adj_off || !c->stamp)
-    goto nomem;
-  c->eps = in->tolerance; /* the lever arm of an anchor map adds ε per unit of distance */
-  double max_tol = 0;
+/* Each tile's class, centroid and tolerance (factor x its own, *max_tol the largest), and the
+ * tiles grouped by class. */
+static int classes_and_tolerances(tsr_tile_matcher *c, uint32_t *cls, const tsr_tiles *tiles, const tsr_instancing *in,
+                                  double factor, double *max_tol) {
+  size_t n = c->n_tiles;
   for (size_t x = 0; x < n; ++x) {
     cls[x] = in->tiles[x].cls;
     memcpy(c->centroid + 3 * x, in->tiles[x].t, 3 * sizeof(double));
     double base = tsr_tile_tolerance(tiles, x, in->tolerance, in->floor, NULL);
     if (!(base > 0)) base = 1e-12 * (tiles->diagonal > 0 ? tiles->diagonal : 1);
     c->tol[x] = factor * base;
-    if (c->tol[x] > max_tol) max_tol = c->tol[x];
+    if (c->tol[x] > *max_tol) *max_tol = c->tol[x];
     c->class_off[cls[x] + 1]++;
   }
   for (size_t k = 0; k < c->n_classes; ++k) c->class_off[k + 1] += c->class_off[k];
-  {
-    size_t *fill = calloc(c->n_classes + 1, sizeof *fill);
-    if (!fill) goto nomem;
-    for (size_t x = 0; x < n; ++x) c->class_tiles[c->class_off[cls[x]] + fill[cls[x]]++] = (uint32_t)x;
-    free(fill);
-  }
-  /* pose points */
-  size_t total = 0;
+  size_t *fill = calloc(c->n_classes + 1, sizeof *fill);
+  if (!fill) return -1;
+  for (size_t x = 0; x < n; ++x) c->class_tiles[c->class_off[cls[x]] + fill[cls[x]]++] = (uint32_t)x;
+  free(fill);
+  return 0;
+}
+
+/* pose points: how many each tile has (pose_off), and the classes whose finite group anchors
+ * them */
+static int pose_layout(tsr_tile_matcher *c, const tsr_instancing *in) {
+  size_t n = c->n_tiles, total = 0;
   for (size_t x = 0; x < n; ++x) {
-    const tsr_symmetry *gr = &in->class_group[cls[x]];
+    const tsr_symmetry *gr = &in->class_group[c->cls[x]];
     size_t np = 1;
     if (!gr->continuous && gr->n_elements >= 1 && gr->n_elements <= MAX_ANCHOR_ORDER) np = gr->n_elements;
     else if (gr->continuous != 2) np = group_flips_axis(gr) ? 2 : 1;
@@ -128,7 +108,7 @@ tsr_status tsr_tile_matcher_init(tsr_tile_matcher *c, const tsr_tiles *tiles, co
   }
   c->pose_off[n] = total;
   c->pose = malloc((3 * total + 1) * sizeof(double));
-  if (!c->pose) goto nomem;
+  if (!c->pose) return -1;
   for (size_t k = 0; k < c->n_classes; ++k) {
     const tsr_symmetry *gr = &in->class_group[k];
     if (!gr->continuous && gr->n_elements >= 1 && gr->n_elements <= MAX_ANCHOR_ORDER) {
@@ -136,14 +116,18 @@ tsr_status tsr_tile_matcher_init(tsr_tile_matcher *c, const tsr_tiles *tiles, co
       c->class_order[k] = (int)gr->n_elements;
     }
   }
-  /* multiplication tables of the finite groups: pose_match's fast path predicts which pose point
-     of y each pose point of x lands on */
+  return 0;
+}
+
+/* multiplication tables of the finite groups: pose_match's fast path predicts which pose point
+   of y each pose point of x lands on */
+static int multiplication_tables(tsr_tile_matcher *c, const tsr_instancing *in) {
   c->mult_off = calloc(c->n_classes + 1, sizeof *c->mult_off);
-  if (!c->mult_off) goto nomem;
+  if (!c->mult_off) return -1;
   for (size_t k = 0; k < c->n_classes; ++k)
     c->mult_off[k + 1] = c->mult_off[k] + (c->finite_anchor[k] ? (size_t)c->class_order[k] * (size_t)c->class_order[k] : 0);
   c->mult = malloc(c->mult_off[c->n_classes] + 1);
-  if (!c->mult) goto nomem;
+  if (!c->mult) return -1;
   for (size_t k = 0; k < c->n_classes; ++k) {
     if (!c->finite_anchor[k]) continue;
     const tsr_symmetry *gr = &in->class_group[k];
@@ -162,8 +146,13 @@ tsr_status tsr_tile_matcher_init(tsr_tile_matcher *c, const tsr_tiles *tiles, co
         tab[a * m + b] = (int8_t)found;
       }
   }
-  for (size_t x = 0; x < n; ++x) {
-    uint32_t k = cls[x];
+  return 0;
+}
+
+/* Each tile's pose points and axis end points (see the header comment). */
+static void place_pose_points(tsr_tile_matcher *c, const tsr_tiles *tiles, const tsr_instancing *in) {
+  for (size_t x = 0; x < c->n_tiles; ++x) {
+    uint32_t k = c->cls[x];
     const tsr_symmetry *gr = &in->class_group[k];
     const tsr_tile_instance *ti = &in->tiles[x];
     uint32_t rep = in->class_rep[k];
@@ -194,56 +183,96 @@ tsr_status tsr_tile_matcher_init(tsr_tile_matcher *c, const tsr_tiles *tiles, co
       else memcpy(c->axis_point2 + 3 * x, c->axis_point + 3 * x, 3 * sizeof(double));
     }
   }
-  /* adjacency */
-  if (g) {
-    for (size_t e = 0; e < g->n_edges; ++e) {
-      c->adj_off[g->edges[e][0] + 1]++;
-      c->adj_off[g->edges[e][1] + 1]++;
-    }
-    for (size_t x = 0; x < n; ++x) c->adj_off[x + 1] += c->adj_off[x];
-    c->adj = malloc((c->adj_off[n] + 1) * sizeof(uint32_t));
-    size_t *fill = calloc(n + 1, sizeof *fill);
-    if (!c->adj || !fill) {
-      free(fill);
-      goto nomem;
-    }
-    for (size_t e = 0; e < g->n_edges; ++e) { /* edges sorted by (a, b): lists come out sorted */
-      uint32_t a = g->edges[e][0], b = g->edges[e][1];
-      c->adj[c->adj_off[a] + fill[a]++] = b;
-    }
-    for (size_t e = 0; e < g->n_edges; ++e) {
-      uint32_t a = g->edges[e][0], b = g->edges[e][1];
-      c->adj[c->adj_off[b] + fill[b]++] = a;
-    }
-    free(fill);
+}
+
+/* adjacency: each tile's neighbours in g, sorted (CSR in adj_off, adj) */
+static int adjacency(tsr_tile_matcher *c, const tsr_neighbour_graph *g) {
+  size_t n = c->n_tiles;
+  for (size_t e = 0; e < g->n_edges; ++e) {
+    c->adj_off[g->edges[e][0] + 1]++;
+    c->adj_off[g->edges[e][1] + 1]++;
   }
-  /* centroid grid */
+  for (size_t x = 0; x < n; ++x) c->adj_off[x + 1] += c->adj_off[x];
+  c->adj = malloc((c->adj_off[n] + 1) * sizeof(uint32_t));
+  size_t *fill = calloc(n + 1, sizeof *fill);
+  if (!c->adj || !fill) {
+    free(fill);
+    return -1;
+  }
+  for (size_t e = 0; e < g->n_edges; ++e) { /* edges sorted by (a, b): lists come out sorted */
+    uint32_t a = g->edges[e][0], b = g->edges[e][1];
+    c->adj[c->adj_off[a] + fill[a]++] = b;
+  }
+  for (size_t e = 0; e < g->n_edges; ++e) {
+    uint32_t a = g->edges[e][0], b = g->edges[e][1];
+    c->adj[c->adj_off[b] + fill[b]++] = a;
+  }
+  free(fill);
+  return 0;
+}
+
+/* centroid grid: cells of twice the largest tolerance, the tiles sorted by cell key */
+static int centroid_grid(tsr_tile_matcher *c, const tsr_tiles *tiles, double max_tol) {
+  size_t n = c->n_tiles;
   c->cell = 2 * max_tol > 0 ? 2 * max_tol : 1;
   if (tiles->diagonal > 0 && c->cell < tiles->diagonal * 1e-9) c->cell = tiles->diagonal * 1e-9;
-  {
-    keyed *kk = malloc((n + 1) * sizeof *kk);
-    if (!kk) goto nomem;
-    for (size_t x = 0; x < n; ++x) kk[x] = (keyed){key_of_tile(c->centroid, c->cell, (uint32_t)x), (uint32_t)x};
-    qsort(kk, n, sizeof *kk, keyed_cmp);
-    c->cell_tiles = malloc((n + 1) * sizeof(uint32_t));
-    c->cell_key = malloc((n + 1) * sizeof(uint64_t));
-    c->cell_start = malloc((n + 2) * sizeof(size_t));
-    if (!c->cell_tiles || !c->cell_key || !c->cell_start) {
-      free(kk);
-      goto nomem;
-    }
-    size_t m = 0;
-    for (size_t i = 0; i < n; ++i) {
-      if (!i || kk[i].key != kk[i - 1].key) {
-        c->cell_key[m] = kk[i].key;
-        c->cell_start[m++] = i;
-      }
-      c->cell_tiles[i] = kk[i].tile;
-    }
-    c->cell_start[m] = n;
-    c->n_cells = m;
+  keyed *kk = malloc((n + 1) * sizeof *kk);
+  if (!kk) return -1;
+  for (size_t x = 0; x < n; ++x) kk[x] = (keyed){key_of_tile(c->centroid, c->cell, (uint32_t)x), (uint32_t)x};
+  qsort(kk, n, sizeof *kk, keyed_cmp);
+  c->cell_tiles = malloc((n + 1) * sizeof(uint32_t));
+  c->cell_key = malloc((n + 1) * sizeof(uint64_t));
+  c->cell_start = malloc((n + 2) * sizeof(size_t));
+  if (!c->cell_tiles || !c->cell_key || !c->cell_start) {
     free(kk);
+    return -1;
   }
+  size_t m = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!i || kk[i].key != kk[i - 1].key) {
+      c->cell_key[m] = kk[i].key;
+      c->cell_start[m++] = i;
+    }
+    c->cell_tiles[i] = kk[i].tile;
+  }
+  c->cell_start[m] = n;
+  c->n_cells = m;
+  free(kk);
+  return 0;
+}
+
+tsr_status tsr_tile_matcher_init(tsr_tile_matcher *c, const tsr_tiles *tiles, const tsr_instancing *in,
+                                    const tsr_neighbour_graph *g, double factor, tsr_error *err) {
+  memset(c, 0, sizeof *c);
+  size_t n = tiles->n_tiles;
+  if (in->n_tiles != n || (g && g->n_tiles != n))
+    return tsr_error_set(err, TSR_ERR_ARGUMENT, "patterns: tiles, instancing and graph sizes differ");
+  if (!(factor > 0)) factor = 4;
+  c->n_tiles = n;
+  c->n_classes = in->n_classes;
+  c->in = in;
+  uint32_t *cls = malloc((n ? n : 1) * sizeof *cls);
+  c->cls = cls;
+  c->centroid = malloc((3 * n + 1) * sizeof *c->centroid);
+  c->tol = malloc((n + 1) * sizeof *c->tol);
+  c->axis_point = malloc((3 * n + 1) * sizeof(double));
+  c->axis_point2 = malloc((3 * n + 1) * sizeof(double));
+  c->finite_anchor = calloc(c->n_classes + 1, 1);
+  c->class_order = calloc(c->n_classes + 1, sizeof(int));
+  c->class_off = calloc(c->n_classes + 2, sizeof(size_t));
+  c->class_tiles = malloc((n + 1) * sizeof(uint32_t));
+  c->pose_off = calloc(n + 1, sizeof(size_t));
+  c->adj_off = calloc(n + 2, sizeof(size_t));
+  c->stamp = calloc(n + 1, sizeof(uint32_t));
+  if (!cls || !c->centroid || !c->tol || !c->axis_point || !c->axis_point2 || !c->finite_anchor ||
+      !c->class_order || !c->class_off || !c->class_tiles || !c->pose_off || !c->adj_off || !c->stamp)
+    goto nomem;
+  c->eps = in->tolerance; /* the lever arm of an anchor map adds ε per unit of distance */
+  double max_tol = 0;
+  if (classes_and_tolerances(c, cls, tiles, in, factor, &max_tol) || pose_layout(c, in) || multiplication_tables(c, in))
+    goto nomem;
+  place_pose_points(c, tiles, in);
+  if ((g && adjacency(c, g)) || centroid_grid(c, tiles, max_tol)) goto nomem;
   return TSR_OK;
 nomem:
   tsr_tile_matcher_free(c);
