@@ -195,142 +195,186 @@ static double stored_under(void *user, const size_t *members, size_t k, double b
 
 static int is_continuous_family(tsr_sym_kind k) { return k > TSR_SYM_ROTOREFLECTION; }
 
-tsr_status tsr_mesh_part_compute(const tsr_mesh_shape *S, const tsr_sym_element *elements, size_t n, double tol,
-                                 double ref_cost, int proper_only, tsr_mesh_part *out, tsr_error *err) {
-  memset(out, 0, sizeof *out);
-  size_t n_tri = S->n_triangles;
-  uncompressed(out, n_tri, 1);
-  if (n_tri < 2 || !elements || n == 0) return TSR_OK;
-  self_maps h = {.S = S, .n_tri = n_tri};
-  size_t cap = MAP_BUDGET / n_tri;
-  if (cap < 1) cap = 1;
-  if (cap > n + 1) cap = n + 1;
-  h.M = tsr_alloc_array(cap, sizeof *h.M);
-  h.tri_map = tsr_alloc_array(cap * n_tri, sizeof(uint32_t));
-  h.corner_map = tsr_alloc_array(cap * 3 * n_tri, 1);
-  tsr_mesh_index *Si = NULL;
-  tsr_status st = TSR_OK;
-  size_t *best = NULL;
-  tsr_matrix_group group;
-  memset(&group, 0, sizeof group);
-  unsigned char *free_orbit = NULL, *represented = NULL;
-  uint32_t *orbit_of = NULL, *adj = NULL, *queue = NULL;
-  size_t *first = NULL;
-  if (!h.M || !h.tri_map || !h.corner_map) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
-    goto done;
-  }
-  if ((st = tsr_mesh_index_build(S, tol, &Si, err))) goto done;
-  /* H, the identity first */
+/* What the steps of tsr_mesh_part_compute share: H, the chosen subgroup K = best[0..best_k),
+ * its orbits and the mesh's edge adjacency. */
+typedef struct part_search {
+  self_maps h;
+  size_t cap; /* the most elements whose maps are kept */
+  double tol;
+  size_t *best, best_k;
+  uint32_t *orbit_of;
+  unsigned char *free_orbit, *represented;
+  uint32_t *queue, *adj;
+  size_t *first;
+} part_search;
+
+/* H, the identity first: the elements (at most ps->cap) that map S onto itself as a mesh, with
+ * their triangle and corner maps; 0 when S does not even match itself (left whole). */
+static int collect_self_maps(part_search *ps, const tsr_mesh_index *Si, const tsr_sym_element *elements, size_t n,
+                             int proper_only) {
   static const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  memcpy(h.M[0], I, sizeof I);
-  if (tsr_mesh_match(S, S, Si, I, tol, h.tri_map, h.corner_map) < 0) goto done; /* not even itself: leave it whole */
-  h.n_h = 1;
-  for (size_t i = 0; i < n && h.n_h < cap; ++i) {
+  self_maps *h = &ps->h;
+  const tsr_mesh_shape *S = h->S;
+  size_t n_tri = h->n_tri;
+  memcpy(h->M[0], I, sizeof I);
+  if (tsr_mesh_match(S, S, Si, I, ps->tol, h->tri_map, h->corner_map) < 0) return 0;
+  h->n_h = 1;
+  for (size_t i = 0; i < n && h->n_h < ps->cap; ++i) {
     const tsr_sym_element *g = &elements[i];
     if (is_continuous_family(g->kind) || tsr_sym_equal(g->matrix, I, 1e-9)) continue;
     if (proper_only && tsr_sym_det(g->matrix) < 0) continue;
     int repeat = 0;
-    for (size_t c = 0; c < h.n_h && !repeat; ++c) repeat = tsr_sym_equal(g->matrix, h.M[c], 1e-9);
+    for (size_t c = 0; c < h->n_h && !repeat; ++c) repeat = tsr_sym_equal(g->matrix, h->M[c], 1e-9);
     if (repeat) continue;
-    if (tsr_mesh_match(S, S, Si, g->matrix, tol, h.tri_map + h.n_h * n_tri, h.corner_map + h.n_h * 3 * n_tri) < 0) continue;
-    memcpy(h.M[h.n_h++], g->matrix, sizeof I);
+    if (tsr_mesh_match(S, S, Si, g->matrix, ps->tol, h->tri_map + h->n_h * n_tri, h->corner_map + h->n_h * 3 * n_tri) < 0)
+      continue;
+    memcpy(h->M[h->n_h++], g->matrix, sizeof I);
   }
-  out->n_self_maps = h.n_h;
-  if (h.n_h < 2) goto done;
-  best = tsr_alloc_array(h.n_h, sizeof(size_t));
-  orbit_of = tsr_alloc_array(n_tri, sizeof(uint32_t));
-  free_orbit = tsr_alloc_array(n_tri, 1);
-  if (!best || !orbit_of || !free_orbit || tsr_matrix_group_init(&group, (const double (*)[9])h.M, h.n_h, same_on_triangles, &h)) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
-    goto done;
-  }
-  /* the candidates: every cyclic subgroup, the subgroups of two generators, and H when it is
-   * known closed (every element of G was tried); the least cost wins, the smaller K on a tie */
-  orbit_cost oc = {.h = &h, .orbit_of = orbit_of, .free_orbit = free_orbit};
-  size_t best_k = 1;
-  if (tsr_subgroup_search(&group, ref_cost, (double)n_tri, h.n_h < cap || cap == n + 1, stored_under, &oc, best, &best_k,
-                          NULL)) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
-    goto done;
-  }
-  if (best_k < 2) goto done;
-  /* the part: one triangle of each free orbit, grown edge to edge */
-  size_t n_orbits;
-  (void)orbits(&h, best, best_k, orbit_of, free_orbit, &n_orbits);
-  represented = tsr_calloc_array(n_orbits + 1, 1);
-  queue = tsr_alloc_array(n_tri + 1, sizeof(uint32_t));
-  if (!represented || !queue || adjacency(S, &first, &adj)) {
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
-    goto done;
-  }
-  tsr_mesh_part p;
-  memset(&p, 0, sizeof p);
-  p.n_elements = best_k;
-  p.n_self_maps = h.n_h;
-  p.n_triangles = n_tri;
-  p.elements = tsr_alloc_array(best_k, sizeof *p.elements);
-  p.part = tsr_alloc_array(n_tri, sizeof(uint32_t));
-  p.fixed = tsr_alloc_array(n_tri, sizeof(uint32_t));
-  p.source = tsr_alloc_array(n_tri, sizeof(uint32_t));
-  p.element = tsr_alloc_array(n_tri, sizeof(uint32_t));
-  p.corner_of = tsr_alloc_array(3 * n_tri, 1);
+  return 1;
+}
+
+/* p's arrays for K, its elements and the name of its group; -1 when out of memory. */
+static int start_part(const part_search *ps, tsr_mesh_part *p) {
+  size_t n_tri = ps->h.n_tri, best_k = ps->best_k;
+  memset(p, 0, sizeof *p);
+  p->n_elements = best_k;
+  p->n_self_maps = ps->h.n_h;
+  p->n_triangles = n_tri;
+  p->elements = tsr_alloc_array(best_k, sizeof *p->elements);
+  p->part = tsr_alloc_array(n_tri, sizeof(uint32_t));
+  p->fixed = tsr_alloc_array(n_tri, sizeof(uint32_t));
+  p->source = tsr_alloc_array(n_tri, sizeof(uint32_t));
+  p->element = tsr_alloc_array(n_tri, sizeof(uint32_t));
+  p->corner_of = tsr_alloc_array(3 * n_tri, 1);
   tsr_sym_element *named = tsr_alloc_array(best_k, sizeof *named);
-  if (!p.elements || !p.part || !p.fixed || !p.source || !p.element || !p.corner_of || !named) {
+  if (!p->elements || !p->part || !p->fixed || !p->source || !p->element || !p->corner_of || !named) {
     free(named);
-    tsr_mesh_part_free(&p);
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
-    goto done;
+    return -1;
   }
   for (size_t e = 0; e < best_k; ++e) {
-    memcpy(p.elements[e], h.M[best[e]], sizeof I);
-    tsr_sym_classify(h.M[best[e]], &named[e]);
+    memcpy(p->elements[e], ps->h.M[ps->best[e]], sizeof p->elements[e]);
+    tsr_sym_classify(ps->h.M[ps->best[e]], &named[e]);
   }
-  tsr_symmetry_name(named, best_k, p.group, NULL);
+  tsr_symmetry_name(named, best_k, p->group, NULL);
   free(named);
+  return 0;
+}
+
+/* the part: one triangle of each free orbit, grown edge to edge; the triangles of the other
+ * orbits are fixed */
+static void grow_part(part_search *ps, tsr_mesh_part *p) {
+  size_t n_tri = ps->h.n_tri;
+  const uint32_t *orbit_of = ps->orbit_of;
+  const unsigned char *free_orbit = ps->free_orbit;
+  unsigned char *represented = ps->represented;
   for (size_t t = 0; t < n_tri; ++t) {
-    if (!free_orbit[orbit_of[t]]) p.fixed[p.n_fixed++] = (uint32_t)t;
+    if (!free_orbit[orbit_of[t]]) p->fixed[p->n_fixed++] = (uint32_t)t;
   }
   for (size_t seed = 0; seed < n_tri; ++seed) {
     if (!free_orbit[orbit_of[seed]] || represented[orbit_of[seed]]) continue;
-    ++p.n_pieces;
+    ++p->n_pieces;
     size_t head = 0, tail = 0;
     represented[orbit_of[seed]] = 1;
-    queue[tail++] = (uint32_t)seed;
-    p.part[p.n_part++] = (uint32_t)seed;
+    ps->queue[tail++] = (uint32_t)seed;
+    p->part[p->n_part++] = (uint32_t)seed;
     while (head < tail) {
-      uint32_t t = queue[head++];
-      for (size_t x = first[t]; x < first[t + 1]; ++x) {
-        uint32_t u = adj[x];
+      uint32_t t = ps->queue[head++];
+      for (size_t x = ps->first[t]; x < ps->first[t + 1]; ++x) {
+        uint32_t u = ps->adj[x];
         if (!free_orbit[orbit_of[u]] || represented[orbit_of[u]]) continue;
         represented[orbit_of[u]] = 1;
-        queue[tail++] = u;
-        p.part[p.n_part++] = u;
+        ps->queue[tail++] = u;
+        p->part[p->n_part++] = u;
       }
     }
   }
-  /* how every triangle is drawn; each (element, part triangle) pair exactly once */
-  for (size_t t = 0; t < n_tri; ++t) p.source[t] = UINT32_MAX;
+}
+
+/* how every triangle is drawn; each (element, part triangle) pair exactly once; 0 when the
+ * tables are inconsistent */
+static int drawing_tables(const part_search *ps, tsr_mesh_part *p) {
+  const self_maps *h = &ps->h;
+  size_t n_tri = h->n_tri;
+  for (size_t t = 0; t < n_tri; ++t) p->source[t] = UINT32_MAX;
   int consistent = 1;
-  for (size_t i = 0; i < p.n_fixed; ++i) {
-    uint32_t f = p.fixed[i];
-    p.source[f] = f, p.element[f] = 0;
-    for (int c = 0; c < 3; ++c) p.corner_of[3 * (size_t)f + c] = (uint8_t)c;
+  for (size_t i = 0; i < p->n_fixed; ++i) {
+    uint32_t f = p->fixed[i];
+    p->source[f] = f, p->element[f] = 0;
+    for (int c = 0; c < 3; ++c) p->corner_of[3 * (size_t)f + c] = (uint8_t)c;
   }
-  for (size_t i = 0; i < p.n_part && consistent; ++i) {
-    uint32_t q = p.part[i];
-    for (size_t e = 0; e < best_k && consistent; ++e) {
-      size_t hk = best[e];
-      uint32_t j = h.tri_map[hk * n_tri + q];
-      if (p.source[j] != UINT32_MAX) {
+  for (size_t i = 0; i < p->n_part && consistent; ++i) {
+    uint32_t q = p->part[i];
+    for (size_t e = 0; e < ps->best_k && consistent; ++e) {
+      size_t hk = ps->best[e];
+      uint32_t j = h->tri_map[hk * n_tri + q];
+      if (p->source[j] != UINT32_MAX) {
         consistent = 0;
         break;
       }
-      p.source[j] = q, p.element[j] = (uint32_t)e;
-      for (int c = 0; c < 3; ++c) p.corner_of[3 * (size_t)j + h.corner_map[hk * 3 * n_tri + 3 * (size_t)q + (size_t)c]] = (uint8_t)c;
+      p->source[j] = q, p->element[j] = (uint32_t)e;
+      for (int c = 0; c < 3; ++c) p->corner_of[3 * (size_t)j + h->corner_map[hk * 3 * n_tri + 3 * (size_t)q + (size_t)c]] = (uint8_t)c;
     }
   }
-  for (size_t t = 0; t < n_tri && consistent; ++t) consistent = p.source[t] != UINT32_MAX;
+  for (size_t t = 0; t < n_tri && consistent; ++t) consistent = p->source[t] != UINT32_MAX;
+  return consistent;
+}
+
+/* the part's vertices at the mean of their orbits, brought back by each element (into mean),
+ * and every triangle's row in the stored part */
+static void orbit_means(const part_search *ps, tsr_mesh_part *p, double *mean, unsigned char *done_v) {
+  const self_maps *h = &ps->h;
+  const tsr_mesh_shape *S = h->S;
+  size_t n_tri = h->n_tri, best_k = ps->best_k;
+  for (size_t i = 0; i < p->n_part; ++i) {
+    uint32_t q = p->part[i];
+    p->row[q] = (uint32_t)i;
+    for (int c = 0; c < 3; ++c) {
+      uint32_t v = S->triangles[3 * (size_t)q + c];
+      if (done_v[v]) continue;
+      done_v[v] = 1;
+      double acc[3] = {0, 0, 0};
+      for (size_t e = 0; e < best_k; ++e) {
+        size_t hk = ps->best[e];
+        uint32_t j = h->tri_map[hk * n_tri + q];
+        uint32_t w = S->triangles[3 * (size_t)j + h->corner_map[hk * 3 * n_tri + 3 * (size_t)q + (size_t)c]];
+        const double *K = h->M[hk], *pw = S->positions + 3 * (size_t)w;
+        for (int r = 0; r < 3; ++r) acc[r] += K[r] * pw[0] + K[3 + r] * pw[1] + K[6 + r] * pw[2]; /* K^T p_w */
+      }
+      for (int r = 0; r < 3; ++r) mean[3 * (size_t)v + r] = acc[r] / (double)best_k;
+    }
+  }
+  for (size_t i = 0; i < p->n_fixed; ++i) p->row[p->fixed[i]] = (uint32_t)(p->n_part + i);
+}
+
+/* the drawn corners, from the mean positions: their largest distance from the mesh's own */
+static double worst_drawn_corner(const tsr_mesh_shape *S, const tsr_mesh_part *p, const double *mean) {
+  double worst = 0;
+  for (size_t j = 0; j < S->n_triangles; ++j) {
+    if (p->row[p->source[j]] >= p->n_part) continue; /* fixed: drawn as it is */
+    const double *K = p->elements[p->element[j]];
+    for (int c = 0; c < 3; ++c) {
+      const double *m = mean + 3 * (size_t)S->triangles[3 * (size_t)p->source[j] + p->corner_of[3 * j + c]];
+      const double *want = S->positions + 3 * (size_t)S->triangles[3 * j + c];
+      double d2 = 0;
+      for (int r = 0; r < 3; ++r) d2 += tsr_sq(K[3 * r] * m[0] + K[3 * r + 1] * m[1] + K[3 * r + 2] * m[2] - want[r]);
+      worst = fmax(worst, sqrt(d2));
+    }
+  }
+  return worst;
+}
+
+/* The part of K: grown, its drawing checked within the tolerance from the orbit means; into out
+ * when it fits, else out stays whole. */
+static tsr_status build_part(part_search *ps, tsr_mesh_part *out, tsr_error *err) {
+  const tsr_mesh_shape *S = ps->h.S;
+  size_t n_tri = ps->h.n_tri, best_k = ps->best_k;
+  tsr_mesh_part p;
+  if (start_part(ps, &p)) {
+    tsr_mesh_part_free(&p);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
+  }
+  grow_part(ps, &p);
+  int consistent = drawing_tables(ps, &p);
   /* the part's vertices at the mean of their orbits, brought back by each element: a drawn
    * corner is then off by its vertex's distance from that mean, not by the sum of two vertices'
    * errors (copies in a file of few digits differ by a few quanta each) */
@@ -340,42 +384,15 @@ tsr_status tsr_mesh_part_compute(const tsr_mesh_shape *S, const tsr_sym_element 
   if (consistent && (!mean || !done_v || !p.row)) {
     free(mean), free(done_v);
     tsr_mesh_part_free(&p);
-    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
-    goto done;
+    return tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
   }
-  for (size_t i = 0; consistent && i < p.n_part; ++i) {
-    uint32_t q = p.part[i];
-    p.row[q] = (uint32_t)i;
-    for (int c = 0; c < 3; ++c) {
-      uint32_t v = S->triangles[3 * (size_t)q + c];
-      if (done_v[v]) continue;
-      done_v[v] = 1;
-      double acc[3] = {0, 0, 0};
-      for (size_t e = 0; e < best_k; ++e) {
-        size_t hk = best[e];
-        uint32_t j = h.tri_map[hk * n_tri + q];
-        uint32_t w = S->triangles[3 * (size_t)j + h.corner_map[hk * 3 * n_tri + 3 * (size_t)q + (size_t)c]];
-        const double *K = h.M[hk], *pw = S->positions + 3 * (size_t)w;
-        for (int r = 0; r < 3; ++r) acc[r] += K[r] * pw[0] + K[3 + r] * pw[1] + K[6 + r] * pw[2]; /* K^T p_w */
-      }
-      for (int r = 0; r < 3; ++r) mean[3 * (size_t)v + r] = acc[r] / (double)best_k;
-    }
-  }
-  for (size_t i = 0; consistent && i < p.n_fixed; ++i) p.row[p.fixed[i]] = (uint32_t)(p.n_part + i);
-  /* the drawn corners, from the mean positions, within the tolerance of the mesh's own */
   double worst = 0;
-  for (size_t j = 0; consistent && j < n_tri; ++j) {
-    if (p.row[p.source[j]] >= p.n_part) continue; /* fixed: drawn as it is */
-    const double *K = p.elements[p.element[j]];
-    for (int c = 0; c < 3; ++c) {
-      const double *m = mean + 3 * (size_t)S->triangles[3 * (size_t)p.source[j] + p.corner_of[3 * j + c]];
-      const double *want = S->positions + 3 * (size_t)S->triangles[3 * j + c];
-      double d2 = 0;
-      for (int r = 0; r < 3; ++r) d2 += tsr_sq(K[3 * r] * m[0] + K[3 * r + 1] * m[1] + K[3 * r + 2] * m[2] - want[r]);
-      worst = fmax(worst, sqrt(d2));
-    }
+  if (consistent) {
+    orbit_means(ps, &p, mean, done_v);
+    /* the drawn corners, from the mean positions, within the tolerance of the mesh's own */
+    worst = worst_drawn_corner(S, &p, mean);
   }
-  int fits = consistent && worst <= tol;
+  int fits = consistent && worst <= ps->tol;
   if (!fits || p.n_part * best_k + p.n_fixed != n_tri || shape_of(S, mean, p.part, p.n_part, &p.part_shape) ||
       shape_of(S, NULL, p.fixed, p.n_fixed, &p.fixed_shape)) {
     free(mean), free(done_v);
@@ -383,19 +400,76 @@ tsr_status tsr_mesh_part_compute(const tsr_mesh_shape *S, const tsr_sym_element 
      * inconsistent tables: the mesh is then stored whole */
     int oom = fits && p.n_part * best_k + p.n_fixed == n_tri;
     tsr_mesh_part_free(&p);
-    if (oom) st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
-    goto done;
+    if (oom) return tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
+    return TSR_OK;
   }
   free(mean), free(done_v);
   p.max_deviation = worst;
   tsr_mesh_part_free(out);
   *out = p;
+  return TSR_OK;
+}
+
+tsr_status tsr_mesh_part_compute(const tsr_mesh_shape *S, const tsr_sym_element *elements, size_t n, double tol,
+                                 double ref_cost, int proper_only, tsr_mesh_part *out, tsr_error *err) {
+  memset(out, 0, sizeof *out);
+  size_t n_tri = S->n_triangles;
+  uncompressed(out, n_tri, 1);
+  if (n_tri < 2 || !elements || n == 0) return TSR_OK;
+  part_search ps = {.h = {.S = S, .n_tri = n_tri}, .tol = tol};
+  self_maps *h = &ps.h;
+  ps.cap = MAP_BUDGET / n_tri;
+  if (ps.cap < 1) ps.cap = 1;
+  if (ps.cap > n + 1) ps.cap = n + 1;
+  h->M = tsr_alloc_array(ps.cap, sizeof *h->M);
+  h->tri_map = tsr_alloc_array(ps.cap * n_tri, sizeof(uint32_t));
+  h->corner_map = tsr_alloc_array(ps.cap * 3 * n_tri, 1);
+  tsr_mesh_index *Si = NULL;
+  tsr_status st = TSR_OK;
+  tsr_matrix_group group;
+  memset(&group, 0, sizeof group);
+  if (!h->M || !h->tri_map || !h->corner_map) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
+    goto done;
+  }
+  if ((st = tsr_mesh_index_build(S, tol, &Si, err))) goto done;
+  if (!collect_self_maps(&ps, Si, elements, n, proper_only)) goto done; /* not even itself: leave it whole */
+  out->n_self_maps = h->n_h;
+  if (h->n_h < 2) goto done;
+  ps.best = tsr_alloc_array(h->n_h, sizeof(size_t));
+  ps.orbit_of = tsr_alloc_array(n_tri, sizeof(uint32_t));
+  ps.free_orbit = tsr_alloc_array(n_tri, 1);
+  if (!ps.best || !ps.orbit_of || !ps.free_orbit ||
+      tsr_matrix_group_init(&group, (const double (*)[9])h->M, h->n_h, same_on_triangles, h)) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
+    goto done;
+  }
+  /* the candidates: every cyclic subgroup, the subgroups of two generators, and H when it is
+   * known closed (every element of G was tried); the least cost wins, the smaller K on a tie */
+  orbit_cost oc = {.h = h, .orbit_of = ps.orbit_of, .free_orbit = ps.free_orbit};
+  ps.best_k = 1;
+  if (tsr_subgroup_search(&group, ref_cost, (double)n_tri, h->n_h < ps.cap || ps.cap == n + 1, stored_under, &oc, ps.best,
+                          &ps.best_k, NULL)) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
+    goto done;
+  }
+  if (ps.best_k < 2) goto done;
+  /* the part: one triangle of each free orbit, grown edge to edge */
+  size_t n_orbits;
+  (void)orbits(h, ps.best, ps.best_k, ps.orbit_of, ps.free_orbit, &n_orbits);
+  ps.represented = tsr_calloc_array(n_orbits + 1, 1);
+  ps.queue = tsr_alloc_array(n_tri + 1, sizeof(uint32_t));
+  if (!ps.represented || !ps.queue || adjacency(S, &ps.first, &ps.adj)) {
+    st = tsr_error_set(err, TSR_ERR_MEMORY, "symmetry parts: out of memory");
+    goto done;
+  }
+  st = build_part(&ps, out, err);
 done:
-  free(h.M), free(h.tri_map), free(h.corner_map);
+  free(h->M), free(h->tri_map), free(h->corner_map);
   tsr_matrix_group_free(&group);
   tsr_mesh_index_free(Si);
-  free(best), free(orbit_of), free(free_orbit), free(represented);
-  free(queue), free(first), free(adj);
+  free(ps.best), free(ps.orbit_of), free(ps.free_orbit), free(ps.represented);
+  free(ps.queue), free(ps.first), free(ps.adj);
   return st;
 }
 
