@@ -80,32 +80,41 @@ static size_t ears(const double *xy, const double *p3, const double n0[3], size_
   return n;
 }
 
-size_t tsr_planar_merge(const double *pos, size_t n_vertices, const uint32_t *tri, const uint32_t *src, size_t n,
-                        double plane_eps, double line_eps, uint32_t *out_tri, uint32_t *out_src) {
-  tsr_edge *e = tsr_alloc_array(3 * n + 1, sizeof *e);
-  uint32_t *patch = tsr_alloc_array(n + 1, sizeof(uint32_t)), *queue = tsr_alloc_array(n + 1, sizeof(uint32_t));
-  uint32_t *next = tsr_alloc_array(n_vertices + 1, sizeof(uint32_t)), *loop = tsr_alloc_array(3 * n + 1, sizeof(uint32_t));
-  uint32_t *ear_out = tsr_alloc_array(9 * n + 3, sizeof(uint32_t));
-  size_t *first = tsr_calloc_array(n + 2, sizeof(size_t)), *idx = tsr_alloc_array(3 * n + 1, sizeof(size_t));
-  uint32_t *adj = tsr_alloc_array(6 * n + 1, sizeof(uint32_t));
-  double *normals = tsr_alloc_array(3 * n + 3, sizeof(double)), *xy = tsr_alloc_array(6 * n + 2, sizeof(double));
-  double *p3 = tsr_alloc_array(9 * n + 3, sizeof(double));
-  size_t count = SIZE_MAX;
-  if (!e || !patch || !queue || !next || !loop || !ear_out || !first || !idx || !adj || !normals || !xy || !p3) goto done;
-  for (size_t v = 0; v < n_vertices; ++v) next[v] = UINT32_MAX;
+/* What the steps of tsr_planar_merge share: the mesh, its edge adjacency and the scratch of one
+ * patch at a time. */
+typedef struct merge_ctx {
+  const double *pos;
+  const uint32_t *tri;
+  size_t n;
+  double plane_eps, line_eps;
+  tsr_edge *e;
+  uint32_t *patch, *queue; /* patch[t]: its seed; queue[0..np): the current patch */
+  uint32_t *next, *loop;   /* outline: next corner of each corner, the loop */
+  uint32_t *ear_out;
+  size_t *first, *idx;
+  uint32_t *adj;           /* neighbours across edges of exactly two triangles (CSR at first) */
+  double *normals, *xy, *p3;
+} merge_ctx;
+
+/* Each triangle's unit normal (zero when degenerate), and its neighbours across edges of
+ * exactly two triangles. */
+static void edge_neighbours(merge_ctx *mc) {
+  size_t n = mc->n;
+  size_t *first = mc->first;
   for (size_t t = 0; t < n; ++t) {
     double len;
-    normal_of(pos, tri + 3 * t, normals + 3 * t, &len);
-    if (!(len > 0)) normals[3 * t] = normals[3 * t + 1] = normals[3 * t + 2] = 0;
+    normal_of(mc->pos, mc->tri + 3 * t, mc->normals + 3 * t, &len);
+    if (!(len > 0)) mc->normals[3 * t] = mc->normals[3 * t + 1] = mc->normals[3 * t + 2] = 0;
   }
   /* neighbours across edges of exactly two triangles */
-  size_t ne = tsr_sorted_edges(tri, n, e);
+  const tsr_edge *e = mc->e;
+  size_t ne = tsr_sorted_edges(mc->tri, n, mc->e);
   for (size_t pass = 0; pass < 2; ++pass) {
     for (size_t i = 0; i < ne;) {
       size_t j = i;
       while (j < ne && e[j].a == e[i].a && e[j].b == e[i].b) ++j;
       if (j - i == 2) {
-        if (pass) adj[first[e[i].t]++] = e[i + 1].t, adj[first[e[i + 1].t]++] = e[i].t;
+        if (pass) mc->adj[first[e[i].t]++] = e[i + 1].t, mc->adj[first[e[i + 1].t]++] = e[i].t;
         else first[e[i].t + 1]++, first[e[i + 1].t + 1]++;
       }
       i = j;
@@ -117,121 +126,178 @@ size_t tsr_planar_merge(const double *pos, size_t n_vertices, const uint32_t *tr
       first[0] = 0;
     }
   }
-  for (size_t t = 0; t < n; ++t) patch[t] = UINT32_MAX;
+}
+
+/* 1. the patch of the seed, breadth first into queue; its size */
+static size_t grow_patch(merge_ctx *mc, size_t seed) {
+  const double *pos = mc->pos, *n0 = mc->normals + 3 * seed;
+  const uint32_t *tri = mc->tri;
+  double d0 = n0[0] * pos[3 * (size_t)tri[3 * seed]] + n0[1] * pos[3 * (size_t)tri[3 * seed] + 1] +
+              n0[2] * pos[3 * (size_t)tri[3 * seed] + 2];
+  size_t head = 0, tail = 0;
+  mc->patch[seed] = (uint32_t)seed, mc->queue[tail++] = (uint32_t)seed;
+  int flat = n0[0] != 0 || n0[1] != 0 || n0[2] != 0;
+  while (flat && head < tail) {
+    uint32_t t = mc->queue[head++];
+    for (size_t x = mc->first[t]; x < mc->first[t + 1]; ++x) {
+      uint32_t u = mc->adj[x];
+      if (mc->patch[u] != UINT32_MAX) continue;
+      const double *nu = mc->normals + 3 * u;
+      if (nu[0] * n0[0] + nu[1] * n0[1] + nu[2] * n0[2] < 0.99) continue;
+      int on = 1;
+      for (int k = 0; k < 3 && on; ++k) {
+        const double *p = pos + 3 * (size_t)tri[3 * (size_t)u + (size_t)k];
+        on = fabs(n0[0] * p[0] + n0[1] * p[1] + n0[2] * p[2] - d0) <= mc->plane_eps;
+      }
+      if (on) mc->patch[u] = (uint32_t)seed, mc->queue[tail++] = u;
+    }
+  }
+  return tail;
+}
+
+/* 2. the outline: directed edges whose reverse is not in the patch, as one loop through every
+ * outline edge (into loop[0..*m)); 0 when it is not a single loop */
+static int trace_outline(merge_ctx *mc, size_t seed, size_t np, size_t *m_out) {
+  const uint32_t *tri = mc->tri, *queue = mc->queue;
+  uint32_t *next = mc->next;
+  int ok = 1;
+  size_t n_boundary = 0, m = 0;
+  for (size_t q = 0; q < np && ok; ++q) {
+    uint32_t t = queue[q];
+    for (int k = 0; k < 3 && ok; ++k) {
+      uint32_t u = tri[3 * (size_t)t + (size_t)k], v = tri[3 * (size_t)t + (size_t)(k + 1) % 3];
+      int interior = 0; /* the reverse edge v -> u in a triangle of the patch */
+      for (size_t x = mc->first[t]; x < mc->first[t + 1] && !interior; ++x) {
+        uint32_t w = mc->adj[x];
+        if (mc->patch[w] != (uint32_t)seed) continue;
+        for (int l = 0; l < 3; ++l)
+          interior |= tri[3 * (size_t)w + (size_t)l] == v && tri[3 * (size_t)w + (size_t)(l + 1) % 3] == u;
+      }
+      if (interior) continue;
+      if (next[u] != UINT32_MAX) ok = 0; /* two outgoing edges: touching loops */
+      else next[u] = v, ++n_boundary;
+    }
+  }
+  if (ok && n_boundary >= 3) { /* one loop through every outline edge */
+    uint32_t start = UINT32_MAX;
+    for (size_t q = 0; q < np && start == UINT32_MAX; ++q)
+      for (int k = 0; k < 3; ++k)
+        if (next[tri[3 * (size_t)queue[q] + (size_t)k]] != UINT32_MAX) {
+          start = tri[3 * (size_t)queue[q] + (size_t)k];
+          break;
+        }
+    uint32_t v = start;
+    do {
+      mc->loop[m++] = v;
+      v = next[v];
+    } while (v != UINT32_MAX && v != start && m <= n_boundary);
+    ok = v == start && m == n_boundary;
+  } else {
+    ok = 0;
+  }
+  *m_out = m;
+  return ok;
+}
+
+/* 3a. straight stretches dropped: corners within line_eps of the segment of their neighbours */
+static void drop_straight_corners(merge_ctx *mc, size_t *m_io) {
+  const double *pos = mc->pos;
+  uint32_t *loop = mc->loop;
+  size_t m = *m_io;
+  for (int changed = 1; changed && m >= 3;) {
+    changed = 0;
+    for (size_t i = 0; i < m && m >= 3; ++i) {
+      const double *a = pos + 3 * (size_t)loop[(i + m - 1) % m], *b = pos + 3 * (size_t)loop[i], *c = pos + 3 * (size_t)loop[(i + 1) % m];
+      double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ac[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+      double x[3] = {ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2], ab[0] * ac[1] - ab[1] * ac[0]};
+      double l2 = ac[0] * ac[0] + ac[1] * ac[1] + ac[2] * ac[2];
+      double along = ab[0] * ac[0] + ab[1] * ac[1] + ab[2] * ac[2];
+      /* b within line_eps of the segment a-c, between its ends */
+      if (l2 > 0 && sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) <= mc->line_eps * sqrt(l2) && along > 0 && along < l2) {
+        memmove(loop + i, loop + i + 1, (m - i - 1) * sizeof *loop);
+        --m, --i, changed = 1;
+      }
+    }
+  }
+  *m_io = m;
+}
+
+/* 3b. ears in the plane of normal n0 for the loop of m corners: the triangles made (into
+ * ear_out), SIZE_MAX when no fewer than np */
+static size_t ears_in_plane(merge_ctx *mc, const double *n0, size_t m, size_t np) {
+  /* the plane's axes: u any unit vector across n0, w = n0 x u (the loop turns counter-clockwise) */
+  double u[3], w[3];
+  if (fabs(n0[0]) < 0.6) u[0] = 0, u[1] = n0[2], u[2] = -n0[1];
+  else u[0] = -n0[2], u[1] = 0, u[2] = n0[0];
+  double lu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (int r = 0; r < 3; ++r) u[r] /= lu;
+  w[0] = n0[1] * u[2] - n0[2] * u[1], w[1] = n0[2] * u[0] - n0[0] * u[2], w[2] = n0[0] * u[1] - n0[1] * u[0];
+  double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+  double *xy = mc->xy;
+  for (size_t i = 0; i < m; ++i) {
+    const double *p = mc->pos + 3 * (size_t)mc->loop[i];
+    memcpy(mc->p3 + 3 * i, p, 3 * sizeof(double));
+    xy[2 * i] = p[0] * u[0] + p[1] * u[1] + p[2] * u[2], xy[2 * i + 1] = p[0] * w[0] + p[1] * w[1] + p[2] * w[2];
+    for (int r = 0; r < 2; ++r) lo[r] = fmin(lo[r], xy[2 * i + r]), hi[r] = fmax(hi[r], xy[2 * i + r]);
+  }
+  double size = fmax(hi[0] - lo[0], hi[1] - lo[1]);
+  size_t made = ears(xy, mc->p3, n0, m, 1e-12 * size * size, mc->idx, mc->ear_out); /* "flat": rounding of the cross product */
+  if (made != SIZE_MAX && made >= np) made = SIZE_MAX;
+  return made;
+}
+
+/* The patch of the seed (np triangles in queue) re-meshed from its outline: the triangles made
+ * (loop corners in ear_out), SIZE_MAX when it stays as it is. */
+static size_t remesh_patch(merge_ctx *mc, size_t seed, size_t np) {
+  size_t m = 0, made = SIZE_MAX;
+  int ok = trace_outline(mc, seed, np, &m);
+  /* 3. straight stretches dropped, then ears in the plane */
+  if (ok) drop_straight_corners(mc, &m);
+  if (ok && m >= 3 && m - 2 < np) made = ears_in_plane(mc, mc->normals + 3 * seed, m, np);
+  for (size_t q = 0; q < np; ++q) /* clear the outline marks */
+    for (int k = 0; k < 3; ++k) mc->next[mc->tri[3 * (size_t)mc->queue[q] + (size_t)k]] = UINT32_MAX;
+  return made;
+}
+
+size_t tsr_planar_merge(const double *pos, size_t n_vertices, const uint32_t *tri, const uint32_t *src, size_t n,
+                        double plane_eps, double line_eps, uint32_t *out_tri, uint32_t *out_src) {
+  merge_ctx mc = {.pos = pos, .tri = tri, .n = n, .plane_eps = plane_eps, .line_eps = line_eps};
+  mc.e = tsr_alloc_array(3 * n + 1, sizeof *mc.e);
+  mc.patch = tsr_alloc_array(n + 1, sizeof(uint32_t)), mc.queue = tsr_alloc_array(n + 1, sizeof(uint32_t));
+  mc.next = tsr_alloc_array(n_vertices + 1, sizeof(uint32_t)), mc.loop = tsr_alloc_array(3 * n + 1, sizeof(uint32_t));
+  mc.ear_out = tsr_alloc_array(9 * n + 3, sizeof(uint32_t));
+  mc.first = tsr_calloc_array(n + 2, sizeof(size_t)), mc.idx = tsr_alloc_array(3 * n + 1, sizeof(size_t));
+  mc.adj = tsr_alloc_array(6 * n + 1, sizeof(uint32_t));
+  mc.normals = tsr_alloc_array(3 * n + 3, sizeof(double)), mc.xy = tsr_alloc_array(6 * n + 2, sizeof(double));
+  mc.p3 = tsr_alloc_array(9 * n + 3, sizeof(double));
+  size_t count = SIZE_MAX;
+  if (!mc.e || !mc.patch || !mc.queue || !mc.next || !mc.loop || !mc.ear_out || !mc.first || !mc.idx || !mc.adj ||
+      !mc.normals || !mc.xy || !mc.p3)
+    goto done;
+  for (size_t v = 0; v < n_vertices; ++v) mc.next[v] = UINT32_MAX;
+  edge_neighbours(&mc);
+  for (size_t t = 0; t < n; ++t) mc.patch[t] = UINT32_MAX;
   count = 0;
   for (size_t seed = 0; seed < n; ++seed) {
-    if (patch[seed] != UINT32_MAX) continue;
+    if (mc.patch[seed] != UINT32_MAX) continue;
     /* 1. the patch of the seed */
-    const double *n0 = normals + 3 * seed;
-    double d0 = n0[0] * pos[3 * (size_t)tri[3 * seed]] + n0[1] * pos[3 * (size_t)tri[3 * seed] + 1] +
-                n0[2] * pos[3 * (size_t)tri[3 * seed] + 2];
-    size_t head = 0, tail = 0;
-    patch[seed] = (uint32_t)seed, queue[tail++] = (uint32_t)seed;
-    int flat = n0[0] != 0 || n0[1] != 0 || n0[2] != 0;
-    while (flat && head < tail) {
-      uint32_t t = queue[head++];
-      for (size_t x = first[t]; x < first[t + 1]; ++x) {
-        uint32_t u = adj[x];
-        if (patch[u] != UINT32_MAX) continue;
-        const double *nu = normals + 3 * u;
-        if (nu[0] * n0[0] + nu[1] * n0[1] + nu[2] * n0[2] < 0.99) continue;
-        int on = 1;
-        for (int k = 0; k < 3 && on; ++k) {
-          const double *p = pos + 3 * (size_t)tri[3 * (size_t)u + (size_t)k];
-          on = fabs(n0[0] * p[0] + n0[1] * p[1] + n0[2] * p[2] - d0) <= plane_eps;
-        }
-        if (on) patch[u] = (uint32_t)seed, queue[tail++] = u;
-      }
-    }
-    size_t np = tail, m = 0, made = SIZE_MAX;
-    if (np >= 2) {
-      /* 2. the outline: directed edges whose reverse is not in the patch */
-      int ok = 1;
-      size_t n_boundary = 0;
-      for (size_t q = 0; q < np && ok; ++q) {
-        uint32_t t = queue[q];
-        for (int k = 0; k < 3 && ok; ++k) {
-          uint32_t u = tri[3 * (size_t)t + (size_t)k], v = tri[3 * (size_t)t + (size_t)(k + 1) % 3];
-          int interior = 0; /* the reverse edge v -> u in a triangle of the patch */
-          for (size_t x = first[t]; x < first[t + 1] && !interior; ++x) {
-            uint32_t w = adj[x];
-            if (patch[w] != (uint32_t)seed) continue;
-            for (int l = 0; l < 3; ++l)
-              interior |= tri[3 * (size_t)w + (size_t)l] == v && tri[3 * (size_t)w + (size_t)(l + 1) % 3] == u;
-          }
-          if (interior) continue;
-          if (next[u] != UINT32_MAX) ok = 0; /* two outgoing edges: touching loops */
-          else next[u] = v, ++n_boundary;
-        }
-      }
-      if (ok && n_boundary >= 3) { /* one loop through every outline edge */
-        uint32_t start = UINT32_MAX;
-        for (size_t q = 0; q < np && start == UINT32_MAX; ++q)
-          for (int k = 0; k < 3; ++k)
-            if (next[tri[3 * (size_t)queue[q] + (size_t)k]] != UINT32_MAX) {
-              start = tri[3 * (size_t)queue[q] + (size_t)k];
-              break;
-            }
-        uint32_t v = start;
-        do {
-          loop[m++] = v;
-          v = next[v];
-        } while (v != UINT32_MAX && v != start && m <= n_boundary);
-        ok = v == start && m == n_boundary;
-      } else {
-        ok = 0;
-      }
-      /* 3. straight stretches dropped, then ears in the plane */
-      for (int changed = 1; ok && changed && m >= 3;) {
-        changed = 0;
-        for (size_t i = 0; i < m && m >= 3; ++i) {
-          const double *a = pos + 3 * (size_t)loop[(i + m - 1) % m], *b = pos + 3 * (size_t)loop[i], *c = pos + 3 * (size_t)loop[(i + 1) % m];
-          double ab[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, ac[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-          double x[3] = {ab[1] * ac[2] - ab[2] * ac[1], ab[2] * ac[0] - ab[0] * ac[2], ab[0] * ac[1] - ab[1] * ac[0]};
-          double l2 = ac[0] * ac[0] + ac[1] * ac[1] + ac[2] * ac[2];
-          double along = ab[0] * ac[0] + ab[1] * ac[1] + ab[2] * ac[2];
-          /* b within line_eps of the segment a-c, between its ends */
-          if (l2 > 0 && sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) <= line_eps * sqrt(l2) && along > 0 && along < l2) {
-            memmove(loop + i, loop + i + 1, (m - i - 1) * sizeof *loop);
-            --m, --i, changed = 1;
-          }
-        }
-      }
-      if (ok && m >= 3 && m - 2 < np) {
-        /* the plane's axes: u any unit vector across n0, w = n0 x u (the loop turns counter-clockwise) */
-        double u[3], w[3];
-        if (fabs(n0[0]) < 0.6) u[0] = 0, u[1] = n0[2], u[2] = -n0[1];
-        else u[0] = -n0[2], u[1] = 0, u[2] = n0[0];
-        double lu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-        for (int r = 0; r < 3; ++r) u[r] /= lu;
-        w[0] = n0[1] * u[2] - n0[2] * u[1], w[1] = n0[2] * u[0] - n0[0] * u[2], w[2] = n0[0] * u[1] - n0[1] * u[0];
-        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (size_t i = 0; i < m; ++i) {
-          const double *p = pos + 3 * (size_t)loop[i];
-          memcpy(p3 + 3 * i, p, 3 * sizeof(double));
-          xy[2 * i] = p[0] * u[0] + p[1] * u[1] + p[2] * u[2], xy[2 * i + 1] = p[0] * w[0] + p[1] * w[1] + p[2] * w[2];
-          for (int r = 0; r < 2; ++r) lo[r] = fmin(lo[r], xy[2 * i + r]), hi[r] = fmax(hi[r], xy[2 * i + r]);
-        }
-        double size = fmax(hi[0] - lo[0], hi[1] - lo[1]);
-        made = ears(xy, p3, n0, m, 1e-12 * size * size, idx, ear_out); /* "flat": rounding of the cross product */
-        if (made != SIZE_MAX && made >= np) made = SIZE_MAX;
-      }
-      for (size_t q = 0; q < np; ++q) /* clear the outline marks */
-        for (int k = 0; k < 3; ++k) next[tri[3 * (size_t)queue[q] + (size_t)k]] = UINT32_MAX;
-    }
+    size_t np = grow_patch(&mc, seed), made = SIZE_MAX;
+    /* 2. the outline; 3. straight stretches dropped, then ears in the plane */
+    if (np >= 2) made = remesh_patch(&mc, seed, np);
     if (made != SIZE_MAX) {
       for (size_t i = 0; i < made; ++i, ++count) {
-        for (int k = 0; k < 3; ++k) out_tri[3 * count + (size_t)k] = loop[ear_out[3 * i + (size_t)k]];
+        for (int k = 0; k < 3; ++k) out_tri[3 * count + (size_t)k] = mc.loop[mc.ear_out[3 * i + (size_t)k]];
         out_src[count] = src[seed];
       }
     } else {
       for (size_t q = 0; q < np; ++q, ++count) {
-        memcpy(out_tri + 3 * count, tri + 3 * (size_t)queue[q], 3 * sizeof(uint32_t));
-        out_src[count] = src[queue[q]];
+        memcpy(out_tri + 3 * count, tri + 3 * (size_t)mc.queue[q], 3 * sizeof(uint32_t));
+        out_src[count] = src[mc.queue[q]];
       }
     }
   }
 done:
-  free(e), free(patch), free(queue), free(next), free(loop), free(ear_out), free(first), free(idx), free(adj), free(normals), free(xy), free(p3);
+  free(mc.e), free(mc.patch), free(mc.queue), free(mc.next), free(mc.loop), free(mc.ear_out), free(mc.first), free(mc.idx),
+      free(mc.adj), free(mc.normals), free(mc.xy), free(mc.p3);
   return count;
 }
