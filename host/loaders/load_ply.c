@@ -389,143 +389,185 @@ static int reserve_corners(ply_reader *r, uint64_t n) {
   return tsr_grow((void **)&r->corners, &r->corners_capacity, (size_t)n, sizeof *r->corners);
 }
 
-/* Any element, one instance at a time: x/y/z of vertices and the corner list of faces are
- * taken, everything else skipped. *pos advances over the element's data. */
-static tsr_status read_binary_element(ply_reader *r, size_t ei, size_t *pos) {
+/* The x/y/z of count fixed-size vertices of `stride` bytes from at, in parallel: the first touch
+ * of the positions array (the kernel zeroes its pages) is a large part of loading a big file;
+ * the first non-finite vertex is the one reported. */
+static tsr_status read_binary_vertices(ply_reader *r, const ply_element *e, size_t at, size_t stride) {
+  const unsigned char *d = (const unsigned char *)r->data;
+  size_t off[3] = {0, 0, 0};
+  ply_type type[3];
+  for (int k = 0; k < 3; ++k) {
+    for (size_t j = 0; j < r->xyz[k]; ++j) off[k] += ply_type_size[e->props[j].type];
+    type[k] = e->props[r->xyz[k]].type;
+  }
+  double *dst = r->out->positions;
+  const size_t count = (size_t)e->count;
+  size_t first_bad = SIZE_MAX;
+  #pragma omp parallel for num_threads(count >= 65536 ? r->threads : 1) schedule(static) reduction(min : first_bad)
+  for (size_t v = 0; v < count; ++v) {
+    const unsigned char *base = d + at + v * stride;
+    for (int k = 0; k < 3; ++k) {
+      double x = binary_double(base + off[k], type[k], r->swap);
+      if (!isfinite(x) && v < first_bad) first_bad = v;
+      dst[3 * v + k] = x;
+    }
+  }
+  if (first_bad != SIZE_MAX)
+    for (int k = 0; k < 3; ++k) {
+      const unsigned char *at_k = d + at + first_bad * stride + off[k];
+      double x = binary_double(at_k, type[k], r->swap);
+      if (!isfinite(x))
+        return BIN_FAIL(TSR_ERR_NONFINITE, (size_t)(at_k - d), "vertex %zu has a non-finite coordinate (%g)", first_bad, x);
+    }
+  return TSR_OK;
+}
+
+/* Every face of the element a triangle with a uchar count and 32-bit indices in this machine's
+ * byte order means fixed 13-byte records: filled in parallel, optimistically; 1 when that held
+ * (and *pos advanced), 0 when the element must be read again from the start, one face at a time
+ * (a polygon, a bad index). */
+static int read_triangle_records(ply_reader *r, const ply_element *e, size_t at, uint32_t sign_bits, size_t *pos) {
+  const unsigned char *d = (const unsigned char *)r->data;
+  uint64_t n_vertices = r->out->n_vertices;
+  const size_t count = (size_t)e->count;
+  int all_triangles = 1;
+  #pragma omp parallel for num_threads(r->threads) schedule(static) reduction(& : all_triangles)
+  for (size_t i = 0; i < count; ++i) {
+    const unsigned char *f = d + at + 13 * i;
+    uint32_t v[3];
+    memcpy(v, f + 1, 12);
+    int ok = f[0] == 3 && v[0] < n_vertices && v[1] < n_vertices && v[2] < n_vertices && !((v[0] | v[1] | v[2]) & sign_bits);
+    all_triangles &= ok;
+    uint32_t *t = r->sink.triangles + 3 * i;
+    t[0] = v[0], t[1] = v[1], t[2] = v[2];
+    r->sink.face_index[i] = (uint32_t)i;
+  }
+  if (!all_triangles) return 0;
+  r->sink.n_triangles = count;
+  *pos = at + 13 * count;
+  return 1;
+}
+
+/* Face i of a face element that is nothing but its corner list (count type ct, index type it),
+ * read with every check from *at, which it advances. */
+static tsr_status read_binary_face(ply_reader *r, const ply_element *e, uint64_t i, ply_type ct, ply_type it, size_t *at_io) {
+  const unsigned char *d = (const unsigned char *)r->data;
+  size_t size = r->size, at = *at_io;
+  size_t csz = ply_type_size[ct], isz = ply_type_size[it];
+  uint64_t n_vertices = r->out->n_vertices;
+  if (size - at < csz)
+    return BIN_FAIL(TSR_ERR_TRUNCATED, at, "file ends inside face %llu of %llu (truncated)", (unsigned long long)i,
+                    (unsigned long long)e->count);
+  int64_t count = binary_int(d + at, ct, r->swap);
+  if (count < 0)
+    return BIN_FAIL(TSR_ERR_FORMAT, at, "face %llu has a negative corner count (%lld)", (unsigned long long)i,
+                    (long long)count);
+  if ((uint64_t)count > (size - at - csz) / isz)
+    return BIN_FAIL(TSR_ERR_TRUNCATED, at, "file ends inside face %llu of %llu (%lld corners; truncated)",
+                    (unsigned long long)i, (unsigned long long)e->count, (long long)count);
+  at += csz;
+  if (count == 3) {
+    int64_t a = binary_int(d + at, it, r->swap), b = binary_int(d + at + isz, it, r->swap),
+            c = binary_int(d + at + 2 * isz, it, r->swap);
+    if ((uint64_t)a >= n_vertices || (uint64_t)b >= n_vertices || (uint64_t)c >= n_vertices) {
+      int k = (uint64_t)a >= n_vertices ? 0 : (uint64_t)b >= n_vertices ? 1 : 2;
+      return BIN_FAIL(TSR_ERR_RANGE, at + (size_t)k * isz, "face %llu uses vertex index %lld but the file has %llu vertices",
+                      (unsigned long long)i, (long long)(k == 0 ? a : k == 1 ? b : c), (unsigned long long)n_vertices);
+    }
+    if (tsr_tri_sink_triangle(&r->sink, (uint32_t)a, (uint32_t)b, (uint32_t)c, (uint32_t)i))
+      return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
+  } else {
+    if (reserve_corners(r, (uint64_t)count)) return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
+    for (int64_t k = 0; k < count; ++k) {
+      int64_t index = binary_int(d + at + (size_t)k * isz, it, r->swap);
+      if ((uint64_t)index >= n_vertices)
+        return BIN_FAIL(TSR_ERR_RANGE, at + (size_t)k * isz, "face %llu uses vertex index %lld but the file has %llu vertices",
+                        (unsigned long long)i, (long long)index, (unsigned long long)n_vertices);
+      r->corners[k] = (uint32_t)index;
+    }
+    tsr_status st = emit_face(r, (size_t)count, i);
+    if (st) return st;
+  }
+  *at_io = at + (size_t)count * isz;
+  return TSR_OK;
+}
+
+/* The common face layout (nothing but the corner list): a tight loop. */
+static tsr_status read_binary_face_lists(ply_reader *r, const ply_element *e, size_t *pos) {
+  const unsigned char *d = (const unsigned char *)r->data;
+  size_t size = r->size, at = *pos;
+  const ply_property *list = &e->props[r->face_list];
+  uint64_t n_vertices = r->out->n_vertices;
+  ply_type ct = list->count_type, it = list->type;
+  /* uchar counts and 32-bit indices in this machine's byte order (what nearly every writer
+   * produces): triangles are copied with one 12-byte load and one range test */
+  int direct = ct == PLY_UINT8 && (it == PLY_INT32 || it == PLY_UINT32) && !r->swap;
+  uint32_t sign_bits = it == PLY_INT32 ? UINT32_C(0x80000000) : 0;
+  if (direct && r->sink.n_triangles == 0 && e->count >= 65536 && e->count <= (size - at) / 13 &&
+      e->count <= r->sink.capacity && e->count <= UINT32_MAX && read_triangle_records(r, e, at, sign_bits, pos))
+    return TSR_OK;
+  for (uint64_t i = 0; i < e->count; ++i) {
+    if (direct && at < size && d[at] == 3 && size - at > 12 && r->sink.n_triangles < r->sink.capacity) {
+      uint32_t v[3];
+      memcpy(v, d + at + 1, 12);
+      if (v[0] < n_vertices && v[1] < n_vertices && v[2] < n_vertices && !((v[0] | v[1] | v[2]) & sign_bits)) {
+        uint32_t *t = r->sink.triangles + 3 * r->sink.n_triangles;
+        t[0] = v[0], t[1] = v[1], t[2] = v[2];
+        r->sink.face_index[r->sink.n_triangles++] = (uint32_t)i;
+        at += 13;
+        continue;
+      } /* else: the general code below reports the bad index */
+    }
+    tsr_status st = read_binary_face(r, e, i, ct, it, &at);
+    if (st) return st;
+  }
+  *pos = at;
+  return TSR_OK;
+}
+
+/* List property pr of instance i (which starts at `start`) from *at: the corners when it is the
+ * face list (into r->corners, *n_corners), else skipped. */
+static tsr_status read_binary_list(ply_reader *r, const ply_element *e, size_t ei, const ply_property *pr, uint64_t i,
+                                   size_t start, size_t *at_io, size_t *n_corners) {
+  const unsigned char *d = (const unsigned char *)r->data;
+  size_t size = r->size, at = *at_io;
+  const char *label = element_label(r, ei);
+  int is_face = (ptrdiff_t)ei == r->face_element;
+  uint64_t n_vertices = r->out->n_vertices;
+  size_t csz = ply_type_size[pr->count_type], isz = ply_type_size[pr->type];
+  if (size - at < csz)
+    return BIN_FAIL(TSR_ERR_TRUNCATED, start, "file ends inside %s %llu of %llu (truncated)", label,
+                    (unsigned long long)i, (unsigned long long)e->count);
+  int64_t count = binary_int(d + at, pr->count_type, r->swap);
+  if (count < 0)
+    return BIN_FAIL(TSR_ERR_FORMAT, at, "%s %llu has a negative list length (%lld)", label, (unsigned long long)i,
+                    (long long)count);
+  at += csz;
+  if ((uint64_t)count > (size - at) / isz)
+    return BIN_FAIL(TSR_ERR_TRUNCATED, start, "file ends inside %s %llu of %llu (list of %lld items; truncated)",
+                    label, (unsigned long long)i, (unsigned long long)e->count, (long long)count);
+  if (is_face && pr == &e->props[r->face_list]) {
+    if (reserve_corners(r, (uint64_t)count)) return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
+    for (int64_t c = 0; c < count; ++c) {
+      int64_t index = binary_int(d + at + (size_t)c * isz, pr->type, r->swap);
+      if (index < 0 || (uint64_t)index >= n_vertices)
+        return BIN_FAIL(TSR_ERR_RANGE, at + (size_t)c * isz, "face %llu uses vertex index %lld but the file has %llu vertices",
+                        (unsigned long long)i, (long long)index, (unsigned long long)n_vertices);
+      r->corners[c] = (uint32_t)index;
+    }
+    *n_corners = (size_t)count;
+  }
+  *at_io = at + (size_t)count * isz;
+  return TSR_OK;
+}
+
+/* Any element with lists, one instance at a time, every property in turn. */
+static tsr_status read_binary_instances(ply_reader *r, size_t ei, size_t *pos) {
   const ply_element *e = &r->elements[ei];
   const unsigned char *d = (const unsigned char *)r->data;
   size_t size = r->size, at = *pos;
   int is_vertex = (ptrdiff_t)ei == r->vertex_element, is_face = (ptrdiff_t)ei == r->face_element;
   const char *label = element_label(r, ei);
-  int all_scalar = 1;
-  size_t stride = 0;
-  for (size_t j = 0; j < e->n_props; ++j) {
-    if (e->props[j].is_list) all_scalar = 0;
-    else stride += ply_type_size[e->props[j].type];
-  }
-  if (all_scalar) {
-    /* Fixed-size instances: the whole element is checked at once, and skipped in O(1). */
-    if (stride && e->count > (size - at) / stride) {
-      uint64_t whole = (size - at) / stride;
-      return BIN_FAIL(TSR_ERR_TRUNCATED, at + whole * stride, "file ends inside %s %llu of %llu (truncated)", label,
-                      (unsigned long long)whole, (unsigned long long)e->count);
-    }
-    if (is_vertex) {
-      size_t off[3] = {0, 0, 0};
-      ply_type type[3];
-      for (int k = 0; k < 3; ++k) {
-        for (size_t j = 0; j < r->xyz[k]; ++j) off[k] += ply_type_size[e->props[j].type];
-        type[k] = e->props[r->xyz[k]].type;
-      }
-      /* in parallel: the first touch of the positions array (the kernel zeroes its pages) is
-       * a large part of loading a big file; the first non-finite vertex is the one reported */
-      double *dst = r->out->positions;
-      const size_t count = (size_t)e->count;
-      size_t first_bad = SIZE_MAX;
-      #pragma omp parallel for num_threads(count >= 65536 ? r->threads : 1) schedule(static) reduction(min : first_bad)
-      for (size_t v = 0; v < count; ++v) {
-        const unsigned char *base = d + at + v * stride;
-        for (int k = 0; k < 3; ++k) {
-          double x = binary_double(base + off[k], type[k], r->swap);
-          if (!isfinite(x) && v < first_bad) first_bad = v;
-          dst[3 * v + k] = x;
-        }
-      }
-      if (first_bad != SIZE_MAX)
-        for (int k = 0; k < 3; ++k) {
-          const unsigned char *at_k = d + at + first_bad * stride + off[k];
-          double x = binary_double(at_k, type[k], r->swap);
-          if (!isfinite(x))
-            return BIN_FAIL(TSR_ERR_NONFINITE, (size_t)(at_k - d), "vertex %zu has a non-finite coordinate (%g)", first_bad, x);
-        }
-    }
-    *pos = at + (size_t)e->count * stride;
-    return TSR_OK;
-  }
-  const ply_property *list = is_face ? &e->props[r->face_list] : NULL;
-  uint64_t n_vertices = r->out->n_vertices;
-  if (is_face && e->n_props == 1) {
-    /* The common face layout (nothing but the corner list): a tight loop. */
-    ply_type ct = list->count_type, it = list->type;
-    size_t csz = ply_type_size[ct], isz = ply_type_size[it];
-    /* uchar counts and 32-bit indices in this machine's byte order (what nearly every writer
-     * produces): triangles are copied with one 12-byte load and one range test */
-    int direct = ct == PLY_UINT8 && (it == PLY_INT32 || it == PLY_UINT32) && !r->swap;
-    uint32_t sign_bits = it == PLY_INT32 ? UINT32_C(0x80000000) : 0;
-    if (direct && r->sink.n_triangles == 0 && e->count >= 65536 && e->count <= (size - at) / 13 &&
-        e->count <= r->sink.capacity && e->count <= UINT32_MAX) {
-      /* Every face a triangle (the usual case) means fixed 13-byte records: filled in
-       * parallel, optimistically; anything else (a polygon, a bad index) and the loop below
-       * reads the element again from the start, one face at a time. */
-      const size_t count = (size_t)e->count;
-      int all_triangles = 1;
-      #pragma omp parallel for num_threads(r->threads) schedule(static) reduction(& : all_triangles)
-      for (size_t i = 0; i < count; ++i) {
-        const unsigned char *f = d + at + 13 * i;
-        uint32_t v[3];
-        memcpy(v, f + 1, 12);
-        int ok = f[0] == 3 && v[0] < n_vertices && v[1] < n_vertices && v[2] < n_vertices && !((v[0] | v[1] | v[2]) & sign_bits);
-        all_triangles &= ok;
-        uint32_t *t = r->sink.triangles + 3 * i;
-        t[0] = v[0], t[1] = v[1], t[2] = v[2];
-        r->sink.face_index[i] = (uint32_t)i;
-      }
-      if (all_triangles) {
-        r->sink.n_triangles = count;
-        *pos = at + 13 * count;
-        return TSR_OK;
-      }
-    }
-    for (uint64_t i = 0; i < e->count; ++i) {
-      if (direct && at < size && d[at] == 3 && size - at > 12 && r->sink.n_triangles < r->sink.capacity) {
-        uint32_t v[3];
-        memcpy(v, d + at + 1, 12);
-        if (v[0] < n_vertices && v[1] < n_vertices && v[2] < n_vertices && !((v[0] | v[1] | v[2]) & sign_bits)) {
-          uint32_t *t = r->sink.triangles + 3 * r->sink.n_triangles;
-          t[0] = v[0], t[1] = v[1], t[2] = v[2];
-          r->sink.face_index[r->sink.n_triangles++] = (uint32_t)i;
-          at += 13;
-          continue;
-        } /* else: the general code below reports the bad index */
-      }
-      if (size - at < csz)
-        return BIN_FAIL(TSR_ERR_TRUNCATED, at, "file ends inside face %llu of %llu (truncated)", (unsigned long long)i,
-                        (unsigned long long)e->count);
-      int64_t count = binary_int(d + at, ct, r->swap);
-      if (count < 0)
-        return BIN_FAIL(TSR_ERR_FORMAT, at, "face %llu has a negative corner count (%lld)", (unsigned long long)i,
-                        (long long)count);
-      if ((uint64_t)count > (size - at - csz) / isz)
-        return BIN_FAIL(TSR_ERR_TRUNCATED, at, "file ends inside face %llu of %llu (%lld corners; truncated)",
-                        (unsigned long long)i, (unsigned long long)e->count, (long long)count);
-      at += csz;
-      if (count == 3) {
-        int64_t a = binary_int(d + at, it, r->swap), b = binary_int(d + at + isz, it, r->swap),
-                c = binary_int(d + at + 2 * isz, it, r->swap);
-        if ((uint64_t)a >= n_vertices || (uint64_t)b >= n_vertices || (uint64_t)c >= n_vertices) {
-          int k = (uint64_t)a >= n_vertices ? 0 : (uint64_t)b >= n_vertices ? 1 : 2;
-          return BIN_FAIL(TSR_ERR_RANGE, at + (size_t)k * isz, "face %llu uses vertex index %lld but the file has %llu vertices",
-                          (unsigned long long)i, (long long)(k == 0 ? a : k == 1 ? b : c), (unsigned long long)n_vertices);
-        }
-        if (tsr_tri_sink_triangle(&r->sink, (uint32_t)a, (uint32_t)b, (uint32_t)c, (uint32_t)i))
-          return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
-      } else {
-        if (reserve_corners(r, (uint64_t)count)) return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
-        for (int64_t k = 0; k < count; ++k) {
-          int64_t index = binary_int(d + at + (size_t)k * isz, it, r->swap);
-          if ((uint64_t)index >= n_vertices)
-            return BIN_FAIL(TSR_ERR_RANGE, at + (size_t)k * isz, "face %llu uses vertex index %lld but the file has %llu vertices",
-                            (unsigned long long)i, (long long)index, (unsigned long long)n_vertices);
-          r->corners[k] = (uint32_t)index;
-        }
-        tsr_status st = emit_face(r, (size_t)count, i);
-        if (st) return st;
-      }
-      at += (size_t)count * isz;
-    }
-    *pos = at;
-    return TSR_OK;
-  }
   for (uint64_t i = 0; i < e->count; ++i) {
     size_t start = at;
     size_t n_corners = 0;
@@ -543,30 +585,8 @@ static tsr_status read_binary_element(ply_reader *r, size_t ei, size_t *pos) {
         at += sz;
         continue;
       }
-      size_t csz = ply_type_size[pr->count_type], isz = ply_type_size[pr->type];
-      if (size - at < csz)
-        return BIN_FAIL(TSR_ERR_TRUNCATED, start, "file ends inside %s %llu of %llu (truncated)", label,
-                        (unsigned long long)i, (unsigned long long)e->count);
-      int64_t count = binary_int(d + at, pr->count_type, r->swap);
-      if (count < 0)
-        return BIN_FAIL(TSR_ERR_FORMAT, at, "%s %llu has a negative list length (%lld)", label, (unsigned long long)i,
-                        (long long)count);
-      at += csz;
-      if ((uint64_t)count > (size - at) / isz)
-        return BIN_FAIL(TSR_ERR_TRUNCATED, start, "file ends inside %s %llu of %llu (list of %lld items; truncated)",
-                        label, (unsigned long long)i, (unsigned long long)e->count, (long long)count);
-      if (pr == list) {
-        if (reserve_corners(r, (uint64_t)count)) return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
-        for (int64_t c = 0; c < count; ++c) {
-          int64_t index = binary_int(d + at + (size_t)c * isz, pr->type, r->swap);
-          if (index < 0 || (uint64_t)index >= n_vertices)
-            return BIN_FAIL(TSR_ERR_RANGE, at + (size_t)c * isz, "face %llu uses vertex index %lld but the file has %llu vertices",
-                            (unsigned long long)i, (long long)index, (unsigned long long)n_vertices);
-          r->corners[c] = (uint32_t)index;
-        }
-        n_corners = (size_t)count;
-      }
-      at += (size_t)count * isz;
+      tsr_status st = read_binary_list(r, e, ei, pr, i, start, &at, &n_corners);
+      if (st) return st;
     }
     if (is_vertex) {
       for (int k = 0; k < 3; ++k)
@@ -582,6 +602,37 @@ static tsr_status read_binary_element(ply_reader *r, size_t ei, size_t *pos) {
   }
   *pos = at;
   return TSR_OK;
+}
+
+/* Any element, one instance at a time: x/y/z of vertices and the corner list of faces are
+ * taken, everything else skipped. *pos advances over the element's data. */
+static tsr_status read_binary_element(ply_reader *r, size_t ei, size_t *pos) {
+  const ply_element *e = &r->elements[ei];
+  size_t size = r->size, at = *pos;
+  int is_vertex = (ptrdiff_t)ei == r->vertex_element, is_face = (ptrdiff_t)ei == r->face_element;
+  const char *label = element_label(r, ei);
+  int all_scalar = 1;
+  size_t stride = 0;
+  for (size_t j = 0; j < e->n_props; ++j) {
+    if (e->props[j].is_list) all_scalar = 0;
+    else stride += ply_type_size[e->props[j].type];
+  }
+  if (all_scalar) {
+    /* Fixed-size instances: the whole element is checked at once, and skipped in O(1). */
+    if (stride && e->count > (size - at) / stride) {
+      uint64_t whole = (size - at) / stride;
+      return BIN_FAIL(TSR_ERR_TRUNCATED, at + whole * stride, "file ends inside %s %llu of %llu (truncated)", label,
+                      (unsigned long long)whole, (unsigned long long)e->count);
+    }
+    if (is_vertex) {
+      tsr_status st = read_binary_vertices(r, e, at, stride);
+      if (st) return st;
+    }
+    *pos = at + (size_t)e->count * stride;
+    return TSR_OK;
+  }
+  if (is_face && e->n_props == 1) return read_binary_face_lists(r, e, pos);
+  return read_binary_instances(r, ei, pos);
 }
 
 /* ---- ASCII data ------------------------------------------------------------------------- */
