@@ -98,7 +98,9 @@ static int parse_keyword(const char *p, const char *end, int *homogeneous, int *
   return p == end;
 }
 
-static tsr_status read_off(off_reader *r, tsr_soup *out) {
+/* The header: the optional keyword (refusing binary OFF), nOFF's dimension and the vertex and
+ * face counts, checked against the bytes that follow; *dim: numbers per vertex line. */
+static tsr_status read_off_header(off_reader *r, int *homogeneous_out, int *dim_out, uint64_t *nv_out, uint64_t *nf_out) {
   tsr_status st = TSR_OK;
   const char *tok = NULL, *tok_end = NULL;
   char text[64];
@@ -150,12 +152,20 @@ static tsr_status read_off(off_reader *r, tsr_soup *out) {
   if (nv > room / (2 * (uint64_t)dim) || nf > (room - nv * 2 * (uint64_t)dim) / 2)
     return OFF_FAIL(TSR_ERR_TRUNCATED, at, "the counts promise %llu vertices and %llu faces but only %llu bytes follow (truncated)",
                     (unsigned long long)nv, (unsigned long long)nf, (unsigned long long)(room - 1));
+  *homogeneous_out = homogeneous, *dim_out = dim, *nv_out = nv, *nf_out = nf;
+  return TSR_OK;
+}
 
+/* The nv vertex lines into out->positions (homogeneous ones divided by w). */
+static tsr_status read_off_vertices(off_reader *r, tsr_soup *out, uint64_t nv, int dim, int homogeneous) {
+  tsr_status st = TSR_OK;
+  const char *tok = NULL, *tok_end = NULL;
+  char text[64];
   out->positions = tsr_alloc_array((size_t)nv, 3 * sizeof(double));
   if (!out->positions) return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
   out->n_vertices = (size_t)nv;
   for (uint64_t v = 0; v < nv; ++v) {
-    rc = next_line(r, &st);
+    int rc = next_line(r, &st);
     if (rc < 0) return st;
     if (rc == 0)
       return OFF_FAIL(TSR_ERR_TRUNCATED, tsr_eof_position(r->data, r->end), "file ends after %llu of %llu vertices (truncated)", (unsigned long long)v,
@@ -178,6 +188,53 @@ static tsr_status read_off(off_reader *r, tsr_soup *out) {
                         homogeneous ? " (or w = 0)" : "");
     }
   }
+  return TSR_OK;
+}
+
+/* Face line f (the current line): its corners, checked against nv, into *corners and then the
+ * sink. */
+static tsr_status read_off_face(off_reader *r, uint64_t f, uint64_t nv, const double *positions, uint32_t **corners,
+                                size_t *corners_capacity, tsr_tri_sink *sink) {
+  const char *tok = NULL, *tok_end = NULL;
+  char text[64];
+  const char *line = r->line;
+  uint64_t n;
+  tok = line_token(r, &tok_end);
+  if (!parse_count(tok, tok_end, &n)) {
+    tsr_describe_token(text, sizeof text, tok, tok_end, 32);
+    return OFF_FAIL(TSR_ERR_FORMAT, tok, "malformed corner count '%s' of face %llu", text, (unsigned long long)f);
+  }
+  if (n > (uint64_t)(r->line_end - r->line) / 2)
+    return OFF_FAIL(TSR_ERR_FORMAT, line, "face %llu announces %llu corners but its line is too short", (unsigned long long)f,
+                    (unsigned long long)n);
+  if (tsr_grow((void **)corners, corners_capacity, (size_t)n, sizeof **corners))
+    return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
+  for (uint64_t k = 0; k < n; ++k) {
+    int64_t index;
+    tok = line_token(r, &tok_end);
+    if (!tok)
+      return OFF_FAIL(TSR_ERR_FORMAT, line, "face %llu has %llu of its %llu corners", (unsigned long long)f,
+                      (unsigned long long)k, (unsigned long long)n);
+    if (tsr_parse_int64(tok, tok_end, &index) != tok_end) {
+      tsr_describe_token(text, sizeof text, tok, tok_end, 32);
+      return OFF_FAIL(TSR_ERR_FORMAT, tok, "malformed vertex index '%s' in face %llu", text, (unsigned long long)f);
+    }
+    if (index < 0 || (uint64_t)index >= nv)
+      return OFF_FAIL(TSR_ERR_RANGE, tok, "face %llu uses vertex index %lld but the file has %llu vertices",
+                      (unsigned long long)f, (long long)index, (unsigned long long)nv);
+    (*corners)[k] = (uint32_t)index;
+  }
+  if (tsr_tri_sink_face(sink, *corners, (size_t)n, (uint32_t)f, positions))
+    return tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
+  return TSR_OK;
+}
+
+static tsr_status read_off(off_reader *r, tsr_soup *out) {
+  int homogeneous = 0, dim = 3;
+  uint64_t nv = 0, nf = 0;
+  tsr_status st = read_off_header(r, &homogeneous, &dim, &nv, &nf);
+  if (!st) st = read_off_vertices(r, out, nv, dim, homogeneous);
+  if (st) return st;
 
   tsr_tri_sink sink;
   memset(&sink, 0, sizeof sink);
@@ -188,54 +245,15 @@ static tsr_status read_off(off_reader *r, tsr_soup *out) {
     goto done;
   }
   for (uint64_t f = 0; f < nf; ++f) {
-    rc = next_line(r, &st);
+    int rc = next_line(r, &st);
     if (rc < 0) goto done;
     if (rc == 0) {
       st = OFF_FAIL(TSR_ERR_TRUNCATED, tsr_eof_position(r->data, r->end), "file ends after %llu of %llu faces (truncated)", (unsigned long long)f,
                     (unsigned long long)nf);
       goto done;
     }
-    const char *line = r->line;
-    uint64_t n;
-    tok = line_token(r, &tok_end);
-    if (!parse_count(tok, tok_end, &n)) {
-      tsr_describe_token(text, sizeof text, tok, tok_end, 32);
-      st = OFF_FAIL(TSR_ERR_FORMAT, tok, "malformed corner count '%s' of face %llu", text, (unsigned long long)f);
-      goto done;
-    }
-    if (n > (uint64_t)(r->line_end - r->line) / 2) {
-      st = OFF_FAIL(TSR_ERR_FORMAT, line, "face %llu announces %llu corners but its line is too short", (unsigned long long)f,
-                    (unsigned long long)n);
-      goto done;
-    }
-    if (tsr_grow((void **)&corners, &corners_capacity, (size_t)n, sizeof *corners)) {
-      st = tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
-      goto done;
-    }
-    for (uint64_t k = 0; k < n; ++k) {
-      int64_t index;
-      tok = line_token(r, &tok_end);
-      if (!tok) {
-        st = OFF_FAIL(TSR_ERR_FORMAT, line, "face %llu has %llu of its %llu corners", (unsigned long long)f,
-                      (unsigned long long)k, (unsigned long long)n);
-        goto done;
-      }
-      if (tsr_parse_int64(tok, tok_end, &index) != tok_end) {
-        tsr_describe_token(text, sizeof text, tok, tok_end, 32);
-        st = OFF_FAIL(TSR_ERR_FORMAT, tok, "malformed vertex index '%s' in face %llu", text, (unsigned long long)f);
-        goto done;
-      }
-      if (index < 0 || (uint64_t)index >= nv) {
-        st = OFF_FAIL(TSR_ERR_RANGE, tok, "face %llu uses vertex index %lld but the file has %llu vertices",
-                      (unsigned long long)f, (long long)index, (unsigned long long)nv);
-        goto done;
-      }
-      corners[k] = (uint32_t)index;
-    }
-    if (tsr_tri_sink_face(&sink, corners, (size_t)n, (uint32_t)f, out->positions)) {
-      st = tsr_error_set(r->err, TSR_ERR_MEMORY, "%s: out of memory", r->path);
-      goto done;
-    }
+    st = read_off_face(r, f, nv, out->positions, &corners, &corners_capacity, &sink);
+    if (st) goto done;
   }
   size_t mesh_capacity = 0;
   if (tsr_soup_push_mesh(out, &mesh_capacity, "", 0, 0)) {
