@@ -479,9 +479,9 @@ static void free_chunks(obj_chunk *chunks, size_t n) {
 
 enum { OBJ_MIN_PARALLEL_CHUNK = 1 << 20, OBJ_CHUNKS_PER_THREAD = 8 };
 
-tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size, int threads, size_t chunk_bytes,
-                                tsr_soup *out, tsr_error *err) {
-  if (threads < 1) threads = 1;
+/* How many chunks a file of `size` bytes is read in: chunk_bytes each when given, else one, or
+ * OBJ_CHUNKS_PER_THREAD a thread of at least OBJ_MIN_PARALLEL_CHUNK bytes. */
+static size_t chunk_count(size_t size, int threads, size_t chunk_bytes) {
   size_t n_chunks;
   if (chunk_bytes) {
     n_chunks = size / chunk_bytes + 1;
@@ -493,14 +493,12 @@ tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size,
   }
   if (n_chunks < 1) n_chunks = 1;
   if (n_chunks > size) n_chunks = size ? size : 1;
+  return n_chunks;
+}
 
-  tsr_status st = tsr_soup_init_single(out, path, err);
-  if (st) return st;
-  obj_chunk *chunks = tsr_calloc_array(n_chunks, sizeof *chunks);
-  if (!chunks) {
-    tsr_soup_free(out);
-    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-  }
+/* The chunks' byte ranges, each ending at a line start; the number used (boundaries can
+ * coincide; one empty chunk for an empty file). */
+static size_t chunk_boundaries(const char *data, size_t size, obj_chunk *chunks, size_t n_chunks) {
   size_t used = 0; /* chunks actually used: boundaries can coincide */
   for (size_t c = 0, begin = 0; c < n_chunks && begin < size; ++c) {
     size_t end = c + 1 == n_chunks ? size : next_line_start(data, size, (size_t)((double)size * (double)(c + 1) / (double)n_chunks));
@@ -511,8 +509,14 @@ tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size,
     begin = end;
   }
   if (used == 0) used = 1; /* size 0: one empty chunk */
+  return used;
+}
 
-  /* Pass 1: vertex lines and triangles per chunk. */
+/* Pass 1: vertex lines and triangles per chunk; the soup's arrays allocated, each chunk's sink
+ * a slice of them. */
+static tsr_status count_and_allocate(obj_file *file, obj_chunk *chunks, size_t used, int threads, const char *path,
+                                     tsr_soup *out, tsr_error *err) {
+  const char *data = file->data;
   #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (used > 1)
   for (size_t c = 0; c < used; ++c)
     count_chunk(data + chunks[c].begin, data + chunks[c].end, &chunks[c].n_vertex_lines, &chunks[c].n_face_triangles);
@@ -523,18 +527,16 @@ tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size,
     n_vertices += chunks[c].n_vertex_lines;
     n_triangles += chunks[c].n_face_triangles;
   }
-  obj_file file = {data, size, n_vertices, NULL};
-  if (n_vertices > UINT32_MAX) {
-    st = tsr_error_set(err, TSR_ERR_RANGE, "%s: %zu vertices; at most 2^32-1 are supported", path, n_vertices);
-    goto fail;
-  }
-  file.positions = tsr_alloc_array(n_vertices, 3 * sizeof(double));
-  out->positions = file.positions;
-  if (!file.positions) goto oom;
+  file->n_vertices = n_vertices;
+  if (n_vertices > UINT32_MAX)
+    return tsr_error_set(err, TSR_ERR_RANGE, "%s: %zu vertices; at most 2^32-1 are supported", path, n_vertices);
+  file->positions = tsr_alloc_array(n_vertices, 3 * sizeof(double));
+  out->positions = file->positions;
+  if (!file->positions) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
   out->n_vertices = n_vertices;
   out->triangles = tsr_alloc_array(n_triangles, 3 * sizeof(uint32_t));
   out->face_index = tsr_alloc_array(n_triangles, sizeof(uint32_t));
-  if (!out->triangles || !out->face_index) goto oom;
+  if (!out->triangles || !out->face_index) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
   out->n_triangles = n_triangles;
   for (size_t c = 0; c < used; ++c) {
     tsr_tri_sink *sink = &chunks[c].sink;
@@ -543,6 +545,89 @@ tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size,
     sink->face_index = out->face_index + chunks[c].triangle_base;
     sink->capacity = chunks[c].n_face_triangles;
   }
+  return TSR_OK;
+}
+
+/* One warning for the statements of unknown keywords: the first one's line, the count; -1 when
+ * out of memory. */
+static int warn_unknown_keywords(const obj_chunk *chunks, size_t used, const char *path, const char *data, tsr_soup *out) {
+  size_t n_unknown = 0, first_chunk = used;
+  for (size_t c = 0; c < used; ++c)
+    if (chunks[c].n_unknown) {
+      if (first_chunk == used) first_chunk = c;
+      n_unknown += chunks[c].n_unknown;
+    }
+  if (!n_unknown) return 0;
+  tsr_error w;
+  char more[80] = "";
+  if (n_unknown > 1) snprintf(more, sizeof more, " (%zu statements of unknown keywords in all)", n_unknown);
+  tsr_text_error(&w, TSR_ERR_FORMAT, path, data, chunks[first_chunk].first_unknown_offset,
+                 "unknown keyword '%s': the statement is skipped%s", chunks[first_chunk].first_unknown, more);
+  return tsr_soup_warn(out, w.message) ? -1 : 0;
+}
+
+/* Stitch: face numbers of meshes that span chunks (face_carry[c]: what chunk c's first mesh
+ * continues from), mesh records. */
+static tsr_status stitch_meshes(const obj_chunk *chunks, size_t used, const char *path, const char *data,
+                                uint64_t *face_carry, tsr_soup *out, tsr_error *err) {
+  uint64_t carry = 0;
+  size_t mesh_capacity = 0;
+  int stitch_failed = tsr_soup_push_mesh(out, &mesh_capacity, "", 0, 0);
+  for (size_t c = 0; c < used && !stitch_failed; ++c) {
+    const obj_chunk *ch = &chunks[c];
+    face_carry[c] = carry;
+    uint64_t continuing = ch->n_marks ? ch->faces_before_first_mark : ch->faces_in_mesh;
+    if (carry + continuing > (uint64_t)UINT32_MAX + 1)
+      return tsr_text_error(err, TSR_ERR_RANGE, path, data, ch->begin, "more than 2^32-1 faces in one mesh");
+    carry = ch->n_marks ? ch->faces_in_mesh : carry + ch->faces_in_mesh;
+    for (size_t m = 0; m < ch->n_marks && !stitch_failed; ++m) {
+      size_t len;
+      char *name = clean_name(data + ch->marks[m].name_begin, data + ch->marks[m].name_end, &len);
+      stitch_failed = !name || tsr_soup_push_mesh(out, &mesh_capacity, name, len,
+                                                 ch->triangle_base + ch->marks[m].first_triangle);
+      free(name);
+    }
+    out->n_polygons += ch->sink.n_polygons;
+    out->n_skipped_primitives += ch->sink.n_skipped_primitives;
+  }
+  if (stitch_failed) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  return TSR_OK;
+}
+
+/* Triangulate polygons (all positions are known now) and renumber the faces that continue
+ * the previous chunk's mesh, in place; 1 when out of memory. */
+static int resolve_chunks(obj_chunk *chunks, size_t used, const double *positions, const uint64_t *face_carry,
+                          int threads) {
+  int resolve_failed = 0;
+  #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (used > 1) reduction(| : resolve_failed)
+  for (size_t c = 0; c < used; ++c) {
+    obj_chunk *ch = &chunks[c];
+    if (tsr_tri_sink_resolve(&ch->sink, positions)) resolve_failed = 1;
+    size_t first_mark = ch->n_marks ? ch->marks[0].first_triangle : ch->sink.n_triangles;
+    uint32_t add = (uint32_t)face_carry[c];
+    if (add)
+      for (size_t t = 0; t < first_mark; ++t) ch->sink.face_index[t] += add;
+  }
+  return resolve_failed;
+}
+
+tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size, int threads, size_t chunk_bytes,
+                                tsr_soup *out, tsr_error *err) {
+  if (threads < 1) threads = 1;
+  size_t n_chunks = chunk_count(size, threads, chunk_bytes);
+  tsr_status st = tsr_soup_init_single(out, path, err);
+  if (st) return st;
+  obj_chunk *chunks = tsr_calloc_array(n_chunks, sizeof *chunks);
+  if (!chunks) {
+    tsr_soup_free(out);
+    return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  }
+  size_t used = chunk_boundaries(data, size, chunks, n_chunks);
+
+  /* Pass 1: vertex lines and triangles per chunk. */
+  obj_file file = {data, size, 0, NULL};
+  st = count_and_allocate(&file, chunks, used, threads, path, out, err);
+  if (st) goto fail;
 
   /* Pass 2: parse, each chunk into its own slice. */
   #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (used > 1)
@@ -558,65 +643,19 @@ tsr_status tsr_load_obj_chunked(const char *path, const char *data, size_t size,
     }
   }
 
-  /* One warning for the statements of unknown keywords: the first one's line, the count. */
-  size_t n_unknown = 0, first_chunk = used;
-  for (size_t c = 0; c < used; ++c)
-    if (chunks[c].n_unknown) {
-      if (first_chunk == used) first_chunk = c;
-      n_unknown += chunks[c].n_unknown;
-    }
-  if (n_unknown) {
-    tsr_error w;
-    char more[80] = "";
-    if (n_unknown > 1) snprintf(more, sizeof more, " (%zu statements of unknown keywords in all)", n_unknown);
-    tsr_text_error(&w, TSR_ERR_FORMAT, path, data, chunks[first_chunk].first_unknown_offset,
-                   "unknown keyword '%s': the statement is skipped%s", chunks[first_chunk].first_unknown, more);
-    if (tsr_soup_warn(out, w.message)) goto oom;
-  }
+  if (warn_unknown_keywords(chunks, used, path, data, out)) goto oom;
 
   /* Stitch: face numbers of meshes that span chunks, mesh records. */
   uint64_t *face_carry = tsr_alloc_array(used, sizeof *face_carry);
   if (!face_carry) goto oom;
-  uint64_t carry = 0;
-  size_t mesh_capacity = 0;
-  int stitch_failed = tsr_soup_push_mesh(out, &mesh_capacity, "", 0, 0);
-  for (size_t c = 0; c < used && !stitch_failed; ++c) {
-    obj_chunk *ch = &chunks[c];
-    face_carry[c] = carry;
-    uint64_t continuing = ch->n_marks ? ch->faces_before_first_mark : ch->faces_in_mesh;
-    if (carry + continuing > (uint64_t)UINT32_MAX + 1) {
-      free(face_carry);
-      st = tsr_text_error(err, TSR_ERR_RANGE, path, data, ch->begin, "more than 2^32-1 faces in one mesh");
-      goto fail;
-    }
-    carry = ch->n_marks ? ch->faces_in_mesh : carry + ch->faces_in_mesh;
-    for (size_t m = 0; m < ch->n_marks && !stitch_failed; ++m) {
-      size_t len;
-      char *name = clean_name(data + ch->marks[m].name_begin, data + ch->marks[m].name_end, &len);
-      stitch_failed = !name || tsr_soup_push_mesh(out, &mesh_capacity, name, len,
-                                                 ch->triangle_base + ch->marks[m].first_triangle);
-      free(name);
-    }
-    out->n_polygons += ch->sink.n_polygons;
-    out->n_skipped_primitives += ch->sink.n_skipped_primitives;
-  }
-  if (stitch_failed) {
+  st = stitch_meshes(chunks, used, path, data, face_carry, out, err);
+  if (st) {
     free(face_carry);
-    goto oom;
+    goto fail;
   }
 
-  /* Triangulate polygons (all positions are known now) and renumber the faces that continue
-   * the previous chunk's mesh, in place. */
-  int resolve_failed = 0;
-  #pragma omp parallel for num_threads(threads) schedule(dynamic, 1) if (used > 1) reduction(| : resolve_failed)
-  for (size_t c = 0; c < used; ++c) {
-    obj_chunk *ch = &chunks[c];
-    if (tsr_tri_sink_resolve(&ch->sink, file.positions)) resolve_failed = 1;
-    size_t first_mark = ch->n_marks ? ch->marks[0].first_triangle : ch->sink.n_triangles;
-    uint32_t add = (uint32_t)face_carry[c];
-    if (add)
-      for (size_t t = 0; t < first_mark; ++t) ch->sink.face_index[t] += add;
-  }
+  /* Triangulate polygons and renumber the faces that continue the previous chunk's mesh. */
+  int resolve_failed = resolve_chunks(chunks, used, file.positions, face_carry, threads);
   free(face_carry);
   if (resolve_failed) goto oom;
   tsr_soup_close_meshes(out);
