@@ -7,7 +7,8 @@
 # the rest, the hierarchical scene.x3d smaller than the one-level one (--hierarchy none, which
 # writes no hierarchy files), --gpu-instancing and --no-colors through the Khronos validator
 # (0 errors, 0 warnings) and tests/check_x3d_client.py (grey, the same colour per triangle in
-# X3D and glTF), and a bad --hierarchy value refused with one line.
+# X3D and glTF), a bad --hierarchy value refused with one line, and the furniture scene's rows
+# and chairs.
 set -euo pipefail
 : "${TESSERA_BIN:?}" "${TESSERA_GEN_BIN:?}" "${TESSERA_SOURCE_DIR:?}"
 seed="${TESSERA_TEST_SEED:-$(od -An -N4 -tu4 /dev/urandom | tr -d ' ')}"
@@ -57,6 +58,33 @@ if ! grep -q EXT_mesh_gpu_instancing "$w/h3_gpu/scene.glb"; then
 fi
 if "$TESSERA_BIN" analyze "$w/h2.obj" -o "$w/badopt" --hierarchy flat 2>"$w/bad.stderr"; then fail "--hierarchy flat accepted"; fi
 [ "$(wc -l <"$w/bad.stderr")" = 1 ] || fail "--hierarchy flat: $(cat "$w/bad.stderr")"
+
+# The furniture scene (tessera-gen --furniture: 3 rows of 4 chiral table groups, the last row
+# mirrored, 6 digits, a random rigid motion from the seed) at the neighbour distance that joins
+# its parts: rows are 116-tile components of G_N, related by a half-turn and a mirror. A map
+# from one tile's frame is off by that frame's rounding error times the lever, so across a row
+# only the local symmetries that grew the row find its copies: the hierarchy must draw the scene
+# as 3 rows (one by a mirrored arc) and the chairs as 48 instances of one node, losslessly.
+"$TESSERA_GEN_BIN" scene "$w/furniture.obj" --hierarchy --furniture --seed "$seed" --quiet
+d=$(python3 -c 'import json,sys; g=json.load(open(sys.argv[1]))["geometry"]; print(repr(g["neighbour_distance"] / g["diagonal"]))' \
+  "$w/furniture.hierarchy.json")
+"$TESSERA_BIN" analyze "$w/furniture.obj" -o "$w/furniture" --quiet --neighbour-distance "$d"
+$check "$w/furniture" "$w/furniture.obj"
+python3 - "$w/furniture/hierarchy.json" <<'PY' || fail "furniture: the hierarchy lacks the rows or the chairs"
+import json, sys
+h = json.load(open(sys.argv[1]))
+nodes = h["nodes"]
+root = nodes[0]
+rows = [a for a in root["arcs"] if nodes[a["child"]]["tiles"] == root["tiles"] // 3]
+if len(rows) != 3 or len({a["child"] for a in rows}) != 1 or sum(a["mirrored"] for a in rows) != 1:
+    sys.exit("root arcs %s: not 3 rows of one node, one mirrored" % [(nodes[a["child"]]["tiles"], a["mirrored"]) for a in root["arcs"]])
+# a chair is 6 tiles (seat, back, 4 legs); its node may also hold the table leg its seat comes
+# within the neighbour distance of
+chairs = [n for n in nodes if n["tiles"] in (6, 7) and n["paths"] == 48]
+if not chairs:
+    sys.exit("no chair node drawn 48 times: %s" % [(n["tiles"], n["paths"]) for n in nodes])
+print("test_analyze_hierarchy: furniture: %s (tiles, paths)" % [(n["tiles"], n["paths"]) for n in nodes])
+PY
 
 rm -rf "$w"
 echo "test_analyze_hierarchy: all checks passed (seed $seed)"

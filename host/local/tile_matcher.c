@@ -248,6 +248,7 @@ tsr_status tsr_tile_matcher_init(tsr_tile_matcher *c, const tsr_tiles *tiles, co
   if (in->n_tiles != n || (g && g->n_tiles != n))
     return tsr_error_set(err, TSR_ERR_ARGUMENT, "patterns: tiles, instancing and graph sizes differ");
   if (!(factor > 0)) factor = 4;
+  c->factor = factor;
   c->n_tiles = n;
   c->n_classes = in->n_classes;
   c->in = in;

@@ -22,6 +22,7 @@ typedef struct tsr_tile_matcher {
   const uint32_t *cls;       /* in->tiles[x].cls, gathered */
   double *centroid;          /* 3 n */
   double *tol;               /* base tolerance of each tile (factor x max(ε diag, floor)) */
+  double factor;             /* that factor (tolerance_factor, 4 by default) */
   double eps;                /* relative tolerance x factor, for the lever arm */
   size_t *pose_off;          /* n+1 */
   double *pose;              /* 3 per pose point, world coordinates */

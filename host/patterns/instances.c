@@ -121,11 +121,21 @@ static int cmp_u32(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
-/* Tries (R, t) on the reference; appends the image when it is a new tile set. */
+static void append_instance(found_list *f, size_t k, const double R[9], const double t[3]);
+
+/* Tries (R, t) on the reference; appends the image when it is a new tile set. strict: every
+ * centroid must also land within the tile's own tolerance (not factor times it), for maps fitted
+ * to many tile pairs, which may split a near miss between the tiles they were fitted to. */
+static void try_map_as(tsr_tile_matcher *c, const uint32_t *ref, size_t k, uint32_t anchor, const double R[9],
+                       const double t[3], int strict, found_list *f);
 static void try_map(tsr_tile_matcher *c, const uint32_t *ref, size_t k, uint32_t anchor, const double R[9],
                     const double t[3], found_list *f) {
+  try_map_as(c, ref, k, anchor, R, t, 0, f);
+}
+
+static void try_map_as(tsr_tile_matcher *c, const uint32_t *ref, size_t k, uint32_t anchor, const double R[9],
+                       const double t[3], int strict, found_list *f) {
   if (f->overflow || f->nomem) return;
-  uint32_t *img = f->sorted; /* scratch: images in reference order at [k .. 2k) */
   uint32_t *ord = f->sorted + k;
   size_t q;
   const double *ca = c->centroid + 3 * (size_t)anchor;
@@ -137,6 +147,19 @@ static void try_map(tsr_tile_matcher *c, const uint32_t *ref, size_t k, uint32_t
   }
   for (size_t r = 0; r < q; ++r) f->used[ord[r]] = 0;
   if (q < k) return;
+  for (q = 0; strict && q < k; ++q) {
+    double p[3];
+    const double *x = c->centroid + 3 * (size_t)ref[q];
+    affine_apply(R, t, x, p);
+    if (dist3(p, c->centroid + 3 * (size_t)ord[q]) > c->tol[ref[q]] / c->factor + c->eps * dist3(x, ca)) return;
+  }
+  append_instance(f, k, R, t);
+}
+
+/* Appends the tile set in f->sorted[k .. 2k) (correspondence order), placed by (R, t), when it
+ * is a new set. */
+static void append_instance(found_list *f, size_t k, const double R[9], const double t[3]) {
+  uint32_t *img = f->sorted, *ord = f->sorted + k;
   memcpy(img, ord, k * sizeof *img);
   qsort(img, k, sizeof *img, cmp_u32);
   int put = tsr_set_table_put(&f->seen, img, k, (uint32_t)f->n);
@@ -218,6 +241,12 @@ static const double *point_of(const tsr_tile_matcher *c, uint32_t x, int role) {
 
 tsr_status tsr_pattern_search(tsr_tile_matcher *c, const uint32_t *ref, size_t k, size_t max_instances,
                               tsr_pattern *out, tsr_error *err) {
+  return tsr_pattern_search_with(c, ref, k, max_instances, NULL, NULL, 0, out, err);
+}
+
+tsr_status tsr_pattern_search_with(tsr_tile_matcher *c, const uint32_t *ref, size_t k, size_t max_instances,
+                                   const double (*extra_R)[9], const double (*extra_t)[3], size_t n_extra,
+                                   tsr_pattern *out, tsr_error *err) {
   memset(out, 0, sizeof *out);
   found_list f = {0};
   f.k = k;
@@ -225,9 +254,15 @@ tsr_status tsr_pattern_search(tsr_tile_matcher *c, const uint32_t *ref, size_t k
   f.sorted = malloc(2 * k * sizeof *f.sorted);
   f.used = calloc(c->n_tiles + 1, 1);
   if (!f.sorted || !f.used) f.nomem = 1;
-  /* the identity first: the reference is instance 0 */
+  /* the reference itself is instance 0, under the identity. Not matched: the lowest unused
+     tile within the tolerance of each reference tile could be another one (a near-duplicate
+     copy closer than the tolerance), and the greedy assignment could then fail on the very
+     set that founded the pattern */
   const double I[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, Z[3] = {0, 0, 0};
-  if (!f.nomem) try_map(c, ref, k, ref[0], I, Z, &f);
+  if (!f.nomem) {
+    memcpy(f.sorted + k, ref, k * sizeof *ref);
+    append_instance(&f, k, I, Z);
+  }
   /* anchor: the tile with the smallest finite group */
   uint32_t anchor = UINT32_MAX;
   for (size_t q = 0; q < k; ++q) {
@@ -333,6 +368,12 @@ tsr_status tsr_pattern_search(tsr_tile_matcher *c, const uint32_t *ref, size_t k
       }
     }
   }
+  /* then the maps that grew the reference (local symmetries, fitted to many tile pairs): a map
+     from one anchor's frame is off by that frame's error times the lever, which on a file with
+     few digits exceeds the tolerance across a large pattern (a whole row of furniture groups).
+     Held to each tile's own tolerance: a fitted map can split a near miss (a chair moved off its
+     table by 10 ε) between the tiles, within the matcher's factor for each */
+  for (size_t x = 0; x < n_extra && !f.nomem && !f.overflow; ++x) try_map_as(c, ref, k, ref[0], extra_R[x], extra_t[x], 1, &f);
   free(f.sorted);
   free(f.used);
   tsr_set_table_free(&f.seen);
@@ -400,7 +441,8 @@ static size_t grow_pair(tsr_tile_matcher *c, const double R[9], const double t[3
   return na;
 }
 
-typedef struct set_ref { size_t off, k; } set_ref;
+typedef struct set_ref { size_t off, k; uint32_t entry; } set_ref;
+typedef struct grow_record { uint32_t entry, sym; } grow_record; /* a grown set and the local symmetry */
 /* qsort_r order of set_ref over the arena `ctx` */
 static int set_ref_cmp(const void *x, const void *y, void *ctx) {
   const set_ref *a = x, *b = y;
@@ -430,6 +472,10 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
   set_ref *refs = NULL;
   tsr_set_table owner = {0};
   uint32_t *cover = NULL, *cover_to = NULL;
+  grow_record *growth = NULL; /* (set, local symmetry) of each growth */
+  uint32_t *grow_by = NULL;
+  size_t n_grow = 0, cap_grow = 0, *grow_off = NULL;
+  double (*extra_R)[9] = NULL, (*extra_t)[3] = NULL;
   if (!a || !inA || !inB) goto nomem;
   /* 1. grow every supporting pair of every local symmetry */
   /* a supporting pair already matched inside an instance pair grown for the same T would grow
@@ -444,15 +490,29 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
       uint32_t pi = T->pairs[p][0], pj = T->pairs[p][1];
       if (cover[pi] == (uint32_t)s + 1 && cover_to[pi] == pj) continue;
       size_t k = grow_pair(&c, T->rotation, T->translation, pi, pj, a, a + n, inA, inB, cover, cover_to, (uint32_t)s + 1);
-      if (k >= 2 && tsr_set_table_put(&grown, a, k, 0) < 0) goto nomem;
+      if (k < 2) continue;
+      if (tsr_set_table_put(&grown, a, k, (uint32_t)grown.n) < 0) goto nomem;
+      uint32_t entry = tsr_set_table_get(&grown, a, k);
+      if (n_grow && growth[n_grow - 1].entry == entry && growth[n_grow - 1].sym == (uint32_t)s) continue; /* seen */
+      if (tsr_grow((void **)&growth, &cap_grow, n_grow + 1, sizeof *growth)) goto nomem;
+      growth[n_grow++] = (grow_record){entry, (uint32_t)s};
     }
   }
+  /* the maps that grew each set, by set: grow_off[e] .. grow_off[e + 1] into grow_by */
+  grow_off = calloc(grown.n + 2, sizeof *grow_off);
+  grow_by = malloc((n_grow + 1) * sizeof *grow_by);
+  extra_R = malloc((2 * n_grow + 2) * sizeof *extra_R);
+  extra_t = malloc((2 * n_grow + 2) * sizeof *extra_t);
+  if (!grow_off || !grow_by || !extra_R || !extra_t) goto nomem;
+  for (size_t g = 0; g < n_grow; ++g) grow_off[growth[g].entry + 2]++;
+  for (size_t e = 0; e < grown.n; ++e) grow_off[e + 2] += grow_off[e + 1];
+  for (size_t g = 0; g < n_grow; ++g) grow_by[grow_off[growth[g].entry + 1]++] = growth[g].sym; /* in growth order */
   /* 2. distinct grown sets in canonical order; each not yet an instance of a pattern founds one,
         whose instances are searched in the whole scene (Property 8: congruent sets of any
         cluster fall into one class) */
   refs = malloc((grown.n + 1) * sizeof *refs);
   if (!refs) goto nomem;
-  for (size_t e = 0; e < grown.n; ++e) refs[e] = (set_ref){grown.off[e], grown.len[e]};
+  for (size_t e = 0; e < grown.n; ++e) refs[e] = (set_ref){grown.off[e], grown.len[e], (uint32_t)e};
   qsort_r(refs, grown.n, sizeof *refs, set_ref_cmp, (void *)grown.arena);
   st = tsr_patterns_of_classes(&c, &cand, &n_cand, err);
   if (st) goto fail;
@@ -462,7 +522,13 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
     size_t k = refs[e].k;
     if (tsr_set_table_get(&owner, s, k) != UINT32_MAX) continue;
     tsr_pattern p;
-    st = tsr_pattern_search(&c, s, k, o.max_instances, &p, err);
+    size_t n_extra = 0;
+    for (size_t g = grow_off[refs[e].entry]; g < grow_off[refs[e].entry + 1]; ++g, ++n_extra) {
+      memcpy(extra_R[n_extra], ls->items[grow_by[g]].rotation, sizeof extra_R[0]);
+      memcpy(extra_t[n_extra], ls->items[grow_by[g]].translation, sizeof extra_t[0]);
+    }
+    st = tsr_pattern_search_with(&c, s, k, o.max_instances, (const double (*)[9])extra_R, (const double (*)[3])extra_t,
+                                 n_extra, &p, err);
     if (st) goto fail;
     /* the reference is the lowest instance (sets come in canonical order, but an instance found
        by the search may be lower than the set that founded the pattern) */
@@ -484,8 +550,22 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
     if (low) {
       memcpy(sorted, p.tiles + low * k, k * sizeof *sorted);
       qsort(sorted, k, sizeof *sorted, cmp_u32);
+      /* the maps from the new reference S' = L S: each T L^-1, and L^-1 back onto S */
+      double Li[9], li[3];
+      for (int r = 0; r < 3; ++r)
+        for (int q = 0; q < 3; ++q) Li[3 * r + q] = p.rotation[low][3 * q + r];
+      mat3_vec(Li, p.translation[low], li);
+      for (int r = 0; r < 3; ++r) li[r] = -li[r];
+      for (size_t x = 0; x < n_extra; ++x) {
+        double TR[9], Tt[3];
+        affine_compose(extra_R[x], extra_t[x], Li, li, TR, Tt);
+        memcpy(extra_R[x], TR, sizeof TR), memcpy(extra_t[x], Tt, sizeof Tt);
+      }
+      memcpy(extra_R[n_extra], Li, sizeof Li), memcpy(extra_t[n_extra], li, sizeof li);
+      ++n_extra;
       tsr_pattern_free_one(&p);
-      st = tsr_pattern_search(&c, sorted, k, o.max_instances, &p, err);
+      st = tsr_pattern_search_with(&c, sorted, k, o.max_instances, (const double (*)[9])extra_R,
+                                   (const double (*)[3])extra_t, n_extra, &p, err);
       if (st) {
         free(sorted);
         goto fail;
@@ -520,6 +600,7 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
   free(inA);
   free(inB);
   free(refs);
+  free(growth), free(grow_by), free(grow_off), free(extra_R), free(extra_t);
   tsr_set_table_free(&grown);
   tsr_set_table_free(&owner);
   tsr_tile_matcher_free(&c);
@@ -540,6 +621,7 @@ fail:
   free(inA);
   free(inB);
   free(refs);
+  free(growth), free(grow_by), free(grow_off), free(extra_R), free(extra_t);
   tsr_set_table_free(&grown);
   tsr_set_table_free(&owner);
   tsr_tile_matcher_free(&c);

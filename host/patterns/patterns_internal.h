@@ -35,6 +35,11 @@ int tsr_set_table_put(tsr_set_table *t, const uint32_t *s, size_t k, uint32_t va
  * TSR_ERR_RANGE beyond max_instances. */
 tsr_status tsr_pattern_search(tsr_tile_matcher *c, const uint32_t *ref, size_t k, size_t max_instances,
                               tsr_pattern *out, tsr_error *err);
+/* The same, also trying the n_extra maps x -> extra_R[i] x + extra_t[i] after the anchor's (the
+ * maps that carried the reference onto another set when it was grown). */
+tsr_status tsr_pattern_search_with(tsr_tile_matcher *c, const uint32_t *ref, size_t k, size_t max_instances,
+                                   const double (*extra_R)[9], const double (*extra_t)[3], size_t n_extra,
+                                   tsr_pattern *out, tsr_error *err);
 
 /* Frequencies, σ filter, pattern graph under the root, closed and maximal flags, closed_only
  * filter, deterministic order; takes ownership of cand[0..n) (freed or moved into out). */
