@@ -64,6 +64,20 @@ int cmd_analyze(int argc, char **argv);
  * commands into lo and io: 1 when argv[*i] was one of them (*i then points at its last word), 0
  * when it is none, -1 after printing the error of a bad value (a usage error). */
 int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *lo, tsr_instancing_options *io);
+/* Loads o->input into *soup and runs tsr_analyze on it with *ao, its weld options replaced by
+ * o->weld and its on_stage by cli_release_after_tiles (freed memory kept for reuse while the tiles
+ * are built, cli_memory_keep). *a is zeroed first; *load_s (may be NULL) gets the load's wall
+ * time. *soup and *a are the caller's to free (tsr_soup_free, tsr_analysis_free), also on
+ * failure. Returns CLI_OK, or CLI_FAIL after printing the failing stage's error. */
+int cli_analysis(const cli_options *o, tsr_device *dev, const tsr_analyze_options *ao, tsr_soup *soup, tsr_analysis *a,
+                 double *load_s);
+/* The chain the scene commands run (crosscheck, local-symmetries, patterns, hierarchy) through
+ * `last`, for cli_analysis: moments up to order 8, the instancing options io (the tolerance
+ * rule is applied by tsr_analyze) and the local-symmetry options lo (may be NULL: the defaults),
+ * both with the threads of o->device, no symmetry compression (nothing they write reads it).
+ * The patterns and hierarchy options are left at their defaults for the caller to set. */
+tsr_analyze_options cli_scene_chain(const cli_options *o, tsr_pipeline_stage last, const tsr_instancing_options *io,
+                                    const tsr_local_symmetry_options *lo);
 /* The object level the scene commands stand on (local-symmetries, patterns, hierarchy): load,
  * tiles (measured), moments up to order 8, and the instancing with the tolerances above
  * (io->threads set from the options). seconds[4] (may be NULL) gets each stage's wall time: load,

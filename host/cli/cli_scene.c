@@ -62,22 +62,39 @@ int cli_scene_option(int argc, char **argv, int *i, tsr_local_symmetry_options *
   return 1;
 }
 
+int cli_analysis(const cli_options *o, tsr_device *dev, const tsr_analyze_options *ao, tsr_soup *soup, tsr_analysis *a,
+                 double *load_s) {
+  double t_load = 0;
+  memset(a, 0, sizeof *a);
+  int rc = cli_load(o, soup, &t_load);
+  if (load_s) *load_s = t_load;
+  if (rc) return rc;
+  tsr_analyze_options run = *ao;
+  run.weld = o->weld;
+  tsr_error e;
+  cli_memory_keep(); /* the tiles' transient arrays (cli_common.c) */
+  run.on_stage = cli_release_after_tiles;
+  tsr_status st = tsr_analyze(soup, &run, dev, a, &e);
+  cli_memory_release();
+  return st ? cli_fail(&e) : CLI_OK;
+}
+
+tsr_analyze_options cli_scene_chain(const cli_options *o, tsr_pipeline_stage last, const tsr_instancing_options *io,
+                                    const tsr_local_symmetry_options *lo) {
+  /* the object level as computed, every mesh whole (no symmetry compression: nothing here writes it) */
+  tsr_analyze_options ao = {.last = last, .moment_order = 8, .instancing = *io, .symmetry_compression_off = 1};
+  ao.instancing.threads = o->device.threads;
+  if (lo) ao.local = *lo;
+  ao.local.threads = o->device.threads;
+  return ao;
+}
+
 int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_options *io, tsr_soup *soup, tsr_tiles *tiles,
                      tsr_moments *m, tsr_instancing *in, double seconds[4]) {
   double local[4] = {0, 0, 0, 0}, *s = seconds ? seconds : local;
-  int rc = cli_load(o, soup, &s[0]);
-  if (rc) return rc;
-  /* the object level as computed, every mesh whole (no symmetry compression: nothing here writes it) */
-  tsr_analyze_options ao = {.last = TSR_STAGE_INSTANCING, .weld = o->weld, .moment_order = 8, .instancing = *io,
-                            .symmetry_compression_off = 1};
-  ao.instancing.threads = o->device.threads;
+  tsr_analyze_options ao = cli_scene_chain(o, TSR_STAGE_INSTANCING, io, NULL);
   tsr_analysis a;
-  tsr_error e;
-  cli_memory_keep(); /* the tiles' transient arrays (cli_common.c) */
-  ao.on_stage = cli_release_after_tiles;
-  tsr_status st = tsr_analyze(soup, &ao, dev, &a, &e);
-  cli_memory_release();
-  if (st) rc = cli_fail(&e);
+  int rc = cli_analysis(o, dev, &ao, soup, &a, &s[0]);
   s[1] = a.seconds[0], s[2] = a.seconds[1], s[3] = a.seconds[2];
   *io = a.instancing_used;
   /* the caller owns the stages' results (freed with their own functions) */

@@ -503,171 +503,212 @@ static int parse_scale(const char *from, const char *v, double *out) {
   return 0;
 }
 
-int cmd_crosscheck(int argc, char **argv) {
-  cli_options o = {0};
-  const char *json = NULL;
-  double scale = 1, tolerance = 0;
+/* The command line of crosscheck. */
+typedef struct crosscheck_args {
+  cli_options o;
+  const char *json;
+  double scale, tolerance;
+} crosscheck_args;
+
+/* 1. The arguments: CLI_OK to run, CLI_USAGE after printing the error, -1 after the help. */
+static int parse_args(int argc, char **argv, crosscheck_args *a) {
+  memset(a, 0, sizeof *a);
+  a->scale = 1;
   const char *env = getenv("TESSERA_CROSSCHECK_MARGIN_SCALE");
-  if (env && *env && parse_scale("TESSERA_CROSSCHECK_MARGIN_SCALE", env, &scale)) return CLI_USAGE;
+  if (env && *env && parse_scale("TESSERA_CROSSCHECK_MARGIN_SCALE", env, &a->scale)) return CLI_USAGE;
   for (int i = 0; i < argc; ++i) {
-    const char *a = argv[i];
-    int r = cli_common_option(argc, argv, &i, &o);
+    const char *v = argv[i];
+    int r = cli_common_option(argc, argv, &i, &a->o);
     if (r < 0) return CLI_USAGE;
     if (r) continue;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+    if (!strcmp(v, "-h") || !strcmp(v, "--help")) {
       usage(stdout);
-      return CLI_OK;
-    } else if (!strcmp(a, "--json") && i + 1 < argc) {
-      json = argv[++i];
-    } else if (!strcmp(a, "--margin-scale") && i + 1 < argc) {
-      if (parse_scale("--margin-scale", argv[++i], &scale)) return CLI_USAGE;
-    } else if (!strcmp(a, "--tolerance") && i + 1 < argc) {
+      return -1;
+    } else if (!strcmp(v, "--json") && i + 1 < argc) {
+      a->json = argv[++i];
+    } else if (!strcmp(v, "--margin-scale") && i + 1 < argc) {
+      if (parse_scale("--margin-scale", argv[++i], &a->scale)) return CLI_USAGE;
+    } else if (!strcmp(v, "--tolerance") && i + 1 < argc) {
       char *end;
-      tolerance = strtod(argv[++i], &end);
-      if (*end || !(tolerance > 0 && tolerance < 1)) {
+      a->tolerance = strtod(argv[++i], &end);
+      if (*end || !(a->tolerance > 0 && a->tolerance < 1)) {
         cli_error("crosscheck: --tolerance expects a number in (0, 1), got '%s'", argv[i]);
         return CLI_USAGE;
       }
-    } else if (cli_positional("crosscheck", a, &o, usage)) {
+    } else if (cli_positional("crosscheck", v, &a->o, usage)) {
       return CLI_USAGE;
     }
   }
-  if (!o.input) {
+  if (!a->o.input) {
     cli_error("crosscheck: no input file");
     usage(stderr);
     return CLI_USAGE;
   }
-  if (o.device.kind == TSR_DEVICE_CPU) {
+  if (a->o.device.kind == TSR_DEVICE_CPU) {
     cli_error("crosscheck: compares an OpenCL device with the C reference; --device cpu leaves nothing to compare");
     return CLI_USAGE;
   }
-  double t0 = tsr_now(), load_s;
+  return CLI_OK;
+}
+
+/* 2. The OpenCL device (CLI_USAGE without one) and the C reference. */
+static int open_devices(const cli_options *o, tsr_device **cl, tsr_device **cpu) {
   tsr_error e;
-  tsr_device *cl = NULL, *cpu = NULL;
-  tsr_device_options dopt = o.device;
+  tsr_device_options dopt = o->device;
   dopt.kind = TSR_DEVICE_OPENCL;
-  if (tsr_device_open(&dopt, &cl, &e)) {
+  if (tsr_device_open(&dopt, cl, &e)) {
     cli_error("crosscheck: no OpenCL device to compare with the C reference (%s)", e.message);
     return CLI_USAGE;
   }
-  tsr_device_options copt = o.device;
+  tsr_device_options copt = o->device;
   copt.kind = TSR_DEVICE_CPU;
-  if (tsr_device_open(&copt, &cpu, &e)) {
-    tsr_device_close(cl);
+  if (tsr_device_open(&copt, cpu, &e)) {
+    tsr_device_close(*cl);
     return cli_fail(&e);
   }
+  return CLI_OK;
+}
+
+/* What the tile-sum and moment kernels are given: per tile the origin of the sums and the
+ * centroid, and the chunk plan. */
+typedef struct kernel_inputs {
+  tsr_mesh_view mesh;
+  tsr_chunk_plan plan;
+  double *origin, *centroid;
+} kernel_inputs;
+
+/* 4. The kernels' inputs from the measured tiles. */
+static int plan_tiles(const tsr_soup *soup, const tsr_tiles *tiles, kernel_inputs *k) {
+  tsr_error e;
+  k->origin = tsr_alloc_array(3 * tiles->n_tiles, sizeof(double));
+  k->centroid = tsr_alloc_array(3 * tiles->n_tiles, sizeof(double));
+  if (!k->origin || !k->centroid) {
+    tsr_error_set(&e, TSR_ERR_MEMORY, "crosscheck: out of memory");
+    return cli_fail(&e);
+  }
+  /* as tsr_tiles_measure: sums about each tile's first vertex, chunks of 64 */
+  for (size_t t = 0; t < tiles->n_tiles; ++t) {
+    const double *v = soup->positions + 3 * (size_t)soup->triangles[3 * (size_t)tiles->tile_triangles[tiles->tile_offsets[t]]];
+    memcpy(k->origin + 3 * t, v, 3 * sizeof(double));
+    memcpy(k->centroid + 3 * t, tiles->info[t].centroid, 3 * sizeof(double));
+  }
+  if (tsr_chunk_plan_build(tiles->n_tiles, tiles->tile_offsets, tiles->tile_triangles, tiles->degenerate, 64, &k->plan, &e))
+    return cli_fail(&e);
+  return CLI_OK;
+}
+
+/* 5. The tile-sum and moment programs built (or loaded) once, outside the timings. */
+static int warm_up_sums(tsr_device *cl, const kernel_inputs *k) {
+  tsr_error e;
+  int rc = CLI_OK;
+  tsr_chunk_plan one = {0};
+  size_t off[2] = {0, 1};
+  double warm[4 + 5 * (4 * 25 + 15 * 5 + 17) / 6]; /* 4 sums, or the monomials of P = 5 */
+  double *sums = tsr_alloc_array(4 * k->plan.n_chunks + 4, sizeof(double));
+  if (!sums) {
+    tsr_error_set(&e, TSR_ERR_MEMORY, "crosscheck: out of memory");
+    rc = cli_fail(&e);
+  } else if (k->plan.n_items > 0 && !tsr_chunk_plan_build(1, off, k->plan.items, NULL, 64, &one, &e)) {
+    /* the tile sums on the whole plan: the one- or two-step kernels it takes */
+    if (tsr_tile_sums(cl, &k->mesh, &k->plan, k->origin, sums, &e) ||
+        tsr_moment_monomials(cl, &k->mesh, &one, k->origin, TSR_MOMENT_MAX_P, warm, &e))
+      rc = cli_fail(&e);
+    tsr_chunk_plan_free(&one);
+  }
+  free(sums);
+  return rc;
+}
+
+/* 6. A one-point warm-up of the distance and mean-shift programs. */
+static int warm_up_search(tsr_device *cl, const tsr_soup *soup, const tsr_chunk_plan *plan) {
+  tsr_error e;
+  int rc = CLI_OK;
+  double p[3] = {0, 0, 0}, I[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0}, d;
+  tsr_bvh b;
+  uint32_t first = plan->n_items ? plan->items[0] : 0;
+  if (!tsr_bvh_build(soup->positions, soup->n_vertices, soup->triangles, soup->n_triangles, &first, 1, NULL, NULL, &b, &e)) {
+    if (tsr_point_distance(cl, &b, p, 1, I, 1, &d, &e) || tsr_symmetry_distances(cl, &b, b.points, 1, I, 1, &d, &e)) rc = cli_fail(&e);
+    tsr_bvh_free(&b);
+  }
+  tsr_gamma_point g = {{0, 0, 0}, {1, 0, 0, 0}};
+  tsr_meanshift_options mso;
+  tsr_meanshift_result r = {0};
+  if (!rc && !tsr_meanshift_options_for(1, 1, &mso, &e)) {
+    if (tsr_meanshift(cl, &g, 1, &mso, &r, &e)) rc = cli_fail(&e);
+    tsr_meanshift_result_free(&r);
+  }
+  return rc;
+}
+
+enum { N_STAGES = 4 };
+
+/* 8. Every stage on stdout (unless quiet) and in the JSON; one error line naming every failing
+ * stage and the first value outside its margin. CLI_OK when every stage passed. */
+static int report(const crosscheck_args *a, const tsr_soup *soup, const tsr_device *cl, const tsr_device *cpu, const stage *st,
+                  const char *ms_source, double t0) {
+  tsr_error e;
+  int rc = CLI_OK, pass = 1;
+  for (int k = 0; k < N_STAGES; ++k) pass &= stage_pass(&st[k]);
+  if (!a->o.quiet) {
+    printf("crosscheck %s: %s against %s, margins x%g (docs/tolerances.md)\n", a->o.input, tsr_device_description(cl),
+           tsr_device_description(cpu), a->scale);
+    for (int k = 0; k < N_STAGES; ++k) print_stage(&st[k], a->scale);
+    printf("mean shift points: %s\n", st[3].note);
+  }
+  if (a->json && write_json(a->json, &a->o, soup, cl, cpu, a->scale, ms_source, st, N_STAGES, tsr_now() - t0, &e)) rc = cli_fail(&e);
+  if (rc || pass) return rc;
+  /* one line: every failing stage by name, the first value outside its margin */
+  char line[1024];
+  size_t len = 0;
+  const stage *first = NULL;
+  for (int k = 0; k < N_STAGES; ++k)
+    if (!stage_pass(&st[k])) {
+      if (!first) first = &st[k];
+      len += (size_t)snprintf(line + len, len < sizeof line ? sizeof line - len : 0, "%s'%s' (%zu of %zu values outside, %zu discrete mismatches)",
+                              len ? ", " : "", st[k].name, st[k].outside, st[k].n, st[k].mismatches);
+      if (len >= sizeof line) len = sizeof line - 1;
+    }
+  cli_error("crosscheck: %s: outside the margins (x%g): %s; first: %s", a->o.input, a->scale, line,
+            first->outside ? first->first_outside : "labels, supports or mode counts differ");
+  return CLI_FAIL;
+}
+
+int cmd_crosscheck(int argc, char **argv) {
+  crosscheck_args a;
+  int rc = parse_args(argc, argv, &a);
+  if (rc) return rc < 0 ? CLI_OK : rc;
+  double t0 = tsr_now();
+  tsr_error e;
+  tsr_device *cl = NULL, *cpu = NULL;
+  rc = open_devices(&a.o, &cl, &cpu);
+  if (rc) return rc;
   tsr_soup soup = {0};
-  tsr_tiles tiles = {0};
-  tsr_moments m = {0};
-  tsr_instancing in = {0};
-  tsr_chunk_plan plan = {0};
-  double *origin = NULL, *centroid = NULL;
-  enum { N_STAGES = 4 };
+  tsr_analysis an;
+  kernel_inputs k = {0};
   stage st[N_STAGES];
   memset(st, 0, sizeof st);
   char ms_source[32] = "";
-  int rc = cli_load(&o, &soup, &load_s);
-  /* the host stages (weld, tiles, the instancing that gives the groups and Γ) on the C path, so
-   * both kernel runs see the same inputs */
-  if (!rc && (tsr_tiles_build(&soup, &o.weld, &tiles, &e) || tsr_tiles_measure(&soup, &tiles, cpu, &e))) rc = cli_fail(&e);
-  tsr_mesh_view mesh = {soup.positions, soup.n_vertices, soup.triangles, soup.n_triangles};
-  if (!rc) {
-    origin = tsr_alloc_array(3 * tiles.n_tiles, sizeof(double));
-    centroid = tsr_alloc_array(3 * tiles.n_tiles, sizeof(double));
-    if (!origin || !centroid) {
-      tsr_error_set(&e, TSR_ERR_MEMORY, "crosscheck: out of memory");
-      rc = cli_fail(&e);
-    }
-  }
-  if (!rc) {
-    /* as tsr_tiles_measure: sums about each tile's first vertex, chunks of 64 */
-    for (size_t k = 0; k < tiles.n_tiles; ++k) {
-      const double *v = soup.positions + 3 * (size_t)soup.triangles[3 * (size_t)tiles.tile_triangles[tiles.tile_offsets[k]]];
-      memcpy(origin + 3 * k, v, 3 * sizeof(double));
-      memcpy(centroid + 3 * k, tiles.info[k].centroid, 3 * sizeof(double));
-    }
-    if (tsr_chunk_plan_build(tiles.n_tiles, tiles.tile_offsets, tiles.tile_triangles, tiles.degenerate, 64, &plan, &e))
-      rc = cli_fail(&e);
-  }
-  if (!rc) {
-    /* build (or load) the device programs once, outside the timings */
-    tsr_chunk_plan one = {0};
-    size_t off[2] = {0, 1};
-    double warm[4 + 5 * (4 * 25 + 15 * 5 + 17) / 6]; /* 4 sums, or the monomials of P = 5 */
-    double *sums = tsr_alloc_array(4 * plan.n_chunks + 4, sizeof(double));
-    if (!sums) {
-      tsr_error_set(&e, TSR_ERR_MEMORY, "crosscheck: out of memory");
-      rc = cli_fail(&e);
-    } else if (plan.n_items > 0 && !tsr_chunk_plan_build(1, off, plan.items, NULL, 64, &one, &e)) {
-      /* the tile sums on the whole plan: the one- or two-step kernels it takes */
-      if (tsr_tile_sums(cl, &mesh, &plan, origin, sums, &e) ||
-          tsr_moment_monomials(cl, &mesh, &one, origin, TSR_MOMENT_MAX_P, warm, &e))
-        rc = cli_fail(&e);
-      tsr_chunk_plan_free(&one);
-    }
-    free(sums);
-  }
-  if (!rc && check_tile_sums(cl, cpu, &mesh, &plan, origin, scale, &st[0], &e)) rc = cli_fail(&e);
-  if (!rc && check_moments(cl, cpu, &mesh, &plan, centroid, scale, &st[1], &e)) rc = cli_fail(&e);
-  if (!rc) {
-    tsr_moments_options mo = {.max_order = 8};
-    tsr_instancing_options io = {.tolerance = tolerance, .threads = o.device.threads};
-    tsr_instancing_tolerances(&soup, &io);
-    if (tsr_moments_of_tiles(&soup, &tiles, &mo, cpu, &m, &e) || tsr_instancing_compute(&soup, &tiles, &m, &io, cpu, &in, &e))
-      rc = cli_fail(&e);
-  }
+  /* 3. the host stages (load, weld, tiles, the instancing that gives the groups and Γ) on the C
+   * path, so both kernel runs see the same inputs */
+  tsr_instancing_options io = {.tolerance = a.tolerance};
+  tsr_analyze_options ao = cli_scene_chain(&a.o, TSR_STAGE_INSTANCING, &io, NULL);
+  rc = cli_analysis(&a.o, cpu, &ao, &soup, &an, NULL);
+  const tsr_tiles *tiles = &an.tiles;
+  const tsr_instancing *in = &an.instancing;
+  k.mesh = (tsr_mesh_view){soup.positions, soup.n_vertices, soup.triangles, soup.n_triangles};
+  if (!rc) rc = plan_tiles(&soup, tiles, &k);
+  if (!rc) rc = warm_up_sums(cl, &k);
+  /* 7. the kernel stages, each on the device and on the C reference */
+  if (!rc && check_tile_sums(cl, cpu, &k.mesh, &k.plan, k.origin, a.scale, &st[0], &e)) rc = cli_fail(&e);
+  if (!rc && check_moments(cl, cpu, &k.mesh, &k.plan, k.centroid, a.scale, &st[1], &e)) rc = cli_fail(&e);
   uint64_t seed = rc ? 0 : input_seed(&soup);
-  if (!rc) {
-    /* a one-point warm-up of the distance and mean-shift programs */
-    double p[3] = {0, 0, 0}, I[12] = {1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0}, d;
-    tsr_bvh b;
-    uint32_t first = plan.n_items ? plan.items[0] : 0;
-    if (!tsr_bvh_build(soup.positions, soup.n_vertices, soup.triangles, soup.n_triangles, &first, 1, NULL, NULL, &b, &e)) {
-      if (tsr_point_distance(cl, &b, p, 1, I, 1, &d, &e) || tsr_symmetry_distances(cl, &b, b.points, 1, I, 1, &d, &e)) rc = cli_fail(&e);
-      tsr_bvh_free(&b);
-    }
-    tsr_gamma_point g = {{0, 0, 0}, {1, 0, 0, 0}};
-    tsr_meanshift_options mso;
-    tsr_meanshift_result r = {0};
-    if (!rc && !tsr_meanshift_options_for(1, 1, &mso, &e)) {
-      if (tsr_meanshift(cl, &g, 1, &mso, &r, &e)) rc = cli_fail(&e);
-      tsr_meanshift_result_free(&r);
-    }
-  }
-  if (!rc && check_distances(cl, cpu, &soup, &tiles, &in, seed, scale, &st[2], &e)) rc = cli_fail(&e);
-  if (!rc && check_meanshift(cl, cpu, &tiles, &in, seed, scale, &st[3], ms_source, sizeof ms_source, &e)) rc = cli_fail(&e);
-  if (!rc) {
-    int pass = 1;
-    for (int k = 0; k < N_STAGES; ++k) pass &= stage_pass(&st[k]);
-    if (!o.quiet) {
-      printf("crosscheck %s: %s against %s, margins x%g (docs/tolerances.md)\n", o.input, tsr_device_description(cl),
-             tsr_device_description(cpu), scale);
-      for (int k = 0; k < N_STAGES; ++k) print_stage(&st[k], scale);
-      printf("mean shift points: %s\n", st[3].note);
-    }
-    if (json && write_json(json, &o, &soup, cl, cpu, scale, ms_source, st, N_STAGES, tsr_now() - t0, &e)) rc = cli_fail(&e);
-    if (!rc && !pass) {
-      /* one line: every failing stage by name, the first value outside its margin */
-      char line[1024];
-      size_t len = 0;
-      const stage *first = NULL;
-      for (int k = 0; k < N_STAGES; ++k)
-        if (!stage_pass(&st[k])) {
-          if (!first) first = &st[k];
-          len += (size_t)snprintf(line + len, len < sizeof line ? sizeof line - len : 0, "%s'%s' (%zu of %zu values outside, %zu discrete mismatches)",
-                                  len ? ", " : "", st[k].name, st[k].outside, st[k].n, st[k].mismatches);
-          if (len >= sizeof line) len = sizeof line - 1;
-        }
-      cli_error("crosscheck: %s: outside the margins (x%g): %s; first: %s", o.input, scale, line,
-                first->outside ? first->first_outside : "labels, supports or mode counts differ");
-      rc = CLI_FAIL;
-    }
-  }
-  free(origin), free(centroid);
-  tsr_chunk_plan_free(&plan);
-  tsr_instancing_free(&in);
-  tsr_moments_free(&m);
-  tsr_tiles_free(&tiles);
+  if (!rc) rc = warm_up_search(cl, &soup, &k.plan);
+  if (!rc && check_distances(cl, cpu, &soup, tiles, in, seed, a.scale, &st[2], &e)) rc = cli_fail(&e);
+  if (!rc && check_meanshift(cl, cpu, tiles, in, seed, a.scale, &st[3], ms_source, sizeof ms_source, &e)) rc = cli_fail(&e);
+  if (!rc) rc = report(&a, &soup, cl, cpu, st, ms_source, t0);
+  free(k.origin), free(k.centroid);
+  tsr_chunk_plan_free(&k.plan);
+  tsr_analysis_free(&an);
   tsr_soup_free(&soup);
   tsr_device_close(cl);
   tsr_device_close(cpu);

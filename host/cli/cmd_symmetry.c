@@ -103,145 +103,164 @@ void cli_write_symmetry(tsr_json *j, const tsr_symmetry *s) {
   tsr_json_object_end(j);
 }
 
-int cmd_symmetry(int argc, char **argv) {
-  cli_options o = {0};
-  const char *json = NULL;
-  int per_tile = 0, constructive = 0;
-  tsr_symmetry_options so = {0};
+/* The command line of symmetry. */
+typedef struct symmetry_args {
+  cli_options o;
+  const char *json;
+  int per_tile, constructive;
+  tsr_symmetry_options so;
+} symmetry_args;
+
+/* The arguments: CLI_OK to run, CLI_USAGE after printing the error, -1 after the help. */
+static int parse_args(int argc, char **argv, symmetry_args *s) {
+  memset(s, 0, sizeof *s);
   for (int i = 0; i < argc; ++i) {
     const char *a = argv[i];
-    int r = cli_common_option(argc, argv, &i, &o);
+    int r = cli_common_option(argc, argv, &i, &s->o);
     if (r < 0) return CLI_USAGE;
     if (r) continue;
     if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
       usage(stdout);
-      return CLI_OK;
+      return -1;
     } else if (!strcmp(a, "--json") && i + 1 < argc) {
-      json = argv[++i];
+      s->json = argv[++i];
     } else if (!strcmp(a, "--per-tile")) {
-      per_tile = 1;
+      s->per_tile = 1;
     } else if (!strcmp(a, "--constructive")) {
-      constructive = 1;
+      s->constructive = 1;
     } else if (!strcmp(a, "--tolerance") && i + 1 < argc) {
       char *end;
-      so.tolerance = strtod(argv[++i], &end);
-      if (*end || !(so.tolerance > 0 && so.tolerance < 1)) {
+      s->so.tolerance = strtod(argv[++i], &end);
+      if (*end || !(s->so.tolerance > 0 && s->so.tolerance < 1)) {
         cli_error("--tolerance expects a number in (0, 1), got '%s'", argv[i]);
         return CLI_USAGE;
       }
     } else if (!strcmp(a, "--order") && i + 1 < argc) {
-      if (cli_moment_order(argv[++i], &so.max_order)) return CLI_USAGE;
-    } else if (cli_positional("symmetry", a, &o, usage)) {
+      if (cli_moment_order(argv[++i], &s->so.max_order)) return CLI_USAGE;
+    } else if (cli_positional("symmetry", a, &s->o, usage)) {
       return CLI_USAGE;
     }
   }
-  if (!o.input || !json) {
-    cli_error(!o.input ? "symmetry: no input file" : "symmetry: --json OUT.json is required");
+  if (!s->o.input || !s->json) {
+    cli_error(!s->o.input ? "symmetry: no input file" : "symmetry: --json OUT.json is required");
     usage(stderr);
     return CLI_USAGE;
   }
-  double t0 = tsr_now(), load_s = 0;
-  tsr_soup soup = {0};
-  tsr_tiles tiles = {0};
-  tsr_moments m = {0};
-  tsr_symmetry whole = {0}, *per = NULL;
-  tsr_device *dev = NULL;
+  return CLI_OK;
+}
+
+/* What the command computed. */
+typedef struct symmetry_run {
+  tsr_soup soup;
+  tsr_analysis a; /* tiles; with --per-tile or --constructive their moments; with --constructive the instancing */
+  tsr_symmetry whole, *per; /* per: one per tile with --per-tile, else NULL */
+  tsr_constructive_stats cs;
+  double load_s;
+} symmetry_run;
+
+/* The chain the method stands on (tessera/analyze.h): the tiles for the single-shape algorithm
+ * on the whole, their moments up to order 10 for it per tile; tiles, moments up to order 8,
+ * classes, groups and maps for the constructive one (thesis 4.5.1-4.5.2). */
+static int run_chain(const symmetry_args *s, tsr_device *dev, symmetry_run *r) {
+  tsr_analyze_options ao = {.instancing = {.tolerance = s->so.tolerance}, .symmetry_compression_off = 1};
+  if (s->constructive)
+    ao.last = TSR_STAGE_INSTANCING, ao.moment_order = s->so.max_order ? s->so.max_order : 8;
+  else
+    ao.last = s->per_tile ? TSR_STAGE_MOMENTS : TSR_STAGE_TILES, ao.moment_order = s->so.max_order ? s->so.max_order : 10;
+  return cli_analysis(&s->o, dev, &ao, &r->soup, &r->a, &r->load_s);
+}
+
+/* The groups: of the whole, and with --per-tile of every tile. */
+static int run_groups(const symmetry_args *s, tsr_device *dev, symmetry_run *r) {
   tsr_error e;
-  int rc = cli_open_device(&o, &dev);
-  if (!rc) rc = cli_load(&o, &soup, &load_s);
-  cli_memory_keep();
-  if (!rc && tsr_tiles_build(&soup, &o.weld, &tiles, &e)) rc = cli_fail(&e);
-  cli_memory_release();
-  tsr_instancing in = {0};
-  tsr_constructive_stats cs = {0};
-  double t_tiles = 0, t_moments = 0;
-  if (!rc && constructive) {
-    /* tiles, their moments, classes, groups and maps (thesis 4.5.1-4.5.2), then the mappings */
-    double t = tsr_now();
-    if (tsr_tiles_measure(&soup, &tiles, dev, &e)) rc = cli_fail(&e);
-    t_tiles = tsr_now() - t;
-    tsr_moments_options mo = {.max_order = so.max_order ? so.max_order : 8};
-    t = tsr_now();
-    if (!rc && tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
-    t_moments = tsr_now() - t;
-    tsr_instancing_options io = {.tolerance = so.tolerance};
-    tsr_instancing_tolerances(&soup, &io);
-    if (!rc && tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) rc = cli_fail(&e);
-    tsr_constructive_options co = {.tolerance = so.tolerance};
-    if (!rc && tsr_constructive_symmetry(&tiles, &in, NULL, 0, &co, &whole, &cs, &e)) rc = cli_fail(&e);
-    if (!rc && per_tile) {
-      per = calloc(tiles.n_tiles + 1, sizeof *per);
-      if (!per) rc = CLI_FAIL, cli_error("out of memory");
-      for (size_t k = 0; !rc && k < tiles.n_tiles; ++k)
-        if (tsr_instancing_tile_group(&in, k, &per[k], &e)) rc = cli_fail(&e);
-    }
-  } else if (!rc && tsr_symmetry_detect(&soup, NULL, 0, tiles.degenerate, NULL, 0, &so, dev, &whole, &e)) {
-    rc = cli_fail(&e);
+  const tsr_tiles *tiles = &r->a.tiles;
+  if (s->constructive) { /* the mappings (thesis 4.5.3) */
+    tsr_constructive_options co = {.tolerance = s->so.tolerance};
+    if (tsr_constructive_symmetry(tiles, &r->a.instancing, NULL, 0, &co, &r->whole, &r->cs, &e)) return cli_fail(&e);
+  } else if (tsr_symmetry_detect(&r->soup, NULL, 0, tiles->degenerate, NULL, 0, &s->so, dev, &r->whole, &e)) {
+    return cli_fail(&e);
   }
-  if (!rc && per_tile && !constructive) {
-    tsr_moments_options mo = {.max_order = so.max_order ? so.max_order : 10};
-    per = calloc(tiles.n_tiles + 1, sizeof *per);
-    if (!per) rc = CLI_FAIL, cli_error("out of memory");
-    if (!rc && tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e)) rc = cli_fail(&e);
-    if (!rc && tsr_symmetry_of_tiles(&soup, &tiles, &m, &so, dev, per, &e)) rc = cli_fail(&e), free(per), per = NULL;
+  if (!s->per_tile) return CLI_OK;
+  r->per = calloc(tiles->n_tiles + 1, sizeof *r->per);
+  if (!r->per) return cli_error("out of memory"), CLI_FAIL;
+  if (s->constructive) {
+    for (size_t k = 0; k < tiles->n_tiles; ++k)
+      if (tsr_instancing_tile_group(&r->a.instancing, k, &r->per[k], &e)) return cli_fail(&e);
+  } else if (tsr_symmetry_of_tiles(&r->soup, tiles, &r->a.moments, &s->so, dev, r->per, &e)) {
+    free(r->per), r->per = NULL;
+    return cli_fail(&e);
   }
-  if (!rc) {
-    tsr_atomic_file f;
-    if (tsr_atomic_open(&f, json, &e)) {
-      rc = cli_fail(&e);
-    } else {
-      tsr_json j;
-      cli_json_begin(&j, f.fp, 3, "tessera.symmetry");
-      tsr_json_kstring(&j, "input", o.input);
-      tsr_json_kint(&j, "triangles", (int64_t)soup.n_triangles);
-      tsr_json_knumber(&j, "tolerance", so.tolerance > 0 ? so.tolerance : 1e-6);
-      tsr_json_kstring(&j, "device", tsr_device_description(dev));
-      tsr_json_knumber(&j, "load_s", load_s);
-      tsr_json_kstring(&j, "method", constructive ? "constructive" : "single-shape");
-      if (constructive) { /* thesis Table 4.14: where the time goes */
-        tsr_json_key(&j, "constructive");
-        tsr_json_object(&j);
-        tsr_json_kint(&j, "tiles", (int64_t)cs.n_tiles);
-        tsr_json_kint(&j, "classes", (int64_t)in.n_classes);
-        tsr_json_kstring(&j, "search", cs.method);
-        tsr_json_kint(&j, "candidates", (int64_t)cs.n_candidates);
-        tsr_json_kint(&j, "tile_tests", (int64_t)cs.n_tile_tests);
-        tsr_json_key(&j, "timing_s");
-        tsr_json_object(&j);
-        tsr_json_knumber(&j, "tiles", t_tiles);
-        tsr_json_knumber(&j, "moments", t_moments);
-        tsr_json_knumber(&j, "tile_groups", in.time_groups_s);
-        tsr_json_knumber(&j, "congruency", in.time_classes_s + in.time_isometries_s + in.time_variants_s);
-        tsr_json_knumber(&j, "mappings", cs.time_s);
-        tsr_json_object_end(&j);
-        tsr_json_object_end(&j);
-      }
-      tsr_json_key(&j, "whole");
-      cli_write_symmetry(&j, &whole);
-      if (per) {
-        tsr_json_key(&j, "tiles");
-        tsr_json_array(&j);
-        for (size_t k = 0; k < tiles.n_tiles; ++k) cli_write_symmetry(&j, &per[k]);
-        tsr_json_array_end(&j);
-      }
-      tsr_json_knumber(&j, "total_s", tsr_now() - t0);
-      tsr_json_object_end(&j);
-      if (tsr_atomic_commit(&f, &e)) rc = cli_fail(&e);
-    }
-    if (!rc && !o.quiet) {
-      printf("%s: group %s", o.input, whole.group);
-      if (whole.order) printf(" (order %d)", whole.order);
-      printf(", %zu elements, tolerance %.3g, %.3f s\n", whole.n_elements, whole.tolerance, tsr_now() - t0);
-    }
+  return CLI_OK;
+}
+
+/* The JSON (docs/schema/symmetry.schema.json), through a temporary file. */
+static int write_json(const symmetry_args *s, const tsr_device *dev, const symmetry_run *r, double t0) {
+  tsr_error e;
+  tsr_atomic_file f;
+  if (tsr_atomic_open(&f, s->json, &e)) return cli_fail(&e);
+  const tsr_instancing *in = &r->a.instancing;
+  tsr_json j;
+  cli_json_begin(&j, f.fp, 3, "tessera.symmetry");
+  tsr_json_kstring(&j, "input", s->o.input);
+  tsr_json_kint(&j, "triangles", (int64_t)r->soup.n_triangles);
+  tsr_json_knumber(&j, "tolerance", s->so.tolerance > 0 ? s->so.tolerance : 1e-6);
+  tsr_json_kstring(&j, "device", tsr_device_description(dev));
+  tsr_json_knumber(&j, "load_s", r->load_s);
+  tsr_json_kstring(&j, "method", s->constructive ? "constructive" : "single-shape");
+  if (s->constructive) { /* thesis Table 4.14: where the time goes */
+    tsr_json_key(&j, "constructive");
+    tsr_json_object(&j);
+    tsr_json_kint(&j, "tiles", (int64_t)r->cs.n_tiles);
+    tsr_json_kint(&j, "classes", (int64_t)in->n_classes);
+    tsr_json_kstring(&j, "search", r->cs.method);
+    tsr_json_kint(&j, "candidates", (int64_t)r->cs.n_candidates);
+    tsr_json_kint(&j, "tile_tests", (int64_t)r->cs.n_tile_tests);
+    tsr_json_key(&j, "timing_s");
+    tsr_json_object(&j);
+    tsr_json_knumber(&j, "tiles", r->a.tiles.time_measure_s);
+    tsr_json_knumber(&j, "moments", r->a.seconds[1]);
+    tsr_json_knumber(&j, "tile_groups", in->time_groups_s);
+    tsr_json_knumber(&j, "congruency", in->time_classes_s + in->time_isometries_s + in->time_variants_s);
+    tsr_json_knumber(&j, "mappings", r->cs.time_s);
+    tsr_json_object_end(&j);
+    tsr_json_object_end(&j);
   }
-  if (per)
-    for (size_t k = 0; k < tiles.n_tiles; ++k) tsr_symmetry_free(&per[k]);
-  free(per);
-  tsr_symmetry_free(&whole);
-  tsr_instancing_free(&in);
-  tsr_moments_free(&m);
-  tsr_tiles_free(&tiles);
-  tsr_soup_free(&soup);
+  tsr_json_key(&j, "whole");
+  cli_write_symmetry(&j, &r->whole);
+  if (r->per) {
+    tsr_json_key(&j, "tiles");
+    tsr_json_array(&j);
+    for (size_t k = 0; k < r->a.tiles.n_tiles; ++k) cli_write_symmetry(&j, &r->per[k]);
+    tsr_json_array_end(&j);
+  }
+  tsr_json_knumber(&j, "total_s", tsr_now() - t0);
+  tsr_json_object_end(&j);
+  return tsr_atomic_commit(&f, &e) ? cli_fail(&e) : CLI_OK;
+}
+
+int cmd_symmetry(int argc, char **argv) {
+  symmetry_args s;
+  int rc = parse_args(argc, argv, &s);
+  if (rc) return rc < 0 ? CLI_OK : rc;
+  double t0 = tsr_now();
+  symmetry_run r;
+  memset(&r, 0, sizeof r);
+  tsr_device *dev = NULL;
+  rc = cli_open_device(&s.o, &dev);
+  if (!rc) rc = run_chain(&s, dev, &r);
+  if (!rc) rc = run_groups(&s, dev, &r);
+  if (!rc) rc = write_json(&s, dev, &r, t0);
+  if (!rc && !s.o.quiet) {
+    printf("%s: group %s", s.o.input, r.whole.group);
+    if (r.whole.order) printf(" (order %d)", r.whole.order);
+    printf(", %zu elements, tolerance %.3g, %.3f s\n", r.whole.n_elements, r.whole.tolerance, tsr_now() - t0);
+  }
+  if (r.per)
+    for (size_t k = 0; k < r.a.tiles.n_tiles; ++k) tsr_symmetry_free(&r.per[k]);
+  free(r.per);
+  tsr_symmetry_free(&r.whole);
+  tsr_analysis_free(&r.a);
+  tsr_soup_free(&r.soup);
   tsr_device_close(dev);
   return rc;
 }

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
 /* The pipeline in one call: tiles -> moments -> classes, groups and isometries (instancing) ->
  * local symmetries -> patterns -> the hierarchy of instances (thesis ch. 2-9), or a prefix of it.
- * Every command of the CLI that runs the chain (analyze, hierarchy, patterns, local-symmetries)
- * calls it; so may any program. Writing the outputs and checking them stays with the caller
+ * Every command of the CLI that runs the chain or a prefix of it (analyze, hierarchy, patterns,
+ * local-symmetries, symmetry, crosscheck), the benches and the tests call it; so may any program. Writing the outputs and checking them stays with the caller
  * (tessera/export.h, tessera/hierarchy_io.h). host/pipeline/analyze.c. */
 #ifndef TESSERA_ANALYZE_H
 #define TESSERA_ANALYZE_H
