@@ -78,13 +78,6 @@ int cli_analysis(const cli_options *o, tsr_device *dev, const tsr_analyze_option
  * The patterns and hierarchy options are left at their defaults for the caller to set. */
 tsr_analyze_options cli_scene_chain(const cli_options *o, tsr_pipeline_stage last, const tsr_instancing_options *io,
                                     const tsr_local_symmetry_options *lo);
-/* The object level the scene commands stand on (local-symmetries, patterns, hierarchy): load,
- * tiles (measured), moments up to order 8, and the instancing with the tolerances above
- * (io->threads set from the options). seconds[4] (may be NULL) gets each stage's wall time: load,
- * tiles, moments, instancing. The outputs are the caller's to free, also on failure. Returns
- * CLI_OK, or the failing stage's exit code after printing its error. */
-int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_options *io, tsr_soup *soup, tsr_tiles *tiles,
-                     tsr_moments *m, tsr_instancing *in, double seconds[4]);
 /* --ref-cost C, --selection alpha|mwis-greedy|mwis-exact and --keep-single of analyze and
  * hierarchy into ho; same return convention as cli_scene_option. */
 struct tsr_hierarchy_options;

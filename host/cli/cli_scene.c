@@ -89,19 +89,6 @@ tsr_analyze_options cli_scene_chain(const cli_options *o, tsr_pipeline_stage las
   return ao;
 }
 
-int cli_object_level(const cli_options *o, tsr_device *dev, tsr_instancing_options *io, tsr_soup *soup, tsr_tiles *tiles,
-                     tsr_moments *m, tsr_instancing *in, double seconds[4]) {
-  double local[4] = {0, 0, 0, 0}, *s = seconds ? seconds : local;
-  tsr_analyze_options ao = cli_scene_chain(o, TSR_STAGE_INSTANCING, io, NULL);
-  tsr_analysis a;
-  int rc = cli_analysis(o, dev, &ao, soup, &a, &s[0]);
-  s[1] = a.seconds[0], s[2] = a.seconds[1], s[3] = a.seconds[2];
-  *io = a.instancing_used;
-  /* the caller owns the stages' results (freed with their own functions) */
-  *tiles = a.tiles, *m = a.moments, *in = a.instancing;
-  return rc;
-}
-
 int cli_hierarchy_option(int argc, char **argv, int *i, tsr_hierarchy_options *ho) {
   const char *a = argv[*i];
   if (!strcmp(a, "--keep-single")) {

@@ -72,28 +72,20 @@ int cmd_hierarchy(int argc, char **argv) {
     usage(stderr);
     return CLI_USAGE;
   }
-  double t0 = tsr_now(), patterns_s = 0, ls_s = 0;
+  double t0 = tsr_now();
   tsr_soup soup = {0};
-  tsr_tiles tiles = {0};
-  tsr_moments m = {0};
-  tsr_instancing in = {0};
-  tsr_local_symmetries ls = {0};
-  tsr_patterns pats = {0};
-  tsr_hierarchy h = {0};
+  tsr_analysis a;
+  memset(&a, 0, sizeof a);
   tsr_device *dev = NULL;
   tsr_error e;
   int rc = cli_open_device(&o, &dev);
-  if (!rc) rc = cli_object_level(&o, dev, &io, &soup, &tiles, &m, &in, NULL);
-  lo.threads = o.device.threads;
-  if (!rc) {
-    double t = tsr_now();
-    if (tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e)) rc = cli_fail(&e);
-    ls_s = tsr_now() - t;
-    t = tsr_now();
-    if (!rc && tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e)) rc = cli_fail(&e);
-    patterns_s = tsr_now() - t;
-  }
-  if (!rc && tsr_hierarchy_build(&soup, &tiles, &in, &pats, &ho, &h, &e)) rc = cli_fail(&e);
+  /* the whole chain: local symmetries, patterns by the symmetry method, the hierarchy */
+  tsr_analyze_options ao = cli_scene_chain(&o, TSR_STAGE_HIERARCHY, &io, &lo);
+  ao.patterns = po, ao.hierarchy = ho;
+  if (!rc) rc = cli_analysis(&o, dev, &ao, &soup, &a, NULL);
+  const tsr_tiles *tiles = &a.tiles;
+  const tsr_patterns *pats = &a.patterns;
+  const tsr_hierarchy *h = &a.hierarchy;
   /* the drawing first (into a temporary dot when only the SVG is asked for), the JSON last */
   char *dot_tmp = NULL;
   if (!rc && svg && !dot) {
@@ -102,11 +94,11 @@ int cmd_hierarchy(int argc, char **argv) {
     if (dot_tmp) snprintf(dot_tmp, n, "%s.%d.dot", svg, (int)getpid());
   }
   const char *dot_path = dot ? dot : dot_tmp;
-  if (!rc && dot_path && tsr_hierarchy_write_dot(dot_path, &h, &e)) rc = cli_fail(&e);
+  if (!rc && dot_path && tsr_hierarchy_write_dot(dot_path, h, &e)) rc = cli_fail(&e);
   if (!rc && svg && tsr_hierarchy_render_svg(dot_path, svg, &e)) rc = cli_fail(&e);
   if (dot_tmp) unlink(dot_tmp);
   free(dot_tmp);
-  if (!rc && tsr_hierarchy_write_json(json, &h, &pats, o.input, with_tiles, &e)) rc = cli_fail(&e);
+  if (!rc && tsr_hierarchy_write_json(json, h, pats, o.input, with_tiles, &e)) rc = cli_fail(&e);
   if (rc) { /* all or nothing */
     if (dot) unlink(dot);
     if (svg) unlink(svg);
@@ -114,14 +106,9 @@ int cmd_hierarchy(int argc, char **argv) {
   if (!rc && !o.quiet)
     printf("%s: %zu tiles, %zu closed patterns, hierarchy of %zu nodes, depth %zu, %zu arcs, %zu removed single, "
            "compression 1 : %.3f (C_ref %g), hierarchy %.3f s (local symmetries %.3f s, patterns %.3f s), total %.3f s\n",
-           o.input, tiles.n_tiles, pats.n_closed, h.n_nodes, h.depth, h.n_arcs, h.n_removed_single, h.compression,
-           h.ref_cost, h.time_s, ls_s, patterns_s, tsr_now() - t0);
-  tsr_hierarchy_free(&h);
-  tsr_patterns_free(&pats);
-  tsr_local_symmetries_free(&ls);
-  tsr_instancing_free(&in);
-  tsr_moments_free(&m);
-  tsr_tiles_free(&tiles);
+           o.input, tiles->n_tiles, pats->n_closed, h->n_nodes, h->depth, h->n_arcs, h->n_removed_single, h->compression,
+           h->ref_cost, h->time_s, a.seconds[3], a.seconds[4], tsr_now() - t0);
+  tsr_analysis_free(&a);
   tsr_soup_free(&soup);
   tsr_device_close(dev);
   return rc;
