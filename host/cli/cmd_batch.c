@@ -165,86 +165,168 @@ static int threads_per_child(int jobs, int local_ranks) {
   return t > 0 ? t : 1;
 }
 
-int cmd_batch(int argc, char **argv) {
-  const char *outdir = NULL;
-  int jobs = 1, quiet = 0, verbose = 0, no_mpi = 0, user_threads = 0;
-  double timeout_s = 0, max_memory = 0;
-  char **inputs = calloc((size_t)argc + 1, sizeof *inputs), **forward = calloc((size_t)argc + 1, sizeof *forward);
-  int n_inputs = 0, n_forward = 0;
-  cJSON *record_options = cJSON_CreateArray();
-  int rc = (!inputs || !forward || !record_options) ? CLI_FAIL : CLI_OK;
+/* The command line of batch: its own options, the inputs, and the options forwarded to analyze. */
+typedef struct batch_args {
+  const char *outdir;
+  int jobs, quiet, verbose, no_mpi, user_threads;
+  double timeout_s, max_memory;
+  char **inputs, **forward; /* argv's words */
+  int n_inputs, n_forward;
+  cJSON *record_options; /* the forwarded options that can change a result */
+} batch_args;
+
+static void batch_args_free(batch_args *b) {
+  free(b->inputs), free(b->forward);
+  cJSON_Delete(b->record_options);
+}
+
+/* One option that analyze takes, forwarded (with its value) to every child: CLI_OK, or CLI_USAGE
+ * after printing the error. */
+static int forward_option(int argc, char **argv, int *i, batch_args *b) {
+  const char *a = argv[*i];
+  const cli_option_spec *spec = cli_analyze_option(a); /* the one list analyze parses by */
+  if (!spec) {
+    cli_error("batch: unknown option %s (tessera batch --help, tessera analyze --help)", a);
+    return CLI_USAGE;
+  }
+  int value = spec->example != NULL;
+  if (value && *i + 1 >= argc) {
+    cli_error("batch: option %s needs a value", a);
+    return CLI_USAGE;
+  }
+  if (!strcmp(a, "--threads")) b->user_threads = 1;
+  b->forward[b->n_forward++] = argv[*i];
+  if (value) b->forward[b->n_forward++] = argv[++*i];
+  if (!result_neutral(a)) {
+    cJSON_AddItemToArray(b->record_options, cJSON_CreateString(a));
+    if (value) cJSON_AddItemToArray(b->record_options, cJSON_CreateString(argv[*i]));
+  }
+  return CLI_OK;
+}
+
+/* 1. The arguments: CLI_OK to run, CLI_USAGE or CLI_FAIL after printing the error, -1 after the
+ * help. *b is the caller's to free (batch_args_free) in every case. */
+static int parse_args(int argc, char **argv, batch_args *b) {
+  memset(b, 0, sizeof *b);
+  b->jobs = 1;
+  b->inputs = calloc((size_t)argc + 1, sizeof *b->inputs), b->forward = calloc((size_t)argc + 1, sizeof *b->forward);
+  b->record_options = cJSON_CreateArray();
+  int rc = (!b->inputs || !b->forward || !b->record_options) ? CLI_FAIL : CLI_OK;
   for (int i = 0; i < argc && rc == CLI_OK; ++i) {
     const char *a = argv[i];
     if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
       usage(stdout);
-      free(inputs), free(forward), cJSON_Delete(record_options);
-      return CLI_OK;
+      return -1;
     } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
       if (i + 1 >= argc) cli_error("batch: %s needs a folder", a), rc = CLI_USAGE;
-      else outdir = argv[++i];
+      else b->outdir = argv[++i];
     } else if (!strcmp(a, "--jobs") || !strcmp(a, "-j")) {
       char *end = NULL;
       long v = i + 1 < argc ? strtol(argv[i + 1], &end, 10) : 0;
       if (i + 1 >= argc || *end || v < 1 || v > 1024)
         cli_error("batch: --jobs expects a count from 1 to 1024, got '%s'", i + 1 < argc ? argv[i + 1] : ""), rc = CLI_USAGE;
-      else jobs = (int)v, ++i;
+      else b->jobs = (int)v, ++i;
     } else if (!strcmp(a, "--quiet")) {
-      quiet = 1, verbose = 0;
+      b->quiet = 1, b->verbose = 0;
     } else if (!strcmp(a, "--verbose")) {
-      verbose = 1, quiet = 0;
+      b->verbose = 1, b->quiet = 0;
     } else if (!strcmp(a, "--no-mpi")) {
-      no_mpi = 1;
+      b->no_mpi = 1;
     } else if (!strcmp(a, "--timeout")) {
       char *end = NULL;
       double v = i + 1 < argc ? strtod(argv[i + 1], &end) : 0;
       if (i + 1 >= argc || end == argv[i + 1] || *end || !(v > 0 && v < 1e9))
         cli_error("batch: --timeout expects a number of seconds > 0, got '%s'", i + 1 < argc ? argv[i + 1] : ""), rc = CLI_USAGE;
-      else timeout_s = v, ++i;
+      else b->timeout_s = v, ++i;
     } else if (!strcmp(a, "--max-memory")) {
       double v = i + 1 < argc ? parse_bytes(argv[i + 1]) : -1;
       if (!(v >= 1 && v < 1e18))
         cli_error("batch: --max-memory expects a number of bytes (suffix K, M or G), got '%s'", i + 1 < argc ? argv[i + 1] : ""),
             rc = CLI_USAGE;
-      else max_memory = v, ++i;
+      else b->max_memory = v, ++i;
     } else if (a[0] == '-' && a[1]) {
-      const cli_option_spec *spec = cli_analyze_option(a); /* the one list analyze parses by */
-      if (!spec) {
-        cli_error("batch: unknown option %s (tessera batch --help, tessera analyze --help)", a);
-        rc = CLI_USAGE;
-        break;
-      }
-      int value = spec->example != NULL;
-      if (value && i + 1 >= argc) {
-        cli_error("batch: option %s needs a value", a);
-        rc = CLI_USAGE;
-        break;
-      }
-      if (!strcmp(a, "--threads")) user_threads = 1;
-      forward[n_forward++] = argv[i];
-      if (value) forward[n_forward++] = argv[++i];
-      if (!result_neutral(a)) {
-        cJSON_AddItemToArray(record_options, cJSON_CreateString(a));
-        if (value) cJSON_AddItemToArray(record_options, cJSON_CreateString(argv[i]));
-      }
+      rc = forward_option(argc, argv, &i, b);
     } else {
-      inputs[n_inputs++] = argv[i];
+      b->inputs[b->n_inputs++] = argv[i];
     }
   }
-  if (rc == CLI_OK && (!n_inputs || !outdir)) {
-    cli_error(!n_inputs ? "batch: no inputs" : "batch: -o OUTDIR is required");
+  if (rc == CLI_OK && (!b->n_inputs || !b->outdir)) {
+    cli_error(!b->n_inputs ? "batch: no inputs" : "batch: -o OUTDIR is required");
     usage(stderr);
     rc = CLI_USAGE;
   }
-  if (rc != CLI_OK) {
-    free(inputs), free(forward), cJSON_Delete(record_options);
-    return rc;
-  }
+  return rc;
+}
 
+/* 2. The inputs: rank 0 checks the forwarded options, creates OUTDIR and finds the input files;
+ * under MPI every rank then learns whether the batch goes on, and the inputs. */
+static int gather_inputs(const batch_args *b, const char *exe, int rank, int mpi, batch_inputs *in) {
+  int rc = CLI_OK;
+  char *text = NULL;
+  size_t text_len = 0;
+  if (rank == 0) {
+    rc = check_analyze_options(exe, b->forward, b->n_forward);
+    if (rc == CLI_OK && make_dirs(b->outdir)) {
+      cli_error("%s: cannot create the output folder: %s", b->outdir, strerror(errno));
+      rc = CLI_FAIL;
+    }
+    for (int i = 0; i < b->n_inputs && rc == CLI_OK; ++i)
+      if (batch_inputs_add(in, b->inputs[i], b->outdir)) cli_error("batch: out of memory"), rc = CLI_FAIL;
+    if (rc == CLI_OK && in->n == 0) {
+      cli_error("batch: no input files found in %s%s", b->inputs[0], b->n_inputs > 1 ? " and the other arguments" : "");
+      rc = CLI_FAIL;
+    }
+    if (rc == CLI_OK && mpi) {
+      text = inputs_to_text(in);
+      if (!text) rc = CLI_FAIL;
+      else text_len = strlen(text);
+    }
+  }
+  if (mpi && batch_mpi_bcast_int(&rc)) rc = CLI_FAIL;
+  if (rc == CLI_OK && mpi) {
+    if (batch_mpi_bcast_text(&text, &text_len)) rc = CLI_FAIL;
+    else if (rank != 0 && inputs_from_text(text, in)) rc = CLI_FAIL;
+  }
+  free(text);
+  return rc;
+}
+
+/* 4. The summaries on rank 0 (batch.json, batch.csv and the closing line): CLI_FAIL when any input
+ * failed or they cannot be written. */
+static int summarise(const batch_args *b, const batch_inputs *in, cJSON **records, int ranks, double wall) {
+  int rc = CLI_OK;
+  size_t failed = 0, skipped = 0;
+  for (size_t i = 0; i < in->n; ++i) {
+    if (!records[i]) { /* cannot happen: every input ends with a record */
+      records[i] = cJSON_CreateObject();
+      batch_record_status(records[i], "failed", "no result");
+    }
+    const cJSON *s = cJSON_GetObjectItemCaseSensitive(records[i], "status");
+    if (!cJSON_IsString(s) || !strcmp(s->valuestring, "failed")) ++failed;
+    else if (!strcmp(s->valuestring, "skipped")) ++skipped;
+  }
+  if (batch_write_summaries(b->outdir, in, records, b->record_options, b->jobs, ranks, wall)) rc = CLI_FAIL;
+  else if (failed) rc = CLI_FAIL;
+  char where[64] = "";
+  if (ranks > 1) snprintf(where, sizeof where, " on %d ranks", ranks);
+  if (!b->quiet)
+    printf("tessera batch: %zu inputs: %zu ok, %zu skipped, %zu failed, %.2f s%s -> %s/batch.json\n", in->n,
+           in->n - failed - skipped, skipped, failed, wall, where, b->outdir);
+  return rc;
+}
+
+int cmd_batch(int argc, char **argv) {
+  batch_args b;
+  int rc = parse_args(argc, argv, &b);
+  if (rc) {
+    batch_args_free(&b);
+    return rc < 0 ? CLI_OK : rc;
+  }
   int rank = 0, ranks = 1, local_ranks = 1;
-  int mpi = !no_mpi && batch_mpi_launched();
+  int mpi = !b.no_mpi && batch_mpi_launched();
   if (mpi && batch_mpi_init(&argc, &argv, &rank, &ranks, &local_ranks)) {
     cli_error("batch: MPI_Init failed");
-    free(inputs), free(forward), cJSON_Delete(record_options);
+    batch_args_free(&b);
     return CLI_FAIL;
   }
   double t0 = tsr_now();
@@ -254,73 +336,28 @@ int cmd_batch(int argc, char **argv) {
   else exe[len] = 0;
 
   batch_inputs in = {0};
-  char *text = NULL;
-  size_t text_len = 0;
-  if (rank == 0) {
-    rc = check_analyze_options(exe, forward, n_forward);
-    if (rc == CLI_OK && make_dirs(outdir)) {
-      cli_error("%s: cannot create the output folder: %s", outdir, strerror(errno));
-      rc = CLI_FAIL;
-    }
-    for (int i = 0; i < n_inputs && rc == CLI_OK; ++i)
-      if (batch_inputs_add(&in, inputs[i], outdir)) cli_error("batch: out of memory"), rc = CLI_FAIL;
-    if (rc == CLI_OK && in.n == 0) {
-      cli_error("batch: no input files found in %s%s", inputs[0], n_inputs > 1 ? " and the other arguments" : "");
-      rc = CLI_FAIL;
-    }
-    if (rc == CLI_OK && mpi) {
-      text = inputs_to_text(&in);
-      if (!text) rc = CLI_FAIL;
-      else text_len = strlen(text);
-    }
-  }
-  /* every rank learns whether the batch goes on, then the inputs */
-  if (mpi && batch_mpi_bcast_int(&rc)) rc = CLI_FAIL;
-  if (rc == CLI_OK && mpi) {
-    if (batch_mpi_bcast_text(&text, &text_len)) rc = CLI_FAIL;
-    else if (rank != 0 && inputs_from_text(text, &in)) rc = CLI_FAIL;
-  }
-  free(text);
-
+  rc = gather_inputs(&b, exe, rank, mpi, &in);
+  /* 3. every input in a child of its own, on this rank's slots and over the ranks */
   cJSON **records = NULL;
   if (rc == CLI_OK) {
     batch_context ctx = {.exe = exe,
-                         .outdir = outdir,
-                         .forward = forward,
-                         .n_forward = n_forward,
-                         .record_options = record_options,
-                         .child_threads = user_threads ? 0 : threads_per_child(jobs, local_ranks),
+                         .outdir = b.outdir,
+                         .forward = b.forward,
+                         .n_forward = b.n_forward,
+                         .record_options = b.record_options,
+                         .child_threads = b.user_threads ? 0 : threads_per_child(b.jobs, local_ranks),
                          .rank = rank,
-                         .verbose = verbose,
-                         .timeout_s = timeout_s,
-                         .max_memory = max_memory};
-    batch_progress_options po = {.quiet = quiet, .tty = isatty(2)};
+                         .verbose = b.verbose,
+                         .timeout_s = b.timeout_s,
+                         .max_memory = b.max_memory};
+    batch_progress_options po = {.quiet = b.quiet, .tty = isatty(2)};
     records = calloc(in.n ? in.n : 1, sizeof *records);
-    if (!records || batch_schedule(&ctx, &in, jobs, &po, records)) {
+    if (!records || batch_schedule(&ctx, &in, b.jobs, &po, records)) {
       cli_error("batch: scheduling failed%s", mpi ? " (MPI)" : "");
       rc = CLI_FAIL;
     }
   }
-  if (rank == 0 && records && rc == CLI_OK) {
-    size_t failed = 0, skipped = 0;
-    for (size_t i = 0; i < in.n; ++i) {
-      if (!records[i]) { /* cannot happen: every input ends with a record */
-        records[i] = cJSON_CreateObject();
-        batch_record_status(records[i], "failed", "no result");
-      }
-      const cJSON *s = cJSON_GetObjectItemCaseSensitive(records[i], "status");
-      if (!cJSON_IsString(s) || !strcmp(s->valuestring, "failed")) ++failed;
-      else if (!strcmp(s->valuestring, "skipped")) ++skipped;
-    }
-    double wall = tsr_now() - t0;
-    if (batch_write_summaries(outdir, &in, records, record_options, jobs, ranks, wall)) rc = CLI_FAIL;
-    else if (failed) rc = CLI_FAIL;
-    char where[64] = "";
-    if (ranks > 1) snprintf(where, sizeof where, " on %d ranks", ranks);
-    if (!quiet)
-      printf("tessera batch: %zu inputs: %zu ok, %zu skipped, %zu failed, %.2f s%s -> %s/batch.json\n", in.n,
-             in.n - failed - skipped, skipped, failed, wall, where, outdir);
-  }
+  if (rank == 0 && records && rc == CLI_OK) rc = summarise(&b, &in, records, ranks, tsr_now() - t0);
   if (mpi) {
     fflush(stdout);
     if (batch_mpi_bcast_int(&rc)) rc = CLI_FAIL; /* every rank exits as rank 0 does */
@@ -330,7 +367,6 @@ int cmd_batch(int argc, char **argv) {
     for (size_t i = 0; i < in.n; ++i) cJSON_Delete(records[i]);
   free(records);
   batch_inputs_free(&in);
-  free(inputs), free(forward);
-  cJSON_Delete(record_options);
+  batch_args_free(&b);
   return rc;
 }
