@@ -5,13 +5,14 @@
  * mesh) and re-meshed (every cone its own mesh: symmetric as a surface only).
  *   bench_constructive [--device cpu|opencl] [--repeat N] [--splits N]
  * Single shape: tsr_symmetry_detect on the whole (moments up to order 10 by default). Constructive:
- * tiles, per-tile moments (order 8), instancing (classes, the representatives' groups, maps),
- * then tsr_constructive_symmetry. Best of N runs of each. */
+ * tiles, per-tile moments (order 8), instancing (classes, the representatives' groups, maps;
+ * tsr_analyze through the instancing, its tolerance rule included), then tsr_constructive_symmetry. Best of N runs of each. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "tessera/analyze.h"
 #include "tessera/constructive.h"
 #include "tessera/instancing.h"
 #include "tessera/symmetry.h"
@@ -50,39 +51,26 @@ static int run_single(const tsr_soup *s, tsr_device *dev, single_result *r) {
 
 static int run_constructive(const tsr_soup *s, tsr_device *dev, constructive_result *r) {
   tsr_error e;
-  tsr_tiles tiles;
-  tsr_moments m;
-  tsr_instancing in;
+  tsr_analysis a;
   tsr_symmetry sym;
   tsr_constructive_stats cs;
+  /* tiles, moments up to order 8, classes, groups and maps as the CLI computes them */
+  tsr_analyze_options ao = {.last = TSR_STAGE_INSTANCING, .symmetry_compression_off = 1};
   double t0 = tsr_now();
-  if (tsr_tiles_build(s, NULL, &tiles, &e) || tsr_tiles_measure(s, &tiles, dev, &e)) {
-    fprintf(stderr, "tiles: %s\n", e.message);
-    return -1;
-  }
-  r->tiles = tsr_now() - t0;
-  double t1 = tsr_now();
-  tsr_moments_options mo = {.max_order = 8};
-  tsr_instancing_options io = {0};
   int rc = -1;
-  if (tsr_moments_of_tiles(s, &tiles, &mo, dev, &m, &e)) goto out_tiles;
-  r->moments = tsr_now() - t1;
-  if (tsr_instancing_compute(s, &tiles, &m, &io, dev, &in, &e)) goto out_moments;
-  if (tsr_constructive_symmetry(&tiles, &in, NULL, 0, NULL, &sym, &cs, &e)) goto out_in;
+  if (tsr_analyze(s, &ao, dev, &a, &e)) goto out;
+  if (tsr_constructive_symmetry(&a.tiles, &a.instancing, NULL, 0, NULL, &sym, &cs, &e)) goto out;
   r->total = tsr_now() - t0;
-  r->tile_groups = in.time_groups_s;
-  r->congruency = in.time_classes_s + in.time_isometries_s + in.time_variants_s;
+  r->tiles = a.seconds[0], r->moments = a.seconds[1];
+  r->tile_groups = a.instancing.time_groups_s;
+  r->congruency = a.instancing.time_classes_s + a.instancing.time_isometries_s + a.instancing.time_variants_s;
   r->mappings = cs.time_s;
   r->n_tiles = cs.n_tiles, r->candidates = cs.n_candidates;
   snprintf(r->group, sizeof r->group, "%s", sym.group);
   tsr_symmetry_free(&sym);
   rc = 0;
-out_in:
-  tsr_instancing_free(&in);
-out_moments:
-  tsr_moments_free(&m);
-out_tiles:
-  tsr_tiles_free(&tiles);
+out:
+  tsr_analysis_free(&a);
   if (rc) fprintf(stderr, "constructive: %s\n", e.message);
   return rc;
 }

@@ -6,7 +6,7 @@
  * patterns that are units: chair_leg, table_leg, chair, object, ...; the table+n_chairs patterns of
  * near misses are left out) with the truth's instances and transforms; everything else is the
  * library's: the PLY is written and loaded, tiles, moments and the tile instancing computed
- * (mesh mode), then the stage timed with each selection (alpha-greedy, MWIS greedy, MWIS exact).
+ * (mesh mode, tsr_analyze through the instancing), then the stage timed with each selection (alpha-greedy, MWIS greedy, MWIS exact).
  *
  *   bench_hierarchy [--sizes 1e5,1e6,1e7] [--dir DIR] [--repeat R]
  *   bench_hierarchy --input FILE   a real scene through the whole pipeline (local symmetries and
@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "tessera/analyze.h"
 #include "tessera/hierarchy.h"
 #include "tessera/instancing.h"
 #include "tessera/moments.h"
@@ -90,38 +91,34 @@ static int time_stage(const char *path, const tsr_soup *soup, const tsr_tiles *t
   return 0;
 }
 
+/* The chain through `last` on the file at `path` (tessera/analyze.h, the tolerance rule
+ * included; no symmetry compression, which the stage does not read). *inst_s: the wall time
+ * of the load and the chain through the instancing. Prints the error and returns nonzero on
+ * failure; *soup and *a are the caller's to free either way. */
+static int run_chain(const char *path, tsr_pipeline_stage last, tsr_device *dev, tsr_soup *soup, tsr_analysis *a,
+                     double *inst_s) {
+  tsr_error e;
+  tsr_analyze_options ao = {.last = last, .symmetry_compression_off = 1};
+  memset(a, 0, sizeof *a);
+  double t0 = tsr_now();
+  tsr_status st = tsr_soup_load(soup, path, NULL, &e);
+  double load_s = tsr_now() - t0;
+  if (!st) st = tsr_analyze(soup, &ao, dev, a, &e);
+  *inst_s = load_s + a->seconds[0] + a->seconds[1] + a->seconds[2];
+  if (st) fprintf(stderr, "%s: %s\n", path, e.message);
+  return st ? 1 : 0;
+}
+
 /* a real input through the whole pipeline (local symmetries, patterns by the symmetry method) */
 static int run_input(const char *path, tsr_device *dev, int repeat) {
   tsr_soup soup = {0};
-  tsr_tiles tiles = {0};
-  tsr_moments m = {0};
-  tsr_instancing in = {0};
-  tsr_local_symmetries ls = {0};
-  tsr_patterns pats = {0};
-  tsr_weld_options wo = {0};
-  tsr_moments_options mo = {.max_order = 8};
-  tsr_error e;
-  double t0 = tsr_now();
-  tsr_status st = tsr_soup_load(&soup, path, NULL, &e);
-  if (!st) st = tsr_tiles_build(&soup, &wo, &tiles, &e);
-  if (!st) st = tsr_tiles_measure(&soup, &tiles, dev, &e);
-  if (!st) st = tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e);
-  tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)};
-  if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e);
-  double inst_s = tsr_now() - t0;
-  tsr_local_symmetry_options lo = {0};
-  if (!st) st = tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e);
-  tsr_pattern_options po = {0};
-  if (!st) st = tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e);
-  if (!st) st = time_stage(path, &soup, &tiles, &in, &pats, repeat, inst_s) ? TSR_ERR_ARGUMENT : TSR_OK;
-  else fprintf(stderr, "%s: %s\n", path, e.message);
-  tsr_patterns_free(&pats);
-  tsr_local_symmetries_free(&ls);
-  tsr_instancing_free(&in);
-  tsr_moments_free(&m);
-  tsr_tiles_free(&tiles);
+  tsr_analysis a;
+  double inst_s;
+  int rc = run_chain(path, TSR_STAGE_PATTERNS, dev, &soup, &a, &inst_s);
+  if (!rc) rc = time_stage(path, &soup, &a.tiles, &a.instancing, &a.patterns, repeat, inst_s);
+  tsr_analysis_free(&a);
   tsr_soup_free(&soup);
-  return st ? 1 : 0;
+  return rc;
 }
 
 int main(int argc, char **argv) {
@@ -168,28 +165,13 @@ int main(int argc, char **argv) {
     if (truth_patterns(&g, &pats)) return 1;
     tsr_gen_hierarchy_free(&g);
     tsr_soup soup = {0};
-    tsr_tiles tiles = {0};
-    tsr_moments m = {0};
-    tsr_instancing in = {0};
-    tsr_weld_options wo = {0};
-    tsr_moments_options mo = {.max_order = 8};
-    double t0 = tsr_now();
-    tsr_status st = tsr_soup_load(&soup, path, NULL, &e);
-    if (!st) st = tsr_tiles_build(&soup, &wo, &tiles, &e);
-    if (!st) st = tsr_tiles_measure(&soup, &tiles, dev, &e);
-    if (!st) st = tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e);
-    tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)};
-    if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e);
-    double inst_s = tsr_now() - t0;
-    if (st) {
-      fprintf(stderr, "%s: %s\n", path, e.message);
+    tsr_analysis a;
+    double inst_s;
+    if (run_chain(path, TSR_STAGE_INSTANCING, dev, &soup, &a, &inst_s) ||
+        time_stage(path, &soup, &a.tiles, &a.instancing, &pats, repeat, inst_s))
       return 1;
-    }
-    if (time_stage(path, &soup, &tiles, &in, &pats, repeat, inst_s)) return 1;
     tsr_patterns_free(&pats);
-    tsr_instancing_free(&in);
-    tsr_moments_free(&m);
-    tsr_tiles_free(&tiles);
+    tsr_analysis_free(&a);
     tsr_soup_free(&soup);
     remove(path);
     const char *ext[] = {".hierarchy.json", ".truth.bin", ".truth.json"};
