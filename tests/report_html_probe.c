@@ -2,7 +2,7 @@
 /* report_html_probe IN OUTDIR: the parts of report.html that `analyze` does not feed yet
  * (patterns, hierarchy, the HAG's SVG) and its argument errors, for tests/test_report.sh.
  * Runs tiles, moments, instancing, local symmetries and the patterns of the symmetry method
- * (thesis §8.3.4) on IN, builds a two-level hierarchy by hand from the pattern with the most
+ * (thesis §8.3.4) on IN (tsr_analyze), builds a two-level hierarchy by hand from the pattern with the most
  * disjoint instances (root -> one arc per chosen instance -> the pattern's node, which
  * draws all its tiles; the other tiles are the root's own), and writes
  *   OUTDIR/report.html  with patterns, hierarchy and a small SVG (id "hag-probe");
@@ -79,27 +79,24 @@ int main(int argc, char **argv) {
   }
   const char *outdir = argv[2];
   tsr_soup soup = {0};
-  tsr_tiles tiles = {0};
-  tsr_moments m = {0};
-  tsr_instancing in = {0};
-  tsr_local_symmetries ls = {0};
-  tsr_patterns pats = {0};
   tsr_device *dev = NULL;
   tsr_error e;
   tsr_device_options dopt = {.kind = TSR_DEVICE_CPU};
-  tsr_instancing_options io = {0};
   tsr_load_options lopt = {0};
-  tsr_weld_options wo = {0};
-  tsr_moments_options mo = {.max_order = 8};
-  tsr_local_symmetry_options lo = {0};
-  tsr_pattern_options po = {0};
-  if (tsr_device_open(&dopt, &dev, &e) || tsr_soup_load(&soup, argv[1], &lopt, &e) || tsr_tiles_build(&soup, &wo, &tiles, &e) ||
-      tsr_tiles_measure(&soup, &tiles, dev, &e) || tsr_moments_of_tiles(&soup, &tiles, &mo, dev, &m, &e) ||
-      (io.floor = 4 * tsr_soup_quantum(&soup), tsr_instancing_compute(&soup, &tiles, &m, &io, dev, &in, &e)) ||
-      tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e) || tsr_patterns_symmetry(&tiles, &in, &ls, &po, &pats, &e)) {
+  /* the chain through the patterns (tessera/analyze.h, its tolerance rule included), the stored
+   * meshes whole */
+  tsr_analyze_options ao = {.last = TSR_STAGE_PATTERNS, .symmetry_compression_off = 1};
+  tsr_analysis an = {0};
+  if (tsr_device_open(&dopt, &dev, &e) || tsr_soup_load(&soup, argv[1], &lopt, &e) || tsr_analyze(&soup, &ao, dev, &an, &e)) {
     fprintf(stderr, "report_html_probe: %s\n", e.message);
     return 1;
   }
+  /* the stages' results, freed one by one below */
+  tsr_tiles tiles = an.tiles;
+  tsr_moments m = an.moments;
+  tsr_instancing in = an.instancing;
+  tsr_local_symmetries ls = an.local;
+  tsr_patterns pats = an.patterns;
   size_t nt = in.n_tiles;
   /* the pattern of >= 2 tiles with the most disjoint instances (greedy, in order), then the most tiles:
    * some tiles then usually stay the root's own */

@@ -671,7 +671,6 @@ static void test_end_to_end(uint64_t seed) {
     tsr_local_symmetries ls = {0};
     tsr_patterns pats = {0};
     tsr_status st = tsr_test_object_level(&go, path, dev, &soup, &tiles, &m, &in, &e);
-    tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&soup)}; /* the fixture's */
     tsr_local_symmetry_options lo = {0};
     if (!st) st = tsr_local_symmetries_compute(&soup, &tiles, &in, &lo, dev, &ls, &e);
     tsr_pattern_options po = {0};
@@ -724,8 +723,8 @@ static void test_end_to_end(uint64_t seed) {
       }
     /* surface mode: one stored mesh per class, re-meshed copies instanced; the surfaces agree */
     tsr_instancing ins = {0};
-    tsr_instancing_options ios = io;
-    ios.match = TSR_MATCH_SURFACE;
+    tsr_instancing_options ios = {.match = TSR_MATCH_SURFACE};
+    tsr_instancing_tolerances(&soup, &ios); /* the fixture's rule (tessera/analyze.h) */
     if (!st) st = tsr_instancing_compute(&soup, &tiles, &m, &ios, dev, &ins, &e);
     CHECK(st == TSR_OK, "%s: surface instancing: %s", cases[c].name, e.message);
     if (!st) {

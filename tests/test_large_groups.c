@@ -294,14 +294,12 @@ typedef struct {
 
 static tsr_status object_level_of(const char *path, tsr_device *dev, object_level *o, tsr_error *e) {
   memset(o, 0, sizeof *o);
-  tsr_weld_options wo = {0};
-  tsr_moments_options mo = {.max_order = 8};
+  /* the chain and its tolerance rule as the commands run them (tessera/analyze.h), meshes whole */
+  tsr_analyze_options ao = {.last = TSR_STAGE_INSTANCING, .symmetry_compression_off = 1};
+  tsr_analysis a = {0};
   tsr_status st = tsr_soup_load(&o->soup, path, NULL, e);
-  if (!st) st = tsr_tiles_build(&o->soup, &wo, &o->tiles, e);
-  if (!st) st = tsr_tiles_measure(&o->soup, &o->tiles, dev, e);
-  if (!st) st = tsr_moments_of_tiles(&o->soup, &o->tiles, &mo, dev, &o->m, e);
-  tsr_instancing_options io = {.floor = 4 * tsr_soup_quantum(&o->soup), .frame_floor = 4 * tsr_soup_decimal_quantum(&o->soup)};
-  if (!st) st = tsr_instancing_compute(&o->soup, &o->tiles, &o->m, &io, dev, &o->in, e);
+  if (!st) st = tsr_analyze(&o->soup, &ao, dev, &a, e);
+  o->tiles = a.tiles, o->m = a.moments, o->in = a.instancing; /* freed by object_level_free */
   return st;
 }
 
