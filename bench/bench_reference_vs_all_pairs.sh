@@ -1,7 +1,7 @@
 #!/bin/bash
 # SPDX-License-Identifier: GPL-3.0-or-later
 # The local-symmetries stage, reference vs all-pairs mapping, side by side (bench/RESULTS.md).
-# Usage: BASE=old/tessera NEW=build/tessera [ALLPAIRS=0] bench/issue10_reference_vs_all_pairs.sh SCENE...
+# Usage: BASE=old/tessera NEW=build/tessera [ALLPAIRS=0] bench/bench_reference_vs_all_pairs.sh SCENE...
 # side by side: base (main 1de8bbb) and new (eqv), reference and all-pairs
 NEW="${NEW:-build/tessera}"; BASE="${BASE:-build/tessera}"
 run() { # label bin input mapping
