@@ -255,6 +255,249 @@ static tsr_status hag_expand(const tsr_report_html_input *in, const char *path, 
 
 /* ---- the JSON data block ----------------------------------------------------------------- */
 
+/* "classes": each with its group (the representative's, in world axes) */
+static tsr_status data_classes(tsr_json *j, const tsr_instancing *ins, const char *path, tsr_error *err) {
+  size_t nt = ins->n_tiles;
+  size_t *members = tsr_calloc_array(ins->n_classes + 1, sizeof(size_t));
+  if (!members) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  for (size_t k = 0; k < nt; ++k) members[ins->tiles[k].cls]++;
+  tsr_json_key(j, "classes");
+  tsr_json_array(j);
+  for (size_t c = 0; c < ins->n_classes; ++c) {
+    const tsr_symmetry *g = &ins->class_group[c];
+    tsr_json_object(j);
+    tsr_json_kint(j, "rep", ins->class_rep[c]);
+    tsr_json_kint(j, "members", (int64_t)members[c]);
+    tsr_json_kstring(j, "group", g->group[0] ? g->group : "C1");
+    tsr_json_kint(j, "order", g->order);
+    tsr_json_kint(j, "continuous", g->continuous);
+    size_t ne = g->n_elements < MAX_GROUP_ELEMENTS ? g->n_elements : MAX_GROUP_ELEMENTS;
+    tsr_json_kint(j, "elements_left_out", (int64_t)(g->n_elements - ne));
+    tsr_json_key(j, "elements");
+    tsr_json_array(j);
+    for (size_t e = 0; e < ne; ++e) {
+      const tsr_sym_element *el = &g->elements[e];
+      tsr_json_object(j);
+      tsr_json_kstring(j, "kind", element_kind(el->kind));
+      tsr_json_kvec3(j, "axis", el->axis);
+      tsr_json_knumber(j, "angle", el->angle);
+      tsr_json_kint(j, "fold", el->fold);
+      tsr_json_kint(j, "power", el->power);
+      tsr_json_knumber(j, "d_A", el->distance);
+      tsr_json_object_end(j);
+    }
+    tsr_json_array_end(j);
+    tsr_json_object_end(j);
+  }
+  tsr_json_array_end(j);
+  free(members);
+
+  return TSR_OK;
+}
+
+/* One stored mesh: float32 positions (centred on their tile's centroid), uint16/uint32 indices,
+ * and for a symmetry part each triangle's element */
+static tsr_status data_mesh(tsr_json *j, const tsr_instancing *ins, size_t i, const char *path, tsr_error *err) {
+  const tsr_mesh_shape *s = &ins->shapes[i];
+  int wide = s->n_vertices > 65535;
+  size_t pos_bytes = 12 * s->n_vertices, idx_bytes = 3 * s->n_triangles * (wide ? 4 : 2);
+  unsigned char *buf = calloc(1, (pos_bytes > idx_bytes ? pos_bytes : idx_bytes) + 4);
+  if (!buf) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  double bmin[3] = {INFINITY, INFINITY, INFINITY}, bmax[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t v = 0; v < s->n_vertices; ++v)
+    for (int a = 0; a < 3; ++a) {
+      double x = s->positions[3 * v + a];
+      put_f32(buf + 12 * v + 4 * a, x);
+      bmin[a] = fmin(bmin[a], x), bmax[a] = fmax(bmax[a], x);
+    }
+  if (!s->n_vertices)
+    for (int a = 0; a < 3; ++a) bmin[a] = bmax[a] = 0;
+  tsr_json_object(j);
+  tsr_json_kint(j, "tile", ins->meshes[i].tile);
+  tsr_json_kint(j, "class", ins->meshes[i].cls);
+  tsr_json_kint(j, "instances", (int64_t)ins->meshes[i].n_instances);
+  tsr_json_kint(j, "vertices", (int64_t)s->n_vertices);
+  tsr_json_kint(j, "triangles", (int64_t)s->n_triangles);
+  tsr_json_kvec3(j, "bmin", bmin);
+  tsr_json_kvec3(j, "bmax", bmax);
+  json_kbase64(j, "positions", buf, pos_bytes);
+  int bad_index = 0;
+  for (size_t t = 0; t < 3 * s->n_triangles; ++t) {
+    uint32_t v = s->triangles[t];
+    if (v >= s->n_vertices) bad_index = 1, v = 0;
+    if (wide) put_u32(buf + 4 * t, v);
+    else put_u16(buf + 2 * t, v);
+  }
+  tsr_json_kint(j, "index_bits", wide ? 32 : 16);
+  json_kbase64(j, "indices", buf, idx_bytes);
+  free(buf);
+  if (tsr_instancing_mesh_compressed(ins, i)) { /* the "symmetry part" colouring: each triangle's element */
+    const tsr_mesh_part *p = &ins->parts[i];
+    uint16_t *el = tsr_alloc_array(s->n_triangles + 1, sizeof(uint16_t));
+    unsigned char *b16 = tsr_alloc_array(2 * s->n_triangles + 2, 1);
+    if (!el || !b16 || tsr_mesh_part_element_of(s, p, el, err)) {
+      free(el), free(b16);
+      return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+    }
+    for (size_t t = 0; t < s->n_triangles; ++t) put_u16(b16 + 2 * t, el[t]);
+    tsr_json_key(j, "symmetry");
+    tsr_json_object(j);
+    tsr_json_kstring(j, "group", p->group);
+    tsr_json_kint(j, "order", (int64_t)p->n_elements);
+    tsr_json_kint(j, "stored_triangles", (int64_t)tsr_mesh_part_stored_triangles(p));
+    tsr_json_kbool(j, "remeshed", p->remeshed);
+    json_kbase64(j, "element_of", b16, 2 * s->n_triangles);
+    tsr_json_object_end(j);
+    free(el), free(b16);
+  }
+  tsr_json_object_end(j);
+  if (bad_index) return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: stored mesh %zu has a vertex index out of range", path, i);
+  return TSR_OK;
+}
+
+/* "meshes" */
+static tsr_status data_meshes(tsr_json *j, const tsr_instancing *ins, const char *path, tsr_error *err) {
+  tsr_json_key(j, "meshes");
+  tsr_json_array(j);
+  for (size_t i = 0; i < ins->n_meshes; ++i) {
+    tsr_status st = data_mesh(j, ins, i, path, err);
+    if (st) return st;
+  }
+  tsr_json_array_end(j);
+
+  return TSR_OK;
+}
+
+/* "tiles": mesh, class, flags (bit 0 mirrored), triangles, transform (M row-major, t - origin) */
+static tsr_status data_tiles(tsr_json *j, const tsr_report_html_input *in, const double origin[3], const char *path,
+                             tsr_error *err) {
+  const tsr_instancing *ins = in->instancing;
+  const tsr_tiles *tiles = in->tiles;
+  size_t nt = ins->n_tiles;
+  unsigned char *buf = calloc(1, 48 * nt + 4);
+  if (!buf) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+  tsr_json_key(j, "tiles");
+  tsr_json_object(j);
+  tsr_json_kint(j, "n", (int64_t)nt);
+  for (size_t k = 0; k < nt; ++k) put_u32(buf + 4 * k, ins->tiles[k].mesh);
+  json_kbase64(j, "mesh", buf, 4 * nt);
+  for (size_t k = 0; k < nt; ++k) put_u32(buf + 4 * k, ins->tiles[k].cls);
+  json_kbase64(j, "class", buf, 4 * nt);
+  for (size_t k = 0; k < nt; ++k) put_u32(buf + 4 * k, tiles->info[k].n_triangles);
+  json_kbase64(j, "triangles", buf, 4 * nt);
+  for (size_t k = 0; k < nt; ++k) buf[k] = ins->tiles[k].proper ? 0 : 1;
+  json_kbase64(j, "flags", buf, nt);
+  for (size_t k = 0; k < nt; ++k) {
+    const tsr_tile_instance *ti = &ins->tiles[k];
+    for (int e = 0; e < 9; ++e) put_f32(buf + 48 * k + 4 * e, ti->M[e]);
+    for (int a = 0; a < 3; ++a) put_f32(buf + 48 * k + 36 + 4 * a, ti->t[a] - origin[a]);
+  }
+  json_kbase64(j, "transform", buf, 48 * nt);
+  /* the class maps, for drawing the group of any tile (M G M^T, axes M a) */
+  for (size_t k = 0; k < nt; ++k)
+    for (int e = 0; e < 9; ++e) put_f32(buf + 36 * k + 4 * e, ins->tiles[k].class_M[e]);
+  json_kbase64(j, "class_transform", buf, 36 * nt);
+  tsr_json_object_end(j);
+  free(buf);
+
+  return TSR_OK;
+}
+
+/* "patterns": every instance's tiles (capped) */
+static tsr_status data_patterns(tsr_json *j, const tsr_report_html_input *in, const char *path, tsr_error *err) {
+  size_t nt = in->instancing->n_tiles;
+  tsr_json_key(j, "patterns");
+  if (!in->patterns) {
+    tsr_json_null(j);
+  } else {
+    const tsr_patterns *p = in->patterns;
+    tsr_json_object(j);
+    tsr_json_kstring(j, "method", p->method == TSR_PATTERNS_AGGLOMERATIVE ? "agglomerative" : "symmetry");
+    tsr_json_kint(j, "sigma", p->sigma);
+    tsr_json_kint(j, "n", (int64_t)p->n);
+    tsr_json_key(j, "items");
+    tsr_json_array(j);
+    size_t entries = 0, shown = 0;
+    for (size_t i = 0; i < p->n && shown < MAX_PATTERNS; ++i) {
+      const tsr_pattern *pt = &p->items[i];
+      size_t m = pt->n_tiles * pt->n_instances;
+      if (pt->n_instances && m / pt->n_instances != pt->n_tiles) break;
+      if (entries + m > MAX_PATTERN_ENTRIES) break;
+      unsigned char *pb = calloc(1, 4 * m + 4);
+      if (!pb) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+      for (size_t e = 0; e < m; ++e) {
+        if (pt->tiles[e] >= nt) {
+          free(pb);
+          return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: pattern %zu names tile %u of %zu", path, i, pt->tiles[e], nt);
+        }
+        put_u32(pb + 4 * e, pt->tiles[e]);
+      }
+      tsr_json_object(j);
+      tsr_json_kint(j, "id", (int64_t)i);
+      tsr_json_kint(j, "tiles", (int64_t)pt->n_tiles);
+      tsr_json_kint(j, "instances", (int64_t)pt->n_instances);
+      tsr_json_kint(j, "frequency", (int64_t)pt->frequency);
+      tsr_json_kbool(j, "exact", pt->exact_frequency);
+      tsr_json_kbool(j, "closed", pt->closed);
+      tsr_json_kbool(j, "maximal", pt->maximal);
+      json_kbase64(j, "members", pb, 4 * m);
+      tsr_json_object_end(j);
+      free(pb);
+      entries += m;
+      shown++;
+    }
+    tsr_json_array_end(j);
+    tsr_json_kint(j, "left_out", (int64_t)(p->n - shown));
+    tsr_json_object_end(j);
+  }
+
+  return TSR_OK;
+}
+
+/* "hierarchy": the nodes, and for every tile the node that draws it and its depth */
+static tsr_status data_hierarchy(tsr_json *j, const tsr_report_html_input *in, const hag_walk *walk, const char *path,
+                                 tsr_error *err) {
+  size_t nt = in->instancing->n_tiles;
+  tsr_json_key(j, "hierarchy");
+  if (!in->hierarchy || !in->hierarchy->n_nodes) {
+    tsr_json_null(j);
+  } else {
+    const tsr_hierarchy *h = in->hierarchy;
+    const hag_walk *w = walk;
+    tsr_json_object(j);
+    tsr_json_kint(j, "depth", (int64_t)h->depth);
+    tsr_json_knumber(j, "compression", h->compression);
+    tsr_json_knumber(j, "ref_cost", h->ref_cost);
+    tsr_json_kint(j, "tiles_drawn", (int64_t)w->visits);
+    tsr_json_key(j, "nodes");
+    tsr_json_array(j);
+    for (size_t i = 0; i < h->n_nodes; ++i) {
+      const tsr_hierarchy_node *n = &h->nodes[i];
+      tsr_json_object(j);
+      tsr_json_kint(j, "pattern", n->pattern);
+      tsr_json_kint(j, "tiles", (int64_t)n->n_tiles);
+      tsr_json_kint(j, "own", (int64_t)n->n_own);
+      tsr_json_kint(j, "arcs", (int64_t)n->n_arcs);
+      tsr_json_kint(j, "parents", (int64_t)n->n_parents);
+      tsr_json_kint(j, "paths", (int64_t)n->n_paths);
+      tsr_json_kint(j, "level", (int64_t)n->level);
+      tsr_json_knumber(j, "cost", n->cost);
+      tsr_json_object_end(j);
+    }
+    tsr_json_array_end(j);
+    unsigned char *hb = calloc(1, 4 * nt + 4);
+    if (!hb) {
+      return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
+    }
+    for (size_t k = 0; k < nt; ++k) put_u32(hb + 4 * k, w->tile_node[k]);
+    json_kbase64(j, "tile_node", hb, 4 * nt);
+    json_kbase64(j, "tile_depth", w->tile_depth, nt);
+    free(hb);
+    tsr_json_object_end(j);
+  }
+  return TSR_OK;
+}
+
 static tsr_status write_data(FILE *fp, const tsr_report_html_input *in, const hag_walk *walk, const char *path, tsr_error *err) {
   const tsr_instancing *ins = in->instancing;
   const tsr_tiles *tiles = in->tiles;
@@ -278,213 +521,12 @@ static tsr_status write_data(FILE *fp, const tsr_report_html_input *in, const ha
   tsr_json_kint(&j, "box_threshold", (int64_t)(in->box_threshold ? in->box_threshold : TSR_REPORT_BOX_THRESHOLD));
   tsr_json_kstring(&j, "match", ins->match == TSR_MATCH_SURFACE ? "surface" : "mesh");
 
-  /* classes with their groups (the representative's, in world axes) */
-  size_t *members = tsr_calloc_array(ins->n_classes + 1, sizeof(size_t));
-  if (!members) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-  for (size_t k = 0; k < nt; ++k) members[ins->tiles[k].cls]++;
-  tsr_json_key(&j, "classes");
-  tsr_json_array(&j);
-  for (size_t c = 0; c < ins->n_classes; ++c) {
-    const tsr_symmetry *g = &ins->class_group[c];
-    tsr_json_object(&j);
-    tsr_json_kint(&j, "rep", ins->class_rep[c]);
-    tsr_json_kint(&j, "members", (int64_t)members[c]);
-    tsr_json_kstring(&j, "group", g->group[0] ? g->group : "C1");
-    tsr_json_kint(&j, "order", g->order);
-    tsr_json_kint(&j, "continuous", g->continuous);
-    size_t ne = g->n_elements < MAX_GROUP_ELEMENTS ? g->n_elements : MAX_GROUP_ELEMENTS;
-    tsr_json_kint(&j, "elements_left_out", (int64_t)(g->n_elements - ne));
-    tsr_json_key(&j, "elements");
-    tsr_json_array(&j);
-    for (size_t e = 0; e < ne; ++e) {
-      const tsr_sym_element *el = &g->elements[e];
-      tsr_json_object(&j);
-      tsr_json_kstring(&j, "kind", element_kind(el->kind));
-      tsr_json_kvec3(&j, "axis", el->axis);
-      tsr_json_knumber(&j, "angle", el->angle);
-      tsr_json_kint(&j, "fold", el->fold);
-      tsr_json_kint(&j, "power", el->power);
-      tsr_json_knumber(&j, "d_A", el->distance);
-      tsr_json_object_end(&j);
-    }
-    tsr_json_array_end(&j);
-    tsr_json_object_end(&j);
-  }
-  tsr_json_array_end(&j);
-  free(members);
-
-  /* stored meshes: float32 positions (centred on their tile's centroid), uint16/uint32 indices */
-  tsr_json_key(&j, "meshes");
-  tsr_json_array(&j);
-  for (size_t i = 0; i < ins->n_meshes; ++i) {
-    const tsr_mesh_shape *s = &ins->shapes[i];
-    int wide = s->n_vertices > 65535;
-    size_t pos_bytes = 12 * s->n_vertices, idx_bytes = 3 * s->n_triangles * (wide ? 4 : 2);
-    unsigned char *buf = calloc(1, (pos_bytes > idx_bytes ? pos_bytes : idx_bytes) + 4);
-    if (!buf) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-    double bmin[3] = {INFINITY, INFINITY, INFINITY}, bmax[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (size_t v = 0; v < s->n_vertices; ++v)
-      for (int a = 0; a < 3; ++a) {
-        double x = s->positions[3 * v + a];
-        put_f32(buf + 12 * v + 4 * a, x);
-        bmin[a] = fmin(bmin[a], x), bmax[a] = fmax(bmax[a], x);
-      }
-    if (!s->n_vertices)
-      for (int a = 0; a < 3; ++a) bmin[a] = bmax[a] = 0;
-    tsr_json_object(&j);
-    tsr_json_kint(&j, "tile", ins->meshes[i].tile);
-    tsr_json_kint(&j, "class", ins->meshes[i].cls);
-    tsr_json_kint(&j, "instances", (int64_t)ins->meshes[i].n_instances);
-    tsr_json_kint(&j, "vertices", (int64_t)s->n_vertices);
-    tsr_json_kint(&j, "triangles", (int64_t)s->n_triangles);
-    tsr_json_kvec3(&j, "bmin", bmin);
-    tsr_json_kvec3(&j, "bmax", bmax);
-    json_kbase64(&j, "positions", buf, pos_bytes);
-    int bad_index = 0;
-    for (size_t t = 0; t < 3 * s->n_triangles; ++t) {
-      uint32_t v = s->triangles[t];
-      if (v >= s->n_vertices) bad_index = 1, v = 0;
-      if (wide) put_u32(buf + 4 * t, v);
-      else put_u16(buf + 2 * t, v);
-    }
-    tsr_json_kint(&j, "index_bits", wide ? 32 : 16);
-    json_kbase64(&j, "indices", buf, idx_bytes);
-    free(buf);
-    if (tsr_instancing_mesh_compressed(ins, i)) { /* the "symmetry part" colouring: each triangle's element */
-      const tsr_mesh_part *p = &ins->parts[i];
-      uint16_t *el = tsr_alloc_array(s->n_triangles + 1, sizeof(uint16_t));
-      unsigned char *b16 = tsr_alloc_array(2 * s->n_triangles + 2, 1);
-      if (!el || !b16 || tsr_mesh_part_element_of(s, p, el, err)) {
-        free(el), free(b16);
-        return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-      }
-      for (size_t t = 0; t < s->n_triangles; ++t) put_u16(b16 + 2 * t, el[t]);
-      tsr_json_key(&j, "symmetry");
-      tsr_json_object(&j);
-      tsr_json_kstring(&j, "group", p->group);
-      tsr_json_kint(&j, "order", (int64_t)p->n_elements);
-      tsr_json_kint(&j, "stored_triangles", (int64_t)tsr_mesh_part_stored_triangles(p));
-      tsr_json_kbool(&j, "remeshed", p->remeshed);
-      json_kbase64(&j, "element_of", b16, 2 * s->n_triangles);
-      tsr_json_object_end(&j);
-      free(el), free(b16);
-    }
-    tsr_json_object_end(&j);
-    if (bad_index) return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: stored mesh %zu has a vertex index out of range", path, i);
-  }
-  tsr_json_array_end(&j);
-
-  /* tiles: mesh, class, flags (bit 0 mirrored), triangles, transform (M row-major, t - origin) */
-  unsigned char *buf = calloc(1, 48 * nt + 4);
-  if (!buf) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-  tsr_json_key(&j, "tiles");
-  tsr_json_object(&j);
-  tsr_json_kint(&j, "n", (int64_t)nt);
-  for (size_t k = 0; k < nt; ++k) put_u32(buf + 4 * k, ins->tiles[k].mesh);
-  json_kbase64(&j, "mesh", buf, 4 * nt);
-  for (size_t k = 0; k < nt; ++k) put_u32(buf + 4 * k, ins->tiles[k].cls);
-  json_kbase64(&j, "class", buf, 4 * nt);
-  for (size_t k = 0; k < nt; ++k) put_u32(buf + 4 * k, tiles->info[k].n_triangles);
-  json_kbase64(&j, "triangles", buf, 4 * nt);
-  for (size_t k = 0; k < nt; ++k) buf[k] = ins->tiles[k].proper ? 0 : 1;
-  json_kbase64(&j, "flags", buf, nt);
-  for (size_t k = 0; k < nt; ++k) {
-    const tsr_tile_instance *ti = &ins->tiles[k];
-    for (int e = 0; e < 9; ++e) put_f32(buf + 48 * k + 4 * e, ti->M[e]);
-    for (int a = 0; a < 3; ++a) put_f32(buf + 48 * k + 36 + 4 * a, ti->t[a] - origin[a]);
-  }
-  json_kbase64(&j, "transform", buf, 48 * nt);
-  /* the class maps, for drawing the group of any tile (M G M^T, axes M a) */
-  for (size_t k = 0; k < nt; ++k)
-    for (int e = 0; e < 9; ++e) put_f32(buf + 36 * k + 4 * e, ins->tiles[k].class_M[e]);
-  json_kbase64(&j, "class_transform", buf, 36 * nt);
-  tsr_json_object_end(&j);
-  free(buf);
-
-  /* patterns: every instance's tiles (capped) */
-  tsr_json_key(&j, "patterns");
-  if (!in->patterns) {
-    tsr_json_null(&j);
-  } else {
-    const tsr_patterns *p = in->patterns;
-    tsr_json_object(&j);
-    tsr_json_kstring(&j, "method", p->method == TSR_PATTERNS_AGGLOMERATIVE ? "agglomerative" : "symmetry");
-    tsr_json_kint(&j, "sigma", p->sigma);
-    tsr_json_kint(&j, "n", (int64_t)p->n);
-    tsr_json_key(&j, "items");
-    tsr_json_array(&j);
-    size_t entries = 0, shown = 0;
-    for (size_t i = 0; i < p->n && shown < MAX_PATTERNS; ++i) {
-      const tsr_pattern *pt = &p->items[i];
-      size_t m = pt->n_tiles * pt->n_instances;
-      if (pt->n_instances && m / pt->n_instances != pt->n_tiles) break;
-      if (entries + m > MAX_PATTERN_ENTRIES) break;
-      unsigned char *pb = calloc(1, 4 * m + 4);
-      if (!pb) return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-      for (size_t e = 0; e < m; ++e) {
-        if (pt->tiles[e] >= nt) {
-          free(pb);
-          return tsr_error_set(err, TSR_ERR_ARGUMENT, "%s: pattern %zu names tile %u of %zu", path, i, pt->tiles[e], nt);
-        }
-        put_u32(pb + 4 * e, pt->tiles[e]);
-      }
-      tsr_json_object(&j);
-      tsr_json_kint(&j, "id", (int64_t)i);
-      tsr_json_kint(&j, "tiles", (int64_t)pt->n_tiles);
-      tsr_json_kint(&j, "instances", (int64_t)pt->n_instances);
-      tsr_json_kint(&j, "frequency", (int64_t)pt->frequency);
-      tsr_json_kbool(&j, "exact", pt->exact_frequency);
-      tsr_json_kbool(&j, "closed", pt->closed);
-      tsr_json_kbool(&j, "maximal", pt->maximal);
-      json_kbase64(&j, "members", pb, 4 * m);
-      tsr_json_object_end(&j);
-      free(pb);
-      entries += m;
-      shown++;
-    }
-    tsr_json_array_end(&j);
-    tsr_json_kint(&j, "left_out", (int64_t)(p->n - shown));
-    tsr_json_object_end(&j);
-  }
-
-  /* hierarchy: the nodes, and for every tile the node that draws it and its depth */
-  tsr_json_key(&j, "hierarchy");
-  if (!in->hierarchy || !in->hierarchy->n_nodes) {
-    tsr_json_null(&j);
-  } else {
-    const tsr_hierarchy *h = in->hierarchy;
-    const hag_walk *w = walk;
-    tsr_json_object(&j);
-    tsr_json_kint(&j, "depth", (int64_t)h->depth);
-    tsr_json_knumber(&j, "compression", h->compression);
-    tsr_json_knumber(&j, "ref_cost", h->ref_cost);
-    tsr_json_kint(&j, "tiles_drawn", (int64_t)w->visits);
-    tsr_json_key(&j, "nodes");
-    tsr_json_array(&j);
-    for (size_t i = 0; i < h->n_nodes; ++i) {
-      const tsr_hierarchy_node *n = &h->nodes[i];
-      tsr_json_object(&j);
-      tsr_json_kint(&j, "pattern", n->pattern);
-      tsr_json_kint(&j, "tiles", (int64_t)n->n_tiles);
-      tsr_json_kint(&j, "own", (int64_t)n->n_own);
-      tsr_json_kint(&j, "arcs", (int64_t)n->n_arcs);
-      tsr_json_kint(&j, "parents", (int64_t)n->n_parents);
-      tsr_json_kint(&j, "paths", (int64_t)n->n_paths);
-      tsr_json_kint(&j, "level", (int64_t)n->level);
-      tsr_json_knumber(&j, "cost", n->cost);
-      tsr_json_object_end(&j);
-    }
-    tsr_json_array_end(&j);
-    unsigned char *hb = calloc(1, 4 * nt + 4);
-    if (!hb) {
-      return tsr_error_set(err, TSR_ERR_MEMORY, "%s: out of memory", path);
-    }
-    for (size_t k = 0; k < nt; ++k) put_u32(hb + 4 * k, w->tile_node[k]);
-    json_kbase64(&j, "tile_node", hb, 4 * nt);
-    json_kbase64(&j, "tile_depth", w->tile_depth, nt);
-    free(hb);
-    tsr_json_object_end(&j);
-  }
+  tsr_status st = data_classes(&j, ins, path, err);
+  if (!st) st = data_meshes(&j, ins, path, err);
+  if (!st) st = data_tiles(&j, in, origin, path, err);
+  if (!st) st = data_patterns(&j, in, path, err);
+  if (!st) st = data_hierarchy(&j, in, walk, path, err);
+  if (st) return st;
   tsr_json_object_end(&j);
   return TSR_OK;
 }
