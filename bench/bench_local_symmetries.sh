@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: GPL-3.0-or-later
-# The scene stages at scale (issues 10 and 11): `tessera local-symmetries` and `tessera patterns`
+# The scene stages at scale (the local symmetries and the patterns): `tessera local-symmetries` and `tessera patterns`
 # on generated hierarchical scenes (tessera-gen scene --hierarchy --triangles N --seed 11) and on
 # the shared Conference room when ../shared/data has it, with the reference mapping (default)
 # and the thesis's all-pairs mapping (§8.3.5) side by side in one run, up to ALLPAIRS_MAX

@@ -5,8 +5,8 @@
 # side by side: base (main 1de8bbb) and new (eqv), reference and all-pairs
 NEW="${NEW:-build/tessera}"; BASE="${BASE:-build/tessera}"
 run() { # label bin input mapping
-  nice -n 19 $2 local-symmetries $3 --json "${TMPDIR:-/tmp}/issue10_bench.json" --mapping $4 --quiet || { echo "$1 failed"; return; }
-  python3 - "$1" "${TMPDIR:-/tmp}/issue10_bench.json" <<'PY'
+  nice -n 19 $2 local-symmetries $3 --json "${TMPDIR:-/tmp}/reference_vs_all_pairs.json" --mapping $4 --quiet || { echo "$1 failed"; return; }
+  python3 - "$1" "${TMPDIR:-/tmp}/reference_vs_all_pairs.json" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[2])); t = d["timing_s"]
 stage = sum(t[k] for k in ("graph", "labels", "component_classes", "points", "meanshift", "merge", "join") if k in t)

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Symmetry benchmark (issue "The complete symmetry group of a shape"):
+/* Symmetry benchmark (thesis ch. 4, host/symmetry):
  *  1. time per shape vs triangle count, per stage (thesis Tables 4.6 and 4.16);
  *  2. the 48 elements of a 40 000-triangle cube;
  *  3. robustness (thesis Fig. 4.4): angular error of the mirror axis vs vertex noise 0–1 % of

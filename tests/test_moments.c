@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* Proofs of the moment coefficients (issue: "Generalized moments on OpenCL"):
+/* Proofs of the moment coefficients (thesis §4.1–4.3, appendix A; host/moments/moments.c, kernels/moments.cl):
  * 1. identity: Σ C^{2p}_{2l,m} Y_{2l}^m(ω) equals a direct quadrature of ∫|s×ω|^{2p} dA;
  * 2. tessellation independence: a cube as 12 and as 40 000 triangles, a triangle split at
  *    random interior points, give the same coefficients;

@@ -1,6 +1,5 @@
 /* SPDX-License-Identifier: GPL-3.0-or-later */
-/* The complete symmetry group of generated shapes (issue: "The complete symmetry group of a
- * shape"): each shape in random orientations and positions, some re-meshed so that the mesh no
+/* The complete symmetry group of generated shapes (thesis ch. 4, host/symmetry): each shape in random orientations and positions, some re-meshed so that the mesh no
  * longer follows the symmetry (thesis Fig. 4.1, 7b), must give exactly the group of the
  * generator's ground truth: the same Schoenflies name and order, and every element within
  * 1e-8 of a true element (matrix entries, i.e. axes within ~1e-8 rad) with d_A within the

@@ -1162,7 +1162,7 @@ static void case_regions(tsr_rng *rng) {
       check_region(label, &S, els, 4 * (size_t)n, ref_cost, proper, rng, &out);
       /* the surface is the same whatever the triangulation: a region always pays here */
       CHECK(out.n_elements > 1, "%s: not re-meshed", label);
-      if (kind == 0 && !proper) /* the target: the 40-gon tube in at most 40 triangles */
+      if (kind == 0 && !proper) /* the target of bench/RESULTS.md: the 40-gon tube in at most 40 triangles */
         CHECK(tsr_mesh_part_stored_triangles(&out) <= 40, "%s: %zu triangles stored (|K| %zu, %s), at most 40 expected", label,
               tsr_mesh_part_stored_triangles(&out), out.n_elements, out.group);
       tsr_mesh_part_free(&out);
