@@ -17,8 +17,9 @@
  *                  (a neighbour k joins when T carries k onto a congruent tile, §8.3.4); the
  *                  grown sets of every cluster are grouped by congruence (Property 8), every
  *                  pattern's instances completed by a search of the scene for its reference
- *                  (so the frequencies do not depend on which clusters happened to hold which
- *                  copies); single tiles are the 1-patterns.
+ *                  (anchor-tile maps, then the maps that grew the set, held to each tile's own
+ *                  tolerance; so the frequencies do not depend on which clusters happened to
+ *                  hold which copies); single tiles are the 1-patterns.
  *   agglomerative  (host/patterns/agglomerative.c) depth-first traversal of the lattice of
  *                  connected tile sets from the frequent 1-patterns, one-tile extensions of every
  *                  instance, each (k+1)-pattern expanded only from its generating parent
