@@ -350,6 +350,7 @@ static tsr_status try_candidate(hag_work *w, work_node *X, node_work *nw, uint32
   if (tsr_grow((void **)&nw->c, &nw->cap, nw->nc + 1, sizeof *nw->c)) return oom(err);
   candidate *cd = &nw->c[nw->nc++];
   cd->child = y, cd->instance = r, cd->n_poly = 0;
+  cd->slots = NULL; /* freed by the caller even when majority_meshes fails below */
   for (size_t q = 0; q < P->n_tiles; ++q) cd->n_poly += w->tiles->info[it[q]].n_triangles; /* n_i: its own triangles */
   /* The references the variant needs (its common group's USE, a copy and a map per
    * replaced own tile, an arc per level above a miss) are not charged here. Charged to n_i,
