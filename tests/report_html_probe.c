@@ -91,6 +91,8 @@ int main(int argc, char **argv) {
     fprintf(stderr, "report_html_probe: %s\n", e.message);
     return 1;
   }
+  /* the prefix stops at the patterns (TSR_STAGE_HIERARCHY, 0, is the chain's last stage) */
+  expect(!an.has_hierarchy && !an.hierarchy.n_nodes, "tsr_analyze through TSR_STAGE_PATTERNS built the hierarchy");
   /* the stages' results, freed one by one below */
   tsr_tiles tiles = an.tiles;
   tsr_moments m = an.moments;

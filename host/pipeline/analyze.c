@@ -25,9 +25,10 @@ static void announce(const tsr_analyze_options *o, tsr_pipeline_stage stage, con
   if (o->on_stage) o->on_stage(stage, what, o->user);
 }
 
-static int runs(const tsr_analyze_options *o, tsr_pipeline_stage stage) {
-  return o->last == TSR_STAGE_HIERARCHY || stage <= o->last;
-}
+/* the chain's order: TSR_STAGE_HIERARCHY (0, the default) is its last stage */
+static int stage_rank(tsr_pipeline_stage stage) { return stage == TSR_STAGE_HIERARCHY ? TSR_STAGE_PATTERNS + 1 : (int)stage; }
+
+static int runs(const tsr_analyze_options *o, tsr_pipeline_stage stage) { return stage_rank(stage) <= stage_rank(o->last); }
 
 static tsr_status analyze_chain(const tsr_soup *soup, const tsr_analyze_options *options, tsr_device *device, tsr_analysis *out,
                        tsr_error *err) {
