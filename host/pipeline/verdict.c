@@ -101,7 +101,7 @@ static tsr_status measure_tiles(const tsr_soup *soup, const tsr_tiles *tiles, co
                          int *digits, tsr_device *dev, tsr_verdict *f, double *dev_tile, tsr_error *e) {
   int surface = in->match == TSR_MATCH_SURFACE;
   size_t n = in->n_tiles;
-  tsr_encoding x3d, glb;
+  tsr_encoding x3d = {0}, glb = {0}; /* every member set: the surface check reads part_transform */
   tsr_x3d_encoding(digits, &x3d);
   tsr_glb_encoding(&glb);
   /* scene.glb writes whole the parts that its repeated nodes would make larger (as the writer) */

@@ -75,6 +75,7 @@ void tsr_x3d_encoding(const int *digits, tsr_encoding *enc) {
   enc->transform = x3d_transform;
   enc->user = (void *)digits;
   enc->whole = NULL; /* X3D writes every part as one (a Group DEF, USEd by every copy) */
+  enc->part_transform = NULL; /* its parts' transforms are written as every other */
 }
 
 /* float32 rounding through a volatile store, so no optimiser can drop the conversion */
@@ -103,6 +104,7 @@ void tsr_glb_encoding(tsr_encoding *enc) {
   enc->transform = glb_transform;
   enc->user = NULL;
   enc->whole = NULL; /* the caller sets tsr_glb_whole_meshes' flags where meshes have parts */
+  enc->part_transform = NULL;
 }
 
 /* ---- presentation: class colours and the viewpoint ---------------------------------------- */

@@ -78,7 +78,8 @@ void tsr_isometry_decompose(const double M[9], double R[9], int *mirrored, doubl
 
 /* The encodings of the two writers (for tsr_instancing_deviation): positions and transforms
  * as tsr_write_x3d prints them with `*digits` digits (digits must outlive the encoding), and as
- * tsr_write_glb stores them (float32). */
+ * tsr_write_glb stores them (float32). Every member of *enc is set (whole and part_transform
+ * NULL). */
 void tsr_x3d_encoding(const int *digits, tsr_encoding *enc);
 void tsr_glb_encoding(tsr_encoding *enc);
 
