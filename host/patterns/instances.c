@@ -459,7 +459,7 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
                                  const tsr_pattern_options *options, tsr_patterns *out, tsr_error *err) {
   memset(out, 0, sizeof *out);
   tsr_pattern_options o = options ? *options : (tsr_pattern_options){0};
-  double t0 = tsr_now();
+  double t0 = tsr_now(), t1 = t0;
   tsr_tile_matcher c;
   tsr_status st = tsr_tile_matcher_init(&c, tiles, in, &ls->graph, o.tolerance_factor, err);
   if (st) return st;
@@ -593,7 +593,14 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
     }
     cand[n_cand++] = p;
   }
-  double t1 = tsr_now();
+  t1 = tsr_now();
+  goto done;
+nomem:
+  st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory growing the instances");
+fail:
+  for (size_t q = 0; q < n_cand; ++q) tsr_pattern_free_one(&cand[q]);
+  free(cand);
+done: /* the scratch, either way */
   free(cover);
   free(cover_to);
   free(a);
@@ -604,26 +611,11 @@ tsr_status tsr_patterns_symmetry(const tsr_tiles *tiles, const tsr_instancing *i
   tsr_set_table_free(&grown);
   tsr_set_table_free(&owner);
   tsr_tile_matcher_free(&c);
+  if (st) return st;
   st = tsr_patterns_finish(cand, n_cand, &o, 0, out, err);
   if (st) return st;
   out->method = TSR_PATTERNS_SYMMETRY;
   out->n_candidates = n_pairs;
   out->time_instances_s = t1 - t0;
   return TSR_OK;
-nomem:
-  st = tsr_error_set(err, TSR_ERR_MEMORY, "patterns: out of memory growing the instances");
-fail:
-  free(cover);
-  free(cover_to);
-  for (size_t q = 0; q < n_cand; ++q) tsr_pattern_free_one(&cand[q]);
-  free(cand);
-  free(a);
-  free(inA);
-  free(inB);
-  free(refs);
-  free(growth), free(grow_by), free(grow_off), free(extra_R), free(extra_t);
-  tsr_set_table_free(&grown);
-  tsr_set_table_free(&owner);
-  tsr_tile_matcher_free(&c);
-  return st;
 }
